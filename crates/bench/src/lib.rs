@@ -1,0 +1,157 @@
+//! The benchmark protocols of `BENCHMARKS.md`. Each protocol writes
+//! `DIR/bench.json` (`drape.bench/1`: the machine, the commit and the figures)
+//! and `DIR/report.md`.
+//!
+//! Timings are medians over repeated runs with their spread; comparisons with
+//! a peer are ratios measured in the same run.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+use serde_json::{Map, Value, json};
+
+mod speed;
+
+/// Errors of a benchmark run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// Writing the output failed.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A stage failed.
+    #[error("benchmark stage {stage} failed: {reason}")]
+    Stage {
+        /// The stage name.
+        stage: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A benchmark protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Protocol {
+    /// The cost of each stage.
+    Speed,
+}
+
+impl std::str::FromStr for Protocol {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "speed" => Ok(Protocol::Speed),
+            other => Err(format!("unknown protocol {other:?}; expected one of: speed")),
+        }
+    }
+}
+
+impl Protocol {
+    /// The key of this protocol in `bench.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::Speed => "speed",
+        }
+    }
+}
+
+/// Wall-time statistics of one stage, in the `bench.json` form.
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    /// Median wall time, seconds.
+    pub median_s: f64,
+    /// Fastest run, seconds.
+    pub min_s: f64,
+    /// Slowest run, seconds.
+    pub max_s: f64,
+    /// Number of runs.
+    pub runs: usize,
+}
+
+/// Runs `f` `runs` times (after one warm-up) and returns the statistics.
+pub fn time_runs<T>(runs: usize, mut f: impl FnMut() -> T) -> Timing {
+    std::hint::black_box(f());
+    let mut seconds: Vec<f64> = (0..runs.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(f());
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    seconds.sort_by(f64::total_cmp);
+    Timing {
+        median_s: seconds[seconds.len() / 2],
+        min_s: seconds[0],
+        max_s: seconds[seconds.len() - 1],
+        runs: seconds.len(),
+    }
+}
+
+/// A protocol's result: the figures for `bench.json` and the Markdown report.
+pub struct Outcome {
+    /// The value stored under the protocol's key in `bench.json`.
+    pub figures: Value,
+    /// The body of `report.md`.
+    pub report_md: String,
+    /// One line for the terminal.
+    pub summary: String,
+}
+
+/// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
+pub fn run(protocol: Protocol, out: &Path) -> Result<String, BenchError> {
+    let outcome = match protocol {
+        Protocol::Speed => speed::run(out)?,
+    };
+    let machine = machine_description();
+    let commit = commit_id();
+    let mut bench = Map::new();
+    bench.insert("format".into(), json!("drape.bench/1"));
+    bench.insert("machine".into(), json!(machine));
+    bench.insert("commit".into(), json!(commit));
+    bench.insert(protocol.name().into(), outcome.figures);
+    write(out, "bench.json", &serde_json::to_string_pretty(&Value::Object(bench)).unwrap())?;
+    let report = format!(
+        "# drape bench {}\n\nMachine: {machine}  \nCommit: {commit}\n\n{}",
+        protocol.name(),
+        outcome.report_md
+    );
+    write(out, "report.md", &report)?;
+    Ok(format!("{} (wrote {}/bench.json)", outcome.summary, out.display()))
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> Result<(), BenchError> {
+    let path = dir.join(name);
+    std::fs::create_dir_all(dir)
+        .and_then(|_| std::fs::write(&path, text))
+        .map_err(|source| BenchError::Write { path: path.display().to_string(), source })
+}
+
+/// CPU model and core count, as far as the OS tells.
+pub fn machine_description() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
+}
+
+fn commit_id() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}

@@ -1,0 +1,29 @@
+//! Protocol `speed`: median wall time per stage, single thread.
+
+use std::path::Path;
+
+use serde_json::{Map, Value};
+
+use crate::{BenchError, Outcome, Timing};
+
+/// Runs every stage on one thread and tabulates the timings.
+pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
+    let stages: Vec<(&str, Timing)> = Vec::new();
+    let mut figures = Map::new();
+    let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");
+    for (name, t) in &stages {
+        figures.insert(name.to_string(), serde_json::to_value(t).unwrap());
+        table.push_str(&format!(
+            "| {name} | {:.3} ms | {:.3} ms | {:.3} ms | {} |\n",
+            t.median_s * 1e3,
+            t.min_s * 1e3,
+            t.max_s * 1e3,
+            t.runs
+        ));
+    }
+    Ok(Outcome {
+        figures: Value::Object(figures),
+        report_md: table,
+        summary: format!("speed: {} stages timed", stages.len()),
+    })
+}

@@ -1,0 +1,40 @@
+//! The `drape` binary: argument parsing, a one-line summary per command, and
+//! exit codes. Every piece of work happens in the library crates.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod bench;
+
+/// drape: the vision module of a two-arm clothes-handling robot.
+#[derive(Parser)]
+#[command(name = "drape", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a benchmark protocol and write bench.json and report.md.
+    Bench(bench::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bench(args) => bench::run(args),
+    };
+    match result {
+        Ok(summary) => {
+            println!("{summary}");
+            ExitCode::SUCCESS
+        }
+        Err(error) => {
+            // One line: the chain of causes, outermost first.
+            eprintln!("drape: error: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}

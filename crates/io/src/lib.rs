@@ -1,0 +1,3 @@
+//! Every file format drape reads or writes. Each reader validates what it
+//! reads and names the offending field in its error; nothing here panics on
+//! user input.
