@@ -3,9 +3,9 @@
 //! Everything here is an energy `E(x)` over node positions `x` (metres, world
 //! frame, +Z up) with its gradient (the negative force) and Hessian:
 //!
-//! - [`ambient`]: gravity and the table (a one-sided penalty on `z < table_z`
-//!   with smooth friction), shared by every model;
-//! - [`spring_model`]: the vision module's coarse spring model and its static
+//! - [`ambient`]: gravity and the table (a one-sided penalty below the table
+//!   top), shared by every model;
+//! - `spring_model`: the vision module's coarse spring model and its static
 //!   hanging solve (the paper's Section III procedure);
 //! - [`cloth`]: the simulated cell's dense triangle cloth (membrane, bending,
 //!   self-contact) and its implicit relaxation.
