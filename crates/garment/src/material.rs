@@ -1,0 +1,83 @@
+//! Cloth materials with physical values.
+
+use serde::{Deserialize, Serialize};
+
+use crate::GarmentError;
+
+/// A cloth material, in the units a textile lab measures. The garment is a
+/// single layer standing for front and back together, so areal density and
+/// stiffnesses are those of two layers of fabric.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Material {
+    /// Mass per area of the single model layer, kg/m².
+    pub areal_density_kg_m2: f64,
+    /// Membrane stretch stiffness (Young's modulus × thickness), N/m.
+    pub stretch_stiffness_n_m: f64,
+    /// Membrane shear stiffness (shear modulus × thickness), N/m.
+    pub shear_stiffness_n_m: f64,
+    /// Bending rigidity per unit width, N·m (N·m²/m).
+    pub bending_stiffness_n_m: f64,
+}
+
+impl Material {
+    /// A relatively hard pullover: two layers of ~250 g/m² cotton
+    /// sweatshirt fleece. Bending rigidity ~0.2 gf·cm²/cm per layer (KES-F
+    /// pure-bending range for heavy cotton knits; 1 gf·cm²/cm = 9.81e-5 N·m);
+    /// tensile E·t ~1 kN/m per layer at small strain.
+    pub fn stiff() -> Material {
+        Material {
+            areal_density_kg_m2: 0.50,
+            stretch_stiffness_n_m: 2000.0,
+            shear_stiffness_n_m: 200.0,
+            bending_stiffness_n_m: 4.0e-5,
+        }
+    }
+
+    /// A soft pullover: two layers of ~150 g/m² cotton jersey, bending
+    /// ~0.02 gf·cm²/cm per layer (the soft end of KES-F data for knits),
+    /// E·t ~150 N/m per layer.
+    pub fn soft() -> Material {
+        Material {
+            areal_density_kg_m2: 0.30,
+            stretch_stiffness_n_m: 300.0,
+            shear_stiffness_n_m: 30.0,
+            bending_stiffness_n_m: 4.0e-6,
+        }
+    }
+
+    /// A preset by name: `stiff` or `soft`.
+    pub fn preset(name: &str) -> Result<Material, GarmentError> {
+        match name {
+            "stiff" => Ok(Material::stiff()),
+            "soft" => Ok(Material::soft()),
+            other => Err(GarmentError::UnknownMaterial(other.to_string())),
+        }
+    }
+
+    /// Checks every value is finite and positive.
+    pub fn validate(&self) -> Result<(), GarmentError> {
+        let fields = [
+            ("areal_density_kg_m2", self.areal_density_kg_m2),
+            ("stretch_stiffness_n_m", self.stretch_stiffness_n_m),
+            ("shear_stiffness_n_m", self.shear_stiffness_n_m),
+            ("bending_stiffness_n_m", self.bending_stiffness_n_m),
+        ];
+        for (field, value) in fields {
+            if !value.is_finite() {
+                return Err(GarmentError::BadMaterial {
+                    field,
+                    value,
+                    why: "not a number",
+                });
+            }
+            if value <= 0.0 {
+                return Err(GarmentError::BadMaterial {
+                    field,
+                    value,
+                    why: "must be positive",
+                });
+            }
+        }
+        Ok(())
+    }
+}

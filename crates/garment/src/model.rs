@@ -1,0 +1,209 @@
+//! The individual garment model: nodes, triangles, springs, parts, mirror.
+
+use std::collections::BTreeSet;
+
+use drape_geom::{NodeId, Point2, Real};
+use serde::Serialize;
+
+use crate::layout::layout;
+use crate::{GarmentError, GarmentSpec, Material, Sizes, Style};
+
+/// What a spring stands for; see the crate docs for the design.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpringKind {
+    /// An edge of the triangulation.
+    Structural,
+    /// The second diagonal of a quad.
+    Shear,
+    /// Across a node, joining two edges that continue each other.
+    Bending,
+}
+
+/// A spring between two nodes (0-based indices).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Spring {
+    /// First node.
+    pub a: usize,
+    /// Second node.
+    pub b: usize,
+    /// Length in the flat layout, metres.
+    pub rest_length_m: Real,
+    /// Stiffness in tension, N/m.
+    pub stiffness_n_m: Real,
+    /// Its role.
+    pub kind: SpringKind,
+}
+
+/// A named part of the garment at a node.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Part {
+    /// The name (`left_shoulder`).
+    pub name: String,
+    /// The node.
+    pub node: NodeId,
+}
+
+/// An individual garment model in its flat layout (see the crate docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GarmentModel {
+    /// The style.
+    pub style: Style,
+    /// The sizes it was built from.
+    pub sizes: Sizes,
+    /// The material.
+    pub material: Material,
+    /// Node positions in the flat layout, metres.
+    pub nodes: Vec<Point2>,
+    /// Counter-clockwise triangles (front view), 0-based node indices.
+    pub triangles: Vec<[usize; 3]>,
+    /// Every spring, structural first, then shear, then bending.
+    pub springs: Vec<Spring>,
+    /// Named parts, in a fixed order.
+    pub parts: Vec<Part>,
+    /// `mirror[i]`: the node mirroring node `i + 1` left-right.
+    pub mirror: Vec<NodeId>,
+    /// The flat garment's boundary, counter-clockwise; every node lies on it
+    /// or inside. Finer meshes of the same garment are made from it.
+    pub outline: Vec<Point2>,
+    /// Lumped node masses, kg: a third of each adjacent triangle's mass.
+    pub node_mass_kg: Vec<Real>,
+}
+
+impl GarmentModel {
+    /// Builds the individual model of `spec`.
+    pub fn build(spec: &GarmentSpec) -> Result<GarmentModel, GarmentError> {
+        spec.material.validate()?;
+        let given: Vec<(String, f64)> = spec.sizes.iter().map(|(k, v)| (k.into(), v)).collect();
+        let sizes = Sizes::new(spec.style, &given)?;
+        let layout = layout(spec.style, &sizes);
+        let nodes = layout.nodes;
+        let mirror = layout.mirror;
+
+        // Right-half quads mirror the left ones, keeping counter-clockwise
+        // order; a quad on the middle line mirrors onto itself and is kept once.
+        let mut quads = layout.left_quads.clone();
+        for q in &layout.left_quads {
+            let m = [mirror[q[0]], mirror[q[3]], mirror[q[2]], mirror[q[1]]];
+            if !quads.iter().any(|existing| same_cycle(existing, &m)) {
+                quads.push(m);
+            }
+        }
+        let triangles: Vec<[usize; 3]> = quads
+            .iter()
+            .flat_map(|&[a, b, c, d]| [[a, b, d], [b, c, d]])
+            .collect();
+
+        let material = spec.material;
+        let length = |a: usize, b: usize| (nodes[a] - nodes[b]).norm();
+        let structural: BTreeSet<(usize, usize)> = triangles
+            .iter()
+            .flat_map(|t| (0..3).map(|k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+            .collect();
+        let mut springs = Vec::new();
+        let mut joined = BTreeSet::new();
+        let mut add = |a: usize, b: usize, stiffness_n_m: Real, kind: SpringKind| {
+            if joined.insert((a.min(b), a.max(b))) {
+                springs.push(Spring {
+                    a,
+                    b,
+                    rest_length_m: length(a, b),
+                    stiffness_n_m,
+                    kind,
+                });
+            }
+        };
+        for &(a, b) in &structural {
+            add(a, b, material.stretch_stiffness_n_m, SpringKind::Structural);
+        }
+        for q in &quads {
+            add(q[0], q[2], material.shear_stiffness_n_m, SpringKind::Shear);
+        }
+        for b in 0..nodes.len() {
+            let neighbours: Vec<usize> = structural
+                .iter()
+                .filter_map(|&(p, q)| (p == b).then_some(q).or((q == b).then_some(p)))
+                .collect();
+            for (i, &a) in neighbours.iter().enumerate() {
+                for &c in &neighbours[i + 1..] {
+                    let (u, v) = (nodes[a] - nodes[b], nodes[c] - nodes[b]);
+                    let cos = u.dot(&v) / (u.norm() * v.norm());
+                    if cos <= (150f64).to_radians().cos() {
+                        // In tension a bending spring is as stiff as the
+                        // membrane; its role is in compression (see crate docs).
+                        add(a, c, material.stretch_stiffness_n_m, SpringKind::Bending);
+                    }
+                }
+            }
+        }
+
+        let mut node_mass_kg = vec![0.0; nodes.len()];
+        for &[a, b, c] in &triangles {
+            let area = 0.5 * (nodes[b] - nodes[a]).perp(&(nodes[c] - nodes[a]));
+            assert!(
+                area > 0.0,
+                "triangle {a}-{b}-{c} of {} is not counter-clockwise",
+                spec.style
+            );
+            for n in [a, b, c] {
+                node_mass_kg[n] += area * material.areal_density_kg_m2 / 3.0;
+            }
+        }
+
+        Ok(GarmentModel {
+            style: spec.style,
+            sizes,
+            material,
+            triangles,
+            springs,
+            parts: layout
+                .parts
+                .iter()
+                .map(|&(name, node)| Part {
+                    name: name.to_string(),
+                    node: NodeId(node),
+                })
+                .collect(),
+            mirror: mirror.iter().map(|&m| NodeId::from_index(m)).collect(),
+            outline: layout.outline,
+            node_mass_kg,
+            nodes,
+        })
+    }
+
+    /// The node of a named part.
+    pub fn part(&self, name: &str) -> Option<NodeId> {
+        self.parts.iter().find(|p| p.name == name).map(|p| p.node)
+    }
+
+    /// Total mass, kg.
+    pub fn mass_kg(&self) -> Real {
+        self.node_mass_kg.iter().sum()
+    }
+
+    /// Pairs of nodes joined by an edge of the triangulation, each once, in
+    /// a fixed order (`a < b`): the holds "between adjacent nodes".
+    pub fn adjacent_pairs(&self) -> Vec<(NodeId, NodeId)> {
+        self.springs
+            .iter()
+            .filter(|s| s.kind == SpringKind::Structural)
+            .map(|s| {
+                (
+                    NodeId::from_index(s.a.min(s.b)),
+                    NodeId::from_index(s.a.max(s.b)),
+                )
+            })
+            .collect::<BTreeSet<_>>()
+            .into_iter()
+            .collect()
+    }
+}
+
+/// Whether two quads are the same cycle of nodes, in either direction.
+fn same_cycle(p: &[usize; 4], q: &[usize; 4]) -> bool {
+    let mut a = *p;
+    let mut b = *q;
+    a.sort_unstable();
+    b.sort_unstable();
+    a == b
+}
