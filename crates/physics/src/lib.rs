@@ -5,10 +5,11 @@
 //!
 //! - [`ambient`]: gravity and the table (a one-sided penalty below the table
 //!   top), shared by every model;
-//! - `spring_model`: the vision module's coarse spring model and its static
+//! - [`spring_model`]: the vision module's coarse spring model and its static
 //!   hanging solve (the paper's Section III procedure);
 //! - [`cloth`]: the simulated cell's dense triangle cloth (membrane, bending,
 //!   self-contact) and its implicit relaxation.
 
 pub mod ambient;
 pub mod cloth;
+pub mod spring_model;

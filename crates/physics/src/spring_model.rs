@@ -1,0 +1,605 @@
+//! The coarse spring model and its static hanging solve (paper Section III).
+//!
+//! # Energy
+//!
+//! Over node positions `x_i` (world frame, metres):
+//!
+//! - springs: `½ k (l − l₀)²` in tension. In compression cloth buckles
+//!   instead of resisting a push: the stiffness is `c k` with
+//!   `c` = [`HangParams::compression_ratio`] ≪ 1 up to the buckling strain
+//!   [`HangParams::buckling_strain`], and past it the push stays at the
+//!   buckling load (energy linear in the shortening), so a fold across a
+//!   long spring costs little, as a real fold does;
+//! - gravity `Σ m_i g z_i` and the table penalty of [`crate::ambient`];
+//! - the hold: a stiff spring `½ K |Σ w_i x_i − p|²` pulling the held point (a
+//!   node, or a weighted point between nodes) to the gripper's point `p`;
+//! - the flat grip, once the garment hangs: `½ k_g Σ_j (n·(x_j − p))²` over
+//!   the nodes next to the held point, keeping the cloth there in the grip
+//!   plane of normal `n`. It fixes the one free motion of a garment hanging
+//!   from a point, the turn about the vertical;
+//! - while lifting, a proximal term `½ Σ m_i/τ² |x_i − x_i⁻|²` towards the
+//!   previous step's positions: one heavily damped backward-Euler step, which
+//!   follows the garment along the path a slow lift takes and keeps every
+//!   Newton system positive definite.
+//!
+//! # Procedure
+//!
+//! The model lies flat on the table, front up. The held point is raised
+//! vertically in [`HangParams::lift_steps`] steps to a height where nothing
+//! can touch the table (the longest spring path from the held point, plus a
+//! margin), each step solved to a loose tolerance. Then the grip plane is
+//! fitted to the hanging cloth around the held point, the proximal term is
+//! dropped, and Newton solves the static equilibrium to
+//! [`HangParams::residual_tolerance`] of a node's weight.
+//!
+//! Newton uses the exact Hessian; where it is not positive definite (springs
+//! in compression) a multiple of the identity is added until the Cholesky
+//! factorisation succeeds (Levenberg-Marquardt), and a backtracking line
+//! search on the energy guarantees descent.
+
+use std::ops::{AddAssign, SubAssign};
+
+use drape_garment::GarmentModel;
+use drape_geom::{Matrix3, Point3, Pose, Real, Rotation, Vector3};
+use nalgebra::{DMatrix, DVector};
+
+use crate::ambient::{GRAVITY_M_S2, Table};
+
+/// Parameters of the hanging solve. The defaults are what the prediction set
+/// uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HangParams {
+    /// Compression stiffness as a fraction of tension stiffness. 0.05: a
+    /// spring shortens ~20× more easily than it stretches, the way a woven or
+    /// knitted sheet buckles into folds under a push.
+    pub compression_ratio: Real,
+    /// Shortening (as a fraction of the rest length) at which a spring
+    /// buckles and its push stops growing. 0.02: cloth holds its width
+    /// against small pushes, but folds freely.
+    pub buckling_strain: Real,
+    /// Steps of the lift from flat to hanging free. 8 keeps each step's
+    /// change small enough that every step converges in a few iterations.
+    pub lift_steps: usize,
+    /// Time scale of the proximal term while lifting, seconds. 0.05 s: the
+    /// garment follows the gripper closely, as in a slow lift.
+    pub lift_time_step_s: Real,
+    /// Final force residual, as a fraction of the mean node weight.
+    pub residual_tolerance: Real,
+    /// Iteration cap per solve.
+    pub max_iterations: usize,
+}
+
+impl Default for HangParams {
+    fn default() -> Self {
+        HangParams {
+            compression_ratio: 0.002,
+            buckling_strain: 0.005,
+            lift_steps: 8,
+            lift_time_step_s: 0.05,
+            residual_tolerance: 1e-7,
+            max_iterations: 500,
+        }
+    }
+}
+
+/// Where the garment is held: a point of the model as weights over nodes
+/// (one node with weight 1, or a point between nodes).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Hold {
+    /// `(node index, weight)`, weights positive and summing to 1.
+    pub weights: Vec<(usize, Real)>,
+}
+
+impl Hold {
+    /// Held at node `index` (0-based).
+    pub fn node(index: usize) -> Hold {
+        Hold {
+            weights: vec![(index, 1.0)],
+        }
+    }
+
+    /// Held midway between nodes `a` and `b` (0-based).
+    pub fn midpoint(a: usize, b: usize) -> Hold {
+        Hold {
+            weights: vec![(a, 0.5), (b, 0.5)],
+        }
+    }
+
+    fn point(&self, x: &[Point3]) -> Point3 {
+        Point3::from(
+            self.weights
+                .iter()
+                .map(|&(i, w)| x[i].coords * w)
+                .sum::<Vector3>(),
+        )
+    }
+}
+
+/// What a solve reports about itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveDiagnostics {
+    /// Newton iterations over the whole procedure.
+    pub iterations: usize,
+    /// Of which in the final static solve.
+    pub final_iterations: usize,
+    /// Largest net force on a node at the end, as a fraction of the mean node
+    /// weight.
+    pub residual_relative: Real,
+    /// Whether the final solve met the tolerance.
+    pub converged: bool,
+}
+
+/// A garment hanging at static equilibrium.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HangingShape {
+    /// Node positions in the grip frame (see `drape_garment`'s crate docs):
+    /// origin at the held point, +Z down, +Y the cloth normal at the grip.
+    pub nodes_in_grip: Vec<Point3>,
+    /// Where the simulation's grip frame sat in its world (the table at
+    /// z = 0), for figures.
+    pub world_from_grip: Pose,
+    /// How the solve went.
+    pub diagnostics: SolveDiagnostics,
+}
+
+/// Errors of the hanging solve.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PhysicsError {
+    /// The hold names no node or has bad weights.
+    #[error("invalid hold: {0}")]
+    BadHold(String),
+}
+
+/// The energy of the model in a given situation.
+struct Energy<'a> {
+    model: &'a GarmentModel,
+    params: &'a HangParams,
+    table: Table,
+    hold: &'a Hold,
+    hold_target: Point3,
+    hold_stiffness: Real,
+    /// Grip plane normal and the nodes it applies to, once hanging.
+    grip: Option<(Vector3, Vec<usize>, Real)>,
+    /// Proximal anchor and per-node stiffness (m/τ²).
+    proximal: Option<(Vec<Point3>, Vec<Real>)>,
+}
+
+impl Energy<'_> {
+    fn value(&self, x: &[Point3]) -> Real {
+        let mut e = 0.0;
+        for s in &self.model.springs {
+            let l = (x[s.a] - x[s.b]).norm();
+            e += self.spring(s.stiffness_n_m, s.rest_length_m, l).0;
+        }
+        for (i, p) in x.iter().enumerate() {
+            e += self.model.node_mass_kg[i] * GRAVITY_M_S2 * p.z + self.table.penalty(p.z).0;
+        }
+        e += 0.5 * self.hold_stiffness * (self.hold.point(x) - self.hold_target).norm_squared();
+        if let Some((n, ring, k)) = &self.grip {
+            e += ring
+                .iter()
+                .map(|&j| 0.5 * k * n.dot(&(x[j] - self.hold_target)).powi(2))
+                .sum::<Real>();
+        }
+        if let Some((anchor, k)) = &self.proximal {
+            e += x
+                .iter()
+                .zip(anchor)
+                .zip(k)
+                .map(|((p, a), k)| 0.5 * k * (p - a).norm_squared())
+                .sum::<Real>();
+        }
+        e
+    }
+
+    /// A spring's energy and its first and second derivative in its length.
+    fn spring(&self, k: Real, rest_length: Real, length: Real) -> (Real, Real, Real) {
+        let extension = length - rest_length;
+        if extension >= 0.0 {
+            return (0.5 * k * extension * extension, k * extension, k);
+        }
+        let k = k * self.params.compression_ratio;
+        let buckle = -self.params.buckling_strain * rest_length;
+        if extension >= buckle {
+            (0.5 * k * extension * extension, k * extension, k)
+        } else {
+            let load = k * buckle;
+            (load * (extension - 0.5 * buckle), load, 0.0)
+        }
+    }
+
+    /// Gradient and Hessian, dense over `3n` coordinates.
+    fn gradient_hessian(&self, x: &[Point3], g: &mut DVector<Real>, h: &mut DMatrix<Real>) {
+        g.fill(0.0);
+        h.fill(0.0);
+        let add_block = |h: &mut DMatrix<Real>, i: usize, j: usize, block: &Matrix3| {
+            let mut view = h.fixed_view_mut::<3, 3>(3 * i, 3 * j);
+            view += block;
+        };
+        for s in &self.model.springs {
+            let d = x[s.a] - x[s.b];
+            let l = d.norm();
+            // Two nodes may meet (a symmetric hold folds the shoulders onto
+            // each other); there the direction is undefined and the push nil.
+            let u = if l > 1e-12 { d / l } else { Vector3::zeros() };
+            let (_, tension, k) = self.spring(s.stiffness_n_m, s.rest_length_m, l);
+            let f = tension * u;
+            g.fixed_rows_mut::<3>(3 * s.a).add_assign(&f);
+            g.fixed_rows_mut::<3>(3 * s.b).sub_assign(&f);
+            let uu = u * u.transpose();
+            // The geometric term, bounded where a spring has nearly vanished.
+            let geometric = tension / l.max(0.01 * s.rest_length_m);
+            let block = k * uu + geometric * (Matrix3::identity() - uu);
+            add_block(h, s.a, s.a, &block);
+            add_block(h, s.b, s.b, &block);
+            add_block(h, s.a, s.b, &-block);
+            add_block(h, s.b, s.a, &-block);
+        }
+        for (i, p) in x.iter().enumerate() {
+            let (_, dz, dzz) = self.table.penalty(p.z);
+            g[3 * i + 2] += self.model.node_mass_kg[i] * GRAVITY_M_S2 + dz;
+            h[(3 * i + 2, 3 * i + 2)] += dzz;
+        }
+        let r = self.hold.point(x) - self.hold_target;
+        for &(i, wi) in &self.hold.weights {
+            g.fixed_rows_mut::<3>(3 * i)
+                .add_assign(&(self.hold_stiffness * wi * r));
+            for &(j, wj) in &self.hold.weights {
+                add_block(
+                    h,
+                    i,
+                    j,
+                    &(Matrix3::identity() * (self.hold_stiffness * wi * wj)),
+                );
+            }
+        }
+        if let Some((n, ring, k)) = &self.grip {
+            let nn = n * n.transpose() * *k;
+            for &j in ring {
+                let along = n.dot(&(x[j] - self.hold_target));
+                g.fixed_rows_mut::<3>(3 * j).add_assign(&(*k * along * n));
+                add_block(h, j, j, &nn);
+            }
+        }
+        if let Some((anchor, k)) = &self.proximal {
+            for (i, (p, a)) in x.iter().zip(anchor).enumerate() {
+                g.fixed_rows_mut::<3>(3 * i).add_assign(&(k[i] * (p - a)));
+                add_block(h, i, i, &(Matrix3::identity() * k[i]));
+            }
+        }
+    }
+}
+
+/// Largest per-node force norm in `g`.
+fn max_node_force(g: &DVector<Real>) -> Real {
+    (0..g.len() / 3)
+        .map(|i| g.fixed_rows::<3>(3 * i).norm())
+        .fold(0.0, Real::max)
+}
+
+/// Damped Newton with line search; returns (iterations, final max node force).
+fn minimise(
+    energy: &Energy,
+    x: &mut [Point3],
+    tolerance_n: Real,
+    max_iterations: usize,
+) -> (usize, Real) {
+    let dofs = 3 * x.len();
+    let mut g = DVector::zeros(dofs);
+    let mut h = DMatrix::zeros(dofs, dofs);
+    let mut trial = x.to_vec();
+    for iteration in 0..max_iterations {
+        energy.gradient_hessian(x, &mut g, &mut h);
+        let force = max_node_force(&g);
+        if force < tolerance_n {
+            return (iteration, force);
+        }
+        let step = match h.clone().cholesky() {
+            Some(cholesky) => cholesky.solve(&(-&g)),
+            None => saddle_free_step(&h, &g),
+        };
+        let e0 = energy.value(x);
+        let slope = g.dot(&step);
+        let mut alpha = 1.0;
+        loop {
+            for (i, t) in trial.iter_mut().enumerate() {
+                *t = x[i] + alpha * Vector3::new(step[3 * i], step[3 * i + 1], step[3 * i + 2]);
+            }
+            // The last term forgives round-off: near the solution the energy
+            // decrease falls below what f64 resolves.
+            if energy.value(&trial) <= e0 + 1e-4 * alpha * slope + 1e-13 * e0.abs() || alpha < 1e-10
+            {
+                break;
+            }
+            alpha *= 0.5;
+        }
+        x.copy_from_slice(&trial);
+    }
+    energy.gradient_hessian(x, &mut g, &mut h);
+    if std::env::var("DRAPE_TRACE").is_ok() {
+        for i in 0..x.len() {
+            eprintln!(
+                "node {} force {:?}",
+                i + 1,
+                g.fixed_rows::<3>(3 * i).transpose()
+            );
+        }
+    }
+    (max_iterations, max_node_force(&g))
+}
+
+/// The Newton step with the Hessian's eigenvalues replaced by their absolute
+/// values (floored): where the energy curves down, as at the unstable
+/// symmetric shape of a garment held on its middle line, the step goes
+/// downhill along that curvature instead of towards the saddle.
+fn saddle_free_step(h: &DMatrix<Real>, g: &DVector<Real>) -> DVector<Real> {
+    let eigen = nalgebra::SymmetricEigen::new(h.clone());
+    let largest = eigen
+        .eigenvalues
+        .iter()
+        .fold(0.0, |m: Real, v| m.max(v.abs()));
+    let floor = 1e-9 * largest;
+    let q = &eigen.eigenvectors;
+    let mut coefficients = q.transpose() * g;
+    for (c, lambda) in coefficients.iter_mut().zip(eigen.eigenvalues.iter()) {
+        *c /= -lambda.abs().max(floor);
+    }
+    q * coefficients
+}
+
+/// Simulates the garment lifted from the table at `hold` until it hangs, and
+/// returns its static equilibrium in the grip frame.
+pub fn hang(
+    model: &GarmentModel,
+    hold: &Hold,
+    params: &HangParams,
+) -> Result<HangingShape, PhysicsError> {
+    let n = model.nodes.len();
+    let weight_sum: Real = hold.weights.iter().map(|w| w.1).sum();
+    if hold.weights.is_empty()
+        || hold
+            .weights
+            .iter()
+            .any(|&(i, w)| i >= n || w.is_nan() || w <= 0.0)
+        || (weight_sum - 1.0).abs() > 1e-9
+    {
+        return Err(PhysicsError::BadHold(format!(
+            "weights {:?} must name nodes below {n}, be positive and sum to 1",
+            hold.weights
+        )));
+    }
+    let node_weight_n = model.mass_kg() * GRAVITY_M_S2 / n as Real;
+    let total_weight_n = model.mass_kg() * GRAVITY_M_S2;
+    let mut x: Vec<Point3> = model
+        .nodes
+        .iter()
+        .map(|p| Point3::new(p.x, p.y, 0.0))
+        .collect();
+    let start = hold.point(&x);
+    let lift_height = longest_spring_path(model, hold) * 1.1 + 0.05;
+    let mut energy = Energy {
+        model,
+        params,
+        // A resting node sinks 1 mm into the table.
+        table: Table {
+            z_m: 0.0,
+            stiffness_n_m: node_weight_n / 1e-3,
+        },
+        hold,
+        hold_target: start,
+        // The held point gives by 10 µm under the whole garment's weight.
+        hold_stiffness: total_weight_n / 1e-5,
+        grip: None,
+        proximal: None,
+    };
+    let proximal_k: Vec<Real> = model
+        .node_mass_kg
+        .iter()
+        .map(|m| m / params.lift_time_step_s.powi(2))
+        .collect();
+    let mut iterations = 0;
+    for step in 1..=params.lift_steps {
+        energy.hold_target =
+            start + Vector3::z() * (lift_height * step as Real / params.lift_steps as Real);
+        energy.proximal = Some((x.clone(), proximal_k.clone()));
+        iterations += minimise(&energy, &mut x, 1e-3 * node_weight_n, params.max_iterations).0;
+    }
+    energy.proximal = None;
+    let ring = grip_ring(model, hold);
+    let normal = fit_grip_normal(model, &x, hold, &ring, energy.hold_target);
+    // Soft: the cloth 20 cm from a small grip may still bend out of its plane.
+    energy.grip = Some((normal, ring, node_weight_n / 0.01));
+    let (final_iterations, force) = minimise(
+        &energy,
+        &mut x,
+        params.residual_tolerance * node_weight_n,
+        params.max_iterations,
+    );
+    iterations += final_iterations;
+
+    // Grip frame: +Z down, +Y the grip normal, X = Y × Z.
+    let z_axis = -Vector3::z();
+    let x_axis = normal.cross(&z_axis);
+    let rotation = Rotation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[x_axis, normal, z_axis]),
+    ));
+    let world_from_grip = Pose::from_parts(energy.hold_target.coords.into(), rotation);
+    let grip_from_world = world_from_grip.inverse();
+    let residual_relative = force / node_weight_n;
+    Ok(HangingShape {
+        nodes_in_grip: x.iter().map(|p| grip_from_world * p).collect(),
+        world_from_grip,
+        diagnostics: SolveDiagnostics {
+            iterations,
+            final_iterations,
+            residual_relative,
+            converged: residual_relative < params.residual_tolerance,
+        },
+    })
+}
+
+/// The held nodes and their neighbours along structural springs.
+fn grip_ring(model: &GarmentModel, hold: &Hold) -> Vec<usize> {
+    let held: Vec<usize> = hold.weights.iter().map(|w| w.0).collect();
+    let mut ring: Vec<usize> = model
+        .springs
+        .iter()
+        .filter(|s| s.kind == drape_garment::SpringKind::Structural)
+        .filter_map(|s| {
+            if held.contains(&s.a) {
+                Some(s.b)
+            } else if held.contains(&s.b) {
+                Some(s.a)
+            } else {
+                None
+            }
+        })
+        .chain(held.iter().copied())
+        .collect();
+    ring.sort_unstable();
+    ring.dedup();
+    ring
+}
+
+/// The horizontal normal of the vertical plane through the held point that
+/// best fits the ring nodes, on the side the front face looks toward.
+fn fit_grip_normal(
+    model: &GarmentModel,
+    x: &[Point3],
+    hold: &Hold,
+    ring: &[usize],
+    held: Point3,
+) -> Vector3 {
+    let mut scatter = nalgebra::Matrix2::<Real>::zeros();
+    for &j in ring {
+        let d = nalgebra::Vector2::new(x[j].x - held.x, x[j].y - held.y);
+        scatter += d * d.transpose();
+    }
+    let eigen = nalgebra::SymmetricEigen::new(scatter);
+    let smallest = if eigen.eigenvalues[0] <= eigen.eigenvalues[1] {
+        0
+    } else {
+        1
+    };
+    let v = eigen.eigenvectors.column(smallest);
+    let mut normal = Vector3::new(v[0], v[1], 0.0).normalize();
+    // Front faces: area-weighted normal of the triangles touching the hold.
+    let held_nodes: Vec<usize> = hold.weights.iter().map(|w| w.0).collect();
+    let front: Vector3 = model
+        .triangles
+        .iter()
+        .filter(|t| t.iter().any(|i| held_nodes.contains(i)))
+        .map(|&[a, b, c]| (x[b] - x[a]).cross(&(x[c] - x[a])))
+        .sum();
+    if front.dot(&normal) < 0.0 {
+        normal = -normal;
+    }
+    normal
+}
+
+/// The longest shortest path along springs from the held nodes, metres: no
+/// node can hang lower than this below the held point.
+fn longest_spring_path(model: &GarmentModel, hold: &Hold) -> Real {
+    let n = model.nodes.len();
+    let mut dist = vec![Real::INFINITY; n];
+    for &(i, _) in &hold.weights {
+        dist[i] = 0.0;
+    }
+    // Bellman-Ford: the graph is tiny.
+    for _ in 0..n {
+        for s in &model.springs {
+            let (a, b, l) = (s.a, s.b, s.rest_length_m);
+            dist[b] = dist[b].min(dist[a] + l);
+            dist[a] = dist[a].min(dist[b] + l);
+        }
+    }
+    dist.iter().copied().fold(0.0, Real::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_garment::{GarmentSpec, Style};
+
+    /// A crumpled configuration: springs in tension, in compression, on the
+    /// table and off it.
+    fn crumpled(model: &GarmentModel) -> Vec<Point3> {
+        model
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let t = i as Real;
+                Point3::new(
+                    0.8 * p.x + 0.03 * t.sin(),
+                    0.9 * p.y,
+                    0.02 * (1.7 * t).cos(),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn forces_are_the_negative_gradient_of_the_energy() {
+        let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+        for params in [
+            HangParams::default(),
+            HangParams {
+                buckling_strain: 0.01,
+                ..Default::default()
+            },
+        ] {
+            let hold = Hold::midpoint(0, 1);
+            let x0 = crumpled(&model);
+            let ring = grip_ring(&model, &hold);
+            let energy = Energy {
+                model: &model,
+                params: &params,
+                table: Table {
+                    z_m: 0.0,
+                    stiffness_n_m: 100.0,
+                },
+                hold: &hold,
+                hold_target: Point3::new(0.1, 0.2, 0.3),
+                hold_stiffness: 1e3,
+                grip: Some((Vector3::new(0.6, 0.8, 0.0), ring, 5.0)),
+                proximal: Some((
+                    x0.iter()
+                        .map(|p| p + Vector3::new(0.01, 0.0, 0.02))
+                        .collect(),
+                    vec![3.0; x0.len()],
+                )),
+            };
+            let n = 3 * x0.len();
+            let (mut g, mut h) = (DVector::zeros(n), DMatrix::zeros(n, n));
+            energy.gradient_hessian(&x0, &mut g, &mut h);
+            let (mut g_plus, mut g_minus) = (DVector::zeros(n), DVector::zeros(n));
+            let mut scratch = DMatrix::zeros(n, n);
+            let step = 1e-6;
+            for dof in 0..n {
+                let mut x = x0.clone();
+                x[dof / 3][dof % 3] += step;
+                let e_plus = energy.value(&x);
+                energy.gradient_hessian(&x, &mut g_plus, &mut scratch);
+                x[dof / 3][dof % 3] -= 2.0 * step;
+                let e_minus = energy.value(&x);
+                energy.gradient_hessian(&x, &mut g_minus, &mut scratch);
+                let fd = (e_plus - e_minus) / (2.0 * step);
+                assert!(
+                    (fd - g[dof]).abs() < 1e-6 * (1.0 + g[dof].abs()),
+                    "dof {dof}: {fd} vs {}",
+                    g[dof]
+                );
+                for other in 0..n {
+                    let fd_h = (g_plus[other] - g_minus[other]) / (2.0 * step);
+                    let tol = 1e-4 * (1.0 + h[(other, dof)].abs());
+                    assert!(
+                        (fd_h - h[(other, dof)]).abs() < tol,
+                        "H[{other},{dof}]: {fd_h} vs {}",
+                        h[(other, dof)]
+                    );
+                }
+            }
+        }
+    }
+}
