@@ -53,12 +53,14 @@
 //! assert_eq!(model.part("left_shoulder").map(|n| n.0), Some(1));
 //! ```
 
+mod hold;
 mod layout;
 mod material;
 mod model;
 mod sizes;
 
 pub use drape_geom::NodeId;
+pub use hold::HoldSpec;
 pub use material::Material;
 pub use model::{GarmentModel, Part, Spring, SpringKind};
 pub use sizes::{SizeDef, Sizes, Style};

@@ -9,7 +9,11 @@ use drape_geom::{Point2, polygon_contains, polygon_signed_area};
 fn build(style: Style, given: &[(&str, f64)]) -> Result<GarmentModel, GarmentError> {
     let given: Vec<(String, f64)> = given.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     let sizes = Sizes::new(style, &given)?;
-    GarmentModel::build(&GarmentSpec { style, sizes, material: Material::stiff() })
+    GarmentModel::build(&GarmentSpec {
+        style,
+        sizes,
+        material: Material::stiff(),
+    })
 }
 
 fn node(model: &GarmentModel, n: u32) -> Point2 {
@@ -30,15 +34,42 @@ fn pullover_rest_layout_has_the_sizes_asked_for() {
     )
     .unwrap();
     assert_eq!(model.nodes.len(), 20);
-    assert_relative_eq!((node(&model, 3) - node(&model, 1)).norm(), 0.47, epsilon = 1e-12);
-    assert_relative_eq!((node(&model, 6) - node(&model, 4)).norm(), 0.47, epsilon = 1e-12);
-    assert_relative_eq!(node(&model, 1).y - node(&model, 10).y, 0.61, epsilon = 1e-12);
-    assert_relative_eq!((node(&model, 15) - node(&model, 1)).norm(), 0.55, epsilon = 1e-12);
-    assert_relative_eq!((node(&model, 19) - node(&model, 3)).norm(), 0.55, epsilon = 1e-12);
-    assert_relative_eq!((node(&model, 16) - node(&model, 15)).norm(), 0.10, epsilon = 1e-12);
+    assert_relative_eq!(
+        (node(&model, 3) - node(&model, 1)).norm(),
+        0.47,
+        epsilon = 1e-12
+    );
+    assert_relative_eq!(
+        (node(&model, 6) - node(&model, 4)).norm(),
+        0.47,
+        epsilon = 1e-12
+    );
+    assert_relative_eq!(
+        node(&model, 1).y - node(&model, 10).y,
+        0.61,
+        epsilon = 1e-12
+    );
+    assert_relative_eq!(
+        (node(&model, 15) - node(&model, 1)).norm(),
+        0.55,
+        epsilon = 1e-12
+    );
+    assert_relative_eq!(
+        (node(&model, 19) - node(&model, 3)).norm(),
+        0.55,
+        epsilon = 1e-12
+    );
+    assert_relative_eq!(
+        (node(&model, 16) - node(&model, 15)).norm(),
+        0.10,
+        epsilon = 1e-12
+    );
     // The neck opening is the top edge of the outline between the shoulders.
-    let top: Vec<&Point2> =
-        model.outline.iter().filter(|p| (p.y - 0.61).abs() < 1e-12 && p.x.abs() < 0.2).collect();
+    let top: Vec<&Point2> = model
+        .outline
+        .iter()
+        .filter(|p| (p.y - 0.61).abs() < 1e-12 && p.x.abs() < 0.2)
+        .collect();
     assert_eq!(top.len(), 2);
     assert_relative_eq!((top[0] - top[1]).norm(), 0.18, epsilon = 1e-12);
 }
@@ -51,7 +82,16 @@ fn parts_follow_the_paper_numbering() {
     assert_eq!(model.part("left_hem_corner"), Some(NodeId(10)));
     assert_eq!(model.part("right_cuff"), Some(NodeId(19)));
     // The paper's mirrored states: 3, 6, 9, 12, 17, 18, 19, 20 mirror 1, 4, 7, 10, 13..16.
-    for (a, b) in [(1, 3), (4, 6), (7, 9), (10, 12), (13, 17), (14, 18), (15, 19), (16, 20)] {
+    for (a, b) in [
+        (1, 3),
+        (4, 6),
+        (7, 9),
+        (10, 12),
+        (13, 17),
+        (14, 18),
+        (15, 19),
+        (16, 20),
+    ] {
         assert_eq!(model.mirror[NodeId(a).index()], NodeId(b));
         assert_eq!(model.mirror[NodeId(b).index()], NodeId(a));
     }
@@ -89,15 +129,24 @@ fn every_style_is_consistent() {
             .sum();
         let outline_area = polygon_signed_area(&model.outline);
         assert!(outline_area > 0.0, "{style}: outline not counter-clockwise");
-        assert!((mesh_area - outline_area).abs() < 0.05 * outline_area, "{style}");
+        assert!(
+            (mesh_area - outline_area).abs() < 0.05 * outline_area,
+            "{style}"
+        );
         // Every node on or inside the outline.
         for p in &model.nodes {
             let on_outline = (0..model.outline.len()).any(|i| {
-                let (a, b) = (model.outline[i], model.outline[(i + 1) % model.outline.len()]);
+                let (a, b) = (
+                    model.outline[i],
+                    model.outline[(i + 1) % model.outline.len()],
+                );
                 let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
                 (a + (b - a) * t - p).norm() < 1e-9
             });
-            assert!(on_outline || polygon_contains(&model.outline, *p), "{style}: {p} outside");
+            assert!(
+                on_outline || polygon_contains(&model.outline, *p),
+                "{style}: {p} outside"
+            );
         }
         // Masses sum to area × density; springs never have zero length.
         assert_relative_eq!(
@@ -106,8 +155,15 @@ fn every_style_is_consistent() {
             epsilon = 1e-12
         );
         assert!(model.springs.iter().all(|s| s.rest_length_m > 1e-3));
-        for kind in [SpringKind::Structural, SpringKind::Shear, SpringKind::Bending] {
-            assert!(model.springs.iter().any(|s| s.kind == kind), "{style}: no {kind:?}");
+        for kind in [
+            SpringKind::Structural,
+            SpringKind::Shear,
+            SpringKind::Bending,
+        ] {
+            assert!(
+                model.springs.iter().any(|s| s.kind == kind),
+                "{style}: no {kind:?}"
+            );
         }
     }
 }
@@ -119,7 +175,12 @@ fn impossible_sizes_are_refused_naming_the_field() {
         (Style::Pullover, "trunk_length_m", -0.5, "must be positive"),
         (Style::Pullover, "sleeve_length_m", f64::NAN, "not a number"),
         (Style::Pullover, "sleeve_length_m", 3.5, "longer than 3 m"),
-        (Style::Pullover, "neck_width_m", 0.6, "less than trunk_width_m"),
+        (
+            Style::Pullover,
+            "neck_width_m",
+            0.6,
+            "less than trunk_width_m",
+        ),
         (Style::Trousers, "inseam_m", 1.2, "less than length_m"),
         (Style::Towel, "width_m", f64::INFINITY, "not a number"),
     ];
@@ -127,8 +188,13 @@ fn impossible_sizes_are_refused_naming_the_field() {
         let message = build(style, &[(name, value)]).unwrap_err().to_string();
         assert!(message.contains(name) && message.contains(why), "{message}");
     }
-    let message = build(Style::Pullover, &[("waist_width_m", 0.4)]).unwrap_err().to_string();
-    assert!(message.contains("waist_width_m") && message.contains("trunk_width_m"), "{message}");
+    let message = build(Style::Pullover, &[("waist_width_m", 0.4)])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("waist_width_m") && message.contains("trunk_width_m"),
+        "{message}"
+    );
 }
 
 #[test]

@@ -1,0 +1,121 @@
+//! Where a garment is held: `node:N`, `mid:N-M` or `uv:U,V`.
+
+use std::fmt;
+use std::str::FromStr;
+
+use drape_geom::{NodeId, Point2, Real};
+
+use crate::GarmentModel;
+
+/// A point of the garment to hold, as users write it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HoldSpec {
+    /// At node N (1-based).
+    Node(NodeId),
+    /// Midway between two adjacent nodes.
+    Mid(NodeId, NodeId),
+    /// At a point of the flat layout, metres.
+    Uv(Point2),
+}
+
+impl FromStr for HoldSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<HoldSpec, String> {
+        let bad = || format!("hold {s:?} is not node:N, mid:N-M or uv:U,V");
+        let (kind, rest) = s.split_once(':').ok_or_else(bad)?;
+        let node = |t: &str| -> Result<NodeId, String> {
+            match t.trim().parse::<u32>() {
+                Ok(n) if n >= 1 => Ok(NodeId(n)),
+                _ => Err(format!(
+                    "hold {s:?}: {t:?} is not a node number (1, 2, ...)"
+                )),
+            }
+        };
+        match kind {
+            "node" => Ok(HoldSpec::Node(node(rest)?)),
+            "mid" => {
+                let (a, b) = rest.split_once('-').ok_or_else(bad)?;
+                Ok(HoldSpec::Mid(node(a)?, node(b)?))
+            }
+            "uv" => {
+                let (u, v) = rest.split_once(',').ok_or_else(bad)?;
+                let coordinate = |t: &str| t.trim().parse::<Real>().ok().filter(|x| x.is_finite());
+                match (coordinate(u), coordinate(v)) {
+                    (Some(u), Some(v)) => Ok(HoldSpec::Uv(Point2::new(u, v))),
+                    _ => Err(bad()),
+                }
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
+impl fmt::Display for HoldSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            HoldSpec::Node(n) => write!(f, "node:{n}"),
+            HoldSpec::Mid(a, b) => write!(f, "mid:{a}-{b}"),
+            HoldSpec::Uv(p) => write!(f, "uv:{},{}", p.x, p.y),
+        }
+    }
+}
+
+impl HoldSpec {
+    /// The held point as weights over the model's nodes (0-based indices),
+    /// positive and summing to one; an error names what does not exist.
+    pub fn weights(&self, model: &GarmentModel) -> Result<Vec<(usize, Real)>, String> {
+        let count = model.nodes.len();
+        let check = |n: NodeId| {
+            (n.index() < count)
+                .then_some(n.index())
+                .ok_or_else(|| format!("hold {self}: the {} has nodes 1 to {count}", model.style))
+        };
+        match *self {
+            HoldSpec::Node(n) => Ok(vec![(check(n)?, 1.0)]),
+            HoldSpec::Mid(a, b) => {
+                let (a, b) = (check(a)?, check(b)?);
+                let adjacent = model
+                    .adjacent_pairs()
+                    .iter()
+                    .any(|&(p, q)| (p.index(), q.index()) == (a.min(b), a.max(b)));
+                if !adjacent {
+                    return Err(format!(
+                        "hold {self}: nodes {} and {} are not adjacent",
+                        a + 1,
+                        b + 1
+                    ));
+                }
+                Ok(vec![(a, 0.5), (b, 0.5)])
+            }
+            HoldSpec::Uv(p) => model
+                .triangles
+                .iter()
+                .find_map(|&[a, b, c]| {
+                    let (pa, pb, pc) = (model.nodes[a], model.nodes[b], model.nodes[c]);
+                    let area = (pb - pa).perp(&(pc - pa));
+                    let wa = (pb - p).perp(&(pc - p)) / area;
+                    let wb = (pc - p).perp(&(pa - p)) / area;
+                    let wc = 1.0 - wa - wb;
+                    let eps = -1e-9;
+                    (wa >= eps && wb >= eps && wc >= eps).then(|| {
+                        [(a, wa), (b, wb), (c, wc)]
+                            .into_iter()
+                            .filter(|&(_, w)| w > 1e-12)
+                            .collect()
+                    })
+                })
+                .ok_or_else(|| format!("hold {self}: the point is not on the garment")),
+        }
+    }
+
+    /// The held point in the flat layout.
+    pub fn layout_point(&self, model: &GarmentModel) -> Result<Point2, String> {
+        let weights = self.weights(model)?;
+        Ok(Point2::from(
+            weights
+                .iter()
+                .map(|&(i, w)| model.nodes[i].coords * w)
+                .sum::<nalgebra::Vector2<Real>>(),
+        ))
+    }
+}

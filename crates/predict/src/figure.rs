@@ -1,0 +1,102 @@
+//! The figure of a prediction set: every state in the front view (the grip
+//! frame's X right, Z down), numbered by its hold, beside the rest layout,
+//! like the paper's Fig. 3c. Plain SVG, no dependencies.
+
+use std::fmt::Write;
+
+use drape_garment::GarmentModel;
+use drape_geom::Point2;
+
+use crate::PredictionSet;
+
+/// Pixels per metre in the figure.
+const SCALE: f64 = 120.0;
+
+/// An SVG of the rest layout followed by every state of `set`.
+pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
+    // Each panel: the 2D points of one drawing, in figure units (y down).
+    let mut panels: Vec<(String, Vec<Point2>)> = vec![(
+        "rest layout".into(),
+        model.nodes.iter().map(|p| Point2::new(p.x, -p.y)).collect(),
+    )];
+    for state in &set.states {
+        panels.push((
+            state.held.to_string(),
+            state.nodes.iter().map(|p| Point2::new(p.x, p.z)).collect(),
+        ));
+    }
+    let span = |pts: &[Point2]| {
+        let (mut lo, mut hi) = (
+            Point2::new(f64::MAX, f64::MAX),
+            Point2::new(f64::MIN, f64::MIN),
+        );
+        for p in pts {
+            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        (lo, hi)
+    };
+    let cell = panels.iter().fold((0.0f64, 0.0f64), |(w, h), (_, pts)| {
+        let (lo, hi) = span(pts);
+        (w.max(hi.x - lo.x), h.max(hi.y - lo.y))
+    });
+    let (cell_w, cell_h) = (cell.0 * SCALE + 30.0, cell.1 * SCALE + 40.0);
+    let columns = 7usize;
+    let rows = panels.len().div_ceil(columns);
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" font-family="sans-serif" font-size="12">"#,
+        cell_w * columns as f64,
+        cell_h * rows as f64
+    );
+    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    for (k, (title, pts)) in panels.iter().enumerate() {
+        let (lo, hi) = span(pts);
+        let ox =
+            (k % columns) as f64 * cell_w + 15.0 + 0.5 * (cell_w - 30.0 - (hi.x - lo.x) * SCALE);
+        let oy = (k / columns) as f64 * cell_h + 25.0;
+        let at = |p: Point2| ((p.x - lo.x) * SCALE + ox, (p.y - lo.y) * SCALE + oy);
+        let _ = writeln!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" font-weight="bold">{}</text>"#,
+            (k % columns) as f64 * cell_w + 8.0,
+            oy - 10.0,
+            if k == 0 {
+                title.clone()
+            } else {
+                format!("state {title}")
+            }
+        );
+        for &[a, b, c] in &model.triangles {
+            let corners: Vec<String> = [a, b, c]
+                .iter()
+                .map(|&i| {
+                    let (x, y) = at(pts[i]);
+                    format!("{x:.1},{y:.1}")
+                })
+                .collect();
+            let _ = writeln!(
+                svg,
+                r##"<polygon points="{}" fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8"/>"##,
+                corners.join(" ")
+            );
+        }
+        for (i, &p) in pts.iter().enumerate() {
+            let (x, y) = at(p);
+            let _ = writeln!(
+                svg,
+                r##"<circle cx="{x:.1}" cy="{y:.1}" r="2" fill="#c03030"/>"##
+            );
+            let _ = writeln!(
+                svg,
+                r##"<text x="{:.1}" y="{:.1}" font-size="8" fill="#603030">{}</text>"##,
+                x + 2.5,
+                y - 2.5,
+                i + 1
+            );
+        }
+    }
+    svg.push_str("</svg>\n");
+    svg
+}

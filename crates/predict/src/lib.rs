@@ -1,0 +1,158 @@
+//! Paper Section III: the possible hanging shapes of a garment.
+//!
+//! For every held point (every node, and optionally every midpoint of two
+//! adjacent nodes) the garment model is lifted from the table and solved for
+//! its hanging equilibrium ([`drape_physics::spring_model::hang`]). Each
+//! shape is kept in the first gripper's frame (origin at the held point, +Z
+//! down, +Y the cloth normal at the grip, the view direction), so it can be
+//! placed at any gripper pose with [`PredictedState::place`].
+//!
+//! Each shape has a **depth mirror**: its reflection through the plane that
+//! contains the held point and is perpendicular to the view direction, i.e.
+//! `y → −y` in the grip frame. Under weak perspective both look the same;
+//! Section V picks one.
+//!
+//! ```
+//! use drape_garment::{GarmentModel, GarmentSpec, Style};
+//! use drape_predict::{Holds, predict};
+//! let spec = GarmentSpec::with_defaults(Style::Towel);
+//! let set = predict(&spec, Holds::Nodes, true).unwrap();
+//! assert_eq!(set.states.len(), 12);
+//! ```
+
+mod figure;
+
+pub use figure::prediction_svg;
+
+use drape_garment::{GarmentError, GarmentModel, GarmentSpec, HoldSpec};
+use drape_geom::{Point3, Pose};
+use drape_physics::spring_model::{HangParams, Hold, SolveDiagnostics, hang};
+use rayon::prelude::*;
+
+/// Which held points to predict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Holds {
+    /// Every node.
+    Nodes,
+    /// Every node and the midpoint of every pair of adjacent nodes.
+    NodesAndMidpoints,
+}
+
+impl std::str::FromStr for Holds {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Holds, String> {
+        match s {
+            "nodes" => Ok(Holds::Nodes),
+            "nodes+midpoints" => Ok(Holds::NodesAndMidpoints),
+            other => Err(format!(
+                "holds {other:?}: expected nodes or nodes+midpoints"
+            )),
+        }
+    }
+}
+
+/// One predicted state: the garment hanging from one point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PredictedState {
+    /// Where it is held.
+    pub held: HoldSpec,
+    /// Node positions in the grip frame, metres (node k at index k − 1).
+    pub nodes: Vec<Point3>,
+    /// How the solve went.
+    pub diagnostics: SolveDiagnostics,
+}
+
+impl PredictedState {
+    /// The depth mirror: `y → −y` in the grip frame.
+    pub fn depth_mirror(&self) -> Vec<Point3> {
+        self.nodes
+            .iter()
+            .map(|p| Point3::new(p.x, -p.y, p.z))
+            .collect()
+    }
+
+    /// Node positions in the world for a gripper at `world_from_grip`,
+    /// optionally the depth mirror.
+    pub fn place(&self, world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
+        let sign = if mirrored { -1.0 } else { 1.0 };
+        self.nodes
+            .iter()
+            .map(|p| world_from_grip * Point3::new(p.x, sign * p.y, p.z))
+            .collect()
+    }
+}
+
+/// The prediction set of one garment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PredictionSet {
+    /// The garment it was computed for.
+    pub garment: GarmentSpec,
+    /// The states, nodes first (in node order), then midpoints.
+    pub states: Vec<PredictedState>,
+}
+
+/// Why a prediction set cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PredictError {
+    /// The garment is invalid.
+    #[error(transparent)]
+    Garment(#[from] GarmentError),
+    /// A hold is invalid for the garment.
+    #[error("{0}")]
+    Hold(String),
+    /// The solve failed.
+    #[error(transparent)]
+    Physics(#[from] drape_physics::spring_model::PhysicsError),
+}
+
+/// The held points of `holds` for `model`, in a fixed order.
+pub fn hold_specs(model: &GarmentModel, holds: Holds) -> Vec<HoldSpec> {
+    let nodes = (0..model.nodes.len()).map(|i| HoldSpec::Node(drape_geom::NodeId::from_index(i)));
+    let mids = match holds {
+        Holds::Nodes => Vec::new(),
+        Holds::NodesAndMidpoints => model
+            .adjacent_pairs()
+            .into_iter()
+            .map(|(a, b)| HoldSpec::Mid(a, b))
+            .collect(),
+    };
+    nodes.chain(mids).collect()
+}
+
+/// Predicts the hanging shape at each hold of `holds`. `parallel` spreads the
+/// states over rayon's threads; the result is identical either way, because
+/// every state is solved on its own.
+pub fn predict(
+    spec: &GarmentSpec,
+    holds: Holds,
+    parallel: bool,
+) -> Result<PredictionSet, PredictError> {
+    let model = GarmentModel::build(spec)?;
+    let specs = hold_specs(&model, holds);
+    let params = HangParams::default();
+    let solve = |held: &HoldSpec| predict_state(&model, *held, &params);
+    let states: Result<Vec<_>, _> = if parallel {
+        specs.par_iter().map(solve).collect()
+    } else {
+        specs.iter().map(solve).collect()
+    };
+    Ok(PredictionSet {
+        garment: spec.clone(),
+        states: states?,
+    })
+}
+
+/// The hanging shape of `model` held at `held`.
+pub fn predict_state(
+    model: &GarmentModel,
+    held: HoldSpec,
+    params: &HangParams,
+) -> Result<PredictedState, PredictError> {
+    let weights = held.weights(model).map_err(PredictError::Hold)?;
+    let shape = hang(model, &Hold { weights }, params)?;
+    Ok(PredictedState {
+        held,
+        nodes: shape.nodes_in_grip,
+        diagnostics: shape.diagnostics,
+    })
+}

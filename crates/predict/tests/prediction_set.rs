@@ -1,0 +1,83 @@
+//! The prediction set: complete, symmetric, deterministic.
+
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
+use drape_predict::{Holds, predict};
+
+#[test]
+fn the_pullover_set_has_a_state_per_node_and_per_adjacent_pair() {
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let model = GarmentModel::build(&spec).unwrap();
+    let set = predict(&spec, Holds::NodesAndMidpoints, true).unwrap();
+    let pairs = model.adjacent_pairs().len();
+    assert_eq!(set.states.len(), 20 + pairs);
+    for (i, state) in set.states.iter().take(20).enumerate() {
+        assert_eq!(state.held, HoldSpec::Node(NodeId::from_index(i)));
+        assert!(
+            state.diagnostics.residual_relative < 1e-6,
+            "{}: {:?}",
+            state.held,
+            state.diagnostics
+        );
+    }
+    for state in &set.states[20..] {
+        assert!(matches!(state.held, HoldSpec::Mid(..)));
+        assert!(
+            state.diagnostics.converged,
+            "{}: {:?}",
+            state.held, state.diagnostics
+        );
+        // The held point sits at the grip's origin.
+        let HoldSpec::Mid(a, b) = state.held else {
+            unreachable!()
+        };
+        let mid = (state.nodes[a.index()].coords + state.nodes[b.index()].coords) * 0.5;
+        assert!(
+            mid.norm() < 1e-4,
+            "{}: held point {mid:?} off the grip",
+            state.held
+        );
+    }
+}
+
+#[test]
+fn the_depth_mirror_has_the_same_front_view() {
+    let set = predict(
+        &GarmentSpec::with_defaults(Style::Pullover),
+        Holds::Nodes,
+        true,
+    )
+    .unwrap();
+    for state in &set.states {
+        let mirror = state.depth_mirror();
+        for (p, q) in state.nodes.iter().zip(&mirror) {
+            // Front view = the grip's X (across) and Z (down); depth is Y.
+            assert_eq!((p.x, p.z), (q.x, q.z));
+            assert_eq!(p.y, -q.y);
+        }
+    }
+}
+
+#[test]
+fn results_are_identical_with_and_without_threads() {
+    for style in [Style::Pullover, Style::Trousers] {
+        let spec = GarmentSpec::with_defaults(style);
+        let serial = predict(&spec, Holds::NodesAndMidpoints, false).unwrap();
+        let parallel = predict(&spec, Holds::NodesAndMidpoints, true).unwrap();
+        assert_eq!(serial, parallel, "{style}");
+    }
+}
+
+#[test]
+fn every_style_can_be_predicted() {
+    for style in Style::ALL {
+        let set = predict(&GarmentSpec::with_defaults(style), Holds::Nodes, true).unwrap();
+        for state in &set.states {
+            assert!(
+                state.diagnostics.residual_relative < 1e-6,
+                "{style} {}: {:?}",
+                state.held,
+                state.diagnostics
+            );
+        }
+    }
+}
