@@ -1,3 +1,10 @@
 //! Every file format drape reads or writes. Each reader validates what it
 //! reads and names the offending field in its error; nothing here panics on
 //! user input.
+
+pub mod cloth_competition;
+pub mod opencv;
+pub mod pose;
+pub mod rig;
+mod rig_value;
+pub mod ros;
