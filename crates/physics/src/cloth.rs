@@ -1,1 +1,893 @@
-//! Dense triangle cloth for the simulated cell (see the module list in the crate docs).
+//! Dense triangle cloth for the simulated cell, and its implicit relaxation.
+//!
+//! # Energies
+//!
+//! Positions `x` (metres, world frame, +Z up); the rest state is the garment's
+//! flat layout `uv` (metres). The potential energy is
+//!
+//! `E(x) = E_membrane + E_bending + E_gravity + E_table + E_self`
+//!
+//! - [`membrane`]: orthotropic St Venant–Kirchhoff per triangle (stretch
+//!   and shear; plane stress, stiffness in N/m);
+//! - [`bending`]: the quadratic isometric bending energy on every interior
+//!   edge (bending stiffness in N·m);
+//! - gravity `Σ m_i g z_i` with lumped masses `m_i = ρ Σ_t A_t / 3`;
+//! - the table: [`crate::ambient::Table`]'s one-sided penalty per vertex,
+//!   with Coulomb friction (below);
+//! - [`contact`]: vertex–triangle self-contact repulsion.
+//!
+//! Pinned vertices (the vertices between a gripper's jaws) are not unknowns:
+//! each step places them exactly at their targets.
+//!
+//! # The relaxation
+//!
+//! Backward Euler with mass-proportional damping `α` (1/s),
+//! `M (v⁺ − v)/h = f(x⁺) − α M v⁺ − D_f v⁺`, `x⁺ = x + h v⁺`, is the
+//! minimiser of the incremental potential
+//!
+//! `Φ(x⁺) = (1 + hα)/(2h²) |x⁺ − x̂|²_M + ½ h⁻¹ |x⁺ − x|²_{D_f} + E(x⁺)`,
+//! `x̂ = x + h v / (1 + hα)`.
+//!
+//! Each step takes Newton iterations on `Φ` with a backtracking (Armijo)
+//! line search. The Hessian is projected to be positive semi-definite
+//! element by element (membrane: compressive stress clamped; bending:
+//! constant and PSD; contact: a diagonal bound), and the mass term makes the
+//! system positive definite, so the sparse Cholesky factorisation
+//! ([`solver`], `faer`) never fails on finite input. The symbolic analysis is
+//! done once per cloth; every step refactors numerically into the same
+//! buffers. Steps start small and grow geometrically while the line search
+//! takes full steps (to `max_step_s`), and shrink when it backtracks: large
+//! backward Euler steps are heavily damped, which is what makes the
+//! relaxation settle where static Newton stalls on the slack modes of a
+//! hanging cloth.
+//!
+//! Friction (lagged, regularised Coulomb): a vertex pressed on the table
+//! with normal force `N` gets the tangential damping
+//! `D_f = μ N / max(|v_t|, v_ε)` from the previous step, so it sticks when
+//! slow and slides with force `μ N` when fast.
+//!
+//! # Settling
+//!
+//! [`ClothSim::settle`] steps until every free vertex moves slower than
+//! `speed_tol_m_s` **and** the static force residual of every free vertex is
+//! below `residual_tol` times its weight (on the table, the tangential
+//! residual counts only beyond what friction `μ N` can hold). Both are
+//! reported with the number of steps, factorisations and the wall time.
+
+pub mod bending;
+pub mod contact;
+pub mod membrane;
+pub mod solver;
+
+use std::time::Instant;
+
+use drape_geom::{Matrix3, Point2, Point3, Pose, Real, Vector3};
+
+use crate::ambient::{GRAVITY_M_S2, Table};
+use bending::BendingHinge;
+use contact::{ContactPair, SelfContact, SpatialHash};
+use membrane::{MembraneElement, MembraneStiffness, block_index};
+use solver::{BlockSpd, Slot, SolverError};
+
+/// Errors of building or stepping a cloth.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ClothError {
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {triangle} refers to vertex {vertex}, but the mesh has {count} vertices")]
+    BadIndex {
+        /// Triangle index.
+        triangle: usize,
+        /// The offending vertex index.
+        vertex: usize,
+        /// Number of vertices.
+        count: usize,
+    },
+    /// A triangle has (nearly) zero rest area.
+    #[error("triangle {0} has zero rest area in the flat layout")]
+    Degenerate(usize),
+    /// A material value is not positive and finite.
+    #[error("material field {field} must be positive and finite, got {value}")]
+    Material {
+        /// The field name.
+        field: &'static str,
+        /// Its value.
+        value: Real,
+    },
+    /// The positions do not match the mesh.
+    #[error("{got} positions given for a cloth of {expected} vertices")]
+    PositionCount {
+        /// Expected count.
+        expected: usize,
+        /// Given count.
+        got: usize,
+    },
+    /// A position is NaN or infinite.
+    #[error("position of vertex {0} is not finite")]
+    NonFinite(usize),
+    /// The linear solver failed.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+}
+
+/// The physical constants of a cloth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClothMaterial {
+    /// Mass per rest area, kg/m².
+    pub areal_density_kg_m2: Real,
+    /// Stretch stiffness `Y` (Young's modulus × thickness) along both
+    /// layout axes, N/m.
+    pub stretch_n_m: Real,
+    /// Poisson's ratio `ν` of the membrane (dimensionless, in [0, 0.5)).
+    pub poisson: Real,
+    /// In-plane shear stiffness, N/m.
+    pub shear_n_m: Real,
+    /// Bending stiffness `D`, N·m.
+    pub bending_n_m: Real,
+}
+
+impl ClothMaterial {
+    fn validate(&self) -> Result<(), ClothError> {
+        let check = |field: &'static str, value: Real| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(ClothError::Material { field, value })
+            }
+        };
+        check("areal_density_kg_m2", self.areal_density_kg_m2)?;
+        check("stretch_n_m", self.stretch_n_m)?;
+        check("shear_n_m", self.shear_n_m)?;
+        check("bending_n_m", self.bending_n_m)?;
+        if !(0.0..0.5).contains(&self.poisson) {
+            return Err(ClothError::Material {
+                field: "poisson",
+                value: self.poisson,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A cloth's rest geometry and elements (immutable once built).
+#[derive(Clone, Debug)]
+pub struct Cloth {
+    /// Rest positions in the flat layout, metres.
+    pub rest_uv: Vec<Point2>,
+    /// Triangles (vertex index triples).
+    pub triangles: Vec<[usize; 3]>,
+    /// Lumped vertex masses, kg.
+    pub mass_kg: Vec<Real>,
+    /// The material.
+    pub material: ClothMaterial,
+    membrane: Vec<MembraneElement>,
+    stiffness: MembraneStiffness,
+    hinges: Vec<BendingHinge>,
+}
+
+impl Cloth {
+    /// Builds the elements of a mesh with flat rest layout `rest_uv`.
+    pub fn new(
+        rest_uv: Vec<Point2>,
+        triangles: Vec<[usize; 3]>,
+        material: ClothMaterial,
+    ) -> Result<Cloth, ClothError> {
+        material.validate()?;
+        let n = rest_uv.len();
+        let mut membrane = Vec::with_capacity(triangles.len());
+        let mut mass_kg = vec![0.0; n];
+        for (t, tri) in triangles.iter().enumerate() {
+            if let Some(&vertex) = tri.iter().find(|&&v| v >= n) {
+                return Err(ClothError::BadIndex {
+                    triangle: t,
+                    vertex,
+                    count: n,
+                });
+            }
+            let element = MembraneElement::new(*tri, tri.map(|v| rest_uv[v]))
+                .ok_or(ClothError::Degenerate(t))?;
+            for &v in tri {
+                mass_kg[v] += material.areal_density_kg_m2 * element.rest_area_m2 / 3.0;
+            }
+            membrane.push(element);
+        }
+        let hinges = bending::hinges(&triangles, &rest_uv);
+        Ok(Cloth {
+            stiffness: MembraneStiffness::new(
+                material.stretch_n_m,
+                material.poisson,
+                material.shear_n_m,
+            ),
+            rest_uv,
+            triangles,
+            mass_kg,
+            material,
+            membrane,
+            hinges,
+        })
+    }
+
+    /// Number of vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.rest_uv.len()
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass_kg(&self) -> Real {
+        self.mass_kg.iter().sum()
+    }
+
+    /// The unique mesh edges `(a, b)`, `a < b`, sorted.
+    pub fn edges(&self) -> Vec<(usize, usize)> {
+        let mut e: Vec<(usize, usize)> = self
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .map(|(a, b)| (a.min(b), a.max(b)))
+            .collect();
+        e.sort_unstable();
+        e.dedup();
+        e
+    }
+
+    /// The flat layout placed in the world by `world_from_layout` (layout
+    /// `(u, v)` ↦ `(u, v, 0)` in the layout frame).
+    pub fn flat_positions(&self, world_from_layout: &Pose) -> Vec<Point3> {
+        self.rest_uv
+            .iter()
+            .map(|p| world_from_layout * Point3::new(p.x, p.y, 0.0))
+            .collect()
+    }
+}
+
+/// A rectangular `nx × ny` vertex grid over `[0, width] × [0, height]`
+/// (row-major: vertex `j * nx + i`), each cell split along its rising
+/// diagonal, as in the peers' hanging task. `None` if `nx` or `ny` < 2.
+pub fn grid_mesh(
+    nx: usize,
+    ny: usize,
+    width_m: Real,
+    height_m: Real,
+) -> Option<(Vec<Point2>, Vec<[usize; 3]>)> {
+    if nx < 2 || ny < 2 {
+        return None;
+    }
+    let uv = (0..ny)
+        .flat_map(|j| {
+            (0..nx).map(move |i| {
+                Point2::new(
+                    width_m * i as Real / (nx - 1) as Real,
+                    height_m * j as Real / (ny - 1) as Real,
+                )
+            })
+        })
+        .collect();
+    let mut triangles = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let a = j * nx + i;
+            triangles.push([a, a + 1, a + nx + 1]);
+            triangles.push([a, a + nx + 1, a + nx]);
+        }
+    }
+    Some((uv, triangles))
+}
+
+/// What the cloth lives in: gravity, the table and self-contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surroundings {
+    /// Gravity along −Z, m/s². Default standard gravity.
+    pub gravity_m_s2: Real,
+    /// The table, if any. Default none.
+    pub table: Option<Table>,
+    /// Coulomb friction coefficient on the table. Default 0.5 (cotton on
+    /// wood or laminate, 0.4–0.6).
+    pub friction: Real,
+    /// Self-contact, if enabled. Default none.
+    pub self_contact: Option<SelfContact>,
+}
+
+impl Default for Surroundings {
+    fn default() -> Self {
+        Surroundings {
+            gravity_m_s2: GRAVITY_M_S2,
+            table: None,
+            friction: 0.5,
+            self_contact: None,
+        }
+    }
+}
+
+/// Parameters of the relaxation (plain data; defaults settle a hanging
+/// garment in a few dozen steps).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxParams {
+    /// Mass-proportional damping `α`, 1/s. Default 2 (the peers' air
+    /// damping).
+    pub damping_per_s: Real,
+    /// First time step, s. Default 0.02.
+    pub first_step_s: Real,
+    /// Largest time step, s. Default 1: a step this long is nearly a damped
+    /// Newton step on the static problem.
+    pub max_step_s: Real,
+    /// Smallest time step, s. Default 1e-4.
+    pub min_step_s: Real,
+    /// Step growth factor after a full (unbacktracked) step. Default 1.6.
+    pub growth: Real,
+    /// Newton iterations per time step. Default 3.
+    pub newton_per_step: usize,
+    /// Settled when every free vertex is slower than this, m/s. Default
+    /// 0.01 (the peers' criterion).
+    pub speed_tol_m_s: Real,
+    /// Settled when every free vertex's force residual is below this
+    /// fraction of its weight. Default 0.02.
+    pub residual_tol: Real,
+    /// Give up after this many steps. Default 400.
+    pub max_steps: usize,
+}
+
+impl Default for RelaxParams {
+    fn default() -> Self {
+        RelaxParams {
+            damping_per_s: 2.0,
+            first_step_s: 0.02,
+            max_step_s: 1.0,
+            min_step_s: 1e-4,
+            growth: 1.6,
+            newton_per_step: 3,
+            speed_tol_m_s: 0.01,
+            residual_tol: 0.02,
+            max_steps: 400,
+        }
+    }
+}
+
+/// Diagnostics of one time step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// The step length used, s.
+    pub step_s: Real,
+    /// The line-search fraction of the last Newton iteration (1 = full).
+    pub line_search: Real,
+    /// Largest free-vertex speed after the step, m/s.
+    pub max_speed_m_s: Real,
+    /// Largest free-vertex static force residual over its weight.
+    pub max_residual: Real,
+    /// Self-contact candidate pairs this step.
+    pub contact_pairs: usize,
+}
+
+/// Diagnostics of a settle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleReport {
+    /// Whether both criteria were met.
+    pub settled: bool,
+    /// Time steps taken.
+    pub steps: usize,
+    /// Numeric Cholesky factorisations.
+    pub factorizations: usize,
+    /// Simulated time, s.
+    pub simulated_s: Real,
+    /// Largest free-vertex speed at the end, m/s.
+    pub max_speed_m_s: Real,
+    /// Largest free-vertex force residual over its weight at the end.
+    pub max_residual: Real,
+    /// Wall time of the settle, s (diagnostic only).
+    pub wall_s: Real,
+}
+
+/// Vertices held by a gripper, with their positions in the grip frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GripAttachment {
+    /// `(vertex, p_in_grip)` pairs.
+    pub vertices: Vec<(usize, Point3)>,
+}
+
+/// Reusable buffers and the factorised system.
+struct Workspace {
+    matrix: BlockSpd,
+    membrane_slots: Vec<[Slot; 6]>,
+    diagonal_slots: Vec<Slot>,
+    bending_values: Vec<Real>,
+    gradient: Vec<Vector3>,
+    x_start: Vec<Point3>,
+    x_hat: Vec<Point3>,
+    x_trial: Vec<Point3>,
+    dx: Vec<Real>,
+    rhs: Vec<Real>,
+    friction: Vec<Real>,
+    pairs: Vec<ContactPair>,
+    hash: SpatialHash,
+}
+
+/// A cloth in motion: positions, velocities, pins and the solver state.
+pub struct ClothSim {
+    /// The cloth.
+    pub cloth: Cloth,
+    /// Positions, metres (world frame).
+    pub x: Vec<Point3>,
+    /// Velocities, m/s.
+    pub v: Vec<Vector3>,
+    /// The surroundings.
+    pub surroundings: Surroundings,
+    pins: Vec<Option<Point3>>,
+    step_s: Real,
+    factorizations: usize,
+    ws: Workspace,
+}
+
+impl ClothSim {
+    /// A cloth at rest at positions `x`.
+    pub fn new(
+        cloth: Cloth,
+        x: Vec<Point3>,
+        surroundings: Surroundings,
+    ) -> Result<ClothSim, ClothError> {
+        let n = cloth.n_vertices();
+        if x.len() != n {
+            return Err(ClothError::PositionCount {
+                expected: n,
+                got: x.len(),
+            });
+        }
+        if let Some(i) = x
+            .iter()
+            .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+        {
+            return Err(ClothError::NonFinite(i));
+        }
+        let pairs = cloth
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[0], t[2])])
+            .chain(cloth.hinges.iter().map(|h| (h.vertices[2], h.vertices[3])));
+        let mut matrix = BlockSpd::new(n, pairs)?;
+        let slot = |m: &BlockSpd, a: usize, b: usize| {
+            m.slot(a, b).expect("pattern holds every element pair")
+        };
+        let membrane_slots = cloth
+            .membrane
+            .iter()
+            .map(|e| {
+                let v = e.vertices;
+                let mut s = [slot(&matrix, v[0], v[0]); 6];
+                for a in 0..3 {
+                    for b in a..3 {
+                        s[block_index(a, b)] = slot(&matrix, v[a], v[b]);
+                    }
+                }
+                s
+            })
+            .collect();
+        let diagonal_slots = (0..n).map(|i| slot(&matrix, i, i)).collect();
+        // The bending Hessian is constant: assemble it once.
+        matrix.clear();
+        let d = cloth.material.bending_n_m;
+        for h in &cloth.hinges {
+            for i in 0..4 {
+                for j in i..4 {
+                    let (a, b) = (h.vertices[i], h.vertices[j]);
+                    let c = h.coefficient(i, j, d);
+                    matrix.add(slot(&matrix, a, b), &(Matrix3::identity() * c));
+                }
+            }
+        }
+        let bending_values = matrix.values.clone();
+        Ok(ClothSim {
+            v: vec![Vector3::zeros(); n],
+            ws: Workspace {
+                matrix,
+                membrane_slots,
+                diagonal_slots,
+                bending_values,
+                gradient: vec![Vector3::zeros(); n],
+                x_start: x.clone(),
+                x_hat: x.clone(),
+                x_trial: x.clone(),
+                dx: vec![0.0; 3 * n],
+                rhs: vec![0.0; 3 * n],
+                friction: vec![0.0; n],
+                pairs: Vec::new(),
+                hash: SpatialHash::default(),
+            },
+            x,
+            cloth,
+            surroundings,
+            pins: vec![None; n],
+            step_s: RelaxParams::default().first_step_s,
+            factorizations: 0,
+        })
+    }
+
+    /// Pins `vertex` at `target` (it is placed there at the next step).
+    pub fn pin(&mut self, vertex: usize, target: Point3) {
+        self.pins[vertex] = Some(target);
+    }
+
+    /// Frees `vertex`.
+    pub fn unpin(&mut self, vertex: usize) {
+        self.pins[vertex] = None;
+    }
+
+    /// The pin target of `vertex`, if pinned.
+    pub fn pin_target(&self, vertex: usize) -> Option<Point3> {
+        self.pins[vertex]
+    }
+
+    /// Attaches `vertices` to a gripper at `world_from_grip`: they keep their
+    /// current positions relative to the grip and are pinned there.
+    pub fn attach(&mut self, vertices: &[usize], world_from_grip: &Pose) -> GripAttachment {
+        let grip_from_world = world_from_grip.inverse();
+        let attachment = GripAttachment {
+            vertices: vertices
+                .iter()
+                .map(|&v| (v, grip_from_world * self.x[v]))
+                .collect(),
+        };
+        self.move_attachment(&attachment, world_from_grip);
+        attachment
+    }
+
+    /// Moves the pins of `attachment` to follow the gripper at `world_from_grip`.
+    pub fn move_attachment(&mut self, attachment: &GripAttachment, world_from_grip: &Pose) {
+        for &(v, p_in_grip) in &attachment.vertices {
+            self.pins[v] = Some(world_from_grip * p_in_grip);
+        }
+    }
+
+    /// Frees every vertex of `attachment`.
+    pub fn detach(&mut self, attachment: &GripAttachment) {
+        for &(v, _) in &attachment.vertices {
+            self.pins[v] = None;
+        }
+    }
+
+    /// Total potential energy `E(x)`, J, with self-contact evaluated over the
+    /// candidate pairs of `x` itself.
+    pub fn potential_energy(&mut self, x: &[Point3]) -> Real {
+        self.find_contacts(x);
+        self.energy_with_pairs(x)
+    }
+
+    /// `∂E/∂x` into `gradient` (length = vertices), with the same contact
+    /// pairs as [`ClothSim::potential_energy`].
+    pub fn potential_gradient(&mut self, x: &[Point3], gradient: &mut [Vector3]) {
+        self.find_contacts(x);
+        gradient.iter_mut().for_each(|g| *g = Vector3::zeros());
+        self.add_energy_gradient(x, gradient);
+    }
+
+    fn find_contacts(&mut self, x: &[Point3]) {
+        match self.surroundings.self_contact {
+            Some(params) => contact::find_pairs(
+                x,
+                &self.cloth.triangles,
+                &self.cloth.rest_uv,
+                &params,
+                &mut self.ws.hash,
+                &mut self.ws.pairs,
+            ),
+            None => self.ws.pairs.clear(),
+        }
+    }
+
+    fn energy_with_pairs(&self, x: &[Point3]) -> Real {
+        let c = &self.cloth;
+        let mut e: Real = c.membrane.iter().map(|m| m.energy(x, &c.stiffness)).sum();
+        e += c
+            .hinges
+            .iter()
+            .map(|h| h.energy(x, c.material.bending_n_m))
+            .sum::<Real>();
+        let g = self.surroundings.gravity_m_s2;
+        for (i, p) in x.iter().enumerate() {
+            e += c.mass_kg[i] * g * p.z;
+            if let Some(table) = &self.surroundings.table {
+                e += table.penalty(p.z).0;
+            }
+        }
+        if let Some(params) = &self.surroundings.self_contact {
+            for pair in &self.ws.pairs {
+                if let Some((pe, ..)) = contact::evaluate_pair(pair, x, &c.triangles, params) {
+                    e += pe;
+                }
+            }
+        }
+        e
+    }
+
+    /// Adds `∂E/∂x` to `gradient`.
+    fn add_energy_gradient(&self, x: &[Point3], gradient: &mut [Vector3]) {
+        let c = &self.cloth;
+        for m in &c.membrane {
+            m.add_gradient(x, &c.stiffness, gradient);
+        }
+        for h in &c.hinges {
+            h.add_gradient(x, c.material.bending_n_m, gradient);
+        }
+        let g = self.surroundings.gravity_m_s2;
+        for (i, p) in x.iter().enumerate() {
+            gradient[i].z += c.mass_kg[i] * g;
+            if let Some(table) = &self.surroundings.table {
+                gradient[i].z += table.penalty(p.z).1;
+            }
+        }
+        if let Some(params) = &self.surroundings.self_contact {
+            for pair in &self.ws.pairs {
+                if let Some((_, w, n, f)) = contact::evaluate_pair(pair, x, &c.triangles, params) {
+                    gradient[pair.vertex] -= f * n;
+                    let tri = c.triangles[pair.triangle];
+                    for j in 0..3 {
+                        gradient[tri[j]] += f * w[j] * n;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The incremental potential Φ at `x` for the current step (see the
+    /// module docs), with inertia coefficient `mu_i = m_i (1 + hα)/h²`.
+    fn incremental_potential(&self, x: &[Point3], inertia: Real, h: Real) -> Real {
+        let mut phi = self.energy_with_pairs(x);
+        for i in 0..x.len() {
+            if self.pins[i].is_some() {
+                continue;
+            }
+            phi += 0.5 * inertia * self.cloth.mass_kg[i] * (x[i] - self.ws.x_hat[i]).norm_squared();
+            let d = x[i] - self.ws.x_start[i];
+            phi += 0.5 * self.ws.friction[i] / h * (d.x * d.x + d.y * d.y);
+        }
+        phi
+    }
+
+    /// Static force residual of free vertex `i` over the mean vertex weight
+    /// (boundary vertices carry a fraction of an interior one's mass), with the
+    /// energy gradient in `self.ws.gradient`.
+    fn residual_of(&self, i: usize) -> Real {
+        let weight = self.cloth.total_mass_kg() / self.cloth.n_vertices() as Real
+            * self.surroundings.gravity_m_s2.max(1e-9);
+        let f = -self.ws.gradient[i];
+        let mut tangential = (f.x * f.x + f.y * f.y).sqrt();
+        if let Some(table) = &self.surroundings.table {
+            let normal = -table.penalty(self.x[i].z).1;
+            tangential = (tangential - self.surroundings.friction * normal).max(0.0);
+        }
+        (tangential * tangential + f.z * f.z).sqrt() / weight
+    }
+
+    /// One backward Euler step of length `h` (seconds).
+    pub fn step(&mut self, h: Real, params: &RelaxParams) -> Result<StepReport, ClothError> {
+        let n = self.cloth.n_vertices();
+        let alpha = params.damping_per_s;
+        let inertia = (1.0 + h * alpha) / (h * h);
+        self.ws.x_start.copy_from_slice(&self.x);
+        // Friction coefficients from the state at the start of the step.
+        for i in 0..n {
+            self.ws.friction[i] = match &self.surroundings.table {
+                Some(table) => {
+                    let normal = -table.penalty(self.x[i].z).1;
+                    let vt = (self.v[i].x.powi(2) + self.v[i].y.powi(2)).sqrt();
+                    self.surroundings.friction * normal / vt.max(1e-3)
+                }
+                None => 0.0,
+            };
+        }
+        for i in 0..n {
+            match self.pins[i] {
+                Some(target) => {
+                    self.x[i] = target;
+                    self.ws.x_hat[i] = target;
+                }
+                None => self.ws.x_hat[i] = self.x[i] + self.v[i] * (h / (1.0 + h * alpha)),
+            }
+        }
+        let x_start = std::mem::take(&mut self.ws.x_start);
+        self.find_contacts(&x_start);
+        self.ws.x_start = x_start;
+        let mut line_search = 1.0;
+        for _ in 0..params.newton_per_step.max(1) {
+            let x = std::mem::take(&mut self.x);
+            self.assemble(&x, inertia, h);
+            self.ws.matrix.factorize()?;
+            self.factorizations += 1;
+            self.x = x;
+            // Right-hand side: −∇Φ (zero on pinned vertices).
+            for i in 0..n {
+                let g = self.incremental_gradient(i, inertia, h);
+                for k in 0..3 {
+                    self.ws.rhs[3 * i + k] = -g[k];
+                }
+            }
+            let mut dx = std::mem::take(&mut self.ws.dx);
+            dx.copy_from_slice(&self.ws.rhs);
+            let rhs_norm: Real = dx.iter().map(|v| v * v).sum::<Real>().sqrt();
+            self.ws.matrix.solve_in_place(&mut dx);
+            // Directional derivative of Φ along dx (negative: a descent direction).
+            let slope = -self
+                .ws
+                .rhs
+                .iter()
+                .zip(&dx)
+                .map(|(r, d)| r * d)
+                .sum::<Real>();
+            // Trust region while self-contact is on.
+            let mut scale: Real = 1.0;
+            if let Some(sc) = &self.surroundings.self_contact {
+                let largest = dx
+                    .chunks(3)
+                    .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+                    .fold(0.0, Real::max);
+                if largest > sc.slack_m {
+                    scale = sc.slack_m / largest;
+                }
+            }
+            let phi0 = self.incremental_potential(&self.x, inertia, h);
+            let mut t = scale;
+            let mut accepted = false;
+            for _ in 0..16 {
+                for i in 0..n {
+                    self.ws.x_trial[i] =
+                        self.x[i] + Vector3::new(dx[3 * i], dx[3 * i + 1], dx[3 * i + 2]) * t;
+                }
+                let trial = std::mem::take(&mut self.ws.x_trial);
+                let phi = self.incremental_potential(&trial, inertia, h);
+                let sides_kept = self
+                    .ws
+                    .pairs
+                    .iter()
+                    .all(|p| contact::kept_side(p, &trial, &self.cloth.triangles));
+                self.ws.x_trial = trial;
+                if phi.is_finite() && sides_kept && phi <= phi0 + 1e-4 * t * slope {
+                    accepted = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            self.ws.dx = dx;
+            line_search = if accepted { t / scale } else { 0.0 };
+            if accepted {
+                std::mem::swap(&mut self.x, &mut self.ws.x_trial);
+            }
+            if !accepted || rhs_norm < 1e-14 {
+                break;
+            }
+        }
+        // Velocities and diagnostics.
+        let mut max_speed: Real = 0.0;
+        for i in 0..n {
+            self.v[i] = (self.x[i] - self.ws.x_start[i]) / h;
+            if self.pins[i].is_some() {
+                self.v[i] = Vector3::zeros();
+            } else {
+                max_speed = max_speed.max(self.v[i].norm());
+            }
+        }
+        let x = std::mem::take(&mut self.x);
+        self.find_contacts(&x);
+        self.energy_gradient_into_workspace(&x);
+        self.x = x;
+        let max_residual = (0..n)
+            .filter(|&i| self.pins[i].is_none())
+            .map(|i| self.residual_of(i))
+            .fold(0.0, Real::max);
+        Ok(StepReport {
+            step_s: h,
+            line_search,
+            max_speed_m_s: max_speed,
+            max_residual,
+            contact_pairs: self.ws.pairs.len(),
+        })
+    }
+
+    /// ∇Φ at vertex `i` (zero when pinned); needs `self.ws.gradient` to hold
+    /// ∇E at `self.x` (filled by `assemble`).
+    fn incremental_gradient(&self, i: usize, inertia: Real, h: Real) -> Vector3 {
+        if self.pins[i].is_some() {
+            return Vector3::zeros();
+        }
+        let m = self.cloth.mass_kg[i];
+        let d = self.x[i] - self.ws.x_start[i];
+        let friction = self.ws.friction[i] / h;
+        self.ws.gradient[i]
+            + inertia * m * (self.x[i] - self.ws.x_hat[i])
+            + Vector3::new(friction * d.x, friction * d.y, 0.0)
+    }
+
+    /// Fills the projected Hessian of Φ at `x` and ∇E at `x` (into the
+    /// workspace gradient).
+    fn assemble(&mut self, x: &[Point3], inertia: Real, h: Real) {
+        let ws = &mut self.ws;
+        ws.matrix.values.copy_from_slice(&ws.bending_values);
+        let c = &self.cloth;
+        for (e, slots) in c.membrane.iter().zip(&ws.membrane_slots) {
+            let blocks = e.hessian_blocks(x, &c.stiffness, true);
+            for (slot, block) in slots.iter().zip(&blocks) {
+                ws.matrix.add(*slot, block);
+            }
+        }
+        for i in 0..x.len() {
+            let mut d = Matrix3::identity() * (inertia * c.mass_kg[i]);
+            let f = ws.friction[i] / h;
+            d[(0, 0)] += f;
+            d[(1, 1)] += f;
+            if let Some(table) = &self.surroundings.table {
+                d[(2, 2)] += table.penalty(x[i].z).2;
+            }
+            ws.matrix.add(ws.diagonal_slots[i], &d);
+        }
+        if let Some(params) = &self.surroundings.self_contact {
+            for pair in &ws.pairs {
+                if let Some((_, w, n, _)) = contact::evaluate_pair(pair, x, &c.triangles, params) {
+                    let nn = n * n.transpose() * (2.0 * params.stiffness_n_m);
+                    ws.matrix.add(ws.diagonal_slots[pair.vertex], &nn);
+                    let tri = c.triangles[pair.triangle];
+                    for j in 0..3 {
+                        ws.matrix.add(ws.diagonal_slots[tri[j]], &(nn * w[j]));
+                    }
+                }
+            }
+        }
+        for i in 0..x.len() {
+            if self.pins[i].is_some() {
+                ws.matrix.fix_block(i);
+            }
+        }
+        self.energy_gradient_into_workspace(x);
+    }
+
+    /// ∇E at `x` into the workspace gradient.
+    fn energy_gradient_into_workspace(&mut self, x: &[Point3]) {
+        let mut gradient = std::mem::take(&mut self.ws.gradient);
+        gradient.iter_mut().for_each(|g| *g = Vector3::zeros());
+        self.add_energy_gradient(x, &mut gradient);
+        self.ws.gradient = gradient;
+    }
+
+    /// Steps until settled (see the module docs) or `params.max_steps`.
+    pub fn settle(&mut self, params: &RelaxParams) -> Result<SettleReport, ClothError> {
+        let start = Instant::now();
+        let factorizations = self.factorizations;
+        let mut h = params.first_step_s;
+        let mut simulated = 0.0;
+        let mut last = StepReport {
+            step_s: h,
+            line_search: 1.0,
+            max_speed_m_s: Real::INFINITY,
+            max_residual: Real::INFINITY,
+            contact_pairs: 0,
+        };
+        let mut steps = 0;
+        let mut settled = false;
+        while steps < params.max_steps {
+            last = self.step(h, params)?;
+            steps += 1;
+            simulated += h;
+            if last.max_speed_m_s < params.speed_tol_m_s && last.max_residual < params.residual_tol
+            {
+                settled = true;
+                break;
+            }
+            h = if last.line_search >= 0.999 {
+                (h * params.growth).min(params.max_step_s)
+            } else if last.line_search < 0.25 {
+                (h * 0.5).max(params.min_step_s)
+            } else {
+                h
+            };
+        }
+        self.step_s = h;
+        Ok(SettleReport {
+            settled,
+            steps,
+            factorizations: self.factorizations - factorizations,
+            simulated_s: simulated,
+            max_speed_m_s: last.max_speed_m_s,
+            max_residual: last.max_residual,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The time step the last settle ended with, s.
+    pub fn last_step_s(&self) -> Real {
+        self.step_s
+    }
+}

@@ -1,0 +1,438 @@
+//! Self-contact: vertex–triangle repulsion found with a spatial hash.
+//!
+//! A vertex `p` closer than the cloth's contact thickness `d` to a triangle
+//! `t` that does not contain it (and is not within `exclusion_m` of it in the
+//! flat rest layout, so that neighbours are never "in contact") costs
+//!
+//! `E = ½ k (d − r)²`,   `r = |p − c|`,   `c = Σ_j w_j x_j`
+//!
+//! with `c` the closest point of the triangle and `w` its barycentric
+//! weights. By the envelope theorem the gradient treats `w` as constant:
+//! `∂E/∂p = −k (d − r) n`, `∂E/∂x_j = k (d − r) w_j n`, `n = (p − c)/r`.
+//!
+//! The Gauss–Newton Hessian `k (c cᵀ) ⊗ n nᵀ` with `c = (1, −w₀, −w₁, −w₂)`
+//! couples vertices that are far apart in the mesh, which would change the
+//! sparsity pattern every step. It is replaced by the diagonal bound
+//! `c cᵀ ≼ diag(|c_i| Σ_j |c_j|) = diag(2 |c_i|)` (Cauchy–Schwarz), so the
+//! implicit system keeps its pattern and stays positive definite, and the
+//! step only becomes more conservative.
+//!
+//! Candidate pairs are found once per time step within `d + slack`; the
+//! relaxation keeps every vertex from moving more than `slack` within a step
+//! and refuses a step that moves a vertex through a candidate triangle.
+
+use drape_geom::{Point2, Point3, Real, Vector3};
+
+/// Self-contact parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SelfContact {
+    /// Contact thickness `d`: the distance below which a vertex and a triangle
+    /// repel, metres. Default 4 mm: about a double layer of knit fabric.
+    pub thickness_m: Real,
+    /// Penalty stiffness `k`, N/m per contact pair. Default 20 N/m: a pair
+    /// carrying a 1.5 cm vertex's weight (≈ 1 mN) compresses by 0.05 mm.
+    pub stiffness_n_m: Real,
+    /// Vertex–triangle pairs closer than this in the flat rest layout never
+    /// interact (they are neighbours), metres. Default 1 cm.
+    pub exclusion_m: Real,
+    /// Extra search radius, and the most a vertex may move in one step while
+    /// contact is on, metres. Default 5 mm.
+    pub slack_m: Real,
+}
+
+impl Default for SelfContact {
+    fn default() -> Self {
+        SelfContact {
+            thickness_m: 0.004,
+            stiffness_n_m: 20.0,
+            exclusion_m: 0.01,
+            slack_m: 0.005,
+        }
+    }
+}
+
+/// A candidate vertex–triangle pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactPair {
+    /// The vertex.
+    pub vertex: usize,
+    /// The triangle (index into the triangle list).
+    pub triangle: usize,
+    /// Which side of the triangle the vertex was on when found (+1 or −1
+    /// along the triangle's normal).
+    pub side: Real,
+}
+
+/// Closest point of triangle `(a, b, c)` to `p`, as barycentric weights
+/// (Ericson, *Real-Time Collision Detection*, 5.1.5).
+pub fn closest_point_weights(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> [Real; 3] {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return [0.0, 1.0, 0.0];
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [1.0 - v, v, 0.0];
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return [0.0, 0.0, 1.0];
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [1.0 - w, 0.0, w];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0.0, 1.0 - w, w];
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    [1.0 - v - w, v, w]
+}
+
+/// A uniform grid over vertices, rebuilt without allocating once warmed up.
+#[derive(Default)]
+pub struct SpatialHash {
+    cell_m: Real,
+    /// `(cell key, vertex)` sorted by key.
+    entries: Vec<(u64, u32)>,
+}
+
+fn cell_of(p: &Point3, cell_m: Real) -> [i64; 3] {
+    [
+        (p.x / cell_m).floor() as i64,
+        (p.y / cell_m).floor() as i64,
+        (p.z / cell_m).floor() as i64,
+    ]
+}
+
+fn key(c: [i64; 3]) -> u64 {
+    // Large odd multipliers (Teschner et al. 2003); collisions only add
+    // candidates, which the distance test removes.
+    (c[0].wrapping_mul(73_856_093) ^ c[1].wrapping_mul(19_349_663) ^ c[2].wrapping_mul(83_492_791))
+        as u64
+}
+
+impl SpatialHash {
+    /// Rebuilds the grid over `points` with cells of `cell_m`.
+    pub fn rebuild(&mut self, points: &[Point3], cell_m: Real) {
+        self.cell_m = cell_m;
+        self.entries.clear();
+        self.entries.extend(
+            points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (key(cell_of(p, cell_m)), i as u32)),
+        );
+        self.entries.sort_unstable();
+    }
+
+    /// Calls `f` for every vertex in a cell overlapping the box `[lo, hi]`
+    /// (possibly more than once if cell keys collide; callers deduplicate).
+    pub fn for_each_in_box(&self, lo: &Point3, hi: &Point3, mut f: impl FnMut(usize)) {
+        let (a, b) = (cell_of(lo, self.cell_m), cell_of(hi, self.cell_m));
+        for i in a[0]..=b[0] {
+            for j in a[1]..=b[1] {
+                for k in a[2]..=b[2] {
+                    let kk = key([i, j, k]);
+                    let start = self.entries.partition_point(|e| e.0 < kk);
+                    for e in self.entries[start..].iter().take_while(|e| e.0 == kk) {
+                        f(e.1 as usize);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Finds the candidate pairs for the current positions into `pairs`
+/// (sorted by triangle, then vertex: deterministic).
+pub fn find_pairs(
+    x: &[Point3],
+    triangles: &[[usize; 3]],
+    rest_uv: &[Point2],
+    params: &SelfContact,
+    hash: &mut SpatialHash,
+    pairs: &mut Vec<ContactPair>,
+) {
+    pairs.clear();
+    let radius = params.thickness_m + params.slack_m;
+    hash.rebuild(x, radius.max(1e-4) * 2.0);
+    let mut found: Vec<usize> = Vec::new();
+    for (t, tri) in triangles.iter().enumerate() {
+        let (a, b, c) = (x[tri[0]], x[tri[1]], x[tri[2]]);
+        let lo = Point3::new(
+            a.x.min(b.x).min(c.x),
+            a.y.min(b.y).min(c.y),
+            a.z.min(b.z).min(c.z),
+        ) - Vector3::repeat(radius);
+        let hi = Point3::new(
+            a.x.max(b.x).max(c.x),
+            a.y.max(b.y).max(c.y),
+            a.z.max(b.z).max(c.z),
+        ) + Vector3::repeat(radius);
+        found.clear();
+        hash.for_each_in_box(&lo, &hi, |v| found.push(v));
+        found.sort_unstable();
+        found.dedup();
+        let normal = (b - a).cross(&(c - a));
+        for &v in &found {
+            if tri.contains(&v) {
+                continue;
+            }
+            let p = x[v];
+            let w = closest_point_weights(&p, &a, &b, &c);
+            let closest = a.coords * w[0] + b.coords * w[1] + c.coords * w[2];
+            if (p.coords - closest).norm() > radius {
+                continue;
+            }
+            let uv_closest = closest_point_weights_2d(
+                &rest_uv[v],
+                [&rest_uv[tri[0]], &rest_uv[tri[1]], &rest_uv[tri[2]]],
+            );
+            if (rest_uv[v] - uv_closest).norm() < params.exclusion_m {
+                continue;
+            }
+            let side = if (p.coords - closest).dot(&normal) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            pairs.push(ContactPair {
+                vertex: v,
+                triangle: t,
+                side,
+            });
+        }
+    }
+}
+
+fn closest_point_weights_2d(p: &Point2, tri: [&Point2; 3]) -> Point2 {
+    let lift = |q: &Point2| Point3::new(q.x, q.y, 0.0);
+    let w = closest_point_weights(&lift(p), &lift(tri[0]), &lift(tri[1]), &lift(tri[2]));
+    Point2::from(tri[0].coords * w[0] + tri[1].coords * w[1] + tri[2].coords * w[2])
+}
+
+/// The state of one pair at positions `x`: energy, closest-point weights,
+/// unit normal and the penalty force magnitude `k (d − r)`; `None` when the
+/// pair is out of range.
+pub fn evaluate_pair(
+    pair: &ContactPair,
+    x: &[Point3],
+    triangles: &[[usize; 3]],
+    params: &SelfContact,
+) -> Option<(Real, [Real; 3], Vector3, Real)> {
+    let tri = triangles[pair.triangle];
+    let p = x[pair.vertex];
+    let w = closest_point_weights(&p, &x[tri[0]], &x[tri[1]], &x[tri[2]]);
+    let c = x[tri[0]].coords * w[0] + x[tri[1]].coords * w[1] + x[tri[2]].coords * w[2];
+    let r_vec = p.coords - c;
+    let r = r_vec.norm();
+    if r >= params.thickness_m || r < 1e-12 {
+        return None;
+    }
+    let gap = params.thickness_m - r;
+    Some((
+        0.5 * params.stiffness_n_m * gap * gap,
+        w,
+        r_vec / r,
+        params.stiffness_n_m * gap,
+    ))
+}
+
+/// Whether the vertex of `pair` is still on the side of its triangle's plane
+/// where it was found (only checked when its closest point is inside the
+/// triangle, where crossing the plane means passing through the cloth).
+pub fn kept_side(pair: &ContactPair, x: &[Point3], triangles: &[[usize; 3]]) -> bool {
+    let tri = triangles[pair.triangle];
+    let (a, b, c) = (x[tri[0]], x[tri[1]], x[tri[2]]);
+    let p = x[pair.vertex];
+    let w = closest_point_weights(&p, &a, &b, &c);
+    if w.iter().any(|&v| v <= 1e-9) {
+        return true;
+    }
+    let normal = (b - a).cross(&(c - a));
+    (p - a).dot(&normal) * pair.side >= 0.0
+}
+
+/// Number of (edge, triangle) pairs that intersect, where the edge and the
+/// triangle share no vertex: a count of places where the cloth passes
+/// through itself. `O(n)` with a spatial hash over triangle centroids.
+pub fn self_intersections(x: &[Point3], triangles: &[[usize; 3]]) -> usize {
+    let mut edges: Vec<(usize, usize)> = triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let longest = edges
+        .iter()
+        .map(|&(a, b)| (x[a] - x[b]).norm())
+        .fold(0.0, Real::max)
+        .max(1e-6);
+    let centroids: Vec<Point3> = triangles
+        .iter()
+        .map(|t| Point3::from((x[t[0]].coords + x[t[1]].coords + x[t[2]].coords) / 3.0))
+        .collect();
+    let mut hash = SpatialHash::default();
+    hash.rebuild(&centroids, longest);
+    let mut count = 0;
+    let mut found = Vec::new();
+    for &(a, b) in &edges {
+        let (p, q) = (x[a], x[b]);
+        let lo = Point3::new(p.x.min(q.x), p.y.min(q.y), p.z.min(q.z)) - Vector3::repeat(longest);
+        let hi = Point3::new(p.x.max(q.x), p.y.max(q.y), p.z.max(q.z)) + Vector3::repeat(longest);
+        found.clear();
+        hash.for_each_in_box(&lo, &hi, |t| found.push(t));
+        found.sort_unstable();
+        found.dedup();
+        for &t in &found {
+            let tri = triangles[t];
+            if tri.contains(&a) || tri.contains(&b) {
+                continue;
+            }
+            if segment_hits_triangle(&p, &q, &x[tri[0]], &x[tri[1]], &x[tri[2]]) {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+/// Whether segment `pq` crosses triangle `abc` (Möller–Trumbore).
+fn segment_hits_triangle(p: &Point3, q: &Point3, a: &Point3, b: &Point3, c: &Point3) -> bool {
+    let dir = q - p;
+    let e1 = b - a;
+    let e2 = c - a;
+    let h = dir.cross(&e2);
+    let det = e1.dot(&h);
+    if det.abs() < 1e-15 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = p - a;
+    let u = inv * s.dot(&h);
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let qv = s.cross(&e1);
+    let v = inv * dir.dot(&qv);
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = inv * e2.dot(&qv);
+    (0.0..=1.0).contains(&t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_point_matches_brute_force() {
+        let (a, b, c) = (
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.1, 0.0),
+            Point3::new(0.2, 0.9, 0.3),
+        );
+        for p in [
+            Point3::new(0.3, 0.3, 0.5),
+            Point3::new(-1.0, -1.0, 0.0),
+            Point3::new(2.0, 0.0, 0.0),
+            Point3::new(0.7, 0.7, -0.2),
+        ] {
+            let w = closest_point_weights(&p, &a, &b, &c);
+            let best = (a.coords * w[0] + b.coords * w[1] + c.coords * w[2] - p.coords).norm();
+            let n = 200;
+            let mut brute = Real::INFINITY;
+            for i in 0..=n {
+                for j in 0..=(n - i) {
+                    let (u, v) = (i as Real / n as Real, j as Real / n as Real);
+                    let q = a.coords * (1.0 - u - v) + b.coords * u + c.coords * v;
+                    brute = brute.min((q - p.coords).norm());
+                }
+            }
+            assert!(
+                best <= brute + 1e-12 && best > brute - 1e-2,
+                "{best} vs {brute}"
+            );
+        }
+    }
+
+    #[test]
+    fn pair_gradient_matches_finite_differences() {
+        let tri = vec![[0, 1, 2]];
+        let x = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.02, 0.0, 0.0),
+            Point3::new(0.0, 0.02, 0.0),
+            Point3::new(0.006, 0.005, 0.002),
+        ];
+        let params = SelfContact::default();
+        let pair = ContactPair {
+            vertex: 3,
+            triangle: 0,
+            side: 1.0,
+        };
+        let energy = |x: &[Point3]| evaluate_pair(&pair, x, &tri, &params).map_or(0.0, |e| e.0);
+        let (_, w, n, f) = evaluate_pair(&pair, &x, &tri, &params).unwrap();
+        let mut grad = [Vector3::zeros(); 4];
+        grad[3] = -f * n;
+        for j in 0..3 {
+            grad[j] = f * w[j] * n;
+        }
+        let h = 1e-8;
+        for v in 0..4 {
+            for k in 0..3 {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[v][k] += h;
+                xm[v][k] -= h;
+                let fd = (energy(&xp) - energy(&xm)) / (2.0 * h);
+                assert!(
+                    (fd - grad[v][k]).abs() < 1e-7,
+                    "{v} {k}: {fd} vs {}",
+                    grad[v][k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn crossing_sheets_are_counted_and_separate_ones_are_not() {
+        // Two unit squares: one in z = 0, the other vertical through it.
+        let mut x = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.5, -0.5, -0.5),
+            Point3::new(0.5, 1.5, -0.5),
+            Point3::new(0.5, 1.5, 0.5),
+            Point3::new(0.5, -0.5, 0.5),
+        ];
+        let t = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
+        assert!(self_intersections(&x, &t) > 0);
+        for p in x.iter_mut().skip(4) {
+            p.z += 2.0;
+        }
+        assert_eq!(self_intersections(&x, &t), 0);
+    }
+}

@@ -1,0 +1,184 @@
+//! The dense cloth's laws: forces are the negative gradient of the energy,
+//! jaw vertices follow the gripper exactly, a hanging sheet settles to
+//! equilibrium, and a fold does not pass through itself.
+
+use drape_geom::{Point3, Pose, Real, Vector3};
+use drape_physics::ambient::Table;
+use drape_physics::cloth::contact::{SelfContact, self_intersections};
+use drape_physics::cloth::{Cloth, ClothMaterial, ClothSim, RelaxParams, Surroundings, grid_mesh};
+
+fn cotton() -> ClothMaterial {
+    ClothMaterial {
+        areal_density_kg_m2: 0.25,
+        stretch_n_m: 500.0,
+        poisson: 0.3,
+        shear_n_m: 60.0,
+        bending_n_m: 5e-5,
+    }
+}
+
+fn sheet(nx: usize, ny: usize, w: Real, h: Real) -> Cloth {
+    let (uv, tri) = grid_mesh(nx, ny, w, h).unwrap();
+    Cloth::new(uv, tri, cotton()).unwrap()
+}
+
+#[test]
+fn forces_are_the_negative_gradient_of_the_energy() {
+    let cloth = sheet(6, 5, 0.1, 0.08);
+    // A crumpled state touching the table and itself.
+    let x: Vec<Point3> = cloth
+        .rest_uv
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let s = i as Real;
+            Point3::new(
+                p.x * 0.9 + 0.002 * s.sin(),
+                p.y * 1.05,
+                0.003 * (3.0 * s).cos() - 0.001,
+            )
+        })
+        .collect();
+    let surroundings = Surroundings {
+        table: Some(Table {
+            z_m: 0.0,
+            stiffness_n_m: 200.0,
+        }),
+        self_contact: Some(SelfContact {
+            thickness_m: 0.03,
+            exclusion_m: 0.0,
+            ..SelfContact::default()
+        }),
+        ..Surroundings::default()
+    };
+    let mut sim = ClothSim::new(cloth, x.clone(), surroundings).unwrap();
+    let mut gradient = vec![Vector3::zeros(); x.len()];
+    sim.potential_gradient(&x, &mut gradient);
+    let h = 1e-7;
+    let mut worst: Real = 0.0;
+    for v in 0..x.len() {
+        for k in 0..3 {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[v][k] += h;
+            xm[v][k] -= h;
+            let fd = (sim.potential_energy(&xp) - sim.potential_energy(&xm)) / (2.0 * h);
+            worst = worst.max((fd - gradient[v][k]).abs() / (1e-3 + gradient[v][k].abs()));
+        }
+    }
+    assert!(worst < 1e-4, "worst relative gradient error {worst}");
+}
+
+#[test]
+fn jaw_vertices_follow_the_gripper_exactly() {
+    let cloth = sheet(9, 9, 0.2, 0.2);
+    let x0 = cloth.flat_positions(&Pose::translation(0.0, 0.0, 1.0));
+    let mut sim = ClothSim::new(cloth, x0, Surroundings::default()).unwrap();
+    let jaw: Vec<usize> = vec![0, 1, 9, 10];
+    let mut world_from_grip = Pose::translation(0.0, 0.0, 1.0);
+    let attachment = sim.attach(&jaw, &world_from_grip);
+    let params = RelaxParams::default();
+    for k in 1..=5 {
+        world_from_grip = Pose::new(
+            Vector3::new(0.01 * k as Real, 0.0, 1.0 + 0.02 * k as Real),
+            Vector3::new(0.0, 0.1 * k as Real, 0.05),
+        );
+        sim.move_attachment(&attachment, &world_from_grip);
+        sim.step(0.05, &params).unwrap();
+        for &(v, p_in_grip) in &attachment.vertices {
+            assert_eq!(
+                sim.x[v],
+                world_from_grip * p_in_grip,
+                "vertex {v} left the jaws"
+            );
+        }
+    }
+    sim.detach(&attachment);
+    assert!(sim.pin_target(0).is_none());
+}
+
+#[test]
+fn sheet_hanging_from_a_corner_settles_to_equilibrium() {
+    let cloth = sheet(11, 15, 0.5, 0.7);
+    let x0 = cloth.flat_positions(&Pose::translation(0.0, 0.0, 1.5));
+    let mut sim = ClothSim::new(cloth, x0.clone(), Surroundings::default()).unwrap();
+    sim.pin(0, x0[0]);
+    let params = RelaxParams::default();
+    let report = sim.settle(&params).unwrap();
+    assert!(report.settled, "{report:?}");
+    assert!(
+        report.max_speed_m_s < params.speed_tol_m_s && report.max_residual < params.residual_tol
+    );
+    // Equilibrium: another settle from here barely moves anything.
+    let before = sim.x.clone();
+    let again = sim.settle(&params).unwrap();
+    assert!(again.steps <= 2, "{again:?}");
+    let moved = sim
+        .x
+        .iter()
+        .zip(&before)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, Real::max);
+    assert!(moved < 2e-3, "moved {moved} m");
+    // The pinned corner is the highest point and the sheet hangs about its
+    // diagonal's length below it (it is 0.86 m).
+    let top = sim.x.iter().map(|p| p.z).fold(Real::MIN, Real::max);
+    let bottom = sim.x.iter().map(|p| p.z).fold(Real::MAX, Real::min);
+    assert!((top - x0[0].z).abs() < 1e-12);
+    assert!(
+        (0.8..0.9).contains(&(top - bottom)),
+        "extent {}",
+        top - bottom
+    );
+}
+
+#[test]
+fn a_fold_laid_on_the_table_does_not_pass_through_itself() {
+    // Lay a sheet flat, pick up one edge and fold it over onto the other
+    // half, lower it, let go and settle: the fold must not cross itself.
+    let (nx, ny, w) = (13, 7, 0.24);
+    let cloth = sheet(nx, ny, w, 0.12);
+    let x0 = cloth.flat_positions(&Pose::translation(0.0, 0.0, 0.0005));
+    let surroundings = Surroundings {
+        table: Some(Table {
+            z_m: 0.0,
+            stiffness_n_m: 200.0,
+        }),
+        self_contact: Some(SelfContact::default()),
+        ..Surroundings::default()
+    };
+    let mut sim = ClothSim::new(cloth, x0, surroundings).unwrap();
+    let edge: Vec<usize> = (0..ny).map(|j| j * nx + nx - 1).collect();
+    let mut world_from_grip = Pose::identity();
+    let attachment = sim.attach(&edge, &world_from_grip);
+    let params = RelaxParams {
+        max_steps: 60,
+        ..RelaxParams::default()
+    };
+    // Swing the edge over in a half circle about the middle line.
+    let steps = 24;
+    for k in 1..=steps {
+        let angle = std::f64::consts::PI * k as Real / steps as Real;
+        let lift = 0.01 * (1.0 - k as Real / steps as Real);
+        let hinge = Vector3::new(0.5 * w, 0.0, 0.0);
+        let rotation = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -angle);
+        let centre = Vector3::new(0.5 * w, 0.0, 0.006 + lift);
+        world_from_grip = Pose::from_parts(
+            nalgebra::Translation3::from(centre - rotation * hinge),
+            rotation,
+        );
+        sim.move_attachment(&attachment, &world_from_grip);
+        for _ in 0..3 {
+            sim.step(0.03, &params).unwrap();
+        }
+    }
+    sim.detach(&attachment);
+    sim.settle(&params).unwrap();
+    assert_eq!(self_intersections(&sim.x, &sim.cloth.triangles), 0);
+    // The folded edge lies on top of the far edge, at least a thickness up.
+    let top = (0..ny)
+        .map(|j| sim.x[j * nx + nx - 1].z)
+        .fold(Real::MAX, Real::min);
+    assert!(top > 0.002, "folded edge at z = {top}");
+    let folded_x = (0..ny).map(|j| sim.x[j * nx + nx - 1].x).sum::<Real>() / ny as Real;
+    assert!(folded_x < 0.5 * w, "the edge came back: x = {folded_x}");
+}
