@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod rig;
 
 /// drape: the vision module of a two-arm clothes-handling robot.
 #[derive(Parser)]
@@ -19,12 +20,15 @@ struct Cli {
 enum Command {
     /// Run a benchmark protocol and write bench.json and report.md.
     Bench(bench::Args),
+    /// Calibration tools: check, convert, triangulate, project.
+    Rig(rig::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Rig(args) => rig::run(args),
     };
     match result {
         Ok(summary) => {

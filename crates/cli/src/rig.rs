@@ -1,0 +1,365 @@
+//! `drape rig check|convert|triangulate|project`: calibration tools.
+//!
+//! `RIG` is any format `drape_io::rig::read_rig` recognises: a
+//! `drape.rig/1` file, an OpenCV YAML, `intrinsics.yml,extrinsics.yml`,
+//! `left.yaml,right.yaml` (ROS camera_info), or a cloth-competition
+//! observation folder.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use drape_camera::StereoRig;
+use drape_geom::{Point2, Point3, Real};
+use drape_io::rig::{LoadedRig, RigReadOptions, read_rig, write_rig};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+/// Arguments of `drape rig`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: RigCommand,
+}
+
+#[derive(clap::Subcommand)]
+enum RigCommand {
+    /// Print the baseline, focal lengths, fields of view, whether the pair is
+    /// rectified, and anything suspicious.
+    Check {
+        /// The rig (file, `a.yml,b.yml` pair, or folder).
+        rig: String,
+        #[command(flatten)]
+        source: SourceArgs,
+        /// Also write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Convert a rig to drape.rig/1 (or another format with --to).
+    Convert {
+        /// The rig (file, `a.yml,b.yml` pair, or folder).
+        rig: String,
+        #[command(flatten)]
+        source: SourceArgs,
+        /// Output: a file; `left.yaml,right.yaml` for --to ros; a folder for
+        /// --to cloth-competition.
+        #[arg(long)]
+        out: String,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Target::Drape)]
+        to: Target,
+    },
+    /// Triangulate pixel pairs: reads {"pairs": [{"left": [u, v], "right": [u, v]}, ...]}.
+    Triangulate {
+        /// The rig.
+        #[arg(long)]
+        rig: String,
+        #[command(flatten)]
+        source: SourceArgs,
+        /// The pixel pairs (as in the images, distorted).
+        #[arg(long)]
+        pairs: PathBuf,
+        /// Where to write the drape.points/1 file.
+        #[arg(long, default_value = "points.json")]
+        out: PathBuf,
+    },
+    /// Project points (drape.points/1; only `xyz` is read) into both images.
+    Project {
+        /// The rig.
+        #[arg(long)]
+        rig: String,
+        #[command(flatten)]
+        source: SourceArgs,
+        /// The points, in the rig's world.
+        #[arg(long)]
+        points: PathBuf,
+        /// Where to write the pairs file (`null` where a camera does not see a point).
+        #[arg(long, default_value = "pairs.json")]
+        out: PathBuf,
+    },
+}
+
+/// Output formats of `drape rig convert`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum Target {
+    /// drape.rig/1 JSON.
+    Drape,
+    /// OpenCV FileStorage YAML (M1 D1 M2 D2 R T, metres).
+    Opencv,
+    /// Two ROS camera_info files (rectified rigs only).
+    Ros,
+    /// A cloth-competition observation folder's calibration files.
+    ClothCompetition,
+}
+
+/// What a calibration file may leave out.
+#[derive(clap::Args)]
+struct SourceArgs {
+    /// Image size WxH, for files that omit it (OpenCV's often do).
+    #[arg(long, value_name = "WxH")]
+    image_size: Option<String>,
+    /// An image from the camera, to take the image size from.
+    #[arg(long, conflicts_with = "image_size")]
+    image: Option<PathBuf>,
+    /// Unit of OpenCV's T: m, cm, mm, or metres per unit as a number.
+    #[arg(long, default_value = "m")]
+    t_unit: String,
+    /// ROS camera_info: describe the rectified images instead of the raw ones.
+    #[arg(long)]
+    rectified: bool,
+}
+
+impl SourceArgs {
+    fn options(&self) -> Result<RigReadOptions> {
+        let image_size = match (&self.image_size, &self.image) {
+            (Some(s), _) => Some(parse_size(s)?),
+            (None, Some(path)) => Some(
+                image::image_dimensions(path)
+                    .with_context(|| format!("cannot read the image size of {}", path.display()))?,
+            ),
+            (None, None) => None,
+        };
+        let translation_unit_m = match self.t_unit.as_str() {
+            "m" => 1.0,
+            "cm" => 0.01,
+            "mm" => 0.001,
+            other => other
+                .parse::<Real>()
+                .ok()
+                .filter(|u| u.is_finite() && *u > 0.0)
+                .with_context(|| {
+                    format!("--t-unit {other:?}: expected m, cm, mm or a positive number of metres")
+                })?,
+        };
+        Ok(RigReadOptions {
+            image_size,
+            translation_unit_m,
+            rectified_images: self.rectified,
+        })
+    }
+
+    fn load(&self, rig: &str) -> Result<LoadedRig> {
+        Ok(read_rig(rig, &self.options()?)?)
+    }
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let parsed = s
+        .split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((w.trim().parse().ok()?, h.trim().parse().ok()?)));
+    match parsed {
+        Some((w, h)) if w > 0 && h > 0 => Ok((w, h)),
+        _ => bail!("--image-size {s:?}: expected WIDTHxHEIGHT in pixels, e.g. 640x480"),
+    }
+}
+
+/// Runs `drape rig ...`.
+pub fn run(args: Args) -> Result<String> {
+    match args.command {
+        RigCommand::Check { rig, source, json } => check(&rig, &source, json),
+        RigCommand::Convert {
+            rig,
+            source,
+            out,
+            to,
+        } => convert(&rig, &source, &out, to),
+        RigCommand::Triangulate {
+            rig,
+            source,
+            pairs,
+            out,
+        } => triangulate(&rig, &source, &pairs, &out),
+        RigCommand::Project {
+            rig,
+            source,
+            points,
+            out,
+        } => project(&rig, &source, &points, &out),
+    }
+}
+
+fn check(spec: &str, source: &SourceArgs, json_out: Option<PathBuf>) -> Result<String> {
+    let loaded = source.load(spec)?;
+    let report = loaded.rig.report();
+    let [fl, fr] = report.focal_lengths_px;
+    let [vl, vr] = report.fields_of_view_deg;
+    let (wl, hl) = loaded.rig.left().image_size();
+    let (wr, hr) = loaded.rig.right().image_size();
+    let mut lines = vec![format!(
+        "{spec}: {} rig, baseline {:.4} m, {}, {} warning(s)",
+        loaded.format.name(),
+        report.baseline_m,
+        if report.rectified {
+            "rectified"
+        } else {
+            "not rectified"
+        },
+        report.warnings.len()
+    )];
+    lines.push(format!(
+        "  left:  {wl}x{hl} px, fx {:.2} fy {:.2} px, field of view {:.1}° x {:.1}°",
+        fl[0], fl[1], vl[0], vl[1]
+    ));
+    lines.push(format!(
+        "  right: {wr}x{hr} px, fx {:.2} fy {:.2} px, field of view {:.1}° x {:.1}°",
+        fr[0], fr[1], vr[0], vr[1]
+    ));
+    lines.push(format!(
+        "  rotation between the cameras: {:.3}°",
+        report.rotation_between_deg
+    ));
+    lines.push(format!(
+        "  world pose: {}",
+        if loaded.world_pose_given {
+            "given"
+        } else {
+            "none (the world is the left camera's frame)"
+        }
+    ));
+    lines.extend(
+        report
+            .rectification_issues
+            .iter()
+            .map(|i| format!("  not rectified: {i}")),
+    );
+    lines.extend(loaded.notes.iter().map(|n| format!("  note: {n}")));
+    lines.extend(report.warnings.iter().map(|w| format!("  warning: {w}")));
+    if let Some(path) = json_out {
+        let value = json!({
+            "format": "drape.rig_check/1",
+            "rig": spec,
+            "recognised_as": loaded.format.name(),
+            "baseline_m": report.baseline_m,
+            "focal_lengths_px": {"left": fl, "right": fr},
+            "fields_of_view_deg": {"left": vl, "right": vr},
+            "rotation_between_deg": report.rotation_between_deg,
+            "rectified": report.rectified,
+            "rectification_issues": report.rectification_issues,
+            "world_pose_given": loaded.world_pose_given,
+            "notes": loaded.notes,
+            "warnings": report.warnings,
+        });
+        write_json(&path, &value)?;
+    }
+    Ok(lines.join("\n"))
+}
+
+fn convert(spec: &str, source: &SourceArgs, out: &str, to: Target) -> Result<String> {
+    let loaded = source.load(spec)?;
+    let rig = &loaded.rig;
+    match to {
+        Target::Drape => write_rig(out, rig, loaded.world_pose_given)?,
+        Target::Opencv => drape_io::opencv::write_opencv_yaml(out, rig, 1.0)?,
+        Target::Ros => {
+            let Some((l, r)) = out.split_once(',') else {
+                bail!("--to ros writes two files: give --out left.yaml,right.yaml");
+            };
+            drape_io::ros::write_camera_infos(l, r, rig)?;
+        }
+        Target::ClothCompetition => drape_io::cloth_competition::write_rig_dir(out, rig)?,
+    }
+    Ok(format!(
+        "converted {spec} ({}) to {out} ({to:?}), baseline {:.4} m",
+        loaded.format.name(),
+        rig.baseline_m()
+    ))
+}
+
+#[derive(Deserialize)]
+struct PairsFile {
+    pairs: Vec<PairEntry>,
+}
+
+#[derive(Deserialize)]
+struct PairEntry {
+    left: Option<[Real; 2]>,
+    right: Option<[Real; 2]>,
+}
+
+#[derive(Deserialize)]
+struct PointsFile {
+    points: Vec<PointEntry>,
+}
+
+#[derive(Deserialize)]
+struct PointEntry {
+    xyz: Option<[Real; 3]>,
+}
+
+fn read_json<T: for<'de> Deserialize<'de>>(path: &PathBuf) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not the expected JSON", path.display()))
+}
+
+fn write_json(path: &PathBuf, value: &Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).context("cannot serialise the output")?;
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn triangulate(spec: &str, source: &SourceArgs, pairs: &PathBuf, out: &PathBuf) -> Result<String> {
+    let loaded = source.load(spec)?;
+    let input: PairsFile = read_json(pairs)?;
+    let mut errors = Vec::new();
+    let points: Vec<Value> = input
+        .pairs
+        .iter()
+        .map(|pair| {
+            let t = match (pair.left, pair.right) {
+                (Some(l), Some(r)) => loaded.rig.triangulate(&Point2::from(l), &Point2::from(r)),
+                _ => None,
+            };
+            match t {
+                Some(t) => {
+                    errors.push(t.reprojection_error_px[0].max(t.reprojection_error_px[1]));
+                    let p = t.point_in_world;
+                    json!({"xyz": [p.x, p.y, p.z], "reprojection_error_px": t.reprojection_error_px})
+                }
+                None => json!({"xyz": null, "reprojection_error_px": null}),
+            }
+        })
+        .collect();
+    let value = json!({
+        "format": "drape.points/1",
+        "frame": "world",
+        "world_is_left_camera": !loaded.world_pose_given,
+        "points": points,
+    });
+    write_json(out, &value)?;
+    errors.sort_by(Real::total_cmp);
+    let median = errors.get(errors.len() / 2).copied().unwrap_or(Real::NAN);
+    Ok(format!(
+        "triangulated {} of {} pairs (median worst-image reprojection error {median:.3} px); wrote {}",
+        errors.len(),
+        input.pairs.len(),
+        out.display()
+    ))
+}
+
+fn project_point(rig: &StereoRig, xyz: Option<[Real; 3]>) -> [Option<Point2>; 2] {
+    xyz.map_or([None, None], |p| rig.project_in_images(&Point3::from(p)))
+}
+
+fn project(spec: &str, source: &SourceArgs, points: &PathBuf, out: &PathBuf) -> Result<String> {
+    let loaded = source.load(spec)?;
+    let input: PointsFile = read_json(points)?;
+    let mut seen_by_both = 0;
+    let pairs: Vec<Value> = input
+        .points
+        .iter()
+        .map(|point| {
+            let [l, r] = project_point(&loaded.rig, point.xyz);
+            if l.is_some() && r.is_some() {
+                seen_by_both += 1;
+            }
+            let px = |p: Option<Point2>| p.map_or(Value::Null, |p| json!([p.x, p.y]));
+            json!({"left": px(l), "right": px(r)})
+        })
+        .collect();
+    write_json(out, &json!({"format": "drape.pairs/1", "pairs": pairs}))?;
+    Ok(format!(
+        "projected {} points, {seen_by_both} seen by both cameras; wrote {}",
+        input.points.len(),
+        out.display()
+    ))
+}
