@@ -11,6 +11,8 @@ use std::time::Instant;
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
+mod hang;
+mod camera;
 mod speed;
 
 /// Errors of a benchmark run.
@@ -39,6 +41,8 @@ pub enum BenchError {
 pub enum Protocol {
     /// The cost of each stage.
     Speed,
+    /// The world's physics against peer simulators (`hang`).
+    Hang,
 }
 
 impl std::str::FromStr for Protocol {
@@ -46,7 +50,8 @@ impl std::str::FromStr for Protocol {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "speed" => Ok(Protocol::Speed),
-            other => Err(format!("unknown protocol {other:?}; expected one of: speed")),
+            "hang" => Ok(Protocol::Hang),
+            other => Err(format!("unknown protocol {other:?}; expected one of: speed, hang")),
         }
     }
 }
@@ -56,6 +61,7 @@ impl Protocol {
     pub fn name(self) -> &'static str {
         match self {
             Protocol::Speed => "speed",
+            Protocol::Hang => "hang",
         }
     }
 }
@@ -106,6 +112,7 @@ pub struct Outcome {
 pub fn run(protocol: Protocol, out: &Path) -> Result<String, BenchError> {
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
+        Protocol::Hang => hang::run(out)?,
     };
     let machine = machine_description();
     let commit = commit_id();
