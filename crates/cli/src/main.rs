@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod garment;
+mod predict;
 mod rig;
 
 /// drape: the vision module of a two-arm clothes-handling robot.
@@ -18,6 +20,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Write a garment file (style, sizes, material) with defaults filled in.
+    Garment(garment::Args),
+    /// Compute the prediction set of a garment and its figure.
+    Predict(predict::Args),
     /// Run a benchmark protocol and write bench.json and report.md.
     Bench(bench::Args),
     /// Calibration tools: check, convert, triangulate, project.
@@ -27,6 +33,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Garment(args) => garment::run(args),
+        Command::Predict(args) => predict::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Rig(args) => rig::run(args),
     };

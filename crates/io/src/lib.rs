@@ -3,8 +3,11 @@
 //! user input.
 
 pub mod cloth_competition;
+pub mod file_error;
+pub mod garment;
 pub mod opencv;
 pub mod pose;
+pub mod prediction;
 pub mod rig;
 mod rig_value;
 pub mod ros;

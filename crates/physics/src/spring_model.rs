@@ -7,8 +7,8 @@
 //! - springs: `½ k (l − l₀)²` in tension. In compression cloth buckles
 //!   instead of resisting a push: the stiffness is `c k` with
 //!   `c` = [`HangParams::compression_ratio`] ≪ 1 up to the buckling strain
-//!   [`HangParams::buckling_strain`], and past it the push stays at the
-//!   buckling load (energy linear in the shortening), so a fold across a
+//!   [`HangParams::buckling_strain`] (lower for longer springs, as Euler's
+//!   load is), and past it the push stays at the buckling load (energy linear in the shortening), so a fold across a
 //!   long spring costs little, as a real fold does;
 //! - gravity `Σ m_i g z_i` and the table penalty of [`crate::ambient`];
 //! - the hold: a stiff spring `½ K |Σ w_i x_i − p|²` pulling the held point (a
@@ -45,17 +45,24 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::ambient::{GRAVITY_M_S2, Table};
 
+/// The span at which [`HangParams::buckling_strain`] is given; a spring of
+/// rest length `l₀` buckles at strain `ε (0.2 m / l₀)³`, i.e. at a load
+/// falling as `1/l₀²`, as Euler's load of a strip does.
+pub const BUCKLING_SPAN_M: Real = 0.2;
+
 /// Parameters of the hanging solve. The defaults are what the prediction set
 /// uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HangParams {
-    /// Compression stiffness as a fraction of tension stiffness. 0.05: a
-    /// spring shortens ~20× more easily than it stretches, the way a woven or
-    /// knitted sheet buckles into folds under a push.
+    /// Compression stiffness, before buckling, as a fraction of tension
+    /// stiffness. 0.01: cloth shortens a hundred times more easily than it
+    /// stretches, because it buckles into folds under a push.
     pub compression_ratio: Real,
-    /// Shortening (as a fraction of the rest length) at which a spring
-    /// buckles and its push stops growing. 0.02: cloth holds its width
-    /// against small pushes, but folds freely.
+    /// Shortening (as a fraction of the rest length) at which a spring of
+    /// [`BUCKLING_SPAN_M`] buckles and its push stops growing; longer springs
+    /// buckle sooner (see [`BUCKLING_SPAN_M`]). 0.01: cloth holds its width
+    /// against small pushes, but folds freely, and a long sleeve folds at the
+    /// elbow under its own weight.
     pub buckling_strain: Real,
     /// Steps of the lift from flat to hanging free. 8 keeps each step's
     /// change small enough that every step converges in a few iterations.
@@ -72,8 +79,8 @@ pub struct HangParams {
 impl Default for HangParams {
     fn default() -> Self {
         HangParams {
-            compression_ratio: 0.002,
-            buckling_strain: 0.005,
+            compression_ratio: 0.01,
+            buckling_strain: 0.01,
             lift_steps: 8,
             lift_time_step_s: 0.05,
             residual_tolerance: 1e-7,
@@ -199,7 +206,10 @@ impl Energy<'_> {
             return (0.5 * k * extension * extension, k * extension, k);
         }
         let k = k * self.params.compression_ratio;
-        let buckle = -self.params.buckling_strain * rest_length;
+        // Euler: a strip's buckling load falls as 1/l₀², so the strain at
+        // which it buckles falls as 1/l₀³.
+        let strain = self.params.buckling_strain * (BUCKLING_SPAN_M / rest_length).powi(3);
+        let buckle = -strain * rest_length;
         if extension >= buckle {
             (0.5 * k * extension * extension, k * extension, k)
         } else {

@@ -1,0 +1,63 @@
+//! `drape garment --style S [--size NAME=METRES ...] --out G.json`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, anyhow};
+use drape_garment::{GarmentModel, GarmentSpec, Material, Sizes, Style};
+
+/// Sizes per style, for `--help`.
+const SIZES_HELP: &str = "Sizes (metres; missing ones take these defaults):
+  pullover, tshirt: trunk_width_m trunk_length_m sleeve_length_m sleeve_width_m neck_width_m
+  trousers: waist_width_m length_m inseam_m leg_width_m
+  towel: width_m length_m";
+
+/// Arguments of `drape garment`.
+#[derive(clap::Args)]
+#[command(after_help = SIZES_HELP)]
+pub struct Args {
+    /// The style: pullover, tshirt, trousers or towel.
+    #[arg(long)]
+    style: String,
+    /// A size, NAME=METRES (repeatable), e.g. trunk_width_m=0.5.
+    #[arg(long = "size", value_name = "NAME=METRES")]
+    sizes: Vec<String>,
+    /// The material: stiff or soft.
+    #[arg(long, default_value = "stiff")]
+    material: String,
+    /// The garment file to write.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Writes the garment file with every size filled in.
+pub fn run(args: Args) -> Result<String> {
+    let style: Style = args.style.parse()?;
+    let given = args
+        .sizes
+        .iter()
+        .map(|s| {
+            let (name, value) = s
+                .split_once('=')
+                .ok_or_else(|| anyhow!("--size {s:?} is not NAME=METRES"))?;
+            let metres: f64 = value
+                .trim()
+                .parse()
+                .with_context(|| format!("--size {name}: {value:?} is not a number"))?;
+            Ok((name.trim().to_string(), metres))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let spec = GarmentSpec {
+        style,
+        sizes: Sizes::new(style, &given)?,
+        material: Material::preset(&args.material)?,
+    };
+    let model = GarmentModel::build(&spec)?;
+    let out = args.out.display().to_string();
+    drape_io::garment::write_garment(&out, &spec)?;
+    Ok(format!(
+        "garment: {style}, {} nodes, {} springs, {:.3} kg (wrote {out})",
+        model.nodes.len(),
+        model.springs.len(),
+        model.mass_kg()
+    ))
+}

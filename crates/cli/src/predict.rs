@@ -1,0 +1,51 @@
+//! `drape predict --garment G.json --out DIR [--holds nodes|nodes+midpoints]`.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use drape_garment::GarmentModel;
+use drape_predict::{Holds, predict, prediction_svg};
+
+/// Arguments of `drape predict`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The garment file.
+    #[arg(long)]
+    garment: PathBuf,
+    /// Folder for prediction.json and prediction.svg.
+    #[arg(long)]
+    out: PathBuf,
+    /// Which holds: nodes, or nodes+midpoints.
+    #[arg(long, default_value = "nodes")]
+    holds: Holds,
+}
+
+/// Computes the prediction set, writes it and its figure.
+pub fn run(args: Args) -> Result<String> {
+    let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
+    let start = std::time::Instant::now();
+    let set = predict(&spec, args.holds, true)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let json = args.out.join("prediction.json").display().to_string();
+    drape_io::prediction::write_prediction(&json, &set)?;
+    let model = GarmentModel::build(&spec)?;
+    let svg = args.out.join("prediction.svg");
+    std::fs::write(&svg, prediction_svg(&model, &set))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+    let worst = set
+        .states
+        .iter()
+        .map(|s| s.diagnostics.residual_relative)
+        .fold(0.0, f64::max);
+    let unconverged = set
+        .states
+        .iter()
+        .filter(|s| !s.diagnostics.converged)
+        .count();
+    Ok(format!(
+        "predict: {} states of the {} in {:.1} ms, worst residual {worst:.1e} of a node's weight, {unconverged} unconverged (wrote {json})",
+        set.states.len(),
+        spec.style,
+        seconds * 1e3
+    ))
+}

@@ -1,0 +1,147 @@
+//! Prediction files, `drape.prediction/1`: a prediction set with the garment
+//! it came from, so it can be cached and reloaded.
+//!
+//! ```json
+//! {"format": "drape.prediction/1", "garment": {garment file},
+//!  "states": [{"state": 1, "held": "node:1", "nodes": [[x, y, z], ...],
+//!              "mirror_nodes": [...], "diagnostics": {...}}, ...]}
+//! ```
+//!
+//! Nodes are in the first gripper's frame, metres, node k at index k − 1.
+//! `state` is the held node; for a hold between nodes it is the first of
+//! the two, and `held` tells the hold exactly.
+
+use drape_garment::{GarmentModel, HoldSpec};
+use drape_geom::Point3;
+use drape_physics::spring_model::SolveDiagnostics;
+use drape_predict::{PredictedState, PredictionSet};
+use serde_json::{Value, json};
+
+use crate::file_error::{FileError, check_format, read_json, write_json};
+use crate::garment::{garment_from_value, garment_to_value};
+
+/// The format tag.
+pub const FORMAT: &str = "drape.prediction/1";
+
+/// The JSON of a prediction set.
+pub fn prediction_to_value(set: &PredictionSet) -> Value {
+    let points = |nodes: &[Point3]| {
+        nodes
+            .iter()
+            .map(|p| json!([p.x, p.y, p.z]))
+            .collect::<Vec<_>>()
+    };
+    let states: Vec<Value> = set
+        .states
+        .iter()
+        .map(|s| {
+            let state = match s.held {
+                HoldSpec::Node(n) | HoldSpec::Mid(n, _) => json!(n.0),
+                HoldSpec::Uv(_) => Value::Null,
+            };
+            json!({
+                "state": state,
+                "held": s.held.to_string(),
+                "nodes": points(&s.nodes),
+                "mirror_nodes": points(&s.depth_mirror()),
+                "diagnostics": {
+                    "iterations": s.diagnostics.iterations,
+                    "final_iterations": s.diagnostics.final_iterations,
+                    "residual_relative": s.diagnostics.residual_relative,
+                    "converged": s.diagnostics.converged,
+                },
+            })
+        })
+        .collect();
+    json!({"format": FORMAT, "garment": garment_to_value(&set.garment), "states": states})
+}
+
+/// Writes a prediction file.
+pub fn write_prediction(path: &str, set: &PredictionSet) -> Result<(), FileError> {
+    write_json(path, &prediction_to_value(set))
+}
+
+/// Reads and validates a prediction file.
+pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
+    let value = read_json(path)?;
+    check_format(path, &value, FORMAT)?;
+    let garment = garment_from_value(
+        path,
+        value
+            .get("garment")
+            .ok_or_else(|| FileError::field(path, "garment", "missing"))?,
+    )?;
+    let model = GarmentModel::build(&garment)
+        .map_err(|e| FileError::field(path, "garment", e.to_string()))?;
+    let states = value
+        .get("states")
+        .and_then(Value::as_array)
+        .ok_or_else(|| FileError::field(path, "states", "missing or not a list"))?;
+    let mut out = Vec::with_capacity(states.len());
+    for (k, s) in states.iter().enumerate() {
+        let field = |name: &str| format!("states[{k}].{name}");
+        let held: HoldSpec = s
+            .get("held")
+            .and_then(Value::as_str)
+            .ok_or_else(|| FileError::field(path, &field("held"), "missing"))?
+            .parse()
+            .map_err(|e: String| FileError::field(path, &field("held"), e))?;
+        held.weights(&model)
+            .map_err(|e| FileError::field(path, &field("held"), e))?;
+        let nodes = s
+            .get("nodes")
+            .and_then(Value::as_array)
+            .ok_or_else(|| FileError::field(path, &field("nodes"), "missing or not a list"))?;
+        if nodes.len() != model.nodes.len() {
+            return Err(FileError::field(
+                path,
+                &field("nodes"),
+                format!(
+                    "has {} nodes; the {} has {}",
+                    nodes.len(),
+                    model.style,
+                    model.nodes.len()
+                ),
+            ));
+        }
+        let nodes = nodes
+            .iter()
+            .map(|p| {
+                let xyz: Option<Vec<f64>> = p
+                    .as_array()
+                    .filter(|a| a.len() == 3)
+                    .map(|a| a.iter().filter_map(Value::as_f64).collect());
+                match xyz {
+                    Some(v) if v.len() == 3 && v.iter().all(|c| c.is_finite()) => {
+                        Ok(Point3::new(v[0], v[1], v[2]))
+                    }
+                    _ => Err(FileError::field(
+                        path,
+                        &field("nodes"),
+                        "each node must be [x, y, z] in metres",
+                    )),
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let d = s.get("diagnostics");
+        let number = |name: &str| d.and_then(|d| d.get(name)).and_then(Value::as_f64);
+        let diagnostics = SolveDiagnostics {
+            iterations: number("iterations").unwrap_or(0.0) as usize,
+            final_iterations: number("final_iterations").unwrap_or(0.0) as usize,
+            residual_relative: number("residual_relative").unwrap_or(f64::NAN),
+            converged: d
+                .and_then(|d| d.get("converged"))
+                .and_then(Value::as_bool)
+                .unwrap_or(false),
+        };
+        out.push(PredictedState {
+            held,
+            nodes,
+            diagnostics,
+        });
+    }
+    Ok(PredictionSet {
+        garment,
+        states: out,
+    })
+}
