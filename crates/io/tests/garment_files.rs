@@ -1,0 +1,143 @@
+//! Garment and prediction files: round trips, and bad files refused with a
+//! message naming the field.
+
+use drape_garment::{GarmentSpec, Material, Style};
+use drape_io::garment::{garment_from_value, read_garment, write_garment};
+use drape_io::prediction::{read_prediction, write_prediction};
+use drape_predict::{Holds, predict};
+use serde_json::json;
+
+fn temp(name: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("drape-io-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name).display().to_string()
+}
+
+#[test]
+fn garment_files_round_trip() {
+    let mut soft_trousers = GarmentSpec::with_defaults(Style::Trousers);
+    soft_trousers.material = Material::soft();
+    let mut custom = GarmentSpec::with_defaults(Style::Pullover);
+    custom.material.bending_stiffness_n_m = 1e-5;
+    for (k, spec) in [
+        GarmentSpec::with_defaults(Style::Pullover),
+        soft_trousers,
+        custom,
+    ]
+    .iter()
+    .enumerate()
+    {
+        let path = temp(&format!("garment{k}.json"));
+        write_garment(&path, spec).unwrap();
+        assert_eq!(&read_garment(&path).unwrap(), spec);
+    }
+}
+
+#[test]
+fn missing_sizes_and_material_take_the_defaults() {
+    let spec = garment_from_value("g.json", &json!({"format": "drape.garment/1", "style": "pullover", "sizes": {"trunk_width_m": 0.45}})).unwrap();
+    assert_eq!(spec.sizes.get("trunk_width_m"), 0.45);
+    assert_eq!(
+        spec.sizes.get("sleeve_length_m"),
+        GarmentSpec::with_defaults(Style::Pullover)
+            .sizes
+            .get("sleeve_length_m")
+    );
+    assert_eq!(spec.material, Material::stiff());
+}
+
+#[test]
+fn bad_garment_files_are_refused_naming_the_field() {
+    let cases = [
+        (json!({"style": "pullover"}), "format"),
+        (
+            json!({"format": "drape.rig/1", "style": "pullover"}),
+            "format",
+        ),
+        (json!({"format": "drape.garment/1"}), "style"),
+        (
+            json!({"format": "drape.garment/1", "style": "poncho"}),
+            "style",
+        ),
+        (json!({"format": "drape.garment/1", "style": 3}), "style"),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "sizes": {"trunk_width_m": -1}}),
+            "trunk_width_m",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "sizes": {"trunk_width_m": "wide"}}),
+            "sizes.trunk_width_m",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "sizes": {"inseam_m": 0.7}}),
+            "inseam_m",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "sizes": {"sleeve_length_m": 3.2}}),
+            "sleeve_length_m",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "sizes": [0.5]}),
+            "sizes",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "material": "denim"}),
+            "material",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "material": {"areal_density_kg_m2": 0.3}}),
+            "material.stretch_stiffness_n_m",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "material": {"areal_density_kg_m2": 0.0, "stretch_stiffness_n_m": 1.0, "shear_stiffness_n_m": 1.0, "bending_stiffness_n_m": 1.0}}),
+            "areal_density_kg_m2",
+        ),
+    ];
+    for (value, field) in cases {
+        let message = garment_from_value("g.json", &value)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains(field) && message.starts_with("g.json"),
+            "{value}: {message}"
+        );
+    }
+}
+
+#[test]
+fn unreadable_garment_files_are_refused() {
+    let missing = read_garment("/nonexistent/garment.json")
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("/nonexistent/garment.json"), "{missing}");
+    let path = temp("truncated.json");
+    std::fs::write(&path, r#"{"format": "drape.garment/1", "style": "pull"#).unwrap();
+    let truncated = read_garment(&path).unwrap_err().to_string();
+    assert!(truncated.contains("not valid JSON"), "{truncated}");
+}
+
+#[test]
+fn prediction_files_round_trip_and_check_their_garment() {
+    let set = predict(
+        &GarmentSpec::with_defaults(Style::Towel),
+        Holds::NodesAndMidpoints,
+        true,
+    )
+    .unwrap();
+    let path = temp("prediction.json");
+    write_prediction(&path, &set).unwrap();
+    let back = read_prediction(&path).unwrap();
+    assert_eq!(back.garment, set.garment);
+    assert_eq!(back.states.len(), set.states.len());
+    for (a, b) in back.states.iter().zip(&set.states) {
+        assert_eq!(a.held, b.held);
+        assert_eq!(a.nodes, b.nodes);
+    }
+    // A state with the wrong number of nodes is refused.
+    let mut value: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    value["states"][0]["nodes"].as_array_mut().unwrap().pop();
+    std::fs::write(&path, value.to_string()).unwrap();
+    let message = read_prediction(&path).unwrap_err().to_string();
+    assert!(message.contains("states[0].nodes"), "{message}");
+}
