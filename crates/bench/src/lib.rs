@@ -13,6 +13,7 @@ use serde_json::{Map, Value, json};
 
 mod hang;
 mod camera;
+mod camera;
 mod speed;
 
 /// Errors of a benchmark run.
