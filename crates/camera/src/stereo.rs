@@ -389,7 +389,8 @@ impl StereoRig {
     /// Samples the right camera cannot project (behind it, beyond the
     /// fold) are left out; samples off the image are kept (filter with
     /// [`Intrinsics::contains`]). Empty if the left pixel cannot be
-    /// undistorted or the depth range is not `0 < near < far`.
+    /// undistorted, the depth range is not `0 < near < far`, or
+    /// `samples < 2`.
     pub fn epipolar_curve(
         &self,
         left_px: &Point2,
