@@ -13,7 +13,7 @@ use serde_json::{Map, Value, json};
 
 mod hang;
 mod camera;
-mod camera;
+mod prediction;
 mod speed;
 
 /// Errors of a benchmark run.

@@ -9,6 +9,7 @@ use crate::{BenchError, Outcome, Timing};
 /// Runs every stage on one thread and tabulates the timings.
 pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     let mut stages: Vec<(&str, Timing)> = Vec::new();
+    stages.extend(crate::prediction::stages(10)?);
     stages.extend(crate::camera::stages(5)?);
     let mut figures = Map::new();
     let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");

@@ -47,7 +47,10 @@ mod tests {
 
     #[test]
     fn penalty_derivatives_match_finite_differences() {
-        let table = Table { z_m: 0.0, stiffness_n_m: 1e4 };
+        let table = Table {
+            z_m: 0.0,
+            stiffness_n_m: 1e4,
+        };
         for z in [-0.01, -1e-4, 0.002] {
             let h = 1e-7;
             let (_, d, dd) = table.penalty(z);

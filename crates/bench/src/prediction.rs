@@ -1,0 +1,26 @@
+//! Speed stages of Section III: the prediction set of the default pullover.
+
+use drape_garment::{GarmentSpec, Style};
+use drape_predict::{Holds, predict};
+
+use crate::{BenchError, Timing, time_runs};
+
+/// `prediction_set` (20 states, one thread), `prediction_set_parallel`
+/// (rayon's threads) and `prediction_set_midpoints` (nodes and midpoints,
+/// one thread).
+pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let failed = |e: drape_predict::PredictError| BenchError::Stage {
+        stage: "prediction_set".into(),
+        reason: e.to_string(),
+    };
+    predict(&spec, Holds::Nodes, false).map_err(failed)?;
+    Ok(vec![
+        ("prediction_set", time_runs(runs, || predict(&spec, Holds::Nodes, false))),
+        ("prediction_set_parallel", time_runs(runs, || predict(&spec, Holds::Nodes, true))),
+        (
+            "prediction_set_midpoints",
+            time_runs(runs, || predict(&spec, Holds::NodesAndMidpoints, false)),
+        ),
+    ])
+}
