@@ -1,0 +1,152 @@
+//! `drape garment` and `drape predict`, run as a user runs them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn drape(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drape-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn garment_then_predict_writes_the_set_and_its_figure() {
+    let dir = temp_dir("predict");
+    let garment = dir.join("g.json").display().to_string();
+    let (ok, stdout, stderr) = drape(&[
+        "garment",
+        "--style",
+        "pullover",
+        "--size",
+        "trunk_width_m=0.5",
+        "--out",
+        &garment,
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("20 nodes"), "{stdout}");
+    let out = dir.join("pred").display().to_string();
+    let (ok, stdout, stderr) = drape(&["predict", "--garment", &garment, "--out", &out]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("20 states"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pred/prediction.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["format"], "drape.prediction/1");
+    assert_eq!(json["garment"]["sizes"]["trunk_width_m"], 0.5);
+    let states = json["states"].as_array().unwrap();
+    assert_eq!(states.len(), 20);
+    assert_eq!(states[4]["state"], 5);
+    assert_eq!(states[4]["held"], "node:5");
+    assert_eq!(states[4]["nodes"].as_array().unwrap().len(), 20);
+    let svg = std::fs::read_to_string(dir.join("pred/prediction.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("state node:20"));
+}
+
+#[test]
+fn bad_input_gives_one_line_and_a_nonzero_exit() {
+    let dir = temp_dir("bad");
+    let garment = dir.join("g.json").display().to_string();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["garment", "--style", "poncho", "--out", &garment],
+            "poncho",
+        ),
+        (
+            vec![
+                "garment",
+                "--style",
+                "pullover",
+                "--size",
+                "trunk_width_m=-1",
+                "--out",
+                &garment,
+            ],
+            "trunk_width_m",
+        ),
+        (
+            vec![
+                "garment",
+                "--style",
+                "pullover",
+                "--size",
+                "trunk_width_m",
+                "--out",
+                &garment,
+            ],
+            "NAME=METRES",
+        ),
+        (
+            vec![
+                "garment",
+                "--style",
+                "pullover",
+                "--size",
+                "sleeve_length_m=long",
+                "--out",
+                &garment,
+            ],
+            "sleeve_length_m",
+        ),
+        (
+            vec![
+                "garment",
+                "--style",
+                "towel",
+                "--size",
+                "sleeve_length_m=0.5",
+                "--out",
+                &garment,
+            ],
+            "sleeve_length_m",
+        ),
+        (
+            vec![
+                "garment",
+                "--style",
+                "pullover",
+                "--material",
+                "denim",
+                "--out",
+                &garment,
+            ],
+            "denim",
+        ),
+        (
+            vec![
+                "predict",
+                "--garment",
+                "/nonexistent/g.json",
+                "--out",
+                &garment,
+            ],
+            "/nonexistent/g.json",
+        ),
+    ];
+    for (args, needle) in cases {
+        let (ok, _, stderr) = drape(&args);
+        assert!(!ok, "{args:?} succeeded");
+        assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+    std::fs::write(&garment, "{\"format\": \"drape.garment/1\", \"style\":").unwrap();
+    let (ok, _, stderr) = drape(&[
+        "predict",
+        "--garment",
+        &garment,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!ok && stderr.contains("not valid JSON"), "{stderr}");
+}
