@@ -1,0 +1,327 @@
+//! The simulated robot cell: a dense garment on a table, grippers that hold
+//! it, and the ground truth the benchmarks score against.
+//!
+//! The garment is the style's flat outline meshed finely ([`mesh`]), with
+//! every coarse node of the vision module's model an exact mesh vertex, and
+//! simulated as `drape_physics::cloth` (StVK membrane, hinge bending,
+//! table with friction, self-contact). It is *not* the vision module's
+//! 20-node spring model: it has ~100× the vertices, a continuum membrane and
+//! contact, so agreement between the two is a finding, not a tautology.
+//!
+//! Holding follows the paper's procedure: the garment lies flat on the
+//! table (front face up); the first gripper pinches the held point from
+//! above (the vertices within [`WorldParams::jaw_radius_m`] of it in the
+//! flat layout are held rigidly in the jaws) and rises in steps of
+//! [`WorldParams::lift_step_m`], settling after each, until the garment
+//! hangs [`WorldParams::clearance_m`] clear of the table. Then the jaws
+//! turn the held patch upright, so that the cloth plane at the held point is
+//! the grip plane (grip +Y = cloth normal, +Z = approach pointing down), and
+//! the garment settles to its static hanging shape.
+//!
+//! ```no_run
+//! use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+//! use drape_world::{World, WorldParams};
+//! let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+//! let mut world = World::new(garment, &WorldParams::default()).unwrap();
+//! let report = world.hold("node:10".parse::<HoldSpec>().unwrap()).unwrap();
+//! assert!(report.settle.settled);
+//! ```
+
+pub mod mesh;
+
+use drape_garment::{GarmentModel, HoldSpec, Material};
+use drape_geom::{Point2, Point3, Pose, Real, Rotation, Vector3};
+use drape_physics::ambient::Table;
+use drape_physics::cloth::contact::SelfContact;
+use drape_physics::cloth::{
+    Cloth, ClothError, ClothMaterial, ClothSim, GripAttachment, RelaxParams, SettleReport,
+    Surroundings,
+};
+
+pub use mesh::{DenseMesh, MeshError, mesh_garment};
+
+/// Errors of the simulated cell.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The garment could not be meshed.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// The cloth simulation failed.
+    #[error(transparent)]
+    Cloth(#[from] ClothError),
+    /// The hold specification names no point of this garment.
+    #[error("{0}")]
+    Hold(String),
+    /// An action needs a gripper that is not holding anything.
+    #[error("the {0} gripper is not holding the garment")]
+    NotHolding(&'static str),
+}
+
+/// Parameters of the cell (plain data; defaults are the default cell).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldParams {
+    /// Target mesh edge, metres. Default 1.5 cm: fine enough for folds of a
+    /// few centimetres, ~3000 vertices for an adult pullover.
+    pub edge_m: Real,
+    /// Poisson's ratio of the fabric membrane. Default 0.3 (knits 0.2–0.4).
+    pub poisson: Real,
+    /// Table top height, metres. Default 0.
+    pub table_z_m: Real,
+    /// Table contact stiffness per vertex, N/m. Default 200: a resting
+    /// vertex (~0.1 g) sinks by 5 µm.
+    pub table_stiffness_n_m: Real,
+    /// Cloth–table friction coefficient. Default 0.5.
+    pub friction: Real,
+    /// Self-contact; `None` turns it off. Default on with
+    /// [`SelfContact::default`].
+    pub self_contact: Option<SelfContact>,
+    /// Radius of the held patch in the flat layout, metres. Default 1.2 cm:
+    /// a small flat jaw pad.
+    pub jaw_radius_m: Real,
+    /// Height gained per lift stage, metres. Default 8 cm.
+    pub lift_step_m: Real,
+    /// How far above the table the lowest vertex must hang before the lift
+    /// stops, metres. Default 5 cm.
+    pub clearance_m: Real,
+    /// Relaxation of the final hanging shape.
+    pub relax: RelaxParams,
+    /// Relaxation steps allowed per lift stage. Default 6: the lift only
+    /// needs to stay close to equilibrium.
+    pub steps_per_stage: usize,
+}
+
+impl Default for WorldParams {
+    fn default() -> Self {
+        WorldParams {
+            edge_m: 0.015,
+            poisson: 0.3,
+            table_z_m: 0.0,
+            table_stiffness_n_m: 200.0,
+            friction: 0.5,
+            self_contact: Some(SelfContact::default()),
+            jaw_radius_m: 0.012,
+            lift_step_m: 0.08,
+            clearance_m: 0.05,
+            relax: RelaxParams {
+                max_steps: 200,
+                ..RelaxParams::default()
+            },
+            steps_per_stage: 6,
+        }
+    }
+}
+
+/// The dense cloth's material from a garment material preset.
+pub fn cloth_material(material: &Material, poisson: Real) -> ClothMaterial {
+    ClothMaterial {
+        areal_density_kg_m2: material.areal_density_kg_m2,
+        stretch_n_m: material.stretch_stiffness_n_m,
+        poisson,
+        shear_n_m: material.shear_stiffness_n_m,
+        bending_n_m: material.bending_stiffness_n_m,
+    }
+}
+
+/// A gripper holding cloth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gripper {
+    /// Where the gripper is (grip frame: +Y cloth normal, +Z approach).
+    pub world_from_grip: Pose,
+    /// The held vertices and their place in the jaws.
+    pub attachment: GripAttachment,
+}
+
+/// What a hold did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HoldReport {
+    /// The held point in the flat layout, metres.
+    pub held_uv: Point2,
+    /// The vertices between the jaws.
+    pub jaw_vertices: Vec<usize>,
+    /// Lift stages taken.
+    pub lift_stages: usize,
+    /// The final settle's diagnostics.
+    pub settle: SettleReport,
+}
+
+/// The simulated cell.
+pub struct World {
+    /// The vision module's model of the same garment (sizes, nodes, parts).
+    pub garment: GarmentModel,
+    /// The dense mesh.
+    pub mesh: DenseMesh,
+    /// The cloth state.
+    pub sim: ClothSim,
+    /// The first gripper, when holding.
+    pub first: Option<Gripper>,
+    params: WorldParams,
+}
+
+impl World {
+    /// The garment meshed and laid flat on the table, front face up.
+    pub fn new(garment: GarmentModel, params: &WorldParams) -> Result<World, WorldError> {
+        let mesh = mesh_garment(&garment.outline, &garment.nodes, params.edge_m)?;
+        let cloth = Cloth::new(
+            mesh.uv.clone(),
+            mesh.triangles.clone(),
+            cloth_material(&garment.material, params.poisson),
+        )?;
+        let lying = Pose::translation(0.0, 0.0, params.table_z_m + 1e-3);
+        let x = cloth.flat_positions(&lying);
+        let surroundings = Surroundings {
+            table: Some(Table {
+                z_m: params.table_z_m,
+                stiffness_n_m: params.table_stiffness_n_m,
+            }),
+            friction: params.friction,
+            self_contact: params.self_contact,
+            ..Surroundings::default()
+        };
+        let sim = ClothSim::new(cloth, x, surroundings)?;
+        Ok(World {
+            garment,
+            mesh,
+            sim,
+            first: None,
+            params: *params,
+        })
+    }
+
+    /// Position of coarse node `k` (0-based) in the world.
+    pub fn node_position(&self, k: usize) -> Point3 {
+        self.sim.x[self.mesh.node_vertex[k]]
+    }
+
+    /// Holds the garment at `spec` with the first gripper by lifting it from
+    /// the table (see the crate docs) and settles the hanging shape.
+    pub fn hold(&mut self, spec: HoldSpec) -> Result<HoldReport, WorldError> {
+        let held_uv = spec.layout_point(&self.garment).map_err(WorldError::Hold)?;
+        let p = &self.params;
+        let mut jaw: Vec<usize> = (0..self.mesh.uv.len())
+            .filter(|&v| (self.mesh.uv[v] - held_uv).norm() <= p.jaw_radius_m)
+            .collect();
+        if jaw.len() < 3 {
+            // A tiny jaw still needs a patch, not a point: the 3 nearest.
+            let mut by_distance: Vec<usize> = (0..self.mesh.uv.len()).collect();
+            by_distance.sort_by(|&a, &b| {
+                (self.mesh.uv[a] - held_uv)
+                    .norm()
+                    .total_cmp(&(self.mesh.uv[b] - held_uv).norm())
+            });
+            jaw = by_distance[..3].to_vec();
+        }
+        // The garment's mass lies toward its layout centroid: the jaws pinch
+        // the flat cloth with the fingers pointing that way (+Z_grip = d),
+        // closing along the cloth normal (+Y_grip = +Z), X = Y × Z.
+        let n = self.mesh.uv.len() as Real;
+        let centroid_uv = self
+            .mesh
+            .uv
+            .iter()
+            .fold(Vector3::zeros(), |s, q| s + Vector3::new(q.x, q.y, 0.0))
+            / n;
+        let toward = centroid_uv - Vector3::new(held_uv.x, held_uv.y, 0.0);
+        let d = if toward.norm() > 1e-6 {
+            toward.normalize()
+        } else {
+            Vector3::x()
+        };
+        let pinch = Rotation::from_basis_unchecked(&[Vector3::z().cross(&d), Vector3::z(), d]);
+        let grip_point = Point3::new(held_uv.x, held_uv.y, self.params.table_z_m + 1e-3);
+        let mut world_from_grip = Pose::from_parts(grip_point.coords.into(), pinch);
+        let attachment = self.sim.attach(&jaw, &world_from_grip);
+        let stage_params = RelaxParams {
+            max_steps: p.steps_per_stage,
+            newton_per_step: 2,
+            ..p.relax
+        };
+        let table_z = p.table_z_m;
+        let mut stages = 0;
+        loop {
+            let lowest = self.sim.x.iter().map(|q| q.z).fold(Real::MAX, Real::min);
+            if lowest > table_z + p.clearance_m || stages > 60 {
+                break;
+            }
+            world_from_grip.translation.vector.z += p.lift_step_m;
+            self.sim.move_attachment(&attachment, &world_from_grip);
+            self.sim.settle(&stage_params)?;
+            stages += 1;
+        }
+        // Turn the patch upright about the horizontal axis across d: the
+        // fingers end pointing down and the cloth normal (+Y_grip) along d.
+        let axis = nalgebra::Unit::new_normalize(Vector3::z().cross(&d));
+        let turns = 3;
+        let pinch_pose = world_from_grip;
+        for k in 1..=turns {
+            let turn = Rotation::from_axis_angle(
+                &axis,
+                std::f64::consts::FRAC_PI_2 * k as Real / turns as Real,
+            );
+            world_from_grip = Pose::from_parts(pinch_pose.translation, turn * pinch_pose.rotation);
+            self.sim.move_attachment(&attachment, &world_from_grip);
+            self.sim.settle(&stage_params)?;
+        }
+        let settle = self.sim.settle(&p.relax)?;
+        self.first = Some(Gripper {
+            world_from_grip,
+            attachment,
+        });
+        Ok(HoldReport {
+            held_uv,
+            jaw_vertices: jaw,
+            lift_stages: stages,
+            settle,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_garment::{GarmentSpec, Style};
+    use drape_physics::cloth::contact::self_intersections;
+
+    fn towel_world() -> World {
+        let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel)).unwrap();
+        let params = WorldParams {
+            edge_m: 0.04,
+            ..WorldParams::default()
+        };
+        World::new(garment, &params).unwrap()
+    }
+
+    #[test]
+    fn dense_mesh_holds_every_node_exactly() {
+        let world = towel_world();
+        for (k, p) in world.garment.nodes.iter().enumerate() {
+            let q = world.node_position(k);
+            assert!((q.x - p.x).abs() < 1e-12 && (q.y - p.y).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn held_corner_hangs_free_with_the_jaws_at_the_top() {
+        let mut world = towel_world();
+        let report = world.hold(HoldSpec::Node(drape_geom::NodeId(1))).unwrap();
+        assert!(report.settle.settled, "{report:?}");
+        let grip = world.first.as_ref().unwrap();
+        for &(v, p_in_grip) in &grip.attachment.vertices {
+            assert_eq!(world.sim.x[v], grip.world_from_grip * p_in_grip);
+        }
+        let top = world.sim.x.iter().map(|p| p.z).fold(Real::MIN, Real::max);
+        let lowest = world.sim.x.iter().map(|p| p.z).fold(Real::MAX, Real::min);
+        assert!(top - grip.world_from_grip.translation.vector.z < 0.02);
+        assert!(
+            lowest > world.params.table_z_m + 0.01,
+            "touches the table: {lowest}"
+        );
+        // Fingers point down; the cloth normal is horizontal.
+        let z = grip.world_from_grip.rotation * Vector3::z();
+        let y = grip.world_from_grip.rotation * Vector3::y();
+        assert!(z.z < -0.999 && y.z.abs() < 1e-9);
+        assert_eq!(
+            self_intersections(&world.sim.x, &world.sim.cloth.triangles),
+            0
+        );
+    }
+}
