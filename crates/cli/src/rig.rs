@@ -5,13 +5,12 @@
 //! `left.yaml,right.yaml` (ROS camera_info), or a cloth-competition
 //! observation folder.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use drape_camera::StereoRig;
-use drape_geom::{Point2, Point3, Real};
+use drape_geom::{Point2, Real};
 use drape_io::rig::{LoadedRig, RigReadOptions, read_rig, write_rig};
-use serde::Deserialize;
+use drape_io::rig_points;
 use serde_json::{Value, json};
 
 /// Arguments of `drape rig`.
@@ -264,102 +263,55 @@ fn convert(spec: &str, source: &SourceArgs, out: &str, to: Target) -> Result<Str
     ))
 }
 
-#[derive(Deserialize)]
-struct PairsFile {
-    pairs: Vec<PairEntry>,
-}
-
-#[derive(Deserialize)]
-struct PairEntry {
-    left: Option<[Real; 2]>,
-    right: Option<[Real; 2]>,
-}
-
-#[derive(Deserialize)]
-struct PointsFile {
-    points: Vec<PointEntry>,
-}
-
-#[derive(Deserialize)]
-struct PointEntry {
-    xyz: Option<[Real; 3]>,
-}
-
-fn read_json<T: for<'de> Deserialize<'de>>(path: &PathBuf) -> Result<T> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{}: not the expected JSON", path.display()))
-}
-
-fn write_json(path: &PathBuf, value: &Value) -> Result<()> {
+fn write_json(path: &Path, value: &Value) -> Result<()> {
     let text = serde_json::to_string_pretty(value).context("cannot serialise the output")?;
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn triangulate(spec: &str, source: &SourceArgs, pairs: &PathBuf, out: &PathBuf) -> Result<String> {
+fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Result<String> {
     let loaded = source.load(spec)?;
-    let input: PairsFile = read_json(pairs)?;
-    let mut errors = Vec::new();
-    let points: Vec<Value> = input
-        .pairs
+    let pairs = rig_points::read_pairs(&pairs.display().to_string())?;
+    let triangulations: Vec<_> = pairs
         .iter()
-        .map(|pair| {
-            let t = match (pair.left, pair.right) {
-                (Some(l), Some(r)) => loaded.rig.triangulate(&Point2::from(l), &Point2::from(r)),
-                _ => None,
-            };
-            match t {
-                Some(t) => {
-                    errors.push(t.reprojection_error_px[0].max(t.reprojection_error_px[1]));
-                    let p = t.point_in_world;
-                    json!({"xyz": [p.x, p.y, p.z], "reprojection_error_px": t.reprojection_error_px})
-                }
-                None => json!({"xyz": null, "reprojection_error_px": null}),
-            }
+        .map(|pair| match pair {
+            [Some(l), Some(r)] => loaded.rig.triangulate(l, r),
+            _ => None,
         })
         .collect();
-    let value = json!({
-        "format": "drape.points/1",
-        "frame": "world",
-        "world_is_left_camera": !loaded.world_pose_given,
-        "points": points,
-    });
-    write_json(out, &value)?;
+    write_json(
+        out,
+        &rig_points::points_to_value(&triangulations, !loaded.world_pose_given),
+    )?;
+    let mut errors: Vec<Real> = triangulations
+        .iter()
+        .flatten()
+        .map(|t| t.reprojection_error_px[0].max(t.reprojection_error_px[1]))
+        .collect();
     errors.sort_by(Real::total_cmp);
     let median = errors.get(errors.len() / 2).copied().unwrap_or(Real::NAN);
     Ok(format!(
         "triangulated {} of {} pairs (median worst-image reprojection error {median:.3} px); wrote {}",
         errors.len(),
-        input.pairs.len(),
+        pairs.len(),
         out.display()
     ))
 }
 
-fn project_point(rig: &StereoRig, xyz: Option<[Real; 3]>) -> [Option<Point2>; 2] {
-    xyz.map_or([None, None], |p| rig.project_in_images(&Point3::from(p)))
-}
-
-fn project(spec: &str, source: &SourceArgs, points: &PathBuf, out: &PathBuf) -> Result<String> {
+fn project(spec: &str, source: &SourceArgs, points: &Path, out: &Path) -> Result<String> {
     let loaded = source.load(spec)?;
-    let input: PointsFile = read_json(points)?;
-    let mut seen_by_both = 0;
-    let pairs: Vec<Value> = input
-        .points
+    let points = rig_points::read_points(&points.display().to_string())?;
+    let pairs: Vec<[Option<Point2>; 2]> = points
         .iter()
-        .map(|point| {
-            let [l, r] = project_point(&loaded.rig, point.xyz);
-            if l.is_some() && r.is_some() {
-                seen_by_both += 1;
-            }
-            let px = |p: Option<Point2>| p.map_or(Value::Null, |p| json!([p.x, p.y]));
-            json!({"left": px(l), "right": px(r)})
-        })
+        .map(|p| p.map_or([None, None], |p| loaded.rig.project_in_images(&p)))
         .collect();
-    write_json(out, &json!({"format": "drape.pairs/1", "pairs": pairs}))?;
+    let seen_by_both = pairs
+        .iter()
+        .filter(|[l, r]| l.is_some() && r.is_some())
+        .count();
+    write_json(out, &rig_points::pairs_to_value(&pairs))?;
     Ok(format!(
         "projected {} points, {seen_by_both} seen by both cameras; wrote {}",
-        input.points.len(),
+        points.len(),
         out.display()
     ))
 }

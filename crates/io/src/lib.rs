@@ -9,5 +9,6 @@ pub mod opencv;
 pub mod pose;
 pub mod prediction;
 pub mod rig;
+pub mod rig_points;
 mod rig_value;
 pub mod ros;

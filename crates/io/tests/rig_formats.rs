@@ -662,6 +662,43 @@ fn bad_cloth_competition_files_are_refused_naming_the_field() {
     }
 }
 
+#[test]
+fn pairs_and_points_files() {
+    use drape_io::rig_points::{pairs_to_value, points_to_value, read_pairs, read_points};
+    let dir = scratch("points");
+    let rig = StereoRig::default_cell(640, 480).unwrap();
+    let p = drape_geom::Point3::new(0.05, 0.1, 1.1);
+    let [l, r] = rig.project_in_images(&p);
+    let pairs = vec![[l, r], [l, None]];
+    let back = read_pairs(&put(
+        &dir,
+        "pairs.json",
+        &pairs_to_value(&pairs).to_string(),
+    ))
+    .unwrap();
+    assert_eq!(back, pairs);
+    let t = vec![rig.triangulate(&l.unwrap(), &r.unwrap()), None];
+    let text = points_to_value(&t, false).to_string();
+    let points = read_points(&put(&dir, "points.json", &text)).unwrap();
+    assert!((points[0].unwrap() - p).norm() < 1e-9 && points[1].is_none());
+    // Bad entries are named by index.
+    let bad = r#"{"pairs": [{"left": [1, 2], "right": [3, 4]}, {"left": [1], "right": [3, 4]}]}"#;
+    let e = read_pairs(&put(&dir, "bad.json", bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("pairs[1].left"), "{e}");
+    let e = read_points(&put(
+        &dir,
+        "bad2.json",
+        r#"{"points": [{"xyz": [0, "a", 1]}]}"#,
+    ));
+    assert!(e.unwrap_err().to_string().contains("points[0].xyz[1]"));
+    let e = read_points(&put(&dir, "bad3.json", r#"{"pts": []}"#))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("points"), "{e}");
+}
+
 proptest! {
     #[test]
     fn euler_and_quaternion_conversions_round_trip(

@@ -1,0 +1,101 @@
+//! The files of `drape rig triangulate` and `drape rig project`.
+//!
+//! Pixel pairs (pixels as in the images, distorted; `null` where a camera
+//! does not see the point):
+//! ```json
+//! {"format": "drape.pairs/1", "pairs": [{"left": [u, v], "right": [u, v]}, ...]}
+//! ```
+//! Points (only `xyz` is read; `null` where no point could be made):
+//! ```json
+//! {"format": "drape.points/1", "frame": "world", "world_is_left_camera": false,
+//!  "points": [{"xyz": [x, y, z], "reprojection_error_px": [left, right]}, ...]}
+//! ```
+//! `format` is optional on reading, so hand-written files work.
+
+use drape_camera::Triangulation;
+use drape_geom::{Point2, Point3};
+use serde_json::{Value, json};
+
+use crate::rig::RigFileError;
+use crate::rig_value::{Doc, read_doc};
+
+/// The `format` of a pairs file.
+pub const PAIRS_FORMAT: &str = "drape.pairs/1";
+/// The `format` of a points file.
+pub const POINTS_FORMAT: &str = "drape.points/1";
+
+fn list<'a>(doc: &'a Doc, key: &'static str) -> Result<&'a Vec<Value>, RigFileError> {
+    let (_, v) = doc.require(&[key])?;
+    v.as_array()
+        .ok_or_else(|| doc.invalid(key, "expected a list"))
+}
+
+/// `entry[key]` as N numbers, or `None` when absent or null; `field` names
+/// it in errors.
+fn optional<const N: usize>(
+    doc: &Doc,
+    entry: &Value,
+    key: &str,
+    field: &str,
+) -> Result<Option<[f64; N]>, RigFileError> {
+    match entry.get(key) {
+        None | Some(Value::Null) => Ok(None),
+        Some(v) => doc.array::<N>(v, field).map(Some),
+    }
+}
+
+/// Reads a pairs file: `[left, right]` per pair.
+pub fn read_pairs(path: &str) -> Result<Vec<[Option<Point2>; 2]>, RigFileError> {
+    let doc = read_doc(path)?;
+    list(&doc, "pairs")?
+        .iter()
+        .enumerate()
+        .map(|(i, pair)| {
+            let left = optional::<2>(&doc, pair, "left", &format!("pairs[{i}].left"))?;
+            let right = optional::<2>(&doc, pair, "right", &format!("pairs[{i}].right"))?;
+            Ok([left.map(Point2::from), right.map(Point2::from)])
+        })
+        .collect()
+}
+
+/// The pairs document.
+pub fn pairs_to_value(pairs: &[[Option<Point2>; 2]]) -> Value {
+    let px = |p: &Option<Point2>| p.map_or(Value::Null, |p| json!([p.x, p.y]));
+    let pairs: Vec<Value> = pairs
+        .iter()
+        .map(|[l, r]| json!({"left": px(l), "right": px(r)}))
+        .collect();
+    json!({"format": PAIRS_FORMAT, "pairs": pairs})
+}
+
+/// Reads a points file: the `xyz` of each point.
+pub fn read_points(path: &str) -> Result<Vec<Option<Point3>>, RigFileError> {
+    let doc = read_doc(path)?;
+    list(&doc, "points")?
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            Ok(optional::<3>(&doc, p, "xyz", &format!("points[{i}].xyz"))?.map(Point3::from))
+        })
+        .collect()
+}
+
+/// The points document of triangulations (`None` → `null`).
+pub fn points_to_value(points: &[Option<Triangulation>], world_is_left_camera: bool) -> Value {
+    let points: Vec<Value> = points
+        .iter()
+        .map(|t| match t {
+            Some(t) => {
+                let p = t.point_in_world;
+                json!({"xyz": [p.x, p.y, p.z], "reprojection_error_px": t.reprojection_error_px})
+            }
+            None => json!({"xyz": null, "reprojection_error_px": null}),
+        })
+        .collect();
+    json!({
+        "format": POINTS_FORMAT,
+        "frame": "world",
+        "world_is_left_camera": world_is_left_camera,
+        "points": points,
+    })
+}
