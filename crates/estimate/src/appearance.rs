@@ -1,0 +1,175 @@
+//! Step 2: the model appearance: a predicted state placed at the first
+//! gripper's pose and projected through a camera, with the image-space
+//! adjustments of Section IV ii (vertical shift, left and right width
+//! ratios about the holding point) and what makes a node hard to grasp.
+
+use drape_camera::Camera;
+use drape_geom::{Point2, Pose, Real};
+use drape_imaging::{Raster, rasterize_into};
+use drape_predict::PredictedState;
+
+/// A state's projection into one camera.
+#[derive(Clone, Debug)]
+pub struct Appearance {
+    /// Node pixels (node k at index k − 1).
+    pub nodes_px: Vec<Point2>,
+    /// Node depths along the optical axis, metres.
+    pub depth_m: Vec<Real>,
+}
+
+/// Projects `state` (or its depth mirror) held at `world_from_grip`;
+/// `None` when a node is behind the camera.
+pub fn project_state(
+    camera: &Camera,
+    state: &PredictedState,
+    world_from_grip: &Pose,
+    mirrored: bool,
+) -> Option<Appearance> {
+    let camera_from_world = camera.camera_from_world();
+    let mut nodes_px = Vec::with_capacity(state.nodes.len());
+    let mut depth_m = Vec::with_capacity(state.nodes.len());
+    for p in state.place(world_from_grip, mirrored) {
+        let p_in_camera = camera_from_world * p;
+        nodes_px.push(camera.project_from_camera_frame(&p_in_camera)?);
+        depth_m.push(p_in_camera.z);
+    }
+    Some(Appearance { nodes_px, depth_m })
+}
+
+/// The adjustment of Section IV ii: `v → v + shift`, and `u → u_g + (u −
+/// u_g)·ratio` with the left or right ratio by the side of the holding
+/// point's column `u_g`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Adjustment {
+    /// Vertical shift, pixels (negative: up).
+    pub shift_px: Real,
+    /// Width ratio left of the holding point.
+    pub width_ratio_left: Real,
+    /// Width ratio right of the holding point.
+    pub width_ratio_right: Real,
+}
+
+impl Adjustment {
+    /// No change.
+    pub const NONE: Adjustment = Adjustment {
+        shift_px: 0.0,
+        width_ratio_left: 1.0,
+        width_ratio_right: 1.0,
+    };
+
+    /// Applies the adjustment to a pixel, about the holding column `grip_u`.
+    pub fn apply(&self, p: Point2, grip_u: Real) -> Point2 {
+        let ratio = if p.x < grip_u {
+            self.width_ratio_left
+        } else {
+            self.width_ratio_right
+        };
+        Point2::new(grip_u + (p.x - grip_u) * ratio, p.y + self.shift_px)
+    }
+}
+
+impl Appearance {
+    /// Lowest row and leftmost/rightmost column reached by the nodes.
+    pub fn extent(&self) -> (Real, Real, Real) {
+        self.nodes_px.iter().fold(
+            (Real::MIN, Real::MAX, Real::MIN),
+            |(low, left, right), p| (low.max(p.y), left.min(p.x), right.max(p.x)),
+        )
+    }
+
+    /// The adjusted appearance.
+    pub fn adjusted(&self, adjustment: &Adjustment, grip_u: Real) -> Appearance {
+        Appearance {
+            nodes_px: self
+                .nodes_px
+                .iter()
+                .map(|&p| adjustment.apply(p, grip_u))
+                .collect(),
+            depth_m: self.depth_m.clone(),
+        }
+    }
+
+    /// Rasterises the triangles into `raster` (reset first).
+    pub fn rasterize(
+        &self,
+        triangles: &[[usize; 3]],
+        raster: &mut Raster,
+        width: usize,
+        height: usize,
+    ) {
+        raster.reset(width, height);
+        rasterize_into(raster, &self.nodes_px, &self.depth_m, triangles);
+    }
+
+    /// Whether node `i` is overlapped: inside a triangle it is not a corner
+    /// of (other cloth lies over or under it in the view).
+    pub fn overlapped(&self, i: usize, triangles: &[[usize; 3]]) -> bool {
+        let p = self.nodes_px[i];
+        triangles
+            .iter()
+            .filter(|t| !t.contains(&i))
+            .any(|&[a, b, c]| {
+                let (a, b, c) = (self.nodes_px[a], self.nodes_px[b], self.nodes_px[c]);
+                let area = (b - a).perp(&(c - a));
+                if area.abs() < 1e-9 {
+                    return false;
+                }
+                let wa = (b - p).perp(&(c - p)) / area;
+                let wb = (c - p).perp(&(a - p)) / area;
+                let wc = 1.0 - wa - wb;
+                // Strictly inside, not merely touching an edge.
+                wa > 0.05 && wb > 0.05 && wc > 0.05
+            })
+    }
+
+    /// Whether node `i` lies in a concave part of the silhouette: farther
+    /// than `margin_px` inside the convex hull of all nodes.
+    pub fn concave(&self, i: usize, margin_px: Real) -> bool {
+        let hull = convex_hull(&self.nodes_px);
+        let p = self.nodes_px[i];
+        let distance = (0..hull.len())
+            .map(|k| segment_distance(p, hull[k], hull[(k + 1) % hull.len()]))
+            .fold(Real::INFINITY, Real::min);
+        distance > margin_px
+    }
+}
+
+fn segment_distance(p: Point2, a: Point2, b: Point2) -> Real {
+    let ab = b - a;
+    let t = if ab.norm_squared() > 0.0 {
+        ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm()
+}
+
+/// Convex hull, counter-clockwise (Andrew's monotone chain).
+pub fn convex_hull(points: &[Point2]) -> Vec<Point2> {
+    let mut sorted = points.to_vec();
+    sorted.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    sorted.dedup();
+    if sorted.len() < 3 {
+        return sorted;
+    }
+    let cross = |o: Point2, a: Point2, b: Point2| (a - o).perp(&(b - o));
+    let mut hull: Vec<Point2> = Vec::with_capacity(2 * sorted.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point2>> = if pass == 0 {
+            Box::new(sorted.iter())
+        } else {
+            Box::new(sorted.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}

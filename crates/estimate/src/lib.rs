@@ -1,0 +1,871 @@
+//! Paper Section IV: estimating the state of a hanging garment from a stereo
+//! pair, and where in each image the part to hold next lies.
+//!
+//! For each view separately, every predicted state is placed at the first
+//! gripper's pose and projected through that camera ([`appearance`]). Then,
+//! in the paper's order:
+//!
+//! 1. **observed region** ([`region::observed_region`]): the largest region
+//!    of uniform colour under the holding position (or a mask the user gives);
+//! 2. **selection by vertical length** ([`select_by_length`]): a state whose
+//!    appearance reaches further below the grip than
+//!    `1 + length_tolerance` times the observed region, or less than its
+//!    inverse, is clearly something else and is dropped;
+//! 3. **vertical translation** and **width normalisation**
+//!    ([`adjust_appearance`]): a longer model is moved up by the difference
+//!    (the garment may be held between nodes), then stretched horizontally to
+//!    the observed width, separately left and right of the holding point;
+//! 4. **overlap ratio** `R = overlap/model + overlap/observed` (0 to 2)
+//!    ([`overlap_ratio`]), and **ranking by R**;
+//! 5. **the next point to hold** ([`next_point`]): the observed edge point
+//!    nearest the target part (a shoulder) if the part is easy to grasp in the
+//!    model appearance (not concave, not overlapped), else the lowest point of
+//!    the observed region;
+//! 6. **contour consistency** ([`contour_consistency`]) around that point:
+//!    if the observed and model silhouettes disagree there, the candidate is
+//!    dropped and the next best R is tried;
+//!
+//! and finally 7. **synthesis** of the two views into one decision
+//! ([`synthesise`]).
+//!
+//! [`Procedure::Paper`] is the paper's procedure as it is: node states only,
+//! and the views must agree. [`Procedure::Extended`] goes beyond it: states
+//! held between nodes when the prediction set has them, both depth mirrors
+//! (perspective tells them apart a little), and, when the views disagree,
+//! the state with the best R summed over both views. Either way the decision
+//! carries a confidence: the softmax weight of its summed R among all states.
+
+pub mod appearance;
+pub mod region;
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use drape_camera::{Camera, StereoRig};
+use drape_garment::{GarmentModel, HoldSpec, Style};
+use drape_geom::{Point2, Pose, Real};
+use drape_imaging::{Mask, Raster};
+use drape_predict::PredictionSet;
+use image::RgbImage;
+use serde::Serialize;
+
+pub use appearance::{Adjustment, Appearance};
+pub use region::{NoRegion, RegionParams};
+
+/// What a real robot gives the vision module.
+#[derive(Clone, Debug)]
+pub struct Observation {
+    /// Left and right images.
+    pub images: [RgbImage; 2],
+    /// Optional garment masks per view, replacing the colour region.
+    pub masks: [Option<Mask>; 2],
+    /// The calibrated rig, in the world.
+    pub rig: StereoRig,
+    /// The first gripper's pose in the world.
+    pub world_from_grip: Pose,
+}
+
+/// Which procedure to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Procedure {
+    /// The paper's, as published.
+    Paper,
+    /// With midpoint states, depth mirrors and stereo scoring.
+    Extended,
+}
+
+/// Parameters of the estimate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EstimateParams {
+    /// Which procedure.
+    pub procedure: Procedure,
+    /// The observed region.
+    pub region: RegionParams,
+    /// Allowed length mismatch in step 2: 0.35. Sizes are known only
+    /// roughly (a few percent), the spring model hangs somewhat longer or
+    /// shorter than real cloth, and a hold between nodes shortens the
+    /// appearance by up to half an edge; beyond that the state is another.
+    pub length_tolerance: Real,
+    /// How far inside the convex hull (fraction of the image height) a node
+    /// must be to count as concave: 0.02, about two cloth thicknesses of a
+    /// fold seen at a metre.
+    pub concave_margin: Real,
+    /// Radius of the contour-consistency window, fraction of image height.
+    pub consistency_radius: Real,
+    /// Least intersection-over-union of observed and model silhouettes in
+    /// that window: 0.5.
+    pub consistency_min_iou: Real,
+    /// How many ranked candidates the consistency check may try: 3, as in the
+    /// paper (the true state was always within the first three).
+    pub consistency_tries: usize,
+    /// Parts to hold next, by name (the style's default if empty).
+    pub targets: Vec<String>,
+    /// Softmax temperature of the confidence, in units of R.
+    pub confidence_temperature: Real,
+}
+
+impl Default for EstimateParams {
+    fn default() -> Self {
+        EstimateParams {
+            procedure: Procedure::Extended,
+            region: RegionParams::default(),
+            length_tolerance: 0.35,
+            concave_margin: 0.02,
+            consistency_radius: 0.06,
+            consistency_min_iou: 0.5,
+            consistency_tries: 3,
+            targets: Vec::new(),
+            confidence_temperature: 0.03,
+        }
+    }
+}
+
+/// The parts a style is held by next.
+pub fn default_targets(style: Style) -> Vec<String> {
+    let names: &[&str] = match style {
+        Style::Pullover | Style::Tshirt => &["left_shoulder", "right_shoulder"],
+        Style::Trousers => &["waist_left", "waist_right"],
+        Style::Towel => &["top_left_corner", "top_right_corner"],
+    };
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// What kind of point the next point is.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PointKind {
+    /// The observed edge point nearest a graspable target part.
+    TargetPart {
+        /// The part's name.
+        part: String,
+        /// Its node.
+        node: u32,
+    },
+    /// The lowest point of the observed region.
+    LowestPoint,
+}
+
+/// The point to hold next, in one image.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NextPoint {
+    /// Pixel `(u, v)`.
+    pub pixel: [Real; 2],
+    /// What it is.
+    #[serde(flatten)]
+    pub kind: PointKind,
+}
+
+/// The contour-consistency check around the next point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Consistency {
+    /// Intersection over union of the silhouettes in the window.
+    pub iou: Real,
+    /// Whether it passed.
+    pub consistent: bool,
+}
+
+/// One candidate state in one view.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Index into the prediction set.
+    pub index: usize,
+    /// The state: the held node (the first node for a hold between nodes).
+    pub state: u32,
+    /// The hold, exactly.
+    pub held: String,
+    /// Whether this is the depth mirror.
+    pub mirrored: bool,
+    /// Why it was dropped, if it was.
+    pub dropped: Option<String>,
+    /// Model length below the grip over the observed one.
+    pub length_ratio: Real,
+    /// The adjustment of step 3.
+    pub adjustment: Adjustment,
+    /// The overlap ratio R (0 to 2), after adjustment.
+    pub r: Real,
+    /// The next point, if step 5 reached this candidate.
+    pub next_point: Option<NextPoint>,
+    /// The consistency check, if step 6 reached this candidate.
+    pub consistency: Option<Consistency>,
+}
+
+/// The result in one view.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ViewEstimate {
+    /// The holding point's pixel.
+    pub grip_px: [Real; 2],
+    /// Pixels in the observed region (0 if none).
+    pub region_pixels: usize,
+    /// Why no region was found, if so.
+    pub no_region: Option<String>,
+    /// Candidates, ranked by R; dropped ones last.
+    pub candidates: Vec<Candidate>,
+    /// Index (into `candidates`) of the one chosen in this view.
+    pub chosen: Option<usize>,
+}
+
+/// The combined decision.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Decision {
+    /// The state, or `None` when there is no decision.
+    pub state: Option<u32>,
+    /// The hold of the chosen state.
+    pub held: Option<String>,
+    /// Index into the prediction set.
+    pub index: Option<usize>,
+    /// Whether the depth mirror fits better.
+    pub mirrored: Option<bool>,
+    /// 0 to 1.
+    pub confidence: Real,
+    /// Why.
+    pub reason: String,
+    /// The next point in the left and right images.
+    pub next_point: [Option<NextPoint>; 2],
+}
+
+/// Everything the estimate found.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StateEstimate {
+    /// The procedure run.
+    pub procedure: Procedure,
+    /// Left and right results.
+    pub views: [ViewEstimate; 2],
+    /// The decision.
+    pub decision: Decision,
+    /// Seconds per step, summed over both views.
+    pub timing_s: BTreeMap<&'static str, Real>,
+}
+
+/// Bad input to the estimate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EstimateError {
+    /// An image's size disagrees with its camera.
+    #[error("the {view} image is {got_w}x{got_h} but the rig's {view} camera is {want_w}x{want_h}")]
+    ImageSize {
+        /// left or right.
+        view: &'static str,
+        /// Image width.
+        got_w: u32,
+        /// Image height.
+        got_h: u32,
+        /// Camera width.
+        want_w: u32,
+        /// Camera height.
+        want_h: u32,
+    },
+    /// A mask's size disagrees with its image.
+    #[error("the {0} mask's size differs from its image")]
+    MaskSize(&'static str),
+    /// The grip is in neither image.
+    #[error("the first gripper is outside both images (or behind the cameras)")]
+    GripNotVisible,
+    /// The prediction set is for another garment style.
+    #[error("the prediction set is for a {set}, but the garment is a {garment}")]
+    StyleMismatch {
+        /// The set's style.
+        set: Style,
+        /// The garment's.
+        garment: Style,
+    },
+    /// A target part does not exist.
+    #[error("the {style} has no part {part:?}")]
+    UnknownPart {
+        /// The style.
+        style: Style,
+        /// The name.
+        part: String,
+    },
+}
+
+const VIEWS: [&str; 2] = ["left", "right"];
+
+/// Runs Section IV on an observation.
+pub fn estimate(
+    observation: &Observation,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    params: &EstimateParams,
+) -> Result<StateEstimate, EstimateError> {
+    if set.garment.style != model.style {
+        return Err(EstimateError::StyleMismatch {
+            set: set.garment.style,
+            garment: model.style,
+        });
+    }
+    let targets = if params.targets.is_empty() {
+        default_targets(model.style)
+    } else {
+        params.targets.clone()
+    };
+    let target_nodes = targets
+        .iter()
+        .map(|name| {
+            model
+                .part(name)
+                .map(|n| (name.clone(), n.index()))
+                .ok_or_else(|| EstimateError::UnknownPart {
+                    style: model.style,
+                    part: name.clone(),
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let cameras = [observation.rig.left(), observation.rig.right()];
+    for (k, camera) in cameras.iter().enumerate() {
+        let (w, h) = camera.image_size();
+        let image = &observation.images[k];
+        if (image.width(), image.height()) != (w, h) {
+            return Err(EstimateError::ImageSize {
+                view: VIEWS[k],
+                got_w: image.width(),
+                got_h: image.height(),
+                want_w: w,
+                want_h: h,
+            });
+        }
+        if let Some(mask) = &observation.masks[k]
+            && (mask.width() as u32, mask.height() as u32) != (w, h)
+        {
+            return Err(EstimateError::MaskSize(VIEWS[k]));
+        }
+    }
+    let grip_point =
+        Pose::from(observation.world_from_grip.translation) * drape_geom::Point3::origin();
+    let grip_px: Vec<Option<Point2>> = cameras
+        .iter()
+        .map(|c| c.project_in_image(&grip_point))
+        .collect();
+    if grip_px.iter().all(Option::is_none) {
+        return Err(EstimateError::GripNotVisible);
+    }
+    let mut timing = BTreeMap::new();
+    let views = [0, 1].map(|k| {
+        estimate_view(
+            cameras[k],
+            &observation.images[k],
+            observation.masks[k].as_ref(),
+            grip_px[k],
+            set,
+            model,
+            &observation.world_from_grip,
+            &target_nodes,
+            params,
+            &mut timing,
+        )
+    });
+    let start = Instant::now();
+    let decision = synthesise(&views, set, params);
+    *timing.entry("synthesis").or_insert(0.0) += start.elapsed().as_secs_f64();
+    Ok(StateEstimate {
+        procedure: params.procedure,
+        views,
+        decision,
+        timing_s: timing,
+    })
+}
+
+fn timed<T>(
+    timing: &mut BTreeMap<&'static str, Real>,
+    step: &'static str,
+    f: impl FnOnce() -> T,
+) -> T {
+    let start = Instant::now();
+    let out = f();
+    *timing.entry(step).or_insert(0.0) += start.elapsed().as_secs_f64();
+    out
+}
+
+/// Which states (index, mirrored) the procedure considers.
+fn hypotheses(set: &PredictionSet, procedure: Procedure) -> Vec<(usize, bool)> {
+    set.states
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| procedure == Procedure::Extended || matches!(s.held, HoldSpec::Node(_)))
+        .flat_map(|(i, _)| match procedure {
+            Procedure::Paper => vec![(i, false)],
+            Procedure::Extended => vec![(i, false), (i, true)],
+        })
+        .collect()
+}
+
+fn state_number(held: &HoldSpec) -> u32 {
+    match held {
+        HoldSpec::Node(n) | HoldSpec::Mid(n, _) => n.0,
+        HoldSpec::Uv(_) => 0,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn estimate_view(
+    camera: &Camera,
+    image: &RgbImage,
+    mask: Option<&Mask>,
+    grip_px: Option<Point2>,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    world_from_grip: &Pose,
+    targets: &[(String, usize)],
+    params: &EstimateParams,
+    timing: &mut BTreeMap<&'static str, Real>,
+) -> ViewEstimate {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let empty = |grip: Option<Point2>, why: String| ViewEstimate {
+        grip_px: grip.map_or([Real::NAN; 2], |p| [p.x, p.y]),
+        region_pixels: 0,
+        no_region: Some(why),
+        candidates: Vec::new(),
+        chosen: None,
+    };
+    let Some(grip) = grip_px else {
+        return empty(None, NoRegion::GripOutside.to_string());
+    };
+    // Step 1.
+    let region = timed(timing, "observed_region", || match mask {
+        Some(m) => {
+            let seeded = region::component_containing(
+                m,
+                grip.x.round() as usize,
+                (grip.y + params.region.sample_offset * h as Real)
+                    .round()
+                    .min(h as Real - 1.0) as usize,
+            );
+            Ok(if seeded.count() > 0 {
+                seeded
+            } else {
+                m.clone()
+            })
+        }
+        None => region::observed_region(image, grip, &params.region),
+    });
+    let observed = match region {
+        Ok(m) => m,
+        Err(why) => return empty(Some(grip), why.to_string()),
+    };
+    let observed_pixels = observed.count();
+    let Some((_, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
+        return empty(Some(grip), "empty region".into());
+    };
+    let (obs_left, _, _, _) = region::bounding_box(&observed).expect("non-empty");
+    let observed_length = (obs_low as Real - grip.y).max(1.0);
+    let boundary = region::boundary_pixels(&observed);
+
+    // Step 2.
+    let appearances: Vec<((usize, bool), Option<Appearance>)> =
+        timed(timing, "model_appearance", || {
+            hypotheses(set, params.procedure)
+                .into_iter()
+                .map(|(i, mirrored)| {
+                    (
+                        (i, mirrored),
+                        appearance::project_state(
+                            camera,
+                            &set.states[i],
+                            world_from_grip,
+                            mirrored,
+                        ),
+                    )
+                })
+                .collect()
+        });
+
+    // Steps 2-4: select, adjust, overlap ratio.
+    let mut raster = Raster::new(w, h);
+    let mut candidates: Vec<(Candidate, Option<Appearance>)> = Vec::new();
+    for ((index, mirrored), appearance) in appearances {
+        let state = &set.states[index];
+        let mut candidate = Candidate {
+            index,
+            state: state_number(&state.held),
+            held: state.held.to_string(),
+            mirrored,
+            dropped: None,
+            length_ratio: Real::NAN,
+            adjustment: Adjustment::NONE,
+            r: 0.0,
+            next_point: None,
+            consistency: None,
+        };
+        let Some(appearance) = appearance else {
+            candidate.dropped = Some("a node is behind the camera".into());
+            candidates.push((candidate, None));
+            continue;
+        };
+        let (ratio, keep) = timed(timing, "selection", || {
+            select_by_length(&appearance, grip, observed_length, params.length_tolerance)
+        });
+        candidate.length_ratio = ratio;
+        if !keep {
+            candidate.dropped = Some(format!("vertical length {ratio:.2} times the observed"));
+            candidates.push((candidate, None));
+            continue;
+        }
+        let adjusted = timed(timing, "adjustment", || {
+            let adjustment = adjust_appearance(
+                &appearance,
+                grip,
+                observed_length,
+                obs_left as Real,
+                obs_right as Real,
+            );
+            candidate.adjustment = adjustment;
+            appearance.adjusted(&adjustment, grip.x)
+        });
+        candidate.r = timed(timing, "overlap_ratio", || {
+            adjusted.rasterize(&model.triangles, &mut raster, w, h);
+            overlap_ratio(&raster.mask, &observed, observed_pixels, &adjusted)
+        });
+        candidates.push((candidate, Some(adjusted)));
+    }
+    // Ranking by R, dropped last; ties keep prediction-set order.
+    candidates.sort_by(|(a, _), (b, _)| {
+        a.dropped
+            .is_some()
+            .cmp(&b.dropped.is_some())
+            .then(b.r.total_cmp(&a.r))
+            .then(a.index.cmp(&b.index))
+            .then(a.mirrored.cmp(&b.mirrored))
+    });
+
+    // Steps 5-6: next point and consistency, down the ranking.
+    let mut chosen = None;
+    timed(timing, "next_point_and_consistency", || {
+        let mut tried_states: Vec<usize> = Vec::new();
+        for (k, (candidate, adjusted)) in candidates.iter_mut().enumerate() {
+            let Some(adjusted) = adjusted else { break };
+            if tried_states.len() >= params.consistency_tries
+                && !tried_states.contains(&candidate.index)
+            {
+                break;
+            }
+            if !tried_states.contains(&candidate.index) {
+                tried_states.push(candidate.index);
+            }
+            let point = next_point(
+                adjusted,
+                &observed,
+                &boundary,
+                targets,
+                model,
+                params.concave_margin * h as Real,
+            );
+            adjusted.rasterize(&model.triangles, &mut raster, w, h);
+            let consistency = contour_consistency(
+                &observed,
+                &raster.mask,
+                &point,
+                params.consistency_radius * h as Real,
+                params.consistency_min_iou,
+            );
+            candidate.next_point = Some(point);
+            candidate.consistency = Some(consistency);
+            if consistency.consistent {
+                chosen = Some(k);
+                break;
+            }
+            candidate.dropped = Some(format!(
+                "contour inconsistent near the next point (IoU {:.2})",
+                consistency.iou
+            ));
+        }
+    });
+    ViewEstimate {
+        grip_px: [grip.x, grip.y],
+        region_pixels: observed_pixels,
+        no_region: None,
+        candidates: candidates.into_iter().map(|(c, _)| c).collect(),
+        chosen,
+    }
+}
+
+/// Step 2 (i): the model's length below the grip over the observed one, and
+/// whether it is within tolerance.
+pub fn select_by_length(
+    appearance: &Appearance,
+    grip: Point2,
+    observed_length: Real,
+    tolerance: Real,
+) -> (Real, bool) {
+    let (low, _, _) = appearance.extent();
+    let ratio = (low - grip.y).max(1.0) / observed_length;
+    (
+        ratio,
+        ratio <= 1.0 + tolerance && ratio >= 1.0 / (1.0 + tolerance),
+    )
+}
+
+/// Step 3 (ii a, b): move a longer model up by the difference, then match the
+/// observed width left and right of the holding column.
+pub fn adjust_appearance(
+    appearance: &Appearance,
+    grip: Point2,
+    observed_length: Real,
+    observed_left: Real,
+    observed_right: Real,
+) -> Adjustment {
+    let (low, left, right) = appearance.extent();
+    let model_length = low - grip.y;
+    let shift_px = if model_length > observed_length {
+        observed_length - model_length
+    } else {
+        0.0
+    };
+    let ratio = |observed: Real, model: Real| {
+        if model > 1.0 {
+            (observed.max(0.5) / model).clamp(0.2, 5.0)
+        } else {
+            1.0
+        }
+    };
+    Adjustment {
+        shift_px,
+        width_ratio_left: ratio(grip.x - observed_left, grip.x - left),
+        width_ratio_right: ratio(observed_right - grip.x, right - grip.x),
+    }
+}
+
+/// Step 4 (iii): `R = overlap/model_area + overlap/observed_area`, counted
+/// over the model's bounding box.
+pub fn overlap_ratio(
+    model: &Mask,
+    observed: &Mask,
+    observed_pixels: usize,
+    appearance: &Appearance,
+) -> Real {
+    let (low, left, right) = appearance.extent();
+    let top = appearance
+        .nodes_px
+        .iter()
+        .map(|p| p.y)
+        .fold(Real::INFINITY, Real::min);
+    let clamp = |x: Real, n: usize| (x.max(0.0) as usize).min(n.saturating_sub(1));
+    let (u0, u1) = (
+        clamp(left.floor(), model.width()),
+        clamp(right.ceil(), model.width()),
+    );
+    let (v0, v1) = (
+        clamp(top.floor(), model.height()),
+        clamp(low.ceil(), model.height()),
+    );
+    let (mut area, mut overlap) = (0usize, 0usize);
+    for v in v0..=v1 {
+        for u in u0..=u1 {
+            if model.get(u, v) {
+                area += 1;
+                overlap += usize::from(observed.get(u, v));
+            }
+        }
+    }
+    if area == 0 || observed_pixels == 0 {
+        return 0.0;
+    }
+    overlap as Real / area as Real + overlap as Real / observed_pixels as Real
+}
+
+/// Step 5 (iv): the observed edge point nearest a graspable target part,
+/// else the lowest observed point.
+pub fn next_point(
+    adjusted: &Appearance,
+    observed: &Mask,
+    boundary: &[(usize, usize)],
+    targets: &[(String, usize)],
+    model: &GarmentModel,
+    concave_margin_px: Real,
+) -> NextPoint {
+    let graspable = targets
+        .iter()
+        .filter(|(_, node)| {
+            !adjusted.concave(*node, concave_margin_px)
+                && !adjusted.overlapped(*node, &model.triangles)
+        })
+        .min_by(|a, b| {
+            adjusted.nodes_px[a.1]
+                .y
+                .total_cmp(&adjusted.nodes_px[b.1].y)
+        });
+    if let Some((part, node)) = graspable {
+        let p = adjusted.nodes_px[*node];
+        if let Some(&(u, v)) = boundary.iter().min_by(|a, b| {
+            let da = (a.0 as Real - p.x).powi(2) + (a.1 as Real - p.y).powi(2);
+            let db = (b.0 as Real - p.x).powi(2) + (b.1 as Real - p.y).powi(2);
+            da.total_cmp(&db)
+        }) {
+            return NextPoint {
+                pixel: [u as Real, v as Real],
+                kind: PointKind::TargetPart {
+                    part: part.clone(),
+                    node: *node as u32 + 1,
+                },
+            };
+        }
+    }
+    NextPoint {
+        pixel: lowest_point(observed),
+        kind: PointKind::LowestPoint,
+    }
+}
+
+/// The middle of the lowest row of a mask.
+pub fn lowest_point(mask: &Mask) -> [Real; 2] {
+    for v in (0..mask.height()).rev() {
+        let row: Vec<usize> = (0..mask.width()).filter(|&u| mask.get(u, v)).collect();
+        if !row.is_empty() {
+            return [row[row.len() / 2] as Real, v as Real];
+        }
+    }
+    [Real::NAN, Real::NAN]
+}
+
+/// Step 6: intersection over union of the observed and model silhouettes in
+/// a disc of `radius_px` around the next point.
+pub fn contour_consistency(
+    observed: &Mask,
+    model: &Mask,
+    point: &NextPoint,
+    radius_px: Real,
+    min_iou: Real,
+) -> Consistency {
+    let [pu, pv] = point.pixel;
+    let r = radius_px.max(1.0);
+    let (mut both, mut either) = (0usize, 0usize);
+    let range = |c: Real, n: usize| {
+        ((c - r).floor().max(0.0) as usize)
+            ..(((c + r).ceil() as usize).min(n.saturating_sub(1)) + 1)
+    };
+    for v in range(pv, observed.height()) {
+        for u in range(pu, observed.width()) {
+            if (u as Real - pu).powi(2) + (v as Real - pv).powi(2) > r * r {
+                continue;
+            }
+            let (a, b) = (observed.get(u, v), model.get(u, v));
+            both += usize::from(a && b);
+            either += usize::from(a || b);
+        }
+    }
+    let iou = if either == 0 {
+        0.0
+    } else {
+        both as Real / either as Real
+    };
+    Consistency {
+        iou,
+        consistent: iou >= min_iou,
+    }
+}
+
+/// Step 7: one decision from the two views.
+pub fn synthesise(
+    views: &[ViewEstimate; 2],
+    set: &PredictionSet,
+    params: &EstimateParams,
+) -> Decision {
+    let chosen: Vec<Option<&Candidate>> = views
+        .iter()
+        .map(|v| v.chosen.map(|k| &v.candidates[k]))
+        .collect();
+    // Summed R of each (state, mirrored) seen in both views and not dropped.
+    let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
+    for view in views {
+        for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
+            let entry = summed.entry((c.index, c.mirrored)).or_insert((0.0, 0));
+            entry.0 += c.r;
+            entry.1 += 1;
+        }
+    }
+    let views_seen = views
+        .iter()
+        .filter(|v| v.no_region.is_none())
+        .count()
+        .max(1);
+    let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
+    for (&(index, mirrored), &(r, n)) in &summed {
+        if n == views_seen {
+            let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
+            if r > best.0 {
+                *best = (r, mirrored);
+            }
+        }
+    }
+    let confidence_of = |index: usize| -> Real {
+        let Some(&(best, _)) = by_state.get(&index) else {
+            return 0.0;
+        };
+        let total: Real = by_state
+            .values()
+            .map(|(r, _)| ((r - best) / params.confidence_temperature).exp())
+            .sum();
+        1.0 / total
+    };
+    let next = |index: usize| -> [Option<NextPoint>; 2] {
+        [0, 1].map(|k| {
+            views[k]
+                .candidates
+                .iter()
+                .find(|c| c.index == index && c.next_point.is_some())
+                .and_then(|c| c.next_point.clone())
+        })
+    };
+    let decide = |index: usize, mirrored: bool, reason: String| {
+        let held = &set.states[index].held;
+        Decision {
+            state: Some(state_number(held)),
+            held: Some(held.to_string()),
+            index: Some(index),
+            mirrored: Some(mirrored),
+            confidence: confidence_of(index),
+            reason,
+            next_point: next(index),
+        }
+    };
+    let none = |reason: String| Decision {
+        state: None,
+        held: None,
+        index: None,
+        mirrored: None,
+        confidence: 0.0,
+        reason,
+        next_point: [None, None],
+    };
+    match (chosen[0], chosen[1]) {
+        (Some(a), Some(b)) if a.index == b.index => {
+            let mirrored = by_state.get(&a.index).map_or(a.mirrored, |s| s.1);
+            decide(a.index, mirrored, "left and right views agree".into())
+        }
+        (Some(only), None) | (None, Some(only)) => decide(
+            only.index,
+            only.mirrored,
+            "only one view found a consistent state".into(),
+        ),
+        (None, None) => none(
+            views
+                .iter()
+                .zip(VIEWS)
+                .map(|(v, name)| {
+                    format!(
+                        "{name}: {}",
+                        v.no_region
+                            .clone()
+                            .unwrap_or_else(|| "no consistent state".into())
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+        ),
+        (Some(a), Some(b)) => match params.procedure {
+            Procedure::Paper => none(format!("left view chose {}, right view {}", a.held, b.held)),
+            Procedure::Extended => {
+                // The better summed R of the two views' choices.
+                let score = |c: &Candidate| by_state.get(&c.index).map_or(c.r, |s| s.0);
+                let best = if score(a) >= score(b) { a } else { b };
+                let mirrored = by_state.get(&best.index).map_or(best.mirrored, |s| s.1);
+                decide(
+                    best.index,
+                    mirrored,
+                    format!(
+                        "views disagreed ({} vs {}); best R over both views",
+                        a.held, b.held
+                    ),
+                )
+            }
+        },
+    }
+}
