@@ -193,7 +193,12 @@ pub fn mesh_garment(
     for face in cdt.inner_faces() {
         let v = face.vertices().map(|h| h.fix().index());
         let centroid = Point2::from((uv[v[0]].coords + uv[v[1]].coords + uv[v[2]].coords) / 3.0);
-        if polygon_contains(outline, centroid) {
+        // Points resampled on a straight outline edge are collinear up to
+        // rounding; the triangulator may join three of them into a sliver
+        // of zero area outside the garment, whose centroid the containment
+        // test cannot place: drop such slivers.
+        let area2 = (uv[v[1]] - uv[v[0]]).perp(&(uv[v[2]] - uv[v[0]])).abs();
+        if area2 > 1e-6 * edge_m * edge_m && polygon_contains(outline, centroid) {
             let t = [v[0], v[1], v[2]];
             let signed = (uv[t[1]] - uv[t[0]]).perp(&(uv[t[2]] - uv[t[0]]));
             triangles.push(if signed > 0.0 { t } else { [t[0], t[2], t[1]] });

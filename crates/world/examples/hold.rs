@@ -1,0 +1,31 @@
+//! Holds the default pullover at a node and prints the hold's diagnostics:
+//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft]`.
+
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
+use drape_physics::cloth::contact::self_intersections;
+use drape_world::{World, WorldParams};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let hold: HoldSpec = args.first().map_or("node:10", String::as_str).parse()?;
+    let mut spec = GarmentSpec::with_defaults(Style::Pullover);
+    spec.material = Material::preset(args.get(1).map_or("stiff", String::as_str))?;
+    let start = std::time::Instant::now();
+    let mut world = World::new(GarmentModel::build(&spec)?, &WorldParams::default())?;
+    let built = start.elapsed().as_secs_f64();
+    let report = world.hold(hold)?;
+    let x = &world.sim.x;
+    let top = x.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    let bottom = x.iter().map(|p| p.z).fold(f64::MAX, f64::min);
+    println!(
+        "{hold}: {} vertices, {} triangles; build {built:.3} s, total {:.3} s; lift stages {}; final settle {:?}; extent {:.3} m; self-intersections {}",
+        x.len(),
+        world.mesh.triangles.len(),
+        start.elapsed().as_secs_f64(),
+        report.lift_stages,
+        report.settle,
+        top - bottom,
+        self_intersections(x, &world.sim.cloth.triangles)
+    );
+    Ok(())
+}
