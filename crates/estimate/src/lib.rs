@@ -36,6 +36,7 @@
 //! carries a confidence: the softmax weight of its summed R among all states.
 
 pub mod appearance;
+pub mod overlay;
 pub mod region;
 
 use std::collections::BTreeMap;
@@ -447,6 +448,7 @@ fn estimate_view(
     };
     let (obs_left, _, _, _) = region::bounding_box(&observed).expect("non-empty");
     let observed_length = (obs_low as Real - grip.y).max(1.0);
+    let truncated = obs_low + 1 >= h;
     let boundary = region::boundary_pixels(&observed);
 
     // Step 2.
@@ -491,7 +493,13 @@ fn estimate_view(
             continue;
         };
         let (ratio, keep) = timed(timing, "selection", || {
-            select_by_length(&appearance, grip, observed_length, params.length_tolerance)
+            select_by_length(
+                &appearance,
+                grip,
+                observed_length,
+                params.length_tolerance,
+                truncated,
+            )
         });
         candidate.length_ratio = ratio;
         if !keep {
@@ -504,6 +512,7 @@ fn estimate_view(
                 &appearance,
                 grip,
                 observed_length,
+                truncated,
                 obs_left as Real,
                 obs_right as Real,
             );
@@ -579,32 +588,38 @@ fn estimate_view(
 
 /// Step 2 (i): the model's length below the grip over the observed one, and
 /// whether it is within tolerance.
+///
+/// When the region reaches the image's bottom edge (`truncated`), the
+/// observed length is only a lower bound, and only a shorter model is dropped.
 pub fn select_by_length(
     appearance: &Appearance,
     grip: Point2,
     observed_length: Real,
     tolerance: Real,
+    truncated: bool,
 ) -> (Real, bool) {
     let (low, _, _) = appearance.extent();
     let ratio = (low - grip.y).max(1.0) / observed_length;
-    (
-        ratio,
-        ratio <= 1.0 + tolerance && ratio >= 1.0 / (1.0 + tolerance),
-    )
+    let short_enough = truncated || ratio <= 1.0 + tolerance;
+    (ratio, short_enough && ratio >= 1.0 / (1.0 + tolerance))
 }
 
 /// Step 3 (ii a, b): move a longer model up by the difference, then match the
 /// observed width left and right of the holding column.
+///
+/// A `truncated` observation (cut by the image's bottom edge) gives no
+/// length to translate to.
 pub fn adjust_appearance(
     appearance: &Appearance,
     grip: Point2,
     observed_length: Real,
+    truncated: bool,
     observed_left: Real,
     observed_right: Real,
 ) -> Adjustment {
     let (low, left, right) = appearance.extent();
     let model_length = low - grip.y;
-    let shift_px = if model_length > observed_length {
+    let shift_px = if model_length > observed_length && !truncated {
         observed_length - model_length
     } else {
         0.0

@@ -17,8 +17,9 @@ use image::RgbImage;
 /// Parameters of the observed region.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RegionParams {
-    /// How far below the holding point the colour is sampled, as a fraction
-    /// of the image height: 3 % clears a gripper drawn at the grip.
+    /// Where below the holding point the colour is sampled, as a fraction of
+    /// the image height: from 3 % (clear of a gripper drawn at the grip) to
+    /// three times that.
     pub sample_offset: f64,
     /// Largest chromaticity distance to the sample. 0.06: sensor noise of a
     /// few grey levels moves chromaticity by under 0.02 on mid-tones.
@@ -65,46 +66,132 @@ fn chromaticity(p: &image::Rgb<u8>) -> (f64, f64, f64) {
     (r / sum, g / sum, sum)
 }
 
+/// The colour statistics of a set of pixels: median chromaticity and
+/// brightness.
+fn median_colour(samples: &[(f64, f64, f64)]) -> (f64, f64, f64) {
+    let median = |key: fn(&(f64, f64, f64)) -> f64| {
+        let mut values: Vec<f64> = samples.iter().map(key).collect();
+        values.sort_by(f64::total_cmp);
+        values[values.len() / 2]
+    };
+    (median(|c| c.0), median(|c| c.1), median(|c| c.2))
+}
+
+fn similar(a: (f64, f64, f64), b: (f64, f64, f64), params: &RegionParams) -> bool {
+    (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2) <= params.chromaticity_tolerance.powi(2)
+        && a.2 <= b.2 * params.brightness_range
+        && a.2 * params.brightness_range >= b.2
+}
+
 /// The observed garment region below the holding point `grip_px`.
+///
+/// The background's colour is the median of the image border. The garment's
+/// is the median of the pixels unlike the background in a window below the
+/// grip ([`RegionParams::sample_offset`] to three times that below it, and
+/// as wide as it is tall), which skips the gripper drawn at the grip itself.
 pub fn observed_region(
     image: &RgbImage,
     grip_px: Point2,
     params: &RegionParams,
 ) -> Result<Mask, NoRegion> {
     let (w, h) = (image.width() as usize, image.height() as usize);
-    let seed_u = grip_px.x.round();
-    let seed_v = (grip_px.y + params.sample_offset * h as f64).round();
-    if !(seed_u >= 0.0 && seed_v >= 0.0 && (seed_u as usize) < w && (seed_v as usize) < h) {
+    let (gu, gv) = (grip_px.x.round(), grip_px.y.round());
+    if !(gu >= 0.0
+        && gv >= -(params.sample_offset * h as f64)
+        && (gu as usize) < w
+        && gv < h as f64)
+        || w < 3
+        || h < 3
+    {
         return Err(NoRegion::GripOutside);
     }
-    let (su, sv) = (seed_u as usize, seed_v as usize);
-    // The sample: the median chromaticity and brightness of a 7 x 7 window.
-    let mut window: Vec<(f64, f64, f64)> = Vec::new();
-    for v in sv.saturating_sub(3)..(sv + 4).min(h) {
-        for u in su.saturating_sub(3)..(su + 4).min(w) {
-            window.push(chromaticity(image.get_pixel(u as u32, v as u32)));
+    let colour = |u: usize, v: usize| chromaticity(image.get_pixel(u as u32, v as u32));
+    let border: Vec<_> = (0..w)
+        .flat_map(|u| [(u, 0), (u, h - 1)])
+        .chain((0..h).flat_map(|v| [(0, v), (w - 1, v)]))
+        .map(|(u, v)| colour(u, v))
+        .collect();
+    let background = median_colour(&border);
+    let reach = params.sample_offset * h as f64;
+    let rows = ((gv + reach).max(0.0) as usize)..((gv + 3.0 * reach).max(0.0) as usize).min(h);
+    let columns = ((gu - reach).max(0.0) as usize)..((gu + reach) as usize + 1).min(w);
+    let window: Vec<(usize, usize, (f64, f64, f64))> = rows
+        .flat_map(|v| columns.clone().map(move |u| (u, v)))
+        .map(|(u, v)| (u, v, colour(u, v)))
+        .filter(|&(_, _, c)| !similar(c, background, params))
+        .collect();
+    if window.is_empty() {
+        return Err(NoRegion::TooSmall(0));
+    }
+    let samples: Vec<_> = window.iter().map(|w| w.2).collect();
+    let cloth = median_colour(&samples);
+    let like = Mask::from_fn(w, h, |u, v| similar(colour(u, v), cloth, params));
+    let like = close_pinholes(&like);
+    // Parts of the cloth seen edge-on can leave hairline gaps; connect
+    // across gaps of up to `BRIDGE_PX` pixels, then keep only cloth pixels.
+    let bridged = dilate(&like, BRIDGE_PX);
+    // The largest component among those touching the window.
+    let mut best = Mask::new(w, h);
+    let mut seen = Mask::new(w, h);
+    for &(u, v, _) in &window {
+        if like.get(u, v) && !seen.get(u, v) {
+            let mut component = component_containing(&bridged, u, v);
+            for (i, (c, &l)) in component
+                .clone()
+                .as_slice()
+                .iter()
+                .zip(like.as_slice())
+                .enumerate()
+            {
+                if *c && !l {
+                    component.set(i % w, i / w, false);
+                }
+            }
+            for (i, &set) in component.as_slice().iter().enumerate() {
+                if set {
+                    seen.set(i % w, i / w, true);
+                }
+            }
+            if component.count() > best.count() {
+                best = component;
+            }
         }
     }
-    let median = |key: fn(&(f64, f64, f64)) -> f64| {
-        let mut values: Vec<f64> = window.iter().map(key).collect();
-        values.sort_by(f64::total_cmp);
-        values[values.len() / 2]
-    };
-    let (r0, g0, s0) = (median(|c| c.0), median(|c| c.1), median(|c| c.2));
-    let tolerance_sq = params.chromaticity_tolerance.powi(2);
-    let like = Mask::from_fn(w, h, |u, v| {
-        let (r, g, s) = chromaticity(image.get_pixel(u as u32, v as u32));
-        (r - r0).powi(2) + (g - g0).powi(2) <= tolerance_sq
-            && s <= s0 * params.brightness_range
-            && s * params.brightness_range >= s0
-    });
-    let like = close_pinholes(&like);
-    let region = component_containing(&like, su, sv);
-    let count = region.count();
+    let count = best.count();
     if count < params.min_pixels {
         return Err(NoRegion::TooSmall(count));
     }
-    Ok(region)
+    Ok(best)
+}
+
+/// The widest gap, pixels, across which cloth pixels count as one region.
+const BRIDGE_PX: usize = 2;
+
+/// Dilation by a `(2r + 1)²` square, as two running-window passes.
+fn dilate(mask: &Mask, r: usize) -> Mask {
+    let (w, h) = (mask.width(), mask.height());
+    let pass = |get: &dyn Fn(usize, usize) -> bool, outer: usize, inner: usize| -> Vec<bool> {
+        let mut out = vec![false; outer * inner];
+        for o in 0..outer {
+            let mut count = 0usize;
+            for i in 0..inner.min(r) {
+                count += usize::from(get(o, i));
+            }
+            for i in 0..inner {
+                if i + r < inner {
+                    count += usize::from(get(o, i + r));
+                }
+                if i > r {
+                    count -= usize::from(get(o, i - r - 1));
+                }
+                out[o * inner + i] = count > 0;
+            }
+        }
+        out
+    };
+    let rows = pass(&|v, u| mask.get(u, v), h, w);
+    let columns = pass(&|u, v| rows[v * w + u], w, h);
+    Mask::from_fn(w, h, |u, v| columns[u * h + v])
 }
 
 /// Sets pixels whose four neighbours are all set.

@@ -1,0 +1,324 @@
+//! Each step of Section IV on constructed cases with known answers, and the
+//! whole estimate on synthetic stereo pairs of known state.
+
+use std::sync::OnceLock;
+
+use drape_camera::{StereoRig, StereoRigSpec};
+use drape_estimate::{
+    Adjustment, Appearance, EstimateParams, NextPoint, Observation, PointKind, Procedure,
+    adjust_appearance, appearance::project_state, contour_consistency, estimate, next_point,
+    overlap_ratio, region, select_by_length,
+};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
+use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
+use drape_imaging::{Mask, rasterize};
+use drape_predict::{Holds, PredictionSet, predict};
+use image::{Rgb, RgbImage};
+
+const CLOTH: Rgb<u8> = Rgb([190, 70, 60]);
+const BACKGROUND: Rgb<u8> = Rgb([60, 110, 170]);
+
+fn pullover() -> &'static (GarmentModel, PredictionSet) {
+    static SET: OnceLock<(GarmentModel, PredictionSet)> = OnceLock::new();
+    SET.get_or_init(|| {
+        let spec = GarmentSpec::with_defaults(Style::Pullover);
+        (
+            GarmentModel::build(&spec).unwrap(),
+            predict(&spec, Holds::Nodes, true).unwrap(),
+        )
+    })
+}
+
+/// The grip 1.55 m up in front of the default cell rig, its cloth normal
+/// (+Y) pointing away from the cameras, fingers down.
+fn world_from_grip() -> Pose {
+    let rotation = Rotation::from_basis_unchecked(&[-Vector3::x(), Vector3::y(), -Vector3::z()]);
+    Pose::from_parts(Vector3::new(0.0, 0.0, 1.55).into(), rotation)
+}
+
+/// The default cell's rig, moved back to 2.4 m so that a pullover held
+/// at a cuff fits in the images.
+fn rig() -> StereoRig {
+    StereoRig::looking_at(
+        &StereoRigSpec::default(),
+        &Point3::new(0.0, -2.4, 0.95),
+        &Point3::new(0.0, 0.0, 0.95),
+        &Vector3::z(),
+    )
+    .unwrap()
+}
+
+/// An image of `appearance` in the garment colour on the background.
+fn render(appearance: &Appearance, triangles: &[[usize; 3]]) -> (RgbImage, Mask) {
+    let raster = rasterize(
+        640,
+        480,
+        &appearance.nodes_px,
+        &appearance.depth_m,
+        triangles,
+    );
+    let image = RgbImage::from_fn(640, 480, |u, v| {
+        if raster.mask.get(u as usize, v as usize) {
+            CLOTH
+        } else {
+            BACKGROUND
+        }
+    });
+    (image, raster.mask)
+}
+
+fn observation_of(state: usize, mirrored: bool) -> Observation {
+    let (model, set) = pullover();
+    let rig = rig();
+    let images = [rig.left(), rig.right()].map(|camera| {
+        let appearance =
+            project_state(camera, &set.states[state], &world_from_grip(), mirrored).unwrap();
+        render(&appearance, &model.triangles).0
+    });
+    Observation {
+        images,
+        masks: [None, None],
+        rig,
+        world_from_grip: world_from_grip(),
+    }
+}
+
+#[test]
+fn a_model_that_matches_the_observation_exactly_has_r_2() {
+    let (model, set) = pullover();
+    let camera = rig().left().clone();
+    let appearance = project_state(&camera, &set.states[9], &world_from_grip(), false).unwrap();
+    let (_, mask) = render(&appearance, &model.triangles);
+    let r = overlap_ratio(&mask, &mask, mask.count(), &appearance);
+    assert_eq!(r, 2.0);
+    // Disjoint: R = 0.
+    let shifted = appearance.adjusted(
+        &Adjustment {
+            shift_px: 1000.0,
+            ..Adjustment::NONE
+        },
+        320.0,
+    );
+    let (_, far) = render(&shifted, &model.triangles);
+    assert_eq!(overlap_ratio(&far, &mask, mask.count(), &shifted), 0.0);
+}
+
+#[test]
+fn translation_and_width_ratios_recover_a_known_distortion() {
+    let (_, set) = pullover();
+    let camera = rig().left().clone();
+    let grip = camera
+        .project(&(world_from_grip() * drape_geom::Point3::origin()))
+        .unwrap();
+    let model = project_state(&camera, &set.states[0], &world_from_grip(), false).unwrap();
+    let truth = Adjustment {
+        shift_px: -23.0,
+        width_ratio_left: 0.7,
+        width_ratio_right: 1.3,
+    };
+    // The observation is the model with its lower part cut by 23 px and its
+    // halves narrowed and widened: shorter, so the model must move up.
+    let observed = model.adjusted(
+        &Adjustment {
+            shift_px: 0.0,
+            ..truth
+        },
+        grip.x,
+    );
+    let (low, left, right) = observed.extent();
+    let observed_length = low - grip.y - 23.0;
+    let found = adjust_appearance(&model, grip, observed_length, false, left, right);
+    approx::assert_relative_eq!(found.shift_px, truth.shift_px, epsilon = 1e-9);
+    approx::assert_relative_eq!(
+        found.width_ratio_left,
+        truth.width_ratio_left,
+        epsilon = 1e-9
+    );
+    approx::assert_relative_eq!(
+        found.width_ratio_right,
+        truth.width_ratio_right,
+        epsilon = 1e-9
+    );
+    // A shorter model is not moved down.
+    let short = adjust_appearance(&model, grip, (low - grip.y) * 2.0, false, left, right);
+    assert_eq!(short.shift_px, 0.0);
+}
+
+#[test]
+fn selection_drops_clearly_different_lengths_only() {
+    let (_, set) = pullover();
+    let camera = rig().left().clone();
+    let grip = camera
+        .project(&(world_from_grip() * drape_geom::Point3::origin()))
+        .unwrap();
+    let model = project_state(&camera, &set.states[0], &world_from_grip(), false).unwrap();
+    let length = model.extent().0 - grip.y;
+    assert!(select_by_length(&model, grip, length, 0.35, false).1);
+    assert!(select_by_length(&model, grip, length * 1.2, 0.35, false).1);
+    assert!(!select_by_length(&model, grip, length * 2.0, 0.35, false).1);
+    assert!(!select_by_length(&model, grip, length * 0.5, 0.35, false).1);
+    // Cut off by the image's bottom edge, the observation is a lower bound:
+    // a longer model stays.
+    assert!(select_by_length(&model, grip, length * 0.5, 0.35, true).1);
+    assert!(!select_by_length(&model, grip, length * 2.0, 0.35, true).1);
+}
+
+/// A square of four triangles (nodes 0-3 corners, 4 centre) as a tiny model.
+fn square(extra: Point2) -> (Appearance, Vec<[usize; 3]>) {
+    let nodes_px = vec![
+        Point2::new(100.0, 100.0),
+        Point2::new(200.0, 100.0),
+        Point2::new(200.0, 200.0),
+        Point2::new(100.0, 200.0),
+        Point2::new(150.0, 150.0),
+        extra,
+    ];
+    let triangles = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
+    (
+        Appearance {
+            depth_m: vec![1.0; nodes_px.len()],
+            nodes_px,
+        },
+        triangles,
+    )
+}
+
+#[test]
+fn a_concave_or_overlapped_target_is_not_chosen() {
+    let (model, _) = pullover();
+    let observed = Mask::from_fn(640, 480, |u, v| {
+        (100..=200).contains(&u) && (100..=200).contains(&v)
+    });
+    let boundary = region::boundary_pixels(&observed);
+    let next = |appearance: &Appearance, triangles: &[[usize; 3]], targets: &[(String, usize)]| {
+        let mut model = model.clone();
+        model.triangles = triangles.to_vec();
+        next_point(appearance, &observed, &boundary, targets, &model, 5.0)
+    };
+    // Node 1, a corner on the hull and under no other cloth: chosen, snapped
+    // to the observed edge nearest it.
+    let (sq, tris) = square(Point2::new(400.0, 400.0));
+    let corner = next(&sq, &tris, &[("corner".into(), 1)]);
+    assert_eq!(
+        corner.kind,
+        PointKind::TargetPart {
+            part: "corner".into(),
+            node: 2
+        }
+    );
+    assert_eq!(corner.pixel, [200.0, 100.0]);
+    // Node 4 is the centre: concave (deep inside the hull) and overlapped
+    // by the triangles it is not a corner of? It is a corner of all four, so
+    // only concavity excludes it: the lowest point is indicated.
+    let centre = next(&sq, &tris, &[("centre".into(), 4)]);
+    assert_eq!(centre.kind, PointKind::LowestPoint);
+    assert_eq!(centre.pixel[1], 200.0);
+    // Node 5 lies on the hull but inside triangle 0-1-4 seen from the front:
+    // overlapped, not chosen; the other target is.
+    let (over, tris) = square(Point2::new(150.0, 110.0));
+    let mut hull_nodes = over.clone();
+    hull_nodes.nodes_px[5] = Point2::new(150.0, 110.0);
+    assert!(hull_nodes.overlapped(5, &tris));
+    let choice = next(
+        &hull_nodes,
+        &tris,
+        &[("hidden".into(), 5), ("corner".into(), 3)],
+    );
+    assert_eq!(
+        choice.kind,
+        PointKind::TargetPart {
+            part: "corner".into(),
+            node: 4
+        }
+    );
+}
+
+#[test]
+fn contour_consistency_compares_the_silhouettes_near_the_point() {
+    let a = Mask::from_fn(100, 100, |u, _| u < 50);
+    let b = Mask::from_fn(100, 100, |u, _| u < 50);
+    let c = Mask::from_fn(100, 100, |u, _| u >= 50);
+    let point = NextPoint {
+        pixel: [49.0, 50.0],
+        kind: PointKind::LowestPoint,
+    };
+    let same = contour_consistency(&a, &b, &point, 10.0, 0.5);
+    assert_eq!((same.iou, same.consistent), (1.0, true));
+    let opposite = contour_consistency(&a, &c, &point, 10.0, 0.5);
+    assert_eq!((opposite.iou, opposite.consistent), (0.0, false));
+}
+
+#[test]
+fn the_observed_region_is_the_cloth_under_the_grip() {
+    let observation = observation_of(9, false);
+    let (model, set) = pullover();
+    let camera = observation.rig.left();
+    let appearance =
+        project_state(camera, &set.states[9], &observation.world_from_grip, false).unwrap();
+    let (_, truth) = render(&appearance, &model.triangles);
+    let grip = camera
+        .project(&(observation.world_from_grip * drape_geom::Point3::origin()))
+        .unwrap();
+    let found = region::observed_region(&observation.images[0], grip, &Default::default()).unwrap();
+    // The region is the rendered cloth's component under the grip.
+    let expected = region::component_containing(
+        &truth,
+        grip.x.round() as usize,
+        (grip.y + 0.03 * 480.0).round() as usize,
+    );
+    assert_eq!(found.intersection_count(&expected), expected.count());
+    assert!(found.count() <= truth.count());
+    // A grip above an empty image finds nothing, and says so.
+    let blank = RgbImage::from_pixel(640, 480, BACKGROUND);
+    let none = region::observed_region(&blank, Point2::new(320.0, 100.0), &Default::default());
+    assert!(none.is_err());
+}
+
+#[test]
+fn synthetic_pairs_of_known_state_are_recognised() {
+    let (model, set) = pullover();
+    for (state, mirrored) in [(0, false), (9, false), (14, true), (11, false)] {
+        let observation = observation_of(state, mirrored);
+        let result = estimate(&observation, set, model, &EstimateParams::default()).unwrap();
+        let held = &set.states[state].held;
+        assert_eq!(
+            result.decision.held.as_deref(),
+            Some(held.to_string().as_str()),
+            "{:?}",
+            result.decision
+        );
+        let best = &result.views[0].candidates[0];
+        assert!(best.r > 1.9, "{held}: R = {}", best.r);
+        assert!(result.decision.confidence > 0.5, "{:?}", result.decision);
+    }
+    assert_eq!(set.states[0].held, HoldSpec::Node(NodeId(1)));
+}
+
+#[test]
+fn a_failed_consistency_check_moves_to_the_next_candidate() {
+    let (model, set) = pullover();
+    let observation = observation_of(9, false);
+    // An impossible threshold: every candidate the check may try fails, in
+    // rank order, and none is chosen.
+    let params = EstimateParams {
+        consistency_min_iou: 1.01,
+        procedure: Procedure::Paper,
+        ..Default::default()
+    };
+    let result = estimate(&observation, set, model, &params).unwrap();
+    for view in &result.views {
+        assert_eq!(view.chosen, None);
+        let tried: Vec<_> = view
+            .candidates
+            .iter()
+            .filter(|c| c.consistency.is_some())
+            .collect();
+        assert_eq!(tried.len(), params.consistency_tries);
+        assert!(
+            tried
+                .iter()
+                .all(|c| c.dropped.as_deref().unwrap_or("").contains("inconsistent"))
+        );
+    }
+    assert_eq!(result.decision.state, None);
+}
