@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod estimate;
 mod garment;
 mod predict;
 mod rig;
@@ -28,6 +29,8 @@ enum Command {
     Bench(bench::Args),
     /// Calibration tools: check, convert, triangulate, project.
     Rig(rig::Args),
+    /// Section IV: which state a hanging garment is in, from a stereo pair.
+    Estimate(estimate::Args),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
         Command::Predict(args) => predict::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Rig(args) => rig::run(args),
+        Command::Estimate(args) => estimate::run(args),
     };
     match result {
         Ok(summary) => {

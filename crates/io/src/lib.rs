@@ -3,11 +3,14 @@
 //! user input.
 
 pub mod cloth_competition;
+pub mod estimate;
 pub mod file_error;
 pub mod garment;
+pub mod image;
 pub mod opencv;
 pub mod pose;
 pub mod prediction;
+pub mod prediction_cache;
 pub mod rig;
 pub mod rig_points;
 mod rig_value;

@@ -1,0 +1,257 @@
+//! `drape estimate --scene DIR | --left L --right R --rig RIG --grip GRIP
+//! --garment G [--out OUT] [--mask-left M] [--mask-right M]
+//! [--procedure paper|extended] [--prediction P.json]`.
+//!
+//! Writes `estimate.json` (`drape.estimate/1`), `overlay_left.png`,
+//! `overlay_right.png` (the paper's Fig. 5) and `candidates_left.png`,
+//! `candidates_right.png` (the top candidates with their R) in OUT.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use drape_estimate::overlay::{self, ViewContext};
+use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate};
+use drape_garment::GarmentModel;
+use drape_io::image::{read_mask, read_rgb_image, write_png};
+use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
+use drape_io::rig::{RigReadOptions, read_rig};
+use serde_json::json;
+
+/// How many candidates the contact sheets show.
+const CONTACT_SHEET_CANDIDATES: usize = 6;
+
+/// Which Section IV procedure to run.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum ProcedureArg {
+    /// The paper's: node states only, the two views must agree.
+    Paper,
+    /// Beyond the paper: states between nodes, depth mirrors, stereo scoring.
+    Extended,
+}
+
+/// Arguments of `drape estimate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A scene folder (from `drape scene`) holding left.png, right.png,
+    /// rig.json, grip.json and garment.json; the explicit options below
+    /// override single files of it.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// The left image (PNG or JPEG).
+    #[arg(long)]
+    left: Option<PathBuf>,
+    /// The right image (PNG or JPEG).
+    #[arg(long)]
+    right: Option<PathBuf>,
+    /// The stereo rig, in any format `drape rig check` reads; a file without
+    /// an image size takes the left image's.
+    #[arg(long)]
+    rig: Option<String>,
+    /// The first gripper's pose, world_from_grip (drape.pose/1 or 4x4).
+    #[arg(long)]
+    grip: Option<PathBuf>,
+    /// The garment file (drape.garment/1).
+    #[arg(long)]
+    garment: Option<PathBuf>,
+    /// Output folder [default: SCENE/estimate, or ./estimate].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// A garment mask for the left view (PNG; non-zero = garment), replacing
+    /// the colour region.
+    #[arg(long)]
+    mask_left: Option<PathBuf>,
+    /// A garment mask for the right view.
+    #[arg(long)]
+    mask_right: Option<PathBuf>,
+    /// The procedure.
+    #[arg(long, value_enum, default_value = "extended")]
+    procedure: ProcedureArg,
+    /// A prediction file (drape.prediction/1) to use instead of the cache
+    /// ($DRAPE_CACHE, $XDG_CACHE_HOME/drape or ~/.cache/drape).
+    #[arg(long)]
+    prediction: Option<PathBuf>,
+}
+
+/// The input files, with the scene's defaults filled in.
+struct Inputs {
+    left: PathBuf,
+    right: PathBuf,
+    rig: String,
+    grip: PathBuf,
+    garment: PathBuf,
+    out: PathBuf,
+}
+
+impl Inputs {
+    fn resolve(args: &Args) -> Result<Inputs> {
+        let scene = args.scene.as_deref();
+        if let Some(dir) = scene
+            && !dir.is_dir()
+        {
+            bail!("--scene {}: not a folder", dir.display());
+        }
+        let pick = |given: &Option<PathBuf>, name: &str, flag: &str| -> Result<PathBuf> {
+            match (given, scene) {
+                (Some(path), _) => Ok(path.clone()),
+                (None, Some(dir)) => Ok(dir.join(name)),
+                (None, None) => bail!(
+                    "give --scene DIR, or --{flag} (with --left --right --rig --grip --garment)"
+                ),
+            }
+        };
+        let rig = match (&args.rig, scene) {
+            (Some(spec), _) => spec.clone(),
+            (None, _) => pick(&None, "rig.json", "rig")?.display().to_string(),
+        };
+        Ok(Inputs {
+            left: pick(&args.left, "left.png", "left")?,
+            right: pick(&args.right, "right.png", "right")?,
+            rig,
+            grip: pick(&args.grip, "grip.json", "grip")?,
+            garment: pick(&args.garment, "garment.json", "garment")?,
+            out: args.out.clone().unwrap_or_else(|| match scene {
+                Some(dir) => dir.join("estimate"),
+                None => PathBuf::from("estimate"),
+            }),
+        })
+    }
+}
+
+fn name(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// Runs Section IV on one stereo pair and writes the estimate and figures.
+pub fn run(args: Args) -> Result<String> {
+    let inputs = Inputs::resolve(&args)?;
+    let images = [
+        read_rgb_image(&name(&inputs.left))?,
+        read_rgb_image(&name(&inputs.right))?,
+    ];
+    let masks =
+        [&args.mask_left, &args.mask_right].map(|m| m.as_deref().map(|p| read_mask(&name(p))));
+    let [mask_left, mask_right] = masks;
+    let masks = [mask_left.transpose()?, mask_right.transpose()?];
+    let options = RigReadOptions {
+        image_size: Some((images[0].width(), images[0].height())),
+        ..RigReadOptions::default()
+    };
+    let rig = read_rig(&inputs.rig, &options)?.rig;
+    let world_from_grip = drape_io::pose::read_pose(&name(&inputs.grip))?;
+    let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
+    let model = GarmentModel::build(&spec)
+        .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
+    let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
+    let (set, source) = load_prediction(&spec, args.prediction.as_deref(), cache_dir.as_deref())?;
+
+    let params = EstimateParams {
+        procedure: match args.procedure {
+            ProcedureArg::Paper => Procedure::Paper,
+            ProcedureArg::Extended => Procedure::Extended,
+        },
+        ..EstimateParams::default()
+    };
+    let observation = Observation {
+        images,
+        masks,
+        rig,
+        world_from_grip,
+    };
+    let start = std::time::Instant::now();
+    let result = estimate(&observation, &set, &model, &params).context("estimate")?;
+    let seconds = start.elapsed().as_secs_f64();
+
+    let json_path = name(&inputs.out.join("estimate.json"));
+    let record = json!({
+        "left": name(&inputs.left),
+        "right": name(&inputs.right),
+        "rig": inputs.rig,
+        "grip": name(&inputs.grip),
+        "garment": name(&inputs.garment),
+        "mask_left": args.mask_left.as_deref().map(name),
+        "mask_right": args.mask_right.as_deref().map(name),
+        "prediction": source.to_string(),
+        "prediction_states": set.states.len(),
+    });
+    drape_io::estimate::write_estimate(&json_path, &result, record)?;
+
+    let cameras = [observation.rig.left(), observation.rig.right()];
+    for (k, view_name) in ["left", "right"].into_iter().enumerate() {
+        let view = &result.views[k];
+        let context = ViewContext {
+            camera: cameras[k],
+            set: &set,
+            model: &model,
+            world_from_grip: &observation.world_from_grip,
+        };
+        let image = &observation.images[k];
+        let observed = overlay::observed_mask(
+            image,
+            observation.masks[k].as_ref(),
+            view.grip_px,
+            &params.region,
+        );
+        let candidate = overlay::overlay_candidate(view, &result.decision);
+        let next = candidate
+            .and_then(|c| c.next_point.as_ref())
+            .or(result.decision.next_point[k].as_ref());
+        let figure =
+            overlay::view_overlay(image, observed.as_ref(), view, candidate, next, &context);
+        write_png(
+            &name(&inputs.out.join(format!("overlay_{view_name}.png"))),
+            &figure,
+        )?;
+        if let Some(sheet) = overlay::contact_sheet(
+            image,
+            observed.as_ref(),
+            view,
+            CONTACT_SHEET_CANDIDATES,
+            &context,
+        ) {
+            write_png(
+                &name(&inputs.out.join(format!("candidates_{view_name}.png"))),
+                &sheet,
+            )?;
+        }
+    }
+
+    let decision = &result.decision;
+    let verdict = match (&decision.held, decision.mirrored) {
+        (Some(held), mirrored) => {
+            let next: Vec<String> = decision
+                .next_point
+                .iter()
+                .zip(["left", "right"])
+                .filter_map(|(p, v)| {
+                    p.as_ref().map(|p| {
+                        let kind = match &p.kind {
+                            PointKind::TargetPart { part, .. } => part.clone(),
+                            PointKind::LowestPoint => "lowest point".into(),
+                        };
+                        format!("{v} ({:.0}, {:.0}) {kind}", p.pixel[0], p.pixel[1])
+                    })
+                })
+                .collect();
+            format!(
+                "{held}{}, confidence {:.2} ({}); next point {}",
+                if mirrored == Some(true) {
+                    " (depth mirror)"
+                } else {
+                    ""
+                },
+                decision.confidence,
+                decision.reason,
+                if next.is_empty() {
+                    "none".into()
+                } else {
+                    next.join(", ")
+                }
+            )
+        }
+        (None, _) => format!("no decision: {}", decision.reason),
+    };
+    Ok(format!(
+        "estimate: {verdict}; {:.1} ms, {source} (wrote {json_path})",
+        seconds * 1e3
+    ))
+}

@@ -1,0 +1,269 @@
+//! `drape estimate` run as a user runs it: on a synthetic scene with a known
+//! answer, and on bad input (one line on stderr, exit code 2).
+//!
+//! The scene is made without the world: a predicted state of the default
+//! pullover is placed at the first gripper's pose, rasterised through each
+//! camera of the default cell rig and painted in one colour on a different
+//! background. The estimate must then find that state.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use drape_camera::StereoRig;
+use drape_estimate::overlay::ViewContext;
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_geom::{Pose, Rotation, Vector3};
+use drape_predict::{Holds, PredictionSet, predict};
+use image::Rgb;
+
+const GARMENT: Rgb<u8> = Rgb([200, 60, 50]);
+const BACKGROUND: Rgb<u8> = Rgb([90, 110, 95]);
+
+fn drape() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_drape"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("drape-estimate-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The default pullover, its model, and its prediction set (nodes and
+/// midpoints), written once to a shared prediction file.
+struct Shared {
+    spec: GarmentSpec,
+    model: GarmentModel,
+    set: PredictionSet,
+    prediction_file: PathBuf,
+}
+
+fn shared() -> &'static Shared {
+    static SHARED: OnceLock<Shared> = OnceLock::new();
+    SHARED.get_or_init(|| {
+        let spec = GarmentSpec::with_defaults(Style::Pullover);
+        let model = GarmentModel::build(&spec).unwrap();
+        let set = predict(&spec, Holds::NodesAndMidpoints, true).unwrap();
+        let prediction_file = temp_dir("shared").join("prediction.json");
+        drape_io::prediction::write_prediction(&prediction_file.display().to_string(), &set)
+            .unwrap();
+        Shared {
+            spec,
+            model,
+            set,
+            prediction_file,
+        }
+    })
+}
+
+/// The first gripper 1.4 m above the floor on the cell's vertical, its
+/// approach (+Z) pointing down and the cloth normal (+Y) along the cameras'
+/// viewing direction (+Y of the world).
+fn world_from_grip() -> Pose {
+    // Half a turn about the world's Y: X → −X, Z → −Z.
+    let rotation = Rotation::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+    Pose::from_parts(Vector3::new(0.0, 0.0, 1.4).into(), rotation)
+}
+
+/// Writes a scene folder (left.png right.png rig.json grip.json
+/// garment.json) of state `held` seen by the default cell rig.
+fn write_scene(dir: &Path, held: HoldSpec, width: u32, height: u32) -> usize {
+    let s = shared();
+    let index = s
+        .set
+        .states
+        .iter()
+        .position(|st| st.held == held)
+        .expect("the hold is in the set");
+    let rig = StereoRig::default_cell(width, height).unwrap();
+    let grip = world_from_grip();
+    for (camera, name) in [(rig.left(), "left.png"), (rig.right(), "right.png")] {
+        let context = ViewContext {
+            camera,
+            set: &s.set,
+            model: &s.model,
+            world_from_grip: &grip,
+        };
+        let image = context
+            .paint_state(index, false, GARMENT, BACKGROUND)
+            .unwrap();
+        drape_io::image::write_png(&dir.join(name).display().to_string(), &image).unwrap();
+    }
+    let path = |name: &str| dir.join(name).display().to_string();
+    drape_io::rig::write_rig(&path("rig.json"), &rig, true).unwrap();
+    drape_io::pose::write_pose(&path("grip.json"), &grip).unwrap();
+    drape_io::garment::write_garment(&path("garment.json"), &s.spec).unwrap();
+    index
+}
+
+fn run(args: &[&str], cache: &Path) -> Output {
+    drape()
+        .args(args)
+        .env("DRAPE_CACHE", cache)
+        .output()
+        .unwrap()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn finds_the_rendered_state_and_caches_the_prediction_set() {
+    let dir = temp_dir("e2e");
+    let scene = dir.join("scene");
+    std::fs::create_dir_all(&scene).unwrap();
+    write_scene(&scene, HoldSpec::Node(drape_geom::NodeId(10)), 640, 480);
+    let cache = dir.join("cache");
+    let scene_arg = scene.display().to_string();
+
+    let first = run(&["estimate", "--scene", &scene_arg], &cache);
+    assert!(first.status.success(), "{}", stderr(&first));
+    assert!(stdout(&first).contains("cached in"), "{}", stdout(&first));
+    let out = scene.join("estimate");
+    let estimate =
+        drape_io::estimate::read_estimate(&out.join("estimate.json").display().to_string())
+            .unwrap();
+    assert_eq!(estimate["decision"]["state"], 10, "{estimate:#}");
+    for view in ["left", "right"] {
+        let top = &estimate["views"][view]["candidates"][0];
+        assert_eq!(top["state"], 10, "{view}: {top:#}");
+        assert!(top["r"].as_f64().unwrap() > 1.9, "{view}: {top:#}");
+        for figure in ["overlay", "candidates"] {
+            let png = out.join(format!("{figure}_{view}.png"));
+            let image = image::open(&png).unwrap();
+            assert!(image.width() > 0, "{}", png.display());
+        }
+    }
+
+    // The second run reads the cache.
+    let second = run(
+        &["estimate", "--scene", &scene_arg, "--procedure", "paper"],
+        &cache,
+    );
+    assert!(second.status.success(), "{}", stderr(&second));
+    assert!(
+        stdout(&second).contains("cached prediction set"),
+        "{}",
+        stdout(&second)
+    );
+}
+
+/// A fresh scene of node 1 at 640×480, for the bad-input tests.
+fn scene(name: &str) -> PathBuf {
+    let dir = temp_dir(name);
+    write_scene(&dir, HoldSpec::Node(drape_geom::NodeId(1)), 640, 480);
+    dir
+}
+
+/// Runs `drape estimate` on `scene` with `extra` arguments and the shared
+/// prediction file.
+fn estimate_in(scene: &Path, extra: &[&str]) -> Output {
+    let scene_arg = scene.display().to_string();
+    let prediction = shared().prediction_file.display().to_string();
+    let mut args = vec![
+        "estimate",
+        "--scene",
+        &scene_arg,
+        "--prediction",
+        &prediction,
+    ];
+    args.extend_from_slice(extra);
+    run(&args, &scene.join("cache"))
+}
+
+/// Exit code 2, nothing on stdout, one line on stderr containing `needle`.
+fn assert_refused(out: &Output, needle: &str) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert!(stdout(out).is_empty(), "stdout: {}", stdout(out));
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{needle:?} not in: {err}");
+}
+
+#[test]
+fn the_shared_scene_is_estimated_with_an_explicit_prediction_file() {
+    let dir = scene("explicit");
+    let out = estimate_in(
+        &dir,
+        &["--out", &dir.join("elsewhere").display().to_string()],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("node:1,"), "{}", stdout(&out));
+    assert!(dir.join("elsewhere").join("estimate.json").is_file());
+    assert!(
+        !dir.join("cache").exists(),
+        "an explicit prediction file bypasses the cache"
+    );
+}
+
+#[test]
+fn missing_inputs_are_refused() {
+    let out = run(&["estimate", "--left", "l.png"], &temp_dir("none"));
+    assert_refused(&out, "give --scene DIR");
+    let dir = scene("missing");
+    std::fs::remove_file(dir.join("right.png")).unwrap();
+    assert_refused(&estimate_in(&dir, &[]), "right.png");
+}
+
+#[test]
+fn corrupt_images_and_masks_are_refused() {
+    let dir = scene("corrupt");
+    std::fs::write(dir.join("left.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    assert_refused(
+        &estimate_in(&dir, &[]),
+        "left.png: not a readable PNG or JPEG image",
+    );
+    let dir = scene("corrupt-mask");
+    let mask = dir.join("mask.png");
+    std::fs::write(&mask, b"GIF89a").unwrap();
+    let out = estimate_in(&dir, &["--mask-left", &mask.display().to_string()]);
+    assert_refused(&out, "mask.png");
+}
+
+#[test]
+fn images_of_another_size_than_the_rig_are_refused() {
+    let dir = scene("size");
+    let rig = StereoRig::default_cell(1280, 960).unwrap();
+    drape_io::rig::write_rig(&dir.join("rig.json").display().to_string(), &rig, true).unwrap();
+    assert_refused(
+        &estimate_in(&dir, &[]),
+        "the left image is 640x480 but the rig's left camera is 1280x960",
+    );
+    // A mask of another size than its image.
+    let dir = scene("mask-size");
+    let mask = dir.join("mask.png");
+    drape_io::image::write_png(&mask.display().to_string(), &image::RgbImage::new(32, 24)).unwrap();
+    let out = estimate_in(&dir, &["--mask-right", &mask.display().to_string()]);
+    assert_refused(&out, "the right mask's size differs from its image");
+}
+
+#[test]
+fn a_grip_outside_both_images_is_refused() {
+    let dir = scene("grip");
+    let far = Pose::from_parts(
+        Vector3::new(4.0, 0.0, 1.4).into(),
+        world_from_grip().rotation,
+    );
+    drape_io::pose::write_pose(&dir.join("grip.json").display().to_string(), &far).unwrap();
+    assert_refused(&estimate_in(&dir, &[]), "outside both images");
+}
+
+#[test]
+fn a_garment_of_another_style_than_the_prediction_file_is_refused() {
+    let dir = scene("style");
+    let towel = GarmentSpec::with_defaults(Style::Towel);
+    drape_io::garment::write_garment(&dir.join("garment.json").display().to_string(), &towel)
+        .unwrap();
+    assert_refused(
+        &estimate_in(&dir, &[]),
+        "the prediction set is for a pullover, but the garment is a towel",
+    );
+}

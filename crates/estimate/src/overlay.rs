@@ -1,0 +1,486 @@
+//! Figures of an estimate, like the paper's Fig. 5: per view, the observed
+//! region with a candidate's model appearance before and after the
+//! adjustment of Section IV ii and the point to hold next; and a contact
+//! sheet of the top-ranked candidates with their overlap ratio R.
+//!
+//! The appearances are not stored in a [`StateEstimate`]; they are
+//! recomputed here from what each [`Candidate`] records (its state, whether
+//! it is the depth mirror, its [`Adjustment`](crate::Adjustment)) with
+//! [`appearance::project_state`] and [`Appearance::adjusted`], so a figure
+//! shows exactly what was scored.
+//!
+//! Colours (RGB):
+//! - observed region: tinted blue `(40, 140, 255)` at 45 %;
+//! - model appearance before adjustment: yellow outline `(255, 210, 0)`;
+//! - model appearance after adjustment: red outline `(255, 40, 40)`;
+//! - the next point to hold: a green cross `(0, 230, 0)`;
+//! - the holding point (the first gripper): a white cross.
+//!
+//! On the contact sheet each tile is labelled `STATE R=r` (`M` after the
+//! state for a depth mirror, `X` before R for a dropped candidate) and
+//! framed green for the candidate chosen in that view, red for a dropped
+//! one, grey otherwise. Outlines are the boundaries of the rasterised
+//! silhouettes, so they show the garment's outer contour, not its mesh.
+
+use drape_camera::Camera;
+use drape_garment::GarmentModel;
+use drape_geom::{Point2, Pose, Real};
+use drape_imaging::{Mask, Raster};
+use drape_predict::PredictionSet;
+use image::{Rgb, RgbImage};
+
+use crate::appearance::{self, Appearance};
+use crate::region::{self, RegionParams};
+use crate::{Candidate, Decision, NextPoint, ViewEstimate};
+
+/// Observed region tint.
+pub const REGION_COLOUR: Rgb<u8> = Rgb([40, 140, 255]);
+/// Model outline before adjustment.
+pub const BEFORE_COLOUR: Rgb<u8> = Rgb([255, 210, 0]);
+/// Model outline after adjustment.
+pub const AFTER_COLOUR: Rgb<u8> = Rgb([255, 40, 40]);
+/// The next point.
+pub const NEXT_POINT_COLOUR: Rgb<u8> = Rgb([0, 230, 0]);
+/// The holding point.
+pub const GRIP_COLOUR: Rgb<u8> = Rgb([255, 255, 255]);
+
+const REGION_ALPHA: f32 = 0.45;
+
+/// What places a candidate in one view: the camera, the prediction set, the
+/// garment model and the first gripper's pose.
+#[derive(Clone, Copy, Debug)]
+pub struct ViewContext<'a> {
+    /// The view's camera.
+    pub camera: &'a Camera,
+    /// The prediction set the estimate ran on.
+    pub set: &'a PredictionSet,
+    /// The garment model (for its triangles).
+    pub model: &'a GarmentModel,
+    /// The first gripper's pose in the world.
+    pub world_from_grip: &'a Pose,
+}
+
+impl ViewContext<'_> {
+    /// A candidate's appearance before and after its adjustment, about the
+    /// holding column `grip_u`; `None` if a node is behind the camera or the
+    /// candidate's index is not in the set.
+    pub fn appearances(
+        &self,
+        candidate: &Candidate,
+        grip_u: Real,
+    ) -> Option<(Appearance, Appearance)> {
+        let state = self.set.states.get(candidate.index)?;
+        let before = appearance::project_state(
+            self.camera,
+            state,
+            self.world_from_grip,
+            candidate.mirrored,
+        )?;
+        let after = before.adjusted(&candidate.adjustment, grip_u);
+        Some((before, after))
+    }
+
+    /// The silhouette of an appearance in a `width × height` image.
+    pub fn silhouette(&self, appearance: &Appearance, width: usize, height: usize) -> Mask {
+        let mut raster = Raster::new(width, height);
+        appearance.rasterize(&self.model.triangles, &mut raster, width, height);
+        raster.mask
+    }
+
+    /// State `index` of the set (or its depth mirror) painted in one flat
+    /// `garment` colour on a `background`, at the camera's image size: a
+    /// synthetic observation with a known answer, for tests and benchmarks.
+    /// `None` if the index is not in the set or a node is behind the camera.
+    pub fn paint_state(
+        &self,
+        index: usize,
+        mirrored: bool,
+        garment: Rgb<u8>,
+        background: Rgb<u8>,
+    ) -> Option<RgbImage> {
+        let state = self.set.states.get(index)?;
+        let appearance =
+            appearance::project_state(self.camera, state, self.world_from_grip, mirrored)?;
+        let (w, h) = self.camera.image_size();
+        let mask = self.silhouette(&appearance, w as usize, h as usize);
+        Some(RgbImage::from_fn(w, h, |u, v| {
+            if mask.get(u as usize, v as usize) {
+                garment
+            } else {
+                background
+            }
+        }))
+    }
+}
+
+/// Step 1 again, as the estimate ran it: the component of the user's mask
+/// under the grip (the whole mask if the grip's sample misses it), or the
+/// colour region; `None` when there is none.
+pub fn observed_mask(
+    image: &RgbImage,
+    user_mask: Option<&Mask>,
+    grip_px: [Real; 2],
+    params: &RegionParams,
+) -> Option<Mask> {
+    let grip = Point2::new(grip_px[0], grip_px[1]);
+    if !(grip.x.is_finite() && grip.y.is_finite()) {
+        return None;
+    }
+    match user_mask {
+        Some(mask) => {
+            let h = mask.height() as Real;
+            let u = grip.x.round().max(0.0) as usize;
+            let v = (grip.y + params.sample_offset * h)
+                .round()
+                .clamp(0.0, h - 1.0) as usize;
+            let seeded = region::component_containing(mask, u, v);
+            Some(if seeded.count() > 0 {
+                seeded
+            } else {
+                mask.clone()
+            })
+        }
+        None => region::observed_region(image, grip, params).ok(),
+    }
+}
+
+/// The candidate to draw in view `view` and its next point: the decided
+/// state (its depth mirror as decided) if the view ranked it, else the
+/// view's own choice, else its best-ranked candidate.
+pub fn overlay_candidate<'v>(view: &'v ViewEstimate, decision: &Decision) -> Option<&'v Candidate> {
+    let decided = decision.index.and_then(|index| {
+        let same = |c: &&Candidate| c.index == index;
+        view.candidates
+            .iter()
+            .filter(same)
+            .find(|c| Some(c.mirrored) == decision.mirrored)
+            .or_else(|| view.candidates.iter().find(same))
+    });
+    decided
+        .or_else(|| view.chosen.and_then(|k| view.candidates.get(k)))
+        .or_else(|| view.candidates.iter().find(|c| c.dropped.is_none()))
+        .or_else(|| view.candidates.first())
+}
+
+/// The Fig. 5 overlay of one view: `image` with the observed region
+/// tinted, `candidate`'s appearance before (yellow) and after (red)
+/// adjustment, the holding point and `next_point`.
+pub fn view_overlay(
+    image: &RgbImage,
+    observed: Option<&Mask>,
+    view: &ViewEstimate,
+    candidate: Option<&Candidate>,
+    next_point: Option<&NextPoint>,
+    context: &ViewContext,
+) -> RgbImage {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let thickness = line_thickness(h);
+    let mut out = image.clone();
+    if let Some(mask) = observed {
+        tint(&mut out, mask, REGION_COLOUR, REGION_ALPHA);
+    }
+    if let Some((before, after)) = candidate.and_then(|c| context.appearances(c, view.grip_px[0])) {
+        let before_mask = context.silhouette(&before, w, h);
+        outline(&mut out, &before_mask, BEFORE_COLOUR, thickness);
+        let after_mask = context.silhouette(&after, w, h);
+        outline(&mut out, &after_mask, AFTER_COLOUR, thickness);
+    }
+    let arm = (h as Real * 0.02).max(4.0);
+    cross(&mut out, view.grip_px, arm * 0.6, thickness, GRIP_COLOUR);
+    if let Some(point) = next_point {
+        cross(&mut out, point.pixel, arm, thickness + 1, NEXT_POINT_COLOUR);
+    }
+    out
+}
+
+/// Height of a contact-sheet tile, pixels (without its label strip).
+pub const TILE_HEIGHT: u32 = 240;
+
+/// The contact sheet of one view: its first `count` ranked candidates side
+/// by side, each the observed region (tinted) with the candidate's adjusted
+/// silhouette outlined, labelled with its state and R. Every tile shows the
+/// same crop (the observed region and the holding point, with a margin), so
+/// tiles compare directly. `None` when the view has no candidates.
+pub fn contact_sheet(
+    image: &RgbImage,
+    observed: Option<&Mask>,
+    view: &ViewEstimate,
+    count: usize,
+    context: &ViewContext,
+) -> Option<RgbImage> {
+    let shown: Vec<(usize, &Candidate)> = view.candidates.iter().enumerate().take(count).collect();
+    if shown.is_empty() {
+        return None;
+    }
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let thickness = line_thickness(h);
+    let (u0, v0, u1, v1) = crop_box(observed, view.grip_px, w, h);
+    let crop_w = (u1 - u0 + 1) as u32;
+    let crop_h = (v1 - v0 + 1) as u32;
+    let tile_h = TILE_HEIGHT;
+    let tile_w = ((crop_w as Real * tile_h as Real / crop_h as Real).round() as u32).max(1);
+    let label_h = 7 * LABEL_SCALE + 4;
+    let border = 3u32;
+    let cell_w = tile_w + 2 * border;
+    let cell_h = tile_h + label_h + 2 * border;
+    let mut sheet = RgbImage::from_pixel(cell_w * shown.len() as u32, cell_h, Rgb([0, 0, 0]));
+    let mut base = image.clone();
+    if let Some(mask) = observed {
+        tint(&mut base, mask, REGION_COLOUR, REGION_ALPHA);
+    }
+    for (slot, (k, candidate)) in shown.into_iter().enumerate() {
+        let mut full = base.clone();
+        if let Some((_, after)) = context.appearances(candidate, view.grip_px[0]) {
+            outline(
+                &mut full,
+                &context.silhouette(&after, w, h),
+                AFTER_COLOUR,
+                thickness,
+            );
+        }
+        let crop =
+            image::imageops::crop_imm(&full, u0 as u32, v0 as u32, crop_w, crop_h).to_image();
+        let tile =
+            image::imageops::resize(&crop, tile_w, tile_h, image::imageops::FilterType::Triangle);
+        let frame = if view.chosen == Some(k) {
+            Rgb([0, 200, 0])
+        } else if candidate.dropped.is_some() {
+            Rgb([220, 0, 0])
+        } else {
+            Rgb([110, 110, 110])
+        };
+        let x0 = slot as u32 * cell_w;
+        fill_rect(&mut sheet, x0, 0, cell_w, cell_h, frame);
+        fill_rect(
+            &mut sheet,
+            x0 + border,
+            border,
+            tile_w,
+            label_h,
+            Rgb([0, 0, 0]),
+        );
+        image::imageops::replace(
+            &mut sheet,
+            &tile,
+            i64::from(x0 + border),
+            i64::from(border + label_h),
+        );
+        text(
+            &mut sheet,
+            x0 + border + 2,
+            border + 2,
+            &tile_label(candidate),
+            Rgb([255, 255, 255]),
+        );
+    }
+    Some(sheet)
+}
+
+/// `13 R=1.84`, `1-2M R=1.70`, `7 XR=0.90`.
+fn tile_label(candidate: &Candidate) -> String {
+    let state = candidate
+        .held
+        .split_once(':')
+        .map_or(candidate.held.as_str(), |(_, rest)| rest);
+    format!(
+        "{state}{} {}R={:.2}",
+        if candidate.mirrored { "M" } else { "" },
+        if candidate.dropped.is_some() { "X" } else { "" },
+        candidate.r
+    )
+}
+
+/// The observed region's bounding box and the holding point, 15 % larger
+/// each way, clamped to the image; the whole image without a region.
+fn crop_box(
+    observed: Option<&Mask>,
+    grip_px: [Real; 2],
+    w: usize,
+    h: usize,
+) -> (usize, usize, usize, usize) {
+    let Some((a, b, c, d)) = observed.and_then(region::bounding_box) else {
+        return (0, 0, w - 1, h - 1);
+    };
+    let (mut u0, mut v0, mut u1, mut v1) = (a as Real, b as Real, c as Real, d as Real);
+    if grip_px.iter().all(|x| x.is_finite()) {
+        u0 = u0.min(grip_px[0]);
+        u1 = u1.max(grip_px[0]);
+        v0 = v0.min(grip_px[1]);
+        v1 = v1.max(grip_px[1]);
+    }
+    let margin = 0.15 * (u1 - u0).max(v1 - v0).max(10.0);
+    let clamp = |x: Real, n: usize| x.round().clamp(0.0, (n - 1) as Real) as usize;
+    (
+        clamp(u0 - margin, w),
+        clamp(v0 - margin, h),
+        clamp(u1 + margin, w),
+        clamp(v1 + margin, h),
+    )
+}
+
+/// One pixel per 480 rows of image.
+fn line_thickness(height: usize) -> u32 {
+    (height as u32 / 480).max(1)
+}
+
+fn tint(image: &mut RgbImage, mask: &Mask, colour: Rgb<u8>, alpha: f32) {
+    for (u, v, pixel) in image.enumerate_pixels_mut() {
+        if mask.get(u as usize, v as usize) {
+            for (c, t) in pixel.0.iter_mut().zip(colour.0) {
+                *c = (f32::from(*c) * (1.0 - alpha) + f32::from(t) * alpha).round() as u8;
+            }
+        }
+    }
+}
+
+/// Paints a `size × size` square with its top-left corner at `(u, v)`,
+/// clipped to the image.
+fn dot(image: &mut RgbImage, u: i64, v: i64, size: u32, colour: Rgb<u8>) {
+    for dv in 0..i64::from(size) {
+        for du in 0..i64::from(size) {
+            let (x, y) = (u + du, v + dv);
+            if x >= 0 && y >= 0 && x < i64::from(image.width()) && y < i64::from(image.height()) {
+                image.put_pixel(x as u32, y as u32, colour);
+            }
+        }
+    }
+}
+
+fn outline(image: &mut RgbImage, mask: &Mask, colour: Rgb<u8>, thickness: u32) {
+    let half = i64::from(thickness / 2);
+    for (u, v) in region::boundary_pixels(mask) {
+        dot(image, u as i64 - half, v as i64 - half, thickness, colour);
+    }
+}
+
+/// An upright cross of half-length `arm` pixels centred at `pixel`.
+fn cross(image: &mut RgbImage, pixel: [Real; 2], arm: Real, thickness: u32, colour: Rgb<u8>) {
+    if !pixel.iter().all(|x| x.is_finite()) {
+        return;
+    }
+    let (cu, cv) = (pixel[0].round() as i64, pixel[1].round() as i64);
+    let arm = arm.round() as i64;
+    let half = i64::from(thickness / 2);
+    for d in -arm..=arm {
+        dot(image, cu + d - half, cv - half, thickness, colour);
+        dot(image, cu - half, cv + d - half, thickness, colour);
+    }
+}
+
+fn fill_rect(image: &mut RgbImage, x: u32, y: u32, w: u32, h: u32, colour: Rgb<u8>) {
+    for v in y..(y + h).min(image.height()) {
+        for u in x..(x + w).min(image.width()) {
+            image.put_pixel(u, v, colour);
+        }
+    }
+}
+
+/// Label glyphs are 3 × 5 cells of this many pixels.
+const LABEL_SCALE: u32 = 2;
+
+/// A 3 × 5 bitmap font for labels: digits and `. - = R M X` (rows top to
+/// bottom, bit 2 the left column). Other characters draw as blanks.
+fn glyph(c: char) -> [u8; 5] {
+    match c {
+        '0' => [7, 5, 5, 5, 7],
+        '1' => [2, 6, 2, 2, 7],
+        '2' => [7, 1, 7, 4, 7],
+        '3' => [7, 1, 7, 1, 7],
+        '4' => [5, 5, 7, 1, 1],
+        '5' => [7, 4, 7, 1, 7],
+        '6' => [7, 4, 7, 5, 7],
+        '7' => [7, 1, 1, 1, 1],
+        '8' => [7, 5, 7, 5, 7],
+        '9' => [7, 5, 7, 1, 7],
+        '.' => [0, 0, 0, 0, 2],
+        '-' => [0, 0, 7, 0, 0],
+        '=' => [0, 7, 0, 7, 0],
+        'R' => [6, 5, 6, 5, 5],
+        'M' => [5, 7, 7, 5, 5],
+        'X' => [5, 5, 2, 5, 5],
+        _ => [0; 5],
+    }
+}
+
+fn text(image: &mut RgbImage, x: u32, y: u32, s: &str, colour: Rgb<u8>) {
+    for (k, c) in s.chars().enumerate() {
+        let x0 = x + k as u32 * 4 * LABEL_SCALE;
+        for (row, bits) in glyph(c).iter().enumerate() {
+            for col in 0..3u32 {
+                if bits & (4 >> col) != 0 {
+                    fill_rect(
+                        image,
+                        x0 + col * LABEL_SCALE,
+                        y + row as u32 * LABEL_SCALE,
+                        LABEL_SCALE,
+                        LABEL_SCALE,
+                        colour,
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Adjustment;
+
+    #[test]
+    fn tint_blends_only_masked_pixels() {
+        let mut image = RgbImage::from_pixel(4, 3, Rgb([100, 100, 100]));
+        let mask = Mask::from_fn(4, 3, |u, _| u < 2);
+        tint(&mut image, &mask, Rgb([200, 0, 100]), 0.5);
+        assert_eq!(image.get_pixel(0, 0).0, [150, 50, 100]);
+        assert_eq!(image.get_pixel(3, 2).0, [100, 100, 100]);
+    }
+
+    #[test]
+    fn outline_draws_the_boundary_not_the_inside() {
+        let mut image = RgbImage::new(9, 9);
+        let mask = Mask::from_fn(9, 9, |u, v| (2..7).contains(&u) && (2..7).contains(&v));
+        outline(&mut image, &mask, Rgb([255, 0, 0]), 1);
+        assert_eq!(image.get_pixel(2, 4).0, [255, 0, 0]);
+        assert_eq!(image.get_pixel(4, 2).0, [255, 0, 0]);
+        assert_eq!(image.get_pixel(4, 4).0, [0, 0, 0]);
+        assert_eq!(image.get_pixel(0, 0).0, [0, 0, 0]);
+    }
+
+    #[test]
+    fn crosses_clip_at_the_border() {
+        let mut image = RgbImage::new(5, 5);
+        cross(&mut image, [0.0, 0.0], 3.0, 1, Rgb([0, 255, 0]));
+        assert_eq!(image.get_pixel(0, 2).0, [0, 255, 0]);
+        assert_eq!(image.get_pixel(2, 0).0, [0, 255, 0]);
+        assert_eq!(image.get_pixel(2, 2).0, [0, 0, 0]);
+        cross(&mut image, [Real::NAN, 1.0], 3.0, 1, Rgb([0, 0, 255]));
+    }
+
+    #[test]
+    fn labels_name_state_mirror_drop_and_r() {
+        let mut c = Candidate {
+            index: 0,
+            state: 1,
+            held: "mid:1-2".into(),
+            mirrored: true,
+            dropped: None,
+            length_ratio: 1.0,
+            adjustment: Adjustment::NONE,
+            r: 1.8412,
+            next_point: None,
+            consistency: None,
+        };
+        assert_eq!(tile_label(&c), "1-2M R=1.84");
+        c.mirrored = false;
+        c.dropped = Some("why".into());
+        c.held = "node:13".into();
+        assert_eq!(tile_label(&c), "13 XR=1.84");
+        // Every character of a label has a glyph.
+        assert!(
+            tile_label(&c)
+                .chars()
+                .all(|ch| ch == ' ' || glyph(ch) != [0; 5])
+        );
+    }
+}

@@ -1,0 +1,134 @@
+//! Estimate files, `drape.estimate/1`: what Section IV found in one stereo
+//! pair.
+//!
+//! ```json
+//! {"format": "drape.estimate/1", "procedure": "extended",
+//!  "decision": {"state": 13, "held": "node:13", "index": 12, "mirrored": false,
+//!               "confidence": 0.93, "reason": "left and right views agree",
+//!               "next_point": {"left": {"pixel": [u, v], "kind": "target_part",
+//!                                       "part": "left_shoulder", "node": 1},
+//!                              "right": {...}}},
+//!  "views": {"left": {"grip_px": [u, v], "region_pixels": n, "no_region": null,
+//!                     "chosen": 0,
+//!                     "candidates": [{"index": 12, "state": 13, "held": "node:13",
+//!                                     "mirrored": false, "dropped": null,
+//!                                     "length_ratio": 1.02,
+//!                                     "adjustment": {"shift_px": -3.0,
+//!                                                    "width_ratio_left": 0.97,
+//!                                                    "width_ratio_right": 1.04},
+//!                                     "r": 1.91, "next_point": {...},
+//!                                     "consistency": {"iou": 0.88, "consistent": true}},
+//!                                    ...]},
+//!            "right": {...}},
+//!  "timing_s": {"observed_region": 0.001, ...},
+//!  "inputs": {...}}
+//! ```
+//!
+//! `state` is the held node (the first of the two for a hold between
+//! nodes; `held` is the hold exactly), or `null` when there is no decision
+//! and `reason` says why. Candidates are ranked by `r` (the overlap ratio R,
+//! 0 to 2), dropped ones last; `dropped` says why a candidate was dropped;
+//! `chosen` indexes `candidates`. Pixels follow OpenCV (centre of the
+//! top-left pixel at (0, 0)); a value that does not exist (the grip's pixel
+//! in a view that does not see it) is `null`. `inputs` records what the
+//! estimate was run on (file names, the prediction set's source); its
+//! content is free.
+
+use drape_estimate::StateEstimate;
+use serde_json::{Map, Value, json};
+
+use crate::file_error::{FileError, check_format, read_json, write_json};
+
+/// The format tag.
+pub const FORMAT: &str = "drape.estimate/1";
+
+const VIEWS: [&str; 2] = ["left", "right"];
+
+/// The JSON of an estimate; `inputs` is stored under `"inputs"`.
+pub fn estimate_to_value(estimate: &StateEstimate, inputs: Value) -> Value {
+    let per_view = |pair: Value| -> Value {
+        match pair {
+            Value::Array(items) if items.len() == 2 => {
+                Value::Object(VIEWS.iter().map(|v| v.to_string()).zip(items).collect())
+            }
+            other => other,
+        }
+    };
+    let mut decision =
+        serde_json::to_value(&estimate.decision).expect("a decision serialises to JSON");
+    if let Some(next) = decision.get_mut("next_point") {
+        *next = per_view(next.take());
+    }
+    let views = per_view(serde_json::to_value(&estimate.views).expect("views serialise to JSON"));
+    json!({
+        "format": FORMAT,
+        "procedure": estimate.procedure,
+        "decision": decision,
+        "views": views,
+        "timing_s": estimate.timing_s,
+        "inputs": inputs,
+    })
+}
+
+/// Writes an estimate file.
+pub fn write_estimate(
+    path: &str,
+    estimate: &StateEstimate,
+    inputs: Value,
+) -> Result<(), FileError> {
+    write_json(path, &estimate_to_value(estimate, inputs))
+}
+
+/// Reads an estimate file and checks the keys scripts rely on: `format`,
+/// `decision.state` (a node number or null), `decision.confidence`,
+/// `decision.reason`, `views.left`, `views.right` (each with a list of
+/// `candidates`) and `timing_s`.
+pub fn read_estimate(path: &str) -> Result<Value, FileError> {
+    let value = read_json(path)?;
+    check_format(path, &value, FORMAT)?;
+    let object = |v: &Value, field: &str| -> Result<Map<String, Value>, FileError> {
+        v.as_object()
+            .cloned()
+            .ok_or_else(|| FileError::field(path, field, "missing or not an object"))
+    };
+    let decision = object(value.get("decision").unwrap_or(&Value::Null), "decision")?;
+    match decision.get("state") {
+        Some(Value::Null) => {}
+        Some(s) if s.as_u64().is_some_and(|n| n >= 1) => {}
+        _ => {
+            return Err(FileError::field(
+                path,
+                "decision.state",
+                "missing, or neither a node number (1-based) nor null",
+            ));
+        }
+    }
+    if !decision.get("confidence").is_some_and(Value::is_number) {
+        return Err(FileError::field(
+            path,
+            "decision.confidence",
+            "missing or not a number",
+        ));
+    }
+    if !decision.get("reason").is_some_and(Value::is_string) {
+        return Err(FileError::field(
+            path,
+            "decision.reason",
+            "missing or not a string",
+        ));
+    }
+    let views = object(value.get("views").unwrap_or(&Value::Null), "views")?;
+    for view in VIEWS {
+        let field = format!("views.{view}");
+        let v = object(views.get(view).unwrap_or(&Value::Null), &field)?;
+        if !v.get("candidates").is_some_and(Value::is_array) {
+            return Err(FileError::field(
+                path,
+                &format!("{field}.candidates"),
+                "missing or not a list",
+            ));
+        }
+    }
+    object(value.get("timing_s").unwrap_or(&Value::Null), "timing_s")?;
+    Ok(value)
+}

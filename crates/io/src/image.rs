@@ -1,0 +1,100 @@
+//! Images and masks on disk: colour images (PNG or JPEG, recognised by
+//! content) in, PNG out, and garment masks.
+//!
+//! A mask file is any image the colour reader accepts; a pixel belongs to
+//! the garment when any of its colour channels is non-zero (a black
+//! background, whatever the foreground colour). An alpha channel, if there
+//! is one, is ignored: masks painted in image editors often carry a fully
+//! opaque alpha.
+//!
+//! Colour images are converted to 8-bit RGB whatever they were stored as
+//! (grey, RGBA, 16-bit), because the observed region is found in RGB.
+
+use std::path::Path;
+
+use drape_imaging::Mask;
+use image::{ImageReader, RgbImage};
+
+/// An image file that cannot be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ImageFileError {
+    /// The file cannot be opened.
+    #[error("cannot read image {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not a PNG or JPEG image, or it is truncated.
+    #[error("{path}: not a readable PNG or JPEG image: {reason}")]
+    Decode {
+        /// The file.
+        path: String,
+        /// The decoder's message.
+        reason: String,
+    },
+    /// The file cannot be written.
+    #[error("cannot write image {path}: {reason}")]
+    Write {
+        /// The file.
+        path: String,
+        /// The cause.
+        reason: String,
+    },
+}
+
+/// Reads a colour image (PNG or JPEG, recognised by its bytes, not its
+/// name) as 8-bit RGB.
+pub fn read_rgb_image(path: &str) -> Result<RgbImage, ImageFileError> {
+    let decode = |reason: String| ImageFileError::Decode {
+        path: path.into(),
+        reason,
+    };
+    let reader = ImageReader::open(path)
+        .map_err(|source| ImageFileError::Io {
+            path: path.into(),
+            source,
+        })?
+        .with_guessed_format()
+        .map_err(|e| decode(e.to_string()))?;
+    if reader.format().is_none() {
+        return Err(decode("unrecognised image format".into()));
+    }
+    let image = reader.decode().map_err(|e| decode(e.to_string()))?;
+    Ok(image.to_rgb8())
+}
+
+/// Reads a mask: a pixel is set when any colour channel is non-zero.
+pub fn read_mask(path: &str) -> Result<Mask, ImageFileError> {
+    Ok(mask_from_image(&read_rgb_image(path)?))
+}
+
+/// The mask of an image's non-black pixels.
+pub fn mask_from_image(image: &RgbImage) -> Mask {
+    Mask::from_fn(image.width() as usize, image.height() as usize, |u, v| {
+        image.get_pixel(u as u32, v as u32).0 != [0, 0, 0]
+    })
+}
+
+/// A mask as a black-and-white image (set pixels white).
+pub fn image_from_mask(mask: &Mask) -> RgbImage {
+    RgbImage::from_fn(mask.width() as u32, mask.height() as u32, |u, v| {
+        let on = mask.get(u as usize, v as usize);
+        image::Rgb(if on { [255; 3] } else { [0; 3] })
+    })
+}
+
+/// Writes an RGB image as PNG, creating the parent folder.
+pub fn write_png(path: &str, image: &RgbImage) -> Result<(), ImageFileError> {
+    let fail = |reason: String| ImageFileError::Write {
+        path: path.into(),
+        reason,
+    };
+    if let Some(parent) = Path::new(path).parent() {
+        std::fs::create_dir_all(parent).map_err(|e| fail(e.to_string()))?;
+    }
+    image
+        .save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| fail(e.to_string()))
+}

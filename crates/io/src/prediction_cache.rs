@@ -1,0 +1,241 @@
+//! The prediction set, computed once per garment and cached on disk.
+//!
+//! A prediction set depends only on the garment file (style, sizes,
+//! material), so it is stored under a key derived from the garment's
+//! canonical JSON: the `drape.garment/1` value of [`garment_to_value`] with
+//! every size written out, object keys sorted, no whitespace, numbers as
+//! `serde_json` prints them (shortest round-trip form). The key is the
+//! 64-bit FNV-1a hash of those bytes in hexadecimal; the file is
+//! `prediction-<key>.json` (`drape.prediction/1`) in the cache folder.
+//! FNV-1a is not cryptographic, and needs not be: a cached file is used only
+//! when the garment it records equals the one asked for, so a collision or a
+//! stale file costs a recomputation, never a wrong answer.
+//!
+//! The cache folder is `$DRAPE_CACHE`, else `$XDG_CACHE_HOME/drape`, else
+//! `$HOME/.cache/drape` ([`cache_dir_from_env`]); with none of them the set
+//! is computed and not stored. A cached file is written to a temporary name
+//! and renamed, so two runs racing on the same garment never read half a
+//! file. Cached sets hold every node and every adjacent-node midpoint
+//! ([`Holds::NodesAndMidpoints`]), so one file serves both of Section IV's
+//! procedures.
+
+use std::path::{Path, PathBuf};
+
+use drape_estimate::EstimateError;
+use drape_garment::GarmentSpec;
+use drape_predict::{Holds, PredictError, PredictionSet, predict};
+use serde_json::Value;
+
+use crate::file_error::FileError;
+use crate::garment::garment_to_value;
+use crate::prediction::{read_prediction, write_prediction};
+
+/// Why no prediction set could be had.
+#[derive(Debug, thiserror::Error)]
+pub enum PredictionCacheError {
+    /// A prediction file given explicitly cannot be read.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A prediction file given explicitly is for another style of garment.
+    #[error("{path}: {mismatch}")]
+    Style {
+        /// The prediction file.
+        path: String,
+        /// The mismatch ([`EstimateError::StyleMismatch`]).
+        mismatch: EstimateError,
+    },
+    /// The prediction set cannot be computed.
+    #[error("cannot compute the prediction set: {0}")]
+    Predict(#[from] PredictError),
+}
+
+/// Where a prediction set came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PredictionSource {
+    /// A file the caller named.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// Whether its garment differs from the one asked for in sizes or
+        /// material (the style is the same).
+        garment_differs: bool,
+    },
+    /// The cache held it.
+    Cached(PathBuf),
+    /// It was computed now.
+    Computed {
+        /// The cache file written, if any.
+        written: Option<PathBuf>,
+        /// Why the cache was not used or not written, if it was not.
+        note: Option<String>,
+    },
+}
+
+impl std::fmt::Display for PredictionSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PredictionSource::File {
+                path,
+                garment_differs,
+            } => {
+                write!(f, "prediction set from {}", path.display())?;
+                if *garment_differs {
+                    f.write_str(" (made for other sizes or material than the garment file)")?;
+                }
+                Ok(())
+            }
+            PredictionSource::Cached(path) => write!(f, "cached prediction set {}", path.display()),
+            PredictionSource::Computed { written, note } => {
+                f.write_str("prediction set computed")?;
+                if let Some(path) = written {
+                    write!(f, " and cached in {}", path.display())?;
+                }
+                if let Some(note) = note {
+                    write!(f, " ({note})")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The cache folder from environment variables, looked up through `var`
+/// (pass `|k| std::env::var(k).ok()`): `DRAPE_CACHE`, else
+/// `XDG_CACHE_HOME/drape`, else `HOME/.cache/drape`; empty values count as
+/// unset.
+pub fn cache_dir_from_env(var: impl Fn(&str) -> Option<String>) -> Option<PathBuf> {
+    let get = |k: &str| var(k).filter(|s| !s.is_empty());
+    get("DRAPE_CACHE")
+        .map(PathBuf::from)
+        .or_else(|| get("XDG_CACHE_HOME").map(|d| Path::new(&d).join("drape")))
+        .or_else(|| get("HOME").map(|d| Path::new(&d).join(".cache").join("drape")))
+}
+
+/// The garment's canonical JSON (see the module docs).
+pub fn canonical_garment_json(spec: &GarmentSpec) -> String {
+    let mut out = String::new();
+    write_canonical(&garment_to_value(spec), &mut out);
+    out
+}
+
+fn write_canonical(value: &Value, out: &mut String) {
+    match value {
+        Value::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (k, key) in keys.into_iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(key.clone()).to_string());
+                out.push(':');
+                write_canonical(&map[key], out);
+            }
+            out.push('}');
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (k, item) in items.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                write_canonical(item, out);
+            }
+            out.push(']');
+        }
+        scalar => out.push_str(&scalar.to_string()),
+    }
+}
+
+/// 64-bit FNV-1a.
+fn fnv1a_64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |hash, &b| {
+        (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The cache key of a garment: 16 hexadecimal digits.
+pub fn garment_key(spec: &GarmentSpec) -> String {
+    format!("{:016x}", fnv1a_64(canonical_garment_json(spec).as_bytes()))
+}
+
+/// The cache file of a garment in `cache_dir`.
+pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec) -> PathBuf {
+    cache_dir.join(format!("prediction-{}.json", garment_key(spec)))
+}
+
+/// The prediction set for `spec`: from `explicit` when given (refused if it
+/// is for another style), else from the cache in `cache_dir`, else computed
+/// (all nodes and midpoints, on rayon's threads) and stored there.
+pub fn load_prediction(
+    spec: &GarmentSpec,
+    explicit: Option<&Path>,
+    cache_dir: Option<&Path>,
+) -> Result<(PredictionSet, PredictionSource), PredictionCacheError> {
+    if let Some(path) = explicit {
+        let name = path.display().to_string();
+        let set = read_prediction(&name)?;
+        if set.garment.style != spec.style {
+            return Err(PredictionCacheError::Style {
+                path: name,
+                mismatch: EstimateError::StyleMismatch {
+                    set: set.garment.style,
+                    garment: spec.style,
+                },
+            });
+        }
+        let garment_differs = set.garment != *spec;
+        return Ok((
+            set,
+            PredictionSource::File {
+                path: path.to_path_buf(),
+                garment_differs,
+            },
+        ));
+    }
+    let Some(dir) = cache_dir else {
+        let set = predict(spec, Holds::NodesAndMidpoints, true)?;
+        let note = Some("no cache folder: set DRAPE_CACHE, XDG_CACHE_HOME or HOME".into());
+        return Ok((
+            set,
+            PredictionSource::Computed {
+                written: None,
+                note,
+            },
+        ));
+    };
+    let path = cache_path(dir, spec);
+    let name = path.display().to_string();
+    let mut note = None;
+    if path.exists() {
+        match read_prediction(&name) {
+            Ok(set) if set.garment == *spec => return Ok((set, PredictionSource::Cached(path))),
+            Ok(_) => note = Some(format!("{name} was for another garment; replaced")),
+            Err(e) => note = Some(format!("unreadable cache file replaced: {e}")),
+        }
+    }
+    let set = predict(spec, Holds::NodesAndMidpoints, true)?;
+    let temporary = dir.join(format!(
+        "prediction-{}.json.tmp-{}",
+        garment_key(spec),
+        std::process::id()
+    ));
+    let stored = write_prediction(&temporary.display().to_string(), &set)
+        .map_err(|e| e.to_string())
+        .and_then(|()| std::fs::rename(&temporary, &path).map_err(|e| format!("{name}: {e}")));
+    let source = match stored {
+        Ok(()) => PredictionSource::Computed {
+            written: Some(path),
+            note,
+        },
+        Err(e) => {
+            let _ = std::fs::remove_file(&temporary);
+            PredictionSource::Computed {
+                written: None,
+                note: Some(format!("not cached: {e}")),
+            }
+        }
+    };
+    Ok((set, source))
+}

@@ -1,0 +1,347 @@
+//! Images and masks, estimate files and the prediction cache: round trips,
+//! and bad files refused with the file named.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use drape_estimate::{
+    Adjustment, Candidate, Consistency, Decision, NextPoint, PointKind, Procedure, StateEstimate,
+    ViewEstimate,
+};
+use drape_garment::{GarmentSpec, Sizes, Style};
+use drape_io::estimate::{read_estimate, write_estimate};
+use drape_io::file_error::FileError;
+use drape_io::image::{ImageFileError, read_mask, read_rgb_image, write_png};
+use drape_io::prediction_cache::{
+    PredictionCacheError, PredictionSource, cache_dir_from_env, cache_path, canonical_garment_json,
+    garment_key, load_prediction,
+};
+use image::{Rgb, RgbImage};
+use serde_json::json;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drape-io-estimate-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(path: &std::path::Path) -> String {
+    path.display().to_string()
+}
+
+#[test]
+fn png_and_jpeg_images_read_back_as_rgb() {
+    let dir = temp_dir("images");
+    let image = RgbImage::from_fn(8, 6, |u, v| Rgb([u as u8 * 30, v as u8 * 40, 7]));
+    let png = dir.join("sub").join("a.png");
+    write_png(&s(&png), &image).unwrap();
+    assert_eq!(read_rgb_image(&s(&png)).unwrap(), image);
+    // A JPEG under a misleading name is recognised by its bytes.
+    let jpeg = dir.join("b.png");
+    image::DynamicImage::ImageRgb8(RgbImage::from_pixel(16, 16, Rgb([200, 100, 50])))
+        .save_with_format(&jpeg, image::ImageFormat::Jpeg)
+        .unwrap();
+    let back = read_rgb_image(&s(&jpeg)).unwrap();
+    assert_eq!(back.dimensions(), (16, 16));
+    let p = back.get_pixel(8, 8).0;
+    assert!((i32::from(p[0]) - 200).abs() < 8, "{p:?}");
+}
+
+#[test]
+fn a_mask_is_every_non_black_pixel() {
+    let dir = temp_dir("mask");
+    let image = RgbImage::from_fn(5, 4, |u, v| match (u, v) {
+        (0, 0) => Rgb([0, 0, 1]),
+        (4, 3) => Rgb([255, 255, 255]),
+        _ => Rgb([0, 0, 0]),
+    });
+    let path = dir.join("mask.png");
+    write_png(&s(&path), &image).unwrap();
+    let mask = read_mask(&s(&path)).unwrap();
+    assert_eq!((mask.width(), mask.height()), (5, 4));
+    assert!(mask.get(0, 0) && mask.get(4, 3));
+    assert_eq!(mask.count(), 2);
+}
+
+#[test]
+fn missing_and_corrupt_images_name_the_file() {
+    let dir = temp_dir("bad-images");
+    let missing = dir.join("missing.png");
+    let err = read_rgb_image(&s(&missing)).unwrap_err();
+    assert!(matches!(err, ImageFileError::Io { .. }), "{err:?}");
+    assert!(err.to_string().contains("missing.png"), "{err}");
+    for (name, bytes) in [
+        ("text.png", &b"hello, not an image"[..]),
+        ("truncated.png", &b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR"[..]),
+        ("empty.jpg", &b""[..]),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let err = read_rgb_image(&s(&path)).unwrap_err();
+        assert!(
+            matches!(err, ImageFileError::Decode { .. }),
+            "{name}: {err:?}"
+        );
+        assert!(err.to_string().contains(name), "{err}");
+    }
+}
+
+fn candidate(index: usize, r: f64, dropped: Option<&str>) -> Candidate {
+    Candidate {
+        index,
+        state: index as u32 + 1,
+        held: format!("node:{}", index + 1),
+        mirrored: false,
+        dropped: dropped.map(String::from),
+        length_ratio: 1.0,
+        adjustment: Adjustment {
+            shift_px: -3.0,
+            width_ratio_left: 0.9,
+            width_ratio_right: 1.1,
+        },
+        r,
+        next_point: None,
+        consistency: None,
+    }
+}
+
+fn sample_estimate() -> StateEstimate {
+    let next = NextPoint {
+        pixel: [320.0, 200.0],
+        kind: PointKind::TargetPart {
+            part: "left_shoulder".into(),
+            node: 1,
+        },
+    };
+    let mut chosen = candidate(12, 1.9, None);
+    chosen.next_point = Some(next.clone());
+    chosen.consistency = Some(Consistency {
+        iou: 0.9,
+        consistent: true,
+    });
+    let left = ViewEstimate {
+        grip_px: [320.0, 90.0],
+        region_pixels: 5000,
+        no_region: None,
+        candidates: vec![
+            chosen,
+            candidate(0, 1.5, None),
+            candidate(4, 0.0, Some("too long")),
+        ],
+        chosen: Some(0),
+    };
+    let right = ViewEstimate {
+        grip_px: [f64::NAN, f64::NAN],
+        region_pixels: 0,
+        no_region: Some("the holding point is outside the image".into()),
+        candidates: Vec::new(),
+        chosen: None,
+    };
+    StateEstimate {
+        procedure: Procedure::Extended,
+        views: [left, right],
+        decision: Decision {
+            state: Some(13),
+            held: Some("node:13".into()),
+            index: Some(12),
+            mirrored: Some(false),
+            confidence: 0.8,
+            reason: "only one view found a consistent state".into(),
+            next_point: [Some(next), None],
+        },
+        timing_s: BTreeMap::from([("observed_region", 0.001), ("overlap_ratio", 0.004)]),
+    }
+}
+
+#[test]
+fn estimate_files_carry_the_keys_scripts_rely_on() {
+    let dir = temp_dir("estimate");
+    let path = s(&dir.join("out").join("estimate.json"));
+    write_estimate(&path, &sample_estimate(), json!({"left": "left.png"})).unwrap();
+    let value = read_estimate(&path).unwrap();
+    assert_eq!(value["format"], "drape.estimate/1");
+    assert_eq!(value["procedure"], "extended");
+    assert_eq!(value["decision"]["state"], 13);
+    assert_eq!(value["decision"]["confidence"], 0.8);
+    assert_eq!(
+        value["decision"]["next_point"]["left"]["kind"],
+        "target_part"
+    );
+    assert_eq!(
+        value["decision"]["next_point"]["left"]["part"],
+        "left_shoulder"
+    );
+    assert_eq!(
+        value["decision"]["next_point"]["left"]["pixel"],
+        json!([320.0, 200.0])
+    );
+    assert!(value["decision"]["next_point"]["right"].is_null());
+    let left = &value["views"]["left"];
+    assert_eq!(left["chosen"], 0);
+    assert_eq!(left["candidates"][0]["r"], 1.9);
+    assert_eq!(left["candidates"][0]["adjustment"]["shift_px"], -3.0);
+    assert_eq!(left["candidates"][0]["adjustment"]["width_ratio_left"], 0.9);
+    assert_eq!(left["candidates"][0]["consistency"]["consistent"], true);
+    assert_eq!(left["candidates"][2]["dropped"], "too long");
+    // A pixel that does not exist is null, not NaN (which is not JSON).
+    assert_eq!(value["views"]["right"]["grip_px"], json!([null, null]));
+    assert_eq!(value["timing_s"]["overlap_ratio"], 0.004);
+    assert_eq!(value["inputs"]["left"], "left.png");
+}
+
+#[test]
+fn estimate_files_without_the_required_keys_are_refused() {
+    let dir = temp_dir("estimate-bad");
+    let path = s(&dir.join("estimate.json"));
+    let mut good = drape_io::estimate::estimate_to_value(&sample_estimate(), json!({}));
+    for (field, breaks) in [
+        ("format", json!("drape.prediction/1")),
+        ("decision.state", json!(0)),
+        ("decision.confidence", json!("high")),
+        ("views.right.candidates", json!({})),
+    ] {
+        let mut bad = good.clone();
+        let mut slot = &mut bad;
+        for key in field.split('.') {
+            slot = &mut slot[key];
+        }
+        *slot = breaks;
+        std::fs::write(&path, bad.to_string()).unwrap();
+        match read_estimate(&path) {
+            Err(FileError::Field { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    good["decision"]["state"] = json!(null);
+    std::fs::write(&path, good.to_string()).unwrap();
+    assert!(
+        read_estimate(&path).is_ok(),
+        "no decision is a valid estimate"
+    );
+}
+
+#[test]
+fn the_cache_folder_follows_the_environment() {
+    let env = |pairs: &'static [(&'static str, &'static str)]| {
+        move |k: &str| {
+            pairs
+                .iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
+    };
+    let all = env(&[
+        ("DRAPE_CACHE", "/c"),
+        ("XDG_CACHE_HOME", "/x"),
+        ("HOME", "/h"),
+    ]);
+    assert_eq!(cache_dir_from_env(all), Some(PathBuf::from("/c")));
+    let xdg = env(&[
+        ("DRAPE_CACHE", ""),
+        ("XDG_CACHE_HOME", "/x"),
+        ("HOME", "/h"),
+    ]);
+    assert_eq!(cache_dir_from_env(xdg), Some(PathBuf::from("/x/drape")));
+    let home = env(&[("HOME", "/h")]);
+    assert_eq!(
+        cache_dir_from_env(home),
+        Some(PathBuf::from("/h/.cache/drape"))
+    );
+    assert_eq!(cache_dir_from_env(env(&[])), None);
+}
+
+fn towel(width_m: f64) -> GarmentSpec {
+    GarmentSpec {
+        sizes: Sizes::new(Style::Towel, &[("width_m".into(), width_m)]).unwrap(),
+        ..GarmentSpec::with_defaults(Style::Towel)
+    }
+}
+
+#[test]
+fn the_cache_key_is_the_hash_of_the_canonical_garment() {
+    let a = towel(0.5);
+    let canonical = canonical_garment_json(&a);
+    assert!(
+        !canonical.contains(' ') && !canonical.contains('\n'),
+        "{canonical}"
+    );
+    // Keys sorted at every level.
+    assert!(canonical.starts_with("{\"format\":"), "{canonical}");
+    assert!(canonical.find("\"material\"") < canonical.find("\"sizes\""));
+    let key = garment_key(&a);
+    assert_eq!(key.len(), 16);
+    assert!(key.chars().all(|c| c.is_ascii_hexdigit()));
+    assert_eq!(key, garment_key(&towel(0.5)));
+    assert_ne!(key, garment_key(&towel(0.51)));
+    let soft = GarmentSpec {
+        material: drape_garment::Material::soft(),
+        ..towel(0.5)
+    };
+    assert_ne!(key, garment_key(&soft));
+}
+
+#[test]
+fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
+    let dir = temp_dir("cache");
+    let spec = towel(0.5);
+    let (first, source) = load_prediction(&spec, None, Some(&dir)).unwrap();
+    let file = cache_path(&dir, &spec);
+    assert_eq!(
+        source,
+        PredictionSource::Computed {
+            written: Some(file.clone()),
+            note: None
+        }
+    );
+    // Nodes and midpoints, for both procedures.
+    assert!(first.states.len() > 12);
+    let (second, source) = load_prediction(&spec, None, Some(&dir)).unwrap();
+    assert_eq!(source, PredictionSource::Cached(file.clone()));
+    assert_eq!(second, first, "the cache reloads bit-exactly");
+    // No temporary files are left behind.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+
+    // A corrupt cache file is replaced, and says so.
+    std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
+    let (third, source) = load_prediction(&spec, None, Some(&dir)).unwrap();
+    assert_eq!(third, first);
+    match source {
+        PredictionSource::Computed {
+            written: Some(_),
+            note: Some(note),
+        } => assert!(note.contains("unreadable cache file replaced"), "{note}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        load_prediction(&spec, None, Some(&dir)).unwrap().1,
+        PredictionSource::Cached(_)
+    ));
+}
+
+#[test]
+fn an_explicit_prediction_file_must_be_of_the_garment_style() {
+    let dir = temp_dir("explicit");
+    let (set, _) = load_prediction(&towel(0.5), None, Some(&dir)).unwrap();
+    let file = cache_path(&dir, &towel(0.5));
+    // Other sizes of the same style: used, and flagged.
+    let (other, source) = load_prediction(&towel(0.6), Some(&file), None).unwrap();
+    assert_eq!(other, set);
+    assert_eq!(
+        source,
+        PredictionSource::File {
+            path: file.clone(),
+            garment_differs: true
+        }
+    );
+    // Another style: refused, naming the file.
+    let pullover = GarmentSpec::with_defaults(Style::Pullover);
+    let err = load_prediction(&pullover, Some(&file), None).unwrap_err();
+    assert!(matches!(err, PredictionCacheError::Style { .. }), "{err:?}");
+    let message = err.to_string();
+    assert!(
+        message.contains(&s(&file))
+            && message.contains("for a towel, but the garment is a pullover"),
+        "{message}"
+    );
+}
