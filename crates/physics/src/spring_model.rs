@@ -50,6 +50,37 @@ use crate::ambient::{GRAVITY_M_S2, Table};
 /// falling as `1/l₀²`, as Euler's load of a strip does.
 pub const BUCKLING_SPAN_M: Real = 0.2;
 
+/// Half-width, as a strain, of the band over which a spring's stiffness
+/// passes from compression to tension.
+const SMOOTHING_STRAIN: Real = 1e-3;
+
+/// The unit step in stiffness at zero extension, smoothed over `[0, 2 band]`
+/// (on the tension side, so a push never meets more than the compression
+/// stiffness) with the cubic smoothstep `S(t) = 3t² − 2t³`, `t = e/(2 band)`:
+/// returns the energy `∫₀ᵉ∫₀ˣ S`, the force `∫₀ᵉ S` and the stiffness `S`, so
+/// that a spring is `½k_c e² + (k − k_c)·energy`.
+fn smoothed_step(e: Real, band: Real) -> (Real, Real, Real) {
+    let width = 2.0 * band;
+    if e <= 0.0 {
+        (0.0, 0.0, 0.0)
+    } else if e >= width {
+        // ∫₀^w S = w/2 and ∫₀^w∫₀ˣ S = 0.15 w²; beyond, the step is 1.
+        let past = e - width;
+        (
+            0.15 * width * width + 0.5 * width * past + 0.5 * past * past,
+            past + 0.5 * width,
+            1.0,
+        )
+    } else {
+        let t = e / width;
+        (
+            width * width * (0.25 * t.powi(4) - 0.1 * t.powi(5)),
+            width * (t.powi(3) - 0.5 * t.powi(4)),
+            t * t * (3.0 - 2.0 * t),
+        )
+    }
+}
+
 /// Parameters of the hanging solve. The defaults are what the prediction set
 /// uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,22 +233,32 @@ impl Energy<'_> {
     /// A spring's energy and its first and second derivative in its length.
     fn spring(&self, k: Real, rest_length: Real, length: Real) -> (Real, Real, Real) {
         let extension = length - rest_length;
-        if extension >= 0.0 {
-            return (0.5 * k * extension * extension, k * extension, k);
-        }
-        let k = k * self.params.compression_ratio;
+        let k_compression = k * self.params.compression_ratio;
         // Euler: a strip's buckling load falls as 1/l₀², so the strain at
         // which it buckles falls as 1/l₀³.
         let strain = self.params.buckling_strain * (BUCKLING_SPAN_M / rest_length).powi(3);
         let buckle = -strain * rest_length;
+        // The step from compression to tension stiffness is smoothed over a
+        // small stretch: Newton then sees the stiffness a spring near its
+        // rest length really has, instead of bouncing across the kink.
+        let band = SMOOTHING_STRAIN * rest_length;
+        let smooth = |e: Real| {
+            let (energy, force, stiffness) = smoothed_step(e, band);
+            let jump = k - k_compression;
+            (
+                0.5 * k_compression * e * e + jump * energy,
+                k_compression * e + jump * force,
+                k_compression + jump * stiffness,
+            )
+        };
         if extension >= buckle {
-            (0.5 * k * extension * extension, k * extension, k)
+            smooth(extension)
         } else {
-            let load = k * buckle;
-            (load * (extension - 0.5 * buckle), load, 0.0)
+            // Past buckling the push stays at the buckling load.
+            let (energy, load, _) = smooth(buckle);
+            (energy + load * (extension - buckle), load, 0.0)
         }
     }
-
     /// Gradient and Hessian, dense over `3n` coordinates.
     fn gradient_hessian(&self, x: &[Point3], g: &mut DVector<Real>, h: &mut DMatrix<Real>) {
         g.fill(0.0);
@@ -326,15 +367,6 @@ fn minimise(
         x.copy_from_slice(&trial);
     }
     energy.gradient_hessian(x, &mut g, &mut h);
-    if std::env::var("DRAPE_TRACE").is_ok() {
-        for i in 0..x.len() {
-            eprintln!(
-                "node {} force {:?}",
-                i + 1,
-                g.fixed_rows::<3>(3 * i).transpose()
-            );
-        }
-    }
     (max_iterations, max_node_force(&g))
 }
 

@@ -31,8 +31,9 @@ fn every_hold_reaches_equilibrium_hanging_free_below_the_grip() {
             for (j, p) in shape.nodes_in_grip.iter().enumerate() {
                 assert!(
                     p.z >= held.z - 1e-6,
-                    "node {} above the held node {}",
+                    "node {} is {} m above the held node {}",
                     j + 1,
+                    held.z - p.z,
                     node + 1
                 );
                 let z_world = (shape.world_from_grip * p).z;
