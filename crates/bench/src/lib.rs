@@ -13,6 +13,7 @@ use serde_json::{Map, Value, json};
 
 mod hang;
 mod camera;
+mod estimate;
 mod prediction;
 mod speed;
 

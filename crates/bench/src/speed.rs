@@ -11,6 +11,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     let mut stages: Vec<(&str, Timing)> = Vec::new();
     stages.extend(crate::prediction::stages(10)?);
     stages.extend(crate::camera::stages(5)?);
+    stages.extend(crate::estimate::stages(15)?);
     let mut figures = Map::new();
     let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");
     for (name, t) in &stages {

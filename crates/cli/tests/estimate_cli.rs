@@ -11,7 +11,7 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use drape_camera::StereoRig;
-use drape_estimate::overlay::ViewContext;
+use drape_estimate::overlay::synthetic_observation;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{Pose, Rotation, Vector3};
 use drape_predict::{Holds, PredictionSet, predict};
@@ -80,17 +80,12 @@ fn write_scene(dir: &Path, held: HoldSpec, width: u32, height: u32) -> usize {
         .expect("the hold is in the set");
     let rig = StereoRig::default_cell(width, height).unwrap();
     let grip = world_from_grip();
-    for (camera, name) in [(rig.left(), "left.png"), (rig.right(), "right.png")] {
-        let context = ViewContext {
-            camera,
-            set: &s.set,
-            model: &s.model,
-            world_from_grip: &grip,
-        };
-        let image = context
-            .paint_state(index, false, GARMENT, BACKGROUND)
-            .unwrap();
-        drape_io::image::write_png(&dir.join(name).display().to_string(), &image).unwrap();
+    let observation = synthetic_observation(
+        &rig, &s.set, &s.model, grip, index, false, GARMENT, BACKGROUND,
+    )
+    .unwrap();
+    for (image, name) in observation.images.iter().zip(["left.png", "right.png"]) {
+        drape_io::image::write_png(&dir.join(name).display().to_string(), image).unwrap();
     }
     let path = |name: &str| dir.join(name).display().to_string();
     drape_io::rig::write_rig(&path("rig.json"), &rig, true).unwrap();

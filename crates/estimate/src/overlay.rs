@@ -22,7 +22,7 @@
 //! one, grey otherwise. Outlines are the boundaries of the rasterised
 //! silhouettes, so they show the garment's outer contour, not its mesh.
 
-use drape_camera::Camera;
+use drape_camera::{Camera, StereoRig};
 use drape_garment::GarmentModel;
 use drape_geom::{Point2, Pose, Real};
 use drape_imaging::{Mask, Raster};
@@ -31,7 +31,7 @@ use image::{Rgb, RgbImage};
 
 use crate::appearance::{self, Appearance};
 use crate::region::{self, RegionParams};
-use crate::{Candidate, Decision, NextPoint, ViewEstimate};
+use crate::{Candidate, Decision, NextPoint, Observation, ViewEstimate};
 
 /// Observed region tint.
 pub const REGION_COLOUR: Rgb<u8> = Rgb([40, 140, 255]);
@@ -111,6 +111,38 @@ impl ViewContext<'_> {
             }
         }))
     }
+}
+
+/// A synthetic observation with a known answer, for tests and benchmarks:
+/// state `index` of `set` (or its depth mirror) held at `world_from_grip`,
+/// painted by [`ViewContext::paint_state`] in both cameras of `rig`, with no
+/// masks. `None` if the index is not in the set or a node is behind a
+/// camera.
+pub fn synthetic_observation(
+    rig: &StereoRig,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    world_from_grip: Pose,
+    index: usize,
+    mirrored: bool,
+    garment: Rgb<u8>,
+    background: Rgb<u8>,
+) -> Option<Observation> {
+    let paint = |camera: &Camera| {
+        let context = ViewContext {
+            camera,
+            set,
+            model,
+            world_from_grip: &world_from_grip,
+        };
+        context.paint_state(index, mirrored, garment, background)
+    };
+    Some(Observation {
+        images: [paint(rig.left())?, paint(rig.right())?],
+        masks: [None, None],
+        rig: rig.clone(),
+        world_from_grip,
+    })
 }
 
 /// Step 1 again, as the estimate ran it: the component of the user's mask

@@ -1,0 +1,108 @@
+//! Section IV stages of `drape bench speed`: `estimate_640x480` and
+//! `estimate_1280x960`, the state estimate of one stereo pair (both views
+//! and their synthesis, [`drape_estimate::estimate`] only) with the
+//! prediction set already computed, and per step of the estimate
+//! (`estimate_640x480.observed_region`, `.model_appearance`, ...: the
+//! estimate's own `timing_s`, summed over both views, median over the same
+//! runs).
+//!
+//! The observation is synthetic, so no world is needed: the default
+//! pullover's prediction set (nodes and midpoints, the `extended`
+//! procedure's 59 states and their depth mirrors) held at its hem corner
+//! (node 10, where handling starts) 1.4 m up on the cell's vertical, painted
+//! in one colour on a different background in both cameras of the default
+//! cell rig at each resolution. Every run does the work of a real pair: the
+//! region is grown, every hypothesis projected, adjusted and rasterised.
+
+use std::collections::BTreeMap;
+
+use drape_camera::StereoRig;
+use drape_estimate::overlay::synthetic_observation;
+use drape_estimate::{EstimateParams, estimate};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_geom::{NodeId, Pose, Real, Rotation, Vector3};
+use drape_predict::{Holds, predict};
+use image::Rgb;
+
+use crate::{BenchError, Timing, time_runs};
+
+/// Median, min and max of `seconds` (not empty).
+fn timing_of(mut seconds: Vec<Real>) -> Timing {
+    seconds.sort_by(Real::total_cmp);
+    Timing {
+        median_s: seconds[seconds.len() / 2],
+        min_s: seconds[0],
+        max_s: seconds[seconds.len() - 1],
+        runs: seconds.len(),
+    }
+}
+
+/// The stages at 640×480 and 1280×960, `runs` runs each.
+pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
+    let failed = |stage: &str, reason: String| BenchError::Stage {
+        stage: stage.into(),
+        reason,
+    };
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let model = GarmentModel::build(&spec).map_err(|e| failed("estimate", e.to_string()))?;
+    let set = predict(&spec, Holds::NodesAndMidpoints, true)
+        .map_err(|e| failed("estimate", e.to_string()))?;
+    let held = HoldSpec::Node(NodeId(10));
+    let index = set
+        .states
+        .iter()
+        .position(|s| s.held == held)
+        .ok_or_else(|| failed("estimate", format!("{held} is not in the prediction set")))?;
+    // Approach (+Z) down, cloth normal (+Y) along the cameras' view (+Y).
+    let world_from_grip = Pose::from_parts(
+        Vector3::new(0.0, 0.0, 1.4).into(),
+        Rotation::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI),
+    );
+    let params = EstimateParams::default();
+    let mut out = Vec::new();
+    for (stage, (w, h)) in [
+        ("estimate_640x480", (640, 480)),
+        ("estimate_1280x960", (1280, 960)),
+    ] {
+        let rig = StereoRig::default_cell(w, h).map_err(|e| failed(stage, e.to_string()))?;
+        let observation = synthetic_observation(
+            &rig,
+            &set,
+            &model,
+            world_from_grip,
+            index,
+            false,
+            Rgb([200, 60, 50]),
+            Rgb([90, 110, 95]),
+        )
+        .ok_or_else(|| failed(stage, "the garment is behind a camera".into()))?;
+        let check = estimate(&observation, &set, &model, &params)
+            .map_err(|e| failed(stage, e.to_string()))?;
+        if check.decision.state.is_none() {
+            return Err(failed(stage, check.decision.reason));
+        }
+        // Per-step seconds of the timed runs (not of `time_runs`'s warm-up).
+        let mut steps: BTreeMap<&'static str, Vec<Real>> = BTreeMap::new();
+        let mut calls = 0usize;
+        let total = time_runs(runs, || {
+            let result = estimate(&observation, &set, &model, &params);
+            if let Ok(e) = &result
+                && calls > 0
+            {
+                for (step, seconds) in &e.timing_s {
+                    steps.entry(step).or_default().push(*seconds);
+                }
+            }
+            calls += 1;
+            result
+        });
+        out.push((stage, total));
+        for (step, seconds) in steps {
+            // The speed table holds `&'static str` names; these few are
+            // made once per benchmark run.
+            let name: &'static str = Box::leak(format!("{stage}.{step}").into_boxed_str());
+            out.push((name, timing_of(seconds)));
+        }
+    }
+    Ok(out)
+}
