@@ -16,8 +16,14 @@ pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
     };
     predict(&spec, Holds::Nodes, false).map_err(failed)?;
     Ok(vec![
-        ("prediction_set", time_runs(runs, || predict(&spec, Holds::Nodes, false))),
-        ("prediction_set_parallel", time_runs(runs, || predict(&spec, Holds::Nodes, true))),
+        (
+            "prediction_set",
+            time_runs(runs, || predict(&spec, Holds::Nodes, false)),
+        ),
+        (
+            "prediction_set_parallel",
+            time_runs(runs, || predict(&spec, Holds::Nodes, true)),
+        ),
         (
             "prediction_set_midpoints",
             time_runs(runs, || predict(&spec, Holds::NodesAndMidpoints, false)),
