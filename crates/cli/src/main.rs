@@ -10,6 +10,7 @@ mod estimate;
 mod garment;
 mod predict;
 mod rig;
+mod scene;
 
 /// drape: the vision module of a two-arm clothes-handling robot.
 #[derive(Parser)]
@@ -31,6 +32,8 @@ enum Command {
     Rig(rig::Args),
     /// Section IV: which state a hanging garment is in, from a stereo pair.
     Estimate(estimate::Args),
+    /// A world scene: the garment held, both camera images, rig, grip, truth.
+    Scene(scene::Args),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Rig(args) => rig::run(args),
         Command::Estimate(args) => estimate::run(args),
+        Command::Scene(args) => scene::run(args),
     };
     match result {
         Ok(summary) => {

@@ -1,5 +1,5 @@
 //! Holds the default pullover at a node and prints the hold's diagnostics:
-//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft]`.
+//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m]`.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_physics::cloth::contact::self_intersections;
@@ -11,7 +11,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut spec = GarmentSpec::with_defaults(Style::Pullover);
     spec.material = Material::preset(args.get(1).map_or("stiff", String::as_str))?;
     let start = std::time::Instant::now();
-    let mut world = World::new(GarmentModel::build(&spec)?, &WorldParams::default())?;
+    let mut params = WorldParams::default();
+    if let Some(edge) = args.get(2) {
+        params.edge_m = edge.parse()?;
+    }
+    let mut world = World::new(GarmentModel::build(&spec)?, &params)?;
     let built = start.elapsed().as_secs_f64();
     let report = world.hold(hold)?;
     let x = &world.sim.x;

@@ -1,0 +1,83 @@
+//! `drape scene --garment G.json --hold SPEC --out DIR [--material stiff|soft]
+//! [--seed N] [--size WxH] [--background plain|textured|cluttered] [--edge M]`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use drape_garment::{HoldSpec, Material};
+use drape_world::render::Background;
+use drape_world::scene::{SceneParams, make_scene};
+
+/// Arguments of `drape scene`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The garment file (style and true sizes).
+    #[arg(long)]
+    garment: PathBuf,
+    /// Where the first gripper holds: node:N, mid:N-M or uv:U,V.
+    #[arg(long)]
+    hold: HoldSpec,
+    /// Folder for the scene files.
+    #[arg(long)]
+    out: PathBuf,
+    /// Material preset, overriding the garment file's: stiff or soft.
+    #[arg(long)]
+    material: Option<String>,
+    /// Seed of the sensor noise, background and size perturbation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Image size, WIDTHxHEIGHT (same field of view at any size).
+    #[arg(long, default_value = "640x480")]
+    size: String,
+    /// Background: plain, textured or cluttered.
+    #[arg(long, default_value = "plain")]
+    background: Background,
+    /// Dense mesh edge, metres (default 0.025; the 0.015 is ~4× slower).
+    #[arg(long)]
+    edge: Option<f64>,
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32)> {
+    let (w, h) = text
+        .split_once('x')
+        .with_context(|| format!("--size {text:?} is not WIDTHxHEIGHT"))?;
+    let (w, h): (u32, u32) = (
+        w.parse().with_context(|| format!("--size width {w:?}"))?,
+        h.parse().with_context(|| format!("--size height {h:?}"))?,
+    );
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        bail!("--size {text}: width and height must be 16..8192 pixels");
+    }
+    Ok((w, h))
+}
+
+/// Holds the garment, renders both views and writes the scene folder.
+pub fn run(args: Args) -> Result<String> {
+    let mut spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
+    if let Some(name) = &args.material {
+        spec.material = Material::preset(name)?;
+    }
+    let (width, height) = parse_size(&args.size)?;
+    let mut params = SceneParams::default();
+    params.rig = params.rig.with_image_size(width, height);
+    params.render.background = args.background;
+    if let Some(edge) = args.edge {
+        params.world.edge_m = edge;
+    }
+    let start = std::time::Instant::now();
+    let scene = make_scene(&spec, args.hold, &params, args.seed)?;
+    let seconds = start.elapsed().as_secs_f64();
+    scene.write(&args.out)?;
+    let settle = &scene.hold.settle;
+    Ok(format!(
+        "scene {} held at {} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s -> {}",
+        spec.style.name(),
+        args.hold,
+        scene.truth.held.nearest_node,
+        scene.world.sim.x.len(),
+        settle.settled,
+        settle.max_speed_m_s,
+        settle.max_residual,
+        args.out.display()
+    ))
+}

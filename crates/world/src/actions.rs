@@ -1,0 +1,238 @@
+//! The second gripper's actions: grasp at a pose, move a gripper
+//! gradually, release.
+//!
+//! A gripper is a pair of flat jaw pads in its grip frame (METHOD.md: +Z the
+//! approach, the fingers; +Y the cloth normal, along which the jaws close;
+//! X = Y × Z). The pads span `|x| ≤ jaw_half_width_m`, `|z| ≤ jaw_half_length_m`
+//! and close from `|y| ≤ jaw_gap_m / 2`: a grasp catches exactly the cloth
+//! vertices inside that box, and fails when there are none (a grasp in
+//! empty air). Caught vertices are held rigidly in the grip frame from then
+//! on (`ClothSim::attach`).
+//!
+//! Moves are gradual: [`World::move_gripper`] interpolates the pose (linear
+//! position, slerped rotation) in increments of at most
+//! [`crate::WorldParams::move_step_m`] / [`crate::WorldParams::move_step_rad`],
+//! one implicit time step each, then settles.
+
+use drape_geom::{Point2, Point3, Pose, Real};
+use drape_physics::cloth::{GripAttachment, RelaxParams, SettleReport};
+
+use crate::{Gripper, World, WorldError};
+
+/// Which gripper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hand {
+    /// The gripper that holds the garment first (the hold).
+    First,
+    /// The gripper the vision module plans grasps for.
+    Second,
+}
+
+impl Hand {
+    fn name(self) -> &'static str {
+        match self {
+            Hand::First => "first",
+            Hand::Second => "second",
+        }
+    }
+}
+
+/// The jaw geometry of a gripper (plain data; defaults are a small
+/// parallel gripper with 3 cm × 3 cm pads).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jaws {
+    /// Half the pad width along grip X, metres. Default 1.5 cm.
+    pub half_width_m: Real,
+    /// Half the pad length along grip Z (the fingers), metres. Default 1.5 cm.
+    pub half_length_m: Real,
+    /// Opening of the jaws along grip Y before closing, metres. Default 2 cm.
+    pub gap_m: Real,
+}
+
+impl Default for Jaws {
+    fn default() -> Self {
+        Jaws {
+            half_width_m: 0.015,
+            half_length_m: 0.015,
+            gap_m: 0.02,
+        }
+    }
+}
+
+impl Jaws {
+    /// Whether `p_in_grip` lies between the open pads.
+    pub fn contains(&self, p_in_grip: &Point3) -> bool {
+        p_in_grip.x.abs() <= self.half_width_m
+            && p_in_grip.z.abs() <= self.half_length_m
+            && p_in_grip.y.abs() <= 0.5 * self.gap_m
+    }
+}
+
+/// What a grasp caught.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraspReport {
+    /// Whether any cloth lay between the jaws (the grasp holds).
+    pub succeeded: bool,
+    /// The caught vertices, ascending.
+    pub caught_vertices: Vec<usize>,
+    /// The caught cloth's centre in the flat layout, metres (`None` on failure).
+    pub caught_uv: Option<Point2>,
+    /// The caught cloth's centre in the world, metres (`None` on failure).
+    pub caught_world: Option<Point3>,
+    /// World distance from the caught centre to each named part, metres,
+    /// in the garment's part order (empty on failure).
+    pub distance_to_parts_m: Vec<(String, Real)>,
+}
+
+impl World {
+    /// Closes the second gripper at `world_from_grasp`. It succeeds only if
+    /// cloth lies between the jaws; then the caught vertices follow the
+    /// gripper and the garment settles. A failed grasp changes nothing.
+    pub fn grasp(&mut self, world_from_grasp: &Pose) -> Result<GraspReport, WorldError> {
+        let grasp_from_world = world_from_grasp.inverse();
+        let jaws = self.params.jaws;
+        let first_held: Vec<usize> = self
+            .first
+            .as_ref()
+            .map(|g| g.attachment.vertices.iter().map(|&(v, _)| v).collect())
+            .unwrap_or_default();
+        let caught: Vec<usize> = (0..self.sim.x.len())
+            .filter(|v| !first_held.contains(v))
+            .filter(|&v| jaws.contains(&(grasp_from_world * self.sim.x[v])))
+            .collect();
+        if caught.is_empty() {
+            return Ok(GraspReport {
+                succeeded: false,
+                caught_vertices: caught,
+                caught_uv: None,
+                caught_world: None,
+                distance_to_parts_m: Vec::new(),
+            });
+        }
+        let n = caught.len() as Real;
+        let uv = Point2::from(
+            caught.iter().fold(drape_geom::Vector2::zeros(), |s, &v| {
+                s + self.mesh.uv[v].coords
+            }) / n,
+        );
+        let world = Point3::from(
+            caught.iter().fold(drape_geom::Vector3::zeros(), |s, &v| {
+                s + self.sim.x[v].coords
+            }) / n,
+        );
+        let distance_to_parts_m = self
+            .garment
+            .parts
+            .iter()
+            .map(|part| {
+                let p = self.node_position(part.node.index());
+                (part.name.clone(), (p - world).norm())
+            })
+            .collect();
+        let attachment = self.sim.attach(&caught, world_from_grasp);
+        self.sim.settle(&self.params.relax)?;
+        self.second = Some(Gripper {
+            world_from_grip: *world_from_grasp,
+            attachment,
+        });
+        Ok(GraspReport {
+            succeeded: true,
+            caught_vertices: caught,
+            caught_uv: Some(uv),
+            caught_world: Some(world),
+            distance_to_parts_m,
+        })
+    }
+
+    /// Moves a holding gripper to `world_from_grip` gradually and settles.
+    pub fn move_gripper(
+        &mut self,
+        hand: Hand,
+        world_from_grip: &Pose,
+    ) -> Result<SettleReport, WorldError> {
+        let gripper = self
+            .gripper(hand)
+            .cloned()
+            .ok_or(WorldError::NotHolding(hand.name()))?;
+        let (reached, _) = self.drive(
+            &gripper.attachment,
+            gripper.world_from_grip,
+            *world_from_grip,
+            |_| false,
+        )?;
+        if let Some(g) = self.gripper_mut(hand) {
+            g.world_from_grip = reached;
+        }
+        Ok(self.sim.settle(&self.params.relax)?)
+    }
+
+    /// Opens a gripper: its vertices are freed and the garment settles.
+    pub fn release(&mut self, hand: Hand) -> Result<SettleReport, WorldError> {
+        let gripper = match hand {
+            Hand::First => self.first.take(),
+            Hand::Second => self.second.take(),
+        }
+        .ok_or(WorldError::NotHolding(hand.name()))?;
+        self.sim.detach(&gripper.attachment);
+        Ok(self.sim.settle(&self.params.relax)?)
+    }
+
+    /// The gripper `hand`, when it holds the garment.
+    pub fn gripper(&self, hand: Hand) -> Option<&Gripper> {
+        match hand {
+            Hand::First => self.first.as_ref(),
+            Hand::Second => self.second.as_ref(),
+        }
+    }
+
+    fn gripper_mut(&mut self, hand: Hand) -> Option<&mut Gripper> {
+        match hand {
+            Hand::First => self.first.as_mut(),
+            Hand::Second => self.second.as_mut(),
+        }
+    }
+
+    /// Moves the gripper holding `attachment` from `from` to `to` gradually:
+    /// each time step of [`WorldParams::move_step_s`] advances it by at most
+    /// [`WorldParams::move_step_m`] and [`WorldParams::move_step_rad`]
+    /// (interpolating position linearly and rotation by slerp), so that the
+    /// cloth can follow within the solver's per-step trust region. Stops
+    /// early when `stop(x)` holds after a step. Returns the gripper pose
+    /// reached and the steps taken.
+    fn drive(
+        &mut self,
+        attachment: &GripAttachment,
+        from: Pose,
+        to: Pose,
+        mut stop: impl FnMut(&[Point3]) -> bool,
+    ) -> Result<(Pose, usize), WorldError> {
+        let p = self.params;
+        let distance = (to.translation.vector - from.translation.vector).norm();
+        let angle = from.rotation.angle_to(&to.rotation);
+        let n_steps = ((distance / p.move_step_m)
+            .max(angle / p.move_step_rad)
+            .ceil() as usize)
+            .max(1);
+        let relax = RelaxParams {
+            newton_per_step: p.move_newton_per_step,
+            ..p.relax
+        };
+        let mut pose = from;
+        for k in 1..=n_steps {
+            let f = k as Real / n_steps as Real;
+            pose = Pose::from_parts(
+                from.translation
+                    .vector
+                    .lerp(&to.translation.vector, f)
+                    .into(),
+                from.rotation.slerp(&to.rotation, f),
+            );
+            self.sim.move_attachment(attachment, &pose);
+            self.sim.step(p.move_step_s, &relax)?;
+            if stop(&self.sim.x) {
+                return Ok((pose, k));
+            }
+        }
+        Ok((pose, n_steps))
+    }
+}

@@ -1,0 +1,478 @@
+//! A scene: the garment held by the first gripper, seen by the stereo cell,
+//! with the ground truth the benchmarks score against.
+//!
+//! # The stereo cell
+//!
+//! The paper views the hanging garment along the grip plane's normal. The
+//! rig (`drape_camera::StereoRig::looking_at`, a rectified pair) sits on the
+//! front side of the cloth, `distance_m` from the held point along the grip
+//! +Y (the front-face normal), lowered by `drop_m` so that the garment,
+//! which hangs below the held point, is centred; its optical axes are
+//! horizontal and point along −Y of the grip (the view direction), image
+//! "up" is world +Z. With the default 60° horizontal field of view at
+//! 640×480 (47° vertical), 2.4 m away and 0.7 m lowered, the images cover
+//! 0.34 m above to 1.74 m below the held point and ±1.4 m sideways: a
+//! pullover held at a cuff (~1.5 m long) stays inside both views.
+//!
+//! # What a user knows
+//!
+//! The garment file of a scene holds the style and the true sizes each
+//! multiplied by `1 + e`, `e` uniform in ±`size_error` (default 3 %) from
+//! the seed: a tape measure's reading, not the truth.
+//!
+//! # Truth
+//!
+//! For the held point: its spec, the nearest coarse node (in the flat
+//! layout) and that distance, and the gripper's world position. For every
+//! named part (a node on the outline): its world position, the cloth normal
+//! there (area-weighted vertex normal, front-face side), the edge tangent
+//! (the mean of the unit directions of the two boundary edges at the node,
+//! along the outline's counter-clockwise order), the into-cloth direction
+//! (`normal × tangent`, in the tangent plane, perpendicular to the edge,
+//! signed to point towards the cloth's interior), and whether each camera
+//! sees it (inside the image and not occluded: the rendered depth at its
+//! pixel is within 1.5 cm of its own).
+
+use drape_camera::{CameraError, StereoRig, StereoRigSpec};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Sizes};
+use drape_geom::{Point3, Pose, Real, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+use crate::render::{RenderParams, Surface, View, gripper_surface, render_view, vertex_normals};
+use crate::{World, WorldError, WorldParams};
+
+/// How to make a scene (plain data; defaults are the default cell).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneParams {
+    /// The world (mesh, physics, actions).
+    pub world: WorldParams,
+    /// The stereo rig (image size, field of view, baseline, distortion).
+    pub rig: StereoRigSpec,
+    /// Distance from the held point to the rig along the grip normal,
+    /// metres. Default 2.4 m (see the module docs).
+    pub distance_m: Real,
+    /// How far below the held point the rig centre sits, metres. Default
+    /// 0.7 m.
+    pub drop_m: Real,
+    /// Rendering.
+    pub render: RenderParams,
+    /// Relative error of the sizes written to the scene's garment file.
+    /// Default 0.03.
+    pub size_error: Real,
+}
+
+impl Default for SceneParams {
+    fn default() -> Self {
+        SceneParams {
+            world: WorldParams::default(),
+            rig: StereoRigSpec::default(),
+            distance_m: 2.4,
+            drop_m: 0.7,
+            render: RenderParams::default(),
+            size_error: 0.03,
+        }
+    }
+}
+
+/// The truth about the held point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeldTruth {
+    /// The hold as asked (`node:N`, `mid:N-M`, `uv:U,V`).
+    pub spec: HoldSpec,
+    /// The coarse node nearest to the held point in the flat layout (1-based).
+    pub nearest_node: usize,
+    /// Its layout distance, metres.
+    pub distance_m: Real,
+    /// The held point in the world (the first gripper's origin), metres.
+    pub world: Point3,
+}
+
+/// The truth about one named part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartTruth {
+    /// The part's name (`left_shoulder`).
+    pub name: String,
+    /// Its node (1-based).
+    pub node: usize,
+    /// Position, world frame, metres.
+    pub world: Point3,
+    /// Unit cloth normal (front-face side), world frame.
+    pub normal: Vector3,
+    /// Unit edge tangent, world frame.
+    pub edge_tangent: Vector3,
+    /// Unit into-cloth direction, perpendicular to the edge, world frame.
+    pub into_cloth: Vector3,
+    /// Whether the left and the right camera see it.
+    pub visible: [bool; 2],
+}
+
+/// A scene's ground truth (for the benchmark only; the vision module never
+/// reads it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneTruth {
+    /// The held point.
+    pub held: HeldTruth,
+    /// Every named part, in the garment's part order.
+    pub parts: Vec<PartTruth>,
+}
+
+/// A rendered scene.
+pub struct Scene {
+    /// The world after the hold.
+    pub world: World,
+    /// The stereo rig.
+    pub rig: StereoRig,
+    /// The first gripper's pose.
+    pub world_from_grip: Pose,
+    /// What a user would know of the garment (sizes perturbed by the seed).
+    pub garment_known: GarmentSpec,
+    /// The left and right views.
+    pub views: [View; 2],
+    /// The truth.
+    pub truth: SceneTruth,
+    /// The hold's diagnostics.
+    pub hold: crate::HoldReport,
+}
+
+/// The rig of the default cell for a first gripper at `world_from_grip`
+/// (see the module docs).
+pub fn rig_for_grip(
+    params: &SceneParams,
+    world_from_grip: &Pose,
+) -> Result<StereoRig, CameraError> {
+    let held = Point3::from(world_from_grip.translation.vector);
+    let normal = world_from_grip.rotation * Vector3::y();
+    let horizontal = Vector3::new(normal.x, normal.y, 0.0)
+        .try_normalize(1e-9)
+        .unwrap_or_else(Vector3::y);
+    let centre = held + horizontal * params.distance_m - Vector3::z() * params.drop_m;
+    let target = centre - horizontal * params.distance_m;
+    StereoRig::looking_at(&params.rig, &centre, &target, &Vector3::z())
+}
+
+/// The sizes of `spec` each scaled by `1 + e`, `e` uniform in ±`error`.
+pub fn perturbed_sizes(
+    spec: &GarmentSpec,
+    error: Real,
+    seed: u64,
+) -> Result<GarmentSpec, WorldError> {
+    let mut rng = Pcg64::seed_from_u64(seed ^ 0x5157_a3e5_0000_0001);
+    let given: Vec<(String, Real)> = spec
+        .sizes
+        .iter()
+        .map(|(name, value)| {
+            let e = if error > 0.0 {
+                rng.random_range(-error..=error)
+            } else {
+                0.0
+            };
+            (name.to_string(), value * (1.0 + e))
+        })
+        .collect();
+    let sizes = Sizes::new(spec.style, &given).map_err(|e| WorldError::Hold(e.to_string()))?;
+    Ok(GarmentSpec {
+        style: spec.style,
+        sizes,
+        material: spec.material,
+    })
+}
+
+/// Builds the world, holds the garment at `hold`, places the rig, renders
+/// both views and collects the truth. The same inputs and seed give the
+/// same scene, byte for byte.
+pub fn make_scene(
+    spec: &GarmentSpec,
+    hold: HoldSpec,
+    params: &SceneParams,
+    seed: u64,
+) -> Result<Scene, WorldError> {
+    let garment = GarmentModel::build(spec).map_err(|e| WorldError::Hold(e.to_string()))?;
+    let mut world = World::new(garment, &params.world)?;
+    let report = world.hold(hold)?;
+    let grip = world
+        .first
+        .as_ref()
+        .ok_or(WorldError::NotHolding("first"))?;
+    let world_from_grip = grip.world_from_grip;
+    let rig =
+        rig_for_grip(params, &world_from_grip).map_err(|e| WorldError::Hold(e.to_string()))?;
+    let views = render_world(&world, &rig, &params.render, seed);
+    let truth = scene_truth(&world, hold, &report, &rig, &views);
+    let garment_known = perturbed_sizes(spec, params.size_error, seed)?;
+    Ok(Scene {
+        world,
+        rig,
+        world_from_grip,
+        garment_known,
+        views,
+        truth,
+        hold: report,
+    })
+}
+
+/// Renders the world's cloth and holding grippers in both cameras of `rig`
+/// (noise seeds derived from `seed`, different per camera).
+pub fn render_world(world: &World, rig: &StereoRig, params: &RenderParams, seed: u64) -> [View; 2] {
+    let cloth = Surface {
+        vertices: world.sim.x.clone(),
+        triangles: world.mesh.triangles.clone(),
+    };
+    let grippers: Vec<Surface> = [world.first.as_ref(), world.second.as_ref()]
+        .into_iter()
+        .flatten()
+        .map(|g| gripper_surface(&g.world_from_grip))
+        .collect();
+    [rig.left(), rig.right()].map(|camera| {
+        let camera_seed = seed
+            .wrapping_mul(2)
+            .wrapping_add(u64::from(camera == rig.right()));
+        render_view(camera, &cloth, &grippers, params, camera_seed)
+    })
+}
+
+fn scene_truth(
+    world: &World,
+    hold: HoldSpec,
+    report: &crate::HoldReport,
+    rig: &StereoRig,
+    views: &[View; 2],
+) -> SceneTruth {
+    let g = &world.garment;
+    let (nearest, distance) = g
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (k, (p - report.held_uv).norm()))
+        .fold((0, Real::MAX), |a, b| if b.1 < a.1 { b } else { a });
+    let held_world = world.first.as_ref().map_or(Point3::origin(), |grip| {
+        Point3::from(grip.world_from_grip.translation.vector)
+    });
+    let x = &world.sim.x;
+    let normals = vertex_normals(x, &world.mesh.triangles);
+    let boundary = boundary_neighbours(&world.mesh.triangles, x.len());
+    let parts = g
+        .parts
+        .iter()
+        .map(|part| {
+            let v = world.mesh.node_vertex[part.node.index()];
+            let p = x[v];
+            let normal = normals[v];
+            let tangent = match boundary[v] {
+                Some((prev, next)) => {
+                    let a = (p - x[prev])
+                        .try_normalize(1e-12)
+                        .unwrap_or_else(Vector3::zeros);
+                    let b = (x[next] - p)
+                        .try_normalize(1e-12)
+                        .unwrap_or_else(Vector3::zeros);
+                    (a + b).try_normalize(1e-12).unwrap_or(a)
+                }
+                None => normal
+                    .cross(&Vector3::z())
+                    .try_normalize(1e-12)
+                    .unwrap_or_else(Vector3::x),
+            };
+            let mut into = normal
+                .cross(&tangent)
+                .try_normalize(1e-12)
+                .unwrap_or_else(Vector3::zeros);
+            // Towards the interior: the side of the neighbours' centroid.
+            let (sum, count) = world
+                .mesh
+                .triangles
+                .iter()
+                .filter(|t| t.contains(&v))
+                .flat_map(|t| t.iter().copied())
+                .filter(|&w| w != v)
+                .fold((Vector3::zeros(), 0usize), |(s, c), w| {
+                    (s + (x[w] - p), c + 1)
+                });
+            if count > 0 && into.dot(&(sum / count as Real)) < 0.0 {
+                into = -into;
+            }
+            let visible = [0, 1].map(|k| {
+                let camera = if k == 0 { rig.left() } else { rig.right() };
+                let view = &views[k];
+                let depth = (camera.camera_from_world() * p).z;
+                camera.project_in_image(&p).is_some_and(|px| {
+                    let (u, vv) = (px.x.round() as usize, px.y.round() as usize);
+                    u < view.width
+                        && vv < view.height
+                        && view.depth_m[vv * view.width + u] > depth - 0.015
+                })
+            });
+            PartTruth {
+                name: part.name.clone(),
+                node: part.node.index() + 1,
+                world: p,
+                normal,
+                edge_tangent: tangent,
+                into_cloth: into,
+                visible,
+            }
+        })
+        .collect();
+    SceneTruth {
+        held: HeldTruth {
+            spec: hold,
+            nearest_node: nearest + 1,
+            distance_m: distance,
+            world: held_world,
+        },
+        parts,
+    }
+}
+
+/// For each boundary vertex, its previous and next boundary neighbours
+/// along the counter-clockwise outline (a boundary edge `a → b` is a
+/// triangle edge in counter-clockwise order that no other triangle shares).
+fn boundary_neighbours(triangles: &[[usize; 3]], n: usize) -> Vec<Option<(usize, usize)>> {
+    let mut directed: Vec<(usize, usize)> = triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .collect();
+    directed.sort_unstable();
+    let mut next = vec![None; n];
+    let mut prev = vec![None; n];
+    for &(a, b) in &directed {
+        if directed.binary_search(&(b, a)).is_err() {
+            next[a] = Some(b);
+            prev[b] = Some(a);
+        }
+    }
+    (0..n)
+        .map(|v| match (prev[v], next[v]) {
+            (Some(p), Some(q)) => Some((p, q)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Why a scene folder could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneFileError {
+    /// The folder or a file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// An image could not be encoded.
+    #[error("cannot write image {path}: {source}")]
+    Image {
+        /// The path.
+        path: String,
+        /// The cause.
+        source: image::ImageError,
+    },
+    /// A rig, pose or garment file could not be written.
+    #[error("{0}")]
+    File(String),
+}
+
+fn vec_json(v: &Vector3) -> serde_json::Value {
+    serde_json::json!([v.x, v.y, v.z])
+}
+
+impl SceneTruth {
+    /// `truth.json` (`drape.truth/1`; keys as in ARCHITECTURE.md).
+    pub fn to_json(&self) -> serde_json::Value {
+        let parts: serde_json::Map<String, serde_json::Value> = self
+            .parts
+            .iter()
+            .map(|p| {
+                (
+                    p.name.clone(),
+                    serde_json::json!({
+                        "node": p.node,
+                        "world": vec_json(&p.world.coords),
+                        "normal": vec_json(&p.normal),
+                        "edge_tangent": vec_json(&p.edge_tangent),
+                        "into_cloth": vec_json(&p.into_cloth),
+                        "visible": {"left": p.visible[0], "right": p.visible[1]},
+                    }),
+                )
+            })
+            .collect();
+        serde_json::json!({
+            "format": "drape.truth/1",
+            "held": {
+                "spec": self.held.spec.to_string(),
+                "nearest_node": self.held.nearest_node,
+                "distance_m": self.held.distance_m,
+                "world": vec_json(&self.held.world.coords),
+            },
+            "parts": parts,
+        })
+    }
+}
+
+impl Scene {
+    /// Writes the scene folder: `left.png`, `right.png`, `rig.json`,
+    /// `grip.json`, `garment.json` (the perturbed sizes), `truth.json`, and
+    /// for tests `mask_left.png`, `mask_right.png` (white = garment) and
+    /// `depth_left.png`, `depth_right.png` (16-bit, millimetres along the
+    /// optical axis, 0 = nothing). Returns the paths written.
+    pub fn write(&self, dir: &std::path::Path) -> Result<Vec<String>, SceneFileError> {
+        let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
+        std::fs::create_dir_all(dir).map_err(|source| SceneFileError::Io {
+            path: dir.to_string_lossy().into_owned(),
+            source,
+        })?;
+        let mut written = Vec::new();
+        for (view, side) in self.views.iter().zip(["left", "right"]) {
+            let (w, h) = (view.width as u32, view.height as u32);
+            let rgb = image::RgbImage::from_raw(w, h, view.rgb.clone())
+                .expect("a view holds width × height × 3 bytes");
+            let mask = image::GrayImage::from_fn(w, h, |u, v| {
+                image::Luma([if view.garment_mask.get(u as usize, v as usize) {
+                    255
+                } else {
+                    0
+                }])
+            });
+            let depth = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(w, h, |u, v| {
+                let d = view.depth_m[v as usize * view.width + u as usize];
+                image::Luma([if d.is_finite() {
+                    (d * 1000.0).round().clamp(1.0, 65535.0) as u16
+                } else {
+                    0
+                }])
+            });
+            let save = |name: String, result: image::ImageResult<()>| {
+                result.map_err(|source| SceneFileError::Image { path: name, source })
+            };
+            let p = path_of(&format!("{side}.png"));
+            save(p.clone(), rgb.save(&p))?;
+            written.push(p);
+            let p = path_of(&format!("mask_{side}.png"));
+            save(p.clone(), mask.save(&p))?;
+            written.push(p);
+            let p = path_of(&format!("depth_{side}.png"));
+            save(p.clone(), depth.save(&p))?;
+            written.push(p);
+        }
+        let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
+        let p = path_of("rig.json");
+        drape_io::rig::write_rig(&p, &self.rig, true).map_err(|e| file(&e))?;
+        written.push(p);
+        let p = path_of("grip.json");
+        drape_io::pose::write_pose(&p, &self.world_from_grip).map_err(|e| file(&e))?;
+        written.push(p);
+        let p = path_of("garment.json");
+        drape_io::garment::write_garment(&p, &self.garment_known).map_err(|e| file(&e))?;
+        written.push(p);
+        let p = path_of("truth.json");
+        let text =
+            serde_json::to_string_pretty(&self.truth.to_json()).expect("JSON values serialise");
+        std::fs::write(&p, text + "\n").map_err(|source| SceneFileError::Io {
+            path: p.clone(),
+            source,
+        })?;
+        written.push(p);
+        Ok(written)
+    }
+}
