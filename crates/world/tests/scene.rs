@@ -1,0 +1,195 @@
+//! The cell's scenes, renderer and actions.
+
+use drape_camera::{StereoRig, StereoRigSpec};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
+use drape_geom::{Point3, Pose, Rotation, Vector3};
+use drape_physics::cloth::contact::self_intersections;
+use drape_world::render::{RenderParams, Surface, render_view};
+use drape_world::scene::{SceneParams, make_scene, render_world};
+use drape_world::{Hand, World, WorldParams};
+
+fn coarse_towel_params() -> SceneParams {
+    SceneParams {
+        world: WorldParams {
+            edge_m: 0.05,
+            ..WorldParams::default()
+        },
+        ..SceneParams::default()
+    }
+}
+
+fn towel() -> GarmentSpec {
+    GarmentSpec::with_defaults(Style::Towel)
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_noise() {
+    let params = coarse_towel_params();
+    let scene = make_scene(&towel(), HoldSpec::Node(NodeId(1)), &params, 7).unwrap();
+    let again = render_world(&scene.world, &scene.rig, &params.render, 7);
+    let other = render_world(&scene.world, &scene.rig, &params.render, 8);
+    assert_eq!(scene.views[0].rgb, again[0].rgb);
+    assert_eq!(scene.views[1].rgb, again[1].rgb);
+    assert_ne!(scene.views[0].rgb, other[0].rgb);
+    // The noise does not change what is where.
+    assert_eq!(scene.views[0].garment_mask, other[0].garment_mask);
+    // The whole garment is in both views, and the rig looks along the grip normal.
+    for view in &scene.views {
+        assert!(view.garment_mask.count() > 500);
+    }
+    let axis = scene.rig.left().optical_axis_in_world().vector();
+    let normal = scene.world_from_grip.rotation * Vector3::y();
+    assert!((axis + normal).norm() < 1e-6, "{axis} vs {normal}");
+    for p in &scene.world.sim.x {
+        let [l, r] = scene.rig.project_in_images(p);
+        assert!(l.is_some() && r.is_some(), "vertex {p} outside an image");
+    }
+    // Truth: the held node is node 1 at distance 0, at the gripper.
+    assert_eq!(scene.truth.held.nearest_node, 1);
+    assert!(scene.truth.held.distance_m < 1e-12);
+    for part in &scene.truth.parts {
+        assert!((part.normal.norm() - 1.0).abs() < 1e-9);
+        assert!(part.normal.dot(&part.into_cloth).abs() < 1e-9);
+        assert!(part.edge_tangent.dot(&part.into_cloth).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn rendered_mask_matches_the_projected_mesh() {
+    let params = coarse_towel_params();
+    let scene = make_scene(&towel(), HoldSpec::Node(NodeId(2)), &params, 1).unwrap();
+    let view = &scene.views[0];
+    let camera = scene.rig.left();
+    // Every projected triangle centroid (inside the image) is garment or
+    // occluded by the gripper; every garment pixel lies within the bounding
+    // box of the projected mesh.
+    let mut inside = 0;
+    let (mut lo_u, mut lo_v, mut hi_u, mut hi_v) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for p in &scene.world.sim.x {
+        let px = camera.project_in_image(p).unwrap();
+        lo_u = lo_u.min(px.x);
+        lo_v = lo_v.min(px.y);
+        hi_u = hi_u.max(px.x);
+        hi_v = hi_v.max(px.y);
+    }
+    for t in &scene.world.mesh.triangles {
+        let c = Point3::from(
+            t.iter()
+                .map(|&v| scene.world.sim.x[v].coords)
+                .sum::<Vector3>()
+                / 3.0,
+        );
+        let px = camera.project_in_image(&c).unwrap();
+        let (u, v) = (px.x.round() as usize, px.y.round() as usize);
+        if view.garment_mask.get(u, v) {
+            inside += 1;
+        }
+    }
+    assert!(inside as f64 > 0.95 * scene.world.mesh.triangles.len() as f64);
+    for v in 0..view.height {
+        for u in 0..view.width {
+            if view.garment_mask.get(u, v) {
+                let (uf, vf) = (u as f64, v as f64);
+                assert!(
+                    uf >= lo_u - 1.0 && uf <= hi_u + 1.0 && vf >= lo_v - 1.0 && vf <= hi_v + 1.0
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn depth_is_right_on_a_known_plane() {
+    let rig = StereoRig::looking_at(
+        &StereoRigSpec::default(),
+        &Point3::new(0.0, -2.0, 1.0),
+        &Point3::new(0.0, 0.0, 1.0),
+        &Vector3::z(),
+    )
+    .unwrap();
+    // A 1 m square in the plane y = 0, facing the rig.
+    let square = Surface {
+        vertices: vec![
+            Point3::new(-0.5, 0.0, 0.5),
+            Point3::new(0.5, 0.0, 0.5),
+            Point3::new(0.5, 0.0, 1.5),
+            Point3::new(-0.5, 0.0, 1.5),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    };
+    let view = render_view(rig.left(), &square, &[], &RenderParams::default(), 3);
+    for q in [
+        Point3::new(0.0, 0.0, 1.0),
+        Point3::new(0.3, 0.0, 0.7),
+        Point3::new(-0.4, 0.0, 1.4),
+    ] {
+        let px = rig.left().project_in_image(&q).unwrap();
+        let (u, v) = (px.x.round() as usize, px.y.round() as usize);
+        // The pixel centre's ray meets the plane at depth 2 m (the plane is
+        // parallel to the image plane).
+        assert!(view.garment_mask.get(u, v));
+        assert!((view.depth_m[v * view.width + u] - 2.0).abs() < 1e-9);
+    }
+    assert_eq!(view.depth_m[0], f64::INFINITY);
+    assert!(!view.garment_mask.get(0, 0));
+}
+
+#[test]
+fn a_grasp_in_empty_air_fails_and_one_on_cloth_holds() {
+    let garment = GarmentModel::build(&towel()).unwrap();
+    let params = WorldParams {
+        edge_m: 0.05,
+        ..WorldParams::default()
+    };
+    let mut world = World::new(garment, &params).unwrap();
+    world.hold(HoldSpec::Node(NodeId(1))).unwrap();
+    let grip = world.first.clone().unwrap();
+    let air = Pose::from_parts(
+        (grip.world_from_grip.translation.vector + Vector3::new(0.0, 0.0, 0.5)).into(),
+        grip.world_from_grip.rotation,
+    );
+    let report = world.grasp(&air).unwrap();
+    assert!(!report.succeeded && report.caught_vertices.is_empty());
+    assert!(world.second.is_none());
+    assert!(world.move_gripper(Hand::Second, &air).is_err());
+    // On the cloth: at the lowest vertex, jaws closing along its normal.
+    let (v, _) =
+        world.sim.x.iter().enumerate().fold(
+            (0, f64::MAX),
+            |a, (i, p)| if p.z < a.1 { (i, p.z) } else { a },
+        );
+    let normals = drape_world::render::vertex_normals(&world.sim.x, &world.mesh.triangles);
+    let y = normals[v];
+    let z = Vector3::z().cross(&y).cross(&y).normalize() * -1.0;
+    let rotation = Rotation::from_basis_unchecked(&[y.cross(&z), y, z]);
+    let at = Pose::from_parts(world.sim.x[v].coords.into(), rotation);
+    let report = world.grasp(&at).unwrap();
+    assert!(report.succeeded && report.caught_vertices.contains(&v));
+    assert_eq!(report.distance_to_parts_m.len(), world.garment.parts.len());
+    // Jaw vertices follow the gripper exactly after a gradual move.
+    let to = Pose::from_parts(
+        (at.translation.vector + Vector3::new(0.1, 0.0, 0.2)).into(),
+        at.rotation,
+    );
+    world.move_gripper(Hand::Second, &to).unwrap();
+    let second = world.second.clone().unwrap();
+    assert_eq!(second.world_from_grip, to);
+    for &(v, p_in_grip) in &second.attachment.vertices {
+        assert!((world.sim.x[v] - to * p_in_grip).norm() < 1e-12);
+    }
+    world.release(Hand::Second).unwrap();
+    assert!(world.second.is_none());
+    assert!(world.release(Hand::Second).is_err());
+}
+
+#[test]
+fn a_cuff_hold_settles_without_self_penetration() {
+    let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let mut world = World::new(garment, &WorldParams::default()).unwrap();
+    let report = world.hold(HoldSpec::Node(NodeId(15))).unwrap();
+    assert!(report.settle.max_speed_m_s < 0.01, "{:?}", report.settle);
+    assert_eq!(
+        self_intersections(&world.sim.x, &world.sim.cloth.triangles),
+        0
+    );
+}
