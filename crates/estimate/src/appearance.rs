@@ -5,7 +5,7 @@
 
 use drape_camera::Camera;
 use drape_geom::{Point2, Pose, Real};
-use drape_imaging::{Raster, rasterize_into};
+use drape_imaging::{Mask, Raster, rasterize_into};
 use drape_predict::PredictedState;
 
 /// A state's projection into one camera.
@@ -34,6 +34,113 @@ pub fn project_state(
         depth_m.push(p_in_camera.z);
     }
     Some(Appearance { nodes_px, depth_m })
+}
+
+/// Counts the pixels an appearance covers, and how many of them a mask also
+/// covers, without clearing a buffer per appearance: each count stamps the
+/// pixels it visits with a fresh generation number, so a pixel covered by
+/// several triangles (cloth over cloth) is counted once.
+#[derive(Clone, Debug)]
+pub struct CoverageCounter {
+    width: usize,
+    height: usize,
+    stamp: Vec<u32>,
+    generation: u32,
+}
+
+impl CoverageCounter {
+    /// A counter for `width × height` images.
+    pub fn new(width: usize, height: usize) -> CoverageCounter {
+        CoverageCounter {
+            width,
+            height,
+            stamp: vec![0; width * height],
+            generation: 0,
+        }
+    }
+
+    /// Calls `visit(pixel index)` once for every pixel whose centre lies in
+    /// some triangle of `appearance` (edges included).
+    fn cover(
+        &mut self,
+        appearance: &Appearance,
+        triangles: &[[usize; 3]],
+        mut visit: impl FnMut(usize),
+    ) {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+        let (w, h) = (self.width, self.height);
+        for &[a, b, c] in triangles {
+            let [p, q, r] = [a, b, c].map(|i| appearance.nodes_px[i]);
+            let area = (q - p).perp(&(r - p));
+            if area == 0.0 || !area.is_finite() {
+                continue;
+            }
+            let v0 = p.y.min(q.y).min(r.y).ceil().max(0.0);
+            let v1 = p.y.max(q.y).max(r.y).floor().min(h as Real - 1.0);
+            if v0 > v1 {
+                continue;
+            }
+            let edges = [(p, q), (q, r), (r, p)];
+            for v in v0 as usize..=v1 as usize {
+                // The row's span inside the triangle: where it crosses the
+                // edges that straddle it.
+                let y = v as Real;
+                let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+                for (a, b) in edges {
+                    if (a.y <= y && y <= b.y) || (b.y <= y && y <= a.y) {
+                        if a.y == b.y {
+                            lo = lo.min(a.x.min(b.x));
+                            hi = hi.max(a.x.max(b.x));
+                        } else {
+                            let x = a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
+                            lo = lo.min(x);
+                            hi = hi.max(x);
+                        }
+                    }
+                }
+                let u0 = lo.ceil().max(0.0);
+                let u1 = hi.floor().min(w as Real - 1.0);
+                if u0 > u1 {
+                    continue;
+                }
+                let row = v * w;
+                for i in row + u0 as usize..=row + u1 as usize {
+                    if self.stamp[i] != self.generation {
+                        self.stamp[i] = self.generation;
+                        visit(i);
+                    }
+                }
+            }
+        }
+    }
+
+    /// `(covered pixels, covered pixels also set in mask)`.
+    pub fn area_and_overlap(
+        &mut self,
+        appearance: &Appearance,
+        triangles: &[[usize; 3]],
+        mask: &Mask,
+    ) -> (usize, usize) {
+        let observed = mask.as_slice();
+        let (mut area, mut overlap) = (0, 0);
+        self.cover(appearance, triangles, |i| {
+            area += 1;
+            overlap += usize::from(observed[i]);
+        });
+        (area, overlap)
+    }
+
+    /// The covered pixels as a mask.
+    pub fn mask(&mut self, appearance: &Appearance, triangles: &[[usize; 3]]) -> Mask {
+        let mut mask = Mask::new(self.width, self.height);
+        let w = self.width;
+        self.cover(appearance, triangles, |i| mask.set(i % w, i / w, true));
+        mask
+    }
 }
 
 /// The adjustment of Section IV ii: `v → v + shift`, and `u → u_g + (u −

@@ -45,12 +45,12 @@ use std::time::Instant;
 use drape_camera::{Camera, StereoRig};
 use drape_garment::{GarmentModel, HoldSpec, Style};
 use drape_geom::{Point2, Pose, Real};
-use drape_imaging::{Mask, Raster};
+use drape_imaging::Mask;
 use drape_predict::PredictionSet;
 use image::RgbImage;
 use serde::Serialize;
 
-pub use appearance::{Adjustment, Appearance};
+pub use appearance::{Adjustment, Appearance, CoverageCounter};
 pub use region::{NoRegion, RegionParams};
 
 /// What a real robot gives the vision module.
@@ -471,7 +471,7 @@ fn estimate_view(
         });
 
     // Steps 2-4: select, adjust, overlap ratio.
-    let mut raster = Raster::new(w, h);
+    let mut counter = CoverageCounter::new(w, h);
     let mut candidates: Vec<(Candidate, Option<Appearance>)> = Vec::new();
     for ((index, mirrored), appearance) in appearances {
         let state = &set.states[index];
@@ -520,8 +520,13 @@ fn estimate_view(
             appearance.adjusted(&adjustment, grip.x)
         });
         candidate.r = timed(timing, "overlap_ratio", || {
-            adjusted.rasterize(&model.triangles, &mut raster, w, h);
-            overlap_ratio(&raster.mask, &observed, observed_pixels, &adjusted)
+            overlap_ratio(
+                &mut counter,
+                &adjusted,
+                &model.triangles,
+                &observed,
+                observed_pixels,
+            )
         });
         candidates.push((candidate, Some(adjusted)));
     }
@@ -557,10 +562,10 @@ fn estimate_view(
                 model,
                 params.concave_margin * h as Real,
             );
-            adjusted.rasterize(&model.triangles, &mut raster, w, h);
+            let silhouette = counter.mask(adjusted, &model.triangles);
             let consistency = contour_consistency(
                 &observed,
-                &raster.mask,
+                &silhouette,
                 &point,
                 params.consistency_radius * h as Real,
                 params.consistency_min_iou,
@@ -638,38 +643,15 @@ pub fn adjust_appearance(
     }
 }
 
-/// Step 4 (iii): `R = overlap/model_area + overlap/observed_area`, counted
-/// over the model's bounding box.
+/// Step 4 (iii): `R = overlap/model_area + overlap/observed_area`, 0 to 2.
 pub fn overlap_ratio(
-    model: &Mask,
+    counter: &mut CoverageCounter,
+    appearance: &Appearance,
+    triangles: &[[usize; 3]],
     observed: &Mask,
     observed_pixels: usize,
-    appearance: &Appearance,
 ) -> Real {
-    let (low, left, right) = appearance.extent();
-    let top = appearance
-        .nodes_px
-        .iter()
-        .map(|p| p.y)
-        .fold(Real::INFINITY, Real::min);
-    let clamp = |x: Real, n: usize| (x.max(0.0) as usize).min(n.saturating_sub(1));
-    let (u0, u1) = (
-        clamp(left.floor(), model.width()),
-        clamp(right.ceil(), model.width()),
-    );
-    let (v0, v1) = (
-        clamp(top.floor(), model.height()),
-        clamp(low.ceil(), model.height()),
-    );
-    let (mut area, mut overlap) = (0usize, 0usize);
-    for v in v0..=v1 {
-        for u in u0..=u1 {
-            if model.get(u, v) {
-                area += 1;
-                overlap += usize::from(observed.get(u, v));
-            }
-        }
-    }
+    let (area, overlap) = counter.area_and_overlap(appearance, triangles, observed);
     if area == 0 || observed_pixels == 0 {
         return 0.0;
     }

@@ -125,43 +125,71 @@ pub fn observed_region(
     }
     let samples: Vec<_> = window.iter().map(|w| w.2).collect();
     let cloth = median_colour(&samples);
-    let like = Mask::from_fn(w, h, |u, v| similar(colour(u, v), cloth, params));
-    let like = close_pinholes(&like);
+    let like: Vec<bool> = image
+        .as_raw()
+        .chunks_exact(3)
+        .map(|p| similar(chromaticity(&image::Rgb([p[0], p[1], p[2]])), cloth, params))
+        .collect();
+    let like = close_pinholes(&Mask::from_fn(w, h, |u, v| like[v * w + u]));
     // Parts of the cloth seen edge-on can leave hairline gaps; connect
     // across gaps of up to `BRIDGE_PX` pixels, then keep only cloth pixels.
     let bridged = dilate(&like, BRIDGE_PX);
-    // The largest component among those touching the window.
-    let mut best = Mask::new(w, h);
-    let mut seen = Mask::new(w, h);
+    // The largest component (of the bridged mask) among those touching the
+    // window, as pixel indices.
+    let mut seen = vec![false; w * h];
+    let mut best: Vec<usize> = Vec::new();
     for &(u, v, _) in &window {
-        if like.get(u, v) && !seen.get(u, v) {
-            let mut component = component_containing(&bridged, u, v);
-            for (i, (c, &l)) in component
-                .clone()
-                .as_slice()
-                .iter()
-                .zip(like.as_slice())
-                .enumerate()
-            {
-                if *c && !l {
-                    component.set(i % w, i / w, false);
-                }
-            }
-            for (i, &set) in component.as_slice().iter().enumerate() {
-                if set {
-                    seen.set(i % w, i / w, true);
-                }
-            }
-            if component.count() > best.count() {
+        let start = v * w + u;
+        if like.get(u, v) && !seen[start] {
+            let component = flood(&bridged, start, &mut seen);
+            if component.len() > best.len() {
                 best = component;
             }
         }
     }
-    let count = best.count();
+    let mut region = Mask::new(w, h);
+    let cloth_pixels = like.as_slice();
+    for &i in best.iter().filter(|&&i| cloth_pixels[i]) {
+        region.set(i % w, i / w, true);
+    }
+    let count = region.count();
     if count < params.min_pixels {
         return Err(NoRegion::TooSmall(count));
     }
-    Ok(best)
+    Ok(region)
+}
+
+/// The 4-connected component of `mask` containing pixel index `start`, as
+/// indices; marks them in `seen`.
+fn flood(mask: &Mask, start: usize, seen: &mut [bool]) -> Vec<usize> {
+    let (w, h) = (mask.width(), mask.height());
+    let data = mask.as_slice();
+    let mut out = Vec::new();
+    let mut stack = vec![start];
+    seen[start] = true;
+    while let Some(i) = stack.pop() {
+        out.push(i);
+        let (u, v) = (i % w, i / w);
+        let mut visit = |j: usize| {
+            if data[j] && !seen[j] {
+                seen[j] = true;
+                stack.push(j);
+            }
+        };
+        if u > 0 {
+            visit(i - 1);
+        }
+        if u + 1 < w {
+            visit(i + 1);
+        }
+        if v > 0 {
+            visit(i - w);
+        }
+        if v + 1 < h {
+            visit(i + w);
+        }
+    }
+    out
 }
 
 /// The widest gap, pixels, across which cloth pixels count as one region.
@@ -170,28 +198,31 @@ const BRIDGE_PX: usize = 2;
 /// Dilation by a `(2r + 1)²` square, as two running-window passes.
 fn dilate(mask: &Mask, r: usize) -> Mask {
     let (w, h) = (mask.width(), mask.height());
-    let pass = |get: &dyn Fn(usize, usize) -> bool, outer: usize, inner: usize| -> Vec<bool> {
-        let mut out = vec![false; outer * inner];
-        for o in 0..outer {
-            let mut count = 0usize;
-            for i in 0..inner.min(r) {
-                count += usize::from(get(o, i));
+    let data = mask.as_slice();
+    // One pass along a line of `n` samples at `index(k)`.
+    let pass = |input: &dyn Fn(usize) -> bool, n: usize, output: &mut dyn FnMut(usize, bool)| {
+        let mut count = (0..n.min(r)).filter(|&k| input(k)).count();
+        for k in 0..n {
+            if k + r < n && input(k + r) {
+                count += 1;
             }
-            for i in 0..inner {
-                if i + r < inner {
-                    count += usize::from(get(o, i + r));
-                }
-                if i > r {
-                    count -= usize::from(get(o, i - r - 1));
-                }
-                out[o * inner + i] = count > 0;
+            if k > r && input(k - r - 1) {
+                count -= 1;
             }
+            output(k, count > 0);
         }
-        out
     };
-    let rows = pass(&|v, u| mask.get(u, v), h, w);
-    let columns = pass(&|u, v| rows[v * w + u], w, h);
-    Mask::from_fn(w, h, |u, v| columns[u * h + v])
+    let mut rows = vec![false; w * h];
+    for v in 0..h {
+        let line = &data[v * w..(v + 1) * w];
+        let out = &mut rows[v * w..(v + 1) * w];
+        pass(&|k| line[k], w, &mut |k, x| out[k] = x);
+    }
+    let mut both = vec![false; w * h];
+    for u in 0..w {
+        pass(&|k| rows[k * w + u], h, &mut |k, x| both[k * w + u] = x);
+    }
+    Mask::from_fn(w, h, |u, v| both[v * w + u])
 }
 
 /// Sets pixels whose four neighbours are all set.

@@ -5,9 +5,9 @@ use std::sync::OnceLock;
 
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
-    Adjustment, Appearance, EstimateParams, NextPoint, Observation, PointKind, Procedure,
-    adjust_appearance, appearance::project_state, contour_consistency, estimate, next_point,
-    overlap_ratio, region, select_by_length,
+    Adjustment, Appearance, CoverageCounter, EstimateParams, NextPoint, Observation, PointKind,
+    Procedure, adjust_appearance, appearance::project_state, contour_consistency, estimate,
+    next_point, overlap_ratio, region, select_by_length,
 };
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
@@ -88,19 +88,48 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
     let (model, set) = pullover();
     let camera = rig().left().clone();
     let appearance = project_state(&camera, &set.states[9], &world_from_grip(), false).unwrap();
-    let (_, mask) = render(&appearance, &model.triangles);
-    let r = overlap_ratio(&mask, &mask, mask.count(), &appearance);
-    assert_eq!(r, 2.0);
-    // Disjoint: R = 0.
-    let shifted = appearance.adjusted(
-        &Adjustment {
-            shift_px: 1000.0,
-            ..Adjustment::NONE
-        },
-        320.0,
+    let mut counter = CoverageCounter::new(640, 480);
+    let mask = counter.mask(&appearance, &model.triangles);
+    let r = overlap_ratio(
+        &mut counter,
+        &appearance,
+        &model.triangles,
+        &mask,
+        mask.count(),
     );
-    let (_, far) = render(&shifted, &model.triangles);
-    assert_eq!(overlap_ratio(&far, &mask, mask.count(), &shifted), 0.0);
+    assert_eq!(r, 2.0);
+    // The counter covers what the rasteriser covers, give or take the
+    // pixel centres exactly on an outer edge.
+    let (_, rasterised) = render(&appearance, &model.triangles);
+    let common = rasterised.intersection_count(&mask);
+    assert_eq!(common, rasterised.count());
+    assert!(common as f64 >= 0.99 * mask.count() as f64);
+    // Disjoint: R = 0; partly overlapping: in between.
+    let moved = |shift_px| {
+        appearance.adjusted(
+            &Adjustment {
+                shift_px,
+                ..Adjustment::NONE
+            },
+            320.0,
+        )
+    };
+    let far = overlap_ratio(
+        &mut counter,
+        &moved(1000.0),
+        &model.triangles,
+        &mask,
+        mask.count(),
+    );
+    assert_eq!(far, 0.0);
+    let partial = overlap_ratio(
+        &mut counter,
+        &moved(30.0),
+        &model.triangles,
+        &mask,
+        mask.count(),
+    );
+    assert!(partial > 0.0 && partial < 2.0, "{partial}");
 }
 
 #[test]
