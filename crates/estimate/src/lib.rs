@@ -200,7 +200,9 @@ pub struct ViewEstimate {
     pub region_pixels: usize,
     /// Why no region was found, if so.
     pub no_region: Option<String>,
-    /// Candidates, ranked by R; dropped ones last.
+    /// Candidates ranked by R, those dropped before R (length, behind the
+    /// camera) last; one that failed the consistency check keeps its rank
+    /// and says why in `dropped`.
     pub candidates: Vec<Candidate>,
     /// Index (into `candidates`) of the one chosen in this view.
     pub chosen: Option<usize>,
@@ -421,22 +423,8 @@ fn estimate_view(
         return empty(None, NoRegion::GripOutside.to_string());
     };
     // Step 1.
-    let region = timed(timing, "observed_region", || match mask {
-        Some(m) => {
-            let seeded = region::component_containing(
-                m,
-                grip.x.round() as usize,
-                (grip.y + params.region.sample_offset * h as Real)
-                    .round()
-                    .min(h as Real - 1.0) as usize,
-            );
-            Ok(if seeded.count() > 0 {
-                seeded
-            } else {
-                m.clone()
-            })
-        }
-        None => region::observed_region(image, grip, &params.region),
+    let region = timed(timing, "observed_region", || {
+        region::view_region(image, mask, grip, &params.region)
     });
     let observed = match region {
         Ok(m) => m,
@@ -513,8 +501,10 @@ fn estimate_view(
                 grip,
                 observed_length,
                 truncated,
-                obs_left as Real,
-                obs_right as Real,
+                // Pixel edges, not centres: the region's outermost pixels
+                // reach half a pixel further than their centres.
+                obs_left as Real - 0.5,
+                obs_right as Real + 0.5,
             );
             candidate.adjustment = adjustment;
             appearance.adjusted(&adjustment, grip.x)
@@ -792,12 +782,17 @@ pub fn synthesise(
             .sum();
         1.0 / total
     };
-    let next = |index: usize| -> [Option<NextPoint>; 2] {
+    // The next point of the decided state, from the decided depth mirror
+    // where that view reached it.
+    let next = |index: usize, mirrored: bool| -> [Option<NextPoint>; 2] {
         [0, 1].map(|k| {
-            views[k]
-                .candidates
+            let reached = |c: &&Candidate| c.index == index && c.next_point.is_some();
+            let candidates = &views[k].candidates;
+            candidates
                 .iter()
-                .find(|c| c.index == index && c.next_point.is_some())
+                .filter(reached)
+                .find(|c| c.mirrored == mirrored)
+                .or_else(|| candidates.iter().find(reached))
                 .and_then(|c| c.next_point.clone())
         })
     };
@@ -810,7 +805,7 @@ pub fn synthesise(
             mirrored: Some(mirrored),
             confidence: confidence_of(index),
             reason,
-            next_point: next(index),
+            next_point: next(index, mirrored),
         }
     };
     let none = |reason: String| Decision {

@@ -158,22 +158,7 @@ pub fn observed_mask(
     if !(grip.x.is_finite() && grip.y.is_finite()) {
         return None;
     }
-    match user_mask {
-        Some(mask) => {
-            let h = mask.height() as Real;
-            let u = grip.x.round().max(0.0) as usize;
-            let v = (grip.y + params.sample_offset * h)
-                .round()
-                .clamp(0.0, h - 1.0) as usize;
-            let seeded = region::component_containing(mask, u, v);
-            Some(if seeded.count() > 0 {
-                seeded
-            } else {
-                mask.clone()
-            })
-        }
-        None => region::observed_region(image, grip, params).ok(),
-    }
+    region::view_region(image, user_mask, grip, params).ok()
 }
 
 /// The candidate to draw in view `view` and its next point: the decided

@@ -159,6 +159,35 @@ pub fn observed_region(
     Ok(region)
 }
 
+/// Step 1 for one view: the user's mask if given (its component under the
+/// grip, or all of it when the grip's sample point misses it), otherwise
+/// [`observed_region`].
+pub fn view_region(
+    image: &RgbImage,
+    user_mask: Option<&Mask>,
+    grip_px: Point2,
+    params: &RegionParams,
+) -> Result<Mask, NoRegion> {
+    let Some(mask) = user_mask else {
+        return observed_region(image, grip_px, params);
+    };
+    let (w, h) = (mask.width() as f64, mask.height() as f64);
+    let u = grip_px.x.round().clamp(0.0, w - 1.0) as usize;
+    let v = (grip_px.y + params.sample_offset * h)
+        .round()
+        .clamp(0.0, h - 1.0) as usize;
+    let seeded = component_containing(mask, u, v);
+    let region = if seeded.count() > 0 {
+        seeded
+    } else {
+        mask.clone()
+    };
+    match region.count() {
+        0 => Err(NoRegion::TooSmall(0)),
+        _ => Ok(region),
+    }
+}
+
 /// The 4-connected component of `mask` containing pixel index `start`, as
 /// indices; marks them in `seen`.
 fn flood(mask: &Mask, start: usize, seen: &mut [bool]) -> Vec<usize> {
