@@ -11,9 +11,10 @@ use std::time::Instant;
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
-mod hang;
 mod camera;
 mod estimate;
+mod hang;
+mod paper;
 mod prediction;
 mod speed;
 
@@ -45,6 +46,8 @@ pub enum Protocol {
     Speed,
     /// The world's physics against peer simulators (`hang`).
     Hang,
+    /// Section VII.A: state estimation on world scenes (`paper`).
+    Paper,
 }
 
 impl std::str::FromStr for Protocol {
@@ -53,7 +56,10 @@ impl std::str::FromStr for Protocol {
         match s {
             "speed" => Ok(Protocol::Speed),
             "hang" => Ok(Protocol::Hang),
-            other => Err(format!("unknown protocol {other:?}; expected one of: speed, hang")),
+            "paper" => Ok(Protocol::Paper),
+            other => Err(format!(
+                "unknown protocol {other:?}; expected one of: speed, hang, paper"
+            )),
         }
     }
 }
@@ -64,6 +70,7 @@ impl Protocol {
         match self {
             Protocol::Speed => "speed",
             Protocol::Hang => "hang",
+            Protocol::Paper => "paper",
         }
     }
 }
@@ -115,6 +122,7 @@ pub fn run(protocol: Protocol, out: &Path) -> Result<String, BenchError> {
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
+        Protocol::Paper => paper::run(out)?,
     };
     let machine = machine_description();
     let commit = commit_id();
@@ -123,21 +131,32 @@ pub fn run(protocol: Protocol, out: &Path) -> Result<String, BenchError> {
     bench.insert("machine".into(), json!(machine));
     bench.insert("commit".into(), json!(commit));
     bench.insert(protocol.name().into(), outcome.figures);
-    write(out, "bench.json", &serde_json::to_string_pretty(&Value::Object(bench)).unwrap())?;
+    write(
+        out,
+        "bench.json",
+        &serde_json::to_string_pretty(&Value::Object(bench)).unwrap(),
+    )?;
     let report = format!(
         "# drape bench {}\n\nMachine: {machine}  \nCommit: {commit}\n\n{}",
         protocol.name(),
         outcome.report_md
     );
     write(out, "report.md", &report)?;
-    Ok(format!("{} (wrote {}/bench.json)", outcome.summary, out.display()))
+    Ok(format!(
+        "{} (wrote {}/bench.json)",
+        outcome.summary,
+        out.display()
+    ))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> Result<(), BenchError> {
     let path = dir.join(name);
     std::fs::create_dir_all(dir)
         .and_then(|_| std::fs::write(&path, text))
-        .map_err(|source| BenchError::Write { path: path.display().to_string(), source })
+        .map_err(|source| BenchError::Write {
+            path: path.display().to_string(),
+            source,
+        })
 }
 
 /// CPU model and core count, as far as the OS tells.

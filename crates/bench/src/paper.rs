@@ -1,0 +1,293 @@
+//! Protocol `paper`: Section VII.A, the estimation experiment, reproduced
+//! and extended (BENCHMARKS.md).
+//!
+//! The default adult pullover, in the `stiff` and the `soft` material, is
+//! held in the simulated cell at every node and at the midpoint of every
+//! pair of adjacent nodes: one world scene each, with its own seed. The
+//! vision module sees only the images, the rig, the first gripper's pose and
+//! the garment as a tape measure gives it (sizes off by a few percent); its
+//! prediction set is made from those sizes. Per scene we record the state
+//! chosen after the overlap ratio (first priority: the best R summed over
+//! both views), the state chosen after the consistency check and the
+//! synthesis (final), and the rank of the true state. A hold between two
+//! nodes counts as correct when either end node is chosen.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style};
+use drape_predict::{Holds, PredictionSet, hold_specs, predict};
+use drape_world::scene::{Scene, SceneParams, make_scene};
+use image::RgbImage;
+use serde_json::{Value, json};
+
+use crate::{BenchError, Outcome};
+
+/// The paper's table: 25 images, 19 right at first priority, 22 at the end.
+const PAPER: (usize, usize, usize) = (25, 19, 22);
+
+/// One scene's result.
+struct SceneResult {
+    hold: HoldSpec,
+    truth_state: u32,
+    first: Option<u32>,
+    final_state: Option<u32>,
+    rank_of_truth: Option<usize>,
+    first_correct: bool,
+    final_correct: bool,
+    confidence: f64,
+    seconds: f64,
+}
+
+fn state_of(held: &HoldSpec) -> u32 {
+    match held {
+        HoldSpec::Node(n) | HoldSpec::Mid(n, _) => n.0,
+        HoldSpec::Uv(_) => 0,
+    }
+}
+
+/// Whether choosing the state held at `chosen` is right for a scene held at
+/// `truth`.
+fn correct(truth: &HoldSpec, chosen: Option<&HoldSpec>) -> bool {
+    let Some(chosen) = chosen else { return false };
+    let ends = |h: &HoldSpec| -> Vec<NodeId> {
+        match *h {
+            HoldSpec::Node(n) => vec![n],
+            HoldSpec::Mid(a, b) => vec![a, b],
+            HoldSpec::Uv(_) => vec![],
+        }
+    };
+    // A node state is right for a hold at that node or between it and a
+    // neighbour; a midpoint state is right for its own hold.
+    match (truth, chosen) {
+        (t, HoldSpec::Node(n)) => ends(t).contains(n),
+        (t, c) => t == c,
+    }
+}
+
+/// The states ranked by R summed over both views (each state once, its
+/// better depth mirror), best first.
+fn ranking(estimate: &StateEstimate) -> Vec<usize> {
+    let mut summed: BTreeMap<usize, BTreeMap<bool, f64>> = BTreeMap::new();
+    for view in &estimate.views {
+        for c in &view.candidates {
+            *summed
+                .entry(c.index)
+                .or_default()
+                .entry(c.mirrored)
+                .or_insert(0.0) += c.r;
+        }
+    }
+    let mut scores: Vec<(usize, f64)> = summed
+        .into_iter()
+        .map(|(i, by_mirror)| (i, by_mirror.values().copied().fold(f64::MIN, f64::max)))
+        .collect();
+    scores.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    scores.into_iter().map(|(i, _)| i).collect()
+}
+
+fn observation(scene: &Scene) -> Observation {
+    let image = |k: usize| {
+        let v = &scene.views[k];
+        RgbImage::from_raw(v.width as u32, v.height as u32, v.rgb.clone())
+            .expect("a rendered view has width × height × 3 bytes")
+    };
+    Observation {
+        images: [image(0), image(1)],
+        masks: [None, None],
+        rig: scene.rig.clone(),
+        world_from_grip: scene.world_from_grip,
+    }
+}
+
+/// The two procedures compared, in report order.
+const PROCEDURES: [(Procedure, &str); 2] = [
+    (Procedure::Extended, "extended"),
+    (Procedure::Paper, "paper"),
+];
+
+/// Scores one estimate of a scene held at `hold`.
+fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f64) -> SceneResult {
+    let ranked = ranking(result);
+    let first = ranked.first().map(|&i| &set.states[i].held);
+    let final_held = result.decision.index.map(|i| &set.states[i].held);
+    SceneResult {
+        hold,
+        truth_state: state_of(&hold),
+        first: first.map(state_of),
+        final_state: final_held.map(state_of),
+        rank_of_truth: ranked
+            .iter()
+            .position(|&i| correct(&hold, Some(&set.states[i].held)))
+            .map(|r| r + 1),
+        first_correct: correct(&hold, first),
+        final_correct: correct(&hold, final_held),
+        confidence: result.decision.confidence,
+        seconds,
+    }
+}
+
+/// Runs every hold of one material through both procedures; returns the
+/// results per procedure, in [`PROCEDURES`] order.
+fn run_material(
+    material: Material,
+    name: &str,
+    out: &Path,
+) -> Result<Vec<Vec<SceneResult>>, BenchError> {
+    let failed = |reason: String| BenchError::Stage {
+        stage: format!("paper/{name}"),
+        reason,
+    };
+    let spec = GarmentSpec {
+        material,
+        ..GarmentSpec::with_defaults(Style::Pullover)
+    };
+    let model = GarmentModel::build(&spec).map_err(|e| failed(e.to_string()))?;
+    let holds = hold_specs(&model, Holds::NodesAndMidpoints);
+    let scene_params = SceneParams::default();
+    let mut results: Vec<Vec<SceneResult>> = PROCEDURES.iter().map(|_| Vec::new()).collect();
+    for (k, hold) in holds.iter().enumerate() {
+        let seed = 1000 + k as u64;
+        let start = std::time::Instant::now();
+        let scene = make_scene(&spec, *hold, &scene_params, seed)
+            .map_err(|e| failed(format!("{hold}: {e}")))?;
+        let scene_seconds = start.elapsed().as_secs_f64();
+        // The vision module's own garment: the tape-measured sizes.
+        let known = GarmentModel::build(&scene.garment_known).map_err(|e| failed(e.to_string()))?;
+        let set = predict(&scene.garment_known, Holds::NodesAndMidpoints, true)
+            .map_err(|e| failed(e.to_string()))?;
+        let observation = observation(&scene);
+        let mut line = format!(
+            "paper/{name} {:>3}/{} {hold:<10} scene {scene_seconds:.1} s",
+            k + 1,
+            holds.len()
+        );
+        for (p, (procedure, label)) in PROCEDURES.iter().enumerate() {
+            let params = EstimateParams {
+                procedure: *procedure,
+                ..Default::default()
+            };
+            let start = std::time::Instant::now();
+            let result = estimate(&observation, &set, &known, &params)
+                .map_err(|e| failed(format!("{hold}: {e}")))?;
+            let scored = score(*hold, &set, &result, start.elapsed().as_secs_f64());
+            let _ = write!(
+                line,
+                " | {label}: first {} final {} rank {}",
+                scored.first.map_or("-".into(), |s| s.to_string()),
+                scored.final_state.map_or("-".into(), |s| s.to_string()),
+                scored.rank_of_truth.map_or("-".into(), |s| s.to_string())
+            );
+            if !scored.final_correct {
+                let dir = out.join(format!(
+                    "failures/{name}/{label}/{}",
+                    hold.to_string().replace(':', "_")
+                ));
+                std::fs::create_dir_all(&dir).map_err(|e| failed(e.to_string()))?;
+                for (v, view) in ["left", "right"].iter().enumerate() {
+                    observation.images[v]
+                        .save(dir.join(format!("{view}.png")))
+                        .map_err(|e| failed(e.to_string()))?;
+                }
+                let text =
+                    serde_json::to_string_pretty(&result).map_err(|e| failed(e.to_string()))?;
+                std::fs::write(dir.join("estimate.json"), text)
+                    .map_err(|e| failed(e.to_string()))?;
+            }
+            results[p].push(scored);
+        }
+        eprintln!("{line}");
+    }
+    Ok(results)
+}
+
+fn figures_of(results: &[SceneResult]) -> Value {
+    let count = |f: fn(&SceneResult) -> bool| results.iter().filter(|r| f(r)).count();
+    json!({
+        "first_priority": {"correct": count(|r| r.first_correct), "total": results.len()},
+        "final": {"correct": count(|r| r.final_correct), "total": results.len()},
+        "scenes": results.iter().map(|r| json!({
+            "hold": r.hold.to_string(),
+            "truth_state": r.truth_state,
+            "first": r.first,
+            "final": r.final_state,
+            "rank_of_truth": r.rank_of_truth,
+            "confidence": r.confidence,
+            "estimate_s": r.seconds,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Runs the protocol: both materials, the extended procedure (whose figures
+/// are the protocol's keys) and the paper's (under `paper_procedure`).
+pub fn run(out: &Path) -> Result<Outcome, BenchError> {
+    let mut figures = serde_json::Map::new();
+    let mut report = String::new();
+    let _ = writeln!(
+        report,
+        "Holds: every node and every adjacent-node midpoint of the default pullover, one world scene each \
+         (a midpoint counts as correct when either end node is chosen).\n\n\
+         | material | procedure | first priority | final | paper: first | paper: final |\n|---|---|---|---|---|---|"
+    );
+    let mut summary = Vec::new();
+    let mut failures = String::new();
+    let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
+    for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
+        let per_procedure = run_material(material, name, out)?;
+        let mut entry = serde_json::Map::new();
+        for ((procedure, label), results) in PROCEDURES.iter().zip(&per_procedure) {
+            let n = results.len();
+            let first = results.iter().filter(|r| r.first_correct).count();
+            let last = results.iter().filter(|r| r.final_correct).count();
+            let _ = writeln!(
+                report,
+                "| {name} | {label} | {first}/{n} ({:.0} %) | {last}/{n} ({:.0} %) | {}/{} ({:.0} %) | {}/{} ({:.0} %) |",
+                pct(first, n),
+                pct(last, n),
+                PAPER.1,
+                PAPER.0,
+                pct(PAPER.1, PAPER.0),
+                PAPER.2,
+                PAPER.0,
+                pct(PAPER.2, PAPER.0)
+            );
+            let value = figures_of(results);
+            if *procedure == Procedure::Extended {
+                summary.push(format!("{name} {first}/{n} first, {last}/{n} final"));
+                let _ = writeln!(
+                    failures,
+                    "\n### Wrong final states, {name}, extended procedure\n\n| hold | truth | first | final | rank of truth |\n|---|---|---|---|---|"
+                );
+                for r in results.iter().filter(|r| !r.final_correct) {
+                    let _ = writeln!(
+                        failures,
+                        "| {} | {} | {} | {} | {} |",
+                        r.hold,
+                        r.truth_state,
+                        r.first.map_or("-".into(), |s| s.to_string()),
+                        r.final_state.map_or("none".into(), |s| s.to_string()),
+                        r.rank_of_truth.map_or("-".into(), |s| s.to_string())
+                    );
+                }
+                if let Value::Object(map) = value {
+                    entry.extend(map);
+                }
+            } else {
+                entry.insert("paper_procedure".into(), value);
+            }
+        }
+        figures.insert(name.into(), Value::Object(entry));
+    }
+    report.push_str(&failures);
+    let _ = writeln!(
+        report,
+        "\nImages and estimate.json of every wrong final state: `failures/<material>/<procedure>/<hold>/`."
+    );
+    Ok(Outcome {
+        figures: Value::Object(figures),
+        report_md: report,
+        summary: format!("paper: {}", summary.join("; ")),
+    })
+}
