@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod demo;
 mod estimate;
 mod garment;
 mod predict;
@@ -22,6 +23,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job on built-in defaults: a pullover held near its hem in the
+    /// simulated cell, its prediction set, the state estimate, a report.
+    Demo(demo::Args),
     /// Write a garment file (style, sizes, material) with defaults filled in.
     Garment(garment::Args),
     /// Compute the prediction set of a garment and its figure.
@@ -36,17 +40,28 @@ enum Command {
     Scene(scene::Args),
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
+/// Runs one command; `Ok` holds its one-line summary.
+fn dispatch(command: Command) -> anyhow::Result<String> {
+    match command {
+        Command::Demo(args) => demo::run(args),
         Command::Garment(args) => garment::run(args),
         Command::Predict(args) => predict::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Rig(args) => rig::run(args),
         Command::Estimate(args) => estimate::run(args),
         Command::Scene(args) => scene::run(args),
-    };
-    match result {
+    }
+}
+
+/// Parses and runs a command line as if typed, for commands that chain
+/// others (the demo).
+fn run_command_line(args: &[&str]) -> anyhow::Result<String> {
+    let cli = Cli::try_parse_from(std::iter::once("drape").chain(args.iter().copied()))?;
+    dispatch(cli.command)
+}
+
+fn main() -> ExitCode {
+    match dispatch(Cli::parse().command) {
         Ok(summary) => {
             println!("{summary}");
             ExitCode::SUCCESS
