@@ -16,6 +16,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
+use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style};
 use drape_predict::{Holds, PredictionSet, hold_specs, predict};
@@ -181,20 +182,25 @@ fn run_material(
                 scored.rank_of_truth.map_or("-".into(), |s| s.to_string())
             );
             if !scored.final_correct {
+                // The whole scene, so `drape estimate --scene` reruns it, with
+                // this run's estimate and its figures.
                 let dir = out.join(format!(
                     "failures/{name}/{label}/{}",
                     hold.to_string().replace(':', "_")
                 ));
-                std::fs::create_dir_all(&dir).map_err(|e| failed(e.to_string()))?;
-                for (v, view) in ["left", "right"].iter().enumerate() {
-                    observation.images[v]
-                        .save(dir.join(format!("{view}.png")))
-                        .map_err(|e| failed(e.to_string()))?;
+                scene.write(&dir).map_err(|e| failed(e.to_string()))?;
+                let estimate_dir = dir.join("estimate");
+                let json_path = estimate_dir.join("estimate.json").display().to_string();
+                drape_io::estimate::write_estimate(
+                    &json_path,
+                    &result,
+                    json!({"scene": dir.display().to_string()}),
+                )
+                .map_err(|e| failed(e.to_string()))?;
+                for (file, image) in figures(&observation, &set, &known, &params, &result, 6) {
+                    let path = estimate_dir.join(file).display().to_string();
+                    drape_io::image::write_png(&path, &image).map_err(|e| failed(e.to_string()))?;
                 }
-                let text =
-                    serde_json::to_string_pretty(&result).map_err(|e| failed(e.to_string()))?;
-                std::fs::write(dir.join("estimate.json"), text)
-                    .map_err(|e| failed(e.to_string()))?;
             }
             results[p].push(scored);
         }

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use drape_estimate::overlay::{self, ViewContext};
+use drape_estimate::overlay;
 use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate};
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
@@ -175,44 +175,15 @@ pub fn run(args: Args) -> Result<String> {
     });
     drape_io::estimate::write_estimate(&json_path, &result, record)?;
 
-    let cameras = [observation.rig.left(), observation.rig.right()];
-    for (k, view_name) in ["left", "right"].into_iter().enumerate() {
-        let view = &result.views[k];
-        let context = ViewContext {
-            camera: cameras[k],
-            set: &set,
-            model: &model,
-            world_from_grip: &observation.world_from_grip,
-        };
-        let image = &observation.images[k];
-        let observed = overlay::observed_mask(
-            image,
-            observation.masks[k].as_ref(),
-            view.grip_px,
-            &params.region,
-        );
-        let candidate = overlay::overlay_candidate(view, &result.decision);
-        let next = candidate
-            .and_then(|c| c.next_point.as_ref())
-            .or(result.decision.next_point[k].as_ref());
-        let figure =
-            overlay::view_overlay(image, observed.as_ref(), view, candidate, next, &context);
-        write_png(
-            &name(&inputs.out.join(format!("overlay_{view_name}.png"))),
-            &figure,
-        )?;
-        if let Some(sheet) = overlay::contact_sheet(
-            image,
-            observed.as_ref(),
-            view,
-            CONTACT_SHEET_CANDIDATES,
-            &context,
-        ) {
-            write_png(
-                &name(&inputs.out.join(format!("candidates_{view_name}.png"))),
-                &sheet,
-            )?;
-        }
+    for (file, image) in overlay::figures(
+        &observation,
+        &set,
+        &model,
+        &params,
+        &result,
+        CONTACT_SHEET_CANDIDATES,
+    ) {
+        write_png(&name(&inputs.out.join(file)), &image)?;
     }
 
     let decision = &result.decision;

@@ -31,7 +31,9 @@ use image::{Rgb, RgbImage};
 
 use crate::appearance::{self, Appearance};
 use crate::region::{self, RegionParams};
-use crate::{Candidate, Decision, NextPoint, Observation, ViewEstimate};
+use crate::{
+    Candidate, Decision, EstimateParams, NextPoint, Observation, StateEstimate, ViewEstimate,
+};
 
 /// Observed region tint.
 pub const REGION_COLOUR: Rgb<u8> = Rgb([40, 140, 255]);
@@ -437,6 +439,49 @@ fn text(image: &mut RgbImage, x: u32, y: u32, s: &str, colour: Rgb<u8>) {
             }
         }
     }
+}
+
+/// Every figure of an estimate, as `(file name, image)`: per view the
+/// Fig. 5 overlay (`overlay_left.png`, ...) and the contact sheet of the first
+/// `candidates` candidates (`candidates_left.png`, ...).
+pub fn figures(
+    observation: &Observation,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    params: &EstimateParams,
+    result: &StateEstimate,
+    candidates: usize,
+) -> Vec<(String, RgbImage)> {
+    let cameras = [observation.rig.left(), observation.rig.right()];
+    let mut out = Vec::new();
+    for (k, view_name) in ["left", "right"].into_iter().enumerate() {
+        let view = &result.views[k];
+        let context = ViewContext {
+            camera: cameras[k],
+            set,
+            model,
+            world_from_grip: &observation.world_from_grip,
+        };
+        let image = &observation.images[k];
+        let observed = observed_mask(
+            image,
+            observation.masks[k].as_ref(),
+            view.grip_px,
+            &params.region,
+        );
+        let candidate = overlay_candidate(view, &result.decision);
+        let next = candidate
+            .and_then(|c| c.next_point.as_ref())
+            .or(result.decision.next_point[k].as_ref());
+        out.push((
+            format!("overlay_{view_name}.png"),
+            view_overlay(image, observed.as_ref(), view, candidate, next, &context),
+        ));
+        if let Some(sheet) = contact_sheet(image, observed.as_ref(), view, candidates, &context) {
+            out.push((format!("candidates_{view_name}.png"), sheet));
+        }
+    }
+    out
 }
 
 #[cfg(test)]
