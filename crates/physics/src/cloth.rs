@@ -229,6 +229,18 @@ impl Cloth {
         e
     }
 
+    /// The largest engineering strain `|l/l₀ − 1|` over the mesh edges at
+    /// positions `x` (0 for a mesh without edges).
+    pub fn max_edge_strain(&self, x: &[Point3]) -> Real {
+        self.edges()
+            .iter()
+            .map(|&(a, b)| {
+                let rest_m = (self.rest_uv[a] - self.rest_uv[b]).norm();
+                ((x[a] - x[b]).norm() / rest_m - 1.0).abs()
+            })
+            .fold(0.0, Real::max)
+    }
+
     /// The flat layout placed in the world by `world_from_layout` (layout
     /// `(u, v)` ↦ `(u, v, 0)` in the layout frame).
     pub fn flat_positions(&self, world_from_layout: &Pose) -> Vec<Point3> {
@@ -680,9 +692,15 @@ impl ClothSim {
                 None => self.ws.x_hat[i] = self.x[i] + self.v[i] * (h / (1.0 + h * alpha)),
             }
         }
-        let x_start = std::mem::take(&mut self.ws.x_start);
-        self.find_contacts(&x_start);
-        self.ws.x_start = x_start;
+        // Contact candidates, and the side of its triangle each vertex is on,
+        // from the configuration the Newton iterations start from: the
+        // pinned vertices already at their new targets. Recording the sides
+        // before the pins move would let a jaw vertex that its gripper
+        // carried across a nearby triangle fail the side test at every
+        // line-search fraction, freezing the cloth while the pins move on.
+        let x = std::mem::take(&mut self.x);
+        self.find_contacts(&x);
+        self.x = x;
         let mut line_search = 1.0;
         for _ in 0..params.newton_per_step.max(1) {
             let x = std::mem::take(&mut self.x);

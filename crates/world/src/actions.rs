@@ -37,13 +37,16 @@ impl Hand {
     }
 }
 
-/// The jaw geometry of a gripper (plain data; defaults are a small
-/// parallel gripper with 3 cm × 3 cm pads).
+/// The jaw geometry of a gripper (plain data; defaults are a parallel
+/// gripper with flat 5 cm × 5 cm pads, the size of the flat cloth-handling
+/// fingers in the paper's photographs: wide enough that the first
+/// gripper, pinching a hem corner, holds a patch several centimetres
+/// across flat in its jaw plane, which fixes the cloth plane there).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jaws {
-    /// Half the pad width along grip X, metres. Default 1.5 cm.
+    /// Half the pad width along grip X, metres. Default 2.5 cm.
     pub half_width_m: Real,
-    /// Half the pad length along grip Z (the fingers), metres. Default 1.5 cm.
+    /// Half the pad length along grip Z (the fingers), metres. Default 2.5 cm.
     pub half_length_m: Real,
     /// Opening of the jaws along grip Y before closing, metres. Default 2 cm.
     pub gap_m: Real,
@@ -52,8 +55,8 @@ pub struct Jaws {
 impl Default for Jaws {
     fn default() -> Self {
         Jaws {
-            half_width_m: 0.015,
-            half_length_m: 0.015,
+            half_width_m: 0.025,
+            half_length_m: 0.025,
             gap_m: 0.02,
         }
     }

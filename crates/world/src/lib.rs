@@ -10,8 +10,8 @@
 //!
 //! Holding follows the paper's procedure: the garment lies flat on the
 //! table (front face up); the first gripper pinches the held point from
-//! above (the vertices within [`WorldParams::jaw_radius_m`] of it in the
-//! flat layout are held rigidly in the jaws) and rises in steps of
+//! above (the vertices under its flat pads, [`WorldParams::jaws`], in the
+//! flat layout are held rigidly in the jaws, see [`jaw_patch`]) and rises in steps of
 //! [`WorldParams::lift_step_m`], relaxing a few steps after each, until the garment
 //! hangs [`WorldParams::clearance_m`] clear of the table. Then the jaws
 //! turn the held patch upright, so that the cloth plane at the held point is
@@ -85,9 +85,6 @@ pub struct WorldParams {
     /// open for hundreds of steps; with contact off during the lift the
     /// garment passes through itself hundreds of times.
     pub self_contact: Option<SelfContact>,
-    /// Radius of the held patch in the flat layout, metres. Default 1.2 cm:
-    /// a small flat jaw pad.
-    pub jaw_radius_m: Real,
     /// How far above the table the lowest vertex must hang before the lift
     /// stops, metres. Default 5 cm.
     pub clearance_m: Real,
@@ -134,7 +131,6 @@ impl Default for WorldParams {
                 exclusion_m: 0.025,
                 ..SelfContact::default()
             }),
-            jaw_radius_m: 0.012,
             clearance_m: 0.05,
             relax: RelaxParams {
                 max_steps: 40,
@@ -241,19 +237,6 @@ impl World {
     pub fn hold(&mut self, spec: HoldSpec) -> Result<HoldReport, WorldError> {
         let held_uv = spec.layout_point(&self.garment).map_err(WorldError::Hold)?;
         let p = self.params;
-        let mut jaw: Vec<usize> = (0..self.mesh.uv.len())
-            .filter(|&v| (self.mesh.uv[v] - held_uv).norm() <= p.jaw_radius_m)
-            .collect();
-        if jaw.len() < 3 {
-            // A tiny jaw still needs a patch, not a point: the 3 nearest.
-            let mut by_distance: Vec<usize> = (0..self.mesh.uv.len()).collect();
-            by_distance.sort_by(|&a, &b| {
-                (self.mesh.uv[a] - held_uv)
-                    .norm()
-                    .total_cmp(&(self.mesh.uv[b] - held_uv).norm())
-            });
-            jaw = by_distance[..3].to_vec();
-        }
         // The garment's mass lies toward its layout centroid: the jaws pinch
         // the flat cloth with the fingers pointing that way (+Z_grip = d),
         // closing along the cloth normal (+Y_grip = +Z), X = Y × Z.
@@ -273,6 +256,7 @@ impl World {
         let pinch = Rotation::from_basis_unchecked(&[Vector3::z().cross(&d), Vector3::z(), d]);
         let grip_point = Point3::new(held_uv.x, held_uv.y, self.params.table_z_m + 1e-3);
         let mut world_from_grip = Pose::from_parts(grip_point.coords.into(), pinch);
+        let jaw = jaw_patch(&self.mesh.uv, &held_uv, &d, &p.jaws);
         let attachment = self.sim.attach(&jaw, &world_from_grip);
         // Lift in stages: the jaws rise by `lift_step_m`, the cloth relaxes
         // for a few steps, until the lowest vertex clears the table.
@@ -321,6 +305,55 @@ impl World {
     }
 }
 
+/// The vertices a flat gripper pinching the flat layout at `held_uv`, with
+/// its fingers along the unit layout direction `fingers` (z = 0), holds:
+/// those under its pads (`|x| ≤ half_width_m`, `|z| ≤ half_length_m` in the
+/// grip frame; a held point on the outline has cloth under the inner half
+/// of the pads only). If the pads cover fewer than three vertices that span
+/// an area (a coarse mesh), the nearest vertices are added until they do:
+/// the jaws always hold a patch, never a point or a line, so they fix the
+/// cloth plane as a real flat gripper does. Ascending vertex order.
+pub fn jaw_patch(uv: &[Point2], held_uv: &Point2, fingers: &Vector3, jaws: &Jaws) -> Vec<usize> {
+    let across = Vector3::z().cross(fingers);
+    let in_grip = |q: &Point2| {
+        let r = Vector3::new(q.x - held_uv.x, q.y - held_uv.y, 0.0);
+        (r.dot(&across), r.dot(fingers))
+    };
+    let mut patch: Vec<usize> = (0..uv.len())
+        .filter(|&v| {
+            let (x, z) = in_grip(&uv[v]);
+            x.abs() <= jaws.half_width_m && z.abs() <= jaws.half_length_m
+        })
+        .collect();
+    let spans_area = |patch: &[usize]| {
+        patch.iter().any(|&a| {
+            patch.iter().any(|&b| {
+                patch.iter().any(|&c| {
+                    let (ab, ac) = (uv[b] - uv[a], uv[c] - uv[a]);
+                    (ab.x * ac.y - ab.y * ac.x).abs() > 1e-8
+                })
+            })
+        })
+    };
+    if !spans_area(&patch) {
+        let mut by_distance: Vec<usize> = (0..uv.len()).filter(|v| !patch.contains(v)).collect();
+        by_distance.sort_by(|&a, &b| {
+            (uv[a] - held_uv)
+                .norm()
+                .total_cmp(&(uv[b] - held_uv).norm())
+                .then(a.cmp(&b))
+        });
+        for v in by_distance {
+            patch.push(v);
+            if patch.len() >= 3 && spans_area(&patch) {
+                break;
+            }
+        }
+    }
+    patch.sort_unstable();
+    patch
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -334,6 +367,28 @@ mod tests {
             ..WorldParams::default()
         };
         World::new(garment, &params).unwrap()
+    }
+
+    #[test]
+    fn jaw_patch_is_the_pad_footprint_and_never_a_line() {
+        // A 1 cm grid over 0.2 × 0.2 m, pinched at the middle of the bottom
+        // edge with the fingers pointing +v: the pads cover |u − 0.1| ≤ 2.5 cm,
+        // 0 ≤ v ≤ 2.5 cm, i.e. 5 × 3 vertices.
+        let (uv, _) = drape_physics::cloth::grid_mesh(21, 21, 0.2, 0.2).unwrap();
+        let held = Point2::new(0.1, 0.0);
+        let patch = jaw_patch(&uv, &held, &Vector3::y(), &Jaws::default());
+        assert_eq!(patch.len(), 15, "{patch:?}");
+        assert!(
+            patch
+                .iter()
+                .all(|&v| (uv[v].x - 0.1).abs() <= 0.025 + 1e-12)
+        );
+        // A coarse mesh whose pads hold only two (collinear) edge vertices
+        // gets the nearest vertex off the edge too.
+        let (uv, _) = drape_physics::cloth::grid_mesh(5, 5, 0.2, 0.2).unwrap();
+        let held = Point2::new(0.075, 0.0);
+        let patch = jaw_patch(&uv, &held, &Vector3::y(), &Jaws::default());
+        assert_eq!(patch, vec![1, 2, 6]);
     }
 
     #[test]

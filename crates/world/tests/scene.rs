@@ -193,3 +193,34 @@ fn a_cuff_hold_settles_without_self_penetration() {
         0
     );
 }
+
+/// Holds of the default pullover: every vertex is in both images of the
+/// default cell, and no hold blows up (bounded edge strain). `mid:10-11` used
+/// to freeze during the lift (a sleeve vertex found exactly in the plane of
+/// the trunk triangle under it got its contact side from rounding noise)
+/// and end stretched into a line with a residual of 1.3e8 weights.
+#[test]
+fn pullover_holds_stay_in_view_without_exploding() {
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let params = SceneParams::default();
+    for hold in [
+        "node:10",
+        "node:1",
+        "node:15",
+        "mid:10-11",
+        "mid:1-2",
+        "mid:13-15",
+    ] {
+        let hold: HoldSpec = hold.parse().unwrap();
+        let scene = make_scene(&spec, hold, &params, 1).unwrap();
+        let strain = scene.world.sim.cloth.max_edge_strain(&scene.world.sim.x);
+        assert!(strain < 0.2, "{hold}: max edge strain {strain}");
+        for p in &scene.world.sim.x {
+            let [l, r] = scene.rig.project_in_images(p);
+            assert!(
+                l.is_some() && r.is_some(),
+                "{hold}: vertex {p} outside an image"
+            );
+        }
+    }
+}

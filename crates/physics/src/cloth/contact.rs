@@ -51,6 +51,12 @@ impl Default for SelfContact {
     }
 }
 
+/// Distance from a triangle's plane below which a vertex has no recorded
+/// side, metres (0.1 µm, far below any contact thickness). Without it a
+/// vertex found exactly in the plane gets a side from rounding noise, and
+/// every move of it fails [`kept_side`], freezing the relaxation.
+pub const SIDE_TOLERANCE_M: Real = 1e-7;
+
 /// A candidate vertex–triangle pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactPair {
@@ -59,7 +65,9 @@ pub struct ContactPair {
     /// The triangle (index into the triangle list).
     pub triangle: usize,
     /// Which side of the triangle the vertex was on when found (+1 or −1
-    /// along the triangle's normal).
+    /// along the triangle's normal; 0 when it lay within
+    /// [`SIDE_TOLERANCE_M`] of the triangle's plane, where the side is
+    /// undecided and not enforced).
     pub side: Real,
 }
 
@@ -210,10 +218,14 @@ pub fn find_pairs(
             if (rest_uv[v] - uv_closest).norm() < params.exclusion_m {
                 continue;
             }
-            let side = if (p.coords - closest).dot(&normal) >= 0.0 {
-                1.0
+            // The signed distance to the triangle's plane; a vertex (nearly)
+            // in the plane, e.g. a sleeve lying on the trunk with both
+            // layers pressed to the same table height, has no side yet.
+            let offset = (p.coords - closest).dot(&normal) / normal.norm().max(1e-300);
+            let side = if offset.abs() < SIDE_TOLERANCE_M {
+                0.0
             } else {
-                -1.0
+                offset.signum()
             };
             pairs.push(ContactPair {
                 vertex: v,
@@ -261,6 +273,9 @@ pub fn evaluate_pair(
 /// where it was found (only checked when its closest point is inside the
 /// triangle, where crossing the plane means passing through the cloth).
 pub fn kept_side(pair: &ContactPair, x: &[Point3], triangles: &[[usize; 3]]) -> bool {
+    if pair.side == 0.0 {
+        return true;
+    }
     let tri = triangles[pair.triangle];
     let (a, b, c) = (x[tri[0]], x[tri[1]], x[tri[2]]);
     let p = x[pair.vertex];
@@ -412,6 +427,36 @@ mod tests {
                     grad[v][k]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_vertex_in_the_plane_of_its_triangle_has_no_side_to_keep() {
+        // Two layers pressed to the same height (a sleeve lying on the trunk
+        // on the table): the upper vertex's side is undecided, so moving it
+        // either way is allowed; one found clearly above must stay above.
+        let tri = vec![[0, 1, 2]];
+        let uv = [
+            Point2::new(0.0, 0.0),
+            Point2::new(0.1, 0.0),
+            Point2::new(0.0, 0.1),
+            Point2::new(0.5, 0.5),
+        ];
+        let params = SelfContact::default();
+        let mut hash = SpatialHash::default();
+        let mut pairs = Vec::new();
+        for (height, side) in [(1e-12, 0.0), (2e-3, 1.0)] {
+            let mut x = vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(0.1, 0.0, 0.0),
+                Point3::new(0.0, 0.1, 0.0),
+                Point3::new(0.02, 0.02, height),
+            ];
+            find_pairs(&x, &tri, &uv, &params, &mut hash, &mut pairs);
+            assert_eq!(pairs.len(), 1);
+            assert_eq!(pairs[0].side, side);
+            x[3].z = -1e-3;
+            assert_eq!(kept_side(&pairs[0], &x, &tri), side == 0.0);
         }
     }
 
