@@ -9,10 +9,15 @@
 //! +Y (the front-face normal), lowered by `drop_m` so that the garment,
 //! which hangs below the held point, is centred; its optical axes are
 //! horizontal and point along −Y of the grip (the view direction), image
-//! "up" is world +Z. With the default 60° horizontal field of view at
-//! 640×480 (47° vertical), 2.4 m away and 0.7 m lowered, the images cover
-//! 0.34 m above to 1.74 m below the held point and ±1.4 m sideways: a
-//! pullover held at a cuff (~1.5 m long) stays inside both views.
+//! "up" is world +Z. The rig is as close as keeps the whole garment in both
+//! images at any hold: centred 0.72 m below the held point (the middle of
+//! the longest hanging shape) and 2.0 m away, the default 60° horizontal
+//! field of view at 640×480 (47° vertical) covers, in the plane of the held
+//! point, 0.15 m above to 1.59 m below it and ±1.15 m sideways. An adult
+//! pullover held at a cuff hangs ~1.45 m (its lowest vertex left the frame
+//! at 1.9 m / 0.65 m), so this is the closest fixed placement; the tests
+//! check every vertex of the hem corner, shoulder and cuff holds. The
+//! garment is 1.2× larger in the image than at the former 2.4 m.
 //!
 //! # What a user knows
 //!
@@ -50,10 +55,10 @@ pub struct SceneParams {
     /// The stereo rig (image size, field of view, baseline, distortion).
     pub rig: StereoRigSpec,
     /// Distance from the held point to the rig along the grip normal,
-    /// metres. Default 2.4 m (see the module docs).
+    /// metres. Default 2.0 m (see the module docs).
     pub distance_m: Real,
     /// How far below the held point the rig centre sits, metres. Default
-    /// 0.7 m.
+    /// 0.72 m: the middle of the longest hanging shape (a cuff hold).
     pub drop_m: Real,
     /// Rendering.
     pub render: RenderParams,
@@ -67,8 +72,8 @@ impl Default for SceneParams {
         SceneParams {
             world: WorldParams::default(),
             rig: StereoRigSpec::default(),
-            distance_m: 2.4,
-            drop_m: 0.7,
+            distance_m: 2.0,
+            drop_m: 0.72,
             render: RenderParams::default(),
             size_error: 0.03,
         }

@@ -219,7 +219,8 @@ fn pullover_holds_stay_in_view_without_exploding() {
             let [l, r] = scene.rig.project_in_images(p);
             assert!(
                 l.is_some() && r.is_some(),
-                "{hold}: vertex {p} outside an image"
+                "{hold}: vertex {p} outside an image (grip at {})",
+                scene.world_from_grip.translation.vector
             );
         }
     }
