@@ -17,6 +17,7 @@ mod hang;
 mod paper;
 mod prediction;
 mod speed;
+mod world;
 
 /// Errors of a benchmark run.
 #[derive(Debug, thiserror::Error)]

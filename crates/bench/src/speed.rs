@@ -12,6 +12,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     stages.extend(crate::prediction::stages(10)?);
     stages.extend(crate::camera::stages(5)?);
     stages.extend(crate::estimate::stages(15)?);
+    stages.extend(crate::world::stages(3)?);
     let mut figures = Map::new();
     let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");
     for (name, t) in &stages {
