@@ -83,10 +83,13 @@ pub struct EstimateParams {
     pub procedure: Procedure,
     /// The observed region.
     pub region: RegionParams,
-    /// Allowed length mismatch in step 2: 0.35. Sizes are known only
-    /// roughly (a few percent), the spring model hangs somewhat longer or
-    /// shorter than real cloth, and a hold between nodes shortens the
-    /// appearance by up to half an edge; beyond that the state is another.
+    /// Allowed length mismatch in step 2: 0.15. Sizes are known to a few
+    /// percent, the spring model's hanging length matched the simulated
+    /// cell's dense cloth to 2-3 % (node heights of a hem-corner hold), and a
+    /// hold between nodes shortens the garment by up to half an edge, ~8 %;
+    /// beyond that the state is another. (0.35 let through states of clearly
+    /// other lengths: 3/20 node holds right instead of 4/20, mean rank of the
+    /// truth 8.3 instead of 5.6, on world scenes.)
     pub length_tolerance: Real,
     /// How far inside the convex hull (fraction of the image height) a node
     /// must be to count as concave: 0.02, about two cloth thicknesses of a
@@ -111,7 +114,7 @@ impl Default for EstimateParams {
         EstimateParams {
             procedure: Procedure::Extended,
             region: RegionParams::default(),
-            length_tolerance: 0.35,
+            length_tolerance: 0.15,
             concave_margin: 0.02,
             consistency_radius: 0.06,
             consistency_min_iou: 0.5,
@@ -544,11 +547,21 @@ fn estimate_view(
             if !tried_states.contains(&candidate.index) {
                 tried_states.push(candidate.index);
             }
+            // A part the first gripper already holds is not the next one.
+            let held = set.states[candidate.index]
+                .held
+                .weights(model)
+                .unwrap_or_default();
+            let free: Vec<(String, usize)> = targets
+                .iter()
+                .filter(|(_, node)| !held.iter().any(|&(i, _)| i == *node))
+                .cloned()
+                .collect();
             let point = next_point(
                 adjusted,
                 &observed,
                 &boundary,
-                targets,
+                &free,
                 model,
                 params.concave_margin * h as Real,
             );
@@ -649,7 +662,7 @@ pub fn overlap_ratio(
 }
 
 /// Step 5 (iv): the observed edge point nearest a graspable target part,
-/// else the lowest observed point.
+/// else the lowest observed point. `targets` are the parts not already held.
 pub fn next_point(
     adjusted: &Appearance,
     observed: &Mask,

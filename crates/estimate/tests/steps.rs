@@ -321,6 +321,24 @@ fn synthetic_pairs_of_known_state_are_recognised() {
         assert!(result.decision.confidence > 0.5, "{:?}", result.decision);
     }
     assert_eq!(set.states[0].held, HoldSpec::Node(NodeId(1)));
+    // Held at the left shoulder, the next part is the right one, never the
+    // part the first gripper already holds.
+    let result = estimate(
+        &observation_of(0, false),
+        set,
+        model,
+        &EstimateParams::default(),
+    )
+    .unwrap();
+    for point in result.decision.next_point.iter().flatten() {
+        assert_ne!(
+            point.kind,
+            PointKind::TargetPart {
+                part: "left_shoulder".into(),
+                node: 1
+            }
+        );
+    }
 }
 
 #[test]

@@ -127,10 +127,19 @@ pub fn predict(
     holds: Holds,
     parallel: bool,
 ) -> Result<PredictionSet, PredictError> {
+    predict_with(spec, holds, &HangParams::default(), parallel)
+}
+
+/// [`predict`] with the hanging solve's parameters given.
+pub fn predict_with(
+    spec: &GarmentSpec,
+    holds: Holds,
+    params: &HangParams,
+    parallel: bool,
+) -> Result<PredictionSet, PredictError> {
     let model = GarmentModel::build(spec)?;
     let specs = hold_specs(&model, holds);
-    let params = HangParams::default();
-    let solve = |held: &HoldSpec| predict_state(&model, *held, &params);
+    let solve = |held: &HoldSpec| predict_state(&model, *held, params);
     let states: Result<Vec<_>, _> = if parallel {
         specs.par_iter().map(solve).collect()
     } else {
