@@ -188,7 +188,7 @@ fn run_material(
                     "failures/{name}/{label}/{}",
                     hold.to_string().replace(':', "_")
                 ));
-                scene.write(&dir).map_err(|e| failed(e.to_string()))?;
+                drape_io::scene::write_scene(&scene, &dir).map_err(|e| failed(e.to_string()))?;
                 let estimate_dir = dir.join("estimate");
                 let json_path = estimate_dir.join("estimate.json").display().to_string();
                 drape_io::estimate::write_estimate(

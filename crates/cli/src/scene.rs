@@ -67,7 +67,7 @@ pub fn run(args: Args) -> Result<String> {
     let start = std::time::Instant::now();
     let scene = make_scene(&spec, args.hold, &params, args.seed)?;
     let seconds = start.elapsed().as_secs_f64();
-    scene.write(&args.out)?;
+    drape_io::scene::write_scene(&scene, &args.out)?;
     let settle = &scene.hold.settle;
     Ok(format!(
         "scene {} held at {} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s -> {}",

@@ -15,3 +15,4 @@ pub mod rig;
 pub mod rig_points;
 mod rig_value;
 pub mod ros;
+pub mod scene;
