@@ -120,13 +120,14 @@ pub struct Outcome {
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
 pub fn run(protocol: Protocol, out: &Path) -> Result<String, BenchError> {
+    // The commit when the run starts: a long run may outlive a new commit.
+    let commit = commit_id();
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out)?,
     };
     let machine = machine_description();
-    let commit = commit_id();
     let mut bench = Map::new();
     bench.insert("format".into(), json!("drape.bench/1"));
     bench.insert("machine".into(), json!(machine));
