@@ -286,6 +286,9 @@ pub enum EstimateError {
 
 const VIEWS: [&str; 2] = ["left", "right"];
 
+/// How many of the best-scoring states also have their depth mirror scored.
+const MIRRORS_SCORED: usize = 10;
+
 /// Runs Section IV on an observation.
 pub fn estimate(
     observation: &Observation,
@@ -463,25 +466,23 @@ fn estimate_view(
 
     // Steps 2-4: select, adjust, overlap ratio.
     let mut counter = CoverageCounter::new(w, h);
-    let mut candidates: Vec<(Candidate, Option<Appearance>)> = Vec::new();
-    for ((index, mirrored), appearance) in appearances {
-        let state = &set.states[index];
-        let mut candidate = Candidate {
-            index,
-            state: state_number(&state.held),
-            held: state.held.to_string(),
-            mirrored,
-            dropped: None,
-            length_ratio: Real::NAN,
-            adjustment: Adjustment::NONE,
-            r: 0.0,
-            next_point: None,
-            consistency: None,
-        };
+    let blank = |index: usize, mirrored: bool| Candidate {
+        index,
+        state: state_number(&set.states[index].held),
+        held: set.states[index].held.to_string(),
+        mirrored,
+        dropped: None,
+        length_ratio: Real::NAN,
+        adjustment: Adjustment::NONE,
+        r: 0.0,
+        next_point: None,
+        consistency: None,
+    };
+    let mut score = |index: usize, mirrored: bool, appearance: Option<Appearance>| {
+        let mut candidate = blank(index, mirrored);
         let Some(appearance) = appearance else {
             candidate.dropped = Some("a node is behind the camera".into());
-            candidates.push((candidate, None));
-            continue;
+            return (candidate, None);
         };
         let (ratio, keep) = timed(timing, "selection", || {
             select_by_length(
@@ -495,8 +496,7 @@ fn estimate_view(
         candidate.length_ratio = ratio;
         if !keep {
             candidate.dropped = Some(format!("vertical length {ratio:.2} times the observed"));
-            candidates.push((candidate, None));
-            continue;
+            return (candidate, None);
         }
         let adjusted = timed(timing, "adjustment", || {
             let adjustment = adjust_appearance(
@@ -521,7 +521,35 @@ fn estimate_view(
                 observed_pixels,
             )
         });
-        candidates.push((candidate, Some(adjusted)));
+        (candidate, Some(adjusted))
+    };
+    // A depth mirror looks almost the same as its state (exactly so under
+    // weak perspective), so it is scored only for the states whose direct
+    // appearance ranks among the best: elsewhere it cannot win.
+    let (direct, mirrors): (Vec<_>, Vec<_>) = appearances
+        .into_iter()
+        .partition(|((_, mirrored), _)| !mirrored);
+    let mut candidates: Vec<(Candidate, Option<Appearance>)> = direct
+        .into_iter()
+        .map(|((index, _), a)| score(index, false, a))
+        .collect();
+    let mut by_r: Vec<&Candidate> = candidates
+        .iter()
+        .map(|(c, _)| c)
+        .filter(|c| c.dropped.is_none())
+        .collect();
+    by_r.sort_by(|a, b| b.r.total_cmp(&a.r));
+    let contenders: Vec<usize> = by_r.iter().take(MIRRORS_SCORED).map(|c| c.index).collect();
+    for ((index, _), appearance) in mirrors {
+        if contenders.contains(&index) {
+            candidates.push(score(index, true, appearance));
+        } else {
+            let mut candidate = blank(index, true);
+            candidate.dropped = Some(format!(
+                "depth mirror not scored: its state is not among the best {MIRRORS_SCORED} by R"
+            ));
+            candidates.push((candidate, None));
+        }
     }
     // Ranking by R, dropped last; ties keep prediction-set order.
     candidates.sort_by(|(a, _), (b, _)| {
