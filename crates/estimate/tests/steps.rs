@@ -132,14 +132,20 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
     assert!(partial > 0.0 && partial < 2.0, "{partial}");
 }
 
-#[test]
-fn translation_and_width_ratios_recover_a_known_distortion() {
+/// The holding point's pixel and a state's appearance in the left camera.
+fn left_view_of_state(state: usize) -> (Point2, Appearance) {
     let (_, set) = pullover();
     let camera = rig().left().clone();
     let grip = camera
-        .project(&(world_from_grip() * drape_geom::Point3::origin()))
+        .project(&(world_from_grip() * Point3::origin()))
         .unwrap();
-    let model = project_state(&camera, &set.states[0], &world_from_grip(), false).unwrap();
+    let appearance = project_state(&camera, &set.states[state], &world_from_grip(), false).unwrap();
+    (grip, appearance)
+}
+
+#[test]
+fn translation_and_width_ratios_recover_a_known_distortion() {
+    let (grip, model) = left_view_of_state(0);
     let truth = Adjustment {
         shift_px: -23.0,
         width_ratio_left: 0.7,
@@ -175,12 +181,7 @@ fn translation_and_width_ratios_recover_a_known_distortion() {
 
 #[test]
 fn selection_drops_clearly_different_lengths_only() {
-    let (_, set) = pullover();
-    let camera = rig().left().clone();
-    let grip = camera
-        .project(&(world_from_grip() * drape_geom::Point3::origin()))
-        .unwrap();
-    let model = project_state(&camera, &set.states[0], &world_from_grip(), false).unwrap();
+    let (grip, model) = left_view_of_state(0);
     let length = model.extent().0 - grip.y;
     assert!(select_by_length(&model, grip, length, 0.35, false).1);
     assert!(select_by_length(&model, grip, length * 1.2, 0.35, false).1);
