@@ -366,6 +366,10 @@ pub struct StepReport {
     pub max_residual: Real,
     /// Self-contact candidate pairs this step.
     pub contact_pairs: usize,
+    /// Whether a longer line-search fraction that lowered the energy was
+    /// refused only because it pushed a vertex through the cloth: the step
+    /// was shortened by contact, not by the nonlinearity of the forces.
+    pub contact_limited: bool,
 }
 
 /// Diagnostics of a settle.
@@ -422,6 +426,8 @@ pub struct ClothSim {
     /// The surroundings.
     pub surroundings: Surroundings,
     pins: Vec<Option<Point3>>,
+    /// Vertices within the self-contact grip zone of a pinned vertex.
+    contact_exempt: Vec<bool>,
     step_s: Real,
     factorizations: usize,
     ws: Workspace,
@@ -505,6 +511,7 @@ impl ClothSim {
             cloth,
             surroundings,
             pins: vec![None; n],
+            contact_exempt: vec![false; n],
             step_s: RelaxParams::default().first_step_s,
             factorizations: 0,
         })
@@ -541,8 +548,28 @@ impl ClothSim {
 
     /// Moves the pins of `attachment` to follow the gripper at `world_from_grip`.
     pub fn move_attachment(&mut self, attachment: &GripAttachment, world_from_grip: &Pose) {
+        let newly = attachment
+            .vertices
+            .iter()
+            .any(|&(v, _)| self.pins[v].is_none());
         for &(v, p_in_grip) in &attachment.vertices {
             self.pins[v] = Some(world_from_grip * p_in_grip);
+        }
+        if newly {
+            self.update_contact_exemption();
+        }
+    }
+
+    /// Marks the vertices in the self-contact grip zone of any pinned vertex.
+    fn update_contact_exemption(&mut self) {
+        let zone = self
+            .surroundings
+            .self_contact
+            .map_or(0.0, |c| c.grip_zone_m);
+        let uv = &self.cloth.rest_uv;
+        let pinned: Vec<usize> = (0..uv.len()).filter(|&i| self.pins[i].is_some()).collect();
+        for (i, exempt) in self.contact_exempt.iter_mut().enumerate() {
+            *exempt = pinned.iter().any(|&p| (uv[i] - uv[p]).norm() < zone);
         }
     }
 
@@ -551,6 +578,7 @@ impl ClothSim {
         for &(v, _) in &attachment.vertices {
             self.pins[v] = None;
         }
+        self.update_contact_exemption();
     }
 
     /// Total potential energy `E(x)`, J, with self-contact evaluated over the
@@ -574,6 +602,7 @@ impl ClothSim {
                 x,
                 &self.cloth.triangles,
                 &self.cloth.rest_uv,
+                &self.contact_exempt,
                 &params,
                 &mut self.ws.hash,
                 &mut self.ws.pairs,
@@ -599,8 +628,8 @@ impl ClothSim {
         }
         if let Some(params) = &self.surroundings.self_contact {
             for pair in &self.ws.pairs {
-                if let Some((pe, ..)) = contact::evaluate_pair(pair, x, &c.triangles, params) {
-                    e += pe;
+                if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
+                    e += contact.energy;
                 }
             }
         }
@@ -625,11 +654,12 @@ impl ClothSim {
         }
         if let Some(params) = &self.surroundings.self_contact {
             for pair in &self.ws.pairs {
-                if let Some((_, w, n, f)) = contact::evaluate_pair(pair, x, &c.triangles, params) {
-                    gradient[pair.vertex] -= f * n;
+                if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
+                    let push = contact.force * contact.normal;
+                    gradient[pair.vertex] -= push;
                     let tri = c.triangles[pair.triangle];
                     for j in 0..3 {
-                        gradient[tri[j]] += f * w[j] * n;
+                        gradient[tri[j]] += contact.weights[j] * push;
                     }
                 }
             }
@@ -702,6 +732,7 @@ impl ClothSim {
         self.find_contacts(&x);
         self.x = x;
         let mut line_search = 1.0;
+        let mut contact_limited = false;
         for _ in 0..params.newton_per_step.max(1) {
             let x = std::mem::take(&mut self.x);
             self.assemble(&x, inertia, h);
@@ -754,10 +785,12 @@ impl ClothSim {
                     .iter()
                     .all(|p| contact::kept_side(p, &trial, &self.cloth.triangles));
                 self.ws.x_trial = trial;
-                if phi.is_finite() && sides_kept && phi <= phi0 + 1e-4 * t * slope {
+                let decreases = phi.is_finite() && phi <= phi0 + 1e-4 * t * slope;
+                if decreases && sides_kept {
                     accepted = true;
                     break;
                 }
+                contact_limited |= decreases;
                 t *= 0.5;
             }
             self.ws.dx = dx;
@@ -793,6 +826,7 @@ impl ClothSim {
             max_speed_m_s: max_speed,
             max_residual,
             contact_pairs: self.ws.pairs.len(),
+            contact_limited,
         })
     }
 
@@ -834,12 +868,14 @@ impl ClothSim {
         }
         if let Some(params) = &self.surroundings.self_contact {
             for pair in &ws.pairs {
-                if let Some((_, w, n, _)) = contact::evaluate_pair(pair, x, &c.triangles, params) {
-                    let nn = n * n.transpose() * (2.0 * params.stiffness_n_m);
+                if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
+                    let n = contact.normal;
+                    let nn = n * n.transpose() * (2.0 * contact.stiffness);
                     ws.matrix.add(ws.diagonal_slots[pair.vertex], &nn);
                     let tri = c.triangles[pair.triangle];
                     for j in 0..3 {
-                        ws.matrix.add(ws.diagonal_slots[tri[j]], &(nn * w[j]));
+                        ws.matrix
+                            .add(ws.diagonal_slots[tri[j]], &(nn * contact.weights[j]));
                     }
                 }
             }
@@ -872,6 +908,7 @@ impl ClothSim {
             max_speed_m_s: Real::INFINITY,
             max_residual: Real::INFINITY,
             contact_pairs: 0,
+            contact_limited: false,
         };
         let mut steps = 0;
         let mut settled = false;

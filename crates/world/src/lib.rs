@@ -81,12 +81,13 @@ pub struct WorldParams {
     /// Self-contact; `None` turns it off. Default on, with a 2 cm slack
     /// (the most a vertex moves per Newton iteration) and a 2.5 cm rest
     /// exclusion (one mesh edge): with the physics default of 5 mm the cloth
-    /// next to the jaws cannot follow an 8 cm lift stage and stays torn
+    /// next to the jaws cannot follow a lift stage and stays torn
     /// open for hundreds of steps; with contact off during the lift the
     /// garment passes through itself hundreds of times.
     pub self_contact: Option<SelfContact>,
     /// How far above the table the lowest vertex must hang before the lift
-    /// stops, metres. Default 5 cm.
+    /// stops, metres. Default 10 cm: the cloth still lags the jaws when the
+    /// lift stops and sags a few centimetres more as it settles.
     pub clearance_m: Real,
     /// Relaxation of the final hanging shape. Default: at most 40 steps
     /// (speeds fall below 1 cm/s within ~10-20; the penalty self-contact
@@ -94,10 +95,16 @@ pub struct WorldParams {
     /// so the 2 % residual criterion is usually *not* met and
     /// `SettleReport::settled` says so).
     pub relax: RelaxParams,
-    /// Height gained per lift stage, metres. Default 8 cm.
+    /// Height gained per lift stage, metres. Default 4 cm. With 8 cm and few
+    /// steps a hold near the trunk's middle (nodes 5, 8), where the cloth
+    /// converges on the jaws from every side, jams against self-contact and
+    /// never reaches the hanging shape; with 2–3 cm the many more stages
+    /// let a cuff hold's sleeve pass through itself (edge–edge crossings,
+    /// which vertex–triangle contact does not see).
     pub lift_step_m: Real,
-    /// Relaxation steps allowed per lift stage. Default 6: the lift only
-    /// needs to stay close to equilibrium.
+    /// Relaxation steps allowed per lift stage. Default 10: the lift only
+    /// needs to stay close to equilibrium, but with fewer the cloth lags the
+    /// jaws far enough to jam (see `lift_step_m`).
     pub steps_per_stage: usize,
     /// Highest the lift may raise the gripper above the table, metres.
     /// Default 2.5 m (an adult pullover held at a cuff hangs ~1.5 m).
@@ -131,13 +138,13 @@ impl Default for WorldParams {
                 exclusion_m: 0.025,
                 ..SelfContact::default()
             }),
-            clearance_m: 0.05,
+            clearance_m: 0.10,
             relax: RelaxParams {
                 max_steps: 40,
                 ..RelaxParams::default()
             },
-            lift_step_m: 0.08,
-            steps_per_stage: 6,
+            lift_step_m: 0.04,
+            steps_per_stage: 10,
             max_lift_m: 2.5,
             move_step_m: 0.03,
             move_step_rad: 0.1,
@@ -422,10 +429,11 @@ mod tests {
         assert!(z.z < -0.999 && y.z.abs() < 1e-9);
         // Known limitation: self-contact is vertex–triangle only (no
         // edge–edge test), and on this towel corner hold a few edges still
-        // cross (3 at the time of writing). The pullover cuff hold, the
-        // required case, has none (tests/scene.rs). Bound it, so a
-        // regression to the hundreds seen without contact is caught.
+        // cross (6 at the time of writing, 3 before the lift went from 8 cm
+        // to 4 cm stages). The pullover cuff hold, the required case, has
+        // none (tests/scene.rs). Bound it, so a regression to the hundreds
+        // seen without contact is caught.
         let crossings = self_intersections(&world.sim.x, &world.sim.cloth.triangles);
-        assert!(crossings <= 5, "{crossings} self-intersections");
+        assert!(crossings <= 10, "{crossings} self-intersections");
     }
 }

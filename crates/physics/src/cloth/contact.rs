@@ -4,13 +4,17 @@
 //! `t` that does not contain it (and is not within `exclusion_m` of it in the
 //! flat rest layout, so that neighbours are never "in contact") costs
 //!
-//! `E = ½ k (d − r)²`,   `r = |p − c|`,   `c = Σ_j w_j x_j`
+//! `E = −κ (r − d)² ln(r/d)`,   `r = |p − c|`,   `c = Σ_j w_j x_j`
 //!
-//! with `c` the closest point of the triangle and `w` its barycentric
-//! weights. By the envelope theorem the gradient treats `w` as constant:
-//! `∂E/∂p = −k (d − r) n`, `∂E/∂x_j = k (d − r) w_j n`, `n = (p − c)/r`.
+//! (the barrier of Li et al., *Incremental Potential Contact*, 2020) with `c`
+//! the closest point of the triangle and `w` its barycentric weights. A
+//! quadratic penalty's force stops growing at `k d`, so a fold pressed by
+//! stronger membrane forces is pushed into the triangle's plane, where every
+//! step is refused and the relaxation stalls; the barrier's force grows
+//! without bound as `r → 0`. By the envelope theorem the gradient treats `w`
+//! as constant: `∂E/∂p = E′(r) n`, `∂E/∂x_j = −E′(r) w_j n`, `n = (p − c)/r`.
 //!
-//! The Gauss–Newton Hessian `k (c cᵀ) ⊗ n nᵀ` with `c = (1, −w₀, −w₁, −w₂)`
+//! The Gauss–Newton Hessian `E″(r) (c cᵀ) ⊗ n nᵀ` with `c = (1, −w₀, −w₁, −w₂)`
 //! couples vertices that are far apart in the mesh, which would change the
 //! sparsity pattern every step. It is replaced by the diagonal bound
 //! `c cᵀ ≼ diag(|c_i| Σ_j |c_j|) = diag(2 |c_i|)` (Cauchy–Schwarz), so the
@@ -29,8 +33,9 @@ pub struct SelfContact {
     /// Contact thickness `d`: the distance below which a vertex and a triangle
     /// repel, metres. Default 4 mm: about a double layer of knit fabric.
     pub thickness_m: Real,
-    /// Penalty stiffness `k`, N/m per contact pair. Default 20 N/m: a pair
-    /// carrying a 1.5 cm vertex's weight (≈ 1 mN) compresses by 0.05 mm.
+    /// Barrier stiffness `κ`, N/m per contact pair. Default 20 N/m: the
+    /// repulsion is 0.1 N at half the thickness, and a pair carrying a
+    /// 1.5 cm vertex's weight (≈ 1 mN) rests about 3.5 mm apart.
     pub stiffness_n_m: Real,
     /// Vertex–triangle pairs closer than this in the flat rest layout never
     /// interact (they are neighbours), metres. Default 1 cm.
@@ -38,6 +43,11 @@ pub struct SelfContact {
     /// Extra search radius, and the most a vertex may move in one step while
     /// contact is on, metres. Default 5 mm.
     pub slack_m: Real,
+    /// Cloth within this rest-layout distance of a gripper's jaws has no
+    /// self-contact, metres. Default 4 cm: the jaws squeeze the cloth
+    /// around them into a bunch thinner than the contact thickness, which
+    /// the barrier would otherwise fight for ever.
+    pub grip_zone_m: Real,
 }
 
 impl Default for SelfContact {
@@ -47,6 +57,7 @@ impl Default for SelfContact {
             stiffness_n_m: 20.0,
             exclusion_m: 0.01,
             slack_m: 0.005,
+            grip_zone_m: 0.04,
         }
     }
 }
@@ -176,6 +187,7 @@ pub fn find_pairs(
     x: &[Point3],
     triangles: &[[usize; 3]],
     rest_uv: &[Point2],
+    exempt: &[bool],
     params: &SelfContact,
     hash: &mut SpatialHash,
     pairs: &mut Vec<ContactPair>,
@@ -185,6 +197,9 @@ pub fn find_pairs(
     hash.rebuild(x, radius.max(1e-4) * 2.0);
     let mut found: Vec<usize> = Vec::new();
     for (t, tri) in triangles.iter().enumerate() {
+        if tri.iter().any(|&v| exempt[v]) {
+            continue;
+        }
         let (a, b, c) = (x[tri[0]], x[tri[1]], x[tri[2]]);
         let lo = Point3::new(
             a.x.min(b.x).min(c.x),
@@ -202,7 +217,7 @@ pub fn find_pairs(
         found.dedup();
         let normal = (b - a).cross(&(c - a));
         for &v in &found {
-            if tri.contains(&v) {
+            if tri.contains(&v) || exempt[v] {
                 continue;
             }
             let p = x[v];
@@ -242,31 +257,71 @@ fn closest_point_weights_2d(p: &Point2, tri: [&Point2; 3]) -> Point2 {
     Point2::from(tri[0].coords * w[0] + tri[1].coords * w[1] + tri[2].coords * w[2])
 }
 
-/// The state of one pair at positions `x`: energy, closest-point weights,
-/// unit normal and the penalty force magnitude `k (d − r)`; `None` when the
-/// pair is out of range.
+/// One pair within the contact thickness.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairContact {
+    /// Barrier energy `E(r)`, J.
+    pub energy: Real,
+    /// Barycentric weights of the closest point of the triangle.
+    pub weights: [Real; 3],
+    /// Unit normal from the closest point to the vertex.
+    pub normal: Vector3,
+    /// Repulsion `−E′(r)` along the normal, N (positive).
+    pub force: Real,
+    /// Curvature `E″(r)`, N/m (positive).
+    pub stiffness: Real,
+}
+
+/// The state of one pair at positions `x`; `None` when the pair is out of
+/// range.
 pub fn evaluate_pair(
     pair: &ContactPair,
     x: &[Point3],
     triangles: &[[usize; 3]],
     params: &SelfContact,
-) -> Option<(Real, [Real; 3], Vector3, Real)> {
+) -> Option<PairContact> {
     let tri = triangles[pair.triangle];
     let p = x[pair.vertex];
     let w = closest_point_weights(&p, &x[tri[0]], &x[tri[1]], &x[tri[2]]);
     let c = x[tri[0]].coords * w[0] + x[tri[1]].coords * w[1] + x[tri[2]].coords * w[2];
     let r_vec = p.coords - c;
     let r = r_vec.norm();
-    if r >= params.thickness_m || r < 1e-12 {
+    let d = params.thickness_m;
+    if r >= d || r < 1e-12 {
         return None;
     }
-    let gap = params.thickness_m - r;
-    Some((
-        0.5 * params.stiffness_n_m * gap * gap,
-        w,
-        r_vec / r,
-        params.stiffness_n_m * gap,
-    ))
+    let (energy, force, stiffness) = barrier(r, d, params.stiffness_n_m);
+    Some(PairContact {
+        energy,
+        weights: w,
+        normal: r_vec / r,
+        force,
+        stiffness,
+    })
+}
+
+/// The barrier `E(r) = −κ (r − d)² ln(r/d)` with its repulsion `−E′(r)`
+/// and curvature `E″(r)`. Below `r₀ = d/4` it continues as its second-order
+/// Taylor expansion about `r₀`: a vertex that an edge–edge crossing (which
+/// vertex–triangle contact cannot see) left on the wrong side of a triangle
+/// is then held by a bounded force (≈ 0.8 N at the defaults) instead of
+/// one that grows without limit and wrecks the relaxation.
+fn barrier(r: Real, d: Real, kappa: Real) -> (Real, Real, Real) {
+    let at = |r: Real| {
+        let (gap, log) = (r - d, (r / d).ln());
+        (
+            -kappa * gap * gap * log,
+            kappa * (2.0 * gap * log + gap * gap / r),
+            kappa * (-2.0 * log - 4.0 * gap / r + gap * gap / (r * r)),
+        )
+    };
+    let r0 = 0.25 * d;
+    if r >= r0 {
+        return at(r);
+    }
+    let (e0, f0, k0) = at(r0);
+    let s = r - r0;
+    (e0 - f0 * s + 0.5 * k0 * s * s, f0 - k0 * s, k0)
 }
 
 /// Whether the vertex of `pair` is still on the side of its triangle's plane
@@ -407,8 +462,22 @@ mod tests {
             triangle: 0,
             side: 1.0,
         };
-        let energy = |x: &[Point3]| evaluate_pair(&pair, x, &tri, &params).map_or(0.0, |e| e.0);
-        let (_, w, n, f) = evaluate_pair(&pair, &x, &tri, &params).unwrap();
+        let energy =
+            |x: &[Point3]| evaluate_pair(&pair, x, &tri, &params).map_or(0.0, |e| e.energy);
+        let contact = evaluate_pair(&pair, &x, &tri, &params).unwrap();
+        let (w, n, f) = (contact.weights, contact.normal, contact.force);
+        // The curvature is the derivative of the force along the normal.
+        let along = |r: Real| {
+            let mut y = x.clone();
+            y[3] = Point3::new(0.006, 0.005, r);
+            evaluate_pair(&pair, &y, &tri, &params).map_or(0.0, |e| e.force)
+        };
+        let fd_stiffness = -(along(0.002 + 1e-8) - along(0.002 - 1e-8)) / 2e-8;
+        assert!(
+            (fd_stiffness - contact.stiffness).abs() < 1e-5 * contact.stiffness,
+            "{fd_stiffness} vs {}",
+            contact.stiffness
+        );
         let mut grad = [Vector3::zeros(); 4];
         grad[3] = -f * n;
         for j in 0..3 {
@@ -452,7 +521,7 @@ mod tests {
                 Point3::new(0.0, 0.1, 0.0),
                 Point3::new(0.02, 0.02, height),
             ];
-            find_pairs(&x, &tri, &uv, &params, &mut hash, &mut pairs);
+            find_pairs(&x, &tri, &uv, &[false; 4], &params, &mut hash, &mut pairs);
             assert_eq!(pairs.len(), 1);
             assert_eq!(pairs[0].side, side);
             x[3].z = -1e-3;
