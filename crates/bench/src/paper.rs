@@ -10,7 +10,10 @@
 //! chosen after the overlap ratio (first priority: the best R summed over
 //! both views), the state chosen after the consistency check and the
 //! synthesis (final), and the rank of the true state. A hold between two
-//! nodes counts as correct when either end node is chosen.
+//! nodes counts as correct when either end node is chosen, and (for the
+//! extended procedure, whose states include the midpoints) a midpoint state
+//! counts as correct for a hold at either of its end nodes: the same half-edge
+//! error, the other way round.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -33,8 +36,8 @@ const PAPER: (usize, usize, usize) = (25, 19, 22);
 struct SceneResult {
     hold: HoldSpec,
     truth_state: u32,
-    first: Option<u32>,
-    final_state: Option<u32>,
+    first: Option<HoldSpec>,
+    final_state: Option<HoldSpec>,
     rank_of_truth: Option<usize>,
     first_correct: bool,
     final_correct: bool,
@@ -61,9 +64,10 @@ fn correct(truth: &HoldSpec, chosen: Option<&HoldSpec>) -> bool {
         }
     };
     // A node state is right for a hold at that node or between it and a
-    // neighbour; a midpoint state is right for its own hold.
+    // neighbour; a midpoint state for its own hold or one at an end node.
     match (truth, chosen) {
         (t, HoldSpec::Node(n)) => ends(t).contains(n),
+        (HoldSpec::Node(n), c @ HoldSpec::Mid(..)) => ends(c).contains(n),
         (t, c) => t == c,
     }
 }
@@ -117,8 +121,8 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
     SceneResult {
         hold,
         truth_state: state_of(&hold),
-        first: first.map(state_of),
-        final_state: final_held.map(state_of),
+        first: first.copied(),
+        final_state: final_held.copied(),
         rank_of_truth: ranked
             .iter()
             .position(|&i| correct(&hold, Some(&set.states[i].held)))
@@ -209,6 +213,77 @@ fn run_material(
     Ok(results)
 }
 
+/// Counts of (true state, final state) over `results`: rows 1–20 are the
+/// true state's node, columns 1–20 the final state's node and column 0 no
+/// decision.
+fn confusion(results: &[SceneResult]) -> Vec<Vec<usize>> {
+    let mut counts = vec![vec![0; 21]; 21];
+    for r in results {
+        let chosen = r.final_state.as_ref().map_or(0, state_of) as usize;
+        counts[r.truth_state as usize][chosen] += 1;
+    }
+    counts
+}
+
+/// The confusion matrix as an SVG grid: a row per true state, a column per
+/// final state (and "none"), darker for more scenes, the diagonal outlined.
+fn confusion_svg(counts: &[Vec<usize>], title: &str) -> String {
+    let cell = 22.0;
+    let (left, top) = (40.0, 50.0);
+    let size = left + 21.0 * cell + 10.0;
+    let most = counts.iter().flatten().copied().max().unwrap_or(1).max(1) as f64;
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{size}\" height=\"{}\" font-family=\"sans-serif\" font-size=\"10\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <text x=\"{left}\" y=\"14\" font-size=\"12\" font-weight=\"bold\">{title}</text>\n\
+         <text x=\"{left}\" y=\"28\">columns: final state (— = none); rows: true state</text>\n",
+        top + 20.0 * cell + 10.0
+    );
+    // Column 0 ("none") is drawn last, at the right.
+    let column_x = |c: usize| left + if c == 0 { 20.0 } else { c as f64 - 1.0 } * cell;
+    for c in 0..21 {
+        let label = if c == 0 {
+            "—".to_string()
+        } else {
+            c.to_string()
+        };
+        let _ = writeln!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{label}</text>",
+            column_x(c) + cell / 2.0,
+            top - 4.0
+        );
+    }
+    for (row, counts) in counts.iter().enumerate().skip(1) {
+        let y = top + (row - 1) as f64 * cell;
+        let _ = writeln!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{row}</text>",
+            left - 4.0,
+            y + cell * 0.65
+        );
+        for (c, &n) in counts.iter().enumerate() {
+            let x = column_x(c);
+            let shade = 255.0 - 200.0 * n as f64 / most;
+            let stroke = if c == row { "#c03030" } else { "#dddddd" };
+            let _ = writeln!(
+                svg,
+                "<rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{cell}\" height=\"{cell}\" fill=\"rgb({shade:.0},{shade:.0},255)\" stroke=\"{stroke}\"/>"
+            );
+            if n > 0 {
+                let _ = writeln!(
+                    svg,
+                    "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{n}</text>",
+                    x + cell / 2.0,
+                    y + cell * 0.65
+                );
+            }
+        }
+    }
+    svg.push_str("</svg>\n");
+    svg
+}
+
 fn figures_of(results: &[SceneResult]) -> Value {
     let count = |f: fn(&SceneResult) -> bool| results.iter().filter(|r| f(r)).count();
     json!({
@@ -217,12 +292,19 @@ fn figures_of(results: &[SceneResult]) -> Value {
         "scenes": results.iter().map(|r| json!({
             "hold": r.hold.to_string(),
             "truth_state": r.truth_state,
-            "first": r.first,
-            "final": r.final_state,
+            "first": r.first.as_ref().map(state_of),
+            "final": r.final_state.as_ref().map(state_of),
+            "first_hold": r.first.map(|h| h.to_string()),
+            "final_hold": r.final_state.map(|h| h.to_string()),
             "rank_of_truth": r.rank_of_truth,
             "confidence": r.confidence,
             "estimate_s": r.seconds,
         })).collect::<Vec<_>>(),
+        "confusion": {
+            "rows": "true state (node 1-20)",
+            "columns": "final state (0 = no decision, then node 1-20)",
+            "counts": confusion(results),
+        },
     })
 }
 
@@ -234,7 +316,8 @@ pub fn run(out: &Path) -> Result<Outcome, BenchError> {
     let _ = writeln!(
         report,
         "Holds: every node and every adjacent-node midpoint of the default pullover, one world scene each \
-         (a midpoint counts as correct when either end node is chosen).\n\n\
+         (a midpoint counts as correct when either end node is chosen, and a midpoint state for a hold at \
+         either of its end nodes).\n\n\
          | material | procedure | first priority | final | paper: first | paper: final |\n|---|---|---|---|---|---|"
     );
     let mut summary = Vec::new();
@@ -260,6 +343,15 @@ pub fn run(out: &Path) -> Result<Outcome, BenchError> {
                 pct(PAPER.2, PAPER.0)
             );
             let value = figures_of(results);
+            let svg_name = format!("confusion_{name}_{label}.svg");
+            crate::write(
+                out,
+                &svg_name,
+                &confusion_svg(
+                    &confusion(results),
+                    &format!("{name}, {label} procedure: final state against true state"),
+                ),
+            )?;
             if *procedure == Procedure::Extended {
                 summary.push(format!("{name} {first}/{n} first, {last}/{n} final"));
                 let _ = writeln!(
@@ -289,11 +381,61 @@ pub fn run(out: &Path) -> Result<Outcome, BenchError> {
     report.push_str(&failures);
     let _ = writeln!(
         report,
-        "\nImages and estimate.json of every wrong final state: `failures/<material>/<procedure>/<hold>/`."
+        "\nImages and estimate.json of every wrong final state: `failures/<material>/<procedure>/<hold>/`. \
+         Confusion figures (final state against true state): `confusion_<material>_<procedure>.svg`."
     );
     Ok(Outcome {
         figures: Value::Object(figures),
         report_md: report,
         summary: format!("paper: {}", summary.join("; ")),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hold(s: &str) -> HoldSpec {
+        s.parse().unwrap()
+    }
+
+    #[test]
+    fn a_half_edge_either_way_is_correct_and_nothing_further() {
+        let right = |t: &str, c: &str| correct(&hold(t), Some(&hold(c)));
+        assert!(right("node:3", "node:3"));
+        assert!(right("mid:3-6", "node:3") && right("mid:3-6", "node:6"));
+        assert!(right("node:3", "mid:3-6") && right("node:6", "mid:3-6"));
+        assert!(right("mid:3-6", "mid:3-6"));
+        // A full edge or more away.
+        assert!(!right("node:3", "node:6"));
+        assert!(!right("mid:3-6", "mid:3-17"));
+        assert!(!right("node:1", "mid:3-6"));
+        assert!(!correct(&hold("node:3"), None));
+    }
+
+    #[test]
+    fn the_confusion_matrix_counts_every_scene_once() {
+        let scene = |t: &str, f: Option<&str>| SceneResult {
+            hold: hold(t),
+            truth_state: state_of(&hold(t)),
+            first: None,
+            final_state: f.map(hold),
+            rank_of_truth: None,
+            first_correct: false,
+            final_correct: false,
+            confidence: 0.0,
+            seconds: 0.0,
+        };
+        let counts = confusion(&[
+            scene("node:3", Some("node:3")),
+            scene("mid:3-6", Some("node:17")),
+            scene("node:5", None),
+        ]);
+        assert_eq!(counts[3][3], 1);
+        assert_eq!(counts[3][17], 1);
+        assert_eq!(counts[5][0], 1);
+        assert_eq!(counts.iter().flatten().sum::<usize>(), 3);
+        let svg = confusion_svg(&counts, "t");
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
 }
