@@ -503,8 +503,19 @@ fn grip_ring(model: &GarmentModel, hold: &Hold) -> Vec<usize> {
     ring
 }
 
-/// The horizontal normal of the vertical plane through the held point that
-/// best fits the ring nodes, on the side the front face looks toward.
+/// The horizontal normal of the vertical grip plane through the held point,
+/// on the side the front face looks toward.
+///
+/// A flat gripper that pinches the garment lying on the table does so with
+/// its fingers pointing at the garment's middle (its layout centroid): the
+/// cloth between the jaws runs across that direction, and once the gripper
+/// is turned upright that across direction is horizontal, in the grip
+/// plane. The same direction is found on the hanging model through the
+/// local deformation gradient `F` (least squares over the ring nodes,
+/// `x_j − x_h ≈ F (u_j − u_h)`): the grip plane contains `F a` (horizontal
+/// part) for the layout direction `a` across the fingers. Fitting the plane
+/// to the ring's scatter instead turned the model by up to 180° about the
+/// vertical against the way the cloth was taken.
 fn fit_grip_normal(
     model: &GarmentModel,
     x: &[Point3],
@@ -512,19 +523,42 @@ fn fit_grip_normal(
     ring: &[usize],
     held: Point3,
 ) -> Vector3 {
-    let mut scatter = nalgebra::Matrix2::<Real>::zeros();
-    for &j in ring {
-        let d = nalgebra::Vector2::new(x[j].x - held.x, x[j].y - held.y);
-        scatter += d * d.transpose();
+    let held_uv: nalgebra::Vector2<Real> = hold
+        .weights
+        .iter()
+        .map(|&(i, w)| model.nodes[i].coords * w)
+        .sum();
+    // Area-weighted layout centroid.
+    let (mut area, mut moment) = (0.0, nalgebra::Vector2::<Real>::zeros());
+    for &[a, b, c] in &model.triangles {
+        let (pa, pb, pc) = (model.nodes[a], model.nodes[b], model.nodes[c]);
+        let t = 0.5 * (pb - pa).perp(&(pc - pa)).abs();
+        area += t;
+        moment += (pa.coords + pb.coords + pc.coords) * (t / 3.0);
     }
-    let eigen = nalgebra::SymmetricEigen::new(scatter);
-    let smallest = if eigen.eigenvalues[0] <= eigen.eigenvalues[1] {
-        0
+    let toward = moment / area.max(1e-300) - held_uv;
+    let fingers = if toward.norm() > 1e-9 {
+        toward.normalize()
     } else {
-        1
+        nalgebra::Vector2::x()
     };
-    let v = eigen.eigenvectors.column(smallest);
-    let mut normal = Vector3::new(v[0], v[1], 0.0).normalize();
+    let across = nalgebra::Vector2::new(-fingers.y, fingers.x);
+    // F from the ring: minimise Σ |dx_j − F du_j|², F = (Σ dx duᵀ)(Σ du duᵀ)⁻¹.
+    let mut xu = nalgebra::Matrix3x2::<Real>::zeros();
+    let mut uu = nalgebra::Matrix2::<Real>::zeros();
+    for &j in ring {
+        let du = model.nodes[j].coords - held_uv;
+        let dx = x[j] - held;
+        xu += dx * du.transpose();
+        uu += du * du.transpose();
+    }
+    let in_plane = uu
+        .try_inverse()
+        .map(|inverse| xu * inverse * across)
+        .map(|v| Vector3::new(v.x, v.y, 0.0))
+        .filter(|v| v.norm() > 1e-9)
+        .unwrap_or_else(Vector3::x);
+    let mut normal = in_plane.normalize().cross(&Vector3::z());
     // Front faces: area-weighted normal of the triangles touching the hold.
     let held_nodes: Vec<usize> = hold.weights.iter().map(|w| w.0).collect();
     let front: Vector3 = model
