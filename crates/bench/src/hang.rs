@@ -5,12 +5,13 @@
 //! (Young's modulus × thickness, Poisson 0.3, as MuJoCo's `elasticity`
 //! element is given), bending stiffness that of MuJoCo's 1 mm plate
 //! (`E t³ / 12(1 − ν²)`), lying flat at z = 1.5 m with vertex 0 pinned,
-//! gravity, damping 2/s, run until every vertex is slower than 1 cm/s. We
-//! additionally require the static force residual of every vertex to be
-//! below 2 % of a vertex's weight (so "settled" means at equilibrium, not
-//! merely slow). Strain `|l/l0 − 1|` over the structural grid edges (mean
-//! and 99th percentile, numpy's linear interpolation), and the vertical
-//! extent.
+//! gravity, damping 2/s, run until every vertex is slower than 1 cm/s, the
+//! criterion the peers stop on; our `wall_s`, strain and extent are taken
+//! there. We also settle to equilibrium (every vertex's static force
+//! residual below 2 % of its weight as well, our world's criterion) and
+//! report that time as `equilibrium_wall_s`: slow is not yet at rest.
+//! Strain `|l/l0 − 1|` over the structural grid edges (mean and 99th
+//! percentile, numpy's linear interpolation), and the vertical extent.
 //!
 //! Our figures are the median wall time of three runs on one thread. The
 //! peers run in the same benchmark when `python3 -c "import mujoco,
@@ -111,19 +112,34 @@ pub fn percentile(values: &[Real], q: Real) -> Real {
     v[lo] + (v[hi] - v[lo]) * (rank - lo as Real)
 }
 
+/// How a settle of the task stops.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Criterion {
+    /// Every vertex slower than 1 cm/s: the task's (and the peers') criterion.
+    Slow,
+    /// Slow, and every static force residual below 2 % of a vertex weight.
+    Equilibrium,
+}
+
 /// Settles the task on one grid; returns the final positions, rest
 /// positions and the settle report.
 pub fn settle_task(
     nx: usize,
     ny: usize,
+    criterion: Criterion,
 ) -> Result<(Vec<Point3>, Vec<Point3>, SettleReport), String> {
     let (cloth, x0) = task_cloth(nx, ny)?;
     let mut sim =
         ClothSim::new(cloth, x0.clone(), Surroundings::default()).map_err(|e| e.to_string())?;
     sim.pin(0, x0[0]);
-    let report = sim
-        .settle(&RelaxParams::default())
-        .map_err(|e| e.to_string())?;
+    let params = match criterion {
+        Criterion::Slow => RelaxParams {
+            residual_tol: Real::INFINITY,
+            ..RelaxParams::default()
+        },
+        Criterion::Equilibrium => RelaxParams::default(),
+    };
+    let report = sim.settle(&params).map_err(|e| e.to_string())?;
     Ok((sim.x, x0, report))
 }
 
@@ -134,10 +150,18 @@ fn drape_row(nx: usize, ny: usize, runs: usize) -> Result<HangResult, BenchError
     };
     let mut results = Vec::new();
     for _ in 0..runs {
-        results.push(settle_task(nx, ny).map_err(stage)?);
+        results.push(settle_task(nx, ny, Criterion::Slow).map_err(stage)?);
     }
     let mut walls: Vec<Real> = results.iter().map(|r| r.2.wall_s).collect();
     walls.sort_by(Real::total_cmp);
+    let mut at_rest = Vec::new();
+    for _ in 0..runs {
+        at_rest.push(settle_task(nx, ny, Criterion::Equilibrium).map_err(stage)?);
+    }
+    let mut rest_walls: Vec<Real> = at_rest.iter().map(|r| r.2.wall_s).collect();
+    rest_walls.sort_by(Real::total_cmp);
+    let (rest_x, _, rest_report) = &at_rest[0];
+    let rest_bottom = rest_x.iter().map(|p| p.z).fold(Real::MAX, Real::min);
     let (x, x0, report) = &results[0];
     let strains = structural_strains(nx, ny, x, x0);
     let top = x.iter().map(|p| p.z).fold(Real::MIN, Real::max);
@@ -162,6 +186,11 @@ fn drape_row(nx: usize, ny: usize, runs: usize) -> Result<HangResult, BenchError
             "max_residual_over_vertex_weight": report.max_residual,
             "strain_max": strains.iter().copied().fold(0.0, Real::max),
             "vertices": nx * ny,
+            "equilibrium_wall_s": rest_walls[rest_walls.len() / 2],
+            "equilibrium_settled": rest_report.settled,
+            "equilibrium_steps": rest_report.steps,
+            "equilibrium_strain_p99": percentile(&structural_strains(nx, ny, rest_x, x0), 99.0),
+            "equilibrium_z_extent_m": rest_x.iter().map(|p| p.z).fold(Real::MIN, Real::max) - rest_bottom,
         }),
     })
 }
@@ -299,6 +328,18 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
             100.0 * r.strain_p99,
             r.z_extent_m
         ));
+        if r.engine == "drape" {
+            let d = &r.details;
+            table.push_str(&format!(
+                "| {}×{} | drape, to rest | true | {:.3} | {} | | {:.2} % | {:.3} |\n",
+                r.grid[0],
+                r.grid[1],
+                d["equilibrium_wall_s"].as_f64().unwrap_or(Real::NAN),
+                d["equilibrium_settled"],
+                100.0 * d["equilibrium_strain_p99"].as_f64().unwrap_or(Real::NAN),
+                d["equilibrium_z_extent_m"].as_f64().unwrap_or(Real::NAN)
+            ));
+        }
     }
     let ours = |g: [usize; 2]| rows.iter().find(|r| r.engine == "drape" && r.grid == g);
     let theirs = |g: [usize; 2]| rows.iter().find(|r| r.engine == "mujoco" && r.grid == g);
@@ -329,7 +370,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
             reason: e.to_string(),
         })?,
         report_md: format!(
-            "Task: shared/peers/common.py (0.5 × 0.7 m, 0.3 kg, 500 N/m, corner pinned, damping 2/s, settle below 1 cm/s; drape also requires a force residual below 2 % of a vertex weight). drape times are medians of 3 runs on one thread.\n\n{table}\n{note}"
+            "Task: shared/peers/common.py (0.5 × 0.7 m, 0.3 kg, 500 N/m, corner pinned, damping 2/s, settle below 1 cm/s, where every engine's figures are taken). drape times are medians of 3 runs on one thread; `details.equilibrium_wall_s` in bench.json is drape's time to rest (also a force residual below 2 % of a vertex weight).\n\n{table}\n{note}"
         ),
         summary: summary.trim_end_matches(';').to_string(),
     })
