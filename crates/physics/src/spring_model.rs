@@ -81,13 +81,29 @@ fn smoothed_step(e: Real, band: Real) -> (Real, Real, Real) {
     }
 }
 
+/// Areal density over stretch stiffness of the `stiff` preset, s²/m
+/// (0.5 kg/m² over 2000 N/m), at which [`HangParams::compression_ratio`] is
+/// given.
+///
+/// The width a hanging cloth keeps is set by gravity against its resistance
+/// to folding, not by how hard it is to stretch; the spring model has no
+/// bending, and its pre-buckling compression stands in for that resistance.
+/// With the ratio fixed, a light, stretchy cloth (the `soft` preset: 0.3
+/// kg/m², 300 N/m) resisted folding four times less for its weight and hung
+/// far narrower than the simulated soft cloth (silhouette width ~0.13 against
+/// ~0.22 m); scaled by weight per stiffness, it resists as the stiff one does.
+pub const REFERENCE_WEIGHT_PER_STIFFNESS: Real = 0.5 / 2000.0;
+
 /// Parameters of the hanging solve. The defaults are what the prediction set
 /// uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HangParams {
     /// Compression stiffness, before buckling, as a fraction of tension
-    /// stiffness. 0.01: cloth shortens a hundred times more easily than it
-    /// stretches, because it buckles into folds under a push.
+    /// stiffness, for a cloth as heavy for its stretch stiffness as the
+    /// `stiff` preset ([`REFERENCE_WEIGHT_PER_STIFFNESS`]); it scales with a
+    /// material's weight per stiffness. 0.01: cloth shortens a hundred times
+    /// more easily than it stretches, because it buckles into folds under a
+    /// push.
     pub compression_ratio: Real,
     /// Shortening (as a fraction of the rest length) at which a spring of
     /// [`BUCKLING_SPAN_M`] buckles and its push stops growing; longer springs
@@ -419,6 +435,13 @@ pub fn hang(
         .collect();
     let start = hold.point(&x);
     let lift_height = longest_spring_path(model, hold) * 1.1 + 0.05;
+    let material = &model.material;
+    let params = &HangParams {
+        compression_ratio: params.compression_ratio
+            * (material.areal_density_kg_m2 / material.stretch_stiffness_n_m)
+            / REFERENCE_WEIGHT_PER_STIFFNESS,
+        ..*params
+    };
     let mut energy = Energy {
         model,
         params,
