@@ -118,14 +118,24 @@ pub struct Outcome {
     pub summary: String,
 }
 
+/// Options of a benchmark run beyond its output folder.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// `paper`: a folder of world scenes (`<material>/<hold>/`, as `drape
+    /// scene` writes them). A scene found there is read instead of
+    /// simulated; one missing is simulated and saved there. Rerunning the
+    /// estimate on the same scenes takes seconds instead of minutes.
+    pub scenes: Option<std::path::PathBuf>,
+}
+
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
-pub fn run(protocol: Protocol, out: &Path) -> Result<String, BenchError> {
+pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, BenchError> {
     // The commit when the run starts: a long run may outlive a new commit.
     let commit = commit_id();
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
-        Protocol::Paper => paper::run(out)?,
+        Protocol::Paper => paper::run(out, options.scenes.as_deref())?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

@@ -93,6 +93,52 @@ fn ranking(estimate: &StateEstimate) -> Vec<usize> {
     scores.into_iter().map(|(i, _)| i).collect()
 }
 
+/// What the vision module gets of one scene, and where it came from.
+struct SceneInputs {
+    observation: Observation,
+    /// The garment as a tape measure gives it.
+    garment_known: GarmentSpec,
+    /// The simulated scene, when it was simulated in this run.
+    scene: Option<Scene>,
+    /// The scene's folder, when it is on disk.
+    dir: Option<std::path::PathBuf>,
+}
+
+/// Reads the inputs of a scene folder written by `write_scene`.
+fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
+    let path = |name: &str| dir.join(name).display().to_string();
+    let image =
+        |name: &str| drape_io::image::read_rgb_image(&path(name)).map_err(|e| e.to_string());
+    let rig = drape_io::rig::read_rig(&path("rig.json"), &Default::default())
+        .map_err(|e| e.to_string())?
+        .rig;
+    Ok(SceneInputs {
+        observation: Observation {
+            images: [image("left.png")?, image("right.png")?],
+            masks: [None, None],
+            rig,
+            world_from_grip: drape_io::pose::read_pose(&path("grip.json"))
+                .map_err(|e| e.to_string())?,
+        },
+        garment_known: drape_io::garment::read_garment(&path("garment.json"))
+            .map_err(|e| e.to_string())?,
+        scene: None,
+        dir: Some(dir.to_path_buf()),
+    })
+}
+
+/// Copies the files of scene folder `from` into `to`.
+fn copy_scene(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        if entry.file_type()?.is_file() {
+            std::fs::copy(entry.path(), to.join(entry.file_name()))?;
+        }
+    }
+    Ok(())
+}
+
 fn observation(scene: &Scene) -> Observation {
     let image = |k: usize| {
         let v = &scene.views[k];
@@ -140,6 +186,7 @@ fn run_material(
     material: Material,
     name: &str,
     out: &Path,
+    scenes: Option<&Path>,
 ) -> Result<Vec<Vec<SceneResult>>, BenchError> {
     let failed = |reason: String| BenchError::Stage {
         stage: format!("paper/{name}"),
@@ -155,15 +202,33 @@ fn run_material(
     let mut results: Vec<Vec<SceneResult>> = PROCEDURES.iter().map(|_| Vec::new()).collect();
     for (k, hold) in holds.iter().enumerate() {
         let seed = 1000 + k as u64;
+        let cached = scenes.map(|d| d.join(name).join(hold.to_string().replace(':', "_")));
         let start = std::time::Instant::now();
-        let scene = make_scene(&spec, *hold, &scene_params, seed)
-            .map_err(|e| failed(format!("{hold}: {e}")))?;
+        let inputs = match &cached {
+            Some(dir) if dir.join("truth.json").exists() => {
+                read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
+            }
+            _ => {
+                let scene = make_scene(&spec, *hold, &scene_params, seed)
+                    .map_err(|e| failed(format!("{hold}: {e}")))?;
+                if let Some(dir) = &cached {
+                    drape_io::scene::write_scene(&scene, dir).map_err(|e| failed(e.to_string()))?;
+                }
+                SceneInputs {
+                    observation: observation(&scene),
+                    garment_known: scene.garment_known.clone(),
+                    scene: Some(scene),
+                    dir: cached.clone(),
+                }
+            }
+        };
         let scene_seconds = start.elapsed().as_secs_f64();
         // The vision module's own garment: the tape-measured sizes.
-        let known = GarmentModel::build(&scene.garment_known).map_err(|e| failed(e.to_string()))?;
-        let set = predict(&scene.garment_known, Holds::NodesAndMidpoints, true)
+        let known =
+            GarmentModel::build(&inputs.garment_known).map_err(|e| failed(e.to_string()))?;
+        let set = predict(&inputs.garment_known, Holds::NodesAndMidpoints, true)
             .map_err(|e| failed(e.to_string()))?;
-        let observation = observation(&scene);
+        let observation = &inputs.observation;
         let mut line = format!(
             "paper/{name} {:>3}/{} {hold:<10} scene {scene_seconds:.1} s",
             k + 1,
@@ -175,7 +240,7 @@ fn run_material(
                 ..Default::default()
             };
             let start = std::time::Instant::now();
-            let result = estimate(&observation, &set, &known, &params)
+            let result = estimate(observation, &set, &known, &params)
                 .map_err(|e| failed(format!("{hold}: {e}")))?;
             let scored = score(*hold, &set, &result, start.elapsed().as_secs_f64());
             let _ = write!(
@@ -192,7 +257,14 @@ fn run_material(
                     "failures/{name}/{label}/{}",
                     hold.to_string().replace(':', "_")
                 ));
-                drape_io::scene::write_scene(&scene, &dir).map_err(|e| failed(e.to_string()))?;
+                match (&inputs.scene, &inputs.dir) {
+                    (Some(scene), _) => drape_io::scene::write_scene(scene, &dir)
+                        .map(|_| ())
+                        .map_err(|e| failed(e.to_string()))?,
+                    (None, Some(from)) => copy_scene(from, &dir)
+                        .map_err(|e| failed(format!("{}: {e}", dir.display())))?,
+                    (None, None) => {}
+                }
                 let estimate_dir = dir.join("estimate");
                 let json_path = estimate_dir.join("estimate.json").display().to_string();
                 drape_io::estimate::write_estimate(
@@ -201,7 +273,7 @@ fn run_material(
                     json!({"scene": dir.display().to_string()}),
                 )
                 .map_err(|e| failed(e.to_string()))?;
-                for (file, image) in figures(&observation, &set, &known, &params, &result, 6) {
+                for (file, image) in figures(observation, &set, &known, &params, &result, 6) {
                     let path = estimate_dir.join(file).display().to_string();
                     drape_io::image::write_png(&path, &image).map_err(|e| failed(e.to_string()))?;
                 }
@@ -310,7 +382,7 @@ fn figures_of(results: &[SceneResult]) -> Value {
 
 /// Runs the protocol: both materials, the extended procedure (whose figures
 /// are the protocol's keys) and the paper's (under `paper_procedure`).
-pub fn run(out: &Path) -> Result<Outcome, BenchError> {
+pub fn run(out: &Path, scenes: Option<&Path>) -> Result<Outcome, BenchError> {
     let mut figures = serde_json::Map::new();
     let mut report = String::new();
     let _ = writeln!(
@@ -324,7 +396,7 @@ pub fn run(out: &Path) -> Result<Outcome, BenchError> {
     let mut failures = String::new();
     let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
-        let per_procedure = run_material(material, name, out)?;
+        let per_procedure = run_material(material, name, out, scenes)?;
         let mut entry = serde_json::Map::new();
         for ((procedure, label), results) in PROCEDURES.iter().zip(&per_procedure) {
             let n = results.len();
