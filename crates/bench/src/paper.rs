@@ -510,4 +510,43 @@ mod tests {
         let svg = confusion_svg(&counts, "t");
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     }
+
+    #[test]
+    fn a_saved_scene_reads_back_as_the_same_inputs() {
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        let params = SceneParams {
+            world: drape_world::WorldParams {
+                edge_m: 0.05,
+                ..Default::default()
+            },
+            ..SceneParams::default()
+        };
+        let scene = make_scene(&spec, hold("node:1"), &params, 7).unwrap();
+        let dir = std::env::temp_dir().join(format!("drape-bench-scene-{}", std::process::id()));
+        drape_io::scene::write_scene(&scene, &dir.join("saved")).unwrap();
+        let read = read_scene_inputs(&dir.join("saved")).unwrap();
+        let direct = observation(&scene);
+        assert_eq!(read.observation.images, direct.images);
+        assert_eq!(read.garment_known, scene.garment_known);
+        let (a, b) = (read.observation.world_from_grip, direct.world_from_grip);
+        assert!((a.translation.vector - b.translation.vector).norm() < 1e-9);
+        assert!(a.rotation.angle_to(&b.rotation) < 1e-9);
+        // The held point, which every scene keeps in view.
+        let held = drape_geom::Point3::from(b.translation.vector);
+        let project = |rig: &drape_camera::StereoRig| rig.left().project_in_image(&held);
+        let (p, q) = (project(&read.observation.rig), project(&direct.rig));
+        assert!((p.unwrap() - q.unwrap()).norm() < 1e-6);
+        // A failure's folder is the scene's files.
+        copy_scene(&dir.join("saved"), &dir.join("copy")).unwrap();
+        let names = |d: &str| {
+            let mut n: Vec<_> = std::fs::read_dir(dir.join(d))
+                .unwrap()
+                .map(|e| e.unwrap().file_name())
+                .collect();
+            n.sort();
+            n
+        };
+        assert_eq!(names("saved"), names("copy"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
