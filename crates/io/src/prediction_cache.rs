@@ -4,12 +4,14 @@
 //! material), so it is stored under a key derived from the garment's
 //! canonical JSON: the `drape.garment/1` value of [`garment_to_value`] with
 //! every size written out, object keys sorted, no whitespace, numbers as
-//! `serde_json` prints them (shortest round-trip form). The key is the
-//! 64-bit FNV-1a hash of those bytes in hexadecimal; the file is
-//! `prediction-<key>.json` (`drape.prediction/1`) in the cache folder.
-//! FNV-1a is not cryptographic, and needs not be: a cached file is used only
-//! when the garment it records equals the one asked for, so a collision or a
-//! stale file costs a recomputation, never a wrong answer.
+//! `serde_json` prints them (shortest round-trip form), followed by the
+//! model version ([`drape_predict::MODEL_VERSION`]): a set predicted by an
+//! earlier spring model is never reused. The key is the 64-bit FNV-1a hash
+//! of those bytes in hexadecimal; the file is `prediction-<key>.json`
+//! (`drape.prediction/1`) in the cache folder. FNV-1a is not cryptographic,
+//! and needs not be: a cached file is used only when the garment it records
+//! equals the one asked for, so a collision costs a recomputation, never a
+//! wrong answer.
 //!
 //! The cache folder is `$DRAPE_CACHE`, else `$XDG_CACHE_HOME/drape`, else
 //! `$HOME/.cache/drape` ([`cache_dir_from_env`]); with none of them the set
@@ -23,7 +25,7 @@ use std::path::{Path, PathBuf};
 
 use drape_estimate::EstimateError;
 use drape_garment::GarmentSpec;
-use drape_predict::{Holds, PredictError, PredictionSet, predict};
+use drape_predict::{Holds, MODEL_VERSION, PredictError, PredictionSet, predict};
 use serde_json::Value;
 
 use crate::file_error::FileError;
@@ -157,7 +159,12 @@ fn fnv1a_64(bytes: &[u8]) -> u64 {
 
 /// The cache key of a garment: 16 hexadecimal digits.
 pub fn garment_key(spec: &GarmentSpec) -> String {
-    format!("{:016x}", fnv1a_64(canonical_garment_json(spec).as_bytes()))
+    key_for(spec, MODEL_VERSION)
+}
+
+fn key_for(spec: &GarmentSpec, model_version: u32) -> String {
+    let keyed = format!("{}\nmodel {model_version}", canonical_garment_json(spec));
+    format!("{:016x}", fnv1a_64(keyed.as_bytes()))
 }
 
 /// The cache file of a garment in `cache_dir`.
@@ -238,4 +245,20 @@ pub fn load_prediction(
         }
     };
     Ok((set, source))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_garment::Style;
+
+    #[test]
+    fn another_model_version_is_another_key() {
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        assert_eq!(garment_key(&spec), key_for(&spec, MODEL_VERSION));
+        assert_ne!(
+            key_for(&spec, MODEL_VERSION),
+            key_for(&spec, MODEL_VERSION + 1)
+        );
+    }
 }
