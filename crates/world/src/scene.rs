@@ -36,7 +36,9 @@
 //! (`normal × tangent`, in the tangent plane, perpendicular to the edge,
 //! signed to point towards the cloth's interior), and whether each camera
 //! sees it (inside the image and not occluded: the rendered depth at its
-//! pixel is within 1.5 cm of its own).
+//! pixel is within 1.5 cm of its own). And every coarse node's world
+//! position (`nodes`, node 1 first), against which a predicted shape's
+//! fidelity is measured.
 
 use drape_camera::{CameraError, StereoRig, StereoRigSpec};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Sizes};
@@ -120,6 +122,9 @@ pub struct SceneTruth {
     pub held: HeldTruth,
     /// Every named part, in the garment's part order.
     pub parts: Vec<PartTruth>,
+    /// Every coarse node's place on the dense cloth, world frame, metres
+    /// (node k at index k − 1): what a predicted shape is compared with.
+    pub nodes: Vec<Point3>,
 }
 
 /// A rendered scene.
@@ -326,6 +331,7 @@ fn scene_truth(
             world: held_world,
         },
         parts,
+        nodes: world.mesh.node_vertex.iter().map(|&v| x[v]).collect(),
     }
 }
 
@@ -387,6 +393,7 @@ impl SceneTruth {
                 "world": vec_json(&self.held.world.coords),
             },
             "parts": parts,
+            "nodes": self.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
         })
     }
 }
