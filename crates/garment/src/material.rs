@@ -21,27 +21,37 @@ pub struct Material {
 
 impl Material {
     /// A relatively hard pullover: two layers of ~250 g/m² cotton
-    /// sweatshirt fleece. Bending rigidity ~0.2 gf·cm²/cm per layer (KES-F
-    /// pure-bending range for heavy cotton knits; 1 gf·cm²/cm = 9.81e-5 N·m);
-    /// tensile E·t ~1 kN/m per layer at small strain.
+    /// sweatshirt fleece; tensile E·t ~1 kN/m per layer at small strain.
+    ///
+    /// Bending rigidity 4e-4 N·m, a cantilever bending length
+    /// `(B / ρg)^⅓` of 4.3 cm (ASTM D1388), which is the garment's, not
+    /// its fabric's. The fabric alone measures ~0.2 gf·cm²/cm per layer on
+    /// KES-F (1 gf·cm²/cm = 9.81e-5 N·m), 4e-5 N·m for two. But the two
+    /// layers bend together where they are sewn, and seams, hems, cuffs and
+    /// ribbing stiffen a garment well beyond its cloth. With the fabric's
+    /// value the simulated pullover hung as a crumpled strip a fifth of its
+    /// width, unlike a held sweatshirt, and its folds changed with a 3 %
+    /// change of size.
     pub fn stiff() -> Material {
         Material {
             areal_density_kg_m2: 0.50,
             stretch_stiffness_n_m: 2000.0,
             shear_stiffness_n_m: 200.0,
-            bending_stiffness_n_m: 4.0e-5,
+            bending_stiffness_n_m: 4.0e-4,
         }
     }
 
-    /// A soft pullover: two layers of ~150 g/m² cotton jersey, bending
-    /// ~0.02 gf·cm²/cm per layer (the soft end of KES-F data for knits),
-    /// E·t ~150 N/m per layer.
+    /// A soft pullover: two layers of ~150 g/m² cotton jersey, E·t ~150 N/m
+    /// per layer. Bending rigidity 4e-5 N·m, a cantilever bending length of
+    /// 2.4 cm, a tenth of the hard pullover's rigidity (the fabric alone,
+    /// ~0.02 gf·cm²/cm per layer on KES-F, would give 4e-6; see
+    /// [`Material::stiff`] for why the garment's value is higher).
     pub fn soft() -> Material {
         Material {
             areal_density_kg_m2: 0.30,
             stretch_stiffness_n_m: 300.0,
             shear_stiffness_n_m: 30.0,
-            bending_stiffness_n_m: 4.0e-6,
+            bending_stiffness_n_m: 4.0e-5,
         }
     }
 
