@@ -126,6 +126,10 @@ pub struct Options {
     /// simulated; one missing is simulated and saved there. Rerunning the
     /// estimate on the same scenes takes seconds instead of minutes.
     pub scenes: Option<std::path::PathBuf>,
+    /// `paper`: also measure the estimator's ceiling, with the cloth's own
+    /// shapes from twin garments (true sizes off by a few percent) as its
+    /// prediction set (see the `paper` module docs). About doubles the run.
+    pub ceiling: bool,
 }
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
@@ -135,7 +139,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
-        Protocol::Paper => paper::run(out, options.scenes.as_deref())?,
+        Protocol::Paper => paper::run(out, options.scenes.as_deref(), options.ceiling)?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

@@ -14,6 +14,16 @@
 //! extended procedure, whose states include the midpoints) a midpoint state
 //! counts as correct for a hold at either of its end nodes: the same half-edge
 //! error, the other way round.
+//!
+//! # Ceiling
+//!
+//! With `--ceiling`, the estimator is run a second time on every scene, with
+//! the spring model's shapes replaced by the cloth's own: each material's
+//! pullover is made again with its true sizes off by up to ±3 % (one twin
+//! garment, seeded), held in the cell at every hold, and its coarse nodes
+//! in its grip frame are the prediction set. This is how well the estimator
+//! does with predictions as close as a second garment of the same make, so
+//! it separates the estimator's errors from the prediction model's.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -22,7 +32,8 @@ use std::path::Path;
 use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style};
-use drape_predict::{Holds, PredictionSet, hold_specs, predict};
+use drape_geom::{Point3, Pose};
+use drape_predict::{Holds, PredictedState, PredictionSet, hold_specs, predict};
 use drape_world::scene::{Scene, SceneParams, make_scene};
 use image::RgbImage;
 use serde_json::{Value, json};
@@ -43,6 +54,10 @@ struct SceneResult {
     final_correct: bool,
     confidence: f64,
     seconds: f64,
+    /// How far the true state's predicted shape is from the cloth: RMS over
+    /// the model's nodes, metres, placed at the first gripper, the better of
+    /// its two depth mirrors.
+    shape_error_m: f64,
 }
 
 fn state_of(held: &HoldSpec) -> u32 {
@@ -98,6 +113,8 @@ struct SceneInputs {
     observation: Observation,
     /// The garment as a tape measure gives it.
     garment_known: GarmentSpec,
+    /// The cloth's coarse nodes in the world (the truth, for the shape error).
+    truth_nodes: Vec<Point3>,
     /// The simulated scene, when it was simulated in this run.
     scene: Option<Scene>,
     /// The scene's folder, when it is on disk.
@@ -122,9 +139,50 @@ fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
         },
         garment_known: drape_io::garment::read_garment(&path("garment.json"))
             .map_err(|e| e.to_string())?,
+        truth_nodes: read_truth_nodes(&path("truth.json"))?,
         scene: None,
         dir: Some(dir.to_path_buf()),
     })
+}
+
+/// The coarse nodes' world positions recorded in a `truth.json`.
+fn read_truth_nodes(path: &str) -> Result<Vec<Point3>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let truth: Value = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+    let nodes = truth["nodes"].as_array().ok_or_else(|| {
+        format!("{path} has no nodes (written by an older drape): delete its folder to simulate it again")
+    })?;
+    nodes
+        .iter()
+        .map(|p| {
+            match p
+                .as_array()
+                .map(|a| a.iter().map(Value::as_f64).collect::<Vec<_>>())
+            {
+                Some(c) if c.len() == 3 && c.iter().all(Option::is_some) => {
+                    Ok(Point3::new(c[0].unwrap(), c[1].unwrap(), c[2].unwrap()))
+                }
+                _ => Err(format!("{path}: a node is not [x, y, z]")),
+            }
+        })
+        .collect()
+}
+
+/// RMS distance of `state`'s nodes, placed at `world_from_grip`, from
+/// `truth` (world frame), the better of the two depth mirrors.
+fn shape_error(state: &PredictedState, world_from_grip: &Pose, truth: &[Point3]) -> f64 {
+    [false, true]
+        .map(|mirrored| {
+            let placed = state.place(world_from_grip, mirrored);
+            let sum: f64 = placed
+                .iter()
+                .zip(truth)
+                .map(|(p, q)| (p - q).norm_squared())
+                .sum();
+            (sum / placed.len().max(1) as f64).sqrt()
+        })
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Copies the files of scene folder `from` into `to`.
@@ -177,17 +235,119 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
         final_correct: correct(&hold, final_held),
         confidence: result.decision.confidence,
         seconds,
+        shape_error_m: f64::NAN,
     }
 }
 
-/// Runs every hold of one material through both procedures; returns the
-/// results per procedure, in [`PROCEDURES`] order.
+/// The seed of the twin garments' size perturbation.
+const TWIN_SEED: u64 = 5000;
+
+/// Per-procedure counts of the ceiling run: (first priority, final) right.
+type Ceiling = Vec<(usize, usize)>;
+
+/// The results of one material: per procedure (in [`PROCEDURES`] order) the
+/// scenes, and the ceiling when asked.
+struct MaterialResults {
+    per_procedure: Vec<Vec<SceneResult>>,
+    ceiling: Option<Ceiling>,
+}
+
+/// The twin garment of `spec` (its sizes perturbed by [`TWIN_SEED`]) held
+/// at each of `holds` in the cell: per hold its coarse nodes in its grip
+/// frame. Cached in `cache` (`twins.json`) when given.
+fn twin_shapes(
+    spec: &GarmentSpec,
+    holds: &[HoldSpec],
+    params: &SceneParams,
+    cache: Option<&Path>,
+) -> Result<Vec<Vec<Point3>>, String> {
+    let path = cache.map(|d| d.join("twins.json"));
+    if let Some(path) = path.as_ref().filter(|p| p.exists()) {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let value: Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        return holds
+            .iter()
+            .map(|h| points_of(&value["holds"][h.to_string()]))
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| format!("{}: a hold is missing or malformed", path.display()));
+    }
+    let twin = drape_world::scene::perturbed_sizes(spec, params.size_error, TWIN_SEED)
+        .map_err(|e| e.to_string())?;
+    let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
+    let hang = |hold: &HoldSpec| -> Result<Vec<Point3>, String> {
+        let mut world = drape_world::World::new(model.clone(), &params.world)
+            .map_err(|e| format!("twin {hold}: {e}"))?;
+        world.hold(*hold).map_err(|e| format!("twin {hold}: {e}"))?;
+        let grip_from_world = world
+            .first
+            .as_ref()
+            .map(|g| g.world_from_grip.inverse())
+            .ok_or_else(|| format!("twin {hold}: not held"))?;
+        Ok((0..model.nodes.len())
+            .map(|k| grip_from_world * world.node_position(k))
+            .collect())
+    };
+    // The holds are independent: one thread per core.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = holds.len().div_ceil(threads).max(1);
+    let shapes: Vec<Vec<Point3>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = holds
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || part.iter().map(hang).collect::<Result<Vec<_>, _>>()))
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .unwrap_or_else(|_| Err("a twin simulation panicked".into()))
+            })
+            .collect::<Result<Vec<_>, _>>()
+    })?
+    .into_iter()
+    .flatten()
+    .collect();
+    if let Some(path) = path {
+        let holds_json: serde_json::Map<String, Value> = holds
+            .iter()
+            .zip(&shapes)
+            .map(|(h, nodes)| {
+                let nodes: Vec<Value> = nodes.iter().map(|p| json!([p.x, p.y, p.z])).collect();
+                (h.to_string(), Value::Array(nodes))
+            })
+            .collect();
+        let text = json!({"format": "drape.twins/1", "sizes": twin.sizes, "holds": holds_json});
+        std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
+            .and_then(|()| std::fs::write(&path, text.to_string()))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(shapes)
+}
+
+/// `[[x, y, z], ...]` as points.
+fn points_of(value: &Value) -> Option<Vec<Point3>> {
+    value
+        .as_array()?
+        .iter()
+        .map(|p| {
+            let c = p.as_array()?;
+            match c.as_slice() {
+                [x, y, z] => Some(Point3::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+/// Runs every hold of one material through both procedures, and the
+/// ceiling when asked.
 fn run_material(
     material: Material,
     name: &str,
     out: &Path,
     scenes: Option<&Path>,
-) -> Result<Vec<Vec<SceneResult>>, BenchError> {
+    ceiling: bool,
+) -> Result<MaterialResults, BenchError> {
     let failed = |reason: String| BenchError::Stage {
         stage: format!("paper/{name}"),
         reason,
@@ -200,6 +360,8 @@ fn run_material(
     let holds = hold_specs(&model, Holds::NodesAndMidpoints);
     let scene_params = SceneParams::default();
     let mut results: Vec<Vec<SceneResult>> = PROCEDURES.iter().map(|_| Vec::new()).collect();
+    // For the ceiling: each scene's observation, known model and prediction set.
+    let mut kept = Vec::new();
     for (k, hold) in holds.iter().enumerate() {
         let seed = 1000 + k as u64;
         let cached = scenes.map(|d| d.join(name).join(hold.to_string().replace(':', "_")));
@@ -217,6 +379,7 @@ fn run_material(
                 SceneInputs {
                     observation: observation(&scene),
                     garment_known: scene.garment_known.clone(),
+                    truth_nodes: scene.truth.nodes.clone(),
                     scene: Some(scene),
                     dir: cached.clone(),
                 }
@@ -229,8 +392,18 @@ fn run_material(
         let set = predict(&inputs.garment_known, Holds::NodesAndMidpoints, true)
             .map_err(|e| failed(e.to_string()))?;
         let observation = &inputs.observation;
+        let truth_state = set
+            .states
+            .iter()
+            .find(|s| s.held == *hold)
+            .ok_or_else(|| failed(format!("{hold}: not among the predicted states")))?;
+        let shape_error_m = shape_error(
+            truth_state,
+            &observation.world_from_grip,
+            &inputs.truth_nodes,
+        );
         let mut line = format!(
-            "paper/{name} {:>3}/{} {hold:<10} scene {scene_seconds:.1} s",
+            "paper/{name} {:>3}/{} {hold:<10} scene {scene_seconds:.1} s shape error {shape_error_m:.3} m",
             k + 1,
             holds.len()
         );
@@ -242,7 +415,10 @@ fn run_material(
             let start = std::time::Instant::now();
             let result = estimate(observation, &set, &known, &params)
                 .map_err(|e| failed(format!("{hold}: {e}")))?;
-            let scored = score(*hold, &set, &result, start.elapsed().as_secs_f64());
+            let scored = SceneResult {
+                shape_error_m,
+                ..score(*hold, &set, &result, start.elapsed().as_secs_f64())
+            };
             let _ = write!(
                 line,
                 " | {label}: first {} final {} rank {}",
@@ -281,8 +457,43 @@ fn run_material(
             results[p].push(scored);
         }
         eprintln!("{line}");
+        if ceiling {
+            kept.push((*hold, inputs.observation, known, set));
+        }
     }
-    Ok(results)
+    let ceiling = if ceiling {
+        let cache = scenes.map(|d| d.join(name));
+        let twins = twin_shapes(&spec, &holds, &scene_params, cache.as_deref()).map_err(failed)?;
+        let mut counts = vec![(0, 0); PROCEDURES.len()];
+        for (hold, observation, known, set) in &kept {
+            let mut twin_set = set.clone();
+            for (state, nodes) in twin_set.states.iter_mut().zip(&twins) {
+                state.nodes.clone_from(nodes);
+            }
+            for ((procedure, _), count) in PROCEDURES.iter().zip(counts.iter_mut()) {
+                let params = EstimateParams {
+                    procedure: *procedure,
+                    ..Default::default()
+                };
+                let result = estimate(observation, &twin_set, known, &params)
+                    .map_err(|e| failed(format!("ceiling {hold}: {e}")))?;
+                let scored = score(*hold, &twin_set, &result, 0.0);
+                count.0 += usize::from(scored.first_correct);
+                count.1 += usize::from(scored.final_correct);
+            }
+        }
+        eprintln!(
+            "paper/{name} ceiling (twin shapes): {counts:?} of {}",
+            kept.len()
+        );
+        Some(counts)
+    } else {
+        None
+    };
+    Ok(MaterialResults {
+        per_procedure: results,
+        ceiling,
+    })
 }
 
 /// Counts of (true state, final state) over `results`: rows 1–20 are the
@@ -371,7 +582,12 @@ fn figures_of(results: &[SceneResult]) -> Value {
             "rank_of_truth": r.rank_of_truth,
             "confidence": r.confidence,
             "estimate_s": r.seconds,
+            "shape_error_m": r.shape_error_m,
         })).collect::<Vec<_>>(),
+        "shape_error_m": {
+            "median": quantile(results, 0.5),
+            "p90": quantile(results, 0.9),
+        },
         "confusion": {
             "rows": "true state (node 1-20)",
             "columns": "final state (0 = no decision, then node 1-20)",
@@ -380,9 +596,17 @@ fn figures_of(results: &[SceneResult]) -> Value {
     })
 }
 
+/// The `q` quantile (nearest rank) of the scenes' shape errors.
+fn quantile(results: &[SceneResult], q: f64) -> f64 {
+    let mut errors: Vec<f64> = results.iter().map(|r| r.shape_error_m).collect();
+    errors.sort_by(f64::total_cmp);
+    let rank = ((q * errors.len() as f64).ceil() as usize).clamp(1, errors.len().max(1));
+    errors.get(rank - 1).copied().unwrap_or(f64::NAN)
+}
+
 /// Runs the protocol: both materials, the extended procedure (whose figures
 /// are the protocol's keys) and the paper's (under `paper_procedure`).
-pub fn run(out: &Path, scenes: Option<&Path>) -> Result<Outcome, BenchError> {
+pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, BenchError> {
     let mut figures = serde_json::Map::new();
     let mut report = String::new();
     let _ = writeln!(
@@ -393,10 +617,22 @@ pub fn run(out: &Path, scenes: Option<&Path>) -> Result<Outcome, BenchError> {
          | material | procedure | first priority | final | paper: first | paper: final |\n|---|---|---|---|---|---|"
     );
     let mut summary = Vec::new();
+    let mut shape_errors = Vec::new();
+    let mut ceilings = Vec::new();
     let mut failures = String::new();
     let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
-        let per_procedure = run_material(material, name, out, scenes)?;
+        let MaterialResults {
+            per_procedure,
+            ceiling,
+        } = run_material(material, name, out, scenes, ceiling)?;
+        if let Some(results) = per_procedure.first() {
+            shape_errors.push(format!(
+                "{name}: median {:.3} m, 90th percentile {:.3} m",
+                quantile(results, 0.5),
+                quantile(results, 0.9)
+            ));
+        }
         let mut entry = serde_json::Map::new();
         for ((procedure, label), results) in PROCEDURES.iter().zip(&per_procedure) {
             let n = results.len();
@@ -448,7 +684,35 @@ pub fn run(out: &Path, scenes: Option<&Path>) -> Result<Outcome, BenchError> {
                 entry.insert("paper_procedure".into(), value);
             }
         }
+        if let Some(counts) = ceiling {
+            let n = per_procedure.first().map_or(0, Vec::len);
+            let mut by_procedure = serde_json::Map::new();
+            for ((_, label), (first, last)) in PROCEDURES.iter().zip(&counts) {
+                ceilings.push(format!(
+                    "{name}, {label}: {first}/{n} first, {last}/{n} final"
+                ));
+                by_procedure.insert(
+                    (*label).into(),
+                    json!({"first_priority": first, "final": last, "total": n}),
+                );
+            }
+            entry.insert("ceiling".into(), Value::Object(by_procedure));
+        }
         figures.insert(name.into(), Value::Object(entry));
+    }
+    let _ = writeln!(
+        report,
+        "\nShape error of the true state's predicted shape against the cloth (RMS over the model's nodes, \
+         placed at the first gripper, the better depth mirror): {}.",
+        shape_errors.join("; ")
+    );
+    if !ceilings.is_empty() {
+        let _ = writeln!(
+            report,
+            "\nCeiling: the estimator given the cloth's own shapes, from a twin garment whose true sizes are off \
+             by up to ±3 %, instead of the spring model's: {}.",
+            ceilings.join("; ")
+        );
     }
     report.push_str(&failures);
     let _ = writeln!(
@@ -486,6 +750,40 @@ mod tests {
     }
 
     #[test]
+    fn the_shape_error_is_the_rms_node_distance_of_the_better_depth_mirror() {
+        let nodes = vec![
+            Point3::new(0.1, 0.2, 0.3),
+            Point3::new(-0.2, -0.1, 0.5),
+            Point3::new(0.0, 0.3, 0.9),
+        ];
+        let state = PredictedState {
+            held: hold("node:1"),
+            nodes: nodes.clone(),
+            diagnostics: drape_physics::spring_model::SolveDiagnostics {
+                iterations: 0,
+                final_iterations: 0,
+                residual_relative: 0.0,
+                converged: true,
+            },
+        };
+        let grip = Pose::from_parts(
+            drape_geom::Vector3::new(0.5, -0.2, 1.4).into(),
+            drape_geom::Rotation::from_euler_angles(0.3, -0.2, 1.1),
+        );
+        let exact = state.place(&grip, false);
+        assert!(shape_error(&state, &grip, &exact) < 1e-12);
+        // The depth mirror is as good as the shape itself.
+        let mirrored = state.place(&grip, true);
+        assert!(shape_error(&state, &grip, &mirrored) < 1e-12);
+        // Every node 3 cm off: 3 cm.
+        let off: Vec<Point3> = exact
+            .iter()
+            .map(|p| p + drape_geom::Vector3::new(0.0, 0.03, 0.0))
+            .collect();
+        assert!((shape_error(&state, &grip, &off) - 0.03).abs() < 1e-12);
+    }
+
+    #[test]
     fn the_confusion_matrix_counts_every_scene_once() {
         let scene = |t: &str, f: Option<&str>| SceneResult {
             hold: hold(t),
@@ -497,6 +795,7 @@ mod tests {
             final_correct: false,
             confidence: 0.0,
             seconds: 0.0,
+            shape_error_m: 0.0,
         };
         let counts = confusion(&[
             scene("node:3", Some("node:3")),
@@ -509,6 +808,32 @@ mod tests {
         assert_eq!(counts.iter().flatten().sum::<usize>(), 3);
         let svg = confusion_svg(&counts, "t");
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn a_twin_hangs_from_its_held_node_and_its_cache_reads_back() {
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        let params = SceneParams {
+            world: drape_world::WorldParams {
+                edge_m: 0.06,
+                ..Default::default()
+            },
+            ..SceneParams::default()
+        };
+        let holds = [hold("node:1"), hold("node:3")];
+        let dir = std::env::temp_dir().join(format!("drape-bench-twin-{}", std::process::id()));
+        let shapes = twin_shapes(&spec, &holds, &params, Some(&dir)).unwrap();
+        assert_eq!(shapes.len(), 2);
+        for (shape, node) in shapes.iter().zip([0, 2]) {
+            // The held node is between the jaws, at the grip's origin; the
+            // rest hangs below it (+Z down).
+            assert!(shape[node].coords.norm() < 1e-6, "{:?}", shape[node]);
+            assert!(shape.iter().all(|p| p.z > -0.05));
+            assert!(shape.iter().any(|p| p.z > 0.3));
+        }
+        let cached = twin_shapes(&spec, &holds, &params, Some(&dir)).unwrap();
+        assert_eq!(cached, shapes);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -525,6 +850,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("drape-bench-scene-{}", std::process::id()));
         drape_io::scene::write_scene(&scene, &dir.join("saved")).unwrap();
         let read = read_scene_inputs(&dir.join("saved")).unwrap();
+        assert_eq!(read.truth_nodes, scene.truth.nodes);
         let direct = observation(&scene);
         assert_eq!(read.observation.images, direct.images);
         assert_eq!(read.garment_known, scene.garment_known);

@@ -16,18 +16,29 @@ pub struct Args {
     /// scenes not there yet are simulated and saved there.
     #[arg(long)]
     scenes: Option<PathBuf>,
+    /// `paper` only: also measure the estimator with the cloth's own shapes
+    /// from twin garments (sizes off by ±3 %) as its predictions.
+    #[arg(long)]
+    ceiling: bool,
 }
 
 /// Runs the protocol and writes its files.
 pub fn run(args: Args) -> Result<String> {
-    if args.scenes.is_some() && args.protocol != drape_bench::Protocol::Paper {
+    let paper_only = [
+        ("--scenes", args.scenes.is_some()),
+        ("--ceiling", args.ceiling),
+    ];
+    if let Some((flag, _)) = paper_only.iter().find(|(_, given)| *given)
+        && args.protocol != drape_bench::Protocol::Paper
+    {
         anyhow::bail!(
-            "--scenes is an option of `drape bench paper`, not of {}",
+            "{flag} is an option of `drape bench paper`, not of {}",
             args.protocol.name()
         );
     }
     let options = drape_bench::Options {
         scenes: args.scenes,
+        ceiling: args.ceiling,
     };
     Ok(drape_bench::run(args.protocol, &args.out, &options)?)
 }
