@@ -242,8 +242,14 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
 /// The seed of the twin garments' size perturbation.
 const TWIN_SEED: u64 = 5000;
 
-/// Per-procedure counts of the ceiling run: (first priority, final) right.
-type Ceiling = Vec<(usize, usize)>;
+/// The ceiling run of one material.
+struct Ceiling {
+    /// Per procedure (in [`PROCEDURES`] order): (first priority, final) right.
+    counts: Vec<(usize, usize)>,
+    /// Per scene, the twin's shape error for the true state (as
+    /// [`SceneResult::shape_error_m`] is the model's).
+    shape_errors_m: Vec<f64>,
+}
 
 /// The results of one material: per procedure (in [`PROCEDURES`] order) the
 /// scenes, and the ceiling when asked.
@@ -458,17 +464,25 @@ fn run_material(
         }
         eprintln!("{line}");
         if ceiling {
-            kept.push((*hold, inputs.observation, known, set));
+            kept.push((*hold, inputs.observation, inputs.truth_nodes, known, set));
         }
     }
     let ceiling = if ceiling {
         let cache = scenes.map(|d| d.join(name));
         let twins = twin_shapes(&spec, &holds, &scene_params, cache.as_deref()).map_err(failed)?;
         let mut counts = vec![(0, 0); PROCEDURES.len()];
-        for (hold, observation, known, set) in &kept {
+        let mut shape_errors_m = Vec::new();
+        for (hold, observation, truth_nodes, known, set) in &kept {
             let mut twin_set = set.clone();
             for (state, nodes) in twin_set.states.iter_mut().zip(&twins) {
                 state.nodes.clone_from(nodes);
+            }
+            if let Some(state) = twin_set.states.iter().find(|s| s.held == *hold) {
+                shape_errors_m.push(shape_error(
+                    state,
+                    &observation.world_from_grip,
+                    truth_nodes,
+                ));
             }
             for ((procedure, _), count) in PROCEDURES.iter().zip(counts.iter_mut()) {
                 let params = EstimateParams {
@@ -486,7 +500,10 @@ fn run_material(
             "paper/{name} ceiling (twin shapes): {counts:?} of {}",
             kept.len()
         );
-        Some(counts)
+        Some(Ceiling {
+            counts,
+            shape_errors_m,
+        })
     } else {
         None
     };
@@ -584,10 +601,7 @@ fn figures_of(results: &[SceneResult]) -> Value {
             "estimate_s": r.seconds,
             "shape_error_m": r.shape_error_m,
         })).collect::<Vec<_>>(),
-        "shape_error_m": {
-            "median": quantile(results, 0.5),
-            "p90": quantile(results, 0.9),
-        },
+        "shape_error_m": quantiles_json(&shape_errors(results)),
         "confusion": {
             "rows": "true state (node 1-20)",
             "columns": "final state (0 = no decision, then node 1-20)",
@@ -596,12 +610,31 @@ fn figures_of(results: &[SceneResult]) -> Value {
     })
 }
 
-/// The `q` quantile (nearest rank) of the scenes' shape errors.
-fn quantile(results: &[SceneResult], q: f64) -> f64 {
-    let mut errors: Vec<f64> = results.iter().map(|r| r.shape_error_m).collect();
-    errors.sort_by(f64::total_cmp);
-    let rank = ((q * errors.len() as f64).ceil() as usize).clamp(1, errors.len().max(1));
-    errors.get(rank - 1).copied().unwrap_or(f64::NAN)
+/// The scenes' shape errors.
+fn shape_errors(results: &[SceneResult]) -> Vec<f64> {
+    results.iter().map(|r| r.shape_error_m).collect()
+}
+
+/// The `q` quantile (nearest rank) of `values`.
+fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len().max(1));
+    sorted.get(rank - 1).copied().unwrap_or(f64::NAN)
+}
+
+/// Median and 90th percentile, for bench.json.
+fn quantiles_json(values: &[f64]) -> Value {
+    json!({"median": quantile(values, 0.5), "p90": quantile(values, 0.9)})
+}
+
+/// Median and 90th percentile, for report.md.
+fn quantiles_text(values: &[f64]) -> String {
+    format!(
+        "median {:.3} m, 90th percentile {:.3} m",
+        quantile(values, 0.5),
+        quantile(values, 0.9)
+    )
 }
 
 /// Runs the protocol: both materials, the extended procedure (whose figures
@@ -617,7 +650,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
          | material | procedure | first priority | final | paper: first | paper: final |\n|---|---|---|---|---|---|"
     );
     let mut summary = Vec::new();
-    let mut shape_errors = Vec::new();
+    let mut shape_error_lines = Vec::new();
     let mut ceilings = Vec::new();
     let mut failures = String::new();
     let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
@@ -627,10 +660,9 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
             ceiling,
         } = run_material(material, name, out, scenes, ceiling)?;
         if let Some(results) = per_procedure.first() {
-            shape_errors.push(format!(
-                "{name}: median {:.3} m, 90th percentile {:.3} m",
-                quantile(results, 0.5),
-                quantile(results, 0.9)
+            shape_error_lines.push(format!(
+                "{name}: {}",
+                quantiles_text(&shape_errors(results))
             ));
         }
         let mut entry = serde_json::Map::new();
@@ -684,10 +716,18 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
                 entry.insert("paper_procedure".into(), value);
             }
         }
-        if let Some(counts) = ceiling {
+        if let Some(ceiling) = ceiling {
             let n = per_procedure.first().map_or(0, Vec::len);
             let mut by_procedure = serde_json::Map::new();
-            for ((_, label), (first, last)) in PROCEDURES.iter().zip(&counts) {
+            ceilings.push(format!(
+                "{name}, the twin's shape error: {}",
+                quantiles_text(&ceiling.shape_errors_m)
+            ));
+            by_procedure.insert(
+                "shape_error_m".into(),
+                quantiles_json(&ceiling.shape_errors_m),
+            );
+            for ((_, label), (first, last)) in PROCEDURES.iter().zip(&ceiling.counts) {
                 ceilings.push(format!(
                     "{name}, {label}: {first}/{n} first, {last}/{n} final"
                 ));
@@ -704,7 +744,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
         report,
         "\nShape error of the true state's predicted shape against the cloth (RMS over the model's nodes, \
          placed at the first gripper, the better depth mirror): {}.",
-        shape_errors.join("; ")
+        shape_error_lines.join("; ")
     );
     if !ceilings.is_empty() {
         let _ = writeln!(
