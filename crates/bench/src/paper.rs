@@ -149,23 +149,12 @@ fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
 fn read_truth_nodes(path: &str) -> Result<Vec<Point3>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
     let truth: Value = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
-    let nodes = truth["nodes"].as_array().ok_or_else(|| {
-        format!("{path} has no nodes (written by an older drape): delete its folder to simulate it again")
-    })?;
-    nodes
-        .iter()
-        .map(|p| {
-            match p
-                .as_array()
-                .map(|a| a.iter().map(Value::as_f64).collect::<Vec<_>>())
-            {
-                Some(c) if c.len() == 3 && c.iter().all(Option::is_some) => {
-                    Ok(Point3::new(c[0].unwrap(), c[1].unwrap(), c[2].unwrap()))
-                }
-                _ => Err(format!("{path}: a node is not [x, y, z]")),
-            }
-        })
-        .collect()
+    if truth.get("nodes").is_none() {
+        return Err(format!(
+            "{path} has no nodes (written by an older drape): delete its folder to simulate it again"
+        ));
+    }
+    points_of(&truth["nodes"]).ok_or_else(|| format!("{path}: nodes are not [[x, y, z], ...]"))
 }
 
 /// RMS distance of `state`'s nodes, placed at `world_from_grip`, from
