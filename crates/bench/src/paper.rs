@@ -231,20 +231,12 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
 /// The seed of the twin garments' size perturbation.
 const TWIN_SEED: u64 = 5000;
 
-/// The ceiling run of one material.
-struct Ceiling {
-    /// Per procedure (in [`PROCEDURES`] order): (first priority, final) right.
-    counts: Vec<(usize, usize)>,
-    /// Per scene, the twin's shape error for the true state (as
-    /// [`SceneResult::shape_error_m`] is the model's).
-    shape_errors_m: Vec<f64>,
-}
-
 /// The results of one material: per procedure (in [`PROCEDURES`] order) the
-/// scenes, and the ceiling when asked.
+/// scenes, and, when asked, the same for the ceiling run (whose shape errors
+/// are the twin's).
 struct MaterialResults {
     per_procedure: Vec<Vec<SceneResult>>,
-    ceiling: Option<Ceiling>,
+    ceiling: Option<Vec<Vec<SceneResult>>>,
 }
 
 /// The twin garment of `spec` (its sizes perturbed by [`TWIN_SEED`]) held
@@ -459,40 +451,43 @@ fn run_material(
     let ceiling = if ceiling {
         let cache = scenes.map(|d| d.join(name));
         let twins = twin_shapes(&spec, &holds, &scene_params, cache.as_deref()).map_err(failed)?;
-        let mut counts = vec![(0, 0); PROCEDURES.len()];
-        let mut shape_errors_m = Vec::new();
+        let mut ceiling: Vec<Vec<SceneResult>> = PROCEDURES.iter().map(|_| Vec::new()).collect();
         for (hold, observation, truth_nodes, known, set) in &kept {
             let mut twin_set = set.clone();
             for (state, nodes) in twin_set.states.iter_mut().zip(&twins) {
                 state.nodes.clone_from(nodes);
             }
-            if let Some(state) = twin_set.states.iter().find(|s| s.held == *hold) {
-                shape_errors_m.push(shape_error(
-                    state,
-                    &observation.world_from_grip,
-                    truth_nodes,
-                ));
-            }
-            for ((procedure, _), count) in PROCEDURES.iter().zip(counts.iter_mut()) {
+            let shape_error_m = twin_set
+                .states
+                .iter()
+                .find(|s| s.held == *hold)
+                .map_or(f64::NAN, |state| {
+                    shape_error(state, &observation.world_from_grip, truth_nodes)
+                });
+            let mut line =
+                format!("paper/{name} ceiling {hold:<10} shape error {shape_error_m:.3} m");
+            for ((procedure, label), results) in PROCEDURES.iter().zip(ceiling.iter_mut()) {
                 let params = EstimateParams {
                     procedure: *procedure,
                     ..Default::default()
                 };
+                let start = std::time::Instant::now();
                 let result = estimate(observation, &twin_set, known, &params)
                     .map_err(|e| failed(format!("ceiling {hold}: {e}")))?;
-                let scored = score(*hold, &twin_set, &result, 0.0);
-                count.0 += usize::from(scored.first_correct);
-                count.1 += usize::from(scored.final_correct);
+                let scored = SceneResult {
+                    shape_error_m,
+                    ..score(*hold, &twin_set, &result, start.elapsed().as_secs_f64())
+                };
+                let _ = write!(
+                    line,
+                    " | {label}: final {}",
+                    scored.final_state.map_or("-".into(), |s| s.to_string())
+                );
+                results.push(scored);
             }
+            eprintln!("{line}");
         }
-        eprintln!(
-            "paper/{name} ceiling (twin shapes): {counts:?} of {}",
-            kept.len()
-        );
-        Some(Ceiling {
-            counts,
-            shape_errors_m,
-        })
+        Some(ceiling)
     } else {
         None
     };
@@ -574,10 +569,10 @@ fn confusion_svg(counts: &[Vec<usize>], title: &str) -> String {
 }
 
 fn figures_of(results: &[SceneResult]) -> Value {
-    let count = |f: fn(&SceneResult) -> bool| results.iter().filter(|r| f(r)).count();
+    let (n, first, last) = tally(results);
     json!({
-        "first_priority": {"correct": count(|r| r.first_correct), "total": results.len()},
-        "final": {"correct": count(|r| r.final_correct), "total": results.len()},
+        "first_priority": {"correct": first, "total": n},
+        "final": {"correct": last, "total": n},
         "scenes": results.iter().map(|r| json!({
             "hold": r.hold.to_string(),
             "truth_state": r.truth_state,
@@ -597,6 +592,16 @@ fn figures_of(results: &[SceneResult]) -> Value {
             "counts": confusion(results),
         },
     })
+}
+
+/// Scenes, right at first priority, right at the end.
+fn tally(results: &[SceneResult]) -> (usize, usize, usize) {
+    let count = |f: fn(&SceneResult) -> bool| results.iter().filter(|r| f(r)).count();
+    (
+        results.len(),
+        count(|r| r.first_correct),
+        count(|r| r.final_correct),
+    )
 }
 
 /// The scenes' shape errors.
@@ -656,9 +661,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
         }
         let mut entry = serde_json::Map::new();
         for ((procedure, label), results) in PROCEDURES.iter().zip(&per_procedure) {
-            let n = results.len();
-            let first = results.iter().filter(|r| r.first_correct).count();
-            let last = results.iter().filter(|r| r.final_correct).count();
+            let (n, first, last) = tally(results);
             let _ = writeln!(
                 report,
                 "| {name} | {label} | {first}/{n} ({:.0} %) | {last}/{n} ({:.0} %) | {}/{} ({:.0} %) | {}/{} ({:.0} %) |",
@@ -706,24 +709,19 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
             }
         }
         if let Some(ceiling) = ceiling {
-            let n = per_procedure.first().map_or(0, Vec::len);
+            if let Some(results) = ceiling.first() {
+                ceilings.push(format!(
+                    "{name}, the twin's shape error: {}",
+                    quantiles_text(&shape_errors(results))
+                ));
+            }
             let mut by_procedure = serde_json::Map::new();
-            ceilings.push(format!(
-                "{name}, the twin's shape error: {}",
-                quantiles_text(&ceiling.shape_errors_m)
-            ));
-            by_procedure.insert(
-                "shape_error_m".into(),
-                quantiles_json(&ceiling.shape_errors_m),
-            );
-            for ((_, label), (first, last)) in PROCEDURES.iter().zip(&ceiling.counts) {
+            for ((_, label), results) in PROCEDURES.iter().zip(&ceiling) {
+                let (n, first, last) = tally(results);
                 ceilings.push(format!(
                     "{name}, {label}: {first}/{n} first, {last}/{n} final"
                 ));
-                by_procedure.insert(
-                    (*label).into(),
-                    json!({"first_priority": first, "final": last, "total": n}),
-                );
+                by_procedure.insert((*label).into(), figures_of(results));
             }
             entry.insert("ceiling".into(), Value::Object(by_procedure));
         }
