@@ -65,7 +65,7 @@ fn rig() -> Result<StereoRig, BenchError> {
 }
 
 /// Times the camera stages, `runs` times each.
-pub(crate) fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
+pub(crate) fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     let rig = rig()?;
 
     let pairs: Vec<(Point2, Point2)> = points(10_000)
@@ -95,8 +95,8 @@ pub(crate) fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchEr
         pixels.len()
     });
     Ok(vec![
-        ("triangulate_10k", triangulate),
-        ("project_1m", project),
+        ("triangulate_10k".into(), triangulate),
+        ("project_1m".into(), project),
     ])
 }
 

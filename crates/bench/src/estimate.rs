@@ -38,7 +38,7 @@ fn timing_of(mut seconds: Vec<Real>) -> Timing {
 }
 
 /// The stages at 640×480 and 1280×960, `runs` runs each.
-pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
+pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     let failed = |stage: &str, reason: String| BenchError::Stage {
         stage: stage.into(),
         reason,
@@ -96,12 +96,9 @@ pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
             calls += 1;
             result
         });
-        out.push((stage, total));
+        out.push((stage.to_string(), total));
         for (step, seconds) in steps {
-            // The speed table holds `&'static str` names; these few are
-            // made once per benchmark run.
-            let name: &'static str = Box::leak(format!("{stage}.{step}").into_boxed_str());
-            out.push((name, timing_of(seconds)));
+            out.push((format!("{stage}.{step}"), timing_of(seconds)));
         }
     }
     Ok(out)

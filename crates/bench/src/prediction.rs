@@ -8,7 +8,7 @@ use crate::{BenchError, Timing, time_runs};
 /// `prediction_set` (20 states, one thread), `prediction_set_parallel`
 /// (rayon's threads) and `prediction_set_midpoints` (nodes and midpoints,
 /// one thread).
-pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
+pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     let spec = GarmentSpec::with_defaults(Style::Pullover);
     let failed = |e: drape_predict::PredictError| BenchError::Stage {
         stage: "prediction_set".into(),
@@ -17,15 +17,15 @@ pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
     predict(&spec, Holds::Nodes, false).map_err(failed)?;
     Ok(vec![
         (
-            "prediction_set",
+            "prediction_set".into(),
             time_runs(runs, || predict(&spec, Holds::Nodes, false)),
         ),
         (
-            "prediction_set_parallel",
+            "prediction_set_parallel".into(),
             time_runs(runs, || predict(&spec, Holds::Nodes, true)),
         ),
         (
-            "prediction_set_midpoints",
+            "prediction_set_midpoints".into(),
             time_runs(runs, || predict(&spec, Holds::NodesAndMidpoints, false)),
         ),
     ])

@@ -8,7 +8,7 @@ use crate::{BenchError, Outcome, Timing};
 
 /// Runs every stage on one thread and tabulates the timings.
 pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
-    let mut stages: Vec<(&str, Timing)> = Vec::new();
+    let mut stages: Vec<(String, Timing)> = Vec::new();
     stages.extend(crate::prediction::stages(10)?);
     stages.extend(crate::camera::stages(5)?);
     stages.extend(crate::estimate::stages(15)?);
@@ -16,7 +16,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     let mut figures = Map::new();
     let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");
     for (name, t) in &stages {
-        figures.insert(name.to_string(), serde_json::to_value(t).unwrap());
+        figures.insert(name.clone(), serde_json::to_value(t).unwrap());
         table.push_str(&format!(
             "| {name} | {:.3} ms | {:.3} ms | {:.3} ms | {} |\n",
             t.median_s * 1e3,

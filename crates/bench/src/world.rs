@@ -10,7 +10,7 @@ use drape_world::scene::{SceneParams, make_scene};
 use crate::{BenchError, Timing, time_runs};
 
 /// The `scene_default` stage, timed over `runs` runs.
-pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
+pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     let spec = GarmentSpec::with_defaults(Style::Pullover);
     let params = SceneParams::default();
     let hold = HoldSpec::Node(NodeId(10));
@@ -21,5 +21,5 @@ pub fn stages(runs: usize) -> Result<Vec<(&'static str, Timing)>, BenchError> {
     // One checked run first, so that a failing scene is an error, not a time.
     make_scene(&spec, hold, &params, 0).map_err(fail)?;
     let timing = time_runs(runs, || make_scene(&spec, hold, &params, 0).is_ok());
-    Ok(vec![("scene_default", timing)])
+    Ok(vec![("scene_default".into(), timing)])
 }
