@@ -838,6 +838,28 @@ mod tests {
     }
 
     #[test]
+    fn a_truth_file_without_nodes_says_so_in_one_line() {
+        let dir = std::env::temp_dir().join(format!("drape-bench-truth-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = |name: &str| dir.join(name).display().to_string();
+        std::fs::write(
+            path("old.json"),
+            r#"{"format": "drape.truth/1", "parts": {}}"#,
+        )
+        .unwrap();
+        let why = read_truth_nodes(&path("old.json")).unwrap_err();
+        assert!(why.contains("has no nodes") && !why.contains('\n'), "{why}");
+        std::fs::write(path("bad.json"), r#"{"nodes": [[0.0, 1.0]]}"#).unwrap();
+        assert!(read_truth_nodes(&path("bad.json")).is_err());
+        std::fs::write(path("good.json"), r#"{"nodes": [[0.0, 1.0, 2.5]]}"#).unwrap();
+        assert_eq!(
+            read_truth_nodes(&path("good.json")).unwrap(),
+            vec![Point3::new(0.0, 1.0, 2.5)]
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn a_twin_hangs_from_its_held_node_and_its_cache_reads_back() {
         let spec = GarmentSpec::with_defaults(Style::Towel);
         let params = SceneParams {
