@@ -762,6 +762,18 @@ mod tests {
         s.parse().unwrap()
     }
 
+    /// A towel in a cell with a 5 cm mesh: quick to simulate.
+    fn coarse_towel_cell() -> (GarmentSpec, SceneParams) {
+        let params = SceneParams {
+            world: drape_world::WorldParams {
+                edge_m: 0.05,
+                ..Default::default()
+            },
+            ..SceneParams::default()
+        };
+        (GarmentSpec::with_defaults(Style::Towel), params)
+    }
+
     #[test]
     fn a_half_edge_either_way_is_correct_and_nothing_further() {
         let right = |t: &str, c: &str| correct(&hold(t), Some(&hold(c)));
@@ -861,14 +873,7 @@ mod tests {
 
     #[test]
     fn a_twin_hangs_from_its_held_node_and_its_cache_reads_back() {
-        let spec = GarmentSpec::with_defaults(Style::Towel);
-        let params = SceneParams {
-            world: drape_world::WorldParams {
-                edge_m: 0.06,
-                ..Default::default()
-            },
-            ..SceneParams::default()
-        };
+        let (spec, params) = coarse_towel_cell();
         let holds = [hold("node:1"), hold("node:3")];
         let dir = std::env::temp_dir().join(format!("drape-bench-twin-{}", std::process::id()));
         let shapes = twin_shapes(&spec, &holds, &params, Some(&dir)).unwrap();
@@ -887,14 +892,7 @@ mod tests {
 
     #[test]
     fn a_saved_scene_reads_back_as_the_same_inputs() {
-        let spec = GarmentSpec::with_defaults(Style::Towel);
-        let params = SceneParams {
-            world: drape_world::WorldParams {
-                edge_m: 0.05,
-                ..Default::default()
-            },
-            ..SceneParams::default()
-        };
+        let (spec, params) = coarse_towel_cell();
         let scene = make_scene(&spec, hold("node:1"), &params, 7).unwrap();
         let dir = std::env::temp_dir().join(format!("drape-bench-scene-{}", std::process::id()));
         drape_io::scene::write_scene(&scene, &dir.join("saved")).unwrap();
