@@ -622,13 +622,23 @@ fn quantiles_json(values: &[f64]) -> Value {
     json!({"median": quantile(values, 0.5), "p90": quantile(values, 0.9)})
 }
 
-/// Median and 90th percentile, for report.md.
-fn quantiles_text(values: &[f64]) -> String {
+/// Median and 90th percentile of the shape errors (the same for every
+/// procedure, so the first one's), for report.md.
+fn shape_error_text(per_procedure: &[Vec<SceneResult>]) -> String {
+    let errors = per_procedure
+        .first()
+        .map_or(Vec::new(), |r| shape_errors(r));
     format!(
         "median {:.3} m, 90th percentile {:.3} m",
-        quantile(values, 0.5),
-        quantile(values, 0.9)
+        quantile(&errors, 0.5),
+        quantile(&errors, 0.9)
     )
+}
+
+/// `k/n first, m/n final`, for report.md and the summary line.
+fn counts_text(results: &[SceneResult]) -> String {
+    let (n, first, last) = tally(results);
+    format!("{first}/{n} first, {last}/{n} final")
 }
 
 /// Runs the protocol: both materials, the extended procedure (whose figures
@@ -653,12 +663,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
             per_procedure,
             ceiling,
         } = run_material(material, name, out, scenes, ceiling)?;
-        if let Some(results) = per_procedure.first() {
-            shape_error_lines.push(format!(
-                "{name}: {}",
-                quantiles_text(&shape_errors(results))
-            ));
-        }
+        shape_error_lines.push(format!("{name}: {}", shape_error_text(&per_procedure)));
         let mut entry = serde_json::Map::new();
         for ((procedure, label), results) in PROCEDURES.iter().zip(&per_procedure) {
             let (n, first, last) = tally(results);
@@ -685,7 +690,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
                 ),
             )?;
             if *procedure == Procedure::Extended {
-                summary.push(format!("{name} {first}/{n} first, {last}/{n} final"));
+                summary.push(format!("{name} {}", counts_text(results)));
                 let _ = writeln!(
                     failures,
                     "\n### Wrong final states, {name}, extended procedure\n\n| hold | truth | first | final | rank of truth |\n|---|---|---|---|---|"
@@ -709,18 +714,13 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
             }
         }
         if let Some(ceiling) = ceiling {
-            if let Some(results) = ceiling.first() {
-                ceilings.push(format!(
-                    "{name}, the twin's shape error: {}",
-                    quantiles_text(&shape_errors(results))
-                ));
-            }
+            ceilings.push(format!(
+                "{name}, the twin's shape error: {}",
+                shape_error_text(&ceiling)
+            ));
             let mut by_procedure = serde_json::Map::new();
             for ((_, label), results) in PROCEDURES.iter().zip(&ceiling) {
-                let (n, first, last) = tally(results);
-                ceilings.push(format!(
-                    "{name}, {label}: {first}/{n} first, {last}/{n} final"
-                ));
+                ceilings.push(format!("{name}, {label}: {}", counts_text(results)));
                 by_procedure.insert((*label).into(), figures_of(results));
             }
             entry.insert("ceiling".into(), Value::Object(by_procedure));
