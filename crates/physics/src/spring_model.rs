@@ -10,6 +10,9 @@
 //!   [`HangParams::buckling_strain`] (lower for longer springs, as Euler's
 //!   load is), and past it the push stays at the buckling load (energy linear in the shortening), so a fold across a
 //!   long spring costs little, as a real fold does;
+//! - bending: the quadratic hinge energy of [`crate::cloth::bending`] over
+//!   the model's triangles, with [`HangParams::bending_scale`] times the
+//!   material's bending stiffness (the same code bends the dense cloth);
 //! - gravity `Σ m_i g z_i` and the table penalty of [`crate::ambient`];
 //! - the hold: a stiff spring `½ K |Σ w_i x_i − p|²` pulling the held point (a
 //!   node, or a weighted point between nodes) to the gripper's point `p`;
@@ -44,6 +47,7 @@ use drape_geom::{Matrix3, Point3, Pose, Real, Rotation, Vector3};
 use nalgebra::{DMatrix, DVector};
 
 use crate::ambient::{GRAVITY_M_S2, Table};
+use crate::cloth::bending::{self, BendingHinge};
 
 /// The span at which [`HangParams::buckling_strain`] is given; a spring of
 /// rest length `l₀` buckles at strain `ε (0.2 m / l₀)³`, i.e. at a load
@@ -111,6 +115,18 @@ pub struct HangParams {
     /// against small pushes, but folds freely, and a long sleeve folds at the
     /// elbow under its own weight.
     pub buckling_strain: Real,
+    /// The model's bending stiffness over the material's (the quadratic
+    /// hinge energy of [`crate::cloth::bending`] on the model's triangles).
+    /// 2, chosen on a tuning set separate from the vision benchmark's scenes
+    /// (20 node holds per material, world garments of perturbed sizes):
+    /// the final state was right for 11 stiff and 9 soft holds of 20, against
+    /// 6 and 9 without bending, 8 and 9 at 1, 9 and 8 at 3, and 8 and 8 at 10.
+    /// A scale above 1 is plausible: a hinge of the coarse model spreads a
+    /// fold over a triangle ~25 cm across, where cloth folds over a few
+    /// centimetres, so the model's fold costs less than the cloth's.
+    /// Without bending, only the compression springs resist folding, and
+    /// they resist a fold either way alike.
+    pub bending_scale: Real,
     /// Steps of the lift from flat to hanging free. 8 keeps each step's
     /// change small enough that every step converges in a few iterations.
     pub lift_steps: usize,
@@ -128,6 +144,7 @@ impl Default for HangParams {
         HangParams {
             compression_ratio: 0.01,
             buckling_strain: 0.01,
+            bending_scale: 2.0,
             lift_steps: 8,
             lift_time_step_s: 0.05,
             residual_tolerance: 1e-7,
@@ -216,6 +233,9 @@ struct Energy<'a> {
     grip: Option<(Vector3, Vec<usize>, Real)>,
     /// Proximal anchor and per-node stiffness (m/τ²).
     proximal: Option<(Vec<Point3>, Vec<Real>)>,
+    /// Bending hinges of the model's triangles, and their stiffness, N·m.
+    hinges: Vec<BendingHinge>,
+    bending_nm: Real,
 }
 
 impl Energy<'_> {
@@ -235,6 +255,11 @@ impl Energy<'_> {
                 .map(|&j| 0.5 * k * n.dot(&(x[j] - self.hold_target)).powi(2))
                 .sum::<Real>();
         }
+        e += self
+            .hinges
+            .iter()
+            .map(|h| h.energy(x, self.bending_nm))
+            .sum::<Real>();
         if let Some((anchor, k)) = &self.proximal {
             e += x
                 .iter()
@@ -326,6 +351,23 @@ impl Energy<'_> {
                 let along = n.dot(&(x[j] - self.hold_target));
                 g.fixed_rows_mut::<3>(3 * j).add_assign(&(*k * along * n));
                 add_block(h, j, j, &nn);
+            }
+        }
+        for hinge in &self.hinges {
+            let c = hinge.curvature_vector(x);
+            for a in 0..4 {
+                let i = hinge.vertices[a];
+                g.fixed_rows_mut::<3>(3 * i)
+                    .add_assign(&(c * (self.bending_nm * hinge.weights[a])));
+                for b in 0..4 {
+                    let j = hinge.vertices[b];
+                    add_block(
+                        h,
+                        i,
+                        j,
+                        &(Matrix3::identity() * hinge.coefficient(a, b, self.bending_nm)),
+                    );
+                }
             }
         }
         if let Some((anchor, k)) = &self.proximal {
@@ -456,6 +498,8 @@ pub fn hang(
         hold_stiffness: total_weight_n / 1e-5,
         grip: None,
         proximal: None,
+        hinges: bending::hinges(&model.triangles, &model.nodes),
+        bending_nm: material.bending_stiffness_n_m * params.bending_scale,
     };
     let proximal_k: Vec<Real> = model
         .node_mass_kg
@@ -662,6 +706,8 @@ mod tests {
                 hold_target: Point3::new(0.1, 0.2, 0.3),
                 hold_stiffness: 1e3,
                 grip: Some((Vector3::new(0.6, 0.8, 0.0), ring, 5.0)),
+                hinges: bending::hinges(&model.triangles, &model.nodes),
+                bending_nm: 1e-3,
                 proximal: Some((
                     x0.iter()
                         .map(|p| p + Vector3::new(0.01, 0.0, 0.02))

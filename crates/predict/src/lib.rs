@@ -28,8 +28,9 @@ pub use figure::prediction_svg;
 /// spring model or its defaults changes what [`predict`] returns for the
 /// same garment, so that stored prediction sets (the cache) are not reused.
 /// 1: the first release; 2: the grip plane across the pinch, and the
-/// pre-buckling compression scaled by the material's weight per stiffness.
-pub const MODEL_VERSION: u32 = 2;
+/// pre-buckling compression scaled by the material's weight per stiffness;
+/// 3: bending hinges.
+pub const MODEL_VERSION: u32 = 3;
 
 use drape_garment::{GarmentError, GarmentModel, GarmentSpec, HoldSpec};
 use drape_geom::{Point3, Pose};
