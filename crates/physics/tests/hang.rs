@@ -73,3 +73,27 @@ fn mirror_nodes_give_mirror_image_states() {
         );
     }
 }
+
+#[test]
+fn a_towel_too_stiff_to_bend_hangs_flat_in_the_grip_plane() {
+    // Without bending the compression springs buckle every which way and
+    // the towel held at a corner crumples out of its plane (by ~5 cm);
+    // bending hinges far stiffer than any fabric keep it a plane sheet.
+    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel)).unwrap();
+    let out_of_plane = |bending_scale: f64| {
+        let params = HangParams {
+            bending_scale,
+            ..HangParams::default()
+        };
+        let shape = hang(&model, &Hold::node(0), &params).unwrap();
+        assert!(shape.diagnostics.converged, "{:?}", shape.diagnostics);
+        // +Y of the grip frame is the cloth normal at the grip.
+        shape
+            .nodes_in_grip
+            .iter()
+            .map(|p| p.y.abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(out_of_plane(1e4) < 1e-3);
+    assert!(out_of_plane(0.0) > 1e-2);
+}
