@@ -35,7 +35,11 @@
 //! system positive definite, so the sparse Cholesky factorisation
 //! ([`solver`], `faer`) never fails on finite input. The symbolic analysis is
 //! done once per cloth; every step refactors numerically into the same
-//! buffers. Steps start small and grow geometrically while the line search
+//! buffers. Contact pairs come and go, so the pattern cannot hold the
+//! coupling between a vertex and the triangle it touches: a few
+//! preconditioned conjugate-gradient iterations, with the factorisation as
+//! the preconditioner, solve the system with each pair's exact Gauss–Newton
+//! block instead of its diagonal bound. Steps start small and grow geometrically while the line search
 //! takes full steps (to `max_step_s`), and shrink when it backtracks: large
 //! backward Euler steps are heavily damped, which is what makes the
 //! relaxation settle where static Newton stalls on the slack modes of a
@@ -351,6 +355,33 @@ impl Default for RelaxParams {
             max_steps: 400,
         }
     }
+}
+
+/// Most conjugate-gradient iterations per Newton solve that restore the
+/// contact coupling the factorised matrix lacks (see
+/// `ClothSim::solve_coupled`), and the relative residual at which they stop.
+/// 8 and 1 %: a hem-corner hold of the default pullover then meets the 2 %
+/// force criterion at the end of its settle (with 3 iterations and 10⁻⁶ it
+/// ends at 6 %; before the coupling, at 55 %).
+const COUPLED_CG_ITERATIONS: usize = 8;
+const COUPLED_CG_TOLERANCE: Real = 1e-2;
+
+/// One contact pair's Gauss–Newton coupling: the pair's separation along
+/// its normal is `Σ weights_k (n · x_members_k)`.
+#[derive(Clone, Copy, Debug)]
+struct ContactCoupling {
+    /// The vertex, then its triangle's three.
+    members: [usize; 4],
+    /// `(1, −w₀, −w₁, −w₂)` for the closest point's barycentric weights.
+    weights: [Real; 4],
+    /// The unit normal from the closest point to the vertex.
+    normal: Vector3,
+    /// The barrier's curvature `E″`, N/m.
+    stiffness: Real,
+}
+
+fn dot(a: &[Real], b: &[Real]) -> Real {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Diagnostics of one time step.
@@ -747,9 +778,8 @@ impl ClothSim {
                 }
             }
             let mut dx = std::mem::take(&mut self.ws.dx);
-            dx.copy_from_slice(&self.ws.rhs);
-            let rhs_norm: Real = dx.iter().map(|v| v * v).sum::<Real>().sqrt();
-            self.ws.matrix.solve_in_place(&mut dx);
+            let rhs_norm: Real = self.ws.rhs.iter().map(|v| v * v).sum::<Real>().sqrt();
+            self.solve_coupled(&mut dx);
             // Directional derivative of Φ along dx (negative: a descent direction).
             let slope = -self
                 .ws
@@ -828,6 +858,113 @@ impl ClothSim {
             contact_pairs: self.ws.pairs.len(),
             contact_limited,
         })
+    }
+
+    /// Solves the Newton system `A dx = rhs` (`self.ws.rhs`).
+    ///
+    /// The factorised matrix couples a contact pair's vertex and triangle
+    /// only through their diagonal blocks (its sparsity is analysed once and
+    /// contact pairs come and go). That bound is stiff against the two
+    /// layers moving together along the contact normal, which costs the true
+    /// Hessian nothing, so a garment resting on itself crept towards
+    /// equilibrium by ~1 % of the residual per step. A few preconditioned
+    /// conjugate-gradient iterations on the Hessian with the exact
+    /// Gauss–Newton contact blocks ([`ClothSim::coupled_product`]),
+    /// preconditioned by the factorisation, restore the coupling at the cost
+    /// of a few triangular solves.
+    fn solve_coupled(&mut self, dx: &mut [Real]) {
+        dx.copy_from_slice(&self.ws.rhs);
+        self.ws.matrix.solve_in_place(dx);
+        let couplings = self.contact_couplings();
+        if couplings.is_empty() {
+            return;
+        }
+        let b = &self.ws.rhs;
+        let b_norm = dot(b, b).sqrt();
+        let mut x = vec![0.0; b.len()];
+        let mut r = b.clone();
+        let mut z = dx.to_vec();
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        let mut q = vec![0.0; b.len()];
+        for _ in 0..COUPLED_CG_ITERATIONS {
+            self.coupled_product(&couplings, &p, &mut q);
+            let pq = dot(&p, &q);
+            if pq.is_nan() || pq <= 0.0 {
+                break;
+            }
+            let alpha = rz / pq;
+            for i in 0..x.len() {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * q[i];
+            }
+            if dot(&r, &r).sqrt() <= COUPLED_CG_TOLERANCE * b_norm {
+                break;
+            }
+            z.copy_from_slice(&r);
+            self.ws.matrix.solve_in_place(&mut z);
+            let rz_next = dot(&r, &z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for i in 0..p.len() {
+                p[i] = z[i] + beta * p[i];
+            }
+        }
+        dx.copy_from_slice(&x);
+    }
+
+    /// The contact pairs within range at the current positions, none of
+    /// whose vertices is pinned (those keep the diagonal bound alone).
+    fn contact_couplings(&self) -> Vec<ContactCoupling> {
+        let Some(params) = &self.surroundings.self_contact else {
+            return Vec::new();
+        };
+        let c = &self.cloth;
+        self.ws
+            .pairs
+            .iter()
+            .filter_map(|pair| {
+                let contact = contact::evaluate_pair(pair, &self.x, &c.triangles, params)?;
+                let tri = c.triangles[pair.triangle];
+                let members = [pair.vertex, tri[0], tri[1], tri[2]];
+                if members.iter().any(|&v| self.pins[v].is_some()) {
+                    return None;
+                }
+                let w = contact.weights;
+                Some(ContactCoupling {
+                    members,
+                    weights: [1.0, -w[0], -w[1], -w[2]],
+                    normal: contact.normal,
+                    stiffness: contact.stiffness,
+                })
+            })
+            .collect()
+    }
+
+    /// `out = A v` for the assembled matrix `M` with each pair's diagonal
+    /// bound `D` (as [`ClothSim::assemble`] adds it) replaced by its
+    /// Gauss–Newton block `G = E″ (c cᵀ ⊗ n nᵀ)`: `A v = M v + Σ (G − D) v`.
+    fn coupled_product(&self, couplings: &[ContactCoupling], v: &[Real], out: &mut [Real]) {
+        self.ws.matrix.multiply(v, out);
+        for coupling in couplings {
+            let n = coupling.normal;
+            let k = coupling.stiffness;
+            let along = |i: usize| n.dot(&Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]));
+            let relative: Real = coupling
+                .members
+                .iter()
+                .zip(&coupling.weights)
+                .map(|(&i, w)| w * along(i))
+                .sum();
+            for (slot, (&i, &w)) in coupling.members.iter().zip(&coupling.weights).enumerate() {
+                // The bound: 2 E″ on the vertex, 2 E″ w_j on the triangle's.
+                let bound = 2.0 * k * if slot == 0 { 1.0 } else { -w };
+                let f = n * (k * w * relative - bound * along(i));
+                for a in 0..3 {
+                    out[3 * i + a] += f[a];
+                }
+            }
+        }
     }
 
     /// ∇Φ at vertex `i` (zero when pinned); needs `self.ws.gradient` to hold
@@ -944,5 +1081,104 @@ impl ClothSim {
     /// The time step the last settle ended with, s.
     pub fn last_step_s(&self) -> Real {
         self.step_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two 6 × 6 cm sheets of one cloth, far apart in the rest layout, the
+    /// second lying 2 mm over the first (inside the 4 mm contact thickness).
+    fn stacked_sheets() -> ClothSim {
+        let (uv, triangles) = grid_mesh(5, 5, 0.06, 0.06).unwrap();
+        let offset = uv.len();
+        let far = drape_geom::Vector2::new(1.0, 0.0);
+        let uv: Vec<Point2> = uv
+            .iter()
+            .copied()
+            .chain(uv.iter().map(|p| p + far))
+            .collect();
+        let triangles: Vec<[usize; 3]> = triangles
+            .iter()
+            .copied()
+            .chain(triangles.iter().map(|t| t.map(|i| i + offset)))
+            .collect();
+        let material = ClothMaterial {
+            areal_density_kg_m2: 0.25,
+            stretch_n_m: 500.0,
+            poisson: 0.3,
+            shear_n_m: 60.0,
+            bending_n_m: 5e-5,
+        };
+        let cloth = Cloth::new(uv, triangles, material).unwrap();
+        // The upper sheet slightly turned, so that its vertices fall inside
+        // the lower sheet's triangles.
+        let x: Vec<Point3> = cloth
+            .rest_uv
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                if i < offset {
+                    Point3::new(p.x, p.y, 0.0)
+                } else {
+                    let q = p - far;
+                    Point3::new(0.003 + 0.97 * q.x, 0.002 + 0.97 * q.y, 0.002)
+                }
+            })
+            .collect();
+        let surroundings = Surroundings {
+            self_contact: Some(SelfContact::default()),
+            ..Surroundings::default()
+        };
+        ClothSim::new(cloth, x, surroundings).unwrap()
+    }
+
+    #[test]
+    fn the_coupled_solve_solves_the_newton_system_with_exact_contact_blocks() {
+        let mut sim = stacked_sheets();
+        let (h, n) = (1.0, sim.x.len());
+        let inertia = 1.0 / (h * h);
+        sim.ws.x_start.copy_from_slice(&sim.x);
+        sim.ws.x_hat.copy_from_slice(&sim.x);
+        let x = std::mem::take(&mut sim.x);
+        sim.find_contacts(&x);
+        sim.assemble(&x, inertia, h);
+        sim.x = x;
+        sim.ws.matrix.factorize().unwrap();
+        for i in 0..n {
+            let g = sim.incremental_gradient(i, inertia, h);
+            for k in 0..3 {
+                sim.ws.rhs[3 * i + k] = -g[k];
+            }
+        }
+        let couplings = sim.contact_couplings();
+        assert!(couplings.len() > 10, "{} pairs in contact", couplings.len());
+        let residual = |sim: &ClothSim, dx: &[Real]| {
+            let mut ax = vec![0.0; dx.len()];
+            sim.coupled_product(&couplings, dx, &mut ax);
+            let r: Vec<Real> = ax.iter().zip(&sim.ws.rhs).map(|(a, b)| a - b).collect();
+            dot(&r, &r).sqrt() / dot(&sim.ws.rhs, &sim.ws.rhs).sqrt()
+        };
+        let mut plain = sim.ws.rhs.clone();
+        sim.ws.matrix.solve_in_place(&mut plain);
+        let mut coupled = vec![0.0; 3 * n];
+        sim.solve_coupled(&mut coupled);
+        let (before, after) = (residual(&sim, &plain), residual(&sim, &coupled));
+        // The factorisation alone (the diagonal bound) misses the tolerance
+        // by far; the conjugate gradients reach it.
+        assert!(
+            before > 3.0 * COUPLED_CG_TOLERANCE,
+            "diagonal bound {before}"
+        );
+        assert!(after <= COUPLED_CG_TOLERANCE, "coupled {after}");
+        // The coupled operator is symmetric positive definite.
+        let u: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.37).sin()).collect();
+        let v: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.91).cos()).collect();
+        let (mut au, mut av) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
+        sim.coupled_product(&couplings, &u, &mut au);
+        sim.coupled_product(&couplings, &v, &mut av);
+        assert!((dot(&v, &au) - dot(&u, &av)).abs() < 1e-9 * dot(&u, &au).abs());
+        assert!(dot(&u, &au) > 0.0 && dot(&v, &av) > 0.0);
     }
 }
