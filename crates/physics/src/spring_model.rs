@@ -117,10 +117,13 @@ pub struct HangParams {
     pub buckling_strain: Real,
     /// The model's bending stiffness over the material's (the quadratic
     /// hinge energy of [`crate::cloth::bending`] on the model's triangles).
-    /// 2, chosen on a tuning set separate from the vision benchmark's scenes
-    /// (20 node holds per material, world garments of perturbed sizes):
-    /// the final state was right for 11 stiff and 9 soft holds of 20, against
-    /// 6 and 9 without bending, 8 and 9 at 1, 9 and 8 at 3, and 8 and 8 at 10.
+    /// 2, chosen on tuning sets separate from the vision benchmark's scenes
+    /// (20 node holds per material, world garments of perturbed sizes). In
+    /// the cell as it is, the final state was right for 12 stiff and 7 soft
+    /// holds of 20, against 8 and 7 without bending, 12 and 9 at 1, and 12
+    /// and 7 at 3; in the cell before its contact coupling (`cloth`), 11 and
+    /// 9, against 6 and 9 without bending, 8 and 9 at 1, 9 and 8 at 3, and 8
+    /// and 8 at 10.
     /// A scale above 1 is plausible: a hinge of the coarse model spreads a
     /// fold over a triangle ~25 cm across, where cloth folds over a few
     /// centimetres, so the model's fold costs less than the cloth's.
