@@ -443,6 +443,8 @@ struct Workspace {
     rhs: Vec<Real>,
     friction: Vec<Real>,
     pairs: Vec<ContactPair>,
+    /// What `pairs` were found for: positions, exemptions, parameters.
+    pairs_found_for: (Vec<Point3>, Vec<bool>, Option<SelfContact>),
     hash: SpatialHash,
 }
 
@@ -536,6 +538,7 @@ impl ClothSim {
                 rhs: vec![0.0; 3 * n],
                 friction: vec![0.0; n],
                 pairs: Vec::new(),
+                pairs_found_for: (Vec::new(), Vec::new(), None),
                 hash: SpatialHash::default(),
             },
             x,
@@ -627,7 +630,18 @@ impl ClothSim {
         self.add_energy_gradient(x, gradient);
     }
 
+    /// The candidate pairs at `x` into `self.ws.pairs`. A step ends by
+    /// finding them at its result (for the residual) and the next starts
+    /// from the same positions unless a pin moved, so the last search is
+    /// reused when nothing it depends on changed.
     fn find_contacts(&mut self, x: &[Point3]) {
+        let (last_x, last_exempt, last_params) = &self.ws.pairs_found_for;
+        if last_x.as_slice() == x
+            && *last_exempt == self.contact_exempt
+            && *last_params == self.surroundings.self_contact
+        {
+            return;
+        }
         match self.surroundings.self_contact {
             Some(params) => contact::find_pairs(
                 x,
@@ -640,6 +654,11 @@ impl ClothSim {
             ),
             None => self.ws.pairs.clear(),
         }
+        let (last_x, last_exempt, last_params) = &mut self.ws.pairs_found_for;
+        last_x.clear();
+        last_x.extend_from_slice(x);
+        last_exempt.clone_from(&self.contact_exempt);
+        *last_params = self.surroundings.self_contact;
     }
 
     fn energy_with_pairs(&self, x: &[Point3]) -> Real {
