@@ -228,6 +228,29 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
     }
 }
 
+/// Runs `procedure` on the observation of a scene held at `hold` and scores
+/// it (timed), with the true state's shape error given.
+fn estimate_scored(
+    hold: HoldSpec,
+    observation: &Observation,
+    set: &PredictionSet,
+    known: &GarmentModel,
+    procedure: Procedure,
+    shape_error_m: f64,
+) -> Result<(EstimateParams, StateEstimate, SceneResult), drape_estimate::EstimateError> {
+    let params = EstimateParams {
+        procedure,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let result = estimate(observation, set, known, &params)?;
+    let scored = SceneResult {
+        shape_error_m,
+        ..score(hold, set, &result, start.elapsed().as_secs_f64())
+    };
+    Ok((params, result, scored))
+}
+
 /// The seed of the twin garments' size perturbation.
 const TWIN_SEED: u64 = 5000;
 
@@ -395,17 +418,9 @@ fn run_material(
             holds.len()
         );
         for (p, (procedure, label)) in PROCEDURES.iter().enumerate() {
-            let params = EstimateParams {
-                procedure: *procedure,
-                ..Default::default()
-            };
-            let start = std::time::Instant::now();
-            let result = estimate(observation, &set, &known, &params)
-                .map_err(|e| failed(format!("{hold}: {e}")))?;
-            let scored = SceneResult {
-                shape_error_m,
-                ..score(*hold, &set, &result, start.elapsed().as_secs_f64())
-            };
+            let (params, result, scored) =
+                estimate_scored(*hold, observation, &set, &known, *procedure, shape_error_m)
+                    .map_err(|e| failed(format!("{hold}: {e}")))?;
             let _ = write!(
                 line,
                 " | {label}: first {} final {} rank {}",
@@ -467,17 +482,15 @@ fn run_material(
             let mut line =
                 format!("paper/{name} ceiling {hold:<10} shape error {shape_error_m:.3} m");
             for ((procedure, label), results) in PROCEDURES.iter().zip(ceiling.iter_mut()) {
-                let params = EstimateParams {
-                    procedure: *procedure,
-                    ..Default::default()
-                };
-                let start = std::time::Instant::now();
-                let result = estimate(observation, &twin_set, known, &params)
-                    .map_err(|e| failed(format!("ceiling {hold}: {e}")))?;
-                let scored = SceneResult {
+                let (_, _, scored) = estimate_scored(
+                    *hold,
+                    observation,
+                    &twin_set,
+                    known,
+                    *procedure,
                     shape_error_m,
-                    ..score(*hold, &twin_set, &result, start.elapsed().as_secs_f64())
-                };
+                )
+                .map_err(|e| failed(format!("ceiling {hold}: {e}")))?;
                 let _ = write!(
                     line,
                     " | {label}: final {}",
