@@ -39,11 +39,11 @@
 //! coupling between a vertex and the triangle it touches: a few
 //! preconditioned conjugate-gradient iterations, with the factorisation as
 //! the preconditioner, solve the system with each pair's exact Gauss–Newton
-//! block instead of its diagonal bound. Steps start small and grow geometrically while the line search
-//! takes full steps (to `max_step_s`), and shrink when it backtracks: large
-//! backward Euler steps are heavily damped, which is what makes the
-//! relaxation settle where static Newton stalls on the slack modes of a
-//! hanging cloth.
+//! block instead of its diagonal bound. Steps start small and grow
+//! geometrically while the line search takes full steps (to `max_step_s`),
+//! and shrink when it backtracks: large backward Euler steps are heavily
+//! damped, which is what makes the relaxation settle where static Newton
+//! stalls on the slack modes of a hanging cloth.
 //!
 //! Friction (lagged, regularised Coulomb): a vertex pressed on the table
 //! with normal force `N` gets the tangential damping
