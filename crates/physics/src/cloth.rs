@@ -443,6 +443,8 @@ struct Workspace {
     rhs: Vec<Real>,
     friction: Vec<Real>,
     pairs: Vec<ContactPair>,
+    /// The pairs' exact couplings at the last assembly.
+    couplings: Vec<ContactCoupling>,
     /// What `pairs` were found for: positions, exemptions, parameters.
     pairs_found_for: (Vec<Point3>, Vec<bool>, Option<SelfContact>),
     hash: SpatialHash,
@@ -538,6 +540,7 @@ impl ClothSim {
                 rhs: vec![0.0; 3 * n],
                 friction: vec![0.0; n],
                 pairs: Vec::new(),
+                couplings: Vec::new(),
                 pairs_found_for: (Vec::new(), Vec::new(), None),
                 hash: SpatialHash::default(),
             },
@@ -888,14 +891,16 @@ impl ClothSim {
     /// Hessian nothing, so a garment resting on itself crept towards
     /// equilibrium by ~1 % of the residual per step. A few preconditioned
     /// conjugate-gradient iterations on the Hessian with the exact
-    /// Gauss–Newton contact blocks ([`ClothSim::coupled_product`]),
+    /// Gauss–Newton contact blocks ([`ClothSim::coupled_product`], the
+    /// couplings `assemble` recorded),
     /// preconditioned by the factorisation, restore the coupling at the cost
     /// of a few triangular solves.
     fn solve_coupled(&mut self, dx: &mut [Real]) {
         dx.copy_from_slice(&self.ws.rhs);
         self.ws.matrix.solve_in_place(dx);
-        let couplings = self.contact_couplings();
+        let couplings = std::mem::take(&mut self.ws.couplings);
         if couplings.is_empty() {
+            self.ws.couplings = couplings;
             return;
         }
         let b = &self.ws.rhs;
@@ -930,34 +935,7 @@ impl ClothSim {
             }
         }
         dx.copy_from_slice(&x);
-    }
-
-    /// The contact pairs within range at the current positions, none of
-    /// whose vertices is pinned (those keep the diagonal bound alone).
-    fn contact_couplings(&self) -> Vec<ContactCoupling> {
-        let Some(params) = &self.surroundings.self_contact else {
-            return Vec::new();
-        };
-        let c = &self.cloth;
-        self.ws
-            .pairs
-            .iter()
-            .filter_map(|pair| {
-                let contact = contact::evaluate_pair(pair, &self.x, &c.triangles, params)?;
-                let tri = c.triangles[pair.triangle];
-                let members = [pair.vertex, tri[0], tri[1], tri[2]];
-                if members.iter().any(|&v| self.pins[v].is_some()) {
-                    return None;
-                }
-                let w = contact.weights;
-                Some(ContactCoupling {
-                    members,
-                    weights: [1.0, -w[0], -w[1], -w[2]],
-                    normal: contact.normal,
-                    stiffness: contact.stiffness,
-                })
-            })
-            .collect()
+        self.ws.couplings = couplings;
     }
 
     /// `out = A v` for the assembled matrix `M` with each pair's diagonal
@@ -1022,6 +1000,7 @@ impl ClothSim {
             }
             ws.matrix.add(ws.diagonal_slots[i], &d);
         }
+        ws.couplings.clear();
         if let Some(params) = &self.surroundings.self_contact {
             for pair in &ws.pairs {
                 if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
@@ -1032,6 +1011,18 @@ impl ClothSim {
                     for j in 0..3 {
                         ws.matrix
                             .add(ws.diagonal_slots[tri[j]], &(nn * contact.weights[j]));
+                    }
+                    // The exact coupling, for `solve_coupled`; a pair with a
+                    // pinned vertex keeps the diagonal bound alone.
+                    let members = [pair.vertex, tri[0], tri[1], tri[2]];
+                    if members.iter().all(|&v| self.pins[v].is_none()) {
+                        let w = contact.weights;
+                        ws.couplings.push(ContactCoupling {
+                            members,
+                            weights: [1.0, -w[0], -w[1], -w[2]],
+                            normal: n,
+                            stiffness: contact.stiffness,
+                        });
                     }
                 }
             }
@@ -1171,7 +1162,7 @@ mod tests {
                 sim.ws.rhs[3 * i + k] = -g[k];
             }
         }
-        let couplings = sim.contact_couplings();
+        let couplings = sim.ws.couplings.clone();
         assert!(couplings.len() > 10, "{} pairs in contact", couplings.len());
         let residual = |sim: &ClothSim, dx: &[Real]| {
             let mut ax = vec![0.0; dx.len()];
