@@ -89,23 +89,31 @@ pub struct Timing {
     pub runs: usize,
 }
 
+impl Timing {
+    /// The statistics of measured wall times, seconds (at least one).
+    pub fn from_samples(mut seconds: Vec<f64>) -> Timing {
+        assert!(!seconds.is_empty(), "a timing needs a sample");
+        seconds.sort_by(f64::total_cmp);
+        Timing {
+            median_s: seconds[seconds.len() / 2],
+            min_s: seconds[0],
+            max_s: seconds[seconds.len() - 1],
+            runs: seconds.len(),
+        }
+    }
+}
+
 /// Runs `f` `runs` times (after one warm-up) and returns the statistics.
 pub fn time_runs<T>(runs: usize, mut f: impl FnMut() -> T) -> Timing {
     std::hint::black_box(f());
-    let mut seconds: Vec<f64> = (0..runs.max(1))
+    let seconds: Vec<f64> = (0..runs.max(1))
         .map(|_| {
             let start = Instant::now();
             std::hint::black_box(f());
             start.elapsed().as_secs_f64()
         })
         .collect();
-    seconds.sort_by(f64::total_cmp);
-    Timing {
-        median_s: seconds[seconds.len() / 2],
-        min_s: seconds[0],
-        max_s: seconds[seconds.len() - 1],
-        runs: seconds.len(),
-    }
+    Timing::from_samples(seconds)
 }
 
 /// A protocol's result: the figures for `bench.json` and the Markdown report.

@@ -1,5 +1,5 @@
 //! Holds the default pullover at a node and prints the hold's diagnostics:
-//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m]`.
+//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m] [lift_edge_m]`.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_physics::cloth::contact::self_intersections;
@@ -14,6 +14,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut params = WorldParams::default();
     if let Some(edge) = args.get(2) {
         params.edge_m = edge.parse()?;
+    }
+    if let Some(edge) = args.get(3) {
+        params.lift_edge_m = edge.parse()?;
     }
     let mut world = World::new(GarmentModel::build(&spec)?, &params)?;
     let built = start.elapsed().as_secs_f64();

@@ -65,10 +65,18 @@ pub enum WorldError {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldParams {
     /// Target mesh edge, metres. Default 2.5 cm (975 vertices for the adult
-    /// pullover, a hold in ~2.5 s): the issue asks for about 1.5 cm (2625
-    /// vertices), which works (`edge_m: 0.015`) but takes ~4× as long per
-    /// hold, too slow for the ~130 scenes of the vision benchmark.
+    /// pullover, a hold at `node:10` in ~4 s). The issue asks for about
+    /// 1.5 cm (2625 vertices): `edge_m: 0.015` works, lifted at
+    /// [`WorldParams::lift_edge_m`], in ~7 s per hold (~19 s lifted at its
+    /// own edge), over the 5 s scene goal and twice the vision benchmark's
+    /// time.
     pub edge_m: Real,
+    /// Mesh edge of the lift from the table, metres. Default 2.5 cm. A finer
+    /// garment is lifted and turned at this edge and its shape carried over
+    /// for the final settle (see [`World::hold`]): at `edge_m: 0.015` a hold
+    /// then takes ~7 s instead of ~19 s. The lift decides the configuration
+    /// (which side a fold falls to); the final settle the fine shape.
+    pub lift_edge_m: Real,
     /// Poisson's ratio of the fabric membrane. Default 0.3 (knits 0.2–0.4).
     pub poisson: Real,
     /// Table top height, metres. Default 0.
@@ -129,6 +137,7 @@ impl Default for WorldParams {
     fn default() -> Self {
         WorldParams {
             edge_m: 0.025,
+            lift_edge_m: 0.025,
             poisson: 0.3,
             table_z_m: 0.0,
             table_stiffness_n_m: 200.0,
@@ -241,12 +250,50 @@ impl World {
 
     /// Holds the garment at `spec` with the first gripper by lifting it from
     /// the table (see the crate docs) and settles the hanging shape.
+    ///
+    /// When [`WorldParams::lift_edge_m`] is coarser than this garment's mesh,
+    /// the lift and turn run on the garment meshed at that edge. Its shape is
+    /// then carried over onto this mesh ([`DenseMesh::carry_over`]), the
+    /// gripper takes this mesh's jaw patch where it is, and the final settle
+    /// runs here.
     pub fn hold(&mut self, spec: HoldSpec) -> Result<HoldReport, WorldError> {
         let held_uv = spec.layout_point(&self.garment).map_err(WorldError::Hold)?;
         let p = self.params;
-        // The garment's mass lies toward its layout centroid: the jaws pinch
-        // the flat cloth with the fingers pointing that way (+Z_grip = d),
-        // closing along the cloth normal (+Y_grip = +Z), X = Y × Z.
+        let lifted = if p.lift_edge_m > p.edge_m {
+            let coarse = WorldParams {
+                edge_m: p.lift_edge_m,
+                ..p
+            };
+            let mut lifting = World::new(self.garment.clone(), &coarse)?;
+            let lifted = lifting.lift_and_turn(held_uv)?;
+            self.sim.x = lifting.mesh.carry_over(&lifting.sim.x, &self.mesh.uv);
+            self.sim.v.fill(Vector3::zeros());
+            let d = self.pinch_direction(&held_uv);
+            let jaw = jaw_patch(&self.mesh.uv, &held_uv, &d, &p.jaws);
+            Lifted {
+                attachment: self.sim.attach(&jaw, &lifted.world_from_grip),
+                jaw,
+                ..lifted
+            }
+        } else {
+            self.lift_and_turn(held_uv)?
+        };
+        let settle = self.sim.settle(&p.relax)?;
+        self.first = Some(Gripper {
+            world_from_grip: lifted.world_from_grip,
+            attachment: lifted.attachment,
+        });
+        Ok(HoldReport {
+            held_uv,
+            jaw_vertices: lifted.jaw,
+            lift_stages: lifted.stages,
+            settle,
+        })
+    }
+
+    /// The layout direction of the fingers of a gripper pinching the flat
+    /// garment at `held_uv`: toward the layout centroid, where the mass lies.
+    fn pinch_direction(&self, held_uv: &Point2) -> Vector3 {
         let n = self.mesh.uv.len() as Real;
         let centroid_uv = self
             .mesh
@@ -255,11 +302,21 @@ impl World {
             .fold(Vector3::zeros(), |s, q| s + Vector3::new(q.x, q.y, 0.0))
             / n;
         let toward = centroid_uv - Vector3::new(held_uv.x, held_uv.y, 0.0);
-        let d = if toward.norm() > 1e-6 {
+        if toward.norm() > 1e-6 {
             toward.normalize()
         } else {
             Vector3::x()
-        };
+        }
+    }
+
+    /// The lift of [`World::hold`] up to its final settle: pinch the flat
+    /// garment at `held_uv`, lift it clear of the table, turn the jaws upright.
+    fn lift_and_turn(&mut self, held_uv: Point2) -> Result<Lifted, WorldError> {
+        let p = self.params;
+        // The garment's mass lies toward its layout centroid: the jaws pinch
+        // the flat cloth with the fingers pointing that way (+Z_grip = d),
+        // closing along the cloth normal (+Y_grip = +Z), X = Y × Z.
+        let d = self.pinch_direction(&held_uv);
         let pinch = Rotation::from_basis_unchecked(&[Vector3::z().cross(&d), Vector3::z(), d]);
         let grip_point = Point3::new(held_uv.x, held_uv.y, self.params.table_z_m + 1e-3);
         let mut world_from_grip = Pose::from_parts(grip_point.coords.into(), pinch);
@@ -298,18 +355,21 @@ impl World {
             self.sim.move_attachment(&attachment, &world_from_grip);
             self.sim.settle(&stage_params)?;
         }
-        let settle = self.sim.settle(&p.relax)?;
-        self.first = Some(Gripper {
+        Ok(Lifted {
             world_from_grip,
             attachment,
-        });
-        Ok(HoldReport {
-            held_uv,
-            jaw_vertices: jaw,
-            lift_stages: stages,
-            settle,
+            jaw,
+            stages,
         })
     }
+}
+
+/// The first gripper after the lift and turn, and how many lift stages it took.
+struct Lifted {
+    world_from_grip: Pose,
+    attachment: GripAttachment,
+    jaw: Vec<usize>,
+    stages: usize,
 }
 
 /// The vertices a flat gripper pinching the flat layout at `held_uv`, with
@@ -374,6 +434,54 @@ mod tests {
             ..WorldParams::default()
         };
         World::new(garment, &params).unwrap()
+    }
+
+    /// A towel corner held with the lift on a mesh twice as coarse: the
+    /// final settle gives the fine mesh's own vertical profile, while how
+    /// the hanging towel folds about the vertical (a bifurcation that the
+    /// mesh resolution tips: the two native holds differ by 22 cm RMS at the
+    /// nodes) is the coarse lift's.
+    #[test]
+    fn a_hold_lifted_on_a_coarser_mesh_keeps_its_configuration_and_the_fine_profile() {
+        let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel)).unwrap();
+        let hold = HoldSpec::Node(drape_geom::NodeId(1));
+        let held = |edge_m: Real, lift_edge_m: Real| {
+            let params = WorldParams {
+                edge_m,
+                lift_edge_m,
+                ..WorldParams::default()
+            };
+            let mut world = World::new(garment.clone(), &params).unwrap();
+            let report = world.hold(hold).unwrap();
+            (world, report)
+        };
+        let (fine, _) = held(0.025, 0.025);
+        let (coarse, _) = held(0.05, 0.05);
+        let (carried, report) = held(0.025, 0.05);
+        assert!(report.settle.max_speed_m_s < 0.01, "{report:?}");
+        let grip = carried.first.as_ref().unwrap();
+        assert_eq!(grip.attachment.vertices.len(), report.jaw_vertices.len());
+        for &(v, p_in_grip) in &grip.attachment.vertices {
+            assert_eq!(carried.sim.x[v], grip.world_from_grip * p_in_grip);
+        }
+        let nodes = 0..carried.garment.nodes.len();
+        let height_gap = nodes
+            .clone()
+            .map(|k| (carried.node_position(k).z - fine.node_position(k).z).abs())
+            .fold(0.0, Real::max);
+        assert!(height_gap < 0.003, "node heights differ by {height_gap} m");
+        let rms = |a: &World, b: &World| {
+            let sum: Real = nodes
+                .clone()
+                .map(|k| (a.node_position(k) - b.node_position(k)).norm_squared())
+                .sum();
+            (sum / nodes.len() as Real).sqrt()
+        };
+        let (to_coarse, to_fine) = (rms(&carried, &coarse), rms(&carried, &fine));
+        assert!(
+            to_coarse < 0.08 && to_coarse < to_fine / 2.0,
+            "nodes {to_coarse} m RMS from the coarse lift's hold, {to_fine} m from the fine one's"
+        );
     }
 
     #[test]

@@ -14,7 +14,7 @@
 //! Every coarse node is a mesh vertex at its exact layout position
 //! ([`DenseMesh::node_vertex`]), which is what ground truth refers to.
 
-use drape_geom::{Point2, Real, polygon_contains, polygon_signed_area};
+use drape_geom::{Point2, Point3, Real, polygon_contains, polygon_signed_area};
 use spade::{ConstrainedDelaunayTriangulation, Triangulation};
 
 /// Why a garment could not be meshed.
@@ -213,6 +213,44 @@ pub fn mesh_garment(
     })
 }
 
+impl DenseMesh {
+    /// A shape of this mesh (`x`, per vertex) carried over onto the layout
+    /// points `uv` of another mesh of the same outline. Each point takes the
+    /// barycentric blend of the triangle that contains it in the layout; a
+    /// point a hair outside every triangle (the two outlines' chords differ
+    /// along curves) takes the nearest one's, its weights clamped. The result
+    /// is this mesh's piecewise-linear surface, sampled.
+    pub fn carry_over(&self, x: &[Point3], uv: &[Point2]) -> Vec<Point3> {
+        let lowest = |w: &[Real; 3]| w.iter().copied().fold(Real::MAX, Real::min);
+        uv.iter()
+            .map(|p| {
+                let (t, w) = self
+                    .triangles
+                    .iter()
+                    .map(|t| {
+                        let [a, b, c] = t.map(|i| self.uv[i]);
+                        (t, barycentric(p, &a, &b, &c))
+                    })
+                    .max_by(|(_, a), (_, b)| lowest(a).total_cmp(&lowest(b)))
+                    .expect("a mesh has triangles");
+                let w = w.map(|c| c.max(0.0));
+                let sum: Real = w.iter().sum();
+                let blend = (0..3).fold(Point3::origin().coords, |s, k| s + x[t[k]].coords * w[k]);
+                Point3::from(blend / sum)
+            })
+            .collect()
+    }
+}
+
+/// Barycentric weights of `p` in the triangle `(a, b, c)`.
+fn barycentric(p: &Point2, a: &Point2, b: &Point2, c: &Point2) -> [Real; 3] {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let det = ab.x * ac.y - ab.y * ac.x;
+    let wb = (ap.x * ac.y - ap.y * ac.x) / det;
+    let wc = (ab.x * ap.y - ab.y * ap.x) / det;
+    [1.0 - wb - wc, wb, wc]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -269,6 +307,41 @@ mod tests {
             }
         }
         assert!(longest < 0.02 * 1.8, "longest edge {longest}");
+    }
+
+    #[test]
+    fn carry_over_samples_the_piecewise_linear_surface() {
+        let outline = l_shape();
+        let nodes = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(0.25, 0.0),
+            Point2::new(0.05, 0.2),
+        ];
+        let coarse = mesh_garment(&outline, &nodes, 0.05).unwrap();
+        let fine = mesh_garment(&outline, &nodes, 0.015).unwrap();
+        // Linear interpolation reproduces an affine shape exactly.
+        let affine =
+            |p: &Point2| Point3::new(0.3 * p.x - 0.2 * p.y + 1.0, 0.5 * p.y, p.x + p.y - 2.0);
+        let x: Vec<Point3> = coarse.uv.iter().map(affine).collect();
+        for (p, q) in fine.uv.iter().zip(coarse.carry_over(&x, &fine.uv)) {
+            assert!((affine(p) - q).norm() < 1e-12, "{p} → {q}");
+        }
+        // Any shape: its own vertices come back, and the nodes, vertices of
+        // both meshes, land on the coarse shape's nodes.
+        let bent: Vec<Point3> = coarse
+            .uv
+            .iter()
+            .map(|p| Point3::new(p.x, (9.0 * p.y).sin(), 4.0 * p.x * p.x))
+            .collect();
+        for (a, b) in coarse.carry_over(&bent, &coarse.uv).iter().zip(&bent) {
+            assert!((a - b).norm() < 1e-12);
+        }
+        let carried = coarse.carry_over(&bent, &fine.uv);
+        for k in 0..nodes.len() {
+            let (a, b) = (carried[fine.node_vertex[k]], bent[coarse.node_vertex[k]]);
+            assert!((a - b).norm() < 1e-12, "node {}: {a} vs {b}", k + 1);
+        }
+        assert!(fine.uv.len() > 4 * coarse.uv.len());
     }
 
     #[test]
