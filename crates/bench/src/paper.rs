@@ -31,7 +31,7 @@ use std::path::Path;
 
 use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate};
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose};
 use drape_predict::{Holds, PredictedState, PredictionSet, hold_specs, predict};
 use drape_world::scene::{Scene, SceneParams, make_scene};
@@ -68,23 +68,55 @@ fn state_of(held: &HoldSpec) -> u32 {
 }
 
 /// Whether choosing the state held at `chosen` is right for a scene held at
-/// `truth`.
+/// `truth` ([`HoldSpec::within_half_edge`]).
 fn correct(truth: &HoldSpec, chosen: Option<&HoldSpec>) -> bool {
-    let Some(chosen) = chosen else { return false };
-    let ends = |h: &HoldSpec| -> Vec<NodeId> {
-        match *h {
-            HoldSpec::Node(n) => vec![n],
-            HoldSpec::Mid(a, b) => vec![a, b],
-            HoldSpec::Uv(_) => vec![],
-        }
-    };
-    // A node state is right for a hold at that node or between it and a
-    // neighbour; a midpoint state for its own hold or one at an end node.
-    match (truth, chosen) {
-        (t, HoldSpec::Node(n)) => ends(t).contains(n),
-        (HoldSpec::Node(n), c @ HoldSpec::Mid(..)) => ends(c).contains(n),
-        (t, c) => t == c,
+    chosen.is_some_and(|c| c.within_half_edge(truth))
+}
+
+/// How well the decisions' confidences predict their rightness: the Brier
+/// score beside a constant guess of the accuracy's, and per quarter of the
+/// confidence range the scenes, their mean confidence and their accuracy
+/// (as `bench.json`'s value and a Markdown table row's cells after the first).
+fn calibration(results: &[SceneResult]) -> (Value, String) {
+    let n = results.len().max(1) as f64;
+    let outcome = |r: &SceneResult| f64::from(u8::from(r.final_correct));
+    let accuracy = results.iter().map(outcome).sum::<f64>() / n;
+    let brier = results
+        .iter()
+        .map(|r| (r.confidence - outcome(r)).powi(2))
+        .sum::<f64>()
+        / n;
+    let constant = accuracy * (1.0 - accuracy);
+    let mut rows = String::new();
+    let mut bins = Vec::new();
+    for k in 0..4 {
+        let (low, high) = (0.25 * k as f64, 0.25 * (k + 1) as f64);
+        let members: Vec<&SceneResult> = results
+            .iter()
+            .filter(|r| {
+                r.confidence >= low && (r.confidence < high || (k == 3 && r.confidence <= high))
+            })
+            .collect();
+        let m = members.len();
+        let mean = |f: &dyn Fn(&SceneResult) -> f64| {
+            members.iter().map(|r| f(r)).sum::<f64>() / m.max(1) as f64
+        };
+        let (confidence, right) = (mean(&|r| r.confidence), mean(&outcome));
+        let _ = write!(
+            rows,
+            " {} |",
+            if m == 0 {
+                "–".to_string()
+            } else {
+                format!("{m}: {confidence:.2} → {right:.2}")
+            }
+        );
+        bins.push(json!({"from": low, "to": high, "scenes": m, "mean_confidence": confidence, "accuracy": right}));
     }
+    (
+        json!({"brier": brier, "constant_brier": constant, "bins": bins}),
+        format!("{brier:.3} | {constant:.3} |{rows}"),
+    )
 }
 
 /// The states ranked by R summed over both views (each state once, its
@@ -670,6 +702,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
     let mut shape_error_lines = Vec::new();
     let mut ceilings = Vec::new();
     let mut failures = String::new();
+    let mut calibration_lines = Vec::new();
     let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
         let MaterialResults {
@@ -704,6 +737,9 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
             )?;
             if *procedure == Procedure::Extended {
                 summary.push(format!("{name} {}", counts_text(results)));
+                let (calibrated, text) = calibration(results);
+                entry.insert("calibration".into(), calibrated);
+                calibration_lines.push(format!("| {name} | {text}"));
                 let _ = writeln!(
                     failures,
                     "\n### Wrong final states, {name}, extended procedure\n\n| hold | truth | first | final | rank of truth |\n|---|---|---|---|---|"
@@ -745,6 +781,14 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
         "\nShape error of the true state's predicted shape against the cloth (RMS over the model's nodes, \
          placed at the first gripper, the better depth mirror): {}.",
         shape_error_lines.join("; ")
+    );
+    let _ = writeln!(
+        report,
+        "\nThe extended procedure's confidence against how often its final decision is right: the Brier \
+         score (0 is perfect) beside a constant guess of the accuracy's, and per confidence range the \
+         scenes, their mean confidence → the share right.\n\n\
+         | material | Brier | constant | 0–0.25 | 0.25–0.5 | 0.5–0.75 | 0.75–1 |\n|---|---|---|---|---|---|---|\n{}",
+        calibration_lines.join("\n")
     );
     if !ceilings.is_empty() {
         let _ = writeln!(
@@ -788,16 +832,9 @@ mod tests {
     }
 
     #[test]
-    fn a_half_edge_either_way_is_correct_and_nothing_further() {
-        let right = |t: &str, c: &str| correct(&hold(t), Some(&hold(c)));
-        assert!(right("node:3", "node:3"));
-        assert!(right("mid:3-6", "node:3") && right("mid:3-6", "node:6"));
-        assert!(right("node:3", "mid:3-6") && right("node:6", "mid:3-6"));
-        assert!(right("mid:3-6", "mid:3-6"));
-        // A full edge or more away.
-        assert!(!right("node:3", "node:6"));
-        assert!(!right("mid:3-6", "mid:3-17"));
-        assert!(!right("node:1", "mid:3-6"));
+    fn a_state_within_half_an_edge_is_correct_and_no_decision_is_not() {
+        assert!(correct(&hold("mid:3-6"), Some(&hold("node:3"))));
+        assert!(!correct(&hold("mid:3-6"), Some(&hold("mid:3-17"))));
         assert!(!correct(&hold("node:3"), None));
     }
 

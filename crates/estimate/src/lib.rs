@@ -33,7 +33,9 @@
 //! held between nodes when the prediction set has them, both depth mirrors
 //! (perspective tells them apart a little), and, when the views disagree,
 //! the state with the best R summed over both views. Either way the decision
-//! carries a confidence: the softmax weight of its summed R among all states.
+//! carries a confidence: of the softmax weights of the states' summed R,
+//! the share of the states within half an edge of it (for which it would be
+//! right).
 
 pub mod appearance;
 pub mod overlay;
@@ -105,7 +107,11 @@ pub struct EstimateParams {
     pub consistency_tries: usize,
     /// Parts to hold next, by name (the style's default if empty).
     pub targets: Vec<String>,
-    /// Softmax temperature of the confidence, in units of R.
+    /// Softmax temperature of the confidence, in units of R summed over the
+    /// views: 0.15, the maximum-likelihood fit of the decisions' rightness on
+    /// 40 world scenes held at nodes (both materials; kept apart from the
+    /// benchmark's scenes): log loss 0.55 there, against 1.62 at 0.03, 0.60
+    /// at 0.1 and 0.56 at 0.2.
     pub confidence_temperature: Real,
 }
 
@@ -120,7 +126,7 @@ impl Default for EstimateParams {
             consistency_min_iou: 0.5,
             consistency_tries: 3,
             targets: Vec::new(),
-            confidence_temperature: 0.03,
+            confidence_temperature: 0.15,
         }
     }
 }
@@ -813,15 +819,23 @@ pub fn synthesise(
             }
         }
     }
+    // The softmax weights of the states' summed R are a posterior over where
+    // the garment is held; the confidence is the weight of the holds for
+    // which the decision is right (within half an edge of it).
     let confidence_of = |index: usize| -> Real {
-        let Some(&(best, _)) = by_state.get(&index) else {
+        let Some(&(decided, _)) = by_state.get(&index) else {
             return 0.0;
         };
-        let total: Real = by_state
-            .values()
-            .map(|(r, _)| ((r - best) / params.confidence_temperature).exp())
-            .sum();
-        1.0 / total
+        let decided_hold = &set.states[index].held;
+        let (mut right, mut total) = (0.0, 0.0);
+        for (&other, &(r, _)) in &by_state {
+            let weight = ((r - decided) / params.confidence_temperature).exp();
+            total += weight;
+            if set.states[other].held.within_half_edge(decided_hold) {
+                right += weight;
+            }
+        }
+        right / total
     };
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.

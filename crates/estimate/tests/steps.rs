@@ -5,9 +5,9 @@ use std::sync::OnceLock;
 
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
-    Adjustment, Appearance, CoverageCounter, EstimateParams, NextPoint, Observation, PointKind,
-    Procedure, adjust_appearance, appearance::project_state, contour_consistency, estimate,
-    next_point, overlap_ratio, region, select_by_length,
+    Adjustment, Appearance, Candidate, CoverageCounter, EstimateParams, NextPoint, Observation,
+    PointKind, Procedure, ViewEstimate, adjust_appearance, appearance::project_state,
+    contour_consistency, estimate, next_point, overlap_ratio, region, select_by_length, synthesise,
 };
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
@@ -369,4 +369,51 @@ fn a_failed_consistency_check_moves_to_the_next_candidate() {
         );
     }
     assert_eq!(result.decision.state, None);
+}
+
+#[test]
+fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for() {
+    let (_, set) = pullover();
+    // Three states: node 3, the midpoint of its edge to node 6 (half an edge
+    // away) and node 10 (far).
+    let mut set = set.clone();
+    set.states.truncate(3);
+    set.states[0].held = HoldSpec::Node(NodeId(3));
+    set.states[1].held = HoldSpec::Mid(NodeId(3), NodeId(6));
+    set.states[2].held = HoldSpec::Node(NodeId(10));
+    let view = |r: [f64; 3]| ViewEstimate {
+        grip_px: [320.0, 100.0],
+        region_pixels: 1000,
+        no_region: None,
+        candidates: (0..3)
+            .map(|index| Candidate {
+                index,
+                state: 0,
+                held: set.states[index].held.to_string(),
+                mirrored: false,
+                dropped: None,
+                length_ratio: 1.0,
+                adjustment: Adjustment::NONE,
+                r: r[index],
+                next_point: None,
+                consistency: None,
+            })
+            .collect(),
+        chosen: Some(0),
+    };
+    let params = EstimateParams::default();
+    // Equal R everywhere: node 3 is right for two holds of the three.
+    let decision = synthesise(&[view([1.8; 3]), view([1.8; 3])], &set, &params);
+    assert_eq!(decision.held.as_deref(), Some("node:3"));
+    assert!((decision.confidence - 2.0 / 3.0).abs() < 1e-12);
+    // R lower by 0.1 and 0.3 per view: softmax weights over the summed R.
+    let decision = synthesise(
+        &[view([1.8, 1.7, 1.5]), view([1.8, 1.7, 1.5])],
+        &set,
+        &params,
+    );
+    let w = [0.0, -0.2, -0.6].map(|d: f64| (d / params.confidence_temperature).exp());
+    let expected = (w[0] + w[1]) / (w[0] + w[1] + w[2]);
+    assert!((decision.confidence - expected).abs() < 1e-12);
+    assert!(decision.confidence > 2.0 / 3.0);
 }

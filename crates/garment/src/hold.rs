@@ -118,4 +118,37 @@ impl HoldSpec {
                 .sum::<nalgebra::Vector2<Real>>(),
         ))
     }
+
+    /// Whether two holds are at most half a model edge apart along the
+    /// edges: the same hold, or a node and the midpoint of one of its edges.
+    /// A state estimated at one is right for a garment held at the other.
+    pub fn within_half_edge(&self, other: &HoldSpec) -> bool {
+        match (*self, *other) {
+            (HoldSpec::Node(n), HoldSpec::Mid(a, b)) | (HoldSpec::Mid(a, b), HoldSpec::Node(n)) => {
+                n == a || n == b
+            }
+            (a, b) => a == b,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_an_edge_either_way_and_nothing_further() {
+        let near = |a: &str, b: &str| {
+            let (a, b): (HoldSpec, HoldSpec) = (a.parse().unwrap(), b.parse().unwrap());
+            assert_eq!(a.within_half_edge(&b), b.within_half_edge(&a), "symmetric");
+            a.within_half_edge(&b)
+        };
+        assert!(near("node:3", "node:3") && near("mid:3-6", "mid:3-6"));
+        assert!(near("mid:3-6", "node:3") && near("mid:3-6", "node:6"));
+        // A full edge or more apart.
+        assert!(!near("node:3", "node:6"));
+        assert!(!near("mid:3-6", "mid:3-17"));
+        assert!(!near("node:1", "mid:3-6"));
+        assert!(!near("uv:0.1,0.2", "node:1") && near("uv:0.1,0.2", "uv:0.1,0.2"));
+    }
 }
