@@ -7,7 +7,7 @@ use anyhow::Result;
 /// Arguments of `drape bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The protocol: speed.
+    /// The protocol: speed, hang or paper.
     protocol: drape_bench::Protocol,
     /// Folder for bench.json and report.md.
     #[arg(long)]
@@ -35,6 +35,10 @@ pub fn run(args: Args) -> Result<String> {
             "{flag} is an option of `drape bench paper`, not of {}",
             args.protocol.name()
         );
+    }
+    crate::create_output_folder("--out", &args.out)?;
+    if let Some(scenes) = &args.scenes {
+        crate::create_output_folder("--scenes", scenes)?;
     }
     let options = drape_bench::Options {
         scenes: args.scenes,

@@ -9,7 +9,8 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 
 /// Arguments of `drape demo`.
 #[derive(clap::Args)]
@@ -19,7 +20,7 @@ pub struct Args {
     out: PathBuf,
     /// Where the first gripper holds the pullover.
     #[arg(long, default_value = "node:10")]
-    hold: String,
+    hold: HoldSpec,
     /// Seed of the scene (sizes as measured, sensor noise).
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -27,6 +28,10 @@ pub struct Args {
 
 /// Runs the steps as the commands a user would type, then writes the report.
 pub fn run(args: Args) -> Result<String> {
+    // A hold the default pullover does not have is refused before any step runs.
+    let pullover = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover))?;
+    args.hold.weights(&pullover).map_err(|e| anyhow!(e))?;
+    let hold = args.hold.to_string();
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let path = |name: &str| out.join(name).display().to_string();
@@ -48,7 +53,7 @@ pub fn run(args: Args) -> Result<String> {
                 "--garment",
                 &garment,
                 "--hold",
-                &args.hold,
+                &hold,
                 "--seed",
                 &seed,
                 "--out",

@@ -157,6 +157,7 @@ pub fn run(args: Args) -> Result<String> {
         rig,
         world_from_grip,
     };
+    crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
     let result = estimate(&observation, &set, &model, &params).context("estimate")?;
     let seconds = start.elapsed().as_secs_f64();

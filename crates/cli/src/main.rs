@@ -1,8 +1,10 @@
 //! The `drape` binary: argument parsing, a one-line summary per command, and
 //! exit codes. Every piece of work happens in the library crates.
 
+use std::path::Path;
 use std::process::ExitCode;
 
+use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
 mod bench;
@@ -56,19 +58,75 @@ fn dispatch(command: Command) -> anyhow::Result<String> {
 /// Parses and runs a command line as if typed, for commands that chain
 /// others (the demo).
 fn run_command_line(args: &[&str]) -> anyhow::Result<String> {
-    let cli = Cli::try_parse_from(std::iter::once("drape").chain(args.iter().copied()))?;
+    let cli = Cli::try_parse_from(std::iter::once("drape").chain(args.iter().copied()))
+        .map_err(|error| anyhow::anyhow!(usage_error(&error)))?;
     dispatch(cli.command)
 }
 
+/// Creates the output folder of option `flag` before a long run, so that a
+/// path that cannot be a folder is refused at once rather than at the end.
+fn create_output_folder(flag: &str, dir: &Path) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!("{flag} {}: is a file, not a folder", dir.display());
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| anyhow::anyhow!("{flag} {}: cannot create the folder: {e}", dir.display()))
+}
+
+/// A command-line error on one line: clap's first paragraph (the reason,
+/// with the arguments it lists), without its usage and tips.
+fn usage_error(error: &clap::Error) -> String {
+    let text = error.to_string();
+    let reason: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|line| !line.is_empty())
+        .collect();
+    reason.join(" ").trim_start_matches("error: ").to_string()
+}
+
+/// An error on one line: the chain of causes, outermost first, leaving out
+/// a cause the message before it already ends with (errors that print
+/// their source).
+fn error_line(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain().map(ToString::to_string) {
+        if !line.ends_with(&cause) {
+            if !line.is_empty() {
+                line.push_str(": ");
+            }
+            line.push_str(&cause);
+        }
+    }
+    line
+}
+
 fn main() -> ExitCode {
-    match dispatch(Cli::parse().command) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error)
+            if matches!(
+                error.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) =>
+        {
+            // --help, --version, and the help of a bare `drape` or `drape rig`.
+            error.exit()
+        }
+        Err(error) => {
+            eprintln!("drape: error: {}", usage_error(&error));
+            return ExitCode::from(2);
+        }
+    };
+    match dispatch(cli.command) {
         Ok(summary) => {
             println!("{summary}");
             ExitCode::SUCCESS
         }
         Err(error) => {
-            // One line: the chain of causes, outermost first.
-            eprintln!("drape: error: {error:#}");
+            eprintln!("drape: error: {}", error_line(&error));
             ExitCode::from(2)
         }
     }

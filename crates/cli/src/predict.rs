@@ -23,6 +23,7 @@ pub struct Args {
 /// Computes the prediction set, writes it and its figure.
 pub fn run(args: Args) -> Result<String> {
     let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
+    crate::create_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
     let set = predict(&spec, args.holds, true)?;
     let seconds = start.elapsed().as_secs_f64();

@@ -288,9 +288,11 @@ fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Res
         .map(|t| t.reprojection_error_px[0].max(t.reprojection_error_px[1]))
         .collect();
     errors.sort_by(Real::total_cmp);
-    let median = errors.get(errors.len() / 2).copied().unwrap_or(Real::NAN);
+    let median = errors
+        .get(errors.len() / 2)
+        .map_or("none".into(), |e| format!("{e:.3} px"));
     Ok(format!(
-        "triangulated {} of {} pairs (median worst-image reprojection error {median:.3} px); wrote {}",
+        "triangulated {} of {} pairs (median worst-image reprojection error {median}); wrote {}",
         errors.len(),
         pairs.len(),
         out.display()

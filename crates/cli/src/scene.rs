@@ -64,6 +64,7 @@ pub fn run(args: Args) -> Result<String> {
     if let Some(edge) = args.edge {
         params.world.edge_m = edge;
     }
+    crate::create_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
     let scene = make_scene(&spec, args.hold, &params, args.seed)?;
     let seconds = start.elapsed().as_secs_f64();

@@ -92,7 +92,7 @@ impl GarmentSpec {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GarmentError {
     /// A size is not a usable length.
-    #[error("size {name} = {value} m is impossible: {why}")]
+    #[error("size {name} = {value:?} m is impossible: {why}")]
     BadSize {
         /// The size's name, as in the garment file.
         name: String,
@@ -112,7 +112,7 @@ pub enum GarmentError {
         known: String,
     },
     /// A material value is not usable.
-    #[error("material {field} = {value} is impossible: {why}")]
+    #[error("material {field} = {value:?} is impossible: {why}")]
     BadMaterial {
         /// The field.
         field: &'static str,

@@ -64,15 +64,38 @@ impl Material {
         }
     }
 
-    /// Checks every value is finite and positive.
+    /// Checks every value is finite, positive and within the range of
+    /// garments (two layers of anything from tissue-thin silk to heavy
+    /// canvas or leather, with a wide margin); a value outside is a typo or
+    /// a unit mistake, and the spring model would not settle on it.
     pub fn validate(&self) -> Result<(), GarmentError> {
         let fields = [
-            ("areal_density_kg_m2", self.areal_density_kg_m2),
-            ("stretch_stiffness_n_m", self.stretch_stiffness_n_m),
-            ("shear_stiffness_n_m", self.shear_stiffness_n_m),
-            ("bending_stiffness_n_m", self.bending_stiffness_n_m),
+            (
+                "areal_density_kg_m2",
+                self.areal_density_kg_m2,
+                [0.01, 5.0],
+                "outside 0.01 to 5 kg/m²",
+            ),
+            (
+                "stretch_stiffness_n_m",
+                self.stretch_stiffness_n_m,
+                [10.0, 1e6],
+                "outside 10 to 1e6 N/m",
+            ),
+            (
+                "shear_stiffness_n_m",
+                self.shear_stiffness_n_m,
+                [0.1, 1e6],
+                "outside 0.1 to 1e6 N/m",
+            ),
+            (
+                "bending_stiffness_n_m",
+                self.bending_stiffness_n_m,
+                [1e-8, 1e-2],
+                "outside 1e-8 to 1e-2 N·m",
+            ),
         ];
-        for (field, value) in fields {
+        for (field, value, [low, high], outside) in fields {
             if !value.is_finite() {
                 return Err(GarmentError::BadMaterial {
                     field,
@@ -85,6 +108,13 @@ impl Material {
                     field,
                     value,
                     why: "must be positive",
+                });
+            }
+            if !(low..=high).contains(&value) {
+                return Err(GarmentError::BadMaterial {
+                    field,
+                    value,
+                    why: outside,
                 });
             }
         }

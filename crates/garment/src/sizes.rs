@@ -201,7 +201,7 @@ impl Sizes {
             (self.get(small) >= self.get(large)).then(|| {
                 bad(
                     small,
-                    format!("must be less than {large} = {} m", self.get(large)),
+                    format!("must be less than {large} = {:?} m", self.get(large)),
                 )
             })
         };

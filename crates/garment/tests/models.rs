@@ -204,4 +204,58 @@ fn impossible_materials_are_refused() {
     let message = GarmentModel::build(&spec).unwrap_err().to_string();
     assert!(message.contains("areal_density_kg_m2"), "{message}");
     assert!(Material::preset("denim").is_err());
+    // Values no cloth has (a unit slip, a typo) are refused too.
+    let stiff = Material::stiff();
+    let absurd = [
+        (
+            "areal_density_kg_m2",
+            Material {
+                areal_density_kg_m2: 1e200,
+                ..stiff
+            },
+        ),
+        (
+            "stretch_stiffness_n_m",
+            Material {
+                stretch_stiffness_n_m: 1e-12,
+                ..stiff
+            },
+        ),
+        (
+            "shear_stiffness_n_m",
+            Material {
+                shear_stiffness_n_m: 1e300,
+                ..stiff
+            },
+        ),
+        (
+            "bending_stiffness_n_m",
+            Material {
+                bending_stiffness_n_m: 40.0,
+                ..stiff
+            },
+        ),
+    ];
+    for (field, material) in absurd {
+        let spec = GarmentSpec {
+            material,
+            ..GarmentSpec::with_defaults(Style::Pullover)
+        };
+        let message = GarmentModel::build(&spec).unwrap_err().to_string();
+        assert!(
+            message.contains(field) && message.contains("outside"),
+            "{message}"
+        );
+    }
+    for preset in [Material::stiff(), Material::soft()] {
+        assert_eq!(preset.validate(), Ok(()));
+    }
+}
+
+#[test]
+fn size_errors_print_extreme_values_readably() {
+    let message = build(Style::Pullover, &[("trunk_width_m", 1e300)])
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("= 1e300 m"), "{message}");
 }

@@ -77,6 +77,13 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
         .get("states")
         .and_then(Value::as_array)
         .ok_or_else(|| FileError::field(path, "states", "missing or not a list"))?;
+    if states.is_empty() {
+        return Err(FileError::field(
+            path,
+            "states",
+            "is empty; a prediction set has a state per hold",
+        ));
+    }
     let mut out = Vec::with_capacity(states.len());
     for (k, s) in states.iter().enumerate() {
         let field = |name: &str| format!("states[{k}].{name}");

@@ -30,8 +30,9 @@ fn list<'a>(doc: &'a Doc, key: &'static str) -> Result<&'a Vec<Value>, RigFileEr
         .ok_or_else(|| doc.invalid(key, "expected a list"))
 }
 
-/// `entry[key]` as N numbers, or `None` when absent or null; `field` names
-/// it in errors.
+/// `entry[key]` as N numbers, or `None` when null; `field` names it in
+/// errors. An absent key is an error: a misspelt key must not pass for a
+/// point nobody sees.
 fn optional<const N: usize>(
     doc: &Doc,
     entry: &Value,
@@ -39,7 +40,8 @@ fn optional<const N: usize>(
     field: &str,
 ) -> Result<Option<[f64; N]>, RigFileError> {
     match entry.get(key) {
-        None | Some(Value::Null) => Ok(None),
+        None => Err(doc.missing(field)),
+        Some(Value::Null) => Ok(None),
         Some(v) => doc.array::<N>(v, field).map(Some),
     }
 }

@@ -92,6 +92,14 @@ fn bad_garment_files_are_refused_naming_the_field() {
             json!({"format": "drape.garment/1", "style": "pullover", "material": {"areal_density_kg_m2": 0.0, "stretch_stiffness_n_m": 1.0, "shear_stiffness_n_m": 1.0, "bending_stiffness_n_m": 1.0}}),
             "areal_density_kg_m2",
         ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "material": {"areal_density_kg_m2": 1e200, "stretch_stiffness_n_m": 2000.0, "shear_stiffness_n_m": 200.0, "bending_stiffness_n_m": 4e-4}}),
+            "areal_density_kg_m2",
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "material": {"areal_density_kg_m2": 0.5, "stretch_stiffness_n_m": 1e300, "shear_stiffness_n_m": 200.0, "bending_stiffness_n_m": 4e-4}}),
+            "stretch_stiffness_n_m",
+        ),
     ];
     for (value, field) in cases {
         let message = garment_from_value("g.json", &value)
@@ -140,4 +148,12 @@ fn prediction_files_round_trip_and_check_their_garment() {
     std::fs::write(&path, value.to_string()).unwrap();
     let message = read_prediction(&path).unwrap_err().to_string();
     assert!(message.contains("states[0].nodes"), "{message}");
+    // So is a set without states: an estimate from it could decide nothing.
+    value["states"] = json!([]);
+    std::fs::write(&path, value.to_string()).unwrap();
+    let message = read_prediction(&path).unwrap_err().to_string();
+    assert!(
+        message.contains("states") && message.contains("empty"),
+        "{message}"
+    );
 }

@@ -697,6 +697,23 @@ fn pairs_and_points_files() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("points"), "{e}");
+    // `null` is a point a camera does not see; a misspelt key is an error.
+    let e = read_pairs(&put(
+        &dir,
+        "bad4.json",
+        r#"{"pairs": [{"left": [1, 2], "rigth": [3, 4]}]}"#,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("pairs[0].right"), "{e}");
+    let e = read_points(&put(
+        &dir,
+        "bad5.json",
+        r#"{"points": [{"xzy": [0, 0, 1]}]}"#,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("points[0].xyz"), "{e}");
 }
 
 proptest! {

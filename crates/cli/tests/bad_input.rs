@@ -1,0 +1,100 @@
+//! Bad input across commands, run as a user runs them: one line on stderr,
+//! exit code 2, and no long run before an output path is found unusable.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn drape(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drape-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn assert_refused(args: &[&str], needle: &str) {
+    let (code, stderr) = drape(args);
+    assert_eq!(code, Some(2), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+    assert!(stderr.contains(needle), "{args:?}: {stderr}");
+}
+
+#[test]
+fn command_line_mistakes_give_one_line() {
+    assert_refused(&["garment", "--style", "pullover"], "--out <OUT>");
+    assert_refused(&["frobnicate"], "frobnicate");
+    assert_refused(
+        &[
+            "predict",
+            "--garment",
+            "g.json",
+            "--out",
+            "p",
+            "--holds",
+            "all",
+        ],
+        "nodes+midpoints",
+    );
+    // The demo's hold is checked before any of its steps runs.
+    let dir = temp_dir("demo-hold");
+    let out = dir.join("demo").display().to_string();
+    assert_refused(&["demo", "--hold", "node:0", "--out", &out], "node:0");
+    assert_refused(
+        &["demo", "--hold", "node:99", "--out", &out],
+        "nodes 1 to 20",
+    );
+    assert!(!dir.join("demo").exists(), "a step ran");
+}
+
+#[test]
+fn a_cause_is_not_repeated() {
+    let (_, stderr) = drape(&["predict", "--garment", "/nonexistent/g.json", "--out", "p"]);
+    assert_eq!(stderr.matches("(os error 2)").count(), 1, "{stderr}");
+}
+
+#[test]
+fn an_output_folder_that_is_a_file_is_refused_before_the_run() {
+    let dir = temp_dir("out-file");
+    let file = dir.join("taken");
+    std::fs::write(&file, "").unwrap();
+    let file = file.display().to_string();
+    let garment = dir.join("g.json").display().to_string();
+    let (code, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let start = Instant::now();
+    for args in [
+        vec!["bench", "speed", "--out", &file],
+        vec!["bench", "paper", "--out", &file],
+        vec![
+            "bench",
+            "paper",
+            "--out",
+            dir.to_str().unwrap(),
+            "--scenes",
+            &file,
+        ],
+        vec![
+            "scene",
+            "--garment",
+            &garment,
+            "--hold",
+            "node:1",
+            "--out",
+            &file,
+        ],
+        vec!["predict", "--garment", &garment, "--out", &file],
+    ] {
+        assert_refused(&args, "is a file, not a folder");
+    }
+    assert!(start.elapsed() < Duration::from_secs(30), "something ran");
+}
