@@ -2,7 +2,7 @@
 //! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m] [lift_edge_m]`.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
-use drape_physics::cloth::contact::self_intersections;
+use drape_physics::cloth::contact::self_intersecting_pairs;
 use drape_world::{World, WorldParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -24,15 +24,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let x = &world.sim.x;
     let top = x.iter().map(|p| p.z).fold(f64::MIN, f64::max);
     let bottom = x.iter().map(|p| p.z).fold(f64::MAX, f64::min);
+    // Where the cloth passes through itself, by how far the crossing lies
+    // from the held point in the flat layout (the jaws' contact-exempt zone
+    // is the first few centimetres).
+    let crossings = self_intersecting_pairs(x, &world.sim.cloth.triangles);
+    let farthest = crossings
+        .iter()
+        .map(|&((a, b), _)| {
+            let from_held = |v: usize| (world.mesh.uv[v] - report.held_uv).norm();
+            from_held(a).min(from_held(b))
+        })
+        .fold(0.0, f64::max);
     println!(
-        "{hold}: {} vertices, {} triangles; build {built:.3} s, total {:.3} s; lift stages {}; final settle {:?}; extent {:.3} m; self-intersections {}",
+        "{hold}: {} vertices, {} triangles; build {built:.3} s, total {:.3} s; lift stages {}; final settle {:?}; extent {:.3} m; self-intersections {}, the farthest {farthest:.3} m from the held point",
         x.len(),
         world.mesh.triangles.len(),
         start.elapsed().as_secs_f64(),
         report.lift_stages,
         report.settle,
         top - bottom,
-        self_intersections(x, &world.sim.cloth.triangles)
+        crossings.len()
     );
     Ok(())
 }

@@ -344,8 +344,18 @@ pub fn kept_side(pair: &ContactPair, x: &[Point3], triangles: &[[usize; 3]]) -> 
 
 /// Number of (edge, triangle) pairs that intersect, where the edge and the
 /// triangle share no vertex: a count of places where the cloth passes
-/// through itself. `O(n)` with a spatial hash over triangle centroids.
+/// through itself ([`self_intersecting_pairs`]).
 pub fn self_intersections(x: &[Point3], triangles: &[[usize; 3]]) -> usize {
+    self_intersecting_pairs(x, triangles).len()
+}
+
+/// The (edge, triangle index) pairs that intersect, where the edge and the
+/// triangle share no vertex, edges as `(low, high)` vertex pairs. `O(n)`
+/// with a spatial hash over triangle centroids.
+pub fn self_intersecting_pairs(
+    x: &[Point3],
+    triangles: &[[usize; 3]],
+) -> Vec<((usize, usize), usize)> {
     let mut edges: Vec<(usize, usize)> = triangles
         .iter()
         .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
@@ -364,7 +374,7 @@ pub fn self_intersections(x: &[Point3], triangles: &[[usize; 3]]) -> usize {
         .collect();
     let mut hash = SpatialHash::default();
     hash.rebuild(&centroids, longest);
-    let mut count = 0;
+    let mut crossings = Vec::new();
     let mut found = Vec::new();
     for &(a, b) in &edges {
         let (p, q) = (x[a], x[b]);
@@ -380,11 +390,11 @@ pub fn self_intersections(x: &[Point3], triangles: &[[usize; 3]]) -> usize {
                 continue;
             }
             if segment_hits_triangle(&p, &q, &x[tri[0]], &x[tri[1]], &x[tri[2]]) {
-                count += 1;
+                crossings.push(((a, b), t));
             }
         }
     }
-    count
+    crossings
 }
 
 /// Whether segment `pq` crosses triangle `abc` (Möller–Trumbore).
