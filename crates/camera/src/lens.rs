@@ -80,16 +80,64 @@ fn check_finite(field: &'static str, value: Real) -> Result<(), CameraError> {
     }
 }
 
+/// The longest focal length a calibration may have, pixels: a 2 m lens on
+/// 2 µm pixels. Beyond it the value is a unit mistake, not a camera.
+const MAX_FOCAL_PX: Real = 1e6;
+
+fn check_at_most(
+    field: &'static str,
+    value: Real,
+    max: Real,
+    requirement: &'static str,
+) -> Result<(), CameraError> {
+    if value <= max {
+        Ok(())
+    } else {
+        Err(CameraError::InvalidParameter {
+            field,
+            value,
+            requirement,
+        })
+    }
+}
+
 impl Intrinsics {
-    /// Checks every field: focal lengths finite and positive, principal
-    /// point finite, image size non-zero.
+    /// Checks every field: focal lengths finite, positive and at most 10⁶
+    /// pixels, their ratio (pixel aspect) within 1:4 to 4:1, the principal
+    /// point finite and within an image size of the image, the image size
+    /// non-zero.
     pub fn validate(&self) -> Result<(), CameraError> {
         check_positive("fx", self.fx)?;
         check_positive("fy", self.fy)?;
+        check_at_most("fx", self.fx, MAX_FOCAL_PX, "at most 1e6 px")?;
+        check_at_most("fy", self.fy, MAX_FOCAL_PX, "at most 1e6 px")?;
+        let aspect = self.fx / self.fy;
+        if !(0.25..=4.0).contains(&aspect) {
+            return Err(CameraError::InvalidParameter {
+                field: "fx/fy",
+                value: aspect,
+                requirement: "within 0.25 to 4 (the pixel aspect)",
+            });
+        }
         check_finite("cx", self.cx)?;
         check_finite("cy", self.cy)?;
         check_positive("width_px", self.width_px as Real)?;
         check_positive("height_px", self.height_px as Real)?;
+        let (w, h) = (self.width_px as Real, self.height_px as Real);
+        if !(-w..=2.0 * w).contains(&self.cx) {
+            return Err(CameraError::InvalidParameter {
+                field: "cx",
+                value: self.cx,
+                requirement: "within an image width of the image",
+            });
+        }
+        if !(-h..=2.0 * h).contains(&self.cy) {
+            return Err(CameraError::InvalidParameter {
+                field: "cy",
+                value: self.cy,
+                requirement: "within an image height of the image",
+            });
+        }
         Ok(())
     }
 
@@ -549,5 +597,28 @@ mod tests {
         assert!(e.contains("skew"), "{e}");
         let bad = Intrinsics { fx: -1.0, ..k };
         assert!(bad.validate().unwrap_err().to_string().contains("fx"));
+        // Values no camera has: a unit mistake, said in one short line.
+        for (bad, field) in [
+            (
+                Intrinsics {
+                    fx: 1e300,
+                    fy: 1e300,
+                    ..k
+                },
+                "fx",
+            ),
+            (
+                Intrinsics {
+                    fy: 10.0 * k.fy,
+                    ..k
+                },
+                "fx/fy",
+            ),
+            (Intrinsics { cx: 1e5, ..k }, "cx"),
+            (Intrinsics { cy: -1e4, ..k }, "cy"),
+        ] {
+            let e = bad.validate().unwrap_err().to_string();
+            assert!(e.starts_with(field) && e.len() < 80, "{e}");
+        }
     }
 }

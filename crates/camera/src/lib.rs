@@ -52,11 +52,22 @@ pub use stereo::{
 
 use drape_geom::{Matrix3, Real, Rotation};
 
+/// `value` as Rust prints it, or in exponent form when that would be long
+/// (an absurd calibration value must not fill the terminal).
+fn compact(value: Real) -> String {
+    let plain = value.to_string();
+    if plain.len() > 16 {
+        format!("{value:e}")
+    } else {
+        plain
+    }
+}
+
 /// Bad camera parameters or a failed camera computation.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CameraError {
     /// A parameter outside its valid range.
-    #[error("{field} must be {requirement}, got {value}")]
+    #[error("{field} must be {requirement}, got {}", compact(*.value))]
     InvalidParameter {
         /// The parameter's name.
         field: &'static str,
