@@ -90,25 +90,40 @@ impl Inputs {
         {
             bail!("--scene {}: not a folder", dir.display());
         }
-        let pick = |given: &Option<PathBuf>, name: &str, flag: &str| -> Result<PathBuf> {
+        if scene.is_none() {
+            let missing: Vec<&str> = [
+                ("--left", args.left.is_none()),
+                ("--right", args.right.is_none()),
+                ("--rig", args.rig.is_none()),
+                ("--grip", args.grip.is_none()),
+                ("--garment", args.garment.is_none()),
+            ]
+            .into_iter()
+            .filter_map(|(flag, absent)| absent.then_some(flag))
+            .collect();
+            if !missing.is_empty() {
+                bail!(
+                    "give --scene DIR, or every one of --left --right --rig --grip --garment (missing {})",
+                    missing.join(" ")
+                );
+            }
+        }
+        let pick = |given: &Option<PathBuf>, name: &str| -> PathBuf {
             match (given, scene) {
-                (Some(path), _) => Ok(path.clone()),
-                (None, Some(dir)) => Ok(dir.join(name)),
-                (None, None) => bail!(
-                    "give --scene DIR, or --{flag} (with --left --right --rig --grip --garment)"
-                ),
+                (Some(path), _) => path.clone(),
+                (None, dir) => dir.unwrap_or(Path::new(".")).join(name),
             }
         };
-        let rig = match (&args.rig, scene) {
-            (Some(spec), _) => spec.clone(),
-            (None, _) => pick(&None, "rig.json", "rig")?.display().to_string(),
+        let rig = match &args.rig {
+            Some(spec) => spec.clone(),
+            None => pick(&None, "rig.json").display().to_string(),
         };
         Ok(Inputs {
-            left: pick(&args.left, "left.png", "left")?,
-            right: pick(&args.right, "right.png", "right")?,
+            left: pick(&args.left, "left.png"),
+            right: pick(&args.right, "right.png"),
             rig,
-            grip: pick(&args.grip, "grip.json", "grip")?,
-            garment: pick(&args.garment, "garment.json", "garment")?,
+            grip: pick(&args.grip, "grip.json"),
+            garment: pick(&args.garment, "garment.json"),
             out: args.out.clone().unwrap_or_else(|| match scene {
                 Some(dir) => dir.join("estimate"),
                 None => PathBuf::from("estimate"),

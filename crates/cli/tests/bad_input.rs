@@ -34,6 +34,10 @@ fn command_line_mistakes_give_one_line() {
     assert_refused(&["garment", "--style", "pullover"], "--out <OUT>");
     assert_refused(&["frobnicate"], "frobnicate");
     assert_refused(
+        &["estimate", "--left", "l.png", "--grip", "g.json"],
+        "missing --right --rig --garment",
+    );
+    assert_refused(
         &[
             "predict",
             "--garment",

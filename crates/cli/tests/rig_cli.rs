@@ -135,6 +135,10 @@ fn convert_triangulate_and_project_on_real_corners() {
     assert!(out.contains("converted"), "{out}");
     let rig: Value = serde_json::from_str(&std::fs::read_to_string(&rig_json).unwrap()).unwrap();
     assert_eq!(rig["format"], json!("drape.rig/1"));
+    // A folder holding a rig.json, as a `drape scene` folder does, is that rig.
+    let (code, out, err) = drape(&["rig", "check", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("drape.rig/1 rig"), "{out}");
 
     // The corners of the first view as pixel pairs.
     let r = reference();

@@ -159,8 +159,9 @@ pub struct LoadedRig {
 }
 
 /// Reads a rig in any supported format, recognised by content. `spec` is a
-/// file, a folder (cloth competition), or two files joined by a comma (an
-/// OpenCV intrinsics/extrinsics pair or a ROS camera_info pair, left first).
+/// file, a folder (a `drape scene` folder's `rig.json`, else a cloth
+/// competition observation), or two files joined by a comma (an OpenCV
+/// intrinsics/extrinsics pair or a ROS camera_info pair, left first).
 pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFileError> {
     if let Some((first, second)) = spec.split_once(',') {
         let docs = [read_doc(first.trim())?, read_doc(second.trim())?];
@@ -177,6 +178,11 @@ pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFi
         return crate::opencv::rig_from_docs(&docs, options);
     }
     if std::path::Path::new(spec).is_dir() {
+        // A `drape scene` folder keeps its rig as rig.json.
+        let scene_rig = std::path::Path::new(spec).join("rig.json");
+        if scene_rig.is_file() {
+            return read_rig(&scene_rig.display().to_string(), options);
+        }
         return crate::cloth_competition::read_rig_dir(spec);
     }
     let doc = parse(spec, &read_text(spec)?)?;
