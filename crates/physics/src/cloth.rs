@@ -69,7 +69,7 @@ use drape_geom::{Matrix3, Point2, Point3, Pose, Real, Vector3};
 
 use crate::ambient::{GRAVITY_M_S2, Table};
 use bending::BendingHinge;
-use contact::{ContactPair, SelfContact, SpatialHash};
+use contact::{ContactPair, EdgePair, PairContact, SelfContact, SpatialHash};
 use membrane::{MembraneElement, MembraneStiffness, block_index};
 use solver::{BlockSpd, Slot, SolverError};
 
@@ -370,7 +370,7 @@ const COUPLED_CG_TOLERANCE: Real = 1e-2;
 /// its normal is `Σ weights_k (n · x_members_k)`.
 #[derive(Clone, Copy, Debug)]
 struct ContactCoupling {
-    /// The vertex, then its triangle's three.
+    /// The vertex and its triangle's three, or two edges' four.
     members: [usize; 4],
     /// `(1, −w₀, −w₁, −w₂)` for the closest point's barycentric weights.
     weights: [Real; 4],
@@ -443,6 +443,8 @@ struct Workspace {
     rhs: Vec<Real>,
     friction: Vec<Real>,
     pairs: Vec<ContactPair>,
+    /// Edge–edge candidate pairs this step, found near `pairs`.
+    edge_pairs: Vec<EdgePair>,
     /// The pairs' exact couplings at the last assembly.
     couplings: Vec<ContactCoupling>,
     /// What `pairs` were found for: positions, exemptions, parameters.
@@ -461,6 +463,8 @@ pub struct ClothSim {
     /// The surroundings.
     pub surroundings: Surroundings,
     pins: Vec<Option<Point3>>,
+    /// The other ends of the mesh edges at each vertex.
+    vertex_edges: Vec<Vec<usize>>,
     /// Vertices within the self-contact grip zone of a pinned vertex.
     contact_exempt: Vec<bool>,
     step_s: Real,
@@ -525,7 +529,13 @@ impl ClothSim {
             }
         }
         let bending_values = matrix.values.clone();
+        let mut vertex_edges = vec![Vec::new(); n];
+        for (a, b) in cloth.edges() {
+            vertex_edges[a].push(b);
+            vertex_edges[b].push(a);
+        }
         Ok(ClothSim {
+            vertex_edges,
             v: vec![Vector3::zeros(); n],
             ws: Workspace {
                 matrix,
@@ -540,6 +550,7 @@ impl ClothSim {
                 rhs: vec![0.0; 3 * n],
                 friction: vec![0.0; n],
                 pairs: Vec::new(),
+                edge_pairs: Vec::new(),
                 couplings: Vec::new(),
                 pairs_found_for: (Vec::new(), Vec::new(), None),
                 hash: SpatialHash::default(),
@@ -657,6 +668,18 @@ impl ClothSim {
             ),
             None => self.ws.pairs.clear(),
         }
+        match self.surroundings.self_contact {
+            Some(params) => contact::find_edge_pairs(
+                x,
+                &self.cloth.triangles,
+                &self.ws.pairs,
+                &self.vertex_edges,
+                &self.cloth.rest_uv,
+                &params,
+                &mut self.ws.edge_pairs,
+            ),
+            None => self.ws.edge_pairs.clear(),
+        }
         let (last_x, last_exempt, last_params) = &mut self.ws.pairs_found_for;
         last_x.clear();
         last_x.extend_from_slice(x);
@@ -679,14 +702,22 @@ impl ClothSim {
                 e += table.penalty(p.z).0;
             }
         }
-        if let Some(params) = &self.surroundings.self_contact {
-            for pair in &self.ws.pairs {
-                if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
-                    e += contact.energy;
-                }
-            }
-        }
-        e
+        e + self.contacts(x).map(|contact| contact.energy).sum::<Real>()
+    }
+
+    /// The candidate pairs (vertex–triangle, then edge–edge) within the
+    /// contact thickness at `x`.
+    fn contacts<'a>(&'a self, x: &'a [Point3]) -> impl Iterator<Item = PairContact> + 'a {
+        let params = self.surroundings.self_contact;
+        let triangles = &self.cloth.triangles;
+        let vertex = self.ws.pairs.iter().filter_map(move |pair| {
+            params.and_then(|p| contact::evaluate_pair(pair, x, triangles, &p))
+        });
+        let edge =
+            self.ws.edge_pairs.iter().filter_map(move |pair| {
+                params.and_then(|p| contact::evaluate_edge_pair(pair, x, &p))
+            });
+        vertex.chain(edge)
     }
 
     /// Adds `∂E/∂x` to `gradient`.
@@ -705,16 +736,10 @@ impl ClothSim {
                 gradient[i].z += table.penalty(p.z).1;
             }
         }
-        if let Some(params) = &self.surroundings.self_contact {
-            for pair in &self.ws.pairs {
-                if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
-                    let push = contact.force * contact.normal;
-                    gradient[pair.vertex] -= push;
-                    let tri = c.triangles[pair.triangle];
-                    for j in 0..3 {
-                        gradient[tri[j]] += contact.weights[j] * push;
-                    }
-                }
+        for contact in self.contacts(x) {
+            let push = contact.force * contact.normal;
+            for (&v, &coefficient) in contact.members.iter().zip(&contact.coefficients) {
+                gradient[v] -= coefficient * push;
             }
         }
     }
@@ -835,7 +860,12 @@ impl ClothSim {
                     .ws
                     .pairs
                     .iter()
-                    .all(|p| contact::kept_side(p, &trial, &self.cloth.triangles));
+                    .all(|p| contact::kept_side(p, &trial, &self.cloth.triangles))
+                    && self
+                        .ws
+                        .edge_pairs
+                        .iter()
+                        .all(|p| contact::kept_edge_side(p, &trial));
                 self.ws.x_trial = trial;
                 let decreases = phi.is_finite() && phi <= phi0 + 1e-4 * t * slope;
                 if decreases && sides_kept {
@@ -953,9 +983,10 @@ impl ClothSim {
                 .zip(&coupling.weights)
                 .map(|(&i, w)| w * along(i))
                 .sum();
-            for (slot, (&i, &w)) in coupling.members.iter().zip(&coupling.weights).enumerate() {
-                // The bound: 2 E″ on the vertex, 2 E″ w_j on the triangle's.
-                let bound = 2.0 * k * if slot == 0 { 1.0 } else { -w };
+            let total: Real = coupling.weights.iter().map(|w| w.abs()).sum();
+            for (&i, &w) in coupling.members.iter().zip(&coupling.weights) {
+                // The bound `assemble` added: E″ |w_i| Σ_j |w_j|.
+                let bound = k * w.abs() * total;
                 let f = n * (k * w * relative - bound * along(i));
                 for a in 0..3 {
                     out[3 * i + a] += f[a];
@@ -1000,33 +1031,32 @@ impl ClothSim {
             }
             ws.matrix.add(ws.diagonal_slots[i], &d);
         }
-        ws.couplings.clear();
-        if let Some(params) = &self.surroundings.self_contact {
-            for pair in &ws.pairs {
-                if let Some(contact) = contact::evaluate_pair(pair, x, &c.triangles, params) {
-                    let n = contact.normal;
-                    let nn = n * n.transpose() * (2.0 * contact.stiffness);
-                    ws.matrix.add(ws.diagonal_slots[pair.vertex], &nn);
-                    let tri = c.triangles[pair.triangle];
-                    for j in 0..3 {
-                        ws.matrix
-                            .add(ws.diagonal_slots[tri[j]], &(nn * contact.weights[j]));
-                    }
-                    // The exact coupling, for `solve_coupled`; a pair with a
-                    // pinned vertex keeps the diagonal bound alone.
-                    let members = [pair.vertex, tri[0], tri[1], tri[2]];
-                    if members.iter().all(|&v| self.pins[v].is_none()) {
-                        let w = contact.weights;
-                        ws.couplings.push(ContactCoupling {
-                            members,
-                            weights: [1.0, -w[0], -w[1], -w[2]],
-                            normal: n,
-                            stiffness: contact.stiffness,
-                        });
-                    }
-                }
+        let mut couplings = std::mem::take(&mut self.ws.couplings);
+        couplings.clear();
+        let contacts: Vec<PairContact> = self.contacts(x).collect();
+        let ws = &mut self.ws;
+        for contact in contacts {
+            // The diagonal bound `diag(|c_i| Σ_j |c_j|) E″ n nᵀ` of the pair's
+            // Gauss–Newton block (Σ_j |c_j| = 2 for both kinds of pair).
+            let n = contact.normal;
+            let total: Real = contact.coefficients.iter().map(|c| c.abs()).sum();
+            let nn = n * n.transpose() * (total * contact.stiffness);
+            for (&v, &coefficient) in contact.members.iter().zip(&contact.coefficients) {
+                ws.matrix
+                    .add(ws.diagonal_slots[v], &(nn * coefficient.abs()));
+            }
+            // The exact coupling, for `solve_coupled`; a pair with a pinned
+            // vertex keeps the diagonal bound alone.
+            if contact.members.iter().all(|&v| self.pins[v].is_none()) {
+                couplings.push(ContactCoupling {
+                    members: contact.members,
+                    weights: contact.coefficients,
+                    normal: n,
+                    stiffness: contact.stiffness,
+                });
             }
         }
+        ws.couplings = couplings;
         for i in 0..x.len() {
             if self.pins[i].is_some() {
                 ws.matrix.fix_block(i);

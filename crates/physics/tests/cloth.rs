@@ -133,8 +133,10 @@ fn sheet_hanging_from_a_corner_settles_to_equilibrium() {
 
 #[test]
 fn a_fold_laid_on_the_table_does_not_pass_through_itself() {
-    // Lay a sheet flat, pick up one edge and fold it over onto the other
-    // half, lower it, let go and settle: the fold must not cross itself.
+    // Lay a sheet flat, pick up one edge and fold the far 40 % of the sheet
+    // over onto the rest, lower it, let go and settle: the fold must not
+    // cross itself. (Folded in half, the edge lands exactly on the sheet's
+    // other edge, and whether it stays on top is a knife-edge.)
     let (nx, ny, w) = (13, 7, 0.24);
     let cloth = sheet(nx, ny, w, 0.12);
     let x0 = cloth.flat_positions(&Pose::translation(0.0, 0.0, 0.0005));
@@ -159,9 +161,9 @@ fn a_fold_laid_on_the_table_does_not_pass_through_itself() {
     for k in 1..=steps {
         let angle = std::f64::consts::PI * k as Real / steps as Real;
         let lift = 0.01 * (1.0 - k as Real / steps as Real);
-        let hinge = Vector3::new(0.5 * w, 0.0, 0.0);
+        let hinge = Vector3::new(0.6 * w, 0.0, 0.0);
         let rotation = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -angle);
-        let centre = Vector3::new(0.5 * w, 0.0, 0.006 + lift);
+        let centre = Vector3::new(0.6 * w, 0.0, 0.006 + lift);
         world_from_grip = Pose::from_parts(
             nalgebra::Translation3::from(centre - rotation * hinge),
             rotation,

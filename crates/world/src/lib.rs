@@ -108,7 +108,7 @@ pub struct WorldParams {
     /// converges on the jaws from every side, jams against self-contact and
     /// never reaches the hanging shape; with 2–3 cm the many more stages
     /// let a cuff hold's sleeve pass through itself (edge–edge crossings,
-    /// which vertex–triangle contact does not see).
+    /// before the cloth had edge–edge contact).
     pub lift_step_m: Real,
     /// Relaxation steps allowed per lift stage. Default 10: the lift only
     /// needs to stay close to equilibrium, but with fewer the cloth lags the
@@ -535,13 +535,10 @@ mod tests {
         let z = grip.world_from_grip.rotation * Vector3::z();
         let y = grip.world_from_grip.rotation * Vector3::y();
         assert!(z.z < -0.999 && y.z.abs() < 1e-9);
-        // Known limitation: self-contact is vertex–triangle only (no
-        // edge–edge test), and on this towel corner hold a few edges still
-        // cross (6 at the time of writing, 3 before the lift went from 8 cm
-        // to 4 cm stages). The pullover cuff hold, the required case, has
-        // none (tests/scene.rs). Bound it, so a regression to the hundreds
-        // seen without contact is caught.
+        // The cloth does not pass through itself: with vertex–triangle
+        // contact alone 6 edges crossed on this hold, edge–edge contact
+        // keeps them apart.
         let crossings = self_intersections(&world.sim.x, &world.sim.cloth.triangles);
-        assert!(crossings <= 10, "{crossings} self-intersections");
+        assert_eq!(crossings, 0, "{crossings} self-intersections");
     }
 }

@@ -1,4 +1,5 @@
-//! Self-contact: vertex–triangle repulsion found with a spatial hash.
+//! Self-contact: vertex–triangle and edge–edge repulsion found with a
+//! spatial hash.
 //!
 //! A vertex `p` closer than the cloth's contact thickness `d` to a triangle
 //! `t` that does not contain it (and is not within `exclusion_m` of it in the
@@ -14,16 +15,26 @@
 //! without bound as `r → 0`. By the envelope theorem the gradient treats `w`
 //! as constant: `∂E/∂p = E′(r) n`, `∂E/∂x_j = −E′(r) w_j n`, `n = (p − c)/r`.
 //!
-//! The Gauss–Newton Hessian `E″(r) (c cᵀ) ⊗ n nᵀ` with `c = (1, −w₀, −w₁, −w₂)`
-//! couples vertices that are far apart in the mesh, which would change the
+//! Two edges `(a, b)` and `(c, d)` that share no vertex (and are not
+//! neighbours in the rest layout) cost the same barrier of the distance
+//! between their closest points `a + s (b − a)` and `c + t (d − c)`. Without
+//! it two edges can pass through each other with every vertex staying on
+//! its side of every triangle: on the default pullover's 59 benchmark holds,
+//! 20 stiff and 36 soft hangs had such crossings farther than 10 cm from the
+//! jaws, and the layers they tangled jammed the relaxation.
+//!
+//! The Gauss–Newton Hessian `E″(r) (c cᵀ) ⊗ n nᵀ`, with `c = (1, −w₀, −w₁, −w₂)`
+//! or `(1 − s, s, −(1 − t), −t)`, couples vertices that are far apart in the mesh, which would change the
 //! sparsity pattern every step. It is replaced by the diagonal bound
 //! `c cᵀ ≼ diag(|c_i| Σ_j |c_j|) = diag(2 |c_i|)` (Cauchy–Schwarz), so the
 //! implicit system keeps its pattern and stays positive definite, and the
 //! step only becomes more conservative.
 //!
-//! Candidate pairs are found once per time step within `d + slack`; the
+//! Candidate pairs are found once per time step within `d + slack` (edge
+//! pairs around the vertex–triangle ones, [`find_edge_pairs`]); the
 //! relaxation keeps every vertex from moving more than `slack` within a step
-//! and refuses a step that moves a vertex through a candidate triangle.
+//! and refuses a step that moves a vertex through a candidate triangle or an
+//! edge through a candidate edge.
 
 use drape_geom::{Point2, Point3, Real, Vector3};
 
@@ -257,14 +268,20 @@ fn closest_point_weights_2d(p: &Point2, tri: [&Point2; 3]) -> Point2 {
     Point2::from(tri[0].coords * w[0] + tri[1].coords * w[1] + tri[2].coords * w[2])
 }
 
-/// One pair within the contact thickness.
+/// One pair within the contact thickness. Its separation is
+/// `r = n · Σ_k coefficients_k x_{members_k}`, so `∂r/∂x_{members_k} =
+/// coefficients_k n` (the closest points held fixed: the envelope theorem).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairContact {
     /// Barrier energy `E(r)`, J.
     pub energy: Real,
-    /// Barycentric weights of the closest point of the triangle.
-    pub weights: [Real; 3],
-    /// Unit normal from the closest point to the vertex.
+    /// The four vertices: a vertex and its triangle's three, or two edges'.
+    pub members: [usize; 4],
+    /// `(1, −w₀, −w₁, −w₂)` with the triangle's closest-point weights, or
+    /// `(1 − s, s, −(1 − t), −t)` with the edges' closest-point parameters.
+    pub coefficients: [Real; 4],
+    /// Unit normal from the closest point of the second primitive to the
+    /// first's.
     pub normal: Vector3,
     /// Repulsion `−E′(r)` along the normal, N (positive).
     pub force: Real,
@@ -293,11 +310,177 @@ pub fn evaluate_pair(
     let (energy, force, stiffness) = barrier(r, d, params.stiffness_n_m);
     Some(PairContact {
         energy,
-        weights: w,
+        members: [pair.vertex, tri[0], tri[1], tri[2]],
+        coefficients: [1.0, -w[0], -w[1], -w[2]],
         normal: r_vec / r,
         force,
         stiffness,
     })
+}
+
+/// A candidate pair of edges `(a, b)` and `(c, d)` that share no vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgePair {
+    /// The two edges' vertices.
+    pub edges: [[usize; 2]; 2],
+    /// The sign of the volume `((b − a) × (d − c)) · (c − a)` when found:
+    /// which way round the edges pass each other (0 when they were nearly
+    /// coplanar, undecided and not enforced).
+    pub side: Real,
+}
+
+/// Closest points of the segments `p1 q1` and `p2 q2` as their parameters
+/// `(s, t)` in `[0, 1]` (Ericson, *Real-Time Collision Detection*, 5.1.9).
+pub fn segment_closest_parameters(
+    p1: &Point3,
+    q1: &Point3,
+    p2: &Point3,
+    q2: &Point3,
+) -> (Real, Real) {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    let tiny = 1e-24;
+    if a <= tiny && e <= tiny {
+        return (0.0, 0.0);
+    }
+    if a <= tiny {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = d1.dot(&r);
+    if e <= tiny {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(&d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > tiny * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+fn edge_volume(x: &[Point3], [[a, b], [c, d]]: [[usize; 2]; 2]) -> Real {
+    (x[b] - x[a]).cross(&(x[d] - x[c])).dot(&(x[c] - x[a]))
+}
+
+/// The edge–edge candidates near the vertex–triangle ones: every edge at a
+/// candidate vertex against every edge of its candidate triangle, within
+/// `d + slack` in space and not neighbours in the rest layout (sorted,
+/// deterministic). `vertex_edges[v]` lists the other ends of the edges at
+/// `v`. Two edges can pass through each other with no vertex meeting a
+/// triangle; but they cannot get within the search radius (one edge or
+/// more, as the cell sets it) of each other unless a vertex of one is that
+/// close to a triangle of the other, so the vertex–triangle search finds
+/// the places to look.
+#[allow(clippy::too_many_arguments)]
+pub fn find_edge_pairs(
+    x: &[Point3],
+    triangles: &[[usize; 3]],
+    vertex_pairs: &[ContactPair],
+    vertex_edges: &[Vec<usize>],
+    rest_uv: &[Point2],
+    params: &SelfContact,
+    pairs: &mut Vec<EdgePair>,
+) {
+    pairs.clear();
+    let radius = params.thickness_m + params.slack_m;
+    let mut candidates: Vec<[[usize; 2]; 2]> = Vec::new();
+    for pair in vertex_pairs {
+        let tri = triangles[pair.triangle];
+        for &u in &vertex_edges[pair.vertex] {
+            let first = [pair.vertex.min(u), pair.vertex.max(u)];
+            for k in 0..3 {
+                let (c, d) = (tri[k], tri[(k + 1) % 3]);
+                let second = [c.min(d), c.max(d)];
+                if first.iter().any(|v| second.contains(v)) {
+                    continue;
+                }
+                candidates.push(if first < second {
+                    [first, second]
+                } else {
+                    [second, first]
+                });
+            }
+        }
+    }
+    candidates.sort_unstable();
+    candidates.dedup();
+    let lift = |q: &Point2| Point3::new(q.x, q.y, 0.0);
+    for edges in candidates {
+        let [[a, b], [c, d]] = edges;
+        let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
+        let gap = x[a] + (x[b] - x[a]) * s - (x[c] + (x[d] - x[c]) * t);
+        if gap.norm() > radius {
+            continue;
+        }
+        let (ua, ub, uc, ud) = (
+            lift(&rest_uv[a]),
+            lift(&rest_uv[b]),
+            lift(&rest_uv[c]),
+            lift(&rest_uv[d]),
+        );
+        let (rs, rt) = segment_closest_parameters(&ua, &ub, &uc, &ud);
+        if (ua + (ub - ua) * rs - (uc + (ud - uc) * rt)).norm() < params.exclusion_m {
+            continue;
+        }
+        let volume = edge_volume(x, edges);
+        let scale = (x[b] - x[a]).norm() * (x[d] - x[c]).norm();
+        let side = if volume.abs() < SIDE_TOLERANCE_M * scale {
+            0.0
+        } else {
+            volume.signum()
+        };
+        pairs.push(EdgePair { edges, side });
+    }
+}
+
+/// The state of an edge pair at positions `x`; `None` when out of range.
+pub fn evaluate_edge_pair(
+    pair: &EdgePair,
+    x: &[Point3],
+    params: &SelfContact,
+) -> Option<PairContact> {
+    let [[a, b], [c, d]] = pair.edges;
+    let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
+    let r_vec = (x[a] + (x[b] - x[a]) * s) - (x[c] + (x[d] - x[c]) * t);
+    let r = r_vec.norm();
+    if r >= params.thickness_m || r < 1e-12 {
+        return None;
+    }
+    let (energy, force, stiffness) = barrier(r, params.thickness_m, params.stiffness_n_m);
+    Some(PairContact {
+        energy,
+        members: [a, b, c, d],
+        coefficients: [1.0 - s, s, -(1.0 - t), -t],
+        normal: r_vec / r,
+        force,
+        stiffness,
+    })
+}
+
+/// Whether the edges of `pair` still pass each other the way they did when
+/// found (only checked where their closest points are inside both, where a
+/// change means one edge went through the other).
+pub fn kept_edge_side(pair: &EdgePair, x: &[Point3]) -> bool {
+    if pair.side == 0.0 {
+        return true;
+    }
+    let [[a, b], [c, d]] = pair.edges;
+    let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
+    let inside = |u: Real| u > 1e-9 && u < 1.0 - 1e-9;
+    if !(inside(s) && inside(t)) {
+        return true;
+    }
+    edge_volume(x, pair.edges) * pair.side >= 0.0
 }
 
 /// The barrier `E(r) = −κ (r − d)² ln(r/d)` with its repulsion `−E′(r)`
@@ -475,7 +658,9 @@ mod tests {
         let energy =
             |x: &[Point3]| evaluate_pair(&pair, x, &tri, &params).map_or(0.0, |e| e.energy);
         let contact = evaluate_pair(&pair, &x, &tri, &params).unwrap();
-        let (w, n, f) = (contact.weights, contact.normal, contact.force);
+        assert_eq!(contact.members, [3, 0, 1, 2]);
+        let w = contact.coefficients.map(|c| -c);
+        let (w, n, f) = ([w[1], w[2], w[3]], contact.normal, contact.force);
         // The curvature is the derivative of the force along the normal.
         let along = |r: Real| {
             let mut y = x.clone();
@@ -507,6 +692,68 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn segment_closest_points_are_the_nearest_pair() {
+        let (p1, q1) = (Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0));
+        for (p2, q2) in [
+            (Point3::new(0.3, -1.0, 0.2), Point3::new(0.6, 1.0, 0.3)),
+            (Point3::new(1.5, 0.5, 0.0), Point3::new(2.0, 1.0, 0.1)),
+            (Point3::new(-0.5, 0.1, 0.1), Point3::new(1.5, 0.1, 0.1)),
+            (Point3::new(0.2, 0.0, 0.5), Point3::new(0.2, 0.0, 0.5)),
+        ] {
+            let (s, t) = segment_closest_parameters(&p1, &q1, &p2, &q2);
+            let at = |s: Real, t: Real| (p1 + (q1 - p1) * s - (p2 + (q2 - p2) * t)).norm();
+            let n = 400;
+            let brute = (0..=n)
+                .flat_map(|i| (0..=n).map(move |j| (i as Real / n as Real, j as Real / n as Real)))
+                .map(|(u, v)| at(u, v))
+                .fold(Real::INFINITY, Real::min);
+            assert!(
+                at(s, t) <= brute + 1e-12 && at(s, t) > brute - 1e-2,
+                "{} vs {brute}",
+                at(s, t)
+            );
+        }
+    }
+
+    #[test]
+    fn edge_pair_gradient_matches_finite_differences_and_a_crossing_is_refused() {
+        // Two edges crossing at right angles, 2 mm apart.
+        let mut x = vec![
+            Point3::new(-0.01, 0.001, 0.0),
+            Point3::new(0.012, -0.002, 0.0),
+            Point3::new(0.002, -0.01, 0.002),
+            Point3::new(-0.001, 0.011, 0.0025),
+        ];
+        let params = SelfContact::default();
+        let pair = EdgePair {
+            edges: [[0, 1], [2, 3]],
+            side: edge_volume(&x, [[0, 1], [2, 3]]).signum(),
+        };
+        let energy = |x: &[Point3]| evaluate_edge_pair(&pair, x, &params).map_or(0.0, |e| e.energy);
+        let contact = evaluate_edge_pair(&pair, &x, &params).unwrap();
+        assert!((contact.coefficients.iter().sum::<Real>()).abs() < 1e-12);
+        let h = 1e-8;
+        for (k, &v) in contact.members.iter().enumerate() {
+            let grad = -contact.force * contact.coefficients[k] * contact.normal;
+            for a in 0..3 {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[v][a] += h;
+                xm[v][a] -= h;
+                let fd = (energy(&xp) - energy(&xm)) / (2.0 * h);
+                assert!((fd - grad[a]).abs() < 1e-7, "{v} {a}: {fd} vs {}", grad[a]);
+            }
+        }
+        // The edges repel: the second is pushed up, away from the first.
+        assert!(contact.normal.z < -0.9 && contact.force > 0.0);
+        assert!(kept_edge_side(&pair, &x));
+        // Moved down through the first edge, the second has crossed it.
+        for p in &mut x[2..] {
+            p.z -= 0.005;
+        }
+        assert!(!kept_edge_side(&pair, &x));
     }
 
     #[test]
