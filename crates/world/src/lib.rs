@@ -98,10 +98,11 @@ pub struct WorldParams {
     /// lift stops and sags a few centimetres more as it settles.
     pub clearance_m: Real,
     /// Relaxation of the final hanging shape. Default: at most 40 steps
-    /// (speeds fall below 1 cm/s within ~10-20). On 40 node holds of the
-    /// default pullover (both materials) 12 also met the 2 % force
-    /// criterion, 22 ended below 10 % of a vertex's weight and 35 below one
-    /// weight; `SettleReport::settled` says which.
+    /// (speeds fall below 1 cm/s within ~10-20). On the vision benchmark's
+    /// 118 holds (59 per material, `examples/hold.rs`), 113 end slower
+    /// than 1 cm/s, 19 also meet the 2 % force criterion, 44 end below 10 %
+    /// of a vertex's weight and 81 below one weight; `SettleReport::settled`
+    /// says which.
     pub relax: RelaxParams,
     /// Height gained per lift stage, metres. Default 4 cm. With 8 cm and few
     /// steps a hold near the trunk's middle (nodes 5, 8), where the cloth
