@@ -32,7 +32,7 @@ pub struct Args {
     /// Background: plain, textured or cluttered.
     #[arg(long, default_value = "plain")]
     background: Background,
-    /// Dense mesh edge, metres (default 0.025; 0.015 takes ~7 s, lifted at 0.025).
+    /// Dense mesh edge, metres (default 0.025; 0.015 takes ~8 s, lifted at 0.025).
     #[arg(long)]
     edge: Option<f64>,
 }

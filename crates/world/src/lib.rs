@@ -67,14 +67,14 @@ pub struct WorldParams {
     /// Target mesh edge, metres. Default 2.5 cm (975 vertices for the adult
     /// pullover, a hold at `node:10` in ~4 s). The issue asks for about
     /// 1.5 cm (2625 vertices): `edge_m: 0.015` works, lifted at
-    /// [`WorldParams::lift_edge_m`], in ~7 s per hold (~19 s lifted at its
+    /// [`WorldParams::lift_edge_m`], in ~8 s per hold (~22 s lifted at its
     /// own edge), over the 5 s scene goal and twice the vision benchmark's
     /// time.
     pub edge_m: Real,
     /// Mesh edge of the lift from the table, metres. Default 2.5 cm. A finer
     /// garment is lifted and turned at this edge and its shape carried over
     /// for the final settle (see [`World::hold`]): at `edge_m: 0.015` a hold
-    /// then takes ~7 s instead of ~19 s. The lift decides the configuration
+    /// then takes ~8 s instead of ~22 s. The lift decides the configuration
     /// (which side a fold falls to); the final settle the fine shape.
     pub lift_edge_m: Real,
     /// Poisson's ratio of the fabric membrane. Default 0.3 (knits 0.2–0.4).
