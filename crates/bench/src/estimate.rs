@@ -26,17 +26,6 @@ use image::Rgb;
 
 use crate::{BenchError, Timing, time_runs};
 
-/// Median, min and max of `seconds` (not empty).
-fn timing_of(mut seconds: Vec<Real>) -> Timing {
-    seconds.sort_by(Real::total_cmp);
-    Timing {
-        median_s: seconds[seconds.len() / 2],
-        min_s: seconds[0],
-        max_s: seconds[seconds.len() - 1],
-        runs: seconds.len(),
-    }
-}
-
 /// The stages at 640×480 and 1280×960, `runs` runs each.
 pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     let failed = |stage: &str, reason: String| BenchError::Stage {
@@ -98,7 +87,7 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
         });
         out.push((stage.to_string(), total));
         for (step, seconds) in steps {
-            out.push((format!("{stage}.{step}"), timing_of(seconds)));
+            out.push((format!("{stage}.{step}"), Timing::from_samples(seconds)));
         }
     }
     Ok(out)
