@@ -377,10 +377,11 @@ fn edge_volume(x: &[Point3], [[a, b], [c, d]]: [[usize; 2]; 2]) -> Real {
 /// `d + slack` in space and not neighbours in the rest layout (sorted,
 /// deterministic). `vertex_edges[v]` lists the other ends of the edges at
 /// `v`. Two edges can pass through each other with no vertex meeting a
-/// triangle; but they cannot get within the search radius (one edge or
-/// more, as the cell sets it) of each other unless a vertex of one is that
-/// close to a triangle of the other, so the vertex–triangle search finds
-/// the places to look.
+/// triangle, but with a search radius of about an edge length (the cell's
+/// 2.4 cm) two edges that come close nearly always have a vertex that close
+/// to a triangle of the other layer: the vertex–triangle search marks the
+/// places to look, at a fraction of the cost of an edge search of its own.
+/// With the physics default's 9 mm it misses more.
 #[allow(clippy::too_many_arguments)]
 pub fn find_edge_pairs(
     x: &[Point3],
