@@ -366,20 +366,6 @@ impl Default for RelaxParams {
 const COUPLED_CG_ITERATIONS: usize = 8;
 const COUPLED_CG_TOLERANCE: Real = 1e-2;
 
-/// One contact pair's Gauss–Newton coupling: the pair's separation along
-/// its normal is `Σ weights_k (n · x_members_k)`.
-#[derive(Clone, Copy, Debug)]
-struct ContactCoupling {
-    /// The vertex and its triangle's three, or two edges' four.
-    members: [usize; 4],
-    /// `(1, −w₀, −w₁, −w₂)` for the closest point's barycentric weights.
-    weights: [Real; 4],
-    /// The unit normal from the closest point to the vertex.
-    normal: Vector3,
-    /// The barrier's curvature `E″`, N/m.
-    stiffness: Real,
-}
-
 fn dot(a: &[Real], b: &[Real]) -> Real {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -445,8 +431,9 @@ struct Workspace {
     pairs: Vec<ContactPair>,
     /// Edge–edge candidate pairs this step, found near `pairs`.
     edge_pairs: Vec<EdgePair>,
-    /// The pairs' exact couplings at the last assembly.
-    couplings: Vec<ContactCoupling>,
+    /// The pairs in contact at the last assembly without a pinned vertex,
+    /// whose exact Gauss–Newton coupling `solve_coupled` restores.
+    couplings: Vec<PairContact>,
     /// What `pairs` were found for: positions, exemptions, parameters.
     pairs_found_for: (Vec<Point3>, Vec<bool>, Option<SelfContact>),
     hash: SpatialHash,
@@ -971,7 +958,7 @@ impl ClothSim {
     /// `out = A v` for the assembled matrix `M` with each pair's diagonal
     /// bound `D` (as [`ClothSim::assemble`] adds it) replaced by its
     /// Gauss–Newton block `G = E″ (c cᵀ ⊗ n nᵀ)`: `A v = M v + Σ (G − D) v`.
-    fn coupled_product(&self, couplings: &[ContactCoupling], v: &[Real], out: &mut [Real]) {
+    fn coupled_product(&self, couplings: &[PairContact], v: &[Real], out: &mut [Real]) {
         self.ws.matrix.multiply(v, out);
         for coupling in couplings {
             let n = coupling.normal;
@@ -980,11 +967,11 @@ impl ClothSim {
             let relative: Real = coupling
                 .members
                 .iter()
-                .zip(&coupling.weights)
+                .zip(&coupling.coefficients)
                 .map(|(&i, w)| w * along(i))
                 .sum();
-            let total: Real = coupling.weights.iter().map(|w| w.abs()).sum();
-            for (&i, &w) in coupling.members.iter().zip(&coupling.weights) {
+            let total: Real = coupling.coefficients.iter().map(|w| w.abs()).sum();
+            for (&i, &w) in coupling.members.iter().zip(&coupling.coefficients) {
                 // The bound `assemble` added: E″ |w_i| Σ_j |w_j|.
                 let bound = k * w.abs() * total;
                 let f = n * (k * w * relative - bound * along(i));
@@ -1033,9 +1020,9 @@ impl ClothSim {
         }
         let mut couplings = std::mem::take(&mut self.ws.couplings);
         couplings.clear();
-        let contacts: Vec<PairContact> = self.contacts(x).collect();
+        couplings.extend(self.contacts(x));
         let ws = &mut self.ws;
-        for contact in contacts {
+        for contact in &couplings {
             // The diagonal bound `diag(|c_i| Σ_j |c_j|) E″ n nᵀ` of the pair's
             // Gauss–Newton block (Σ_j |c_j| = 2 for both kinds of pair).
             let n = contact.normal;
@@ -1045,17 +1032,10 @@ impl ClothSim {
                 ws.matrix
                     .add(ws.diagonal_slots[v], &(nn * coefficient.abs()));
             }
-            // The exact coupling, for `solve_coupled`; a pair with a pinned
-            // vertex keeps the diagonal bound alone.
-            if contact.members.iter().all(|&v| self.pins[v].is_none()) {
-                couplings.push(ContactCoupling {
-                    members: contact.members,
-                    weights: contact.coefficients,
-                    normal: n,
-                    stiffness: contact.stiffness,
-                });
-            }
         }
+        // The exact couplings, for `solve_coupled`; a pair with a pinned
+        // vertex keeps the diagonal bound alone.
+        couplings.retain(|contact| contact.members.iter().all(|&v| self.pins[v].is_none()));
         ws.couplings = couplings;
         for i in 0..x.len() {
             if self.pins[i].is_some() {
