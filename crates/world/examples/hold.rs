@@ -1,5 +1,5 @@
 //! Holds the default pullover at a node and prints the hold's diagnostics:
-//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m] [lift_edge_m]`.
+//! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m] [lift_edge_m] [max_settle_steps]`.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_physics::cloth::contact::self_intersecting_pairs;
@@ -17,6 +17,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(edge) = args.get(3) {
         params.lift_edge_m = edge.parse()?;
+    }
+    if let Some(steps) = args.get(4) {
+        params.relax.max_steps = steps.parse()?;
     }
     let mut world = World::new(GarmentModel::build(&spec)?, &params)?;
     let built = start.elapsed().as_secs_f64();

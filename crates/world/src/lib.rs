@@ -97,11 +97,14 @@ pub struct WorldParams {
     /// stops, metres. Default 10 cm: the cloth still lags the jaws when the
     /// lift stops and sags a few centimetres more as it settles.
     pub clearance_m: Real,
-    /// Relaxation of the final hanging shape. Default: at most 40 steps
-    /// (speeds fall below 1 cm/s within ~10-20). On the vision benchmark's
-    /// 118 holds (59 per material, `examples/hold.rs`), 113 end slower
-    /// than 1 cm/s, 19 also meet the 2 % force criterion, 44 end below 10 %
-    /// of a vertex's weight and 81 below one weight; `SettleReport::settled`
+    /// Relaxation of the final hanging shape. Default: the physics
+    /// defaults, at most 400 steps. On the vision benchmark's 118 holds (59
+    /// per material, `examples/hold.rs`), 117 meet the settle criterion
+    /// (slower than 1 cm/s, every residual under 2 % of a vertex's weight)
+    /// and the last ends at 3.7 %, after a median 65 (stiff) and 91 (soft)
+    /// steps, 227 and 400 at most. A limit of 40 steps, as before, left 99
+    /// of them unsettled and some still creeping: `node:5` was 7.5 cm RMS
+    /// (at the model's nodes) from its settled shape. `SettleReport::settled`
     /// says which.
     pub relax: RelaxParams,
     /// Height gained per lift stage, metres. Default 4 cm. With 8 cm and few
@@ -150,7 +153,7 @@ impl Default for WorldParams {
             }),
             clearance_m: 0.10,
             relax: RelaxParams {
-                max_steps: 40,
+                max_steps: 400,
                 ..RelaxParams::default()
             },
             lift_step_m: 0.04,

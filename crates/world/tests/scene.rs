@@ -194,8 +194,9 @@ fn a_cuff_hold_settles_without_self_penetration() {
     );
 }
 
-/// Holds of the default pullover: every vertex is in both images of the
-/// default cell, and no hold blows up (bounded edge strain). `mid:10-11` used
+/// Holds of the default pullover: each settles (speed and residual
+/// criterion), every vertex is in both images of the default cell, and no
+/// hold blows up (bounded edge strain). `mid:10-11` used
 /// to freeze during the lift (a sleeve vertex found exactly in the plane of
 /// the trunk triangle under it got its contact side from rounding noise)
 /// and end stretched into a line with a residual of 1.3e8 weights.
@@ -213,6 +214,8 @@ fn pullover_holds_stay_in_view_without_exploding() {
     ] {
         let hold: HoldSpec = hold.parse().unwrap();
         let scene = make_scene(&spec, hold, &params, 1).unwrap();
+        let settle = &scene.hold.settle;
+        assert!(settle.settled, "{hold}: unsettled after {settle:?}");
         let strain = scene.world.sim.cloth.max_edge_strain(&scene.world.sim.x);
         assert!(strain < 0.2, "{hold}: max edge strain {strain}");
         for p in &scene.world.sim.x {

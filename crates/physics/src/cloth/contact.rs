@@ -223,7 +223,17 @@ pub fn find_pairs(
             a.z.max(b.z).max(c.z),
         ) + Vector3::repeat(radius);
         found.clear();
-        hash.for_each_in_box(&lo, &hi, |v| found.push(v));
+        // The cells overlap a larger box; a vertex within `radius` of the
+        // triangle lies in this one, so testing it first is exact and cheap.
+        hash.for_each_in_box(&lo, &hi, |v| {
+            let p = x[v];
+            if (lo.x..=hi.x).contains(&p.x)
+                && (lo.y..=hi.y).contains(&p.y)
+                && (lo.z..=hi.z).contains(&p.z)
+            {
+                found.push(v);
+            }
+        });
         found.sort_unstable();
         found.dedup();
         let normal = (b - a).cross(&(c - a));
