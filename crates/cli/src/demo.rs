@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long, default_value = "node:10")]
     hold: HoldSpec,
     /// Seed of the scene (sizes as measured, sensor noise).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     seed: u64,
 }
 

@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     material: Option<String>,
     /// Seed of the sensor noise, background and size perturbation.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// Image size, WIDTHxHEIGHT (same field of view at any size).
     #[arg(long, default_value = "640x480")]
@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(long, default_value = "plain")]
     background: Background,
     /// Dense mesh edge, metres (default 0.025; 0.015 takes ~8 s, lifted at 0.025).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     edge: Option<f64>,
 }
 

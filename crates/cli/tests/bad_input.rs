@@ -49,6 +49,11 @@ fn command_line_mistakes_give_one_line() {
         ],
         "nodes+midpoints",
     );
+    // A negative number is read as a value, so the message names the option.
+    assert_refused(
+        &["demo", "--seed", "-1", "--out", "d"],
+        "invalid value '-1' for '--seed",
+    );
     // The demo's hold is checked before any of its steps runs.
     let dir = temp_dir("demo-hold");
     let out = dir.join("demo").display().to_string();

@@ -95,6 +95,14 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
             .map_err(|e: String| FileError::field(path, &field("held"), e))?;
         held.weights(&model)
             .map_err(|e| FileError::field(path, &field("held"), e))?;
+        // Each hold has one hanging shape; a second would tie with the first.
+        if let Some(first) = out.iter().position(|s: &PredictedState| s.held == held) {
+            return Err(FileError::field(
+                path,
+                &field("held"),
+                format!("{held} is states[{first}]'s hold too"),
+            ));
+        }
         let nodes = s
             .get("nodes")
             .and_then(Value::as_array)
