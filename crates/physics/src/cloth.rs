@@ -69,7 +69,7 @@ use drape_geom::{Matrix3, Point2, Point3, Pose, Real, Vector3};
 
 use crate::ambient::{GRAVITY_M_S2, Table};
 use bending::BendingHinge;
-use contact::{ContactPair, EdgePair, PairContact, SelfContact, SpatialHash};
+use contact::{ContactPair, EdgePair, PairContact, SelfContact, SpatialGrid};
 use membrane::{MembraneElement, MembraneStiffness, block_index};
 use solver::{BlockSpd, Slot, SolverError};
 
@@ -436,7 +436,7 @@ struct Workspace {
     couplings: Vec<PairContact>,
     /// What `pairs` were found for: positions, exemptions, parameters.
     pairs_found_for: (Vec<Point3>, Vec<bool>, Option<SelfContact>),
-    hash: SpatialHash,
+    grid: SpatialGrid,
 }
 
 /// A cloth in motion: positions, velocities, pins and the solver state.
@@ -540,7 +540,7 @@ impl ClothSim {
                 edge_pairs: Vec::new(),
                 couplings: Vec::new(),
                 pairs_found_for: (Vec::new(), Vec::new(), None),
-                hash: SpatialHash::default(),
+                grid: SpatialGrid::default(),
             },
             x,
             cloth,
@@ -650,7 +650,7 @@ impl ClothSim {
                 &self.cloth.rest_uv,
                 &self.contact_exempt,
                 &params,
-                &mut self.ws.hash,
+                &mut self.ws.grid,
                 &mut self.ws.pairs,
             ),
             None => self.ws.pairs.clear(),

@@ -1,5 +1,5 @@
 //! Self-contact: vertex–triangle and edge–edge repulsion found with a
-//! spatial hash.
+//! spatial grid.
 //!
 //! A vertex `p` closer than the cloth's contact thickness `d` to a triangle
 //! `t` that does not contain it (and is not within `exclusion_m` of it in the
@@ -137,55 +137,104 @@ pub fn closest_point_weights(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> 
     [1.0 - v - w, v, w]
 }
 
-/// A uniform grid over vertices, rebuilt without allocating once warmed up.
+/// A uniform grid of cells over the bounding box of a point set, each cell
+/// listing its points (a counting sort), rebuilt without allocating once
+/// warmed up. A box query visits its cells row by row, and a row of cells is
+/// one contiguous run of points: no hash and no search per cell.
 #[derive(Default)]
-pub struct SpatialHash {
+pub struct SpatialGrid {
     cell_m: Real,
-    /// `(cell key, vertex)` sorted by key.
-    entries: Vec<(u64, u32)>,
+    origin: Point3,
+    dims: [usize; 3],
+    /// `starts[c]..starts[c + 1]` indexes `items` for cell `c`
+    /// (`c = i + nx (j + ny k)`).
+    starts: Vec<u32>,
+    /// Point indices, by cell, ascending within a cell.
+    items: Vec<u32>,
+    cells: Vec<u32>,
 }
 
-fn cell_of(p: &Point3, cell_m: Real) -> [i64; 3] {
-    [
-        (p.x / cell_m).floor() as i64,
-        (p.y / cell_m).floor() as i64,
-        (p.z / cell_m).floor() as i64,
-    ]
-}
+/// At most this many cells per point (and a floor for small sets): coarser
+/// cells beyond it, so a far-flung point cannot make the grid huge.
+const CELLS_PER_POINT: usize = 64;
 
-fn key(c: [i64; 3]) -> u64 {
-    // Large odd multipliers (Teschner et al. 2003); collisions only add
-    // candidates, which the distance test removes.
-    (c[0].wrapping_mul(73_856_093) ^ c[1].wrapping_mul(19_349_663) ^ c[2].wrapping_mul(83_492_791))
-        as u64
-}
-
-impl SpatialHash {
-    /// Rebuilds the grid over `points` with cells of `cell_m`.
+impl SpatialGrid {
+    /// Rebuilds the grid over `points` with cells of `cell_m` (or larger, if
+    /// the points spread over more than [`CELLS_PER_POINT`] cells each).
     pub fn rebuild(&mut self, points: &[Point3], cell_m: Real) {
-        self.cell_m = cell_m;
-        self.entries.clear();
-        self.entries.extend(
-            points
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (key(cell_of(p, cell_m)), i as u32)),
-        );
-        self.entries.sort_unstable();
+        let (mut lo, mut hi) = (Point3::origin(), Point3::origin());
+        if let Some(first) = points.first() {
+            (lo, hi) = (*first, *first);
+        }
+        for p in points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let span = hi - lo;
+        let limit = (CELLS_PER_POINT * points.len()).max(4096) as Real;
+        let count = |cell: Real| span.map(|d| (d / cell).floor() + 1.0);
+        let mut cell = cell_m.max(1e-9);
+        let n: [usize; 3] = if span.iter().all(|d| d.is_finite()) {
+            while count(cell).product() > limit {
+                cell *= 2.0;
+            }
+            let c = count(cell);
+            [c.x as usize, c.y as usize, c.z as usize]
+        } else {
+            // A point at infinity: one cell holds everything.
+            cell = Real::INFINITY;
+            [1, 1, 1]
+        };
+        self.cell_m = cell;
+        self.origin = lo;
+        self.dims = n;
+        let total = n[0] * n[1] * n[2];
+        self.starts.clear();
+        self.starts.resize(total + 1, 0);
+        self.cells.clear();
+        for p in points {
+            let c = self.cell_index(p);
+            self.cells.push(c as u32);
+            self.starts[c + 1] += 1;
+        }
+        for c in 0..total {
+            self.starts[c + 1] += self.starts[c];
+        }
+        self.items.clear();
+        self.items.resize(points.len(), 0);
+        let mut next = self.starts.clone();
+        for (i, &c) in self.cells.iter().enumerate() {
+            self.items[next[c as usize] as usize] = i as u32;
+            next[c as usize] += 1;
+        }
     }
 
-    /// Calls `f` for every vertex in a cell overlapping the box `[lo, hi]`
-    /// (possibly more than once if cell keys collide; callers deduplicate).
+    /// The cell coordinate of `v` along `axis`, clamped into the grid.
+    fn axis_cell(&self, v: Real, axis: usize) -> usize {
+        let t = ((v - self.origin[axis]) / self.cell_m).floor();
+        // `as` saturates (NaN to 0); the clamp keeps it in the grid.
+        (t.max(0.0) as usize).min(self.dims[axis] - 1)
+    }
+
+    fn cell_index(&self, p: &Point3) -> usize {
+        let [i, j, k] = [0, 1, 2].map(|a| self.axis_cell(p[a], a));
+        i + self.dims[0] * (j + self.dims[1] * k)
+    }
+
+    /// Calls `f` for every point in a cell overlapping the box `[lo, hi]`,
+    /// once each.
     pub fn for_each_in_box(&self, lo: &Point3, hi: &Point3, mut f: impl FnMut(usize)) {
-        let (a, b) = (cell_of(lo, self.cell_m), cell_of(hi, self.cell_m));
-        for i in a[0]..=b[0] {
-            for j in a[1]..=b[1] {
-                for k in a[2]..=b[2] {
-                    let kk = key([i, j, k]);
-                    let start = self.entries.partition_point(|e| e.0 < kk);
-                    for e in self.entries[start..].iter().take_while(|e| e.0 == kk) {
-                        f(e.1 as usize);
-                    }
+        if self.items.is_empty() {
+            return;
+        }
+        let [i0, j0, k0] = [0, 1, 2].map(|a| self.axis_cell(lo[a], a));
+        let [i1, j1, k1] = [0, 1, 2].map(|a| self.axis_cell(hi[a], a));
+        for k in k0..=k1 {
+            for j in j0..=j1 {
+                let row = self.dims[0] * (j + self.dims[1] * k);
+                let (from, to) = (self.starts[row + i0], self.starts[row + i1 + 1]);
+                for &item in &self.items[from as usize..to as usize] {
+                    f(item as usize);
                 }
             }
         }
@@ -200,12 +249,12 @@ pub fn find_pairs(
     rest_uv: &[Point2],
     exempt: &[bool],
     params: &SelfContact,
-    hash: &mut SpatialHash,
+    grid: &mut SpatialGrid,
     pairs: &mut Vec<ContactPair>,
 ) {
     pairs.clear();
     let radius = params.thickness_m + params.slack_m;
-    hash.rebuild(x, radius.max(1e-4) * 2.0);
+    grid.rebuild(x, radius.max(1e-4));
     let mut found: Vec<usize> = Vec::new();
     for (t, tri) in triangles.iter().enumerate() {
         if tri.iter().any(|&v| exempt[v]) {
@@ -225,7 +274,7 @@ pub fn find_pairs(
         found.clear();
         // The cells overlap a larger box; a vertex within `radius` of the
         // triangle lies in this one, so testing it first is exact and cheap.
-        hash.for_each_in_box(&lo, &hi, |v| {
+        grid.for_each_in_box(&lo, &hi, |v| {
             let p = x[v];
             if (lo.x..=hi.x).contains(&p.x)
                 && (lo.y..=hi.y).contains(&p.y)
@@ -545,7 +594,7 @@ pub fn self_intersections(x: &[Point3], triangles: &[[usize; 3]]) -> usize {
 
 /// The (edge, triangle index) pairs that intersect, where the edge and the
 /// triangle share no vertex, edges as `(low, high)` vertex pairs. `O(n)`
-/// with a spatial hash over triangle centroids.
+/// with a spatial grid over triangle centroids.
 pub fn self_intersecting_pairs(
     x: &[Point3],
     triangles: &[[usize; 3]],
@@ -566,8 +615,8 @@ pub fn self_intersecting_pairs(
         .iter()
         .map(|t| Point3::from((x[t[0]].coords + x[t[1]].coords + x[t[2]].coords) / 3.0))
         .collect();
-    let mut hash = SpatialHash::default();
-    hash.rebuild(&centroids, longest);
+    let mut grid = SpatialGrid::default();
+    grid.rebuild(&centroids, longest);
     let mut crossings = Vec::new();
     let mut found = Vec::new();
     for &(a, b) in &edges {
@@ -575,7 +624,7 @@ pub fn self_intersecting_pairs(
         let lo = Point3::new(p.x.min(q.x), p.y.min(q.y), p.z.min(q.z)) - Vector3::repeat(longest);
         let hi = Point3::new(p.x.max(q.x), p.y.max(q.y), p.z.max(q.z)) + Vector3::repeat(longest);
         found.clear();
-        hash.for_each_in_box(&lo, &hi, |t| found.push(t));
+        grid.for_each_in_box(&lo, &hi, |t| found.push(t));
         found.sort_unstable();
         found.dedup();
         for &t in &found {
@@ -619,6 +668,43 @@ fn segment_hits_triangle(p: &Point3, q: &Point3, a: &Point3, b: &Point3, c: &Poi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A box query visits every point in the box exactly once (and may add
+    /// nearby ones), and a far-flung or infinite point only coarsens the grid.
+    #[test]
+    fn grid_box_queries_find_each_point_in_the_box_once() {
+        // A deterministic scatter over a 1 m cube (a fixed LCG).
+        let mut state: u64 = 12345;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        let cloud: Vec<Point3> = (0..500)
+            .map(|_| Point3::new(next(), next(), next()))
+            .collect();
+        let far = Point3::new(1e6, 0.0, 0.0);
+        for extra in [None, Some(far), Some(Point3::new(Real::INFINITY, 0.0, 0.0))] {
+            let points: Vec<Point3> = cloud.iter().copied().chain(extra).collect();
+            let mut grid = SpatialGrid::default();
+            grid.rebuild(&points, 0.05);
+            assert!(grid.starts.len() <= CELLS_PER_POINT * points.len() + 1);
+            for (lo, hi) in [
+                (Point3::new(0.2, 0.3, 0.1), Point3::new(0.35, 0.5, 0.2)),
+                (Point3::new(-1.0, -1.0, -1.0), Point3::new(2.0, 2.0, 2.0)),
+                (Point3::new(0.9, 0.9, 0.9), Point3::new(0.95, 0.99, 1.0)),
+            ] {
+                let mut visits = vec![0; points.len()];
+                grid.for_each_in_box(&lo, &hi, |i| visits[i] += 1);
+                for (p, &n) in points.iter().zip(&visits) {
+                    let inside = (0..3).all(|a| lo[a] <= p[a] && p[a] <= hi[a]);
+                    assert!(n <= 1, "{p} visited {n} times");
+                    assert!(!inside || n == 1, "{p} is in the box but was not visited");
+                }
+            }
+        }
+    }
 
     #[test]
     fn closest_point_matches_brute_force() {
@@ -780,7 +866,7 @@ mod tests {
             Point2::new(0.5, 0.5),
         ];
         let params = SelfContact::default();
-        let mut hash = SpatialHash::default();
+        let mut grid = SpatialGrid::default();
         let mut pairs = Vec::new();
         for (height, side) in [(1e-12, 0.0), (2e-3, 1.0)] {
             let mut x = vec![
@@ -789,7 +875,7 @@ mod tests {
                 Point3::new(0.0, 0.1, 0.0),
                 Point3::new(0.02, 0.02, height),
             ];
-            find_pairs(&x, &tri, &uv, &[false; 4], &params, &mut hash, &mut pairs);
+            find_pairs(&x, &tri, &uv, &[false; 4], &params, &mut grid, &mut pairs);
             assert_eq!(pairs.len(), 1);
             assert_eq!(pairs[0].side, side);
             x[3].z = -1e-3;
