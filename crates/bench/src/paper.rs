@@ -615,9 +615,19 @@ fn confusion_svg(counts: &[Vec<usize>], title: &str) -> String {
 
 fn figures_of(results: &[SceneResult]) -> Value {
     let (n, first, last) = tally(results);
+    let (nodes, midpoints) = by_hold_kind(results);
+    let kind = |kind: &[&SceneResult]| {
+        let right = |f: fn(&SceneResult) -> bool| kind.iter().filter(|r| f(r)).count();
+        json!({
+            "first_priority": right(|r| r.first_correct),
+            "final": right(|r| r.final_correct),
+            "total": kind.len(),
+        })
+    };
     json!({
         "first_priority": {"correct": first, "total": n},
         "final": {"correct": last, "total": n},
+        "by_hold_kind": {"nodes": kind(&nodes), "midpoints": kind(&midpoints)},
         "scenes": results.iter().map(|r| json!({
             "hold": r.hold.to_string(),
             "truth_state": r.truth_state,
@@ -637,6 +647,26 @@ fn figures_of(results: &[SceneResult]) -> Value {
             "counts": confusion(results),
         },
     })
+}
+
+/// The scenes held at a node, and those held between two.
+fn by_hold_kind(results: &[SceneResult]) -> (Vec<&SceneResult>, Vec<&SceneResult>) {
+    results
+        .iter()
+        .partition(|r| matches!(r.hold, HoldSpec::Node(_)))
+}
+
+/// `right/total` of the final decisions at nodes and at midpoints.
+fn by_hold_kind_text(results: &[SceneResult]) -> String {
+    let (nodes, midpoints) = by_hold_kind(results);
+    let right = |kind: &[&SceneResult]| kind.iter().filter(|r| r.final_correct).count();
+    format!(
+        "held at a node {}/{}, between two {}/{}",
+        right(&nodes),
+        nodes.len(),
+        right(&midpoints),
+        midpoints.len()
+    )
 }
 
 /// Scenes, right at first priority, right at the end.
@@ -703,6 +733,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
     let mut ceilings = Vec::new();
     let mut failures = String::new();
     let mut calibration_lines = Vec::new();
+    let mut kind_lines = Vec::new();
     let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
         let MaterialResults {
@@ -737,6 +768,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
             )?;
             if *procedure == Procedure::Extended {
                 summary.push(format!("{name} {}", counts_text(results)));
+                kind_lines.push(format!("{name}: {}", by_hold_kind_text(results)));
                 let (calibrated, text) = calibration(results);
                 entry.insert("calibration".into(), calibrated);
                 calibration_lines.push(format!("| {name} | {text}"));
@@ -776,6 +808,11 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
         }
         figures.insert(name.into(), Value::Object(entry));
     }
+    let _ = writeln!(
+        report,
+        "\nFinal decisions of the extended procedure by where the garment is held: {}.",
+        kind_lines.join("; ")
+    );
     let _ = writeln!(
         report,
         "\nShape error of the true state's predicted shape against the cloth (RMS over the model's nodes, \
