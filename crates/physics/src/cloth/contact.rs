@@ -189,23 +189,24 @@ impl SpatialGrid {
         self.origin = lo;
         self.dims = n;
         let total = n[0] * n[1] * n[2];
+        // Count per cell, sum to each cell's end, then place the points in
+        // reverse, moving each end back to its cell's start.
         self.starts.clear();
         self.starts.resize(total + 1, 0);
         self.cells.clear();
         for p in points {
             let c = self.cell_index(p);
             self.cells.push(c as u32);
-            self.starts[c + 1] += 1;
+            self.starts[c] += 1;
         }
-        for c in 0..total {
-            self.starts[c + 1] += self.starts[c];
+        for c in 1..=total {
+            self.starts[c] += self.starts[c - 1];
         }
         self.items.clear();
         self.items.resize(points.len(), 0);
-        let mut next = self.starts.clone();
-        for (i, &c) in self.cells.iter().enumerate() {
-            self.items[next[c as usize] as usize] = i as u32;
-            next[c as usize] += 1;
+        for (i, &c) in self.cells.iter().enumerate().rev() {
+            self.starts[c as usize] -= 1;
+            self.items[self.starts[c as usize] as usize] = i as u32;
         }
     }
 
