@@ -151,6 +151,7 @@ pub struct SpatialGrid {
     starts: Vec<u32>,
     /// Point indices, by cell, ascending within a cell.
     items: Vec<u32>,
+    /// Each point's cell, while rebuilding.
     cells: Vec<u32>,
 }
 
@@ -285,7 +286,6 @@ pub fn find_pairs(
             }
         });
         found.sort_unstable();
-        found.dedup();
         let normal = (b - a).cross(&(c - a));
         for &v in &found {
             if tri.contains(&v) || exempt[v] {
@@ -627,7 +627,6 @@ pub fn self_intersecting_pairs(
         found.clear();
         grid.for_each_in_box(&lo, &hi, |t| found.push(t));
         found.sort_unstable();
-        found.dedup();
         for &t in &found {
             let tri = triangles[t];
             if tri.contains(&a) || tri.contains(&b) {
