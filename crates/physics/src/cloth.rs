@@ -31,15 +31,17 @@
 //! Each step takes Newton iterations on `Φ` with a backtracking (Armijo)
 //! line search. The Hessian is projected to be positive semi-definite
 //! element by element (membrane: compressive stress clamped; bending:
-//! constant and PSD; contact: a diagonal bound), and the mass term makes the
-//! system positive definite, so the sparse Cholesky factorisation
-//! ([`solver`], `faer`) never fails on finite input. The symbolic analysis is
-//! done once per cloth; every step refactors numerically into the same
-//! buffers. Contact pairs come and go, so the pattern cannot hold the
-//! coupling between a vertex and the triangle it touches: a few
-//! preconditioned conjugate-gradient iterations, with the factorisation as
-//! the preconditioner, solve the system with each pair's exact Gauss–Newton
-//! block instead of its diagonal bound. Steps start small and grow
+//! constant and PSD; contact: the Gauss–Newton block `E″ (c cᵀ ⊗ n nᵀ)`),
+//! and the mass term makes the system positive definite, so the sparse
+//! Cholesky factorisation ([`solver`], `faer`) never fails on finite input.
+//! The symbolic analysis is done when the cloth is built; every step
+//! refactors numerically into the same buffers. Contact pairs come and go:
+//! the pattern couples the pairs in contact when it was last analysed, and
+//! is analysed anew when more than a few of the pairs in contact fall outside
+//! it (see `System`). A pair outside it gets a diagonal bound in the
+//! factorisation, and a few preconditioned conjugate-gradient iterations,
+//! with the factorisation as the preconditioner, restore its exact block.
+//! Steps start small and grow
 //! geometrically while the line search takes full steps (to `max_step_s`),
 //! and shrink when it backtracks: large backward Euler steps are heavily
 //! damped, which is what makes the relaxation settle where static Newton
@@ -415,12 +417,117 @@ pub struct GripAttachment {
     pub vertices: Vec<(usize, Point3)>,
 }
 
-/// Reusable buffers and the factorised system.
-struct Workspace {
+/// Most of the pairs in contact that the factorised pattern may leave
+/// uncoupled before it is analysed anew (see [`System`]).
+const MAX_UNCOUPLED_SHARE: Real = 0.05;
+
+/// The Newton system matrix, its pattern and where each element's blocks
+/// live in it.
+///
+/// The pattern couples the vertex pairs of every triangle and bending
+/// stencil, and the members of the contact pairs it was last analysed for.
+/// A pair in contact whose members the pattern couples gets its exact
+/// Gauss–Newton block in the factorisation; the others get a diagonal bound
+/// there and their coupling from `ClothSim::solve_coupled`. Contact pairs
+/// come and go, so the pattern is analysed anew (a few factorisations'
+/// cost) only when too many fall outside it.
+struct System {
     matrix: BlockSpd,
     membrane_slots: Vec<[Slot; 6]>,
     diagonal_slots: Vec<Slot>,
+    /// The constant bending Hessian, in the matrix's value layout.
     bending_values: Vec<Real>,
+    /// The contact vertex pairs `(a, b)`, `a < b`, the pattern couples
+    /// besides the elements' (sorted).
+    contact_blocks: Vec<(usize, usize)>,
+}
+
+impl System {
+    /// The system of `cloth`, coupling `contact_blocks` too.
+    fn new(cloth: &Cloth, contact_blocks: Vec<(usize, usize)>) -> Result<System, SolverError> {
+        let n = cloth.n_vertices();
+        let pairs = cloth
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[0], t[2])])
+            .chain(cloth.hinges.iter().map(|h| (h.vertices[2], h.vertices[3])))
+            .chain(contact_blocks.iter().copied());
+        let mut matrix = BlockSpd::new(n, pairs)?;
+        let slot = |m: &BlockSpd, a: usize, b: usize| {
+            m.slot(a, b).expect("pattern holds every element pair")
+        };
+        let membrane_slots = cloth
+            .membrane
+            .iter()
+            .map(|e| {
+                let v = e.vertices;
+                let mut s = [slot(&matrix, v[0], v[0]); 6];
+                for a in 0..3 {
+                    for b in a..3 {
+                        s[block_index(a, b)] = slot(&matrix, v[a], v[b]);
+                    }
+                }
+                s
+            })
+            .collect();
+        let diagonal_slots = (0..n).map(|i| slot(&matrix, i, i)).collect();
+        // The bending Hessian is constant: assemble it once.
+        matrix.clear();
+        let d = cloth.material.bending_n_m;
+        for h in &cloth.hinges {
+            for i in 0..4 {
+                for j in i..4 {
+                    let (a, b) = (h.vertices[i], h.vertices[j]);
+                    let c = h.coefficient(i, j, d);
+                    matrix.add(slot(&matrix, a, b), &(Matrix3::identity() * c));
+                }
+            }
+        }
+        let bending_values = matrix.values.clone();
+        Ok(System {
+            matrix,
+            membrane_slots,
+            diagonal_slots,
+            bending_values,
+            contact_blocks,
+        })
+    }
+
+    /// Adds the exact Gauss–Newton block `E″ (c cᵀ ⊗ n nᵀ)` of `contact`
+    /// over its free members, if the pattern couples them all; otherwise
+    /// adds nothing and returns false.
+    fn add_exact(&mut self, contact: &PairContact, pinned: &[Option<Point3>]) -> bool {
+        let nn = contact.normal * contact.normal.transpose() * contact.stiffness;
+        let free = |a: usize| pinned[contact.members[a]].is_none();
+        let mut slots = [[None; 4]; 4];
+        for a in 0..4 {
+            for b in 0..4 {
+                let (i, j) = (contact.members[a], contact.members[b]);
+                if free(a) && free(b) && i <= j {
+                    match self.matrix.slot(i, j) {
+                        Some(slot) => slots[a][b] = Some(slot),
+                        None => return false,
+                    }
+                }
+            }
+        }
+        for (a, row) in slots.iter().enumerate() {
+            for (b, slot) in row.iter().enumerate() {
+                if let Some(slot) = slot {
+                    // A diagonal block reads its upper triangle only, so
+                    // two members at one vertex add twice, as they should.
+                    let w = contact.coefficients[a] * contact.coefficients[b];
+                    self.matrix.add(*slot, &(nn * w));
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Reusable buffers and the factorised system.
+struct Workspace {
+    system: System,
     gradient: Vec<Vector3>,
     x_start: Vec<Point3>,
     x_hat: Vec<Point3>,
@@ -431,9 +538,13 @@ struct Workspace {
     pairs: Vec<ContactPair>,
     /// Edge–edge candidate pairs this step, found near `pairs`.
     edge_pairs: Vec<EdgePair>,
-    /// The pairs in contact at the last assembly without a pinned vertex,
-    /// whose exact Gauss–Newton coupling `solve_coupled` restores.
+    /// The pairs in contact at the last assembly that the pattern does not
+    /// couple and that have no pinned vertex, whose exact Gauss–Newton
+    /// coupling `solve_coupled` restores.
     couplings: Vec<PairContact>,
+    /// The pattern is analysed anew, coupling every pair in contact, when
+    /// more than this share of them is left to `solve_coupled`.
+    max_uncoupled_share: Real,
     /// What `pairs` were found for: positions, exemptions, parameters.
     pairs_found_for: (Vec<Point3>, Vec<bool>, Option<SelfContact>),
     grid: SpatialGrid,
@@ -479,43 +590,7 @@ impl ClothSim {
         {
             return Err(ClothError::NonFinite(i));
         }
-        let pairs = cloth
-            .triangles
-            .iter()
-            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[0], t[2])])
-            .chain(cloth.hinges.iter().map(|h| (h.vertices[2], h.vertices[3])));
-        let mut matrix = BlockSpd::new(n, pairs)?;
-        let slot = |m: &BlockSpd, a: usize, b: usize| {
-            m.slot(a, b).expect("pattern holds every element pair")
-        };
-        let membrane_slots = cloth
-            .membrane
-            .iter()
-            .map(|e| {
-                let v = e.vertices;
-                let mut s = [slot(&matrix, v[0], v[0]); 6];
-                for a in 0..3 {
-                    for b in a..3 {
-                        s[block_index(a, b)] = slot(&matrix, v[a], v[b]);
-                    }
-                }
-                s
-            })
-            .collect();
-        let diagonal_slots = (0..n).map(|i| slot(&matrix, i, i)).collect();
-        // The bending Hessian is constant: assemble it once.
-        matrix.clear();
-        let d = cloth.material.bending_n_m;
-        for h in &cloth.hinges {
-            for i in 0..4 {
-                for j in i..4 {
-                    let (a, b) = (h.vertices[i], h.vertices[j]);
-                    let c = h.coefficient(i, j, d);
-                    matrix.add(slot(&matrix, a, b), &(Matrix3::identity() * c));
-                }
-            }
-        }
-        let bending_values = matrix.values.clone();
+        let system = System::new(&cloth, Vec::new())?;
         let mut vertex_edges = vec![Vec::new(); n];
         for (a, b) in cloth.edges() {
             vertex_edges[a].push(b);
@@ -525,10 +600,7 @@ impl ClothSim {
             vertex_edges,
             v: vec![Vector3::zeros(); n],
             ws: Workspace {
-                matrix,
-                membrane_slots,
-                diagonal_slots,
-                bending_values,
+                system,
                 gradient: vec![Vector3::zeros(); n],
                 x_start: x.clone(),
                 x_hat: x.clone(),
@@ -539,6 +611,7 @@ impl ClothSim {
                 pairs: Vec::new(),
                 edge_pairs: Vec::new(),
                 couplings: Vec::new(),
+                max_uncoupled_share: MAX_UNCOUPLED_SHARE,
                 pairs_found_for: (Vec::new(), Vec::new(), None),
                 grid: SpatialGrid::default(),
             },
@@ -746,12 +819,10 @@ impl ClothSim {
         phi
     }
 
-    /// Static force residual of free vertex `i` over the mean vertex weight
-    /// (boundary vertices carry a fraction of an interior one's mass), with the
-    /// energy gradient in `self.ws.gradient`.
-    fn residual_of(&self, i: usize) -> Real {
-        let weight = self.cloth.total_mass_kg() / self.cloth.n_vertices() as Real
-            * self.surroundings.gravity_m_s2.max(1e-9);
+    /// Static force residual of free vertex `i` over `weight`, the mean
+    /// vertex weight (boundary vertices carry a fraction of an interior
+    /// one's mass), with the energy gradient in `self.ws.gradient`.
+    fn residual_of(&self, i: usize, weight: Real) -> Real {
         let f = -self.ws.gradient[i];
         let mut tangential = (f.x * f.x + f.y * f.y).sqrt();
         if let Some(table) = &self.surroundings.table {
@@ -800,8 +871,8 @@ impl ClothSim {
         let mut contact_limited = false;
         for _ in 0..params.newton_per_step.max(1) {
             let x = std::mem::take(&mut self.x);
-            self.assemble(&x, inertia, h);
-            self.ws.matrix.factorize()?;
+            self.assemble(&x, inertia, h)?;
+            self.ws.system.matrix.factorize()?;
             self.factorizations += 1;
             self.x = x;
             // Right-hand side: −∇Φ (zero on pinned vertices).
@@ -885,9 +956,11 @@ impl ClothSim {
         self.find_contacts(&x);
         self.energy_gradient_into_workspace(&x);
         self.x = x;
+        let weight =
+            self.cloth.total_mass_kg() / n as Real * self.surroundings.gravity_m_s2.max(1e-9);
         let max_residual = (0..n)
             .filter(|&i| self.pins[i].is_none())
-            .map(|i| self.residual_of(i))
+            .map(|i| self.residual_of(i, weight))
             .fold(0.0, Real::max);
         Ok(StepReport {
             step_s: h,
@@ -914,7 +987,7 @@ impl ClothSim {
     /// of a few triangular solves.
     fn solve_coupled(&mut self, dx: &mut [Real]) {
         dx.copy_from_slice(&self.ws.rhs);
-        self.ws.matrix.solve_in_place(dx);
+        self.ws.system.matrix.solve_in_place(dx);
         let couplings = std::mem::take(&mut self.ws.couplings);
         if couplings.is_empty() {
             self.ws.couplings = couplings;
@@ -943,7 +1016,7 @@ impl ClothSim {
                 break;
             }
             z.copy_from_slice(&r);
-            self.ws.matrix.solve_in_place(&mut z);
+            self.ws.system.matrix.solve_in_place(&mut z);
             let rz_next = dot(&r, &z);
             let beta = rz_next / rz;
             rz = rz_next;
@@ -959,7 +1032,7 @@ impl ClothSim {
     /// bound `D` (as [`ClothSim::assemble`] adds it) replaced by its
     /// Gauss–Newton block `G = E″ (c cᵀ ⊗ n nᵀ)`: `A v = M v + Σ (G − D) v`.
     fn coupled_product(&self, couplings: &[PairContact], v: &[Real], out: &mut [Real]) {
-        self.ws.matrix.multiply(v, out);
+        self.ws.system.matrix.multiply(v, out);
         for coupling in couplings {
             let n = coupling.normal;
             let k = coupling.stiffness;
@@ -998,14 +1071,19 @@ impl ClothSim {
 
     /// Fills the projected Hessian of Φ at `x` and ∇E at `x` (into the
     /// workspace gradient).
-    fn assemble(&mut self, x: &[Point3], inertia: Real, h: Real) {
+    fn assemble(&mut self, x: &[Point3], inertia: Real, h: Real) -> Result<(), SolverError> {
+        let mut contacts = std::mem::take(&mut self.ws.couplings);
+        contacts.clear();
+        contacts.extend(self.contacts(x));
+        self.couple_in_pattern(&contacts)?;
         let ws = &mut self.ws;
-        ws.matrix.values.copy_from_slice(&ws.bending_values);
+        let system = &mut ws.system;
+        system.matrix.values.copy_from_slice(&system.bending_values);
         let c = &self.cloth;
-        for (e, slots) in c.membrane.iter().zip(&ws.membrane_slots) {
+        for (e, slots) in c.membrane.iter().zip(&system.membrane_slots) {
             let blocks = e.hessian_blocks(x, &c.stiffness, true);
             for (slot, block) in slots.iter().zip(&blocks) {
-                ws.matrix.add(*slot, block);
+                system.matrix.add(*slot, block);
             }
         }
         for i in 0..x.len() {
@@ -1016,33 +1094,89 @@ impl ClothSim {
             if let Some(table) = &self.surroundings.table {
                 d[(2, 2)] += table.penalty(x[i].z).2;
             }
-            ws.matrix.add(ws.diagonal_slots[i], &d);
+            system.matrix.add(system.diagonal_slots[i], &d);
         }
-        let mut couplings = std::mem::take(&mut self.ws.couplings);
-        couplings.clear();
-        couplings.extend(self.contacts(x));
-        let ws = &mut self.ws;
-        for contact in &couplings {
-            // The diagonal bound `diag(|c_i| Σ_j |c_j|) E″ n nᵀ` of the pair's
-            // Gauss–Newton block (Σ_j |c_j| = 2 for both kinds of pair).
+        let pins = &self.pins;
+        contacts.retain(|contact| {
+            if system.add_exact(contact, pins) {
+                return false;
+            }
+            // The diagonal bound `diag(|c_i| Σ_j |c_j|) E″ n nᵀ` of the
+            // pair's Gauss–Newton block (Σ_j |c_j| = 2 for both kinds of
+            // pair).
             let n = contact.normal;
             let total: Real = contact.coefficients.iter().map(|c| c.abs()).sum();
             let nn = n * n.transpose() * (total * contact.stiffness);
             for (&v, &coefficient) in contact.members.iter().zip(&contact.coefficients) {
-                ws.matrix
-                    .add(ws.diagonal_slots[v], &(nn * coefficient.abs()));
+                system
+                    .matrix
+                    .add(system.diagonal_slots[v], &(nn * coefficient.abs()));
             }
-        }
-        // The exact couplings, for `solve_coupled`; a pair with a pinned
-        // vertex keeps the diagonal bound alone.
-        couplings.retain(|contact| contact.members.iter().all(|&v| self.pins[v].is_none()));
-        ws.couplings = couplings;
+            // The exact coupling is left to `solve_coupled`; a pair with a
+            // pinned vertex keeps the diagonal bound alone.
+            contact.members.iter().all(|&v| pins[v].is_none())
+        });
+        ws.couplings = contacts;
         for i in 0..x.len() {
             if self.pins[i].is_some() {
-                ws.matrix.fix_block(i);
+                ws.system.matrix.fix_block(i);
             }
         }
         self.energy_gradient_into_workspace(x);
+        Ok(())
+    }
+
+    /// Analyses the pattern anew, coupling the free members of every pair
+    /// in `contacts`, when it leaves more than
+    /// [`Workspace::max_uncoupled_share`] of them uncoupled. The contact
+    /// blocks it coupled before are kept unless they are more than twice
+    /// those needed now, so that pairs flickering at the contact range do
+    /// not force an analysis at every step.
+    fn couple_in_pattern(&mut self, contacts: &[PairContact]) -> Result<(), SolverError> {
+        let pins = &self.pins;
+        let matrix = &self.ws.system.matrix;
+        let blocks_of = |contact: &PairContact| {
+            let free: Vec<usize> = contact
+                .members
+                .iter()
+                .copied()
+                .filter(|&v| pins[v].is_none())
+                .collect();
+            let mut blocks = Vec::with_capacity(6);
+            for (k, &a) in free.iter().enumerate() {
+                for &b in &free[k + 1..] {
+                    if a != b {
+                        blocks.push((a.min(b), a.max(b)));
+                    }
+                }
+            }
+            blocks
+        };
+        let uncoupled = contacts
+            .iter()
+            .filter(|contact| {
+                blocks_of(contact)
+                    .iter()
+                    .any(|&(a, b)| matrix.slot(a, b).is_none())
+            })
+            .count();
+        if uncoupled as Real <= self.ws.max_uncoupled_share * contacts.len() as Real {
+            return Ok(());
+        }
+        let mut needed: Vec<(usize, usize)> = contacts.iter().flat_map(blocks_of).collect();
+        needed.sort_unstable();
+        needed.dedup();
+        let kept = &self.ws.system.contact_blocks;
+        if kept.len() <= 2 * needed.len() {
+            needed.extend_from_slice(kept);
+            needed.sort_unstable();
+            needed.dedup();
+        }
+        // A fresh fill-reducing order: the elements' order, kept, let the
+        // factor grow by 60 % with the contact blocks of a hanging pullover
+        // (15 % in its own order).
+        self.ws.system = System::new(&self.cloth, needed)?;
+        Ok(())
     }
 
     /// ∇E at `x` into the workspace gradient.
@@ -1154,51 +1288,82 @@ mod tests {
         ClothSim::new(cloth, x, surroundings).unwrap()
     }
 
-    #[test]
-    fn the_coupled_solve_solves_the_newton_system_with_exact_contact_blocks() {
-        let mut sim = stacked_sheets();
+    /// Assembles and factorises the first Newton system of a unit step at
+    /// the current positions, and fills its right-hand side.
+    fn first_newton_system(sim: &mut ClothSim) {
         let (h, n) = (1.0, sim.x.len());
         let inertia = 1.0 / (h * h);
         sim.ws.x_start.copy_from_slice(&sim.x);
         sim.ws.x_hat.copy_from_slice(&sim.x);
         let x = std::mem::take(&mut sim.x);
         sim.find_contacts(&x);
-        sim.assemble(&x, inertia, h);
+        sim.assemble(&x, inertia, h).unwrap();
         sim.x = x;
-        sim.ws.matrix.factorize().unwrap();
+        sim.ws.system.matrix.factorize().unwrap();
         for i in 0..n {
             let g = sim.incremental_gradient(i, inertia, h);
             for k in 0..3 {
                 sim.ws.rhs[3 * i + k] = -g[k];
             }
         }
-        let couplings = sim.ws.couplings.clone();
+    }
+
+    #[test]
+    fn pairs_in_contact_get_their_exact_blocks_in_the_pattern_or_from_the_conjugate_gradients() {
+        // `bound` keeps every pair's diagonal bound in the factorisation and
+        // leaves the coupling to the conjugate gradients; `exact` analyses
+        // its pattern anew to hold the pairs' exact blocks.
+        let mut bound = stacked_sheets();
+        bound.ws.max_uncoupled_share = Real::INFINITY;
+        first_newton_system(&mut bound);
+        let mut exact = stacked_sheets();
+        first_newton_system(&mut exact);
+        let n = bound.x.len();
+        let couplings = bound.ws.couplings.clone();
         assert!(couplings.len() > 10, "{} pairs in contact", couplings.len());
-        let residual = |sim: &ClothSim, dx: &[Real]| {
-            let mut ax = vec![0.0; dx.len()];
-            sim.coupled_product(&couplings, dx, &mut ax);
-            let r: Vec<Real> = ax.iter().zip(&sim.ws.rhs).map(|(a, b)| a - b).collect();
-            dot(&r, &r).sqrt() / dot(&sim.ws.rhs, &sim.ws.rhs).sqrt()
-        };
-        let mut plain = sim.ws.rhs.clone();
-        sim.ws.matrix.solve_in_place(&mut plain);
+        assert!(exact.ws.couplings.is_empty());
+        assert!(!exact.ws.system.contact_blocks.is_empty());
+        let mut plain = bound.ws.rhs.clone();
+        bound.ws.system.matrix.solve_in_place(&mut plain);
         let mut coupled = vec![0.0; 3 * n];
-        sim.solve_coupled(&mut coupled);
-        let (before, after) = (residual(&sim, &plain), residual(&sim, &coupled));
-        // The factorisation alone (the diagonal bound) misses the tolerance
-        // by far; the conjugate gradients reach it.
+        bound.solve_coupled(&mut coupled);
+        let mut factorised = vec![0.0; 3 * n];
+        exact.solve_coupled(&mut factorised);
+        // Both are the same operator: the elements' Hessian and each pair's
+        // Gauss–Newton block `E″ (c cᵀ ⊗ n nᵀ)`.
+        let operator = |v: &[Real]| {
+            let mut out = vec![0.0; 3 * n];
+            bound.coupled_product(&couplings, v, &mut out);
+            out
+        };
+        let u: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.37).sin()).collect();
+        let v: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.91).cos()).collect();
+        let mut exact_u = vec![0.0; 3 * n];
+        exact.ws.system.matrix.multiply(&u, &mut exact_u);
+        let bound_u = operator(&u);
+        let difference: Vec<Real> = exact_u.iter().zip(&bound_u).map(|(a, b)| a - b).collect();
+        assert!(dot(&difference, &difference).sqrt() < 1e-9 * dot(&bound_u, &bound_u).sqrt());
+        // It is symmetric positive definite.
+        let (au, av) = (operator(&u), operator(&v));
+        assert!((dot(&v, &au) - dot(&u, &av)).abs() < 1e-9 * dot(&u, &au).abs());
+        assert!(dot(&u, &au) > 0.0 && dot(&v, &av) > 0.0);
+        // The relative residual of a solution of the Newton system.
+        let residual = |dx: &[Real]| {
+            let r: Vec<Real> = operator(dx)
+                .iter()
+                .zip(&bound.ws.rhs)
+                .map(|(a, b)| a - b)
+                .collect();
+            dot(&r, &r).sqrt() / dot(&bound.ws.rhs, &bound.ws.rhs).sqrt()
+        };
+        // The diagonal bound alone misses the tolerance by far; the
+        // conjugate gradients reach it; the exact factorisation solves it.
+        let (before, after, direct) = (residual(&plain), residual(&coupled), residual(&factorised));
         assert!(
             before > 3.0 * COUPLED_CG_TOLERANCE,
             "diagonal bound {before}"
         );
         assert!(after <= COUPLED_CG_TOLERANCE, "coupled {after}");
-        // The coupled operator is symmetric positive definite.
-        let u: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.37).sin()).collect();
-        let v: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.91).cos()).collect();
-        let (mut au, mut av) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
-        sim.coupled_product(&couplings, &u, &mut au);
-        sim.coupled_product(&couplings, &v, &mut av);
-        assert!((dot(&v, &au) - dot(&u, &av)).abs() < 1e-9 * dot(&u, &au).abs());
-        assert!(dot(&u, &au) > 0.0 && dot(&v, &av) > 0.0);
+        assert!(direct < 1e-9, "exact blocks {direct}");
     }
 }

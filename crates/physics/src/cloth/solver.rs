@@ -1,19 +1,32 @@
 //! A symmetric positive definite matrix of 3×3 blocks with a fixed sparsity
 //! pattern, and its sparse Cholesky factorisation with `faer`.
 //!
-//! The pattern (which vertex pairs couple) is fixed when the cloth is built:
-//! the vertex pairs of every triangle and of every bending stencil. The
-//! symbolic analysis (fill-reducing AMD ordering, elimination tree,
-//! supernodes) is done once in [`BlockSpd::new`]; each implicit step only
-//! refills the values and refactors numerically, reusing the value buffer and
-//! the scratch memory, so the hot loop does not allocate.
+//! The pattern (which vertex pairs couple) is fixed when the matrix is built:
+//! the vertex pairs of every triangle and of every bending stencil, and the
+//! contact pairs the cloth asks for. The symbolic analysis (elimination tree,
+//! supernodes) is done then; each implicit step only refills the values and
+//! refactors numerically, reusing the value buffer and the scratch memory, so
+//! the hot loop does not allocate.
 //!
-//! Only the upper triangle is stored (CSC, `Side::Upper`). Within a scalar
-//! column `3j + k` the rows of block `(i, j)` are contiguous, so a block is
-//! addressed by the value index of its first row in each of its three columns.
+//! The fill-reducing ordering (AMD) is computed on the graph of the vertices,
+//! not of the scalar unknowns: nine times smaller, it keeps a vertex's three
+//! unknowns together. The matrix is stored already in that order, as the
+//! lower triangle faer's supernodal factorisation reads, so a factorisation
+//! does not first permute the matrix (5–7 % of a hold when faer did it).
+//! The callers see vertex indices only; a vertex's place in the order is
+//! applied on the way in and out.
+//!
+//! Within a scalar column `3j + k` the rows of block `(i, j)` are contiguous,
+//! so a block is addressed by the value index of its first row in each of its
+//! three columns.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, factorize_symbolic_cholesky};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -31,10 +44,12 @@ pub enum SolverError {
     Analysis(String),
 }
 
-/// Where block `(row, col)` (row ≤ col) lives in the value array.
+/// Where block `(row, col)` (row ≥ col, in the factorisation order) lives in
+/// the value array.
 #[derive(Clone, Copy, Debug)]
 struct BlockSlot {
-    /// Value index of the block's first row in each of its three columns.
+    /// Value index of the block's first stored row in each of its three
+    /// columns.
     first: [usize; 3],
     diagonal: bool,
 }
@@ -43,8 +58,7 @@ struct BlockSlot {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Slot {
     index: usize,
-    /// The caller asked for `(i, j)` with `i > j`: the stored block is the
-    /// transpose.
+    /// The stored block is the transpose of the one asked for.
     transposed: bool,
 }
 
@@ -52,27 +66,40 @@ pub struct Slot {
 /// and reusable numeric storage.
 pub struct BlockSpd {
     n_blocks: usize,
+    /// Each vertex's place in the factorisation order.
+    position: Vec<usize>,
+    /// The caller's scalar index of each stored scalar row.
+    external: Vec<usize>,
     pattern: SymbolicSparseColMat<usize>,
-    /// Sorted `(row, col)` block pairs with `row ≤ col`, and their slots.
+    /// Sorted `(row, col)` block pairs with `row ≥ col`, in the
+    /// factorisation order, and their slots.
     keys: Vec<(usize, usize)>,
     slots: Vec<BlockSlot>,
-    /// Matrix values (upper triangle, CSC order).
+    /// Matrix values (lower triangle, CSC order).
     pub(crate) values: Vec<Real>,
     symbolic: SymbolicCholesky<usize>,
     factor: Vec<Real>,
     scratch: MemBuffer,
+    /// The right-hand side in the factorisation order.
+    permuted: Vec<Real>,
     factored: bool,
 }
 
 impl BlockSpd {
     /// The pattern with every diagonal block and the given off-diagonal block
-    /// pairs (either order, duplicates allowed).
+    /// pairs (either order, duplicates allowed), ordered to reduce fill.
     pub fn new(
         n_blocks: usize,
         pairs: impl IntoIterator<Item = (usize, usize)>,
     ) -> Result<Self, SolverError> {
+        let pairs: Vec<(usize, usize)> = pairs.into_iter().collect();
+        let position = minimum_degree_order(n_blocks, &pairs)?;
+        let at = &position;
         let mut keys: Vec<(usize, usize)> = (0..n_blocks).map(|i| (i, i)).collect();
-        keys.extend(pairs.into_iter().map(|(a, b)| (a.min(b), a.max(b))));
+        keys.extend(pairs.iter().map(|&(a, b)| {
+            let (a, b) = (at[a], at[b]);
+            (a.max(b), a.min(b))
+        }));
         // Column-major order: by column block, then row block.
         keys.sort_unstable_by_key(|&(r, c)| (c, r));
         keys.dedup();
@@ -94,19 +121,27 @@ impl BlockSpd {
                 for (s, &(r, _)) in keys[start..end].iter().enumerate() {
                     slots[start + s].first[k] = row_idx.len();
                     slots[start + s].diagonal = r == c;
-                    let rows = if r == c { k + 1 } else { 3 };
-                    row_idx.extend((0..rows).map(|q| 3 * r + q));
+                    let first_row = if r == c { k } else { 0 };
+                    row_idx.extend((first_row..3).map(|q| 3 * r + q));
                 }
                 col_ptr.push(row_idx.len());
             }
             start = end;
         }
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        // In the identity order faer analyses the pattern as the upper
+        // triangle, whatever the side: give it the transpose.
         let symbolic = factorize_symbolic_cholesky(
-            pattern.as_ref(),
+            transpose(&pattern).as_ref(),
             Side::Upper,
-            Default::default(),
-            Default::default(),
+            SymmetricOrdering::Identity,
+            // faer picks the simplicial factorisation for a small cloth
+            // (~500 vertices), which took twice as long as the supernodal
+            // one there: a lift at a 3.5 cm edge, 3.4 s against 1.8 s.
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
         )
         .map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
         let req = symbolic
@@ -114,9 +149,17 @@ impl BlockSpd {
             .or(symbolic.solve_in_place_scratch::<Real>(1, Par::Seq));
         let scratch =
             MemBuffer::try_new(req).map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
+        let mut external = vec![0; n];
+        for (vertex, &p) in at.iter().enumerate() {
+            for k in 0..3 {
+                external[3 * p + k] = 3 * vertex + k;
+            }
+        }
         let nnz = pattern.row_idx().len();
         Ok(BlockSpd {
             n_blocks,
+            position,
+            external,
             factor: vec![0.0; symbolic.len_val()],
             values: vec![0.0; nnz],
             pattern,
@@ -124,6 +167,7 @@ impl BlockSpd {
             slots,
             symbolic,
             scratch,
+            permuted: vec![0.0; n],
             factored: false,
         })
     }
@@ -135,13 +179,14 @@ impl BlockSpd {
 
     /// The slot of block `(i, j)`; `None` if it is not in the pattern.
     pub fn slot(&self, i: usize, j: usize) -> Option<Slot> {
-        let key = (i.min(j), i.max(j));
+        let (pi, pj) = (self.position[i], self.position[j]);
+        let key = (pi.max(pj), pi.min(pj));
         self.keys
             .binary_search_by_key(&(key.1, key.0), |&(r, c)| (c, r))
             .ok()
             .map(|index| Slot {
                 index,
-                transposed: i > j,
+                transposed: pi < pj,
             })
     }
 
@@ -152,19 +197,19 @@ impl BlockSpd {
     }
 
     /// Adds `block` at `slot` (the block as seen at the position the slot was
-    /// asked for). For a diagonal block only the upper triangle is read.
+    /// asked for). For a diagonal block only the lower triangle is read.
     #[inline]
     pub fn add(&mut self, slot: Slot, block: &Matrix3) {
         let s = self.slots[slot.index];
         for k in 0..3 {
-            let rows = if s.diagonal { k + 1 } else { 3 };
-            for r in 0..rows {
+            let first_row = if s.diagonal { k } else { 0 };
+            for r in first_row..3 {
                 let v = if slot.transposed {
                     block[(k, r)]
                 } else {
                     block[(r, k)]
                 };
-                self.values[s.first[k] + r] += v;
+                self.values[s.first[k] + r - first_row] += v;
             }
         }
     }
@@ -172,34 +217,36 @@ impl BlockSpd {
     /// Adds `value` to the diagonal entry of scalar row `3 * block + axis`.
     #[inline]
     pub fn add_diagonal(&mut self, block: usize, axis: usize, value: Real) {
-        let s = self.slots[self.diagonal_slot(block)];
-        self.values[s.first[axis] + axis] += value;
+        let s = self.slots[self.diagonal_slot(self.position[block])];
+        self.values[s.first[axis]] += value;
     }
 
-    fn diagonal_slot(&self, block: usize) -> usize {
+    /// The slot index of the diagonal block at `position`.
+    fn diagonal_slot(&self, position: usize) -> usize {
         self.keys
-            .binary_search_by_key(&(block, block), |&(r, c)| (c, r))
+            .binary_search_by_key(&(position, position), |&(r, c)| (c, r))
             .expect("every diagonal block is in the pattern")
     }
 
     /// Replaces the rows and columns of `block` by the identity (a fixed
     /// vertex: its update is zero when its right-hand side is zero).
     pub fn fix_block(&mut self, block: usize) {
-        let lo = self.keys.partition_point(|&(_, c)| c < block);
-        let hi = self.keys.partition_point(|&(_, c)| c <= block);
+        let p = self.position[block];
+        let lo = self.keys.partition_point(|&(_, c)| c < p);
+        let hi = self.keys.partition_point(|&(_, c)| c <= p);
         for s in lo..hi {
             let slot = self.slots[s];
             for k in 0..3 {
-                let rows = if slot.diagonal { k + 1 } else { 3 };
-                for r in 0..rows {
-                    self.values[slot.first[k] + r] =
+                let first_row = if slot.diagonal { k } else { 0 };
+                for r in first_row..3 {
+                    self.values[slot.first[k] + r - first_row] =
                         if slot.diagonal && r == k { 1.0 } else { 0.0 };
                 }
             }
         }
-        // Blocks of the same row in later columns.
-        for (s, &(r, c)) in self.keys.iter().enumerate() {
-            if r == block && c != block {
+        // Blocks of the same row in earlier columns.
+        for (s, &(r, c)) in self.keys[..lo].iter().enumerate() {
+            if r == p && c != p {
                 for k in 0..3 {
                     let f = self.slots[s].first[k];
                     self.values[f..f + 3].fill(0.0);
@@ -208,20 +255,25 @@ impl BlockSpd {
         }
     }
 
-    /// `y = A x` using the stored upper triangle (for tests and residuals).
+    /// `y = A x` using the stored lower triangle (for residuals and the
+    /// contact coupling's conjugate gradients).
     pub fn multiply(&self, x: &[Real], y: &mut [Real]) {
         y.fill(0.0);
         let col_ptr = self.pattern.col_ptr();
         let row_idx = self.pattern.row_idx();
         for c in 0..3 * self.n_blocks {
+            let xc = x[self.external[c]];
+            let mut yc = 0.0;
             for p in col_ptr[c]..col_ptr[c + 1] {
                 let r = row_idx[p];
                 let a = self.values[p];
-                y[r] += a * x[c];
+                let er = self.external[r];
+                y[er] += a * xc;
                 if r != c {
-                    y[c] += a * x[r];
+                    yc += a * x[er];
                 }
             }
+            y[self.external[c]] += yc;
         }
     }
 
@@ -233,7 +285,7 @@ impl BlockSpd {
             .factorize_numeric_llt::<Real>(
                 &mut self.factor,
                 a,
-                Side::Upper,
+                Side::Lower,
                 Default::default(),
                 Par::Seq,
                 stack,
@@ -247,16 +299,84 @@ impl BlockSpd {
     /// Solves `A x = rhs` in place with the last factorisation.
     pub fn solve_in_place(&mut self, rhs: &mut [Real]) {
         assert!(self.factored, "factorize before solving");
+        for (p, &e) in self.permuted.iter_mut().zip(&self.external) {
+            *p = rhs[e];
+        }
         let n = rhs.len();
         let llt = LltRef::<usize, Real>::new(&self.symbolic, &self.factor);
         let stack = MemStack::new(&mut self.scratch);
         llt.solve_in_place_with_conj(
             Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            MatMut::from_column_major_slice_mut(&mut self.permuted, n, 1),
             Par::Seq,
             stack,
         );
+        for (&p, &e) in self.permuted.iter().zip(&self.external) {
+            rhs[e] = p;
+        }
     }
+}
+
+/// The pattern of the transpose of `pattern` (square), rows sorted.
+fn transpose(pattern: &SymbolicSparseColMat<usize>) -> SymbolicSparseColMat<usize> {
+    let n = pattern.ncols();
+    let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+    let mut t_ptr = vec![0; n + 1];
+    for &r in row_idx {
+        t_ptr[r + 1] += 1;
+    }
+    for c in 0..n {
+        t_ptr[c + 1] += t_ptr[c];
+    }
+    let mut next = t_ptr.clone();
+    let mut t_rows = vec![0; row_idx.len()];
+    // Columns in increasing order, so each transposed column's rows come
+    // out sorted.
+    for c in 0..n {
+        for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+            t_rows[next[r]] = c;
+            next[r] += 1;
+        }
+    }
+    SymbolicSparseColMat::new_checked(n, n, t_ptr, None, t_rows)
+}
+
+/// The approximate minimum degree order of the graph whose edges are
+/// `pairs`: each vertex's place in it.
+fn minimum_degree_order(
+    n_blocks: usize,
+    pairs: &[(usize, usize)],
+) -> Result<Vec<usize>, SolverError> {
+    // The upper triangle, sorted by column then row.
+    let mut upper: Vec<(usize, usize)> = pairs
+        .iter()
+        .filter(|(a, b)| a != b)
+        .map(|&(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    upper.sort_unstable_by_key(|&(r, c)| (c, r));
+    upper.dedup();
+    let mut col_ptr = vec![0; n_blocks + 1];
+    for &(_, c) in &upper {
+        col_ptr[c + 1] += 1;
+    }
+    for c in 0..n_blocks {
+        col_ptr[c + 1] += col_ptr[c];
+    }
+    let row_idx: Vec<usize> = upper.iter().map(|&(r, _)| r).collect();
+    let graph = SymbolicSparseColMat::new_checked(n_blocks, n_blocks, col_ptr, None, row_idx);
+    let mut forward = vec![0; n_blocks];
+    let mut position = vec![0; n_blocks];
+    let mut scratch = MemBuffer::try_new(amd::order_scratch::<usize>(n_blocks, upper.len()))
+        .map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
+    amd::order(
+        &mut forward,
+        &mut position,
+        graph.as_ref(),
+        amd::Control::default(),
+        MemStack::new(&mut scratch),
+    )
+    .map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
+    Ok(position)
 }
 
 #[cfg(test)]
@@ -300,6 +420,99 @@ mod tests {
         for i in 0..3 * n {
             assert!((x[i] - x_ref[i]).abs() < 1e-10);
         }
+    }
+
+    /// A 5 × 4 grid of vertices coupled to their neighbours and diagonals,
+    /// as a cloth's: the minimum degree order is not the identity, so this
+    /// exercises the storage in the factorisation order.
+    #[test]
+    fn solves_a_grid_system_in_its_own_order() {
+        let (w, h) = (5, 4);
+        let n = w * h;
+        let mut pairs = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if x + 1 < w {
+                    pairs.push((i, i + 1));
+                }
+                if y + 1 < h {
+                    pairs.push((i + w, i));
+                    if x + 1 < w {
+                        pairs.push((i, i + w + 1));
+                    }
+                }
+            }
+        }
+        let mut a = BlockSpd::new(n, pairs.iter().copied()).unwrap();
+        assert!(a.position.iter().enumerate().any(|(i, &p)| i != p));
+        let mut dense = nalgebra::DMatrix::<Real>::zeros(3 * n, 3 * n);
+        let block = |k: usize| {
+            let t = k as Real;
+            Matrix3::new(
+                -0.5,
+                0.1 * t.sin(),
+                0.05,
+                0.2 * t.cos(),
+                -0.6,
+                0.1,
+                0.0,
+                0.15 * t.sin(),
+                -0.4,
+            )
+        };
+        for (k, &(i, j)) in pairs.iter().enumerate() {
+            a.add(a.slot(i, j).unwrap(), &block(k));
+            dense.view_mut((3 * i, 3 * j), (3, 3)).copy_from(&block(k));
+            dense
+                .view_mut((3 * j, 3 * i), (3, 3))
+                .copy_from(&block(k).transpose());
+        }
+        for i in 0..n {
+            // Diagonally dominant, so positive definite.
+            let d = Matrix3::new(9.0, 0.5, 0.2, 0.5, 8.0, 0.3, 0.2, 0.3, 10.0)
+                * (1.0 + 0.1 * i as Real);
+            a.add(a.slot(i, i).unwrap(), &d);
+            dense.view_mut((3 * i, 3 * i), (3, 3)).copy_from(&d);
+        }
+        let b: Vec<Real> = (0..3 * n).map(|i| (i as Real * 0.7).cos()).collect();
+        let mut y = vec![0.0; 3 * n];
+        a.multiply(&b, &mut y);
+        let y_ref = &dense * nalgebra::DVector::from_vec(b.clone());
+        let x_ref = dense
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::DVector::from_vec(b.clone()));
+        a.factorize().unwrap();
+        let mut x = b.clone();
+        a.solve_in_place(&mut x);
+        for i in 0..3 * n {
+            assert!((y[i] - y_ref[i]).abs() < 1e-10);
+            assert!((x[i] - x_ref[i]).abs() < 1e-10);
+        }
+        // A fixed vertex: its rows and columns become the identity's.
+        let fixed = 7;
+        a.fix_block(fixed);
+        for k in 0..3 * n {
+            for q in 3 * fixed..3 * fixed + 3 {
+                dense[(k, q)] = if k == q { 1.0 } else { 0.0 };
+                dense[(q, k)] = dense[(k, q)];
+            }
+        }
+        let mut b = b;
+        b[3 * fixed..3 * fixed + 3].fill(0.0);
+        let x_ref = dense
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::DVector::from_vec(b.clone()));
+        a.factorize().unwrap();
+        let mut x = b;
+        a.solve_in_place(&mut x);
+        for i in 0..3 * n {
+            assert!((x[i] - x_ref[i]).abs() < 1e-10);
+        }
+        assert!(x[3 * fixed..3 * fixed + 3].iter().all(|v| *v == 0.0));
     }
 
     #[test]
