@@ -74,6 +74,8 @@ pub struct BlockSpd {
     /// Sorted `(row, col)` block pairs with `row ≥ col`, in the
     /// factorisation order, and their slots.
     keys: Vec<(usize, usize)>,
+    /// Where each block column starts in `keys` (its diagonal block).
+    column_start: Vec<usize>,
     slots: Vec<BlockSlot>,
     /// Matrix values (lower triangle, CSC order).
     pub(crate) values: Vec<Real>,
@@ -114,8 +116,10 @@ impl BlockSpd {
             keys.len()
         ];
         col_ptr.push(0);
+        let mut column_start = Vec::with_capacity(n_blocks + 1);
         let mut start = 0;
         for c in 0..n_blocks {
+            column_start.push(start);
             let end = start + keys[start..].iter().take_while(|k| k.1 == c).count();
             for k in 0..3 {
                 for (s, &(r, _)) in keys[start..end].iter().enumerate() {
@@ -128,6 +132,7 @@ impl BlockSpd {
             }
             start = end;
         }
+        column_start.push(start);
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         // In the identity order faer analyses the pattern as the upper
         // triangle, whatever the side: give it the transpose.
@@ -164,6 +169,7 @@ impl BlockSpd {
             values: vec![0.0; nnz],
             pattern,
             keys,
+            column_start,
             slots,
             symbolic,
             scratch,
@@ -180,12 +186,15 @@ impl BlockSpd {
     /// The slot of block `(i, j)`; `None` if it is not in the pattern.
     pub fn slot(&self, i: usize, j: usize) -> Option<Slot> {
         let (pi, pj) = (self.position[i], self.position[j]);
-        let key = (pi.max(pj), pi.min(pj));
-        self.keys
-            .binary_search_by_key(&(key.1, key.0), |&(r, c)| (c, r))
-            .ok()
-            .map(|index| Slot {
-                index,
+        let (row, col) = (pi.max(pj), pi.min(pj));
+        // A column holds a vertex's few later neighbours: a scan is quicker
+        // than a search of the whole pattern.
+        let column = self.column_start[col]..self.column_start[col + 1];
+        self.keys[column.clone()]
+            .iter()
+            .position(|&(r, _)| r == row)
+            .map(|k| Slot {
+                index: column.start + k,
                 transposed: pi < pj,
             })
     }
@@ -217,23 +226,16 @@ impl BlockSpd {
     /// Adds `value` to the diagonal entry of scalar row `3 * block + axis`.
     #[inline]
     pub fn add_diagonal(&mut self, block: usize, axis: usize, value: Real) {
-        let s = self.slots[self.diagonal_slot(self.position[block])];
+        // A column's first block is its diagonal one.
+        let s = self.slots[self.column_start[self.position[block]]];
         self.values[s.first[axis]] += value;
-    }
-
-    /// The slot index of the diagonal block at `position`.
-    fn diagonal_slot(&self, position: usize) -> usize {
-        self.keys
-            .binary_search_by_key(&(position, position), |&(r, c)| (c, r))
-            .expect("every diagonal block is in the pattern")
     }
 
     /// Replaces the rows and columns of `block` by the identity (a fixed
     /// vertex: its update is zero when its right-hand side is zero).
     pub fn fix_block(&mut self, block: usize) {
         let p = self.position[block];
-        let lo = self.keys.partition_point(|&(_, c)| c < p);
-        let hi = self.keys.partition_point(|&(_, c)| c <= p);
+        let (lo, hi) = (self.column_start[p], self.column_start[p + 1]);
         for s in lo..hi {
             let slot = self.slots[s];
             for k in 0..3 {
