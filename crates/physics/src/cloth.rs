@@ -29,11 +29,20 @@
 //! `x̂ = x + h v / (1 + hα)`.
 //!
 //! Each step takes Newton iterations on `Φ` with a backtracking (Armijo)
-//! line search. The Hessian is projected to be positive semi-definite
-//! element by element (membrane: compressive stress clamped; bending:
-//! constant and PSD; contact: the Gauss–Newton block `E″ (c cᵀ ⊗ n nᵀ)`),
-//! and the mass term makes the system positive definite, so the sparse
-//! Cholesky factorisation ([`solver`], `faer`) never fails on finite input.
+//! line search. An iteration first tries the exact membrane Hessian,
+//! compressive stress and all. Where the cloth is compressed that has
+//! negative curvature (the membrane about to buckle), which bending and the
+//! mass term usually outweigh. When they do not, the Cholesky factorisation
+//! ([`solver`], `faer`) finds the matrix indefinite and the iteration takes
+//! the Hessian projected to be positive semi-definite element by element
+//! instead (membrane: compressive stress clamped; bending: constant and
+//! PSD). Contact always contributes the Gauss–Newton block
+//! `E″ (c cᵀ ⊗ n nᵀ)`, and the mass term makes the projected system
+//! positive definite, so a step never fails on finite input. With the
+//! projected Hessian alone, a hanging garment crept to rest, its force
+//! residual shrinking by ~3 % a step: the default pullover held at
+//! `node:15` took 121 steps to settle after its lift, at `node:19` with a
+//! 1.5 cm edge 205 (23 s); trying the exact one first, 1 and 42 (4.6 s).
 //! The symbolic analysis is done when the cloth is built; every step
 //! refactors numerically into the same buffers. Contact pairs come and go:
 //! the pattern couples the pairs in contact when it was last analysed, and
@@ -415,6 +424,17 @@ pub struct SettleReport {
 pub struct GripAttachment {
     /// `(vertex, p_in_grip)` pairs.
     pub vertices: Vec<(usize, Point3)>,
+}
+
+/// Which membrane Hessian a Newton iteration assembles (see the module
+/// docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MembraneHessian {
+    /// Compressive stress and all: negative curvature where the cloth is
+    /// compressed.
+    Exact,
+    /// Compressive stress clamped to zero: positive semi-definite.
+    Projected,
 }
 
 /// Most of the pairs in contact that the factorised pattern may leave
@@ -871,9 +891,16 @@ impl ClothSim {
         let mut contact_limited = false;
         for _ in 0..params.newton_per_step.max(1) {
             let x = std::mem::take(&mut self.x);
-            self.assemble(&x, inertia, h)?;
-            self.ws.system.matrix.factorize()?;
+            self.assemble(&x, inertia, h, MembraneHessian::Exact)?;
             self.factorizations += 1;
+            if self.ws.system.matrix.factorize().is_err() {
+                // Compressed cloth about to buckle, with too little bending
+                // and inertia to hold it: this iteration takes the
+                // projected Hessian, positive definite by construction.
+                self.assemble(&x, inertia, h, MembraneHessian::Projected)?;
+                self.factorizations += 1;
+                self.ws.system.matrix.factorize()?;
+            }
             self.x = x;
             // Right-hand side: −∇Φ (zero on pinned vertices).
             for i in 0..n {
@@ -1069,9 +1096,15 @@ impl ClothSim {
             + Vector3::new(friction * d.x, friction * d.y, 0.0)
     }
 
-    /// Fills the projected Hessian of Φ at `x` and ∇E at `x` (into the
-    /// workspace gradient).
-    fn assemble(&mut self, x: &[Point3], inertia: Real, h: Real) -> Result<(), SolverError> {
+    /// Fills the Hessian of Φ at `x`, with the membrane's as asked, and ∇E
+    /// at `x` (into the workspace gradient).
+    fn assemble(
+        &mut self,
+        x: &[Point3],
+        inertia: Real,
+        h: Real,
+        membrane: MembraneHessian,
+    ) -> Result<(), SolverError> {
         let mut contacts = std::mem::take(&mut self.ws.couplings);
         contacts.clear();
         contacts.extend(self.contacts(x));
@@ -1081,7 +1114,8 @@ impl ClothSim {
         system.matrix.values.copy_from_slice(&system.bending_values);
         let c = &self.cloth;
         for (e, slots) in c.membrane.iter().zip(&system.membrane_slots) {
-            let blocks = e.hessian_blocks(x, &c.stiffness, true);
+            let project = membrane == MembraneHessian::Projected;
+            let blocks = e.hessian_blocks(x, &c.stiffness, project);
             for (slot, block) in slots.iter().zip(&blocks) {
                 system.matrix.add(*slot, block);
             }
@@ -1288,6 +1322,49 @@ mod tests {
         ClothSim::new(cloth, x, surroundings).unwrap()
     }
 
+    #[test]
+    fn a_step_on_cloth_about_to_buckle_falls_back_to_the_projected_hessian() {
+        // A flat sheet squeezed to 70 % of its width: the exact membrane
+        // Hessian has negative curvature out of the plane, far beyond what
+        // the faint bending and a one-second step's mass term hold.
+        let (uv, triangles) = grid_mesh(6, 6, 0.1, 0.1).unwrap();
+        let material = ClothMaterial {
+            areal_density_kg_m2: 0.25,
+            stretch_n_m: 500.0,
+            poisson: 0.3,
+            shear_n_m: 60.0,
+            bending_n_m: 1e-7,
+        };
+        let cloth = Cloth::new(uv, triangles, material).unwrap();
+        let params = RelaxParams {
+            newton_per_step: 1,
+            ..RelaxParams::default()
+        };
+        // One step from the flat sheet at `width` times its rest width,
+        // slightly out of the plane so that buckling has somewhere to go:
+        // the factorisations it took, and whether it lowered the energy.
+        let step_at = |width: Real| {
+            let x: Vec<Point3> = cloth
+                .rest_uv
+                .iter()
+                .map(|p| Point3::new(width * p.x, p.y, 1e-4 * (31.0 * p.x + 17.0 * p.y).sin()))
+                .collect();
+            let surroundings = Surroundings {
+                gravity_m_s2: 0.0,
+                ..Surroundings::default()
+            };
+            let mut sim = ClothSim::new(cloth.clone(), x, surroundings).unwrap();
+            let before = sim.potential_energy(&sim.x.clone());
+            let report = sim.step(1.0, &params).unwrap();
+            let lowered = report.line_search > 0.0 && sim.potential_energy(&sim.x.clone()) < before;
+            (sim.factorizations, lowered)
+        };
+        // Stretched, the exact Hessian is positive definite and serves.
+        assert_eq!(step_at(1.1), (1, true));
+        // Squeezed, it is refused and the projected one serves.
+        assert_eq!(step_at(0.7), (2, true));
+    }
+
     /// Assembles and factorises the first Newton system of a unit step at
     /// the current positions, and fills its right-hand side.
     fn first_newton_system(sim: &mut ClothSim) {
@@ -1297,7 +1374,8 @@ mod tests {
         sim.ws.x_hat.copy_from_slice(&sim.x);
         let x = std::mem::take(&mut sim.x);
         sim.find_contacts(&x);
-        sim.assemble(&x, inertia, h).unwrap();
+        sim.assemble(&x, inertia, h, MembraneHessian::Projected)
+            .unwrap();
         sim.x = x;
         sim.ws.system.matrix.factorize().unwrap();
         for i in 0..n {
