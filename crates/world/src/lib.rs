@@ -65,16 +65,17 @@ pub enum WorldError {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldParams {
     /// Target mesh edge, metres. Default 2.5 cm (975 vertices for the adult
-    /// pullover, a hold at `node:10` in ~4 s). The issue asks for about
+    /// pullover, a hold at `node:10` in ~3.5 s). The issue asks for about
     /// 1.5 cm (2625 vertices): `edge_m: 0.015` works, lifted at
-    /// [`WorldParams::lift_edge_m`], in ~8 s per hold (~22 s lifted at its
-    /// own edge), over the 5 s scene goal and twice the vision benchmark's
-    /// time.
+    /// [`WorldParams::lift_edge_m`]. A hold at `node:10` then takes ~4.7 s
+    /// (~18 s lifted at its own edge), but seven benchmark holds sampled
+    /// took 4–26 s (stiff) and 7–33 s (soft), which would double the vision
+    /// benchmark's time.
     pub edge_m: Real,
     /// Mesh edge of the lift from the table, metres. Default 2.5 cm. A finer
     /// garment is lifted and turned at this edge and its shape carried over
     /// for the final settle (see [`World::hold`]): at `edge_m: 0.015` a hold
-    /// then takes ~8 s instead of ~22 s. The lift decides the configuration
+    /// at `node:10` then takes ~4.7 s instead of ~18 s. The lift decides the configuration
     /// (which side a fold falls to); the final settle the fine shape.
     pub lift_edge_m: Real,
     /// Poisson's ratio of the fabric membrane. Default 0.3 (knits 0.2–0.4).
@@ -99,13 +100,13 @@ pub struct WorldParams {
     pub clearance_m: Real,
     /// Relaxation of the final hanging shape. Default: the physics
     /// defaults, at most 400 steps. On the vision benchmark's 118 holds (59
-    /// per material, `examples/hold.rs`), 117 meet the settle criterion
+    /// per material, `examples/hold.rs`), all meet the settle criterion
     /// (slower than 1 cm/s, every residual under 2 % of a vertex's weight)
-    /// and the last ends at 3.7 %, after a median 65 (stiff) and 91 (soft)
-    /// steps, 227 and 400 at most. A limit of 40 steps, as before, left 99
-    /// of them unsettled and some still creeping: `node:5` was 7.5 cm RMS
-    /// (at the model's nodes) from its settled shape. `SettleReport::settled`
-    /// says which.
+    /// after a median 25 (stiff) and 33 (soft) steps, 108 and 146 at most.
+    /// A limit of 40 steps, with the older projected-Hessian relaxation,
+    /// left 99 of them unsettled and some still creeping: `node:5` was
+    /// 7.5 cm RMS (at the model's nodes) from its settled shape.
+    /// `SettleReport::settled` says which.
     pub relax: RelaxParams,
     /// Height gained per lift stage, metres. Default 4 cm. With 8 cm and few
     /// steps a hold near the trunk's middle (nodes 5, 8), where the cloth
