@@ -223,14 +223,6 @@ impl BlockSpd {
         }
     }
 
-    /// Adds `value` to the diagonal entry of scalar row `3 * block + axis`.
-    #[inline]
-    pub fn add_diagonal(&mut self, block: usize, axis: usize, value: Real) {
-        // A column's first block is its diagonal one.
-        let s = self.slots[self.column_start[self.position[block]]];
-        self.values[s.first[axis]] += value;
-    }
-
     /// Replaces the rows and columns of `block` by the identity (a fixed
     /// vertex: its update is zero when its right-hand side is zero).
     pub fn fix_block(&mut self, block: usize) {
