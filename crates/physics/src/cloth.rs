@@ -449,8 +449,8 @@ const MAX_UNCOUPLED_SHARE: Real = 0.05;
 /// A pair in contact whose members the pattern couples gets its exact
 /// Gauss–Newton block in the factorisation; the others get a diagonal bound
 /// there and their coupling from `ClothSim::solve_coupled`. Contact pairs
-/// come and go, so the pattern is analysed anew (a few factorisations'
-/// cost) only when too many fall outside it.
+/// come and go, so the pattern is analysed anew (about a factorisation's
+/// cost: 10 ms at 2625 vertices) only when too many fall outside it.
 struct System {
     matrix: BlockSpd,
     membrane_slots: Vec<[Slot; 6]>,
@@ -534,8 +534,8 @@ impl System {
         for (a, row) in slots.iter().enumerate() {
             for (b, slot) in row.iter().enumerate() {
                 if let Some(slot) = slot {
-                    // A diagonal block reads its upper triangle only, so
-                    // two members at one vertex add twice, as they should.
+                    // A diagonal block reads one triangle only, so two
+                    // members at one vertex add twice, as they should.
                     let w = contact.coefficients[a] * contact.coefficients[b];
                     self.matrix.add(*slot, &(nn * w));
                 }
