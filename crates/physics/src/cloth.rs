@@ -1012,6 +1012,15 @@ impl ClothSim {
     /// couplings `assemble` recorded),
     /// preconditioned by the factorisation, restore the coupling at the cost
     /// of a few triangular solves.
+    ///
+    /// The exact blocks can leave the operator indefinite where the bounds
+    /// were all that made the factorised matrix positive definite (an exact
+    /// membrane Hessian next to a fold). The iterations then stop at the
+    /// first direction of non-positive curvature with the iterate they
+    /// reached, a descent direction; if that is the very first direction,
+    /// the factorised solve itself. (Returning the zero iterate there froze
+    /// a 1.5 cm `mid:7-8` hold for good: every step was a full step of zero
+    /// length, at a residual of 0.87 weights.)
     fn solve_coupled(&mut self, dx: &mut [Real]) {
         dx.copy_from_slice(&self.ws.rhs);
         self.ws.system.matrix.solve_in_place(dx);
@@ -1028,12 +1037,14 @@ impl ClothSim {
         let mut p = z.clone();
         let mut rz = dot(&r, &z);
         let mut q = vec![0.0; b.len()];
+        let mut iterated = false;
         for _ in 0..COUPLED_CG_ITERATIONS {
             self.coupled_product(&couplings, &p, &mut q);
             let pq = dot(&p, &q);
             if pq.is_nan() || pq <= 0.0 {
                 break;
             }
+            iterated = true;
             let alpha = rz / pq;
             for i in 0..x.len() {
                 x[i] += alpha * p[i];
@@ -1051,7 +1062,9 @@ impl ClothSim {
                 p[i] = z[i] + beta * p[i];
             }
         }
-        dx.copy_from_slice(&x);
+        if iterated {
+            dx.copy_from_slice(&x);
+        }
         self.ws.couplings = couplings;
     }
 
@@ -1384,6 +1397,38 @@ mod tests {
                 sim.ws.rhs[3 * i + k] = -g[k];
             }
         }
+    }
+
+    /// Where the exact contact blocks leave the Newton operator indefinite
+    /// along the first conjugate direction, the coupled solve returns the
+    /// factorised solve, a descent direction, instead of a zero step.
+    #[test]
+    fn a_coupled_solve_with_no_positive_curvature_still_descends() {
+        let mut sim = stacked_sheets();
+        sim.ws.max_uncoupled_share = Real::INFINITY;
+        first_newton_system(&mut sim);
+        let n = sim.x.len();
+        // Exact blocks far stiffer than the bounds the factorised matrix
+        // holds: they take away more than the matrix has, as an exact
+        // membrane Hessian next to a fold can leave it.
+        let mut couplings = std::mem::take(&mut sim.ws.couplings);
+        assert!(!couplings.is_empty());
+        for coupling in &mut couplings {
+            coupling.stiffness *= 1e3;
+        }
+        let mut first = sim.ws.rhs.clone();
+        sim.ws.system.matrix.solve_in_place(&mut first);
+        let mut curvature = vec![0.0; 3 * n];
+        sim.coupled_product(&couplings, &first, &mut curvature);
+        assert!(
+            dot(&first, &curvature) <= 0.0,
+            "the operator is still positive there"
+        );
+        sim.ws.couplings = couplings;
+        let mut dx = vec![0.0; 3 * n];
+        sim.solve_coupled(&mut dx);
+        assert_eq!(dx, first);
+        assert!(dot(&sim.ws.rhs, &dx) > 0.0);
     }
 
     #[test]
