@@ -32,7 +32,7 @@ pub struct Args {
     /// Background: plain, textured or cluttered.
     #[arg(long, default_value = "plain")]
     background: Background,
-    /// Dense mesh edge, metres (default 0.025; 0.015 takes ~8 s, lifted at 0.025).
+    /// Dense mesh edge, metres (default 0.015, lifted at 0.025; 0.025 takes about half the time).
     #[arg(long, allow_negative_numbers = true)]
     edge: Option<f64>,
 }

@@ -64,19 +64,20 @@ pub enum WorldError {
 /// Parameters of the cell (plain data; defaults are the default cell).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldParams {
-    /// Target mesh edge, metres. Default 2.5 cm (975 vertices for the adult
-    /// pullover, a hold at `node:10` in ~3.5 s). The issue asks for about
-    /// 1.5 cm (2625 vertices): `edge_m: 0.015` works, lifted at
-    /// [`WorldParams::lift_edge_m`]. A hold at `node:10` then takes ~4.7 s
-    /// (~18 s lifted at its own edge), but seven benchmark holds sampled
-    /// took 4–26 s (stiff) and 7–33 s (soft), which would double the vision
-    /// benchmark's time.
+    /// Target mesh edge, metres. Default 1.5 cm (2625 vertices for the adult
+    /// pullover), lifted at [`WorldParams::lift_edge_m`]: a hold at `node:10`
+    /// takes ~4.3 s (~18 s lifted at its own edge). Over the vision
+    /// benchmark's 59 stiff holds (`examples/hold.rs`) a hold took a median
+    /// 8.3 s, against 4.9 s at 2.5 cm (975 vertices), which stays available.
     pub edge_m: Real,
     /// Mesh edge of the lift from the table, metres. Default 2.5 cm. A finer
     /// garment is lifted and turned at this edge and its shape carried over
-    /// for the final settle (see [`World::hold`]): at `edge_m: 0.015` a hold
-    /// at `node:10` then takes ~4.7 s instead of ~18 s. The lift decides the configuration
-    /// (which side a fold falls to); the final settle the fine shape.
+    /// for the final settle (see [`World::hold`]): at the default 1.5 cm
+    /// edge a hold at `node:10` takes ~4.3 s instead of ~18 s. The lift
+    /// decides the configuration (which side a fold falls to); the final
+    /// settle the fine shape. Lifted at 3.5 cm, the same hold's lift took a
+    /// third of the time, but its final settle 64 steps instead of 11, and
+    /// the whole hold longer.
     pub lift_edge_m: Real,
     /// Poisson's ratio of the fabric membrane. Default 0.3 (knits 0.2–0.4).
     pub poisson: Real,
@@ -89,10 +90,12 @@ pub struct WorldParams {
     pub friction: Real,
     /// Self-contact; `None` turns it off. Default on, with a 2 cm slack
     /// (the most a vertex moves per Newton iteration) and a 2.5 cm rest
-    /// exclusion (one mesh edge): with the physics default of 5 mm the cloth
-    /// next to the jaws cannot follow a lift stage and stays torn
-    /// open for hundreds of steps; with contact off during the lift the
-    /// garment passes through itself hundreds of times.
+    /// exclusion (one edge of the lift's mesh). With the physics default of
+    /// 1 cm, twelve benchmark holds at 2.5 cm lost their crossings far from
+    /// the jaws, but took two to three times as long, the lift most of all.
+    /// (Before the contact-free grip zone, 5 mm left the cloth next to the
+    /// jaws torn open for hundreds of steps.) With contact off during the
+    /// lift the garment passes through itself hundreds of times.
     pub self_contact: Option<SelfContact>,
     /// How far above the table the lowest vertex must hang before the lift
     /// stops, metres. Default 10 cm: the cloth still lags the jaws when the
@@ -141,7 +144,7 @@ pub struct WorldParams {
 impl Default for WorldParams {
     fn default() -> Self {
         WorldParams {
-            edge_m: 0.025,
+            edge_m: 0.015,
             lift_edge_m: 0.025,
             poisson: 0.3,
             table_z_m: 0.0,

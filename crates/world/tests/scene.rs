@@ -199,7 +199,11 @@ fn a_cuff_hold_settles_without_self_penetration() {
 /// hold blows up (bounded edge strain). `mid:10-11` used
 /// to freeze during the lift (a sleeve vertex found exactly in the plane of
 /// the trunk triangle under it got its contact side from rounding noise)
-/// and end stretched into a line with a residual of 1.3e8 weights.
+/// and end stretched into a line with a residual of 1.3e8 weights. The
+/// strain is that of the edges the cloth moves (an edge between two jaw
+/// vertices is held rigid, as the lift left it), and its bound allows for
+/// the squeeze at the jaws' rim: an edge there of `mid:10-11`, at 1.5 cm, is
+/// 20 % shorter than at rest.
 #[test]
 fn pullover_holds_stay_in_view_without_exploding() {
     let spec = GarmentSpec::with_defaults(Style::Pullover);
@@ -216,8 +220,17 @@ fn pullover_holds_stay_in_view_without_exploding() {
         let scene = make_scene(&spec, hold, &params, 1).unwrap();
         let settle = &scene.hold.settle;
         assert!(settle.settled, "{hold}: unsettled after {settle:?}");
-        let strain = scene.world.sim.cloth.max_edge_strain(&scene.world.sim.x);
-        assert!(strain < 0.2, "{hold}: max edge strain {strain}");
+        let (cloth, x) = (&scene.world.sim.cloth, &scene.world.sim.x);
+        let held = |v: &usize| scene.hold.jaw_vertices.contains(v);
+        let strain = cloth
+            .edges()
+            .iter()
+            .filter(|(a, b)| !(held(a) && held(b)))
+            .map(|&(a, b)| {
+                ((x[a] - x[b]).norm() / (cloth.rest_uv[a] - cloth.rest_uv[b]).norm() - 1.0).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(strain < 0.3, "{hold}: max edge strain {strain}");
         for p in &scene.world.sim.x {
             let [l, r] = scene.rig.project_in_images(p);
             assert!(
