@@ -1,12 +1,26 @@
 //! Holds the default pullover at a node and prints the hold's diagnostics:
 //! `cargo run --release -p drape-world --example hold -- node:10 [stiff|soft] [edge_m] [lift_edge_m] [max_settle_steps]`.
+//! With `list` instead of a hold it prints the benchmark's holds (every node
+//! and every adjacent-node midpoint), one per line, for a census.
 
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style};
 use drape_physics::cloth::contact::self_intersecting_pairs;
 use drape_world::{World, WorldParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("list") {
+        let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover))?;
+        let nodes = (0..model.nodes.len()).map(|n| HoldSpec::Node(NodeId::from_index(n)));
+        let mids = model
+            .adjacent_pairs()
+            .into_iter()
+            .map(|(a, b)| HoldSpec::Mid(a, b));
+        for hold in nodes.chain(mids) {
+            println!("{hold}");
+        }
+        return Ok(());
+    }
     let hold: HoldSpec = args.first().map_or("node:10", String::as_str).parse()?;
     let mut spec = GarmentSpec::with_defaults(Style::Pullover);
     spec.material = Material::preset(args.get(1).map_or("stiff", String::as_str))?;
