@@ -108,10 +108,13 @@ pub struct EstimateParams {
     /// Parts to hold next, by name (the style's default if empty).
     pub targets: Vec<String>,
     /// Softmax temperature of the confidence, in units of R summed over the
-    /// views: 0.15, the maximum-likelihood fit of the decisions' rightness on
-    /// 40 world scenes held at nodes (both materials; kept apart from the
-    /// benchmark's scenes): log loss 0.55 there, against 1.62 at 0.03, 0.60
-    /// at 0.1 and 0.56 at 0.2.
+    /// views: 0.25, the maximum-likelihood fit of the decisions' rightness on
+    /// 118 world scenes at the 1.5 cm mesh, the benchmark's holds in both
+    /// materials with other seeds (5001 on, kept apart from the benchmark's):
+    /// log loss 0.536 there, against 0.573 at 0.15 (the fit on 40 node holds
+    /// alone, still their best at 1.5 cm), 0.541 at 0.2 and 0.538 at 0.3. A
+    /// temperature per material gained little (0.20 stiff, 0.35 soft: 0.499
+    /// and 0.560 against 0.506 and 0.565).
     pub confidence_temperature: Real,
 }
 
@@ -126,7 +129,7 @@ impl Default for EstimateParams {
             consistency_min_iou: 0.5,
             consistency_tries: 3,
             targets: Vec::new(),
-            confidence_temperature: 0.15,
+            confidence_temperature: 0.25,
         }
     }
 }
