@@ -61,6 +61,20 @@ impl fmt::Display for HoldSpec {
 }
 
 impl HoldSpec {
+    /// A hold at every node of `model`, in node order.
+    pub fn every_node(model: &GarmentModel) -> impl Iterator<Item = HoldSpec> {
+        (0..model.nodes.len()).map(|i| HoldSpec::Node(NodeId::from_index(i)))
+    }
+
+    /// A hold midway along every pair of adjacent nodes of `model`, in the
+    /// order of [`GarmentModel::adjacent_pairs`].
+    pub fn every_midpoint(model: &GarmentModel) -> impl Iterator<Item = HoldSpec> {
+        model
+            .adjacent_pairs()
+            .into_iter()
+            .map(|(a, b)| HoldSpec::Mid(a, b))
+    }
+
     /// The held point as weights over the model's nodes (0-based indices),
     /// positive and summing to one; an error names what does not exist.
     pub fn weights(&self, model: &GarmentModel) -> Result<Vec<(usize, Real)>, String> {
@@ -135,6 +149,22 @@ impl HoldSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{GarmentSpec, Style};
+
+    #[test]
+    fn every_node_and_every_midpoint_are_valid_distinct_holds() {
+        let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+        let holds: Vec<HoldSpec> = HoldSpec::every_node(&model)
+            .chain(HoldSpec::every_midpoint(&model))
+            .collect();
+        assert_eq!(holds.len(), 20 + model.adjacent_pairs().len());
+        for (k, hold) in holds.iter().enumerate() {
+            assert!(hold.weights(&model).is_ok(), "{hold}");
+            // Written and read back, and unlike every other.
+            assert_eq!(hold.to_string().parse::<HoldSpec>().unwrap(), *hold);
+            assert!(holds[..k].iter().all(|h| h != hold), "{hold} twice");
+        }
+    }
 
     #[test]
     fn half_an_edge_either_way_and_nothing_further() {

@@ -115,16 +115,11 @@ pub enum PredictError {
 
 /// The held points of `holds` for `model`, in a fixed order.
 pub fn hold_specs(model: &GarmentModel, holds: Holds) -> Vec<HoldSpec> {
-    let nodes = (0..model.nodes.len()).map(|i| HoldSpec::Node(drape_geom::NodeId::from_index(i)));
     let mids = match holds {
         Holds::Nodes => Vec::new(),
-        Holds::NodesAndMidpoints => model
-            .adjacent_pairs()
-            .into_iter()
-            .map(|(a, b)| HoldSpec::Mid(a, b))
-            .collect(),
+        Holds::NodesAndMidpoints => HoldSpec::every_midpoint(model).collect(),
     };
-    nodes.chain(mids).collect()
+    HoldSpec::every_node(model).chain(mids).collect()
 }
 
 /// Predicts the hanging shape at each hold of `holds`. `parallel` spreads the

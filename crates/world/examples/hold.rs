@@ -3,7 +3,7 @@
 //! With `list` instead of a hold it prints the benchmark's holds (every node
 //! and every adjacent-node midpoint), one per line, for a census.
 
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_physics::cloth::contact::self_intersecting_pairs;
 use drape_world::{World, WorldParams};
 
@@ -11,12 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("list") {
         let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover))?;
-        let nodes = (0..model.nodes.len()).map(|n| HoldSpec::Node(NodeId::from_index(n)));
-        let mids = model
-            .adjacent_pairs()
-            .into_iter()
-            .map(|(a, b)| HoldSpec::Mid(a, b));
-        for hold in nodes.chain(mids) {
+        for hold in HoldSpec::every_node(&model).chain(HoldSpec::every_midpoint(&model)) {
             println!("{hold}");
         }
         return Ok(());
