@@ -24,6 +24,14 @@
 //! in its grip frame are the prediction set. This is how well the estimator
 //! does with predictions as close as a second garment of the same make, so
 //! it separates the estimator's errors from the prediction model's.
+//!
+//! The same flag runs a third pass with a finer prediction model than the
+//! paper's spring model, as the paper's conclusion proposes: the twin held
+//! in the cell's cloth simulation at a [`CLOTH_MODEL_EDGE_M`] mesh (the cloth
+//! prediction model of `drape estimate --model cloth`) instead of
+//! the cell's own, i.e. a continuum cloth with contact, simulated from a
+//! garment measured once. It is the cell's own physics, so in this cell it
+//! is an optimistic stand-in for what such a model gains on real cloth.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -33,7 +41,9 @@ use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose};
+use drape_io::prediction_cache::CLOTH_MODEL_EDGE_M;
 use drape_predict::{Holds, PredictedState, PredictionSet, hold_specs, predict};
+use drape_world::WorldParams;
 use drape_world::scene::{Scene, SceneParams, make_scene};
 use image::RgbImage;
 use serde_json::{Value, json};
@@ -286,25 +296,62 @@ fn estimate_scored(
 /// The seed of the twin garments' size perturbation.
 const TWIN_SEED: u64 = 5000;
 
-/// The results of one material: per procedure (in [`PROCEDURES`] order) the
-/// scenes, and, when asked, the same for the ceiling run (whose shape errors
-/// are the twin's).
-struct MaterialResults {
-    per_procedure: Vec<Vec<SceneResult>>,
-    ceiling: Option<Vec<Vec<SceneResult>>>,
+/// A prediction model the estimator is also run with (`--ceiling`): the
+/// twin garment held in the cell at `world`'s mesh.
+struct OtherModel {
+    /// The key in `bench.json`.
+    key: &'static str,
+    /// How the report names it.
+    label: &'static str,
+    /// The cell it is held in.
+    world: WorldParams,
+    /// Its cache file in a material's scene folder.
+    cache_file: &'static str,
 }
 
-/// The twin garment of `spec` (its sizes perturbed by [`TWIN_SEED`]) held
-/// at each of `holds` in the cell: per hold its coarse nodes in its grip
-/// frame. Cached in `cache` (`twins.json`) when given.
+/// The ceiling (the cell's own mesh) and the cloth prediction model.
+fn other_models(cell: &WorldParams) -> [OtherModel; 2] {
+    [
+        OtherModel {
+            key: "ceiling",
+            label: "Ceiling: the estimator given the cloth's own shapes, from a twin garment whose true \
+                    sizes are off by up to ±3 %, instead of the spring model's",
+            world: *cell,
+            cache_file: "twins.json",
+        },
+        OtherModel {
+            key: "cloth_model",
+            label: "Cloth prediction model: the same twin simulated at a 5 cm mesh (the cell's is \
+                    1.5 cm), as a prediction model finer than the spring model",
+            world: WorldParams {
+                edge_m: CLOTH_MODEL_EDGE_M,
+                ..*cell
+            },
+            cache_file: "cloth_model.json",
+        },
+    ]
+}
+
+/// The results of one material: per procedure (in [`PROCEDURES`] order) the
+/// scenes, and, when asked, the same for each of [`other_models`] (whose
+/// shape errors are theirs).
+struct MaterialResults {
+    per_procedure: Vec<Vec<SceneResult>>,
+    others: Vec<(OtherModel, Vec<Vec<SceneResult>>)>,
+}
+
+/// The twin garment of `spec` (its sizes perturbed by up to `size_error`,
+/// seeded by [`TWIN_SEED`]) held at each of `holds` in a cell of `world`:
+/// per hold its coarse nodes in its grip frame. Cached in the file `cache`
+/// when given.
 fn twin_shapes(
     spec: &GarmentSpec,
     holds: &[HoldSpec],
-    params: &SceneParams,
+    world: &WorldParams,
+    size_error: f64,
     cache: Option<&Path>,
 ) -> Result<Vec<Vec<Point3>>, String> {
-    let path = cache.map(|d| d.join("twins.json"));
-    if let Some(path) = path.as_ref().filter(|p| p.exists()) {
+    if let Some(path) = cache.filter(|p| p.exists()) {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let value: Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -314,42 +361,15 @@ fn twin_shapes(
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| format!("{}: a hold is missing or malformed", path.display()));
     }
-    let twin = drape_world::scene::perturbed_sizes(spec, params.size_error, TWIN_SEED)
+    let twin = drape_world::scene::perturbed_sizes(spec, size_error, TWIN_SEED)
         .map_err(|e| e.to_string())?;
     let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
-    let hang = |hold: &HoldSpec| -> Result<Vec<Point3>, String> {
-        let mut world = drape_world::World::new(model.clone(), &params.world)
-            .map_err(|e| format!("twin {hold}: {e}"))?;
-        world.hold(*hold).map_err(|e| format!("twin {hold}: {e}"))?;
-        let grip_from_world = world
-            .first
-            .as_ref()
-            .map(|g| g.world_from_grip.inverse())
-            .ok_or_else(|| format!("twin {hold}: not held"))?;
-        Ok((0..model.nodes.len())
-            .map(|k| grip_from_world * world.node_position(k))
-            .collect())
-    };
-    // The holds are independent: one thread per core.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let chunk = holds.len().div_ceil(threads).max(1);
-    let shapes: Vec<Vec<Point3>> = std::thread::scope(|scope| {
-        let workers: Vec<_> = holds
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().map(hang).collect::<Result<Vec<_>, _>>()))
-            .collect();
-        workers
-            .into_iter()
-            .map(|w| {
-                w.join()
-                    .unwrap_or_else(|_| Err("a twin simulation panicked".into()))
-            })
-            .collect::<Result<Vec<_>, _>>()
-    })?
-    .into_iter()
-    .flatten()
-    .collect();
-    if let Some(path) = path {
+    let shapes: Vec<Vec<Point3>> = drape_world::hanging_shapes(&model, holds, world)
+        .map_err(|e| format!("twin: {e}"))?
+        .into_iter()
+        .map(|(nodes, _)| nodes)
+        .collect();
+    if let Some(path) = cache {
         let holds_json: serde_json::Map<String, Value> = holds
             .iter()
             .zip(&shapes)
@@ -360,7 +380,7 @@ fn twin_shapes(
             .collect();
         let text = json!({"format": "drape.twins/1", "sizes": twin.sizes, "holds": holds_json});
         std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
-            .and_then(|()| std::fs::write(&path, text.to_string()))
+            .and_then(|()| std::fs::write(path, text.to_string()))
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(shapes)
@@ -495,10 +515,22 @@ fn run_material(
             kept.push((*hold, inputs.observation, inputs.truth_nodes, known, set));
         }
     }
-    let ceiling = if ceiling {
-        let cache = scenes.map(|d| d.join(name));
-        let twins = twin_shapes(&spec, &holds, &scene_params, cache.as_deref()).map_err(failed)?;
-        let mut ceiling: Vec<Vec<SceneResult>> = PROCEDURES.iter().map(|_| Vec::new()).collect();
+    let mut others = Vec::new();
+    for other in other_models(&scene_params.world)
+        .into_iter()
+        .filter(|_| ceiling)
+    {
+        let cache = scenes.map(|d| d.join(name).join(other.cache_file));
+        let twins = twin_shapes(
+            &spec,
+            &holds,
+            &other.world,
+            scene_params.size_error,
+            cache.as_deref(),
+        )
+        .map_err(failed)?;
+        let mut per_procedure: Vec<Vec<SceneResult>> =
+            PROCEDURES.iter().map(|_| Vec::new()).collect();
         for (hold, observation, truth_nodes, known, set) in &kept {
             let mut twin_set = set.clone();
             for (state, nodes) in twin_set.states.iter_mut().zip(&twins) {
@@ -511,9 +543,11 @@ fn run_material(
                 .map_or(f64::NAN, |state| {
                     shape_error(state, &observation.world_from_grip, truth_nodes)
                 });
-            let mut line =
-                format!("paper/{name} ceiling {hold:<10} shape error {shape_error_m:.3} m");
-            for ((procedure, label), results) in PROCEDURES.iter().zip(ceiling.iter_mut()) {
+            let mut line = format!(
+                "paper/{name} {} {hold:<10} shape error {shape_error_m:.3} m",
+                other.key
+            );
+            for ((procedure, label), results) in PROCEDURES.iter().zip(per_procedure.iter_mut()) {
                 let (_, _, scored) = estimate_scored(
                     *hold,
                     observation,
@@ -522,7 +556,7 @@ fn run_material(
                     *procedure,
                     shape_error_m,
                 )
-                .map_err(|e| failed(format!("ceiling {hold}: {e}")))?;
+                .map_err(|e| failed(format!("{} {hold}: {e}", other.key)))?;
                 let _ = write!(
                     line,
                     " | {label}: final {}",
@@ -532,13 +566,11 @@ fn run_material(
             }
             eprintln!("{line}");
         }
-        Some(ceiling)
-    } else {
-        None
-    };
+        others.push((other, per_procedure));
+    }
     Ok(MaterialResults {
         per_procedure: results,
-        ceiling,
+        others,
     })
 }
 
@@ -730,7 +762,8 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
     );
     let mut summary = Vec::new();
     let mut shape_error_lines = Vec::new();
-    let mut ceilings = Vec::new();
+    // Per other model: its label and the lines of its paragraph.
+    let mut others_text: Vec<(&'static str, Vec<String>)> = Vec::new();
     let mut failures = String::new();
     let mut calibration_lines = Vec::new();
     let mut kind_lines = Vec::new();
@@ -738,7 +771,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
         let MaterialResults {
             per_procedure,
-            ceiling,
+            others,
         } = run_material(material, name, out, scenes, ceiling)?;
         shape_error_lines.push(format!("{name}: {}", shape_error_text(&per_procedure)));
         let mut entry = serde_json::Map::new();
@@ -794,17 +827,21 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
                 entry.insert("paper_procedure".into(), value);
             }
         }
-        if let Some(ceiling) = ceiling {
-            ceilings.push(format!(
-                "{name}, the twin's shape error: {}",
-                shape_error_text(&ceiling)
+        for (k, (other, results_of)) in others.iter().enumerate() {
+            if others_text.len() <= k {
+                others_text.push((other.label, Vec::new()));
+            }
+            let lines = &mut others_text[k].1;
+            lines.push(format!(
+                "{name}, its shape error: {}",
+                shape_error_text(results_of)
             ));
             let mut by_procedure = serde_json::Map::new();
-            for ((_, label), results) in PROCEDURES.iter().zip(&ceiling) {
-                ceilings.push(format!("{name}, {label}: {}", counts_text(results)));
+            for ((_, label), results) in PROCEDURES.iter().zip(results_of) {
+                lines.push(format!("{name}, {label}: {}", counts_text(results)));
                 by_procedure.insert((*label).into(), figures_of(results));
             }
-            entry.insert("ceiling".into(), Value::Object(by_procedure));
+            entry.insert(other.key.into(), Value::Object(by_procedure));
         }
         figures.insert(name.into(), Value::Object(entry));
     }
@@ -827,13 +864,8 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
          | material | Brier | constant | 0–0.25 | 0.25–0.5 | 0.5–0.75 | 0.75–1 |\n|---|---|---|---|---|---|---|\n{}",
         calibration_lines.join("\n")
     );
-    if !ceilings.is_empty() {
-        let _ = writeln!(
-            report,
-            "\nCeiling: the estimator given the cloth's own shapes, from a twin garment whose true sizes are off \
-             by up to ±3 %, instead of the spring model's: {}.",
-            ceilings.join("; ")
-        );
+    for (label, lines) in &others_text {
+        let _ = writeln!(report, "\n{label}: {}.", lines.join("; "));
     }
     report.push_str(&failures);
     let _ = writeln!(
@@ -963,7 +995,9 @@ mod tests {
         let (spec, params) = coarse_towel_cell();
         let holds = [hold("node:1"), hold("node:3")];
         let dir = std::env::temp_dir().join(format!("drape-bench-twin-{}", std::process::id()));
-        let shapes = twin_shapes(&spec, &holds, &params, Some(&dir)).unwrap();
+        let file = dir.join("twins.json");
+        let shapes =
+            twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();
         assert_eq!(shapes.len(), 2);
         for (shape, node) in shapes.iter().zip([0, 2]) {
             // The held node is between the jaws, at the grip's origin; the
@@ -972,7 +1006,8 @@ mod tests {
             assert!(shape.iter().all(|p| p.z > -0.05));
             assert!(shape.iter().any(|p| p.z > 0.3));
         }
-        let cached = twin_shapes(&spec, &holds, &params, Some(&dir)).unwrap();
+        let cached =
+            twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();
         assert_eq!(cached, shapes);
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -13,7 +13,7 @@ use drape_estimate::overlay;
 use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate};
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
-use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
+use drape_io::prediction_cache::{PredictionModel, cache_dir_from_env, load_prediction};
 use drape_io::rig::{RigReadOptions, read_rig};
 use serde_json::json;
 
@@ -70,6 +70,11 @@ pub struct Args {
     /// ($DRAPE_CACHE, $XDG_CACHE_HOME/drape or ~/.cache/drape).
     #[arg(long)]
     prediction: Option<PathBuf>,
+    /// The model that predicts the hanging shapes, when no --prediction is
+    /// given: spring (the paper's) or cloth (the cell's continuum cloth at
+    /// a 5 cm mesh; about 30 s the first time for a pullover, then cached).
+    #[arg(long, default_value = "spring")]
+    model: PredictionModel,
 }
 
 /// The input files, with the scene's defaults filled in.
@@ -157,7 +162,12 @@ pub fn run(args: Args) -> Result<String> {
     let model = GarmentModel::build(&spec)
         .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
     let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
-    let (set, source) = load_prediction(&spec, args.prediction.as_deref(), cache_dir.as_deref())?;
+    let (set, source) = load_prediction(
+        &spec,
+        args.model,
+        args.prediction.as_deref(),
+        cache_dir.as_deref(),
+    )?;
 
     let params = EstimateParams {
         procedure: match args.procedure {
@@ -187,6 +197,9 @@ pub fn run(args: Args) -> Result<String> {
         "mask_left": args.mask_left.as_deref().map(name),
         "mask_right": args.mask_right.as_deref().map(name),
         "prediction": source.to_string(),
+        // The model named is the one that computed the set unless a file
+        // was given (`prediction` says which).
+        "prediction_model": format!("{:?}", args.model).to_lowercase(),
         "prediction_states": set.states.len(),
     });
     drape_io::estimate::write_estimate(&json_path, &result, record)?;

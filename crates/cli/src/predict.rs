@@ -1,10 +1,11 @@
-//! `drape predict --garment G.json --out DIR [--holds nodes|nodes+midpoints]`.
+//! `drape predict --garment G.json --out DIR [--holds nodes|nodes+midpoints] [--model spring|cloth]`.
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use drape_garment::GarmentModel;
-use drape_predict::{Holds, predict, prediction_svg};
+use drape_io::prediction_cache::PredictionModel;
+use drape_predict::{Holds, prediction_svg};
 
 /// Arguments of `drape predict`.
 #[derive(clap::Args)]
@@ -18,6 +19,10 @@ pub struct Args {
     /// Which holds: nodes, or nodes+midpoints.
     #[arg(long, default_value = "nodes")]
     holds: Holds,
+    /// Which model: spring (the paper's, milliseconds) or cloth (the cell's
+    /// continuum cloth at a 5 cm mesh, about 30 s for a pullover).
+    #[arg(long, default_value = "spring")]
+    model: PredictionModel,
 }
 
 /// Computes the prediction set, writes it and its figure.
@@ -25,7 +30,7 @@ pub fn run(args: Args) -> Result<String> {
     let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
     crate::create_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
-    let set = predict(&spec, args.holds, true)?;
+    let set = args.model.predict(&spec, args.holds)?;
     let seconds = start.elapsed().as_secs_f64();
     let json = args.out.join("prediction.json").display().to_string();
     drape_io::prediction::write_prediction(&json, &set)?;

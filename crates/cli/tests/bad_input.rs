@@ -49,6 +49,12 @@ fn command_line_mistakes_give_one_line() {
         ],
         "nodes+midpoints",
     );
+    assert_refused(
+        &[
+            "estimate", "--scene", ".", "--out", "e", "--model", "finite",
+        ],
+        "expected spring or cloth",
+    );
     // A negative number is read as a value, so the message names the option.
     assert_refused(
         &["demo", "--seed", "-1", "--out", "d"],

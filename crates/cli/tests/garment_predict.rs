@@ -55,6 +55,39 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
 }
 
 #[test]
+fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
+    let dir = temp_dir("predict-cloth");
+    let garment = dir.join("g.json").display().to_string();
+    let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
+    assert!(ok, "{stderr}");
+    let out = dir.join("pred").display().to_string();
+    let (ok, stdout, stderr) = drape(&[
+        "predict",
+        "--garment",
+        &garment,
+        "--out",
+        &out,
+        "--model",
+        "cloth",
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("12 states") && stdout.contains("0 unconverged"),
+        "{stdout}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pred/prediction.json")).unwrap())
+            .unwrap();
+    for (k, state) in json["states"].as_array().unwrap().iter().enumerate() {
+        let nodes = state["nodes"].as_array().unwrap();
+        let height = |p: &serde_json::Value| p[2].as_f64().unwrap();
+        // The held node at the grip, the towel below it (+Z down).
+        assert!(height(&nodes[k]).abs() < 0.01, "{state}");
+        assert!(nodes.iter().any(|p| height(p) > 0.3), "{state}");
+    }
+}
+
+#[test]
 fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let dir = temp_dir("bad");
     let garment = dir.join("g.json").display().to_string();

@@ -20,12 +20,24 @@
 //! file. Cached sets hold every node and every adjacent-node midpoint
 //! ([`Holds::NodesAndMidpoints`]), so one file serves both of Section IV's
 //! procedures.
+//!
+//! Two models predict the hanging shapes ([`PredictionModel`]): the paper's
+//! spring model (`drape_predict`), and a finer one the paper's conclusion
+//! calls for, the cell's continuum cloth with contact
+//! ([`drape_world::hanging_shapes`]) simulated from the same garment file
+//! at a [`CLOTH_MODEL_EDGE_M`] mesh. The cloth model's sets are keyed apart
+//! (its name and [`CLOTH_MODEL_VERSION`] join the key).
 
 use std::path::{Path, PathBuf};
 
 use drape_estimate::EstimateError;
+use drape_garment::GarmentModel;
 use drape_garment::GarmentSpec;
-use drape_predict::{Holds, MODEL_VERSION, PredictError, PredictionSet, predict};
+use drape_physics::spring_model::SolveDiagnostics;
+use drape_predict::{
+    Holds, MODEL_VERSION, PredictError, PredictedState, PredictionSet, hold_specs, predict,
+};
+use drape_world::{WorldError, WorldParams, hanging_shapes};
 use serde_json::Value;
 
 use crate::file_error::FileError;
@@ -49,6 +61,90 @@ pub enum PredictionCacheError {
     /// The prediction set cannot be computed.
     #[error("cannot compute the prediction set: {0}")]
     Predict(#[from] PredictError),
+    /// The cloth model's simulation failed.
+    #[error("cannot compute the cloth model's prediction set: {0}")]
+    Cloth(#[from] WorldError),
+}
+
+/// Mesh edge of the cloth prediction model, metres. 5 cm: the pullover's
+/// 59 holds take about 30 s on two cores, and on the benchmark's scenes
+/// (`drape bench paper --ceiling`, at 9fa756b) the final state was right for
+/// 29 (stiff) and 22 (soft) of 59, against 28 and 21 at 3.5 cm, 24 and 16 at
+/// 7 cm, and 21 and 19 with the spring model.
+pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
+
+/// The version of the cloth model's shapes (see [`MODEL_VERSION`]).
+pub const CLOTH_MODEL_VERSION: u32 = 1;
+
+/// Which model predicts the hanging shapes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PredictionModel {
+    /// The paper's spring model: milliseconds a garment.
+    Spring,
+    /// The cell's continuum cloth at [`CLOTH_MODEL_EDGE_M`], lifted from the
+    /// table as the cell's gripper lifts it: closer to a hanging garment, a
+    /// thousand times slower. In the simulated cell it is the cell's own
+    /// physics (at a coarser mesh), so there its gain is an upper bound of
+    /// what it gains on real cloth.
+    Cloth,
+}
+
+impl std::str::FromStr for PredictionModel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<PredictionModel, String> {
+        match s {
+            "spring" => Ok(PredictionModel::Spring),
+            "cloth" => Ok(PredictionModel::Cloth),
+            other => Err(format!("model {other:?}: expected spring or cloth")),
+        }
+    }
+}
+
+impl PredictionModel {
+    /// The cell parameters the cloth model hangs the garment with.
+    pub fn cloth_params() -> WorldParams {
+        WorldParams {
+            edge_m: CLOTH_MODEL_EDGE_M,
+            ..WorldParams::default()
+        }
+    }
+
+    /// Computes the prediction set of `spec` at `holds`, on every core.
+    pub fn predict(
+        self,
+        spec: &GarmentSpec,
+        holds: Holds,
+    ) -> Result<PredictionSet, PredictionCacheError> {
+        match self {
+            PredictionModel::Spring => Ok(predict(spec, holds, true)?),
+            PredictionModel::Cloth => {
+                let model = GarmentModel::build(spec).map_err(PredictError::from)?;
+                let specs = hold_specs(&model, holds);
+                let shapes = hanging_shapes(&model, &specs, &PredictionModel::cloth_params())?;
+                let states = specs
+                    .into_iter()
+                    .zip(shapes)
+                    .map(|(held, (nodes, report))| PredictedState {
+                        held,
+                        nodes,
+                        // The cloth's settle in the spring solve's terms: its
+                        // time steps, and its largest vertex residual over
+                        // the vertex's weight.
+                        diagnostics: SolveDiagnostics {
+                            iterations: report.lift_stages + report.settle.steps,
+                            final_iterations: report.settle.steps,
+                            residual_relative: report.settle.max_residual,
+                            converged: report.settle.settled,
+                        },
+                    })
+                    .collect();
+                Ok(PredictionSet {
+                    garment: spec.clone(),
+                    states,
+                })
+            }
+        }
+    }
 }
 
 /// Where a prediction set came from.
@@ -157,26 +253,33 @@ fn fnv1a_64(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The cache key of a garment: 16 hexadecimal digits.
-pub fn garment_key(spec: &GarmentSpec) -> String {
-    key_for(spec, MODEL_VERSION)
+/// The cache key of a garment's set by `model`: 16 hexadecimal digits.
+pub fn garment_key(spec: &GarmentSpec, model: PredictionModel) -> String {
+    match model {
+        PredictionModel::Spring => key_for(spec, MODEL_VERSION, ""),
+        PredictionModel::Cloth => key_for(spec, CLOTH_MODEL_VERSION, " cloth"),
+    }
 }
 
-fn key_for(spec: &GarmentSpec, model_version: u32) -> String {
-    let keyed = format!("{}\nmodel {model_version}", canonical_garment_json(spec));
+fn key_for(spec: &GarmentSpec, model_version: u32, model_name: &str) -> String {
+    let keyed = format!(
+        "{}\nmodel{model_name} {model_version}",
+        canonical_garment_json(spec)
+    );
     format!("{:016x}", fnv1a_64(keyed.as_bytes()))
 }
 
-/// The cache file of a garment in `cache_dir`.
-pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec) -> PathBuf {
-    cache_dir.join(format!("prediction-{}.json", garment_key(spec)))
+/// The cache file of a garment's set by `model` in `cache_dir`.
+pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec, model: PredictionModel) -> PathBuf {
+    cache_dir.join(format!("prediction-{}.json", garment_key(spec, model)))
 }
 
 /// The prediction set for `spec`: from `explicit` when given (refused if it
 /// is for another style), else from the cache in `cache_dir`, else computed
-/// (all nodes and midpoints, on rayon's threads) and stored there.
+/// by `model` (all nodes and midpoints, on every core) and stored there.
 pub fn load_prediction(
     spec: &GarmentSpec,
+    model: PredictionModel,
     explicit: Option<&Path>,
     cache_dir: Option<&Path>,
 ) -> Result<(PredictionSet, PredictionSource), PredictionCacheError> {
@@ -202,7 +305,7 @@ pub fn load_prediction(
         ));
     }
     let Some(dir) = cache_dir else {
-        let set = predict(spec, Holds::NodesAndMidpoints, true)?;
+        let set = model.predict(spec, Holds::NodesAndMidpoints)?;
         let note = Some("no cache folder: set DRAPE_CACHE, XDG_CACHE_HOME or HOME".into());
         return Ok((
             set,
@@ -212,7 +315,7 @@ pub fn load_prediction(
             },
         ));
     };
-    let path = cache_path(dir, spec);
+    let path = cache_path(dir, spec, model);
     let name = path.display().to_string();
     let mut note = None;
     if path.exists() {
@@ -222,10 +325,10 @@ pub fn load_prediction(
             Err(e) => note = Some(format!("unreadable cache file replaced: {e}")),
         }
     }
-    let set = predict(spec, Holds::NodesAndMidpoints, true)?;
+    let set = model.predict(spec, Holds::NodesAndMidpoints)?;
     let temporary = dir.join(format!(
         "prediction-{}.json.tmp-{}",
-        garment_key(spec),
+        garment_key(spec, model),
         std::process::id()
     ));
     let stored = write_prediction(&temporary.display().to_string(), &set)
@@ -253,12 +356,19 @@ mod tests {
     use drape_garment::Style;
 
     #[test]
-    fn another_model_version_is_another_key() {
+    fn another_model_or_model_version_is_another_key() {
         let spec = GarmentSpec::with_defaults(Style::Towel);
-        assert_eq!(garment_key(&spec), key_for(&spec, MODEL_VERSION));
-        assert_ne!(
-            key_for(&spec, MODEL_VERSION),
-            key_for(&spec, MODEL_VERSION + 1)
-        );
+        let spring = garment_key(&spec, PredictionModel::Spring);
+        assert_eq!(spring, key_for(&spec, MODEL_VERSION, ""));
+        assert_ne!(spring, key_for(&spec, MODEL_VERSION + 1, ""));
+        assert_ne!(spring, garment_key(&spec, PredictionModel::Cloth));
+    }
+
+    #[test]
+    fn the_model_names_parse_and_others_are_refused() {
+        assert_eq!("spring".parse(), Ok(PredictionModel::Spring));
+        assert_eq!("cloth".parse(), Ok(PredictionModel::Cloth));
+        let why = "mass".parse::<PredictionModel>().unwrap_err();
+        assert!(why.contains("spring or cloth"), "{why}");
     }
 }

@@ -13,9 +13,10 @@ use drape_io::estimate::{read_estimate, write_estimate};
 use drape_io::file_error::FileError;
 use drape_io::image::{ImageFileError, read_mask, read_rgb_image, write_png};
 use drape_io::prediction_cache::{
-    PredictionCacheError, PredictionSource, cache_dir_from_env, cache_path, canonical_garment_json,
-    garment_key, load_prediction,
+    PredictionCacheError, PredictionModel, PredictionSource, cache_dir_from_env, cache_path,
+    canonical_garment_json, garment_key, load_prediction,
 };
+use drape_predict::Holds;
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
@@ -269,24 +270,25 @@ fn the_cache_key_is_the_hash_of_the_canonical_garment() {
     // Keys sorted at every level.
     assert!(canonical.starts_with("{\"format\":"), "{canonical}");
     assert!(canonical.find("\"material\"") < canonical.find("\"sizes\""));
-    let key = garment_key(&a);
+    let key = garment_key(&a, PredictionModel::Spring);
     assert_eq!(key.len(), 16);
     assert!(key.chars().all(|c| c.is_ascii_hexdigit()));
-    assert_eq!(key, garment_key(&towel(0.5)));
-    assert_ne!(key, garment_key(&towel(0.51)));
+    assert_eq!(key, garment_key(&towel(0.5), PredictionModel::Spring));
+    assert_ne!(key, garment_key(&towel(0.51), PredictionModel::Spring));
     let soft = GarmentSpec {
         material: drape_garment::Material::soft(),
         ..towel(0.5)
     };
-    assert_ne!(key, garment_key(&soft));
+    assert_ne!(key, garment_key(&soft, PredictionModel::Spring));
 }
 
 #[test]
 fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     let dir = temp_dir("cache");
     let spec = towel(0.5);
-    let (first, source) = load_prediction(&spec, None, Some(&dir)).unwrap();
-    let file = cache_path(&dir, &spec);
+    let (first, source) =
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir)).unwrap();
+    let file = cache_path(&dir, &spec, PredictionModel::Spring);
     assert_eq!(
         source,
         PredictionSource::Computed {
@@ -296,7 +298,8 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     );
     // Nodes and midpoints, for both procedures.
     assert!(first.states.len() > 12);
-    let (second, source) = load_prediction(&spec, None, Some(&dir)).unwrap();
+    let (second, source) =
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir)).unwrap();
     assert_eq!(source, PredictionSource::Cached(file.clone()));
     assert_eq!(second, first, "the cache reloads bit-exactly");
     // No temporary files are left behind.
@@ -304,7 +307,8 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 
     // A corrupt cache file is replaced, and says so.
     std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
-    let (third, source) = load_prediction(&spec, None, Some(&dir)).unwrap();
+    let (third, source) =
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir)).unwrap();
     assert_eq!(third, first);
     match source {
         PredictionSource::Computed {
@@ -314,7 +318,9 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        load_prediction(&spec, None, Some(&dir)).unwrap().1,
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir))
+            .unwrap()
+            .1,
         PredictionSource::Cached(_)
     ));
 }
@@ -322,10 +328,11 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 #[test]
 fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let dir = temp_dir("explicit");
-    let (set, _) = load_prediction(&towel(0.5), None, Some(&dir)).unwrap();
-    let file = cache_path(&dir, &towel(0.5));
+    let (set, _) = load_prediction(&towel(0.5), PredictionModel::Spring, None, Some(&dir)).unwrap();
+    let file = cache_path(&dir, &towel(0.5), PredictionModel::Spring);
     // Other sizes of the same style: used, and flagged.
-    let (other, source) = load_prediction(&towel(0.6), Some(&file), None).unwrap();
+    let (other, source) =
+        load_prediction(&towel(0.6), PredictionModel::Spring, Some(&file), None).unwrap();
     assert_eq!(other, set);
     assert_eq!(
         source,
@@ -336,7 +343,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     );
     // Another style: refused, naming the file.
     let pullover = GarmentSpec::with_defaults(Style::Pullover);
-    let err = load_prediction(&pullover, Some(&file), None).unwrap_err();
+    let err = load_prediction(&pullover, PredictionModel::Spring, Some(&file), None).unwrap_err();
     assert!(matches!(err, PredictionCacheError::Style { .. }), "{err:?}");
     let message = err.to_string();
     assert!(
@@ -344,4 +351,30 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
             && message.contains("for a towel, but the garment is a pullover"),
         "{message}"
     );
+}
+
+#[test]
+fn the_cloth_model_hangs_every_state_from_its_held_node() {
+    // The towel at the cloth model's 5 cm mesh: its 12 node holds.
+    let set = PredictionModel::Cloth
+        .predict(&towel(0.5), Holds::Nodes)
+        .unwrap();
+    assert_eq!(set.states.len(), 12);
+    for (k, state) in set.states.iter().enumerate() {
+        // The held node is between the jaws, at the grip frame's origin, and
+        // the cloth hangs below it (+Z down), settled.
+        assert!(
+            state.nodes[k].coords.norm() < 0.01,
+            "{}: {:?}",
+            state.held,
+            state.nodes[k]
+        );
+        assert!(state.nodes.iter().all(|p| p.z > -0.05), "{}", state.held);
+        assert!(state.nodes.iter().any(|p| p.z > 0.3), "{}", state.held);
+        assert!(
+            state.diagnostics.converged,
+            "{}: {:?}",
+            state.held, state.diagnostics
+        );
+    }
 }

@@ -372,6 +372,51 @@ impl World {
     }
 }
 
+/// The garment held at each of `holds`, each in a cell of its own (laid flat,
+/// lifted, settled as [`World::hold`] does): per hold its coarse nodes in the
+/// first gripper's frame and the hold's report. The holds are independent
+/// and run one thread per core; the result is the same for any number.
+///
+/// This is the cell's cloth simulation of a garment description, which is
+/// what the cloth prediction model and the benchmark's twin garment are; it
+/// knows nothing of any scene.
+pub fn hanging_shapes(
+    garment: &GarmentModel,
+    holds: &[HoldSpec],
+    params: &WorldParams,
+) -> Result<Vec<(Vec<Point3>, HoldReport)>, WorldError> {
+    let hang = |hold: &HoldSpec| -> Result<(Vec<Point3>, HoldReport), WorldError> {
+        let mut world = World::new(garment.clone(), params)?;
+        let report = world.hold(*hold)?;
+        let grip_from_world = world
+            .first
+            .as_ref()
+            .map(|g| g.world_from_grip.inverse())
+            .ok_or_else(|| WorldError::Hold(format!("{hold}: not held")))?;
+        let nodes = (0..garment.nodes.len())
+            .map(|k| grip_from_world * world.node_position(k))
+            .collect();
+        Ok((nodes, report))
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = holds.len().div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = holds
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || part.iter().map(hang).collect::<Result<Vec<_>, _>>()))
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join().unwrap_or_else(|_| {
+                    Err(WorldError::Hold("a hold's simulation panicked".into()))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()
+    })
+    .map(|parts| parts.into_iter().flatten().collect())
+}
+
 /// The first gripper after the lift and turn, and how many lift stages it took.
 struct Lifted {
     world_from_grip: Pose,
