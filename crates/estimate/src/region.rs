@@ -130,7 +130,7 @@ pub fn observed_region(
         .chunks_exact(3)
         .map(|p| similar(chromaticity(&image::Rgb([p[0], p[1], p[2]])), cloth, params))
         .collect();
-    let like = close_pinholes(&Mask::from_fn(w, h, |u, v| like[v * w + u]));
+    let like = close_pinholes(&Mask::from_vec(w, h, like).expect("one flag per pixel"));
     // Parts of the cloth seen edge-on can leave hairline gaps; connect
     // across gaps of up to `BRIDGE_PX` pixels, then keep only cloth pixels.
     let bridged = dilate(&like, BRIDGE_PX);
@@ -224,50 +224,69 @@ fn flood(mask: &Mask, start: usize, seen: &mut [bool]) -> Vec<usize> {
 /// The widest gap, pixels, across which cloth pixels count as one region.
 const BRIDGE_PX: usize = 2;
 
-/// Dilation by a `(2r + 1)²` square, as two running-window passes.
+/// Dilation by a `(2r + 1)²` square: a pixel is set when a set pixel lies
+/// within `r` of it along its row, and then along its column, found by
+/// scanning each way with the distance to the last set pixel.
 fn dilate(mask: &Mask, r: usize) -> Mask {
     let (w, h) = (mask.width(), mask.height());
-    let data = mask.as_slice();
-    // One pass along a line of `n` samples at `index(k)`.
-    let pass = |input: &dyn Fn(usize) -> bool, n: usize, output: &mut dyn FnMut(usize, bool)| {
-        let mut count = (0..n.min(r)).filter(|&k| input(k)).count();
-        for k in 0..n {
-            if k + r < n && input(k + r) {
-                count += 1;
-            }
-            if k > r && input(k - r - 1) {
-                count -= 1;
-            }
-            output(k, count > 0);
-        }
-    };
     let mut rows = vec![false; w * h];
-    for v in 0..h {
-        let line = &data[v * w..(v + 1) * w];
-        let out = &mut rows[v * w..(v + 1) * w];
-        pass(&|k| line[k], w, &mut |k, x| out[k] = x);
+    for (line, out) in mask
+        .as_slice()
+        .chunks_exact(w)
+        .zip(rows.chunks_exact_mut(w))
+    {
+        let mut since = usize::MAX;
+        for (x, &set) in out.iter_mut().zip(line) {
+            since = if set { 0 } else { since.saturating_add(1) };
+            *x = since <= r;
+        }
+        since = usize::MAX;
+        for (x, &set) in out.iter_mut().zip(line).rev() {
+            since = if set { 0 } else { since.saturating_add(1) };
+            *x |= since <= r;
+        }
     }
+    // Columns, a row at a time (cache-friendly): per column the distance
+    // to the last set pixel above, then below.
     let mut both = vec![false; w * h];
-    for u in 0..w {
-        pass(&|k| rows[k * w + u], h, &mut |k, x| both[k * w + u] = x);
+    let mut since = vec![usize::MAX; w];
+    for v in 0..h {
+        let range = v * w..(v + 1) * w;
+        for ((x, &set), s) in both[range.clone()]
+            .iter_mut()
+            .zip(&rows[range])
+            .zip(&mut since)
+        {
+            *s = if set { 0 } else { s.saturating_add(1) };
+            *x = *s <= r;
+        }
     }
-    Mask::from_fn(w, h, |u, v| both[v * w + u])
+    since.fill(usize::MAX);
+    for v in (0..h).rev() {
+        let range = v * w..(v + 1) * w;
+        for ((x, &set), s) in both[range.clone()]
+            .iter_mut()
+            .zip(&rows[range])
+            .zip(&mut since)
+        {
+            *s = if set { 0 } else { s.saturating_add(1) };
+            *x |= *s <= r;
+        }
+    }
+    Mask::from_vec(w, h, both).expect("one flag per pixel")
 }
 
 /// Sets pixels whose four neighbours are all set.
 fn close_pinholes(mask: &Mask) -> Mask {
     let (w, h) = (mask.width(), mask.height());
-    Mask::from_fn(w, h, |u, v| {
-        mask.get(u, v)
-            || (u > 0
-                && v > 0
-                && u + 1 < w
-                && v + 1 < h
-                && mask.get(u - 1, v)
-                && mask.get(u + 1, v)
-                && mask.get(u, v - 1)
-                && mask.get(u, v + 1))
-    })
+    let data = mask.as_slice();
+    let mut out = data.to_vec();
+    for v in 1..h.saturating_sub(1) {
+        for i in v * w + 1..(v + 1) * w - 1 {
+            out[i] |= data[i - 1] && data[i + 1] && data[i - w] && data[i + w];
+        }
+    }
+    Mask::from_vec(w, h, out).expect("one flag per pixel")
 }
 
 /// The 4-connected component of `mask` containing `(u, v)`.
@@ -333,4 +352,50 @@ pub fn boundary_pixels(mask: &Mask) -> Vec<(usize, usize)> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn mask_of(w: usize, h: usize, bits: &[bool]) -> Mask {
+        Mask::from_fn(w, h, |u, v| bits[(v * w + u) % bits.len()])
+    }
+
+    proptest! {
+        #[test]
+        fn dilation_sets_exactly_the_pixels_within_the_square_of_a_set_one(
+            w in 1usize..12, h in 1usize..12, r in 0usize..4,
+            bits in proptest::collection::vec(proptest::bool::weighted(0.15), 1..144),
+        ) {
+            let mask = mask_of(w, h, &bits);
+            let dilated = dilate(&mask, r);
+            for v in 0..h {
+                for u in 0..w {
+                    let near = (v.saturating_sub(r)..=(v + r).min(h - 1)).any(|y| {
+                        (u.saturating_sub(r)..=(u + r).min(w - 1)).any(|x| mask.get(x, y))
+                    });
+                    prop_assert_eq!(dilated.get(u, v), near, "({}, {})", u, v);
+                }
+            }
+        }
+
+        #[test]
+        fn a_pinhole_is_closed_and_nothing_else_changes(
+            w in 1usize..12, h in 1usize..12,
+            bits in proptest::collection::vec(proptest::bool::weighted(0.8), 1..144),
+        ) {
+            let mask = mask_of(w, h, &bits);
+            let closed = close_pinholes(&mask);
+            for v in 0..h {
+                for u in 0..w {
+                    let surrounded = u > 0 && v > 0 && u + 1 < w && v + 1 < h
+                        && mask.get(u - 1, v) && mask.get(u + 1, v)
+                        && mask.get(u, v - 1) && mask.get(u, v + 1);
+                    prop_assert_eq!(closed.get(u, v), mask.get(u, v) || surrounded);
+                }
+            }
+        }
+    }
 }

@@ -59,6 +59,16 @@ impl Mask {
         }
     }
 
+    /// A mask from its pixels, row-major; `None` unless there are exactly
+    /// `width × height` of them.
+    pub fn from_vec(width: usize, height: usize, data: Vec<bool>) -> Option<Mask> {
+        (data.len() == width * height).then_some(Mask {
+            width,
+            height,
+            data,
+        })
+    }
+
     /// Width in pixels.
     pub fn width(&self) -> usize {
         self.width
