@@ -13,7 +13,9 @@ use drape_estimate::overlay;
 use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate};
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
-use drape_io::prediction_cache::{PredictionModel, cache_dir_from_env, load_prediction};
+use drape_io::prediction_cache::{
+    PredictionModel, cache_dir_from_env, cache_path, load_prediction,
+};
 use drape_io::rig::{RigReadOptions, read_rig};
 use serde_json::json;
 
@@ -162,6 +164,15 @@ pub fn run(args: Args) -> Result<String> {
     let model = GarmentModel::build(&spec)
         .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
     let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
+    let cached = cache_dir
+        .as_deref()
+        .is_some_and(|dir| cache_path(dir, &spec, args.model).exists());
+    if args.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
+        // Half a minute of silence would look like a hang.
+        eprintln!(
+            "drape: computing the cloth model's prediction set for this garment (about half a minute)"
+        );
+    }
     let (set, source) = load_prediction(
         &spec,
         args.model,

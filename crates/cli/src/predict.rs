@@ -30,6 +30,11 @@ pub fn run(args: Args) -> Result<String> {
     let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
     crate::create_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
+    if args.model == PredictionModel::Cloth {
+        eprintln!(
+            "drape: hanging the garment in the cloth model at every hold (about half a minute)"
+        );
+    }
     let set = args.model.predict(&spec, args.holds)?;
     let seconds = start.elapsed().as_secs_f64();
     let json = args.out.join("prediction.json").display().to_string();
