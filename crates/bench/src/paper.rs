@@ -302,7 +302,7 @@ struct OtherModel {
     /// The key in `bench.json`.
     key: &'static str,
     /// How the report names it.
-    label: &'static str,
+    label: String,
     /// The cell it is held in.
     world: WorldParams,
     /// Its cache file in a material's scene folder.
@@ -315,14 +315,19 @@ fn other_models(cell: &WorldParams) -> [OtherModel; 2] {
         OtherModel {
             key: "ceiling",
             label: "Ceiling: the estimator given the cloth's own shapes, from a twin garment whose true \
-                    sizes are off by up to ±3 %, instead of the spring model's",
+                    sizes are off by up to ±3 %, instead of the spring model's"
+                .into(),
             world: *cell,
             cache_file: "twins.json",
         },
         OtherModel {
             key: "cloth_model",
-            label: "Cloth prediction model: the same twin simulated at a 5 cm mesh (the cell's is \
-                    1.5 cm), as a prediction model finer than the spring model",
+            label: format!(
+                "Cloth prediction model: the same twin simulated at a {} cm mesh (the cell's is {} \
+                 cm), as a prediction model finer than the spring model",
+                CLOTH_MODEL_EDGE_M * 100.0,
+                cell.edge_m * 100.0
+            ),
             world: WorldParams {
                 edge_m: CLOTH_MODEL_EDGE_M,
                 ..*cell
@@ -516,10 +521,12 @@ fn run_material(
         }
     }
     let mut others = Vec::new();
-    for other in other_models(&scene_params.world)
-        .into_iter()
-        .filter(|_| ceiling)
-    {
+    let to_run = if ceiling {
+        Vec::from(other_models(&scene_params.world))
+    } else {
+        Vec::new()
+    };
+    for other in to_run {
         let cache = scenes.map(|d| d.join(name).join(other.cache_file));
         let twins = twin_shapes(
             &spec,
@@ -763,7 +770,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
     let mut summary = Vec::new();
     let mut shape_error_lines = Vec::new();
     // Per other model: its label and the lines of its paragraph.
-    let mut others_text: Vec<(&'static str, Vec<String>)> = Vec::new();
+    let mut others_text: Vec<(String, Vec<String>)> = Vec::new();
     let mut failures = String::new();
     let mut calibration_lines = Vec::new();
     let mut kind_lines = Vec::new();
@@ -829,7 +836,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
         }
         for (k, (other, results_of)) in others.iter().enumerate() {
             if others_text.len() <= k {
-                others_text.push((other.label, Vec::new()));
+                others_text.push((other.label.clone(), Vec::new()));
             }
             let lines = &mut others_text[k].1;
             lines.push(format!(
