@@ -210,7 +210,7 @@ pub fn run(args: Args) -> Result<String> {
         "prediction": source.to_string(),
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
-        "prediction_model": format!("{:?}", args.model).to_lowercase(),
+        "prediction_model": args.model.name(),
         "prediction_states": set.states.len(),
     });
     drape_io::estimate::write_estimate(&json_path, &result, record)?;

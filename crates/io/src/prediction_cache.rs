@@ -67,10 +67,13 @@ pub enum PredictionCacheError {
 }
 
 /// Mesh edge of the cloth prediction model, metres. 5 cm: the pullover's
-/// 59 holds take about 30 s on two cores, and on the benchmark's scenes
-/// (`drape bench paper --ceiling`, at 9fa756b) the final state was right for
-/// 29 (stiff) and 22 (soft) of 59, against 28 and 21 at 3.5 cm, 24 and 16 at
-/// 7 cm, and 21 and 19 with the spring model.
+/// 59 holds take about 27 s on two cores, and on the benchmark's scenes
+/// (`drape bench paper --ceiling`, at 3e0de6c) the final state was right for
+/// 29 (stiff) and 22 (soft) of 59, against 21 and 19 with the spring model.
+/// The same twin held at other edges gave 28 and 21 at 3.5 cm, 24 and 16 at
+/// 7 cm, and 35 and 31 at 2.5 cm; but at 2.5 cm the model lifts the garment
+/// exactly as the cell does (the cell's lift edge), so there it is the
+/// cell's own simulation again, and it takes 3 to 5 minutes.
 pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
 
 /// The version of the cloth model's shapes (see [`MODEL_VERSION`]).
@@ -92,15 +95,22 @@ pub enum PredictionModel {
 impl std::str::FromStr for PredictionModel {
     type Err = String;
     fn from_str(s: &str) -> Result<PredictionModel, String> {
-        match s {
-            "spring" => Ok(PredictionModel::Spring),
-            "cloth" => Ok(PredictionModel::Cloth),
-            other => Err(format!("model {other:?}: expected spring or cloth")),
-        }
+        [PredictionModel::Spring, PredictionModel::Cloth]
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("model {s:?}: expected spring or cloth"))
     }
 }
 
 impl PredictionModel {
+    /// The model's name on the command line and in estimate files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PredictionModel::Spring => "spring",
+            PredictionModel::Cloth => "cloth",
+        }
+    }
+
     /// The cell parameters the cloth model hangs the garment with.
     pub fn cloth_params() -> WorldParams {
         WorldParams {
