@@ -42,7 +42,7 @@ use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, esti
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose};
 use drape_io::prediction_cache::CLOTH_MODEL_EDGE_M;
-use drape_predict::{Holds, PredictedState, PredictionSet, hold_specs, predict};
+use drape_predict::{Holds, PredictedState, PredictionSet, Surface, hold_specs, predict};
 use drape_world::WorldParams;
 use drape_world::scene::{Scene, SceneParams, make_scene};
 use image::RgbImage;
@@ -345,50 +345,98 @@ struct MaterialResults {
     others: Vec<(OtherModel, Vec<Vec<SceneResult>>)>,
 }
 
+/// The format tag of a twin cache file; a file of another (older) format is
+/// recomputed.
+const TWINS_FORMAT: &str = "drape.twins/2";
+
 /// The twin garment of `spec` (its sizes perturbed by up to `size_error`,
 /// seeded by [`TWIN_SEED`]) held at each of `holds` in a cell of `world`:
-/// per hold its coarse nodes in its grip frame. Cached in the file `cache`
-/// when given.
+/// per hold its coarse nodes and its dense surface in its grip frame. Cached
+/// in the file `cache` when given.
 fn twin_shapes(
     spec: &GarmentSpec,
     holds: &[HoldSpec],
     world: &WorldParams,
     size_error: f64,
     cache: Option<&Path>,
-) -> Result<Vec<Vec<Point3>>, String> {
-    if let Some(path) = cache.filter(|p| p.exists()) {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let value: Value =
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+) -> Result<Vec<(Vec<Point3>, Surface)>, String> {
+    let cached = cache.and_then(|path| {
+        let value: Value = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+        (value["format"] == TWINS_FORMAT).then_some((path, value))
+    });
+    if let Some((path, value)) = cached {
+        let triangles: Option<Vec<[usize; 3]>> = value["triangles"]
+            .as_array()
+            .and_then(|ts| ts.iter().map(triangle_of).collect());
         return holds
             .iter()
-            .map(|h| points_of(&value["holds"][h.to_string()]))
+            .map(|h| {
+                let hold = &value["holds"][h.to_string()];
+                Some((
+                    points_of(&hold["nodes"])?,
+                    Surface {
+                        vertices: points_of(&hold["vertices"])?,
+                        triangles: triangles.clone()?,
+                    },
+                ))
+            })
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| format!("{}: a hold is missing or malformed", path.display()));
     }
     let twin = drape_world::scene::perturbed_sizes(spec, size_error, TWIN_SEED)
         .map_err(|e| e.to_string())?;
     let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
-    let shapes: Vec<Vec<Point3>> = drape_world::hanging_shapes(&model, holds, world)
-        .map_err(|e| format!("twin: {e}"))?
-        .into_iter()
-        .map(|(nodes, _)| nodes)
-        .collect();
+    let hung =
+        drape_world::hanging_shapes(&model, holds, world).map_err(|e| format!("twin: {e}"))?;
     if let Some(path) = cache {
+        let points =
+            |ps: &[Point3]| -> Vec<Value> { ps.iter().map(|p| json!([p.x, p.y, p.z])).collect() };
         let holds_json: serde_json::Map<String, Value> = holds
             .iter()
-            .zip(&shapes)
-            .map(|(h, nodes)| {
-                let nodes: Vec<Value> = nodes.iter().map(|p| json!([p.x, p.y, p.z])).collect();
-                (h.to_string(), Value::Array(nodes))
+            .zip(&hung.shapes)
+            .map(|(h, shape)| {
+                (
+                    h.to_string(),
+                    json!({"nodes": points(&shape.nodes), "vertices": points(&shape.vertices)}),
+                )
             })
             .collect();
-        let text = json!({"format": "drape.twins/1", "sizes": twin.sizes, "holds": holds_json});
+        let text = json!({
+            "format": TWINS_FORMAT,
+            "sizes": twin.sizes,
+            "triangles": hung.triangles,
+            "holds": holds_json,
+        });
         std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
             .and_then(|()| std::fs::write(path, text.to_string()))
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
-    Ok(shapes)
+    Ok(hung
+        .shapes
+        .into_iter()
+        .map(|shape| {
+            (
+                shape.nodes,
+                Surface {
+                    vertices: shape.vertices,
+                    triangles: hung.triangles.clone(),
+                },
+            )
+        })
+        .collect())
+}
+
+/// `[a, b, c]` as a triangle.
+fn triangle_of(value: &Value) -> Option<[usize; 3]> {
+    let c = value.as_array()?;
+    match c.as_slice() {
+        [a, b, c] => Some([
+            a.as_u64()? as usize,
+            b.as_u64()? as usize,
+            c.as_u64()? as usize,
+        ]),
+        _ => None,
+    }
 }
 
 /// `[[x, y, z], ...]` as points.
@@ -540,8 +588,9 @@ fn run_material(
             PROCEDURES.iter().map(|_| Vec::new()).collect();
         for (hold, observation, truth_nodes, known, set) in &kept {
             let mut twin_set = set.clone();
-            for (state, nodes) in twin_set.states.iter_mut().zip(&twins) {
+            for (state, (nodes, surface)) in twin_set.states.iter_mut().zip(&twins) {
                 state.nodes.clone_from(nodes);
+                state.surface = Some(surface.clone());
             }
             let shape_error_m = twin_set
                 .states
@@ -924,6 +973,7 @@ mod tests {
         let state = PredictedState {
             held: hold("node:1"),
             nodes: nodes.clone(),
+            surface: None,
             diagnostics: drape_physics::spring_model::SolveDiagnostics {
                 iterations: 0,
                 final_iterations: 0,
@@ -1006,12 +1056,15 @@ mod tests {
         let shapes =
             twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();
         assert_eq!(shapes.len(), 2);
-        for (shape, node) in shapes.iter().zip([0, 2]) {
+        for ((nodes, surface), node) in shapes.iter().zip([0, 2]) {
             // The held node is between the jaws, at the grip's origin; the
-            // rest hangs below it (+Z down).
-            assert!(shape[node].coords.norm() < 1e-6, "{:?}", shape[node]);
-            assert!(shape.iter().all(|p| p.z > -0.05));
-            assert!(shape.iter().any(|p| p.z > 0.3));
+            // rest hangs below it (+Z down), the dense surface with it.
+            assert!(nodes[node].coords.norm() < 1e-6, "{:?}", nodes[node]);
+            for points in [nodes, &surface.vertices] {
+                assert!(points.iter().all(|p| p.z > -0.05));
+                assert!(points.iter().any(|p| p.z > 0.3));
+            }
+            assert!(surface.vertices.len() > nodes.len());
         }
         let cached =
             twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();

@@ -11,14 +11,16 @@ use drape_predict::PredictedState;
 /// A state's projection into one camera.
 #[derive(Clone, Debug)]
 pub struct Appearance {
-    /// Node pixels (node k at index k − 1).
+    /// Node pixels (node k at index k − 1), then the pixels of the state's
+    /// surface vertices when it has a surface
+    /// ([`PredictedState::place_drawn`]).
     pub nodes_px: Vec<Point2>,
-    /// Node depths along the optical axis, metres.
+    /// Their depths along the optical axis, metres.
     pub depth_m: Vec<Real>,
 }
 
 /// Projects `state` (or its depth mirror) held at `world_from_grip`;
-/// `None` when a node is behind the camera.
+/// `None` when a point is behind the camera.
 pub fn project_state(
     camera: &Camera,
     state: &PredictedState,
@@ -28,7 +30,7 @@ pub fn project_state(
     let camera_from_world = camera.camera_from_world();
     let mut nodes_px = Vec::with_capacity(state.nodes.len());
     let mut depth_m = Vec::with_capacity(state.nodes.len());
-    for p in state.place(world_from_grip, mirrored) {
+    for p in state.place_drawn(world_from_grip, mirrored) {
         let p_in_camera = camera_from_world * p;
         nodes_px.push(camera.project_from_camera_frame(&p_in_camera)?);
         depth_m.push(p_in_camera.z);

@@ -356,6 +356,12 @@ pub fn estimate(
     if grip_px.iter().all(Option::is_none) {
         return Err(EstimateError::GripNotVisible);
     }
+    // Each state's triangles over its appearance's points.
+    let triangles: Vec<Vec<[usize; 3]>> = set
+        .states
+        .iter()
+        .map(|s| s.drawn_triangles(&model.triangles))
+        .collect();
     let mut timing = BTreeMap::new();
     let views = [0, 1].map(|k| {
         estimate_view(
@@ -364,6 +370,7 @@ pub fn estimate(
             observation.masks[k].as_ref(),
             grip_px[k],
             set,
+            &triangles,
             model,
             &observation.world_from_grip,
             &target_nodes,
@@ -420,6 +427,7 @@ fn estimate_view(
     mask: Option<&Mask>,
     grip_px: Option<Point2>,
     set: &PredictionSet,
+    triangles: &[Vec<[usize; 3]>],
     model: &GarmentModel,
     world_from_grip: &Pose,
     targets: &[(String, usize)],
@@ -525,7 +533,7 @@ fn estimate_view(
             overlap_ratio(
                 &mut counter,
                 &adjusted,
-                &model.triangles,
+                &triangles[index],
                 &observed,
                 observed_pixels,
             )
@@ -599,10 +607,10 @@ fn estimate_view(
                 &observed,
                 &boundary,
                 &free,
-                model,
+                &triangles[candidate.index],
                 params.concave_margin * h as Real,
             );
-            let silhouette = counter.mask(adjusted, &model.triangles);
+            let silhouette = counter.mask(adjusted, &triangles[candidate.index]);
             let consistency = contour_consistency(
                 &observed,
                 &silhouette,
@@ -699,20 +707,20 @@ pub fn overlap_ratio(
 }
 
 /// Step 5 (iv): the observed edge point nearest a graspable target part,
-/// else the lowest observed point. `targets` are the parts not already held.
+/// else the lowest observed point. `targets` are the parts not already held;
+/// `triangles` are the appearance's.
 pub fn next_point(
     adjusted: &Appearance,
     observed: &Mask,
     boundary: &[(usize, usize)],
     targets: &[(String, usize)],
-    model: &GarmentModel,
+    triangles: &[[usize; 3]],
     concave_margin_px: Real,
 ) -> NextPoint {
     let graspable = targets
         .iter()
         .filter(|(_, node)| {
-            !adjusted.concave(*node, concave_margin_px)
-                && !adjusted.overlapped(*node, &model.triangles)
+            !adjusted.concave(*node, concave_margin_px) && !adjusted.overlapped(*node, triangles)
         })
         .min_by(|a, b| {
             adjusted.nodes_px[a.1]

@@ -82,10 +82,22 @@ impl ViewContext<'_> {
         Some((before, after))
     }
 
-    /// The silhouette of an appearance in a `width × height` image.
-    pub fn silhouette(&self, appearance: &Appearance, width: usize, height: usize) -> Mask {
+    /// The silhouette of an appearance of state `index` in a `width ×
+    /// height` image.
+    pub fn silhouette(
+        &self,
+        index: usize,
+        appearance: &Appearance,
+        width: usize,
+        height: usize,
+    ) -> Mask {
+        let triangles = self
+            .set
+            .states
+            .get(index)
+            .map_or_else(Vec::new, |s| s.drawn_triangles(&self.model.triangles));
         let mut raster = Raster::new(width, height);
-        appearance.rasterize(&self.model.triangles, &mut raster, width, height);
+        appearance.rasterize(&triangles, &mut raster, width, height);
         raster.mask
     }
 
@@ -104,7 +116,7 @@ impl ViewContext<'_> {
         let appearance =
             appearance::project_state(self.camera, state, self.world_from_grip, mirrored)?;
         let (w, h) = self.camera.image_size();
-        let mask = self.silhouette(&appearance, w as usize, h as usize);
+        let mask = self.silhouette(index, &appearance, w as usize, h as usize);
         Some(RgbImage::from_fn(w, h, |u, v| {
             if mask.get(u as usize, v as usize) {
                 garment
@@ -198,10 +210,12 @@ pub fn view_overlay(
     if let Some(mask) = observed {
         tint(&mut out, mask, REGION_COLOUR, REGION_ALPHA);
     }
-    if let Some((before, after)) = candidate.and_then(|c| context.appearances(c, view.grip_px[0])) {
-        let before_mask = context.silhouette(&before, w, h);
+    if let Some(candidate) = candidate
+        && let Some((before, after)) = context.appearances(candidate, view.grip_px[0])
+    {
+        let before_mask = context.silhouette(candidate.index, &before, w, h);
         outline(&mut out, &before_mask, BEFORE_COLOUR, thickness);
-        let after_mask = context.silhouette(&after, w, h);
+        let after_mask = context.silhouette(candidate.index, &after, w, h);
         outline(&mut out, &after_mask, AFTER_COLOUR, thickness);
     }
     let arm = (h as Real * 0.02).max(4.0);
@@ -252,7 +266,7 @@ pub fn contact_sheet(
         if let Some((_, after)) = context.appearances(candidate, view.grip_px[0]) {
             outline(
                 &mut full,
-                &context.silhouette(&after, w, h),
+                &context.silhouette(candidate.index, &after, w, h),
                 AFTER_COLOUR,
                 thickness,
             );

@@ -12,7 +12,7 @@ use drape_estimate::{
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
 use drape_imaging::{Mask, rasterize};
-use drape_predict::{Holds, PredictionSet, predict};
+use drape_predict::{Holds, PredictionSet, Surface, predict};
 use image::{Rgb, RgbImage};
 
 const CLOTH: Rgb<u8> = Rgb([190, 70, 60]);
@@ -132,6 +132,94 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
     assert!(partial > 0.0 && partial < 2.0, "{partial}");
 }
 
+/// `set` with each state's surface its nodes spread sideways by `spread`
+/// (the grip frame's x), over the model's triangles: a surface that differs
+/// from what the nodes' triangles draw.
+fn with_spread_surfaces(set: &PredictionSet, model: &GarmentModel, spread: f64) -> PredictionSet {
+    let mut set = set.clone();
+    for state in &mut set.states {
+        state.surface = Some(Surface {
+            vertices: state
+                .nodes
+                .iter()
+                .map(|p| Point3::new(spread * p.x, p.y, p.z))
+                .collect(),
+            triangles: model.triangles.clone(),
+        });
+    }
+    set
+}
+
+#[test]
+fn a_state_with_a_surface_is_drawn_from_its_surface() {
+    let (model, set) = pullover();
+    let set = with_spread_surfaces(set, model, 1.5);
+    let state = &set.states[9];
+    let camera = rig().left().clone();
+    let appearance = project_state(&camera, state, &world_from_grip(), false).unwrap();
+    // The nodes first, then the surface's vertices.
+    assert_eq!(appearance.nodes_px.len(), 2 * model.nodes.len());
+    let drawn = state.drawn_triangles(&model.triangles);
+    let mut counter = CoverageCounter::new(640, 480);
+    let surface = counter.mask(&appearance, &drawn);
+    let r = |triangles: &[[usize; 3]], counter: &mut CoverageCounter| {
+        overlap_ratio(counter, &appearance, triangles, &surface, surface.count())
+    };
+    assert_eq!(r(&drawn, &mut counter), 2.0);
+    // The nodes' own triangles draw a narrower garment, which matches the
+    // surface's silhouette far less well.
+    let nodes_only = r(&model.triangles, &mut counter);
+    assert!(nodes_only < 1.85 && nodes_only > 1.0, "R = {nodes_only}");
+    // The depth mirror mirrors the surface with the nodes: under the
+    // mirror's own projection it matches itself exactly again.
+    let mirror = project_state(&camera, state, &world_from_grip(), true).unwrap();
+    let mirror_mask = counter.mask(&mirror, &drawn);
+    let mirror_r = overlap_ratio(
+        &mut counter,
+        &mirror,
+        &drawn,
+        &mirror_mask,
+        mirror_mask.count(),
+    );
+    assert_eq!(mirror_r, 2.0);
+    for (p, q) in state.place_drawn(&world_from_grip(), true)[model.nodes.len()..]
+        .iter()
+        .zip(state.surface.as_ref().unwrap().vertices.iter())
+    {
+        let back = world_from_grip().inverse() * p;
+        assert!((back - Point3::new(q.x, -q.y, q.z)).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn synthetic_pairs_drawn_from_surfaces_are_recognised() {
+    let (model, set) = pullover();
+    let set = with_spread_surfaces(set, model, 1.4);
+    for state in [0, 9, 11] {
+        let observation = drape_estimate::overlay::synthetic_observation(
+            &rig(),
+            &set,
+            model,
+            world_from_grip(),
+            state,
+            false,
+            CLOTH,
+            BACKGROUND,
+        )
+        .unwrap();
+        let result = estimate(&observation, &set, model, &EstimateParams::default()).unwrap();
+        let held = set.states[state].held.to_string();
+        assert_eq!(
+            result.decision.held.as_deref(),
+            Some(held.as_str()),
+            "{:?}",
+            result.decision
+        );
+        let best = &result.views[0].candidates[0];
+        assert!(best.r > 1.9, "{held}: R = {}", best.r);
+    }
+}
+
 /// The holding point's pixel and a state's appearance in the left camera.
 fn left_view_of_state(state: usize) -> (Point2, Appearance) {
     let (_, set) = pullover();
@@ -215,15 +303,12 @@ fn square(extra: Point2) -> (Appearance, Vec<[usize; 3]>) {
 
 #[test]
 fn a_concave_or_overlapped_target_is_not_chosen() {
-    let (model, _) = pullover();
     let observed = Mask::from_fn(640, 480, |u, v| {
         (100..=200).contains(&u) && (100..=200).contains(&v)
     });
     let boundary = region::boundary_pixels(&observed);
     let next = |appearance: &Appearance, triangles: &[[usize; 3]], targets: &[(String, usize)]| {
-        let mut model = model.clone();
-        model.triangles = triangles.to_vec();
-        next_point(appearance, &observed, &boundary, targets, &model, 5.0)
+        next_point(appearance, &observed, &boundary, targets, triangles, 5.0)
     };
     // Node 1, a corner on the hull and under no other cloth: chosen, snapped
     // to the observed edge nearest it.

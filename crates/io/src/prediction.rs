@@ -4,17 +4,22 @@
 //! ```json
 //! {"format": "drape.prediction/1", "garment": {garment file},
 //!  "states": [{"state": 1, "held": "node:1", "nodes": [[x, y, z], ...],
-//!              "mirror_nodes": [...], "diagnostics": {...}}, ...]}
+//!              "mirror_nodes": [...], "diagnostics": {...},
+//!              "surface": {"vertices": [[x, y, z], ...], "triangles": [[a, b, c], ...]}},
+//!             ...]}
 //! ```
 //!
 //! Nodes are in the first gripper's frame, metres, node k at index k − 1.
+//! `surface` is there when the prediction model has a finer surface than
+//! the nodes (the cloth model's mesh): vertices in the same frame, triangles
+//! as 0-based vertex indices.
 //! `state` is the held node; for a hold between nodes it is the first of
 //! the two, and `held` tells the hold exactly.
 
 use drape_garment::{GarmentModel, HoldSpec};
 use drape_geom::Point3;
 use drape_physics::spring_model::SolveDiagnostics;
-use drape_predict::{PredictedState, PredictionSet};
+use drape_predict::{PredictedState, PredictionSet, Surface};
 use serde_json::{Value, json};
 
 use crate::file_error::{FileError, check_format, read_json, write_json};
@@ -39,7 +44,7 @@ pub fn prediction_to_value(set: &PredictionSet) -> Value {
                 HoldSpec::Node(n) | HoldSpec::Mid(n, _) => json!(n.0),
                 HoldSpec::Uv(_) => Value::Null,
             };
-            json!({
+            let mut value = json!({
                 "state": state,
                 "held": s.held.to_string(),
                 "nodes": points(&s.nodes),
@@ -50,7 +55,14 @@ pub fn prediction_to_value(set: &PredictionSet) -> Value {
                     "residual_relative": s.diagnostics.residual_relative,
                     "converged": s.diagnostics.converged,
                 },
-            })
+            });
+            if let Some(surface) = &s.surface {
+                value["surface"] = json!({
+                    "vertices": points(&surface.vertices),
+                    "triangles": surface.triangles,
+                });
+            }
+            value
         })
         .collect();
     json!({"format": FORMAT, "garment": garment_to_value(&set.garment), "states": states})
@@ -119,25 +131,19 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
                 ),
             ));
         }
-        let nodes = nodes
-            .iter()
-            .map(|p| {
-                let xyz: Option<Vec<f64>> = p
-                    .as_array()
-                    .filter(|a| a.len() == 3)
-                    .map(|a| a.iter().filter_map(Value::as_f64).collect());
-                match xyz {
-                    Some(v) if v.len() == 3 && v.iter().all(|c| c.is_finite()) => {
-                        Ok(Point3::new(v[0], v[1], v[2]))
-                    }
-                    _ => Err(FileError::field(
-                        path,
-                        &field("nodes"),
-                        "each node must be [x, y, z] in metres",
-                    )),
-                }
+        let nodes = points_of(nodes).ok_or_else(|| {
+            FileError::field(
+                path,
+                &field("nodes"),
+                "each node must be [x, y, z] in metres",
+            )
+        })?;
+        let surface = s
+            .get("surface")
+            .map(|surface| {
+                surface_of(surface).map_err(|why| FileError::field(path, &field("surface"), why))
             })
-            .collect::<Result<Vec<_>, _>>()?;
+            .transpose()?;
         let d = s.get("diagnostics");
         let number = |name: &str| d.and_then(|d| d.get(name)).and_then(Value::as_f64);
         let diagnostics = SolveDiagnostics {
@@ -152,11 +158,68 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
         out.push(PredictedState {
             held,
             nodes,
+            surface,
             diagnostics,
         });
     }
     Ok(PredictionSet {
         garment,
         states: out,
+    })
+}
+
+/// `[[x, y, z], ...]` as points, each coordinate finite.
+fn points_of(values: &[Value]) -> Option<Vec<Point3>> {
+    values
+        .iter()
+        .map(|p| match p.as_array().map(Vec::as_slice) {
+            Some([x, y, z]) => {
+                let [x, y, z] = [x.as_f64()?, y.as_f64()?, z.as_f64()?];
+                [x, y, z]
+                    .iter()
+                    .all(|c| c.is_finite())
+                    .then(|| Point3::new(x, y, z))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// A state's `surface`, or why it is malformed.
+fn surface_of(value: &Value) -> Result<Surface, String> {
+    let vertices = value
+        .get("vertices")
+        .and_then(Value::as_array)
+        .and_then(|v| points_of(v))
+        .ok_or("vertices must be a list of [x, y, z] in metres")?;
+    let triangles = value
+        .get("triangles")
+        .and_then(Value::as_array)
+        .and_then(|ts| {
+            ts.iter()
+                .map(|t| match t.as_array().map(Vec::as_slice) {
+                    Some([a, b, c]) => {
+                        let corners = [a.as_u64()?, b.as_u64()?, c.as_u64()?];
+                        corners
+                            .iter()
+                            .all(|&i| (i as usize) < vertices.len())
+                            .then(|| corners.map(|i| i as usize))
+                    }
+                    _ => None,
+                })
+                .collect::<Option<Vec<[usize; 3]>>>()
+        })
+        .ok_or_else(|| {
+            format!(
+                "triangles must be a list of [a, b, c], each a vertex index below {}",
+                vertices.len()
+            )
+        })?;
+    if triangles.is_empty() {
+        return Err("has no triangles".into());
+    }
+    Ok(Surface {
+        vertices,
+        triangles,
     })
 }

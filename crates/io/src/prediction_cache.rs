@@ -35,7 +35,7 @@ use drape_garment::GarmentModel;
 use drape_garment::GarmentSpec;
 use drape_physics::spring_model::SolveDiagnostics;
 use drape_predict::{
-    Holds, MODEL_VERSION, PredictError, PredictedState, PredictionSet, hold_specs, predict,
+    Holds, MODEL_VERSION, PredictError, PredictedState, PredictionSet, Surface, hold_specs, predict,
 };
 use drape_world::{WorldError, WorldParams, hanging_shapes};
 use serde_json::Value;
@@ -77,7 +77,8 @@ pub enum PredictionCacheError {
 pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
 
 /// The version of the cloth model's shapes (see [`MODEL_VERSION`]).
-pub const CLOTH_MODEL_VERSION: u32 = 1;
+/// 1: the first release; 2: each state keeps its mesh as its surface.
+pub const CLOTH_MODEL_VERSION: u32 = 2;
 
 /// Which model predicts the hanging shapes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,21 +131,25 @@ impl PredictionModel {
             PredictionModel::Cloth => {
                 let model = GarmentModel::build(spec).map_err(PredictError::from)?;
                 let specs = hold_specs(&model, holds);
-                let shapes = hanging_shapes(&model, &specs, &PredictionModel::cloth_params())?;
+                let hung = hanging_shapes(&model, &specs, &PredictionModel::cloth_params())?;
                 let states = specs
                     .into_iter()
-                    .zip(shapes)
-                    .map(|(held, (nodes, report))| PredictedState {
+                    .zip(hung.shapes)
+                    .map(|(held, shape)| PredictedState {
                         held,
-                        nodes,
+                        nodes: shape.nodes,
+                        surface: Some(Surface {
+                            vertices: shape.vertices,
+                            triangles: hung.triangles.clone(),
+                        }),
                         // The cloth's settle in the spring solve's terms: its
                         // time steps, and its largest vertex residual over
                         // the vertex's weight.
                         diagnostics: SolveDiagnostics {
-                            iterations: report.lift_stages + report.settle.steps,
-                            final_iterations: report.settle.steps,
-                            residual_relative: report.settle.max_residual,
-                            converged: report.settle.settled,
+                            iterations: shape.report.lift_stages + shape.report.settle.steps,
+                            final_iterations: shape.report.settle.steps,
+                            residual_relative: shape.report.settle.max_residual,
+                            converged: shape.report.settle.settled,
                         },
                     })
                     .collect();

@@ -2,9 +2,10 @@
 //! message naming the field.
 
 use drape_garment::{GarmentSpec, Material, Style};
+use drape_geom::Vector3;
 use drape_io::garment::{garment_from_value, read_garment, write_garment};
 use drape_io::prediction::{read_prediction, write_prediction};
-use drape_predict::{Holds, predict};
+use drape_predict::{Holds, Surface, predict};
 use serde_json::json;
 
 fn temp(name: &str) -> String {
@@ -140,7 +141,28 @@ fn prediction_files_round_trip_and_check_their_garment() {
     for (a, b) in back.states.iter().zip(&set.states) {
         assert_eq!(a.held, b.held);
         assert_eq!(a.nodes, b.nodes);
+        assert_eq!(a.surface, None);
     }
+    // A state's surface (the cloth model's mesh) round-trips too, and one
+    // whose triangles name a vertex it lacks is refused.
+    let mut with_surface = set.clone();
+    let first = &mut with_surface.states[0];
+    first.surface = Some(Surface {
+        vertices: first
+            .nodes
+            .iter()
+            .map(|p| p + Vector3::new(0.0, 0.01, 0.0))
+            .collect(),
+        triangles: vec![[0, 1, 2], [2, 3, 0]],
+    });
+    write_prediction(&path, &with_surface).unwrap();
+    assert_eq!(read_prediction(&path).unwrap().states, with_surface.states);
+    let mut broken: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    broken["states"][0]["surface"]["triangles"][1] = json!([2, 3, 99]);
+    std::fs::write(&path, broken.to_string()).unwrap();
+    let message = read_prediction(&path).unwrap_err().to_string();
+    assert!(message.contains("states[0].surface"), "{message}");
     // A state with the wrong number of nodes is refused.
     let mut value: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();

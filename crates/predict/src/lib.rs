@@ -66,6 +66,10 @@ pub struct PredictedState {
     pub held: HoldSpec,
     /// Node positions in the grip frame, metres (node k at index k − 1).
     pub nodes: Vec<Point3>,
+    /// A finer surface of the same shape, when the prediction model has one
+    /// (the cloth model's mesh): the appearance is then drawn from it
+    /// instead of the nodes' triangles.
+    pub surface: Option<Surface>,
     /// How the solve went.
     pub diagnostics: SolveDiagnostics,
 }
@@ -82,12 +86,54 @@ impl PredictedState {
     /// Node positions in the world for a gripper at `world_from_grip`,
     /// optionally the depth mirror.
     pub fn place(&self, world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
-        let sign = if mirrored { -1.0 } else { 1.0 };
-        self.nodes
-            .iter()
-            .map(|p| world_from_grip * Point3::new(p.x, sign * p.y, p.z))
-            .collect()
+        place(&self.nodes, world_from_grip, mirrored)
     }
+
+    /// The points the state's appearance is drawn from, placed as
+    /// [`PredictedState::place`] places the nodes: the nodes, then the
+    /// surface's vertices when there is a surface. [`Self::drawn_triangles`]
+    /// index into them.
+    pub fn place_drawn(&self, world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
+        let mut points = self.place(world_from_grip, mirrored);
+        if let Some(surface) = &self.surface {
+            points.extend(place(&surface.vertices, world_from_grip, mirrored));
+        }
+        points
+    }
+
+    /// The triangles the appearance is drawn with, over the points of
+    /// [`Self::place_drawn`]: the surface's when there is one, else the
+    /// model's own triangles over the nodes (`model_triangles`).
+    pub fn drawn_triangles(&self, model_triangles: &[[usize; 3]]) -> Vec<[usize; 3]> {
+        match &self.surface {
+            Some(surface) => {
+                let offset = self.nodes.len();
+                surface
+                    .triangles
+                    .iter()
+                    .map(|t| t.map(|i| i + offset))
+                    .collect()
+            }
+            None => model_triangles.to_vec(),
+        }
+    }
+}
+
+fn place(points: &[Point3], world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
+    let sign = if mirrored { -1.0 } else { 1.0 };
+    points
+        .iter()
+        .map(|p| world_from_grip * Point3::new(p.x, sign * p.y, p.z))
+        .collect()
+}
+
+/// A triangulated surface in the grip frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    /// Vertex positions, metres.
+    pub vertices: Vec<Point3>,
+    /// Triangles as vertex indices.
+    pub triangles: Vec<[usize; 3]>,
 }
 
 /// The prediction set of one garment.
@@ -165,6 +211,7 @@ pub fn predict_state(
     Ok(PredictedState {
         held,
         nodes: shape.nodes_in_grip,
+        surface: None,
         diagnostics: shape.diagnostics,
     })
 }

@@ -372,10 +372,31 @@ impl World {
     }
 }
 
+/// A garment hanging from the first gripper, in that gripper's frame.
+#[derive(Clone, Debug)]
+pub struct ClothShape {
+    /// The coarse nodes (node k at index k − 1).
+    pub nodes: Vec<Point3>,
+    /// Every vertex of the dense mesh ([`ClothShapes::triangles`]).
+    pub vertices: Vec<Point3>,
+    /// How the hold went.
+    pub report: HoldReport,
+}
+
+/// [`hanging_shapes`]' result: one shape per hold, over one dense mesh.
+#[derive(Clone, Debug)]
+pub struct ClothShapes {
+    /// The dense mesh's triangles, the same at every hold.
+    pub triangles: Vec<[usize; 3]>,
+    /// The shapes, in the order of the holds.
+    pub shapes: Vec<ClothShape>,
+}
+
 /// The garment held at each of `holds`, each in a cell of its own (laid flat,
-/// lifted, settled as [`World::hold`] does): per hold its coarse nodes in the
-/// first gripper's frame and the hold's report. The holds are independent
-/// and run one thread per core; the result is the same for any number.
+/// lifted, settled as [`World::hold`] does): per hold its coarse nodes and
+/// its dense mesh in the first gripper's frame, and the hold's report. The
+/// holds are independent and run one thread per core; the result is the
+/// same for any number.
 ///
 /// This is the cell's cloth simulation of a garment description, which is
 /// what the cloth prediction model and the benchmark's twin garment are; it
@@ -384,8 +405,9 @@ pub fn hanging_shapes(
     garment: &GarmentModel,
     holds: &[HoldSpec],
     params: &WorldParams,
-) -> Result<Vec<(Vec<Point3>, HoldReport)>, WorldError> {
-    let hang = |hold: &HoldSpec| -> Result<(Vec<Point3>, HoldReport), WorldError> {
+) -> Result<ClothShapes, WorldError> {
+    let triangles = mesh_garment(&garment.outline, &garment.nodes, params.edge_m)?.triangles;
+    let hang = |hold: &HoldSpec| -> Result<ClothShape, WorldError> {
         let mut world = World::new(garment.clone(), params)?;
         let report = world.hold(*hold)?;
         let grip_from_world = world
@@ -396,7 +418,12 @@ pub fn hanging_shapes(
         let nodes = (0..garment.nodes.len())
             .map(|k| grip_from_world * world.node_position(k))
             .collect();
-        Ok((nodes, report))
+        let vertices = world.sim.x.iter().map(|p| grip_from_world * p).collect();
+        Ok(ClothShape {
+            nodes,
+            vertices,
+            report,
+        })
     };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = holds.len().div_ceil(threads).max(1);
@@ -414,7 +441,10 @@ pub fn hanging_shapes(
             })
             .collect::<Result<Vec<_>, _>>()
     })
-    .map(|parts| parts.into_iter().flatten().collect())
+    .map(|parts| ClothShapes {
+        triangles,
+        shapes: parts.into_iter().flatten().collect(),
+    })
 }
 
 /// The first gripper after the lift and turn, and how many lift stages it took.
