@@ -13,6 +13,10 @@
 //! in one colour on a different background in both cameras of the default
 //! cell rig at each resolution. Every run does the work of a real pair: the
 //! region is grown, every hypothesis projected, adjusted and rasterised.
+//!
+//! `estimate_640x480_cloth_model` is the same at 640×480 with the cloth
+//! model's set (every variant of every hold, each drawn from its mesh),
+//! painted from its own node-10 state.
 
 use std::collections::BTreeMap;
 
@@ -21,13 +25,14 @@ use drape_estimate::overlay::synthetic_observation;
 use drape_estimate::{EstimateParams, estimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{NodeId, Pose, Real, Rotation, Vector3};
-use drape_predict::{Holds, predict};
+use drape_predict::{Holds, PredictionSet, predict};
 use image::Rgb;
 
 use crate::{BenchError, Timing, time_runs};
 
-/// The stages at 640×480 and 1280×960, `runs` runs each.
-pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
+/// The stages at 640×480 and 1280×960, and at 640×480 with `cloth_set`
+/// (the cloth model's set of the default pullover), `runs` runs each.
+pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Timing)>, BenchError> {
     let failed = |stage: &str, reason: String| BenchError::Stage {
         stage: stage.into(),
         reason,
@@ -37,11 +42,12 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     let set = predict(&spec, Holds::NodesAndMidpoints, true)
         .map_err(|e| failed("estimate", e.to_string()))?;
     let held = HoldSpec::Node(NodeId(10));
-    let index = set
-        .states
-        .iter()
-        .position(|s| s.held == held)
-        .ok_or_else(|| failed("estimate", format!("{held} is not in the prediction set")))?;
+    let index_in = |set: &PredictionSet| {
+        set.states
+            .iter()
+            .position(|s| s.held == held)
+            .ok_or_else(|| failed("estimate", format!("{held} is not in the prediction set")))
+    };
     // Approach (+Z) down, cloth normal (+Y) along the cameras' view (+Y).
     let world_from_grip = Pose::from_parts(
         Vector3::new(0.0, 0.0, 1.4).into(),
@@ -49,14 +55,16 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
     );
     let params = EstimateParams::default();
     let mut out = Vec::new();
-    for (stage, (w, h)) in [
-        ("estimate_640x480", (640, 480)),
-        ("estimate_1280x960", (1280, 960)),
+    for (stage, (w, h), set) in [
+        ("estimate_640x480", (640, 480), &set),
+        ("estimate_1280x960", (1280, 960), &set),
+        ("estimate_640x480_cloth_model", (640, 480), cloth_set),
     ] {
+        let index = index_in(set)?;
         let rig = StereoRig::default_cell(w, h).map_err(|e| failed(stage, e.to_string()))?;
         let observation = synthetic_observation(
             &rig,
-            &set,
+            set,
             &model,
             world_from_grip,
             index,
@@ -65,7 +73,7 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
             Rgb([90, 110, 95]),
         )
         .ok_or_else(|| failed(stage, "the garment is behind a camera".into()))?;
-        let check = estimate(&observation, &set, &model, &params)
+        let check = estimate(&observation, set, &model, &params)
             .map_err(|e| failed(stage, e.to_string()))?;
         if check.decision.state.is_none() {
             return Err(failed(stage, check.decision.reason));
@@ -74,7 +82,7 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
         let mut steps: BTreeMap<&'static str, Vec<Real>> = BTreeMap::new();
         let mut calls = 0usize;
         let total = time_runs(runs, || {
-            let result = estimate(&observation, &set, &model, &params);
+            let result = estimate(&observation, set, &model, &params);
             if let Ok(e) = &result
                 && calls > 0
             {

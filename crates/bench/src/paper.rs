@@ -41,7 +41,9 @@ use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose};
-use drape_io::prediction_cache::CLOTH_MODEL_EDGE_M;
+use drape_io::prediction_cache::{
+    CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS, PredictionModel,
+};
 use drape_predict::{Holds, PredictedState, PredictionSet, Surface, hold_specs, predict};
 use drape_world::WorldParams;
 use drape_world::scene::{Scene, SceneParams, make_scene};
@@ -296,17 +298,27 @@ fn estimate_scored(
 /// The seed of the twin garments' size perturbation.
 const TWIN_SEED: u64 = 5000;
 
-/// A prediction model the estimator is also run with (`--ceiling`): the
-/// twin garment held in the cell at `world`'s mesh.
+/// A prediction model the estimator is also run with (`--ceiling`), from
+/// the twin garment.
 struct OtherModel {
     /// The key in `bench.json`.
     key: &'static str,
     /// How the report names it.
     label: String,
-    /// The cell it is held in.
-    world: WorldParams,
+    /// How its shapes are made.
+    shapes: OtherShapes,
     /// Its cache file in a material's scene folder.
     cache_file: &'static str,
+}
+
+/// How an [`OtherModel`]'s shapes are made.
+#[derive(Clone, Debug)]
+enum OtherShapes {
+    /// The twin held in a cell of these parameters, one shape per hold.
+    Twin(Box<WorldParams>),
+    /// The cloth prediction model of the twin, as `drape estimate --model
+    /// cloth` computes it for a garment file.
+    ClothModel,
 }
 
 /// The ceiling (the cell's own mesh) and the cloth prediction model.
@@ -317,24 +329,53 @@ fn other_models(cell: &WorldParams) -> [OtherModel; 2] {
             label: "Ceiling: the estimator given the cloth's own shapes, from a twin garment whose true \
                     sizes are off by up to ±3 %, instead of the spring model's"
                 .into(),
-            world: *cell,
+            shapes: OtherShapes::Twin(Box::new(*cell)),
             cache_file: "twins.json",
         },
         OtherModel {
             key: "cloth_model",
             label: format!(
-                "Cloth prediction model: the same twin simulated at a {} cm mesh (the cell's is {} \
-                 cm), as a prediction model finer than the spring model",
+                "Cloth prediction model of the same twin's garment file: the garment and {} variants \
+                 of sizes within ±{} %, each at a {} cm mesh (the cell's is {} cm)",
+                CLOTH_MODEL_VARIANTS - 1,
+                CLOTH_MODEL_SIZE_SPREAD * 100.0,
                 CLOTH_MODEL_EDGE_M * 100.0,
                 cell.edge_m * 100.0
             ),
-            world: WorldParams {
-                edge_m: CLOTH_MODEL_EDGE_M,
-                ..*cell
-            },
+            shapes: OtherShapes::ClothModel,
             cache_file: "cloth_model.json",
         },
     ]
+}
+
+/// The twin garment of `spec`: its sizes perturbed by up to `size_error`,
+/// seeded by [`TWIN_SEED`].
+fn twin_of(spec: &GarmentSpec, size_error: f64) -> Result<GarmentSpec, String> {
+    drape_world::scene::perturbed_sizes(spec, size_error, TWIN_SEED).map_err(|e| e.to_string())
+}
+
+/// The cloth prediction model's set of `garment`, read from the prediction
+/// file `cache` when it is there and of that garment, else computed (and
+/// written there when given).
+fn cloth_model_set(garment: &GarmentSpec, cache: Option<&Path>) -> Result<PredictionSet, String> {
+    if let Some(path) = cache.filter(|p| p.exists()) {
+        let path = path.display().to_string();
+        if let Ok(set) = drape_io::prediction::read_prediction(&path)
+            && set.garment == *garment
+        {
+            return Ok(set);
+        }
+    }
+    let set = PredictionModel::Cloth
+        .predict(garment, Holds::NodesAndMidpoints)
+        .map_err(|e| e.to_string())?;
+    if let Some(path) = cache {
+        std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        drape_io::prediction::write_prediction(&path.display().to_string(), &set)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(set)
 }
 
 /// The results of one material: per procedure (in [`PROCEDURES`] order) the
@@ -383,8 +424,7 @@ fn twin_shapes(
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| format!("{}: a hold is missing or malformed", path.display()));
     }
-    let twin = drape_world::scene::perturbed_sizes(spec, size_error, TWIN_SEED)
-        .map_err(|e| e.to_string())?;
+    let twin = twin_of(spec, size_error)?;
     let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
     let hung =
         drape_world::hanging_shapes(&model, holds, world).map_err(|e| format!("twin: {e}"))?;
@@ -576,22 +616,44 @@ fn run_material(
     };
     for other in to_run {
         let cache = scenes.map(|d| d.join(name).join(other.cache_file));
-        let twins = twin_shapes(
-            &spec,
-            &holds,
-            &other.world,
-            scene_params.size_error,
-            cache.as_deref(),
-        )
-        .map_err(failed)?;
+        // The twin's shapes, set into each scene's spring-model set (the
+        // ceiling), or one set for every scene (the cloth model).
+        let (twins, cloth_set) = match &other.shapes {
+            OtherShapes::Twin(world) => (
+                twin_shapes(
+                    &spec,
+                    &holds,
+                    world,
+                    scene_params.size_error,
+                    cache.as_deref(),
+                )
+                .map_err(failed)?,
+                None,
+            ),
+            OtherShapes::ClothModel => {
+                let twin = twin_of(&spec, scene_params.size_error).map_err(failed)?;
+                (
+                    Vec::new(),
+                    Some(cloth_model_set(&twin, cache.as_deref()).map_err(failed)?),
+                )
+            }
+        };
         let mut per_procedure: Vec<Vec<SceneResult>> =
             PROCEDURES.iter().map(|_| Vec::new()).collect();
         for (hold, observation, truth_nodes, known, set) in &kept {
-            let mut twin_set = set.clone();
-            for (state, (nodes, surface)) in twin_set.states.iter_mut().zip(&twins) {
-                state.nodes.clone_from(nodes);
-                state.surface = Some(surface.clone());
-            }
+            let ceiling_set;
+            let twin_set = match &cloth_set {
+                Some(set) => set,
+                None => {
+                    let mut twin_set = set.clone();
+                    for (state, (nodes, surface)) in twin_set.states.iter_mut().zip(&twins) {
+                        state.nodes.clone_from(nodes);
+                        state.surface = Some(surface.clone());
+                    }
+                    ceiling_set = twin_set;
+                    &ceiling_set
+                }
+            };
             let shape_error_m = twin_set
                 .states
                 .iter()
@@ -607,7 +669,7 @@ fn run_material(
                 let (_, _, scored) = estimate_scored(
                     *hold,
                     observation,
-                    &twin_set,
+                    twin_set,
                     known,
                     *procedure,
                     shape_error_m,

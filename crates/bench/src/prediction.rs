@@ -1,23 +1,34 @@
 //! Speed stages of Section III: the prediction set of the default pullover.
 
+use std::time::Instant;
+
 use drape_garment::{GarmentSpec, Style};
 use drape_io::prediction_cache::PredictionModel;
-use drape_predict::{Holds, predict};
+use drape_predict::{Holds, PredictionSet, predict};
 
 use crate::{BenchError, Timing, time_runs};
 
 /// `prediction_set` (20 states, one thread), `prediction_set_parallel`
 /// (rayon's threads) and `prediction_set_midpoints` (nodes and midpoints,
 /// one thread); `prediction_set_cloth_model`: the cloth model's set, nodes
-/// and midpoints, one thread per core, timed once (it takes half a minute).
-pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
+/// and midpoints, one thread per core, timed once with no warm-up (it takes
+/// minutes). Also that set, for the estimate's stages.
+pub fn stages(runs: usize) -> Result<(Vec<(String, Timing)>, PredictionSet), BenchError> {
     let spec = GarmentSpec::with_defaults(Style::Pullover);
     let failed = |e: drape_predict::PredictError| BenchError::Stage {
         stage: "prediction_set".into(),
         reason: e.to_string(),
     };
     predict(&spec, Holds::Nodes, false).map_err(failed)?;
-    Ok(vec![
+    let start = Instant::now();
+    let cloth_set = PredictionModel::Cloth
+        .predict(&spec, Holds::NodesAndMidpoints)
+        .map_err(|e| BenchError::Stage {
+            stage: "prediction_set_cloth_model".into(),
+            reason: e.to_string(),
+        })?;
+    let cloth_timing = Timing::from_samples(vec![start.elapsed().as_secs_f64()]);
+    let stages = vec![
         (
             "prediction_set".into(),
             time_runs(runs, || predict(&spec, Holds::Nodes, false)),
@@ -30,11 +41,7 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
             "prediction_set_midpoints".into(),
             time_runs(runs, || predict(&spec, Holds::NodesAndMidpoints, false)),
         ),
-        (
-            "prediction_set_cloth_model".into(),
-            time_runs(1, || {
-                PredictionModel::Cloth.predict(&spec, Holds::NodesAndMidpoints)
-            }),
-        ),
-    ])
+        ("prediction_set_cloth_model".into(), cloth_timing),
+    ];
+    Ok((stages, cloth_set))
 }

@@ -9,9 +9,10 @@ use crate::{BenchError, Outcome, Timing};
 /// Runs every stage on one thread and tabulates the timings.
 pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     let mut stages: Vec<(String, Timing)> = Vec::new();
-    stages.extend(crate::prediction::stages(10)?);
+    let (prediction, cloth_set) = crate::prediction::stages(10)?;
+    stages.extend(prediction);
     stages.extend(crate::camera::stages(5)?);
-    stages.extend(crate::estimate::stages(15)?);
+    stages.extend(crate::estimate::stages(15, &cloth_set)?);
     stages.extend(crate::world::stages(3)?);
     let mut figures = Map::new();
     let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");

@@ -168,9 +168,9 @@ pub fn run(args: Args) -> Result<String> {
         .as_deref()
         .is_some_and(|dir| cache_path(dir, &spec, args.model).exists());
     if args.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
-        // Half a minute of silence would look like a hang.
+        // Minutes of silence would look like a hang.
         eprintln!(
-            "drape: computing the cloth model's prediction set for this garment (about half a minute)"
+            "drape: computing the cloth model's prediction set for this garment (a few minutes, once)"
         );
     }
     let (set, source) = load_prediction(

@@ -32,7 +32,7 @@ pub fn run(args: Args) -> Result<String> {
     let start = std::time::Instant::now();
     if args.model == PredictionModel::Cloth {
         eprintln!(
-            "drape: hanging the garment in the cloth model at every hold (about half a minute)"
+            "drape: hanging the garment and its size variants in the cloth model at every hold (a few minutes)"
         );
     }
     let set = args.model.predict(&spec, args.holds)?;
@@ -53,9 +53,16 @@ pub fn run(args: Args) -> Result<String> {
         .iter()
         .filter(|s| !s.diagnostics.converged)
         .count();
+    let mut holds = Vec::new();
+    for state in &set.states {
+        if !holds.contains(&state.held) {
+            holds.push(state.held);
+        }
+    }
     Ok(format!(
-        "predict: {} states of the {} in {:.1} ms, worst residual {worst:.1e} of a node's weight, {unconverged} unconverged (wrote {json})",
+        "predict: {} states ({} holds) of the {} in {:.1} ms, worst residual {worst:.1e} of a node's weight, {unconverged} unconverged (wrote {json})",
         set.states.len(),
+        holds.len(),
         spec.style,
         seconds * 1e3
     ))

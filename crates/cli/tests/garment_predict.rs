@@ -71,14 +71,21 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
         "cloth",
     ]);
     assert!(ok, "{stderr}");
+    // Every hold of the towel as described and as five variants of its sizes.
     assert!(
-        stdout.contains("12 states") && stdout.contains("0 unconverged"),
+        stdout.contains("72 states (12 holds)") && stdout.contains("0 unconverged"),
         "{stdout}"
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pred/prediction.json")).unwrap())
             .unwrap();
     for (k, state) in json["states"].as_array().unwrap().iter().enumerate() {
+        let k = k % 12;
+        assert!(
+            state["surface"]["triangles"]
+                .as_array()
+                .is_some_and(|t| !t.is_empty())
+        );
         let nodes = state["nodes"].as_array().unwrap();
         let height = |p: &serde_json::Value| p[2].as_f64().unwrap();
         // The held node at the grip, the towel below it (+Z down).

@@ -174,8 +174,11 @@ pub struct NextPoint {
 pub struct Consistency {
     /// Intersection over union of the silhouettes in the window.
     pub iou: Real,
-    /// Whether it passed.
+    /// Whether it passed (or was waived).
     pub consistent: bool,
+    /// Whether the check was waived: the extended procedure does not check a
+    /// state drawn from a surface at the lowest point.
+    pub waived: bool,
 }
 
 /// One candidate state in one view.
@@ -581,16 +584,17 @@ fn estimate_view(
     // Steps 5-6: next point and consistency, down the ranking.
     let mut chosen = None;
     timed(timing, "next_point_and_consistency", || {
-        let mut tried_states: Vec<usize> = Vec::new();
+        // The holds tried so far: a hold's depth mirror and its other shapes
+        // are the same try.
+        let mut tried: Vec<&HoldSpec> = Vec::new();
         for (k, (candidate, adjusted)) in candidates.iter_mut().enumerate() {
             let Some(adjusted) = adjusted else { break };
-            if tried_states.len() >= params.consistency_tries
-                && !tried_states.contains(&candidate.index)
-            {
-                break;
-            }
-            if !tried_states.contains(&candidate.index) {
-                tried_states.push(candidate.index);
+            let hold = &set.states[candidate.index].held;
+            if !tried.contains(&hold) {
+                if tried.len() >= params.consistency_tries {
+                    break;
+                }
+                tried.push(hold);
             }
             // A part the first gripper already holds is not the next one.
             let held = set.states[candidate.index]
@@ -618,6 +622,22 @@ fn estimate_view(
                 params.consistency_radius * h as Real,
                 params.consistency_min_iou,
             );
+            let mut consistency = consistency;
+            if !consistency.consistent
+                && params.procedure == Procedure::Extended
+                && point.kind == PointKind::LowestPoint
+                && set.states[candidate.index].surface.is_some()
+            {
+                // The lowest point is the observation's own, and where a
+                // hanging cloth's shapes differ most: a state drawn from its
+                // surface (the cloth model) failed the check there more
+                // often when right than when wrong. Without this exemption
+                // the cloth model's soft final states were right for 26 of
+                // 59 tuning scenes, 32 with it; the spring model's nodes
+                // keep the check (17 and 15 without it, 18 and 16 with).
+                consistency.consistent = true;
+                consistency.waived = true;
+            }
             candidate.next_point = Some(point);
             candidate.consistency = Some(consistency);
             if consistency.consistent {
@@ -794,6 +814,7 @@ pub fn contour_consistency(
     Consistency {
         iou,
         consistent: iou >= min_iou,
+        waived: false,
     }
 }
 
@@ -883,10 +904,18 @@ pub fn synthesise(
         reason,
         next_point: [None, None],
     };
+    // Of two views' choices, the one of better summed R over both views.
+    let better = |a: &'_ Candidate, b: &'_ Candidate| -> (usize, bool) {
+        let score = |c: &Candidate| by_state.get(&c.index).map_or(c.r, |s| s.0);
+        let best = if score(a) >= score(b) { a } else { b };
+        let mirrored = by_state.get(&best.index).map_or(best.mirrored, |s| s.1);
+        (best.index, mirrored)
+    };
     match (chosen[0], chosen[1]) {
-        (Some(a), Some(b)) if a.index == b.index => {
-            let mirrored = by_state.get(&a.index).map_or(a.mirrored, |s| s.1);
-            decide(a.index, mirrored, "left and right views agree".into())
+        // The same hold, though perhaps not the same of its shapes.
+        (Some(a), Some(b)) if a.held == b.held => {
+            let (index, mirrored) = better(a, b);
+            decide(index, mirrored, "left and right views agree".into())
         }
         (Some(only), None) | (None, Some(only)) => decide(
             only.index,
@@ -911,12 +940,9 @@ pub fn synthesise(
         (Some(a), Some(b)) => match params.procedure {
             Procedure::Paper => none(format!("left view chose {}, right view {}", a.held, b.held)),
             Procedure::Extended => {
-                // The better summed R of the two views' choices.
-                let score = |c: &Candidate| by_state.get(&c.index).map_or(c.r, |s| s.0);
-                let best = if score(a) >= score(b) { a } else { b };
-                let mirrored = by_state.get(&best.index).map_or(best.mirrored, |s| s.1);
+                let (index, mirrored) = better(a, b);
                 decide(
-                    best.index,
+                    index,
                     mirrored,
                     format!(
                         "views disagreed ({} vs {}); best R over both views",

@@ -502,3 +502,52 @@ fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for
     assert!((decision.confidence - expected).abs() < 1e-12);
     assert!(decision.confidence > 2.0 / 3.0);
 }
+
+#[test]
+fn the_extended_procedure_waives_the_check_at_the_lowest_point_of_a_surface_only() {
+    let (model, set) = pullover();
+    let surfaces = with_spread_surfaces(set, model, 1.0);
+    // An impossible threshold: every check fails unless waived. The one
+    // target is the part held in state 0: its candidates have the lowest
+    // point to hold next.
+    let strict = |procedure| EstimateParams {
+        consistency_min_iou: 1.01,
+        procedure,
+        targets: vec!["left_shoulder".into()],
+        ..Default::default()
+    };
+    let mut waived = 0;
+    for state in [0, 9] {
+        let observation = drape_estimate::overlay::synthetic_observation(
+            &rig(),
+            &surfaces,
+            model,
+            world_from_grip(),
+            state,
+            false,
+            CLOTH,
+            BACKGROUND,
+        )
+        .unwrap();
+        for (set, procedure) in [
+            (&surfaces, Procedure::Extended),
+            (&surfaces, Procedure::Paper),
+            (set, Procedure::Extended),
+        ] {
+            let result = estimate(&observation, set, model, &strict(procedure)).unwrap();
+            for candidate in result.views.iter().flat_map(|v| &v.candidates) {
+                let (Some(point), Some(check)) = (&candidate.next_point, candidate.consistency)
+                else {
+                    continue;
+                };
+                let waivable = procedure == Procedure::Extended
+                    && point.kind == PointKind::LowestPoint
+                    && set.states[candidate.index].surface.is_some();
+                assert_eq!(check.waived, waivable, "{candidate:?}");
+                assert_eq!(check.consistent, waivable, "{candidate:?}");
+                waived += usize::from(waivable);
+            }
+        }
+    }
+    assert!(waived > 0, "no lowest point among the checked candidates");
+}

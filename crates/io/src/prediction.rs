@@ -10,6 +10,8 @@
 //! ```
 //!
 //! Nodes are in the first gripper's frame, metres, node k at index k − 1.
+//! A hold may have several states: shapes the garment may take there (the
+//! cloth model's variants), which the estimate matches each on its own.
 //! `surface` is there when the prediction model has a finer surface than
 //! the nodes (the cloth model's mesh): vertices in the same frame, triangles
 //! as 0-based vertex indices.
@@ -107,14 +109,6 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
             .map_err(|e: String| FileError::field(path, &field("held"), e))?;
         held.weights(&model)
             .map_err(|e| FileError::field(path, &field("held"), e))?;
-        // Each hold has one hanging shape; a second would tie with the first.
-        if let Some(first) = out.iter().position(|s: &PredictedState| s.held == held) {
-            return Err(FileError::field(
-                path,
-                &field("held"),
-                format!("{held} is states[{first}]'s hold too"),
-            ));
-        }
         let nodes = s
             .get("nodes")
             .and_then(Value::as_array)

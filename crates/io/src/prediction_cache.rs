@@ -37,6 +37,7 @@ use drape_physics::spring_model::SolveDiagnostics;
 use drape_predict::{
     Holds, MODEL_VERSION, PredictError, PredictedState, PredictionSet, Surface, hold_specs, predict,
 };
+use drape_world::scene::perturbed_sizes;
 use drape_world::{WorldError, WorldParams, hanging_shapes};
 use serde_json::Value;
 
@@ -76,8 +77,22 @@ pub enum PredictionCacheError {
 /// cell's own simulation again, and it takes 3 to 5 minutes.
 pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
 
+/// How many garments the cloth model hangs at every hold: the garment as
+/// described, and `CLOTH_MODEL_VARIANTS − 1` more whose sizes are drawn
+/// within [`CLOTH_MODEL_SIZE_SPREAD`] of it. A hanging cloth has many
+/// resting shapes, and which one it takes turns on details: two garments a
+/// few percent apart, held at the same point, often hang 10 cm apart (RMS
+/// over the nodes). Each variant is one more shape the estimate matches
+/// (states of the same hold; the decision is the hold).
+pub const CLOTH_MODEL_VARIANTS: usize = 6;
+
+/// The spread of the variants' sizes: each size scaled by `1 + e`, `e`
+/// uniform in ±3 %, a tape measure's error on cloth.
+pub const CLOTH_MODEL_SIZE_SPREAD: f64 = 0.03;
+
 /// The version of the cloth model's shapes (see [`MODEL_VERSION`]).
-/// 1: the first release; 2: each state keeps its mesh as its surface.
+/// 1: the first release; 2: each state keeps its mesh as its surface, and
+/// the set holds [`CLOTH_MODEL_VARIANTS`] shapes per hold.
 pub const CLOTH_MODEL_VERSION: u32 = 2;
 
 /// Which model predicts the hanging shapes.
@@ -128,38 +143,55 @@ impl PredictionModel {
     ) -> Result<PredictionSet, PredictionCacheError> {
         match self {
             PredictionModel::Spring => Ok(predict(spec, holds, true)?),
-            PredictionModel::Cloth => {
-                let model = GarmentModel::build(spec).map_err(PredictError::from)?;
-                let specs = hold_specs(&model, holds);
-                let hung = hanging_shapes(&model, &specs, &PredictionModel::cloth_params())?;
-                let states = specs
-                    .into_iter()
-                    .zip(hung.shapes)
-                    .map(|(held, shape)| PredictedState {
-                        held,
-                        nodes: shape.nodes,
-                        surface: Some(Surface {
-                            vertices: shape.vertices,
-                            triangles: hung.triangles.clone(),
-                        }),
-                        // The cloth's settle in the spring solve's terms: its
-                        // time steps, and its largest vertex residual over
-                        // the vertex's weight.
-                        diagnostics: SolveDiagnostics {
-                            iterations: shape.report.lift_stages + shape.report.settle.steps,
-                            final_iterations: shape.report.settle.steps,
-                            residual_relative: shape.report.settle.max_residual,
-                            converged: shape.report.settle.settled,
-                        },
-                    })
-                    .collect();
-                Ok(PredictionSet {
-                    garment: spec.clone(),
-                    states,
-                })
-            }
+            PredictionModel::Cloth => predict_cloth(spec, holds, CLOTH_MODEL_VARIANTS),
         }
     }
+}
+
+/// The cloth model's prediction set with `variants` garments per hold (see
+/// [`CLOTH_MODEL_VARIANTS`]): the states of the garment as described, then
+/// those of each variant, every one in the same hold order.
+pub fn predict_cloth(
+    spec: &GarmentSpec,
+    holds: Holds,
+    variants: usize,
+) -> Result<PredictionSet, PredictionCacheError> {
+    let mut states = Vec::new();
+    for variant in 0..variants {
+        let garment = match variant {
+            0 => spec.clone(),
+            v => perturbed_sizes(spec, CLOTH_MODEL_SIZE_SPREAD, v as u64)?,
+        };
+        let model = GarmentModel::build(&garment).map_err(PredictError::from)?;
+        let specs = hold_specs(&model, holds);
+        let hung = hanging_shapes(&model, &specs, &PredictionModel::cloth_params())?;
+        states.extend(
+            specs
+                .into_iter()
+                .zip(hung.shapes)
+                .map(|(held, shape)| PredictedState {
+                    held,
+                    nodes: shape.nodes,
+                    surface: Some(Surface {
+                        vertices: shape.vertices,
+                        triangles: hung.triangles.clone(),
+                    }),
+                    // The cloth's settle in the spring solve's terms: its
+                    // time steps, and its largest vertex residual over the
+                    // vertex's weight.
+                    diagnostics: SolveDiagnostics {
+                        iterations: shape.report.lift_stages + shape.report.settle.steps,
+                        final_iterations: shape.report.settle.steps,
+                        residual_relative: shape.report.settle.max_residual,
+                        converged: shape.report.settle.settled,
+                    },
+                }),
+        );
+    }
+    Ok(PredictionSet {
+        garment: spec.clone(),
+        states,
+    })
 }
 
 /// Where a prediction set came from.

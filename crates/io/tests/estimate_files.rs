@@ -14,7 +14,7 @@ use drape_io::file_error::FileError;
 use drape_io::image::{ImageFileError, read_mask, read_rgb_image, write_png};
 use drape_io::prediction_cache::{
     PredictionCacheError, PredictionModel, PredictionSource, cache_dir_from_env, cache_path,
-    canonical_garment_json, garment_key, load_prediction,
+    canonical_garment_json, garment_key, load_prediction, predict_cloth,
 };
 use drape_predict::Holds;
 use image::{Rgb, RgbImage};
@@ -120,6 +120,7 @@ fn sample_estimate() -> StateEstimate {
     chosen.consistency = Some(Consistency {
         iou: 0.9,
         consistent: true,
+        waived: false,
     });
     let left = ViewEstimate {
         grip_px: [320.0, 90.0],
@@ -355,26 +356,39 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
 
 #[test]
 fn the_cloth_model_hangs_every_state_from_its_held_node() {
-    // The towel at the cloth model's 5 cm mesh: its 12 node holds.
-    let set = PredictionModel::Cloth
-        .predict(&towel(0.5), Holds::Nodes)
-        .unwrap();
-    assert_eq!(set.states.len(), 12);
-    for (k, state) in set.states.iter().enumerate() {
-        // The held node is between the jaws, at the grip frame's origin, and
-        // the cloth hangs below it (+Z down), settled.
-        assert!(
-            state.nodes[k].coords.norm() < 0.01,
-            "{}: {:?}",
-            state.held,
-            state.nodes[k]
-        );
-        assert!(state.nodes.iter().all(|p| p.z > -0.05), "{}", state.held);
-        assert!(state.nodes.iter().any(|p| p.z > 0.3), "{}", state.held);
-        assert!(
-            state.diagnostics.converged,
-            "{}: {:?}",
-            state.held, state.diagnostics
-        );
+    // The towel at the cloth model's 5 cm mesh: its 12 node holds, as
+    // described and as one variant of other sizes.
+    let set = predict_cloth(&towel(0.5), Holds::Nodes, 2).unwrap();
+    assert_eq!(set.states.len(), 24);
+    let (described, variant) = set.states.split_at(12);
+    for (k, (state, other)) in described.iter().zip(variant).enumerate() {
+        assert_eq!(state.held, other.held);
+        // Other sizes, another shape.
+        assert_ne!(state.nodes, other.nodes);
+        for state in [state, other] {
+            // The held node is between the jaws, at the grip frame's origin,
+            // and the cloth hangs below it (+Z down), settled, its surface
+            // with it.
+            assert!(
+                state.nodes[k].coords.norm() < 0.01,
+                "{}: {:?}",
+                state.held,
+                state.nodes[k]
+            );
+            let surface = state
+                .surface
+                .as_ref()
+                .expect("the cloth model keeps its mesh");
+            assert!(surface.vertices.len() > state.nodes.len());
+            for points in [&state.nodes, &surface.vertices] {
+                assert!(points.iter().all(|p| p.z > -0.05), "{}", state.held);
+                assert!(points.iter().any(|p| p.z > 0.3), "{}", state.held);
+            }
+            assert!(
+                state.diagnostics.converged,
+                "{}: {:?}",
+                state.held, state.diagnostics
+            );
+        }
     }
 }

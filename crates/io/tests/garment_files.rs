@@ -170,16 +170,16 @@ fn prediction_files_round_trip_and_check_their_garment() {
     std::fs::write(&path, value.to_string()).unwrap();
     let message = read_prediction(&path).unwrap_err().to_string();
     assert!(message.contains("states[0].nodes"), "{message}");
-    // So is a hold given twice: its two shapes would compete as one state.
+    // A hold given twice is two shapes of it (the cloth model's variants).
     write_prediction(&path, &set).unwrap();
     let mut twice: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let first = twice["states"][1].clone();
     twice["states"].as_array_mut().unwrap().push(first);
     std::fs::write(&path, twice.to_string()).unwrap();
-    let message = read_prediction(&path).unwrap_err().to_string();
-    assert!(message.contains("states[1]'s hold too"), "{message}");
-    // So is a set without states: an estimate from it could decide nothing.
+    let back = read_prediction(&path).unwrap();
+    assert_eq!(back.states.last(), Some(&set.states[1]));
+    // A set without states is refused: an estimate from it could decide nothing.
     value["states"] = json!([]);
     std::fs::write(&path, value.to_string()).unwrap();
     let message = read_prediction(&path).unwrap_err().to_string();

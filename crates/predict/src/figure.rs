@@ -12,14 +12,20 @@ use crate::PredictionSet;
 /// Pixels per metre in the figure.
 const SCALE: f64 = 120.0;
 
-/// An SVG of the rest layout followed by every state of `set`.
+/// An SVG of the rest layout followed by every hold of `set`, each drawn
+/// from its first state (a hold's other states are other shapes of it).
 pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
     // Each panel: the 2D points of one drawing, in figure units (y down).
     let mut panels: Vec<(String, Vec<Point2>)> = vec![(
         "rest layout".into(),
         model.nodes.iter().map(|p| Point2::new(p.x, -p.y)).collect(),
     )];
+    let mut drawn = Vec::new();
     for state in &set.states {
+        if drawn.contains(&state.held) {
+            continue;
+        }
+        drawn.push(state.held);
         panels.push((
             state.held.to_string(),
             state.nodes.iter().map(|p| Point2::new(p.x, p.z)).collect(),

@@ -141,7 +141,9 @@ pub struct Surface {
 pub struct PredictionSet {
     /// The garment it was computed for.
     pub garment: GarmentSpec,
-    /// The states, nodes first (in node order), then midpoints.
+    /// The states, nodes first (in node order), then midpoints. A model
+    /// that gives several shapes per hold (the cloth model's variants)
+    /// repeats that order for each.
     pub states: Vec<PredictedState>,
 }
 
