@@ -357,11 +357,17 @@ fn twin_of(spec: &GarmentSpec, size_error: f64) -> Result<GarmentSpec, String> {
 /// The cloth prediction model's set of `garment`, read from the prediction
 /// file `cache` when it is there and of that garment, else computed (and
 /// written there when given).
-fn cloth_model_set(garment: &GarmentSpec, cache: Option<&Path>) -> Result<PredictionSet, String> {
+fn cloth_model_set(
+    garment: &GarmentSpec,
+    holds: usize,
+    cache: Option<&Path>,
+) -> Result<PredictionSet, String> {
     if let Some(path) = cache.filter(|p| p.exists()) {
         let path = path.display().to_string();
+        // The garment's, and of as many variants as the model now hangs.
         if let Ok(set) = drape_io::prediction::read_prediction(&path)
             && set.garment == *garment
+            && set.states.len() == holds * CLOTH_MODEL_VARIANTS
         {
             return Ok(set);
         }
@@ -634,7 +640,7 @@ fn run_material(
                 let twin = twin_of(&spec, scene_params.size_error).map_err(failed)?;
                 (
                     Vec::new(),
-                    Some(cloth_model_set(&twin, cache.as_deref()).map_err(failed)?),
+                    Some(cloth_model_set(&twin, holds.len(), cache.as_deref()).map_err(failed)?),
                 )
             }
         };

@@ -150,6 +150,23 @@ fn with_spread_surfaces(set: &PredictionSet, model: &GarmentModel, spread: f64) 
     set
 }
 
+/// State `index` of `set` painted in both cameras, held at
+/// [`world_from_grip`].
+fn painted(set: &PredictionSet, index: usize) -> Observation {
+    let (model, _) = pullover();
+    drape_estimate::overlay::synthetic_observation(
+        &rig(),
+        set,
+        model,
+        world_from_grip(),
+        index,
+        false,
+        CLOTH,
+        BACKGROUND,
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_state_with_a_surface_is_drawn_from_its_surface() {
     let (model, set) = pullover();
@@ -196,17 +213,7 @@ fn synthetic_pairs_drawn_from_surfaces_are_recognised() {
     let (model, set) = pullover();
     let set = with_spread_surfaces(set, model, 1.4);
     for state in [0, 9, 11] {
-        let observation = drape_estimate::overlay::synthetic_observation(
-            &rig(),
-            &set,
-            model,
-            world_from_grip(),
-            state,
-            false,
-            CLOTH,
-            BACKGROUND,
-        )
-        .unwrap();
+        let observation = painted(&set, state);
         let result = estimate(&observation, &set, model, &EstimateParams::default()).unwrap();
         let held = set.states[state].held.to_string();
         assert_eq!(
@@ -518,17 +525,7 @@ fn the_extended_procedure_waives_the_check_at_the_lowest_point_of_a_surface_only
     };
     let mut waived = 0;
     for state in [0, 9] {
-        let observation = drape_estimate::overlay::synthetic_observation(
-            &rig(),
-            &surfaces,
-            model,
-            world_from_grip(),
-            state,
-            false,
-            CLOTH,
-            BACKGROUND,
-        )
-        .unwrap();
+        let observation = painted(&surfaces, state);
         for (set, procedure) in [
             (&surfaces, Procedure::Extended),
             (&surfaces, Procedure::Paper),

@@ -79,12 +79,18 @@ pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
 
 /// How many garments the cloth model hangs at every hold: the garment as
 /// described, and `CLOTH_MODEL_VARIANTS − 1` more whose sizes are drawn
-/// within [`CLOTH_MODEL_SIZE_SPREAD`] of it. A hanging cloth has many
-/// resting shapes, and which one it takes turns on details: two garments a
-/// few percent apart, held at the same point, often hang 10 cm apart (RMS
-/// over the nodes). Each variant is one more shape the estimate matches
-/// (states of the same hold; the decision is the hold).
-pub const CLOTH_MODEL_VARIANTS: usize = 6;
+/// within [`CLOTH_MODEL_SIZE_SPREAD`] of it (it joins the cache key).
+///
+/// A hanging cloth has many resting shapes, and which one it takes turns on
+/// details: two garments a few percent apart, held at the same point, often
+/// hang 10 cm apart (RMS over the nodes). Each variant is one more shape the
+/// estimate matches (states of the same hold; the decision is the hold).
+/// Final states right of 59, stiff and soft, on the benchmark's scenes and
+/// on the 118 tuning scenes (seeds 5000 on), summed: 1 garment 68 and 65, 2
+/// 64 and 64, 3 70 and 61, 4 73 and 67, 6 77 and 61 (at 36c5be0). Four: the
+/// stiff garment gains, the soft one does not lose, at two thirds of six's
+/// cost.
+pub const CLOTH_MODEL_VARIANTS: usize = 4;
 
 /// The spread of the variants' sizes: each size scaled by `1 + e`, `e`
 /// uniform in ±3 %, a tape measure's error on cloth.
@@ -304,7 +310,11 @@ fn fnv1a_64(bytes: &[u8]) -> u64 {
 pub fn garment_key(spec: &GarmentSpec, model: PredictionModel) -> String {
     match model {
         PredictionModel::Spring => key_for(spec, MODEL_VERSION, ""),
-        PredictionModel::Cloth => key_for(spec, CLOTH_MODEL_VERSION, " cloth"),
+        PredictionModel::Cloth => key_for(
+            spec,
+            CLOTH_MODEL_VERSION,
+            &format!(" cloth x{CLOTH_MODEL_VARIANTS}"),
+        ),
     }
 }
 
