@@ -68,13 +68,14 @@ pub enum PredictionCacheError {
 }
 
 /// Mesh edge of the cloth prediction model, metres. 5 cm: the pullover's
-/// 59 holds take about 27 s on two cores, and on the benchmark's scenes
-/// (`drape bench paper --ceiling`, at 3e0de6c) the final state was right for
-/// 29 (stiff) and 22 (soft) of 59, against 21 and 19 with the spring model.
-/// The same twin held at other edges gave 28 and 21 at 3.5 cm, 24 and 16 at
-/// 7 cm, and 35 and 31 at 2.5 cm; but at 2.5 cm the model lifts the garment
-/// exactly as the cell does (the cell's lift edge), so there it is the
-/// cell's own simulation again, and it takes 3 to 5 minutes.
+/// 59 holds take about 27 s a garment on two cores. With one garment per
+/// hold and its nodes only (at 3e0de6c, `drape bench paper --ceiling`), the
+/// final state was right for 29 (stiff) and 22 (soft) of 59, against 21 and
+/// 19 with the spring model; the same twin held at other edges gave 28 and
+/// 21 at 3.5 cm, 24 and 16 at 7 cm, and 35 and 31 at 2.5 cm; but at 2.5 cm
+/// the model lifts the garment exactly as the cell does (the cell's lift
+/// edge), so there it is the cell's own simulation again, and it takes 3 to
+/// 5 minutes.
 pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
 
 /// How many garments the cloth model hangs at every hold: the garment as
