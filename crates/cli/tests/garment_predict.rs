@@ -71,9 +71,10 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
         "cloth",
     ]);
     assert!(ok, "{stderr}");
-    // Every hold of the towel as described and as five variants of its sizes.
+    // Every hold of the towel as described and as variants of its sizes.
+    let states = 12 * drape_io::prediction_cache::CLOTH_MODEL_VARIANTS;
     assert!(
-        stdout.contains("72 states (12 holds)") && stdout.contains("0 unconverged"),
+        stdout.contains(&format!("{states} states (12 holds)")) && stdout.contains("0 unconverged"),
         "{stdout}"
     );
     let json: serde_json::Value =
