@@ -64,22 +64,23 @@ def load(scene):
     """The states' summed R (as `synthesise` sums them), the decision and the truth."""
     estimate = json.load(open(os.path.join(scene, "estimate", "estimate.json")))
     views = [v for v in estimate["views"].values() if not v.get("no_region")]
-    summed = {}
+    summed, held_of = {}, {}
     for view in views:
         for c in view["candidates"]:
             if c["dropped"] is None:
-                entry = summed.setdefault((c["held"], c["mirrored"]), [0.0, 0])
+                entry = summed.setdefault((c["index"], c["mirrored"]), [0.0, 0])
                 entry[0] += c["r"]
                 entry[1] += 1
+                held_of[c["index"]] = c["held"]
     by_state = {}
-    for (held, _), (r, n) in summed.items():
+    for (index, _), (r, n) in summed.items():
         if n == max(len(views), 1):
-            by_state[held] = max(by_state.get(held, -math.inf), r)
+            by_state[index] = max(by_state.get(index, -math.inf), r)
     decision = estimate["decision"]
     truth = json.load(open(os.path.join(scene, "truth.json")))["held"]["spec"]
     decided = decision["held"]
     return {
-        "by_state": by_state,
+        "by_state": [(held_of[i], r) for i, r in by_state.items()],
         "decided": decided,
         "confidence": decision["confidence"],
         "right": decided is not None and within_half_edge(decided, truth),
@@ -88,13 +89,15 @@ def load(scene):
 
 
 def confidence(scene, temperature):
+    """`hold_posterior` of the decided hold: the softmax weight of the states
+    held within half an edge of it."""
     decided = scene["decided"]
-    if decided not in scene["by_state"]:
+    if decided is None or not scene["by_state"]:
         return 0.0
-    r0 = scene["by_state"][decided]
-    weights = {h: math.exp((r - r0) / temperature) for h, r in scene["by_state"].items()}
-    right = sum(w for h, w in weights.items() if within_half_edge(h, decided))
-    return right / sum(weights.values())
+    top = max(r for _, r in scene["by_state"])
+    weights = [(h, math.exp((r - top) / temperature)) for h, r in scene["by_state"]]
+    right = sum(w for h, w in weights if within_half_edge(h, decided))
+    return right / sum(w for _, w in weights)
 
 
 def scores(scenes, temperature):

@@ -27,7 +27,8 @@ const CONTACT_SHEET_CANDIDATES: usize = 6;
 enum ProcedureArg {
     /// The paper's: node states only, the two views must agree.
     Paper,
-    /// Beyond the paper: states between nodes, depth mirrors, stereo scoring.
+    /// Beyond the paper: states between nodes, depth mirrors, and ranking by
+    /// the probability of the hold over both views.
     Extended,
 }
 
@@ -74,7 +75,8 @@ pub struct Args {
     prediction: Option<PathBuf>,
     /// The model that predicts the hanging shapes, when no --prediction is
     /// given: spring (the paper's) or cloth (the cell's continuum cloth at
-    /// a 5 cm mesh; about 30 s the first time for a pullover, then cached).
+    /// a 5 cm mesh, the garment and three variants of its sizes; a minute or
+    /// two the first time for a pullover, then cached).
     #[arg(long, default_value = "spring")]
     model: PredictionModel,
 }

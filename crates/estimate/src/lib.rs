@@ -16,7 +16,10 @@
 //!    (the garment may be held between nodes), then stretched horizontally to
 //!    the observed width, separately left and right of the holding point;
 //! 4. **overlap ratio** `R = overlap/model + overlap/observed` (0 to 2)
-//!    ([`overlap_ratio`]), and **ranking by R**;
+//!    ([`overlap_ratio`]), and **ranking** ([`rank_candidates`]): by R in
+//!    the paper's procedure; in the extended one, by how probably the
+//!    garment is held within half an edge of the candidate's hold, given both
+//!    views' R ([`hold_posterior`]), then by R;
 //! 5. **the next point to hold** ([`next_point`]): the observed edge point
 //!    nearest the target part (a shoulder) if the part is easy to grasp in the
 //!    model appearance (not concave, not overlapped), else the lowest point of
@@ -31,11 +34,18 @@
 //! [`Procedure::Paper`] is the paper's procedure as it is: node states only,
 //! and the views must agree. [`Procedure::Extended`] goes beyond it: states
 //! held between nodes when the prediction set has them, both depth mirrors
-//! (perspective tells them apart a little), and, when the views disagree,
-//! the state with the best R summed over both views. Either way the decision
-//! carries a confidence: of the softmax weights of the states' summed R,
-//! the share of the states within half an edge of it (for which it would be
-//! right).
+//! (perspective tells them apart a little), a ranking by the posterior
+//! probability of the hold's neighbourhood rather than by R (see below),
+//! and, when the views disagree, the more probable of their choices. Either
+//! way the decision carries a confidence: of the softmax weights of the
+//! states' summed R, the share of the states within half an edge of it (for
+//! which it would be right).
+//!
+//! Ranking by that probability makes the extended decision the hold most
+//! probably within half an edge of the truth, not the single best-fitting
+//! shape. Where shapes fit about equally, as those of the holds around one
+//! node do, it prefers the node, which is right for all of them, to one of
+//! its midpoints, which is right for itself alone.
 
 pub mod appearance;
 pub mod overlay;
@@ -74,7 +84,8 @@ pub struct Observation {
 pub enum Procedure {
     /// The paper's, as published.
     Paper,
-    /// With midpoint states, depth mirrors and stereo scoring.
+    /// With midpoint states, depth mirrors, and ranking and synthesis by the
+    /// posterior probability of the hold over both views.
     Extended,
 }
 
@@ -215,8 +226,8 @@ pub struct ViewEstimate {
     pub region_pixels: usize,
     /// Why no region was found, if so.
     pub no_region: Option<String>,
-    /// Candidates ranked by R, those dropped before R (length, behind the
-    /// camera) last; one that failed the consistency check keeps its rank
+    /// Candidates ranked ([`rank_candidates`]), those dropped before R
+    /// (length, behind the camera) last; one that failed the consistency check keeps its rank
     /// and says why in `dropped`.
     pub candidates: Vec<Candidate>,
     /// Index (into `candidates`) of the one chosen in this view.
@@ -366,16 +377,39 @@ pub fn estimate(
         .map(|s| s.drawn_triangles(&model.triangles))
         .collect();
     let mut timing = BTreeMap::new();
-    let views = [0, 1].map(|k| {
-        estimate_view(
+    let mut scored = [0, 1].map(|k| {
+        score_view(
             cameras[k],
             &observation.images[k],
             observation.masks[k].as_ref(),
             grip_px[k],
             set,
             &triangles,
-            model,
             &observation.world_from_grip,
+            params,
+            &mut timing,
+        )
+    });
+    // The extended procedure ranks each view's candidates by how probably
+    // the garment is held within half an edge of their hold, over both views;
+    // the paper's, by the view's R alone.
+    let posterior = match params.procedure {
+        Procedure::Paper => Vec::new(),
+        Procedure::Extended => hold_posterior(
+            [&scored[0].view, &scored[1].view],
+            set,
+            params.confidence_temperature,
+        ),
+    };
+    for scored in &mut scored {
+        rank_candidates(&mut scored.view.candidates, &posterior);
+    }
+    let views = scored.map(|view| {
+        choose_in_view(
+            view,
+            set,
+            &triangles,
+            model,
             &target_nodes,
             params,
             &mut timing,
@@ -423,30 +457,62 @@ fn state_number(held: &HoldSpec) -> u32 {
     }
 }
 
+/// One view after steps 1-4: its candidates, the adjusted appearance of
+/// each not dropped, and what steps 5-6 need of the observation.
+struct ScoredView {
+    view: ViewEstimate,
+    adjusted: BTreeMap<(usize, bool), Appearance>,
+    /// The observed region and its boundary pixels; none without a region.
+    observed: Option<(Mask, Vec<(usize, usize)>)>,
+    counter: CoverageCounter,
+}
+
+/// Step 4's ranking, dropped candidates last: by `posterior`, per state
+/// (see [`hold_posterior`]; all equal when it is empty), then by R; ties
+/// keep prediction-set order.
+pub fn rank_candidates(candidates: &mut [Candidate], posterior: &[Real]) {
+    let of = |c: &Candidate| posterior.get(c.index).copied().unwrap_or(0.0);
+    candidates.sort_by(|a, b| {
+        a.dropped
+            .is_some()
+            .cmp(&b.dropped.is_some())
+            .then(of(b).total_cmp(&of(a)))
+            .then(b.r.total_cmp(&a.r))
+            .then(a.index.cmp(&b.index))
+            .then(a.mirrored.cmp(&b.mirrored))
+    });
+}
+
+/// Steps 1-4 in one view: the observed region, and every hypothesis's
+/// appearance selected by length, adjusted and scored by R (unranked).
 #[allow(clippy::too_many_arguments)]
-fn estimate_view(
+fn score_view(
     camera: &Camera,
     image: &RgbImage,
     mask: Option<&Mask>,
     grip_px: Option<Point2>,
     set: &PredictionSet,
     triangles: &[Vec<[usize; 3]>],
-    model: &GarmentModel,
     world_from_grip: &Pose,
-    targets: &[(String, usize)],
     params: &EstimateParams,
     timing: &mut BTreeMap<&'static str, Real>,
-) -> ViewEstimate {
+) -> ScoredView {
     let (w, h) = (image.width() as usize, image.height() as usize);
-    let empty = |grip: Option<Point2>, why: String| ViewEstimate {
-        grip_px: grip.map_or([Real::NAN; 2], |p| [p.x, p.y]),
-        region_pixels: 0,
-        no_region: Some(why),
-        candidates: Vec::new(),
-        chosen: None,
+    let mut counter = CoverageCounter::new(w, h);
+    let empty = |grip: Option<Point2>, why: String, counter| ScoredView {
+        view: ViewEstimate {
+            grip_px: grip.map_or([Real::NAN; 2], |p| [p.x, p.y]),
+            region_pixels: 0,
+            no_region: Some(why),
+            candidates: Vec::new(),
+            chosen: None,
+        },
+        adjusted: BTreeMap::new(),
+        observed: None,
+        counter,
     };
     let Some(grip) = grip_px else {
-        return empty(None, NoRegion::GripOutside.to_string());
+        return empty(None, NoRegion::GripOutside.to_string(), counter);
     };
     // Step 1.
     let region = timed(timing, "observed_region", || {
@@ -454,16 +520,14 @@ fn estimate_view(
     });
     let observed = match region {
         Ok(m) => m,
-        Err(why) => return empty(Some(grip), why.to_string()),
+        Err(why) => return empty(Some(grip), why.to_string(), counter),
     };
     let observed_pixels = observed.count();
-    let Some((_, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
-        return empty(Some(grip), "empty region".into());
+    let Some((obs_left, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
+        return empty(Some(grip), "empty region".into(), counter);
     };
-    let (obs_left, _, _, _) = region::bounding_box(&observed).expect("non-empty");
     let observed_length = (obs_low as Real - grip.y).max(1.0);
     let truncated = obs_low + 1 >= h;
-    let boundary = region::boundary_pixels(&observed);
 
     // Step 2.
     let appearances: Vec<((usize, bool), Option<Appearance>)> =
@@ -485,7 +549,6 @@ fn estimate_view(
         });
 
     // Steps 2-4: select, adjust, overlap ratio.
-    let mut counter = CoverageCounter::new(w, h);
     let blank = |index: usize, mirrored: bool| Candidate {
         index,
         state: state_number(&set.states[index].held),
@@ -571,24 +634,56 @@ fn estimate_view(
             candidates.push((candidate, None));
         }
     }
-    // Ranking by R, dropped last; ties keep prediction-set order.
-    candidates.sort_by(|(a, _), (b, _)| {
-        a.dropped
-            .is_some()
-            .cmp(&b.dropped.is_some())
-            .then(b.r.total_cmp(&a.r))
-            .then(a.index.cmp(&b.index))
-            .then(a.mirrored.cmp(&b.mirrored))
-    });
+    let adjusted = candidates
+        .iter_mut()
+        .filter_map(|(c, a)| Some(((c.index, c.mirrored), a.take()?)))
+        .collect();
+    let candidates = candidates.into_iter().map(|(c, _)| c).collect();
+    let boundary = region::boundary_pixels(&observed);
+    ScoredView {
+        view: ViewEstimate {
+            grip_px: [grip.x, grip.y],
+            region_pixels: observed_pixels,
+            no_region: None,
+            candidates,
+            chosen: None,
+        },
+        adjusted,
+        observed: Some((observed, boundary)),
+        counter,
+    }
+}
 
-    // Steps 5-6: next point and consistency, down the ranking.
-    let mut chosen = None;
+/// Steps 5-6 in one view: the next point and the contour-consistency check,
+/// down the ranking, until a candidate passes or
+/// [`EstimateParams::consistency_tries`] holds have been tried.
+fn choose_in_view(
+    scored: ScoredView,
+    set: &PredictionSet,
+    triangles: &[Vec<[usize; 3]>],
+    model: &GarmentModel,
+    targets: &[(String, usize)],
+    params: &EstimateParams,
+    timing: &mut BTreeMap<&'static str, Real>,
+) -> ViewEstimate {
+    let ScoredView {
+        mut view,
+        adjusted,
+        observed,
+        mut counter,
+    } = scored;
+    let Some((observed, boundary)) = observed else {
+        return view;
+    };
+    let h = observed.height() as Real;
     timed(timing, "next_point_and_consistency", || {
         // The holds tried so far: a hold's depth mirror and its other shapes
         // are the same try.
         let mut tried: Vec<&HoldSpec> = Vec::new();
-        for (k, (candidate, adjusted)) in candidates.iter_mut().enumerate() {
-            let Some(adjusted) = adjusted else { break };
+        for (k, candidate) in view.candidates.iter_mut().enumerate() {
+            let Some(adjusted) = adjusted.get(&(candidate.index, candidate.mirrored)) else {
+                break;
+            };
             let hold = &set.states[candidate.index].held;
             if !tried.contains(&hold) {
                 if tried.len() >= params.consistency_tries {
@@ -597,10 +692,7 @@ fn estimate_view(
                 tried.push(hold);
             }
             // A part the first gripper already holds is not the next one.
-            let held = set.states[candidate.index]
-                .held
-                .weights(model)
-                .unwrap_or_default();
+            let held = hold.weights(model).unwrap_or_default();
             let free: Vec<(String, usize)> = targets
                 .iter()
                 .filter(|(_, node)| !held.iter().any(|&(i, _)| i == *node))
@@ -612,17 +704,16 @@ fn estimate_view(
                 &boundary,
                 &free,
                 &triangles[candidate.index],
-                params.concave_margin * h as Real,
+                params.concave_margin * h,
             );
             let silhouette = counter.mask(adjusted, &triangles[candidate.index]);
-            let consistency = contour_consistency(
+            let mut consistency = contour_consistency(
                 &observed,
                 &silhouette,
                 &point,
-                params.consistency_radius * h as Real,
+                params.consistency_radius * h,
                 params.consistency_min_iou,
             );
-            let mut consistency = consistency;
             if !consistency.consistent
                 && params.procedure == Procedure::Extended
                 && point.kind == PointKind::LowestPoint
@@ -641,7 +732,7 @@ fn estimate_view(
             candidate.next_point = Some(point);
             candidate.consistency = Some(consistency);
             if consistency.consistent {
-                chosen = Some(k);
+                view.chosen = Some(k);
                 break;
             }
             candidate.dropped = Some(format!(
@@ -650,13 +741,7 @@ fn estimate_view(
             ));
         }
     });
-    ViewEstimate {
-        grip_px: [grip.x, grip.y],
-        region_pixels: observed_pixels,
-        no_region: None,
-        candidates: candidates.into_iter().map(|(c, _)| c).collect(),
-        chosen,
-    }
+    view
 }
 
 /// Step 2 (i): the model's length below the grip over the observed one, and
@@ -828,47 +913,9 @@ pub fn synthesise(
         .iter()
         .map(|v| v.chosen.map(|k| &v.candidates[k]))
         .collect();
-    // Summed R of each (state, mirrored) seen in both views and not dropped.
-    let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
-    for view in views {
-        for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
-            let entry = summed.entry((c.index, c.mirrored)).or_insert((0.0, 0));
-            entry.0 += c.r;
-            entry.1 += 1;
-        }
-    }
-    let views_seen = views
-        .iter()
-        .filter(|v| v.no_region.is_none())
-        .count()
-        .max(1);
-    let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
-    for (&(index, mirrored), &(r, n)) in &summed {
-        if n == views_seen {
-            let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
-            if r > best.0 {
-                *best = (r, mirrored);
-            }
-        }
-    }
-    // The softmax weights of the states' summed R are a posterior over where
-    // the garment is held; the confidence is the weight of the holds for
-    // which the decision is right (within half an edge of it).
-    let confidence_of = |index: usize| -> Real {
-        let Some(&(decided, _)) = by_state.get(&index) else {
-            return 0.0;
-        };
-        let decided_hold = &set.states[index].held;
-        let (mut right, mut total) = (0.0, 0.0);
-        for (&other, &(r, _)) in &by_state {
-            let weight = ((r - decided) / params.confidence_temperature).exp();
-            total += weight;
-            if set.states[other].held.within_half_edge(decided_hold) {
-                right += weight;
-            }
-        }
-        right / total
-    };
+    let by_state = summed_r([&views[0], &views[1]]);
+    let posterior = hold_posterior([&views[0], &views[1]], set, params.confidence_temperature);
+    let confidence_of = |index: usize| posterior[index];
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.
     let next = |index: usize, mirrored: bool| -> [Option<NextPoint>; 2] {
@@ -904,9 +951,15 @@ pub fn synthesise(
         reason,
         next_point: [None, None],
     };
-    // Of two views' choices, the one of better summed R over both views.
+    // Of two views' choices, the one more probably within half an edge of
+    // the hold, then of better summed R over both views.
     let better = |a: &'_ Candidate, b: &'_ Candidate| -> (usize, bool) {
-        let score = |c: &Candidate| by_state.get(&c.index).map_or(c.r, |s| s.0);
+        let score = |c: &Candidate| {
+            (
+                confidence_of(c.index),
+                by_state.get(&c.index).map_or(c.r, |s| s.0),
+            )
+        };
         let best = if score(a) >= score(b) { a } else { b };
         let mirrored = by_state.get(&best.index).map_or(best.mirrored, |s| s.1);
         (best.index, mirrored)
@@ -952,4 +1005,69 @@ pub fn synthesise(
             }
         },
     }
+}
+
+/// The best summed R over the views of each state seen, not dropped, in
+/// every view that found a region, and which depth mirror gave it.
+fn summed_r(views: [&ViewEstimate; 2]) -> BTreeMap<usize, (Real, bool)> {
+    let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
+    for view in views {
+        for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
+            let entry = summed.entry((c.index, c.mirrored)).or_insert((0.0, 0));
+            entry.0 += c.r;
+            entry.1 += 1;
+        }
+    }
+    let views_seen = views
+        .iter()
+        .filter(|v| v.no_region.is_none())
+        .count()
+        .max(1);
+    let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
+    for (&(index, mirrored), &(r, n)) in &summed {
+        if n == views_seen {
+            let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
+            if r > best.0 {
+                *best = (r, mirrored);
+            }
+        }
+    }
+    by_state
+}
+
+/// For each state of the set, the probability that the garment is held
+/// within half an edge of its hold (where deciding it is right): the softmax
+/// weights of the R summed over the views (the better depth mirror) of the
+/// states seen, not dropped, in every view that found a region, at
+/// `temperature`, are a posterior over where the garment is held, summed
+/// over the holds within half an edge. All 0 when no state was seen.
+pub fn hold_posterior(
+    views: [&ViewEstimate; 2],
+    set: &PredictionSet,
+    temperature: Real,
+) -> Vec<Real> {
+    let by_state = summed_r(views);
+    let top = by_state.values().map(|s| s.0).fold(Real::MIN, Real::max);
+    // The weight of each hold, over its shapes.
+    let mut holds: Vec<(&HoldSpec, Real)> = Vec::new();
+    for (&index, &(r, _)) in &by_state {
+        let weight = ((r - top) / temperature).exp();
+        let held = &set.states[index].held;
+        match holds.iter_mut().find(|(h, _)| *h == held) {
+            Some((_, w)) => *w += weight,
+            None => holds.push((held, weight)),
+        }
+    }
+    let total: Real = holds.iter().map(|(_, w)| w).sum();
+    set.states
+        .iter()
+        .map(|state| {
+            let near: Real = holds
+                .iter()
+                .filter(|(other, _)| other.within_half_edge(&state.held))
+                .map(|(_, w)| w)
+                .sum();
+            if total > 0.0 { near / total } else { 0.0 }
+        })
+        .collect()
 }

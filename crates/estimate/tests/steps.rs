@@ -7,7 +7,8 @@ use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
     Adjustment, Appearance, Candidate, CoverageCounter, EstimateParams, NextPoint, Observation,
     PointKind, Procedure, ViewEstimate, adjust_appearance, appearance::project_state,
-    contour_consistency, estimate, next_point, overlap_ratio, region, select_by_length, synthesise,
+    contour_consistency, estimate, hold_posterior, next_point, overlap_ratio, rank_candidates,
+    region, select_by_length, synthesise,
 };
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
@@ -463,17 +464,21 @@ fn a_failed_consistency_check_moves_to_the_next_candidate() {
     assert_eq!(result.decision.state, None);
 }
 
-#[test]
-fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for() {
+/// Three states: node 3, the midpoint of its edge to node 6 (half an edge
+/// away) and node 10 (far).
+fn three_holds() -> PredictionSet {
     let (_, set) = pullover();
-    // Three states: node 3, the midpoint of its edge to node 6 (half an edge
-    // away) and node 10 (far).
     let mut set = set.clone();
     set.states.truncate(3);
     set.states[0].held = HoldSpec::Node(NodeId(3));
     set.states[1].held = HoldSpec::Mid(NodeId(3), NodeId(6));
     set.states[2].held = HoldSpec::Node(NodeId(10));
-    let view = |r: [f64; 3]| ViewEstimate {
+    set
+}
+
+/// A view of [`three_holds`] whose candidates have overlap ratios `r`.
+fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstimate {
+    ViewEstimate {
         grip_px: [320.0, 100.0],
         region_pixels: 1000,
         no_region: None,
@@ -491,8 +496,14 @@ fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for
                 consistency: None,
             })
             .collect(),
-        chosen: Some(0),
-    };
+        chosen,
+    }
+}
+
+#[test]
+fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for() {
+    let set = three_holds();
+    let view = |r: [f64; 3]| view_of(&set, r, Some(0));
     let params = EstimateParams::default();
     // Equal R everywhere: node 3 is right for two holds of the three.
     let decision = synthesise(&[view([1.8; 3]), view([1.8; 3])], &set, &params);
@@ -547,4 +558,40 @@ fn the_extended_procedure_waives_the_check_at_the_lowest_point_of_a_surface_only
         }
     }
     assert!(waived > 0, "no lowest point among the checked candidates");
+}
+
+#[test]
+fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
+    let set = three_holds();
+    let params = EstimateParams::default();
+    // Node 10 fits best, by 0.05 per view, but node 3 and the midpoint beside
+    // it fit equally well after it: together they are the likelier.
+    let r = [1.75, 1.75, 1.8];
+    let views = [0, 1].map(|_| view_of(&set, r, None));
+    let posterior = hold_posterior([&views[0], &views[1]], &set, params.confidence_temperature);
+    let w = (-0.1 / params.confidence_temperature).exp();
+    let expected = [2.0 * w, 2.0 * w, 1.0].map(|m| m / (2.0 * w + 1.0));
+    for (index, mass) in expected.iter().enumerate() {
+        assert!((posterior[index] - mass).abs() < 1e-12, "{index}");
+    }
+    let order = |posterior: &[f64]| {
+        let mut candidates = views[0].candidates.clone();
+        rank_candidates(&mut candidates, posterior);
+        candidates.iter().map(|c| c.index).collect::<Vec<_>>()
+    };
+    // By the posterior: node 3 and its midpoint (a tie, in set order), then
+    // node 10; by R alone (the paper's ranking), node 10 first.
+    assert_eq!(order(&posterior), [0, 1, 2]);
+    assert_eq!(order(&[]), [2, 0, 1]);
+    // When the views choose differently, the extended synthesis takes the
+    // likelier hold, and the paper's makes no decision.
+    let views = [view_of(&set, r, Some(2)), view_of(&set, r, Some(0))];
+    let decision = synthesise(&views, &set, &params);
+    assert_eq!(decision.held.as_deref(), Some("node:3"));
+    assert!((decision.confidence - expected[0]).abs() < 1e-12);
+    let paper = EstimateParams {
+        procedure: Procedure::Paper,
+        ..params
+    };
+    assert_eq!(synthesise(&views, &set, &paper).held, None);
 }
