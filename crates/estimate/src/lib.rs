@@ -998,7 +998,7 @@ pub fn synthesise(
                     index,
                     mirrored,
                     format!(
-                        "views disagreed ({} vs {}); best R over both views",
+                        "views disagreed ({} vs {}); the likelier hold over both views",
                         a.held, b.held
                     ),
                 )

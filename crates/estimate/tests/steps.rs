@@ -583,6 +583,14 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     // node 10; by R alone (the paper's ranking), node 10 first.
     assert_eq!(order(&posterior), [0, 1, 2]);
     assert_eq!(order(&[]), [2, 0, 1]);
+    // A state dropped in one view is left out of the posterior's states, but
+    // the holds within half an edge of it still count for it.
+    let mut left = view_of(&set, r, None);
+    left.candidates[0].dropped = Some("vertical length".into());
+    let right = view_of(&set, r, None);
+    let posterior = hold_posterior([&left, &right], &set, params.confidence_temperature);
+    assert!((posterior[0] - w / (w + 1.0)).abs() < 1e-12);
+    assert!((posterior[2] - 1.0 / (w + 1.0)).abs() < 1e-12);
     // When the views choose differently, the extended synthesis takes the
     // likelier hold, and the paper's makes no decision.
     let views = [view_of(&set, r, Some(2)), view_of(&set, r, Some(0))];
