@@ -393,17 +393,19 @@ pub fn estimate(
     // The extended procedure ranks each view's candidates by how probably
     // the garment is held within half an edge of their hold, over both views;
     // the paper's, by the view's R alone.
-    let posterior = match params.procedure {
-        Procedure::Paper => Vec::new(),
-        Procedure::Extended => hold_posterior(
-            [&scored[0].view, &scored[1].view],
-            set,
-            params.confidence_temperature,
-        ),
-    };
-    for scored in &mut scored {
-        rank_candidates(&mut scored.view.candidates, &posterior);
-    }
+    timed(&mut timing, "ranking", || {
+        let posterior = match params.procedure {
+            Procedure::Paper => Vec::new(),
+            Procedure::Extended => hold_posterior(
+                [&scored[0].view, &scored[1].view],
+                set,
+                params.confidence_temperature,
+            ),
+        };
+        for scored in &mut scored {
+            rank_candidates(&mut scored.view.candidates, &posterior);
+        }
+    });
     let views = scored.map(|view| {
         choose_in_view(
             view,
