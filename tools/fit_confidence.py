@@ -11,7 +11,9 @@ seeded 5001 on (soft 5101 on), apart from `drape bench paper`'s 1001 on. Runs
 score of the decisions' rightness (the paper's rule: within half an edge of
 the held point). Scenes already in DIR are kept. The recomputation must match
 the estimator's own confidence; the script checks it does at the current
-temperature.
+temperature. The extended procedure also ranks by the same posterior, so the
+temperature shapes the decisions too; the fit scores the decisions made at the
+current one.
 """
 
 import concurrent.futures
@@ -63,11 +65,14 @@ def make_scene(job):
 def load(scene):
     """The states' summed R (as `synthesise` sums them), the decision and the truth."""
     estimate = json.load(open(os.path.join(scene, "estimate", "estimate.json")))
-    views = [v for v in estimate["views"].values() if not v.get("no_region")]
+    # The states scored, before the consistency check dropped any.
+    def kept(c):
+        return c["dropped"] is None or c["consistency"] is not None
+    views = [v for v in estimate["views"].values() if any(kept(c) for c in v["candidates"])]
     summed, held_of = {}, {}
     for view in views:
         for c in view["candidates"]:
-            if c["dropped"] is None:
+            if kept(c):
                 entry = summed.setdefault((c["index"], c["mirrored"]), [0.0, 0])
                 entry[0] += c["r"]
                 entry[1] += 1

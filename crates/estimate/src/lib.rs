@@ -44,8 +44,11 @@
 //! Ranking by that probability makes the extended decision the hold most
 //! probably within half an edge of the truth, not the single best-fitting
 //! shape. Where shapes fit about equally, as those of the holds around one
-//! node do, it prefers the node, which is right for all of them, to one of
-//! its midpoints, which is right for itself alone.
+//! node do, it prefers the node, which is right for itself and all its
+//! midpoints, to one of those midpoints, which is right for itself and its
+//! two end nodes only. The posterior is taken from every state scored,
+//! before the consistency check drops any, and is also the decision's
+//! confidence.
 
 pub mod appearance;
 pub mod overlay;
@@ -118,8 +121,10 @@ pub struct EstimateParams {
     pub consistency_tries: usize,
     /// Parts to hold next, by name (the style's default if empty).
     pub targets: Vec<String>,
-    /// Softmax temperature of the confidence, in units of R summed over the
-    /// views: 0.25, the maximum-likelihood fit of the decisions' rightness on
+    /// Softmax temperature of the posterior over the holds, in units of R
+    /// summed over the views: it is the decision's confidence, and the
+    /// extended procedure's ranking. 0.25, the maximum-likelihood fit (when
+    /// the decisions were still by R, at e6ce66c) of the decisions' rightness on
     /// 118 world scenes at the 1.5 cm mesh, the benchmark's holds in both
     /// materials with other seeds (5001 on, kept apart from the benchmark's):
     /// log loss 0.536 there, against 0.573 at 0.15 (the fit on 40 node holds
@@ -393,18 +398,23 @@ pub fn estimate(
     // The extended procedure ranks each view's candidates by how probably
     // the garment is held within half an edge of their hold, over both views;
     // the paper's, by the view's R alone.
-    timed(&mut timing, "ranking", || {
-        let posterior = match params.procedure {
-            Procedure::Paper => Vec::new(),
-            Procedure::Extended => hold_posterior(
-                [&scored[0].view, &scored[1].view],
-                set,
-                params.confidence_temperature,
-            ),
+    // The posterior over the holds, from every state scored, before the
+    // consistency check drops any: the confidence's, and the extended
+    // procedure's ranking.
+    let posterior = timed(&mut timing, "ranking", || {
+        let posterior = hold_posterior(
+            [&scored[0].view, &scored[1].view],
+            set,
+            params.confidence_temperature,
+        );
+        let ranking: &[Real] = match params.procedure {
+            Procedure::Paper => &[],
+            Procedure::Extended => &posterior,
         };
         for scored in &mut scored {
-            rank_candidates(&mut scored.view.candidates, &posterior);
+            rank_candidates(&mut scored.view.candidates, ranking);
         }
+        posterior
     });
     let views = scored.map(|view| {
         choose_in_view(
@@ -418,7 +428,7 @@ pub fn estimate(
         )
     });
     let start = Instant::now();
-    let decision = synthesise(&views, set, params);
+    let decision = synthesise(&views, &posterior, set, params);
     *timing.entry("synthesis").or_insert(0.0) += start.elapsed().as_secs_f64();
     Ok(StateEstimate {
         procedure: params.procedure,
@@ -905,9 +915,11 @@ pub fn contour_consistency(
     }
 }
 
-/// Step 7: one decision from the two views.
+/// Step 7: one decision from the two views, with `posterior` the
+/// [`hold_posterior`] of their states before the consistency check.
 pub fn synthesise(
     views: &[ViewEstimate; 2],
+    posterior: &[Real],
     set: &PredictionSet,
     params: &EstimateParams,
 ) -> Decision {
@@ -915,9 +927,10 @@ pub fn synthesise(
         .iter()
         .map(|v| v.chosen.map(|k| &v.candidates[k]))
         .collect();
+    // The consistent states' summed R, for the better depth mirror and to
+    // break ties of the posterior.
     let by_state = summed_r([&views[0], &views[1]]);
-    let posterior = hold_posterior([&views[0], &views[1]], set, params.confidence_temperature);
-    let confidence_of = |index: usize| posterior[index];
+    let confidence_of = |index: usize| posterior.get(index).copied().unwrap_or(0.0);
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.
     let next = |index: usize, mirrored: bool| -> [Option<NextPoint>; 2] {
@@ -1009,8 +1022,8 @@ pub fn synthesise(
     }
 }
 
-/// The best summed R over the views of each state seen, not dropped, in
-/// every view that found a region, and which depth mirror gave it.
+/// The best summed R over the views of each state kept (not dropped) in
+/// every view that kept any, and which depth mirror gave it.
 fn summed_r(views: [&ViewEstimate; 2]) -> BTreeMap<usize, (Real, bool)> {
     let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
     for view in views {
@@ -1020,9 +1033,10 @@ fn summed_r(views: [&ViewEstimate; 2]) -> BTreeMap<usize, (Real, bool)> {
             entry.1 += 1;
         }
     }
+    // A view that found a region but kept no state has nothing to say.
     let views_seen = views
         .iter()
-        .filter(|v| v.no_region.is_none())
+        .filter(|v| v.candidates.iter().any(|c| c.dropped.is_none()))
         .count()
         .max(1);
     let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
@@ -1039,10 +1053,9 @@ fn summed_r(views: [&ViewEstimate; 2]) -> BTreeMap<usize, (Real, bool)> {
 
 /// For each state of the set, the probability that the garment is held
 /// within half an edge of its hold (where deciding it is right): the softmax
-/// weights of the R summed over the views (the better depth mirror) of the
-/// states seen, not dropped, in every view that found a region, at
-/// `temperature`, are a posterior over where the garment is held, summed
-/// over the holds within half an edge. All 0 when no state was seen.
+/// weights, at `temperature`, of the summed R of the states not dropped (see
+/// [`summed_r`]) are a posterior over where the garment is held, summed over
+/// the states held within half an edge. All 0 when no state is left.
 pub fn hold_posterior(
     views: [&ViewEstimate; 2],
     set: &PredictionSet,
@@ -1050,23 +1063,17 @@ pub fn hold_posterior(
 ) -> Vec<Real> {
     let by_state = summed_r(views);
     let top = by_state.values().map(|s| s.0).fold(Real::MIN, Real::max);
-    // The weight of each hold, over its shapes.
-    let mut holds: Vec<(&HoldSpec, Real)> = Vec::new();
-    for (&index, &(r, _)) in &by_state {
-        let weight = ((r - top) / temperature).exp();
-        let held = &set.states[index].held;
-        match holds.iter_mut().find(|(h, _)| *h == held) {
-            Some((_, w)) => *w += weight,
-            None => holds.push((held, weight)),
-        }
-    }
-    let total: Real = holds.iter().map(|(_, w)| w).sum();
+    let weights: Vec<(&HoldSpec, Real)> = by_state
+        .iter()
+        .map(|(&index, &(r, _))| (&set.states[index].held, ((r - top) / temperature).exp()))
+        .collect();
+    let total: Real = weights.iter().map(|(_, w)| w).sum();
     set.states
         .iter()
         .map(|state| {
-            let near: Real = holds
+            let near: Real = weights
                 .iter()
-                .filter(|(other, _)| other.within_half_edge(&state.held))
+                .filter(|(held, _)| held.within_half_edge(&state.held))
                 .map(|(_, w)| w)
                 .sum();
             if total > 0.0 { near / total } else { 0.0 }

@@ -5,8 +5,8 @@ use std::sync::OnceLock;
 
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
-    Adjustment, Appearance, Candidate, CoverageCounter, EstimateParams, NextPoint, Observation,
-    PointKind, Procedure, ViewEstimate, adjust_appearance, appearance::project_state,
+    Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
+    Observation, PointKind, Procedure, ViewEstimate, adjust_appearance, appearance::project_state,
     contour_consistency, estimate, hold_posterior, next_point, overlap_ratio, rank_candidates,
     region, select_by_length, synthesise,
 };
@@ -500,17 +500,23 @@ fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstim
     }
 }
 
+/// Step 7 on two views, with their posterior.
+fn decide(views: &[ViewEstimate; 2], set: &PredictionSet, params: &EstimateParams) -> Decision {
+    let posterior = hold_posterior([&views[0], &views[1]], set, params.confidence_temperature);
+    synthesise(views, &posterior, set, params)
+}
+
 #[test]
 fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for() {
     let set = three_holds();
     let view = |r: [f64; 3]| view_of(&set, r, Some(0));
     let params = EstimateParams::default();
     // Equal R everywhere: node 3 is right for two holds of the three.
-    let decision = synthesise(&[view([1.8; 3]), view([1.8; 3])], &set, &params);
+    let decision = decide(&[view([1.8; 3]), view([1.8; 3])], &set, &params);
     assert_eq!(decision.held.as_deref(), Some("node:3"));
     assert!((decision.confidence - 2.0 / 3.0).abs() < 1e-12);
     // R lower by 0.1 and 0.3 per view: softmax weights over the summed R.
-    let decision = synthesise(
+    let decision = decide(
         &[view([1.8, 1.7, 1.5]), view([1.8, 1.7, 1.5])],
         &set,
         &params,
@@ -591,15 +597,23 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     let posterior = hold_posterior([&left, &right], &set, params.confidence_temperature);
     assert!((posterior[0] - w / (w + 1.0)).abs() < 1e-12);
     assert!((posterior[2] - 1.0 / (w + 1.0)).abs() < 1e-12);
+    // A view that kept no state at all does not veto the other's.
+    let mut empty = view_of(&set, r, None);
+    for c in &mut empty.candidates {
+        c.dropped = Some("vertical length".into());
+    }
+    let posterior = hold_posterior([&empty, &right], &set, params.confidence_temperature);
+    let w_one = (-0.05 / params.confidence_temperature).exp();
+    assert!((posterior[2] - 1.0 / (2.0 * w_one + 1.0)).abs() < 1e-12);
     // When the views choose differently, the extended synthesis takes the
     // likelier hold, and the paper's makes no decision.
     let views = [view_of(&set, r, Some(2)), view_of(&set, r, Some(0))];
-    let decision = synthesise(&views, &set, &params);
+    let decision = decide(&views, &set, &params);
     assert_eq!(decision.held.as_deref(), Some("node:3"));
     assert!((decision.confidence - expected[0]).abs() < 1e-12);
     let paper = EstimateParams {
         procedure: Procedure::Paper,
         ..params
     };
-    assert_eq!(synthesise(&views, &set, &paper).held, None);
+    assert_eq!(decide(&views, &set, &paper).held, None);
 }
