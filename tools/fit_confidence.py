@@ -29,6 +29,8 @@ DRAPE = os.path.join(ROOT, "target/release/drape")
 HOLD = os.path.join(ROOT, "target/release/examples/hold")
 # The estimator's default temperature, which the recomputation must reproduce.
 CURRENT = 0.25
+# `EstimateParams::edge_depth_weight`: R per metre of stereo edge depth error.
+EDGE_DEPTH_WEIGHT = 10.0
 TEMPERATURES = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.6, 1.0)
 
 
@@ -63,7 +65,8 @@ def make_scene(job):
 
 
 def load(scene):
-    """The states' summed R (as `synthesise` sums them), the decision and the truth."""
+    """The states' summed R less the edge depth penalty (as `summed_r` sums
+    them), the decision and the truth."""
     estimate = json.load(open(os.path.join(scene, "estimate", "estimate.json")))
     # The states scored, before the consistency check dropped any.
     def kept(c):
@@ -74,7 +77,7 @@ def load(scene):
         for c in view["candidates"]:
             if kept(c):
                 entry = summed.setdefault((c["index"], c["mirrored"]), [0.0, 0])
-                entry[0] += c["r"]
+                entry[0] += c["r"] - EDGE_DEPTH_WEIGHT * (c.get("edge_depth_error_m") or 0.0)
                 entry[1] += 1
                 held_of[c["index"]] = c["held"]
     by_state = {}

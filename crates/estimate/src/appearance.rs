@@ -8,6 +8,8 @@ use drape_geom::{Point2, Pose, Real};
 use drape_imaging::{Mask, Raster, rasterize_into};
 use drape_predict::PredictedState;
 
+use crate::edge_depth::RowEdges;
+
 /// A state's projection into one camera.
 #[derive(Clone, Debug)]
 pub struct Appearance {
@@ -208,6 +210,61 @@ impl Appearance {
     ) {
         raster.reset(width, height);
         rasterize_into(raster, &self.nodes_px, &self.depth_m, triangles);
+    }
+
+    /// Per image row (`height` of them), the depth at the appearance's
+    /// leftmost and rightmost point on the row, where its triangles cross
+    /// the row (depth linear along a triangle's edge); `None` for rows it
+    /// does not reach.
+    pub fn row_edges(&self, triangles: &[[usize; 3]], height: usize) -> Vec<Option<RowEdges>> {
+        // (leftmost u, its depth, rightmost u, its depth) per row.
+        let mut rows: Vec<Option<(Real, Real, Real, Real)>> = vec![None; height];
+        for &[a, b, c] in triangles {
+            let corners = [a, b, c].map(|i| (self.nodes_px[i], self.depth_m[i]));
+            let (lo, hi) = corners
+                .iter()
+                .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), (p, _)| {
+                    (lo.min(p.y), hi.max(p.y))
+                });
+            if !(lo.is_finite() && hi.is_finite()) {
+                continue;
+            }
+            let v0 = lo.ceil().max(0.0);
+            let v1 = hi.floor().min(height as Real - 1.0);
+            if v0 > v1 {
+                continue;
+            }
+            for v in v0 as usize..=v1 as usize {
+                let y = v as Real;
+                for k in 0..3 {
+                    let ((p, zp), (q, zq)) = (corners[k], corners[(k + 1) % 3]);
+                    if !((p.y <= y && y <= q.y) || (q.y <= y && y <= p.y)) {
+                        continue;
+                    }
+                    let t = if q.y == p.y {
+                        0.0
+                    } else {
+                        (y - p.y) / (q.y - p.y)
+                    };
+                    let (x, z) = (p.x + t * (q.x - p.x), zp + t * (zq - zp));
+                    let row = rows[v].get_or_insert((x, z, x, z));
+                    if x < row.0 {
+                        (row.0, row.1) = (x, z);
+                    }
+                    if x > row.2 {
+                        (row.2, row.3) = (x, z);
+                    }
+                }
+            }
+        }
+        rows.into_iter()
+            .map(|row| {
+                row.map(|(_, left, _, right)| RowEdges {
+                    left_m: Some(left),
+                    right_m: Some(right),
+                })
+            })
+            .collect()
     }
 
     /// Whether node `i` is overlapped: inside a triangle it is not a corner

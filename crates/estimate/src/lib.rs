@@ -49,8 +49,17 @@
 //! two end nodes only. The posterior is taken from every state scored,
 //! before the consistency check drops any, and is also the decision's
 //! confidence.
+//!
+//! The extended procedure also uses what the paper leaves unused in a
+//! stereo pair: depth. The left region's edges are found in the right region
+//! along their epipolar curves, which measures their depth row by row
+//! ([`edge_depth`]); each state's left-view appearance is compared with it at
+//! its own edges, and the mean difference counts against the state in the
+//! posterior ([`EstimateParams::edge_depth_weight`]). It tells apart shapes
+//! whose silhouettes are alike but which hang at other depths.
 
 pub mod appearance;
+pub mod edge_depth;
 pub mod overlay;
 pub mod region;
 
@@ -132,6 +141,16 @@ pub struct EstimateParams {
     /// temperature per material gained little (0.20 stiff, 0.35 soft: 0.499
     /// and 0.560 against 0.506 and 0.565). `tools/fit_confidence.py` refits it.
     pub confidence_temperature: Real,
+    /// How much the stereo edge depth error ([`edge_depth`]) counts against
+    /// a state in the extended procedure's posterior, in units of R per
+    /// metre: 10, so a state whose edges lie 2 cm further from the measured
+    /// depth needs 0.2 more summed R. Fitted on the 118 tuning scenes (seeds
+    /// 5001 on) with the cloth prediction model, final right stiff and soft:
+    /// 39, 32 without the cue; 39, 32 at 3; 41, 32 at 10; 43, 31 at 25;
+    /// 39, 30 at 50. The spring model's shapes are too coarse in depth for it
+    /// to help (21, 19 without; 21, 18 at 10; 19, 17 at 25), so 10, where it
+    /// costs the spring model least. 0 turns the cue off.
+    pub edge_depth_weight: Real,
 }
 
 impl Default for EstimateParams {
@@ -146,6 +165,7 @@ impl Default for EstimateParams {
             consistency_tries: 3,
             targets: Vec::new(),
             confidence_temperature: 0.25,
+            edge_depth_weight: 10.0,
         }
     }
 }
@@ -216,6 +236,10 @@ pub struct Candidate {
     pub adjustment: Adjustment,
     /// The overlap ratio R (0 to 2), after adjustment.
     pub r: Real,
+    /// The extended procedure's stereo cue, left view only: the mean
+    /// difference, metres, between the observed depth of the silhouette's
+    /// edges and this appearance's ([`edge_depth::edge_depth_error`]).
+    pub edge_depth_error_m: Option<Real>,
     /// The next point, if step 5 reached this candidate.
     pub next_point: Option<NextPoint>,
     /// The consistency check, if step 6 reached this candidate.
@@ -395,6 +419,13 @@ pub fn estimate(
             &mut timing,
         )
     });
+    // Beyond the paper: how far each state's edges lie from the depth the
+    // stereo pair measures for the silhouette's.
+    if params.procedure == Procedure::Extended {
+        timed(&mut timing, "edge_depth", || {
+            score_edge_depth(&mut scored, &observation.rig, &grip_point, &triangles)
+        });
+    }
     // The extended procedure ranks each view's candidates by how probably
     // the garment is held within half an edge of their hold, over both views;
     // the paper's, by the view's R alone.
@@ -402,11 +433,7 @@ pub fn estimate(
     // consistency check drops any: the confidence's, and the extended
     // procedure's ranking.
     let posterior = timed(&mut timing, "ranking", || {
-        let posterior = hold_posterior(
-            [&scored[0].view, &scored[1].view],
-            set,
-            params.confidence_temperature,
-        );
+        let posterior = hold_posterior([&scored[0].view, &scored[1].view], set, params);
         let ranking: &[Real] = match params.procedure {
             Procedure::Paper => &[],
             Procedure::Extended => &posterior,
@@ -447,6 +474,28 @@ fn timed<T>(
     let out = f();
     *timing.entry(step).or_insert(0.0) += start.elapsed().as_secs_f64();
     out
+}
+
+/// Each candidate of the left view scored so far gets its
+/// [`Candidate::edge_depth_error_m`], when both views found a region.
+fn score_edge_depth(
+    scored: &mut [ScoredView; 2],
+    rig: &StereoRig,
+    grip_point: &drape_geom::Point3,
+    triangles: &[Vec<[usize; 3]>],
+) {
+    let (Some((left, _)), Some((right, _))) = (&scored[0].observed, &scored[1].observed) else {
+        return;
+    };
+    let grip_depth_m = (rig.left().camera_from_world() * grip_point).z;
+    let observed = edge_depth::observed_edges(rig, [left, right], grip_depth_m);
+    let view = &mut scored[0];
+    for c in &mut view.view.candidates {
+        if let Some(appearance) = view.adjusted.get(&(c.index, c.mirrored)) {
+            c.edge_depth_error_m =
+                edge_depth::edge_depth_error(&observed, appearance, &triangles[c.index]);
+        }
+    }
 }
 
 /// Which states (index, mirrored) the procedure considers.
@@ -570,6 +619,7 @@ fn score_view(
         length_ratio: Real::NAN,
         adjustment: Adjustment::NONE,
         r: 0.0,
+        edge_depth_error_m: None,
         next_point: None,
         consistency: None,
     };
@@ -929,7 +979,7 @@ pub fn synthesise(
         .collect();
     // The consistent states' summed R, for the better depth mirror and to
     // break ties of the posterior.
-    let by_state = summed_r([&views[0], &views[1]]);
+    let by_state = summed_r([&views[0], &views[1]], params.edge_depth_weight);
     let confidence_of = |index: usize| posterior.get(index).copied().unwrap_or(0.0);
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.
@@ -1024,12 +1074,12 @@ pub fn synthesise(
 
 /// The best summed R over the views of each state kept (not dropped) in
 /// every view that kept any, and which depth mirror gave it.
-fn summed_r(views: [&ViewEstimate; 2]) -> BTreeMap<usize, (Real, bool)> {
+fn summed_r(views: [&ViewEstimate; 2], edge_depth_weight: Real) -> BTreeMap<usize, (Real, bool)> {
     let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
     for view in views {
         for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
             let entry = summed.entry((c.index, c.mirrored)).or_insert((0.0, 0));
-            entry.0 += c.r;
+            entry.0 += c.r - edge_depth_weight * c.edge_depth_error_m.unwrap_or(0.0);
             entry.1 += 1;
         }
     }
@@ -1059,9 +1109,10 @@ fn summed_r(views: [&ViewEstimate; 2]) -> BTreeMap<usize, (Real, bool)> {
 pub fn hold_posterior(
     views: [&ViewEstimate; 2],
     set: &PredictionSet,
-    temperature: Real,
+    params: &EstimateParams,
 ) -> Vec<Real> {
-    let by_state = summed_r(views);
+    let temperature = params.confidence_temperature;
+    let by_state = summed_r(views, params.edge_depth_weight);
     let top = by_state.values().map(|s| s.0).fold(Real::MIN, Real::max);
     let weights: Vec<(&HoldSpec, Real)> = by_state
         .iter()

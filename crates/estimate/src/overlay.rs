@@ -544,6 +544,7 @@ mod tests {
             length_ratio: 1.0,
             adjustment: Adjustment::NONE,
             r: 1.8412,
+            edge_depth_error_m: None,
             next_point: None,
             consistency: None,
         };

@@ -16,7 +16,8 @@
 //!                                     "adjustment": {"shift_px": -3.0,
 //!                                                    "width_ratio_left": 0.97,
 //!                                                    "width_ratio_right": 1.04},
-//!                                     "r": 1.91, "next_point": {...},
+//!                                     "r": 1.91, "edge_depth_error_m": 0.031,
+//!                                     "next_point": {...},
 //!                                     "consistency": {"iou": 0.88, "consistent": true,
 //!                                                     "waived": false}},
 //!                                    ...]},
@@ -25,15 +26,17 @@
 //!  "inputs": {...}}
 //! ```
 //!
-//! `state` is the held node (the first of the two for a hold between
-//! nodes; `held` is the hold exactly), or `null` when there is no decision
-//! and `reason` says why. Candidates are ranked by `r` (the overlap ratio R,
-//! 0 to 2), dropped ones last; `dropped` says why a candidate was dropped;
-//! `chosen` indexes `candidates`. Pixels follow OpenCV (centre of the
-//! top-left pixel at (0, 0)); a value that does not exist (the grip's pixel
-//! in a view that does not see it) is `null`. `inputs` records what the
-//! estimate was run on (file names, the prediction set's source); its
-//! content is free.
+//! `state` is the held node (the first of the two for a hold between nodes;
+//! `held` is the hold exactly), or `null` when there is no decision and
+//! `reason` says why. Candidates are ranked (by `r`, the overlap ratio R, 0
+//! to 2, in the paper's procedure; by the hold's posterior in the extended
+//! one), dropped ones last; `dropped` says why a candidate was dropped;
+//! `chosen` indexes `candidates`. `edge_depth_error_m` is the extended
+//! procedure's stereo cue (metres; left view only, `null` elsewhere). Pixels
+//! follow OpenCV (centre of the top-left pixel at (0, 0)); a value that does
+//! not exist (the grip's pixel in a view that does not see it) is `null`.
+//! `inputs` records what the estimate was run on (file names, the prediction
+//! set's source); its content is free.
 
 use drape_estimate::StateEstimate;
 use serde_json::{Map, Value, json};

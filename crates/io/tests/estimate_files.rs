@@ -102,6 +102,7 @@ fn candidate(index: usize, r: f64, dropped: Option<&str>) -> Candidate {
             width_ratio_right: 1.1,
         },
         r,
+        edge_depth_error_m: Some(0.02),
         next_point: None,
         consistency: None,
     }

@@ -1,0 +1,150 @@
+//! Beyond the paper: the depth of the silhouette's edges, from the stereo
+//! pair, against each state's.
+//!
+//! The paper matches each view's silhouette alone, and shapes that look
+//! alike in the image (a cuff held by its top or its under corner, a shoulder
+//! or a hem corner) stay alike however the two views are combined. Their
+//! depths differ by several centimetres, and a calibrated stereo pair
+//! measures the depth of the silhouette's edges directly: the leftmost point
+//! of a row of the left region and the leftmost point of the right region
+//! along that point's epipolar curve are, for a smooth surface, nearly the
+//! same point of the cloth (exactly so at a frontier point, where the
+//! epipolar plane touches the surface). No texture is needed, only the two
+//! regions.
+//!
+//! For each row of the left region, [`observed_edges`] walks the epipolar
+//! curve of its left and right edge through the right region, finds where it
+//! enters the region, and keeps that depth (along the left camera's optical
+//! axis). [`edge_depth_error`] compares these with the depths of a state's
+//! adjusted appearance at its own left and right edges, row by row.
+
+use drape_camera::{EpipolarSample, StereoRig};
+use drape_geom::{Point2, Real};
+use drape_imaging::Mask;
+
+use crate::appearance::Appearance;
+
+/// Depth range searched around the holding point's depth, metres: a garment
+/// hangs within a metre of where it is held.
+const SEARCH_HALF_RANGE_M: Real = 1.0;
+
+/// Step of the coarse walk along an epipolar curve, right-image pixels.
+const COARSE_STEP_PX: Real = 1.0;
+/// Samples of the refinement between the coarse samples either side of the
+/// edge: an eighth of a pixel apart.
+const FINE_SAMPLES: usize = 9;
+
+/// A per-row difference counts at most this much, metres, so that a row
+/// where the edges are different parts of the cloth (a fold seen from one
+/// camera only) does not outweigh the rest.
+const ERROR_CAP_M: Real = 0.15;
+
+/// The depth of a row's two edges, metres along the left camera's axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowEdges {
+    /// At the row's leftmost point.
+    pub left_m: Option<Real>,
+    /// At the row's rightmost point.
+    pub right_m: Option<Real>,
+}
+
+/// The observed edge depths, one entry per row of the left image (`None`
+/// where the left region has no pixel).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObservedEdges {
+    /// Row `v` of the left image.
+    pub rows: Vec<Option<RowEdges>>,
+}
+
+/// The depth of the left region's edges, row by row, from where their
+/// epipolar curves enter the right region; `grip_depth_m` (the holding
+/// point's depth in the left camera) centres the search.
+pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) -> ObservedEdges {
+    let [left, right] = regions;
+    let near = (grip_depth_m - SEARCH_HALF_RANGE_M).max(0.05);
+    let far = grip_depth_m + SEARCH_HALF_RANGE_M;
+    let inside = |p: Point2| {
+        let (u, v) = (p.x.round(), p.y.round());
+        u >= 0.0
+            && v >= 0.0
+            && (u as usize) < right.width()
+            && (v as usize) < right.height()
+            && right.get(u as usize, v as usize)
+    };
+    // Where the curve of `left_px`, walked towards increasing right-image u
+    // (`rightwards`) or decreasing, first enters the right region: the depth
+    // halfway between the last sample outside and the first inside.
+    let entry = |left_px: Point2, rightwards: bool| -> Option<Real> {
+        let ends = rig.epipolar_curve(&left_px, near, far, 2);
+        let [a, b] = ends.as_slice() else { return None };
+        let span = (a.right_px - b.right_px).norm();
+        let samples = ((span / COARSE_STEP_PX).ceil() as usize + 1).max(2);
+        let mut curve = rig.epipolar_curve(&left_px, near, far, samples);
+        order(&mut curve, rightwards);
+        let first = curve.iter().position(|s| inside(s.right_px))?;
+        if first == 0 {
+            // Already inside at the end of the range: no edge found in it.
+            return None;
+        }
+        let (out, into) = (curve[first - 1], curve[first]);
+        let (lo, hi) = if out.depth_m < into.depth_m {
+            (out.depth_m, into.depth_m)
+        } else {
+            (into.depth_m, out.depth_m)
+        };
+        let mut fine = rig.epipolar_curve(&left_px, lo, hi, FINE_SAMPLES);
+        order(&mut fine, rightwards);
+        let k = fine.iter().position(|s| inside(s.right_px))?;
+        Some(if k == 0 {
+            fine[0].depth_m
+        } else {
+            0.5 * (fine[k - 1].depth_m + fine[k].depth_m)
+        })
+    };
+    let rows = (0..left.height())
+        .map(|v| {
+            let first = (0..left.width()).find(|&u| left.get(u, v))?;
+            let last = (first..left.width()).rfind(|&u| left.get(u, v))?;
+            let y = v as Real;
+            // Pixel edges, not centres, as the walk in the right image finds.
+            Some(RowEdges {
+                left_m: entry(Point2::new(first as Real - 0.5, y), true),
+                right_m: entry(Point2::new(last as Real + 0.5, y), false),
+            })
+        })
+        .collect();
+    ObservedEdges { rows }
+}
+
+/// Sorts curve samples by right-image u, increasing when `rightwards`.
+fn order(curve: &mut [EpipolarSample], rightwards: bool) {
+    curve.sort_by(|a, b| {
+        let o = a.right_px.x.total_cmp(&b.right_px.x);
+        if rightwards { o } else { o.reverse() }
+    });
+}
+
+/// The mean absolute difference, metres, between the observed edge depths
+/// and those of `appearance` (adjusted, in the left view) at its own edges,
+/// over the rows and edges both have, each capped at [`ERROR_CAP_M`];
+/// `None` if they share none.
+pub fn edge_depth_error(
+    observed: &ObservedEdges,
+    appearance: &Appearance,
+    triangles: &[[usize; 3]],
+) -> Option<Real> {
+    let model = appearance.row_edges(triangles, observed.rows.len());
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (seen, drawn) in observed.rows.iter().zip(&model) {
+        let (Some(seen), Some(drawn)) = (seen, drawn) else {
+            continue;
+        };
+        for (a, b) in [(seen.left_m, drawn.left_m), (seen.right_m, drawn.right_m)] {
+            if let (Some(a), Some(b)) = (a, b) {
+                sum += (a - b).abs().min(ERROR_CAP_M);
+                n += 1;
+            }
+        }
+    }
+    (n > 0).then(|| sum / n as Real)
+}

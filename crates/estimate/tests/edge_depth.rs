@@ -1,0 +1,163 @@
+//! The stereo edge depth on constructed scenes of known depth.
+
+use drape_camera::{Camera, StereoRig};
+use drape_estimate::Appearance;
+use drape_estimate::edge_depth::{ObservedEdges, RowEdges, edge_depth_error, observed_edges};
+use drape_geom::{Point2, Real};
+use drape_imaging::Mask;
+
+/// A rectangle in the left camera's frame: `x` in `x0..x1`, `y` in `y0..y1`,
+/// on the plane `z = z0 + slope·x`.
+struct Patch {
+    x: (Real, Real),
+    y: (Real, Real),
+    z0: Real,
+    slope: Real,
+}
+
+impl Patch {
+    /// The pixels of `camera` whose ray meets the patch.
+    fn mask(&self, camera: &Camera, left: &Camera) -> Mask {
+        let (w, h) = camera.image_size();
+        let left_from_world = left.camera_from_world();
+        Mask::from_fn(w as usize, h as usize, |u, v| {
+            let ray = camera
+                .ray(&Point2::new(u as Real, v as Real))
+                .expect("an undistorted rig");
+            let o = left_from_world * ray.origin;
+            let d = left_from_world.rotation * ray.direction.vector();
+            // o + s d on z = z0 + slope x.
+            let s = (self.z0 + self.slope * o.x - o.z) / (d.z - self.slope * d.x);
+            let p = o + d * s;
+            s > 0.0 && (self.x.0..self.x.1).contains(&p.x) && (self.y.0..self.y.1).contains(&p.y)
+        })
+    }
+
+    fn depth_at(&self, x: Real) -> Real {
+        self.z0 + self.slope * x
+    }
+}
+
+/// One pixel of disparity at depth `z`, in depth: the measurement's
+/// resolution with masks of whole pixels.
+fn one_pixel_of_disparity(rig: &StereoRig, z: Real) -> Real {
+    z * z / (rig.left().intrinsics().fx * rig.baseline_m())
+}
+
+#[test]
+fn the_edges_of_a_slanted_patch_are_found_at_their_depth() {
+    let rig = StereoRig::default_cell(640, 480).unwrap();
+    for (z0, slope) in [(1.5, 0.0), (2.0, 0.0), (1.8, 0.5), (1.8, -0.5)] {
+        let patch = Patch {
+            x: (-0.2, 0.15),
+            y: (-0.3, 0.3),
+            z0,
+            slope,
+        };
+        let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+        let observed = observed_edges(&rig, [&masks[0], &masks[1]], z0);
+        let rows: Vec<RowEdges> = observed.rows.iter().flatten().copied().collect();
+        assert!(rows.len() > 100, "{z0} {slope}: {} rows", rows.len());
+        for (edge, x) in [(0, patch.x.0), (1, patch.x.1)] {
+            let expected = patch.depth_at(x);
+            let found: Vec<Real> = rows
+                .iter()
+                .map(|r| [r.left_m, r.right_m][edge].expect("an edge in range"))
+                .collect();
+            let mean = found.iter().sum::<Real>() / found.len() as Real;
+            let bound = one_pixel_of_disparity(&rig, expected);
+            assert!(
+                (mean - expected).abs() < bound,
+                "{z0} {slope} edge {edge}: {mean} for {expected} (±{bound})"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_edge_outside_the_searched_range_is_not_found() {
+    let rig = StereoRig::default_cell(640, 480).unwrap();
+    let patch = Patch {
+        x: (-0.2, 0.15),
+        y: (-0.3, 0.3),
+        z0: 1.5,
+        slope: 0.0,
+    };
+    let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+    // Searched around 4 m, a metre either way: the patch at 1.5 m is not in it.
+    let observed = observed_edges(&rig, [&masks[0], &masks[1]], 4.0);
+    assert!(observed.rows.iter().flatten().all(|r| r.left_m.is_none()));
+    // A right view without the garment: no depth anywhere.
+    let empty = Mask::new(640, 480);
+    let observed = observed_edges(&rig, [&masks[0], &empty], 1.5);
+    assert!(
+        observed
+            .rows
+            .iter()
+            .flatten()
+            .all(|r| r.left_m.is_none() && r.right_m.is_none())
+    );
+}
+
+/// One triangle, corners at depths 2.0 (top), 2.2 (bottom left) and 1.8
+/// (bottom right).
+fn triangle() -> (Appearance, Vec<[usize; 3]>) {
+    let appearance = Appearance {
+        nodes_px: vec![
+            Point2::new(100.0, 10.0),
+            Point2::new(50.0, 110.0),
+            Point2::new(150.0, 110.0),
+        ],
+        depth_m: vec![2.0, 2.2, 1.8],
+    };
+    (appearance, vec![[0, 1, 2]])
+}
+
+#[test]
+fn a_model_rows_edges_carry_the_depth_of_its_triangle_edges() {
+    let (appearance, triangles) = triangle();
+    let rows = appearance.row_edges(&triangles, 200);
+    assert!(rows[9].is_none() && rows[111].is_none());
+    // Row 60 is halfway down: the left edge halfway between 2.0 and 2.2.
+    let row = rows[60].unwrap();
+    assert!((row.left_m.unwrap() - 2.1).abs() < 1e-12);
+    assert!((row.right_m.unwrap() - 1.9).abs() < 1e-12);
+    // Row 110, the bottom edge: its two ends.
+    let row = rows[110].unwrap();
+    assert!((row.left_m.unwrap() - 2.2).abs() < 1e-12);
+    assert!((row.right_m.unwrap() - 1.8).abs() < 1e-12);
+}
+
+#[test]
+fn the_edge_depth_error_is_the_mean_offset_capped_per_row() {
+    let (appearance, triangles) = triangle();
+    let own = ObservedEdges {
+        rows: appearance.row_edges(&triangles, 200),
+    };
+    let offset = |d: Real| ObservedEdges {
+        rows: own
+            .rows
+            .iter()
+            .map(|r| {
+                r.map(|r| RowEdges {
+                    left_m: r.left_m.map(|z| z + d),
+                    right_m: r.right_m.map(|z| z - d),
+                })
+            })
+            .collect(),
+    };
+    let error = |observed: &ObservedEdges| edge_depth_error(observed, &appearance, &triangles);
+    assert!(error(&own).unwrap().abs() < 1e-12);
+    assert!((error(&offset(0.04)).unwrap() - 0.04).abs() < 1e-12);
+    // A metre off counts as 15 cm, the cap.
+    assert!((error(&offset(1.0)).unwrap() - 0.15).abs() < 1e-12);
+    // Rows it does not share with the model do not count.
+    let below = RowEdges {
+        left_m: Some(2.0),
+        right_m: Some(2.0),
+    };
+    let elsewhere = ObservedEdges {
+        rows: (0..200).map(|v| (v > 150).then_some(below)).collect(),
+    };
+    assert_eq!(error(&elsewhere), None);
+}
