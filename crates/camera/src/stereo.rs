@@ -59,6 +59,30 @@ impl EpipolarLine {
     }
 }
 
+/// A left pixel's ray as the right camera sees it: the point at inverse
+/// depth `ρ = 1/z_l` is, in the right frame, a positive multiple of
+/// `R x̃_l + ρ t`.
+#[derive(Clone, Copy, Debug)]
+pub struct EpipolarRay<'a> {
+    right: &'a Camera,
+    ray_in_right: Vector3,
+    baseline_in_right: Vector3,
+}
+
+impl EpipolarRay<'_> {
+    /// The ray's point at inverse depth `rho` (1/metres along the left
+    /// camera's axis; 0 is the point at infinity) in the right image,
+    /// distortion applied; `None` where the right camera cannot project it.
+    pub fn at_inverse_depth(&self, rho: Real) -> Option<EpipolarSample> {
+        let p = Point3::from(self.ray_in_right + self.baseline_in_right * rho);
+        let right_px = self.right.project_from_camera_frame(&p)?;
+        Some(EpipolarSample {
+            depth_m: 1.0 / rho,
+            right_px,
+        })
+    }
+}
+
 /// One sample of a left pixel's epipolar curve in the right image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpipolarSample {
@@ -398,28 +422,32 @@ impl StereoRig {
         far_m: Real,
         samples: usize,
     ) -> Vec<EpipolarSample> {
-        let Ok(xn) = self.left.undistort_normalized(left_px) else {
+        let Some(ray) = self.epipolar_ray(left_px) else {
             return Vec::new();
         };
         if !(near_m > 0.0 && far_m > near_m) || samples < 2 {
             return Vec::new();
         }
-        let right_from_left = self.right_from_left();
-        let ray_in_right = right_from_left.rotation * Vector3::new(xn.x, xn.y, 1.0);
-        let t = right_from_left.translation.vector;
         let (rho_near, rho_far) = (1.0 / near_m, 1.0 / far_m);
         (0..samples)
             .filter_map(|i| {
                 let s = i as Real / (samples - 1) as Real;
-                let rho = rho_near + (rho_far - rho_near) * s;
-                let p = Point3::from(ray_in_right + t * rho);
-                let right_px = self.right.project_from_camera_frame(&p)?;
-                Some(EpipolarSample {
-                    depth_m: 1.0 / rho,
-                    right_px,
-                })
+                ray.at_inverse_depth(rho_near + (rho_far - rho_near) * s)
             })
             .collect()
+    }
+
+    /// A left pixel's ray, to be seen in the right image at any depth
+    /// ([`EpipolarRay::at_inverse_depth`]); `None` if the pixel cannot be
+    /// undistorted.
+    pub fn epipolar_ray(&self, left_px: &Point2) -> Option<EpipolarRay<'_>> {
+        let xn = self.left.undistort_normalized(left_px).ok()?;
+        let right_from_left = self.right_from_left();
+        Some(EpipolarRay {
+            right: &self.right,
+            ray_in_right: right_from_left.rotation * Vector3::new(xn.x, xn.y, 1.0),
+            baseline_in_right: right_from_left.translation.vector,
+        })
     }
 
     /// Triangulates a pixel pair (pixels as in the images): linear solution,

@@ -16,9 +16,12 @@
 //! curve of its left and right edge through the right region, finds where it
 //! enters the region, and keeps that depth (along the left camera's optical
 //! axis). [`edge_depth_error`] compares these with the depths of a state's
-//! adjusted appearance at its own left and right edges, row by row.
+//! adjusted appearance at its own left and right edges, row by row. Rows
+//! and their extremes correspond this way for a side-by-side rig (baseline
+//! mostly along the left camera's x axis); the estimate skips the cue for
+//! any other.
 
-use drape_camera::{EpipolarSample, StereoRig};
+use drape_camera::StereoRig;
 use drape_geom::{Point2, Real};
 use drape_imaging::Mask;
 
@@ -28,11 +31,11 @@ use crate::appearance::Appearance;
 /// hangs within a metre of where it is held.
 const SEARCH_HALF_RANGE_M: Real = 1.0;
 
-/// Step of the coarse walk along an epipolar curve, right-image pixels.
-const COARSE_STEP_PX: Real = 1.0;
-/// Samples of the refinement between the coarse samples either side of the
-/// edge: an eighth of a pixel apart.
-const FINE_SAMPLES: usize = 9;
+/// Step of the walk along an epipolar curve, right-image pixels.
+const WALK_STEP_PX: Real = 1.0;
+/// Halvings of the step where the walk enters the region: to an eighth of a
+/// pixel.
+const BISECTIONS: usize = 3;
 
 /// A per-row difference counts at most this much, metres, so that a row
 /// where the edges are different parts of the cloth (a fold seen from one
@@ -63,65 +66,72 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
     let [left, right] = regions;
     let near = (grip_depth_m - SEARCH_HALF_RANGE_M).max(0.05);
     let far = grip_depth_m + SEARCH_HALF_RANGE_M;
+    let (w, h) = (right.width() as Real, right.height() as Real);
     let inside = |p: Point2| {
         let (u, v) = (p.x.round(), p.y.round());
-        u >= 0.0
-            && v >= 0.0
-            && (u as usize) < right.width()
-            && (v as usize) < right.height()
-            && right.get(u as usize, v as usize)
+        u >= 0.0 && v >= 0.0 && u < w && v < h && right.get(u as usize, v as usize)
     };
+    // A region cut by the image's border has no edge of the garment there.
+    let at_border = |p: Point2| p.x < 1.0 || p.y < 1.0 || p.x > w - 2.0 || p.y > h - 2.0;
+    let (rho_near, rho_far) = (1.0 / near, 1.0 / far);
     // Where the curve of `left_px`, walked towards increasing right-image u
     // (`rightwards`) or decreasing, first enters the right region: the depth
-    // halfway between the last sample outside and the first inside.
+    // halfway between the last point outside and the first inside, a step
+    // apart and then bisected.
     let entry = |left_px: Point2, rightwards: bool| -> Option<Real> {
-        let ends = rig.epipolar_curve(&left_px, near, far, 2);
-        let [a, b] = ends.as_slice() else { return None };
-        let span = (a.right_px - b.right_px).norm();
-        let samples = ((span / COARSE_STEP_PX).ceil() as usize + 1).max(2);
-        let mut curve = rig.epipolar_curve(&left_px, near, far, samples);
-        order(&mut curve, rightwards);
-        let first = curve.iter().position(|s| inside(s.right_px))?;
-        if first == 0 {
+        let ray = rig.epipolar_ray(&left_px)?;
+        let (a, b) = (
+            ray.at_inverse_depth(rho_near)?,
+            ray.at_inverse_depth(rho_far)?,
+        );
+        let (from, to) = if (a.right_px.x <= b.right_px.x) == rightwards {
+            (rho_near, rho_far)
+        } else {
+            (rho_far, rho_near)
+        };
+        let steps = ((a.right_px - b.right_px).norm() / WALK_STEP_PX)
+            .ceil()
+            .max(1.0);
+        let step = (to - from) / steps;
+        let inside_at = |rho: Real| ray.at_inverse_depth(rho).map(|s| (inside(s.right_px), s));
+        if inside_at(from)?.0 {
             // Already inside at the end of the range: no edge found in it.
             return None;
         }
-        let (out, into) = (curve[first - 1], curve[first]);
-        let (lo, hi) = if out.depth_m < into.depth_m {
-            (out.depth_m, into.depth_m)
-        } else {
-            (into.depth_m, out.depth_m)
-        };
-        let mut fine = rig.epipolar_curve(&left_px, lo, hi, FINE_SAMPLES);
-        order(&mut fine, rightwards);
-        let k = fine.iter().position(|s| inside(s.right_px))?;
-        Some(if k == 0 {
-            fine[0].depth_m
-        } else {
-            0.5 * (fine[k - 1].depth_m + fine[k].depth_m)
-        })
+        let k = (1..=steps as usize)
+            .find(|&k| matches!(inside_at(from + step * k as Real), Some((true, _))))?;
+        let (mut out, mut into) = (from + step * (k - 1) as Real, from + step * k as Real);
+        if at_border(inside_at(into)?.1.right_px) {
+            return None;
+        }
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (out + into);
+            if inside_at(mid)?.0 {
+                into = mid;
+            } else {
+                out = mid;
+            }
+        }
+        Some(2.0 / (out + into))
     };
     let rows = (0..left.height())
         .map(|v| {
             let first = (0..left.width()).find(|&u| left.get(u, v))?;
             let last = (first..left.width()).rfind(|&u| left.get(u, v))?;
             let y = v as Real;
-            // Pixel edges, not centres, as the walk in the right image finds.
+            // Pixel edges, not centres, as the walk in the right image finds;
+            // none where the region meets the image's side.
             Some(RowEdges {
-                left_m: entry(Point2::new(first as Real - 0.5, y), true),
-                right_m: entry(Point2::new(last as Real + 0.5, y), false),
+                left_m: (first > 0)
+                    .then(|| entry(Point2::new(first as Real - 0.5, y), true))
+                    .flatten(),
+                right_m: (last + 1 < left.width())
+                    .then(|| entry(Point2::new(last as Real + 0.5, y), false))
+                    .flatten(),
             })
         })
         .collect();
     ObservedEdges { rows }
-}
-
-/// Sorts curve samples by right-image u, increasing when `rightwards`.
-fn order(curve: &mut [EpipolarSample], rightwards: bool) {
-    curve.sort_by(|a, b| {
-        let o = a.right_px.x.total_cmp(&b.right_px.x);
-        if rightwards { o } else { o.reverse() }
-    });
 }
 
 /// The mean absolute difference, metres, between the observed edge depths

@@ -487,6 +487,12 @@ fn score_edge_depth(
     let (Some((left, _)), Some((right, _))) = (&scored[0].observed, &scored[1].observed) else {
         return;
     };
+    // A row's edges are its leftmost and rightmost points, which correspond
+    // along the epipolar curves of a side-by-side rig only.
+    let baseline = rig.right_from_left().translation.vector;
+    if baseline.x.abs() < baseline.y.abs() {
+        return;
+    }
     let grip_depth_m = (rig.left().camera_from_world() * grip_point).z;
     let observed = edge_depth::observed_edges(rig, [left, right], grip_depth_m);
     let view = &mut scored[0];

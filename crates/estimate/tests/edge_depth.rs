@@ -75,6 +75,27 @@ fn the_edges_of_a_slanted_patch_are_found_at_their_depth() {
 }
 
 #[test]
+fn a_region_cut_by_the_image_side_has_no_edge_there() {
+    let rig = StereoRig::default_cell(640, 480).unwrap();
+    // Wider than the left view at 1.5 m: cut on both sides in the left image.
+    let patch = Patch {
+        x: (-1.5, 1.5),
+        y: (-0.3, 0.3),
+        z0: 1.5,
+        slope: 0.0,
+    };
+    let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+    assert!(masks[0].get(0, 240) && masks[0].get(639, 240));
+    let observed = observed_edges(&rig, [&masks[0], &masks[1]], 1.5);
+    let rows: Vec<_> = observed.rows.iter().flatten().collect();
+    assert!(!rows.is_empty());
+    assert!(
+        rows.iter()
+            .all(|r| r.left_m.is_none() && r.right_m.is_none())
+    );
+}
+
+#[test]
 fn an_edge_outside_the_searched_range_is_not_found() {
     let rig = StereoRig::default_cell(640, 480).unwrap();
     let patch = Patch {
