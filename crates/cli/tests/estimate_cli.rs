@@ -191,11 +191,7 @@ fn the_shared_scene_is_estimated_with_an_explicit_prediction_file() {
         &["--out", &dir.join("elsewhere").display().to_string()],
     );
     assert!(out.status.success(), "{}", stderr(&out));
-    let said = stdout(&out);
-    assert!(
-        said.contains("node:1,") || said.contains("node:1 (depth mirror),"),
-        "{said}"
-    );
+    assert!(stdout(&out).contains("node:1,"), "{}", stdout(&out));
     assert!(dir.join("elsewhere").join("estimate.json").is_file());
     assert!(
         !dir.join("cache").exists(),

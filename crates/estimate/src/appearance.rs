@@ -214,13 +214,20 @@ impl Appearance {
 
     /// Per image row (`height` of them), the depth at the appearance's
     /// leftmost and rightmost point on the row, where its triangles cross
-    /// the row (depth linear along a triangle's edge); `None` for rows it
-    /// does not reach.
+    /// the row (inverse depth linear along a triangle's edge, as the
+    /// rasteriser has it; of two layers ending at the same point, the
+    /// nearer); `None` for rows it does not reach.
     pub fn row_edges(&self, triangles: &[[usize; 3]], height: usize) -> Vec<Option<RowEdges>> {
         // (leftmost u, its depth, rightmost u, its depth) per row.
         let mut rows: Vec<Option<(Real, Real, Real, Real)>> = vec![None; height];
         for &[a, b, c] in triangles {
             let corners = [a, b, c].map(|i| (self.nodes_px[i], self.depth_m[i]));
+            let [(p, _), (q, _), (r, _)] = corners;
+            let area = (q - p).perp(&(r - p));
+            // A sliver covers no pixel, as in the overlap ratio's count.
+            if area == 0.0 || !area.is_finite() {
+                continue;
+            }
             let (lo, hi) = corners
                 .iter()
                 .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), (p, _)| {
@@ -246,12 +253,13 @@ impl Appearance {
                     } else {
                         (y - p.y) / (q.y - p.y)
                     };
-                    let (x, z) = (p.x + t * (q.x - p.x), zp + t * (zq - zp));
+                    let x = p.x + t * (q.x - p.x);
+                    let z = 1.0 / (1.0 / zp + t * (1.0 / zq - 1.0 / zp));
                     let row = rows[v].get_or_insert((x, z, x, z));
-                    if x < row.0 {
+                    if x < row.0 || (x == row.0 && z < row.1) {
                         (row.0, row.1) = (x, z);
                     }
-                    if x > row.2 {
+                    if x > row.2 || (x == row.2 && z < row.3) {
                         (row.2, row.3) = (x, z);
                     }
                 }

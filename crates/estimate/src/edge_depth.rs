@@ -37,10 +37,20 @@ const WALK_STEP_PX: Real = 1.0;
 /// pixel.
 const BISECTIONS: usize = 3;
 
+/// The most a row's end may move to either neighbouring row, pixels, for it
+/// to be measured: the boundary there rises at least 27° from the
+/// horizontal (tan 27° = 1/2).
+const MAX_STEP_PX: usize = 2;
+
 /// A per-row difference counts at most this much, metres, so that a row
 /// where the edges are different parts of the cloth (a fold seen from one
 /// camera only) does not outweigh the rest.
 const ERROR_CAP_M: Real = 0.15;
+
+/// A state that shares fewer edges than this with the observation (its
+/// appearance reaches few of the rows measured) counts as [`ERROR_CAP_M`]
+/// off, rather than as well as a mean of a few rows makes it.
+const MIN_SHARED_EDGES: usize = 20;
 
 /// The depth of a row's two edges, metres along the left camera's axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,12 +88,33 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
     // (`rightwards`) or decreasing, first enters the right region: the depth
     // halfway between the last point outside and the first inside, a step
     // apart and then bisected.
+    // A point the walk can use: projected, and not far off the image (the
+    // near end of a close grip's range can lie beyond a distorted lens's
+    // fold, or thousands of pixels away).
+    let usable = |p: Point2| p.x > -w && p.x < 2.0 * w && p.y > -h && p.y < 2.0 * h;
+    let rho_grip = 1.0 / grip_depth_m.max(near);
     let entry = |left_px: Point2, rightwards: bool| -> Option<Real> {
         let ray = rig.epipolar_ray(&left_px)?;
-        let (a, b) = (
-            ray.at_inverse_depth(rho_near)?,
-            ray.at_inverse_depth(rho_far)?,
-        );
+        let ok = |rho: Real| ray.at_inverse_depth(rho).filter(|s| usable(s.right_px));
+        // Each end of the range, pulled towards the grip's depth until usable.
+        let end = |rho_end: Real| {
+            if ok(rho_end).is_some() {
+                return Some(rho_end);
+            }
+            let (mut good, mut bad) = (rho_grip, rho_end);
+            ok(good)?;
+            for _ in 0..30 {
+                let mid = 0.5 * (good + bad);
+                if ok(mid).is_some() {
+                    good = mid
+                } else {
+                    bad = mid
+                }
+            }
+            Some(good)
+        };
+        let (rho_near, rho_far) = (end(rho_near)?, end(rho_far)?);
+        let (a, b) = (ok(rho_near)?, ok(rho_far)?);
         let (from, to) = if (a.right_px.x <= b.right_px.x) == rightwards {
             (rho_near, rho_far)
         } else {
@@ -114,18 +145,35 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
         }
         Some(2.0 / (out + into))
     };
-    let rows = (0..left.height())
+    let extremes: Vec<Option<(usize, usize)>> = (0..left.height())
         .map(|v| {
             let first = (0..left.width()).find(|&u| left.get(u, v))?;
             let last = (first..left.width()).rfind(|&u| left.get(u, v))?;
+            Some((first, last))
+        })
+        .collect();
+    // Where the boundary runs nearly along the row (its end moves more than
+    // MAX_STEP_PX to a neighbouring row, or there is none), the walk meets
+    // it at a grazing angle, so the row's end is not a point either view
+    // pins down: no edge there.
+    let steep = |v: usize, end: fn(&(usize, usize)) -> usize| {
+        let here = extremes[v].as_ref().map(end);
+        [v.checked_sub(1), Some(v + 1)].iter().all(|&n| {
+            let there = n.and_then(|n| extremes.get(n)?.as_ref()).map(end);
+            matches!((here, there), (Some(a), Some(b)) if a.abs_diff(b) <= MAX_STEP_PX)
+        })
+    };
+    let rows = (0..left.height())
+        .map(|v| {
+            let (first, last) = extremes[v]?;
             let y = v as Real;
             // Pixel edges, not centres, as the walk in the right image finds;
             // none where the region meets the image's side.
             Some(RowEdges {
-                left_m: (first > 0)
+                left_m: (first > 0 && steep(v, |e| e.0))
                     .then(|| entry(Point2::new(first as Real - 0.5, y), true))
                     .flatten(),
-                right_m: (last + 1 < left.width())
+                right_m: (last + 1 < left.width() && steep(v, |e| e.1))
                     .then(|| entry(Point2::new(last as Real + 0.5, y), false))
                     .flatten(),
             })
@@ -136,8 +184,9 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
 
 /// The mean absolute difference, metres, between the observed edge depths
 /// and those of `appearance` (adjusted, in the left view) at its own edges,
-/// over the rows and edges both have, each capped at [`ERROR_CAP_M`];
-/// `None` if they share none.
+/// over the rows and edges both have, each capped at [`ERROR_CAP_M`]; the
+/// cap if they share fewer than [`MIN_SHARED_EDGES`]; `None` if nothing was
+/// measured.
 pub fn edge_depth_error(
     observed: &ObservedEdges,
     appearance: &Appearance,
@@ -156,5 +205,14 @@ pub fn edge_depth_error(
             }
         }
     }
-    (n > 0).then(|| sum / n as Real)
+    let measured = observed
+        .rows
+        .iter()
+        .flatten()
+        .any(|r| r.left_m.is_some() || r.right_m.is_some());
+    if n >= MIN_SHARED_EDGES {
+        Some(sum / n as Real)
+    } else {
+        measured.then_some(ERROR_CAP_M)
+    }
 }

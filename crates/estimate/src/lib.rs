@@ -490,7 +490,7 @@ fn score_edge_depth(
     // A row's edges are its leftmost and rightmost points, which correspond
     // along the epipolar curves of a side-by-side rig only.
     let baseline = rig.right_from_left().translation.vector;
-    if baseline.x.abs() < baseline.y.abs() {
+    if baseline.x.abs() < 0.9 * baseline.norm() {
         return;
     }
     let grip_depth_m = (rig.left().camera_from_world() * grip_point).z;
@@ -1099,7 +1099,10 @@ fn summed_r(views: [&ViewEstimate; 2], edge_depth_weight: Real) -> BTreeMap<usiz
     for (&(index, mirrored), &(r, n)) in &summed {
         if n == views_seen {
             let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
-            if r > best.0 {
+            // The depth mirror (after the direct state in this order) must
+            // be better by more than rounding: a flat state's two mirrors
+            // score the same.
+            if r > best.0 + 1e-9 {
                 *best = (r, mirrored);
             }
         }

@@ -642,3 +642,46 @@ fn a_state_whose_edges_lie_off_the_measured_depth_loses_posterior_weight() {
     let posterior = hold_posterior([&left, &right], &set, &blind);
     assert!((posterior[2] - 1.0 / 3.0).abs() < 1e-12);
 }
+
+#[test]
+fn the_edge_depth_tells_a_state_from_its_depth_mirror() {
+    let (model, set) = pullover();
+    // Node 10 held: the garment hangs out of its grip plane, so its depth
+    // mirror's edges lie centimetres off.
+    for mirrored in [false, true] {
+        let observation = observation_of(9, mirrored);
+        let result = estimate(&observation, set, model, &EstimateParams::default()).unwrap();
+        let error_of = |m: bool| {
+            result.views[0]
+                .candidates
+                .iter()
+                .find(|c| c.index == 9 && c.mirrored == m)
+                .and_then(|c| c.edge_depth_error_m)
+                .unwrap()
+        };
+        let (seen, other) = (error_of(mirrored), error_of(!mirrored));
+        assert!(seen + 0.02 < other, "{mirrored}: {seen} against {other}");
+        assert_eq!(result.decision.index, Some(9));
+        assert_eq!(result.decision.mirrored, Some(mirrored));
+        // The right view's candidates carry no edge depth; the paper's
+        // procedure measures none.
+        assert!(
+            result.views[1]
+                .candidates
+                .iter()
+                .all(|c| c.edge_depth_error_m.is_none())
+        );
+        let paper = EstimateParams {
+            procedure: Procedure::Paper,
+            ..Default::default()
+        };
+        let result = estimate(&observation, set, model, &paper).unwrap();
+        assert!(
+            result
+                .views
+                .iter()
+                .flat_map(|v| &v.candidates)
+                .all(|c| c.edge_depth_error_m.is_none())
+        );
+    }
+}
