@@ -81,9 +81,10 @@ def load(scene):
                 entry[1] += 1
                 held_of[c["index"]] = c["held"]
     by_state = {}
-    for (index, _), (r, n) in summed.items():
-        if n == max(len(views), 1):
-            by_state[index] = max(by_state.get(index, -math.inf), r)
+    # The direct state first; its depth mirror must beat it by more than rounding.
+    for (index, _), (r, n) in sorted(summed.items()):
+        if n == max(len(views), 1) and r > by_state.get(index, -math.inf) + 1e-9:
+            by_state[index] = r
     decision = estimate["decision"]
     truth = json.load(open(os.path.join(scene, "truth.json")))["held"]["spec"]
     decided = decision["held"]
