@@ -41,15 +41,111 @@ pub fn project_state(
 }
 
 /// Counts the pixels an appearance covers, and how many of them a mask also
-/// covers, without clearing a buffer per appearance: each count stamps the
-/// pixels it visits with a fresh generation number, so a pixel covered by
-/// several triangles (cloth over cloth) is counted once.
+/// covers, by spans rather than pixels: the triangles' spans on each row are
+/// merged, so a pixel covered by several triangles (cloth over cloth) is
+/// counted once, and the mask's pixels in a merged span are read off its
+/// [`RowSums`] at once. The span buffers are kept between appearances.
 #[derive(Clone, Debug)]
 pub struct CoverageCounter {
     width: usize,
     height: usize,
-    stamp: Vec<u32>,
-    generation: u32,
+    /// Per row, the covered spans `(first, last)` column, inclusive.
+    rows: Vec<Vec<(usize, usize)>>,
+    /// The rows with a span.
+    touched: Vec<usize>,
+}
+
+/// A mask's pixels counted cumulatively along each row, so that the pixels
+/// of any span of a row are counted at once.
+#[derive(Clone, Debug)]
+pub struct RowSums {
+    width: usize,
+    /// Row `v`, column `u`: the mask's pixels in row `v` left of `u`; `w + 1`
+    /// per row.
+    sums: Vec<u32>,
+    total: usize,
+}
+
+impl RowSums {
+    /// The row sums of `mask`.
+    pub fn new(mask: &Mask) -> RowSums {
+        let (w, h) = (mask.width(), mask.height());
+        let mut sums = Vec::with_capacity((w + 1) * h);
+        let mut total = 0;
+        for v in 0..h {
+            let mut run = 0u32;
+            sums.push(0);
+            for u in 0..w {
+                run += u32::from(mask.get(u, v));
+                sums.push(run);
+            }
+            total += run as usize;
+        }
+        RowSums {
+            width: w,
+            sums,
+            total,
+        }
+    }
+
+    /// The mask's pixel count.
+    pub fn total(&self) -> usize {
+        self.total
+    }
+
+    /// The mask's pixels in row `v` from column `first` to `last`, inclusive.
+    fn in_span(&self, v: usize, first: usize, last: usize) -> usize {
+        let row = v * (self.width + 1);
+        (self.sums[row + last + 1] - self.sums[row + first]) as usize
+    }
+}
+
+/// Calls `span(v, first, last)` for each row `v` of each triangle of
+/// `appearance` with the columns, inclusive, whose pixel centres lie in it
+/// (edges included), clipped to the `width × height` image.
+fn row_spans(
+    appearance: &Appearance,
+    triangles: &[[usize; 3]],
+    width: usize,
+    height: usize,
+    mut span: impl FnMut(usize, usize, usize),
+) {
+    for &[a, b, c] in triangles {
+        let [p, q, r] = [a, b, c].map(|i| appearance.nodes_px[i]);
+        let area = (q - p).perp(&(r - p));
+        if area == 0.0 || !area.is_finite() {
+            continue;
+        }
+        let v0 = p.y.min(q.y).min(r.y).ceil().max(0.0);
+        let v1 = p.y.max(q.y).max(r.y).floor().min(height as Real - 1.0);
+        if v0 > v1 {
+            continue;
+        }
+        let edges = [(p, q), (q, r), (r, p)];
+        for v in v0 as usize..=v1 as usize {
+            // The row's span inside the triangle: where it crosses the
+            // edges that straddle it.
+            let y = v as Real;
+            let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+            for (a, b) in edges {
+                if (a.y <= y && y <= b.y) || (b.y <= y && y <= a.y) {
+                    if a.y == b.y {
+                        lo = lo.min(a.x.min(b.x));
+                        hi = hi.max(a.x.max(b.x));
+                    } else {
+                        let x = a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
+                        lo = lo.min(x);
+                        hi = hi.max(x);
+                    }
+                }
+            }
+            let u0 = lo.ceil().max(0.0);
+            let u1 = hi.floor().min(width as Real - 1.0);
+            if u0 <= u1 {
+                span(v, u0 as usize, u1 as usize);
+            }
+        }
+    }
 }
 
 impl CoverageCounter {
@@ -58,91 +154,55 @@ impl CoverageCounter {
         CoverageCounter {
             width,
             height,
-            stamp: vec![0; width * height],
-            generation: 0,
+            rows: vec![Vec::new(); height],
+            touched: Vec::new(),
         }
     }
 
-    /// Calls `visit(pixel index)` once for every pixel whose centre lies in
-    /// some triangle of `appearance` (edges included).
-    fn cover(
-        &mut self,
-        appearance: &Appearance,
-        triangles: &[[usize; 3]],
-        mut visit: impl FnMut(usize),
-    ) {
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            self.stamp.fill(0);
-            self.generation = 1;
-        }
-        let (w, h) = (self.width, self.height);
-        for &[a, b, c] in triangles {
-            let [p, q, r] = [a, b, c].map(|i| appearance.nodes_px[i]);
-            let area = (q - p).perp(&(r - p));
-            if area == 0.0 || !area.is_finite() {
-                continue;
-            }
-            let v0 = p.y.min(q.y).min(r.y).ceil().max(0.0);
-            let v1 = p.y.max(q.y).max(r.y).floor().min(h as Real - 1.0);
-            if v0 > v1 {
-                continue;
-            }
-            let edges = [(p, q), (q, r), (r, p)];
-            for v in v0 as usize..=v1 as usize {
-                // The row's span inside the triangle: where it crosses the
-                // edges that straddle it.
-                let y = v as Real;
-                let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-                for (a, b) in edges {
-                    if (a.y <= y && y <= b.y) || (b.y <= y && y <= a.y) {
-                        if a.y == b.y {
-                            lo = lo.min(a.x.min(b.x));
-                            hi = hi.max(a.x.max(b.x));
-                        } else {
-                            let x = a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
-                            lo = lo.min(x);
-                            hi = hi.max(x);
-                        }
-                    }
-                }
-                let u0 = lo.ceil().max(0.0);
-                let u1 = hi.floor().min(w as Real - 1.0);
-                if u0 > u1 {
-                    continue;
-                }
-                let row = v * w;
-                for i in row + u0 as usize..=row + u1 as usize {
-                    if self.stamp[i] != self.generation {
-                        self.stamp[i] = self.generation;
-                        visit(i);
-                    }
-                }
-            }
-        }
-    }
-
-    /// `(covered pixels, covered pixels also set in mask)`.
+    /// `(covered pixels, covered pixels also in the mask of `observed`)`.
     pub fn area_and_overlap(
         &mut self,
         appearance: &Appearance,
         triangles: &[[usize; 3]],
-        mask: &Mask,
+        observed: &RowSums,
     ) -> (usize, usize) {
-        let observed = mask.as_slice();
-        let (mut area, mut overlap) = (0, 0);
-        self.cover(appearance, triangles, |i| {
-            area += 1;
-            overlap += usize::from(observed[i]);
+        let (rows, touched) = (&mut self.rows, &mut self.touched);
+        row_spans(appearance, triangles, self.width, self.height, |v, a, b| {
+            if rows[v].is_empty() {
+                touched.push(v);
+            }
+            rows[v].push((a, b));
         });
+        let (mut area, mut overlap) = (0, 0);
+        for &v in touched.iter() {
+            let spans = &mut rows[v];
+            spans.sort_unstable();
+            let mut merged = spans[0];
+            for &(a, b) in &spans[1..] {
+                if a <= merged.1 + 1 {
+                    merged.1 = merged.1.max(b);
+                } else {
+                    area += merged.1 - merged.0 + 1;
+                    overlap += observed.in_span(v, merged.0, merged.1);
+                    merged = (a, b);
+                }
+            }
+            area += merged.1 - merged.0 + 1;
+            overlap += observed.in_span(v, merged.0, merged.1);
+            spans.clear();
+        }
+        touched.clear();
         (area, overlap)
     }
 
     /// The covered pixels as a mask.
     pub fn mask(&mut self, appearance: &Appearance, triangles: &[[usize; 3]]) -> Mask {
         let mut mask = Mask::new(self.width, self.height);
-        let w = self.width;
-        self.cover(appearance, triangles, |i| mask.set(i % w, i / w, true));
+        row_spans(appearance, triangles, self.width, self.height, |v, a, b| {
+            for u in a..=b {
+                mask.set(u, v, true);
+            }
+        });
         mask
     }
 }

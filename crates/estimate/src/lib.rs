@@ -74,7 +74,7 @@ use drape_predict::PredictionSet;
 use image::RgbImage;
 use serde::Serialize;
 
-pub use appearance::{Adjustment, Appearance, CoverageCounter};
+pub use appearance::{Adjustment, Appearance, CoverageCounter, RowSums};
 pub use region::{NoRegion, RegionParams};
 
 /// What a real robot gives the vision module.
@@ -589,7 +589,8 @@ fn score_view(
         Ok(m) => m,
         Err(why) => return empty(Some(grip), why.to_string(), counter),
     };
-    let observed_pixels = observed.count();
+    let observed_sums = RowSums::new(&observed);
+    let observed_pixels = observed_sums.total();
     let Some((obs_left, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
         return empty(Some(grip), "empty region".into(), counter);
     };
@@ -664,13 +665,7 @@ fn score_view(
             appearance.adjusted(&adjustment, grip.x)
         });
         candidate.r = timed(timing, "overlap_ratio", || {
-            overlap_ratio(
-                &mut counter,
-                &adjusted,
-                &triangles[index],
-                &observed,
-                observed_pixels,
-            )
+            overlap_ratio(&mut counter, &adjusted, &triangles[index], &observed_sums)
         });
         (candidate, Some(adjusted))
     };
@@ -869,10 +864,10 @@ pub fn overlap_ratio(
     counter: &mut CoverageCounter,
     appearance: &Appearance,
     triangles: &[[usize; 3]],
-    observed: &Mask,
-    observed_pixels: usize,
+    observed: &RowSums,
 ) -> Real {
     let (area, overlap) = counter.area_and_overlap(appearance, triangles, observed);
+    let observed_pixels = observed.total();
     if area == 0 || observed_pixels == 0 {
         return 0.0;
     }

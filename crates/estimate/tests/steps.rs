@@ -6,9 +6,9 @@ use std::sync::OnceLock;
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
     Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
-    Observation, PointKind, Procedure, ViewEstimate, adjust_appearance, appearance::project_state,
-    contour_consistency, estimate, hold_posterior, next_point, overlap_ratio, rank_candidates,
-    region, select_by_length, synthesise,
+    Observation, PointKind, Procedure, RowSums, ViewEstimate, adjust_appearance,
+    appearance::project_state, contour_consistency, estimate, hold_posterior, next_point,
+    overlap_ratio, rank_candidates, region, select_by_length, synthesise,
 };
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
@@ -95,8 +95,7 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
         &mut counter,
         &appearance,
         &model.triangles,
-        &mask,
-        mask.count(),
+        &RowSums::new(&mask),
     );
     assert_eq!(r, 2.0);
     // The counter covers what the rasteriser covers, give or take the
@@ -119,16 +118,14 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
         &mut counter,
         &moved(1000.0),
         &model.triangles,
-        &mask,
-        mask.count(),
+        &RowSums::new(&mask),
     );
     assert_eq!(far, 0.0);
     let partial = overlap_ratio(
         &mut counter,
         &moved(30.0),
         &model.triangles,
-        &mask,
-        mask.count(),
+        &RowSums::new(&mask),
     );
     assert!(partial > 0.0 && partial < 2.0, "{partial}");
 }
@@ -181,7 +178,7 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
     let mut counter = CoverageCounter::new(640, 480);
     let surface = counter.mask(&appearance, &drawn);
     let r = |triangles: &[[usize; 3]], counter: &mut CoverageCounter| {
-        overlap_ratio(counter, &appearance, triangles, &surface, surface.count())
+        overlap_ratio(counter, &appearance, triangles, &RowSums::new(&surface))
     };
     assert_eq!(r(&drawn, &mut counter), 2.0);
     // The nodes' own triangles draw a narrower garment, which matches the
@@ -192,13 +189,7 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
     // mirror's own projection it matches itself exactly again.
     let mirror = project_state(&camera, state, &world_from_grip(), true).unwrap();
     let mirror_mask = counter.mask(&mirror, &drawn);
-    let mirror_r = overlap_ratio(
-        &mut counter,
-        &mirror,
-        &drawn,
-        &mirror_mask,
-        mirror_mask.count(),
-    );
+    let mirror_r = overlap_ratio(&mut counter, &mirror, &drawn, &RowSums::new(&mirror_mask));
     assert_eq!(mirror_r, 2.0);
     for (p, q) in state.place_drawn(&world_from_grip(), true)[model.nodes.len()..]
         .iter()
@@ -684,4 +675,46 @@ fn the_edge_depth_tells_a_state_from_its_depth_mirror() {
                 .all(|c| c.edge_depth_error_m.is_none())
         );
     }
+}
+
+#[test]
+fn coverage_counted_by_spans_is_the_union_of_the_triangles_pixels() {
+    // Three overlapping triangles, one partly off the image, one a sliver,
+    // against a mask of every third column.
+    let appearance = Appearance {
+        nodes_px: vec![
+            Point2::new(10.3, 5.2),
+            Point2::new(80.7, 12.9),
+            Point2::new(30.1, 70.4),
+            Point2::new(60.0, -20.0),
+            Point2::new(130.5, 50.5),
+            Point2::new(20.0, 40.0),
+            Point2::new(40.0, 40.0),
+        ],
+        depth_m: vec![2.0; 7],
+    };
+    let triangles = [[0, 1, 2], [1, 3, 4], [2, 4, 0], [5, 6, 5]];
+    let (w, h) = (120, 60);
+    let observed = Mask::from_fn(w, h, |u, v| u % 3 == 0 && v > 10);
+    let mut counter = CoverageCounter::new(w, h);
+    let covered = counter.mask(&appearance, &triangles);
+    // Pixel by pixel: a centre inside or on a triangle.
+    let inside = |u: usize, v: usize| {
+        let p = Point2::new(u as f64, v as f64);
+        triangles.iter().any(|t| {
+            let [a, b, c] = t.map(|i| appearance.nodes_px[i]);
+            let area = (b - a).perp(&(c - a));
+            let s = [(a, b), (b, c), (c, a)].map(|(x, y)| (y - x).perp(&(p - x)) * area.signum());
+            area != 0.0 && s.iter().all(|&s| s >= -1e-9)
+        })
+    };
+    let brute = Mask::from_fn(w, h, inside);
+    assert_eq!(covered, brute);
+    let (area, overlap) =
+        counter.area_and_overlap(&appearance, &triangles, &RowSums::new(&observed));
+    assert_eq!(area, brute.count());
+    assert_eq!(overlap, brute.intersection_count(&observed));
+    // The buffers are reused: the same count again.
+    let again = counter.area_and_overlap(&appearance, &triangles, &RowSums::new(&observed));
+    assert_eq!(again, (area, overlap));
 }
