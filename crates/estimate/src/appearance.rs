@@ -41,62 +41,52 @@ pub fn project_state(
 }
 
 /// Counts the pixels an appearance covers, and how many of them a mask also
-/// covers, by spans rather than pixels: the triangles' spans on each row are
-/// merged, so a pixel covered by several triangles (cloth over cloth) is
-/// counted once, and the mask's pixels in a merged span are read off its
-/// [`RowSums`] at once. The span buffers are kept between appearances.
+/// covers, a word of 64 pixels at a time: each triangle's span on a row sets
+/// its bits in the row's bit set, so a pixel covered by several triangles
+/// (cloth over cloth) is counted once, and the counts are the bits set, and
+/// set in the mask's [`PackedMask`] too. The bit sets are kept between
+/// appearances and cleared as they are counted.
 #[derive(Clone, Debug)]
 pub struct CoverageCounter {
     width: usize,
     height: usize,
-    /// Per row, the covered spans `(first, last)` column, inclusive.
-    rows: Vec<Vec<(usize, usize)>>,
-    /// The rows with a span.
+    words_per_row: usize,
+    bits: Vec<u64>,
+    /// Per row, the first and last word with a bit set (`(usize::MAX, 0)`
+    /// for none).
+    extent: Vec<(usize, usize)>,
+    /// The rows with a bit set.
     touched: Vec<usize>,
 }
 
-/// A mask's pixels counted cumulatively along each row, so that the pixels
-/// of any span of a row are counted at once.
+/// A mask as bits, 64 pixels to a word, rows padded to whole words.
 #[derive(Clone, Debug)]
-pub struct RowSums {
-    width: usize,
-    /// Row `v`, column `u`: the mask's pixels in row `v` left of `u`; `w + 1`
-    /// per row.
-    sums: Vec<u32>,
+pub struct PackedMask {
+    bits: Vec<u64>,
     total: usize,
 }
 
-impl RowSums {
-    /// The row sums of `mask`.
-    pub fn new(mask: &Mask) -> RowSums {
+impl PackedMask {
+    /// The bits of `mask`.
+    pub fn new(mask: &Mask) -> PackedMask {
         let (w, h) = (mask.width(), mask.height());
-        let mut sums = Vec::with_capacity((w + 1) * h);
+        let words_per_row = w.div_ceil(64);
+        let mut bits = vec![0u64; words_per_row * h];
         let mut total = 0;
         for v in 0..h {
-            let mut run = 0u32;
-            sums.push(0);
             for u in 0..w {
-                run += u32::from(mask.get(u, v));
-                sums.push(run);
+                if mask.get(u, v) {
+                    bits[v * words_per_row + u / 64] |= 1 << (u % 64);
+                    total += 1;
+                }
             }
-            total += run as usize;
         }
-        RowSums {
-            width: w,
-            sums,
-            total,
-        }
+        PackedMask { bits, total }
     }
 
     /// The mask's pixel count.
     pub fn total(&self) -> usize {
         self.total
-    }
-
-    /// The mask's pixels in row `v` from column `first` to `last`, inclusive.
-    fn in_span(&self, v: usize, first: usize, last: usize) -> usize {
-        let row = v * (self.width + 1);
-        (self.sums[row + last + 1] - self.sums[row + first]) as usize
     }
 }
 
@@ -151,45 +141,49 @@ fn row_spans(
 impl CoverageCounter {
     /// A counter for `width × height` images.
     pub fn new(width: usize, height: usize) -> CoverageCounter {
+        let words_per_row = width.div_ceil(64);
         CoverageCounter {
             width,
             height,
-            rows: vec![Vec::new(); height],
+            words_per_row,
+            bits: vec![0; words_per_row * height],
+            extent: vec![(usize::MAX, 0); height],
             touched: Vec::new(),
         }
     }
 
-    /// `(covered pixels, covered pixels also in the mask of `observed`)`.
+    /// `(covered pixels, covered pixels also in `observed`)`, for a mask of
+    /// this counter's size.
     pub fn area_and_overlap(
         &mut self,
         appearance: &Appearance,
         triangles: &[[usize; 3]],
-        observed: &RowSums,
+        observed: &PackedMask,
     ) -> (usize, usize) {
-        let (rows, touched) = (&mut self.rows, &mut self.touched);
+        let words_per_row = self.words_per_row;
+        let (bits, extent, touched) = (&mut self.bits, &mut self.extent, &mut self.touched);
         row_spans(appearance, triangles, self.width, self.height, |v, a, b| {
-            if rows[v].is_empty() {
+            let (first, last) = (a / 64, b / 64);
+            let row = &mut extent[v];
+            if row.0 == usize::MAX {
                 touched.push(v);
             }
-            rows[v].push((a, b));
+            *row = (row.0.min(first), row.1.max(last));
+            for word in first..=last {
+                let lo = if word == first { a % 64 } else { 0 };
+                let hi = if word == last { b % 64 } else { 63 };
+                // Bits lo..=hi.
+                bits[v * words_per_row + word] |= (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
+            }
         });
         let (mut area, mut overlap) = (0, 0);
         for &v in touched.iter() {
-            let spans = &mut rows[v];
-            spans.sort_unstable();
-            let mut merged = spans[0];
-            for &(a, b) in &spans[1..] {
-                if a <= merged.1 + 1 {
-                    merged.1 = merged.1.max(b);
-                } else {
-                    area += merged.1 - merged.0 + 1;
-                    overlap += observed.in_span(v, merged.0, merged.1);
-                    merged = (a, b);
-                }
+            let (first, last) = std::mem::replace(&mut extent[v], (usize::MAX, 0));
+            for i in v * words_per_row + first..=v * words_per_row + last {
+                area += bits[i].count_ones() as usize;
+                overlap += (bits[i] & observed.bits[i]).count_ones() as usize;
+                bits[i] = 0;
             }
-            area += merged.1 - merged.0 + 1;
-            overlap += observed.in_span(v, merged.0, merged.1);
-            spans.clear();
         }
         touched.clear();
         (area, overlap)

@@ -74,7 +74,7 @@ use drape_predict::PredictionSet;
 use image::RgbImage;
 use serde::Serialize;
 
-pub use appearance::{Adjustment, Appearance, CoverageCounter, RowSums};
+pub use appearance::{Adjustment, Appearance, CoverageCounter, PackedMask};
 pub use region::{NoRegion, RegionParams};
 
 /// What a real robot gives the vision module.
@@ -589,8 +589,8 @@ fn score_view(
         Ok(m) => m,
         Err(why) => return empty(Some(grip), why.to_string(), counter),
     };
-    let observed_sums = RowSums::new(&observed);
-    let observed_pixels = observed_sums.total();
+    let observed_bits = PackedMask::new(&observed);
+    let observed_pixels = observed_bits.total();
     let Some((obs_left, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
         return empty(Some(grip), "empty region".into(), counter);
     };
@@ -665,7 +665,7 @@ fn score_view(
             appearance.adjusted(&adjustment, grip.x)
         });
         candidate.r = timed(timing, "overlap_ratio", || {
-            overlap_ratio(&mut counter, &adjusted, &triangles[index], &observed_sums)
+            overlap_ratio(&mut counter, &adjusted, &triangles[index], &observed_bits)
         });
         (candidate, Some(adjusted))
     };
@@ -864,7 +864,7 @@ pub fn overlap_ratio(
     counter: &mut CoverageCounter,
     appearance: &Appearance,
     triangles: &[[usize; 3]],
-    observed: &RowSums,
+    observed: &PackedMask,
 ) -> Real {
     let (area, overlap) = counter.area_and_overlap(appearance, triangles, observed);
     let observed_pixels = observed.total();

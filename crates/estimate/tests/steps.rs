@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
     Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
-    Observation, PointKind, Procedure, RowSums, ViewEstimate, adjust_appearance,
+    Observation, PackedMask, PointKind, Procedure, ViewEstimate, adjust_appearance,
     appearance::project_state, contour_consistency, estimate, hold_posterior, next_point,
     overlap_ratio, rank_candidates, region, select_by_length, synthesise,
 };
@@ -95,7 +95,7 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
         &mut counter,
         &appearance,
         &model.triangles,
-        &RowSums::new(&mask),
+        &PackedMask::new(&mask),
     );
     assert_eq!(r, 2.0);
     // The counter covers what the rasteriser covers, give or take the
@@ -118,14 +118,14 @@ fn a_model_that_matches_the_observation_exactly_has_r_2() {
         &mut counter,
         &moved(1000.0),
         &model.triangles,
-        &RowSums::new(&mask),
+        &PackedMask::new(&mask),
     );
     assert_eq!(far, 0.0);
     let partial = overlap_ratio(
         &mut counter,
         &moved(30.0),
         &model.triangles,
-        &RowSums::new(&mask),
+        &PackedMask::new(&mask),
     );
     assert!(partial > 0.0 && partial < 2.0, "{partial}");
 }
@@ -178,7 +178,7 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
     let mut counter = CoverageCounter::new(640, 480);
     let surface = counter.mask(&appearance, &drawn);
     let r = |triangles: &[[usize; 3]], counter: &mut CoverageCounter| {
-        overlap_ratio(counter, &appearance, triangles, &RowSums::new(&surface))
+        overlap_ratio(counter, &appearance, triangles, &PackedMask::new(&surface))
     };
     assert_eq!(r(&drawn, &mut counter), 2.0);
     // The nodes' own triangles draw a narrower garment, which matches the
@@ -189,7 +189,12 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
     // mirror's own projection it matches itself exactly again.
     let mirror = project_state(&camera, state, &world_from_grip(), true).unwrap();
     let mirror_mask = counter.mask(&mirror, &drawn);
-    let mirror_r = overlap_ratio(&mut counter, &mirror, &drawn, &RowSums::new(&mirror_mask));
+    let mirror_r = overlap_ratio(
+        &mut counter,
+        &mirror,
+        &drawn,
+        &PackedMask::new(&mirror_mask),
+    );
     assert_eq!(mirror_r, 2.0);
     for (p, q) in state.place_drawn(&world_from_grip(), true)[model.nodes.len()..]
         .iter()
@@ -711,10 +716,10 @@ fn coverage_counted_by_spans_is_the_union_of_the_triangles_pixels() {
     let brute = Mask::from_fn(w, h, inside);
     assert_eq!(covered, brute);
     let (area, overlap) =
-        counter.area_and_overlap(&appearance, &triangles, &RowSums::new(&observed));
+        counter.area_and_overlap(&appearance, &triangles, &PackedMask::new(&observed));
     assert_eq!(area, brute.count());
     assert_eq!(overlap, brute.intersection_count(&observed));
     // The buffers are reused: the same count again.
-    let again = counter.area_and_overlap(&appearance, &triangles, &RowSums::new(&observed));
+    let again = counter.area_and_overlap(&appearance, &triangles, &PackedMask::new(&observed));
     assert_eq!(again, (area, overlap));
 }
