@@ -16,6 +16,16 @@ struct Patch {
 }
 
 impl Patch {
+    /// Facing the left camera, 60 cm tall, at depth `z0`.
+    fn upright(x: (Real, Real), z0: Real) -> Patch {
+        Patch {
+            x,
+            y: (-0.3, 0.3),
+            z0,
+            slope: 0.0,
+        }
+    }
+
     /// The pixels of `camera` whose ray meets the patch.
     fn mask(&self, camera: &Camera, left: &Camera) -> Mask {
         let (w, h) = camera.image_size();
@@ -31,6 +41,11 @@ impl Patch {
             let p = o + d * s;
             s > 0.0 && (self.x.0..self.x.1).contains(&p.x) && (self.y.0..self.y.1).contains(&p.y)
         })
+    }
+
+    /// The patch's masks in both views of `rig`.
+    fn masks(&self, rig: &StereoRig) -> [Mask; 2] {
+        [rig.left(), rig.right()].map(|c| self.mask(c, rig.left()))
     }
 
     fn depth_at(&self, x: Real) -> Real {
@@ -54,7 +69,7 @@ fn the_edges_of_a_slanted_patch_are_found_at_their_depth() {
             z0,
             slope,
         };
-        let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+        let masks = patch.masks(&rig);
         let observed = observed_edges(&rig, [&masks[0], &masks[1]], z0);
         let rows: Vec<RowEdges> = observed.rows.iter().flatten().copied().collect();
         assert!(rows.len() > 100, "{z0} {slope}: {} rows", rows.len());
@@ -117,7 +132,7 @@ fn a_close_patch_is_found_through_distorted_lenses() {
         z0: 1.0,
         slope: 0.0,
     };
-    let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+    let masks = patch.masks(&rig);
     let observed = observed_edges(&rig, [&masks[0], &masks[1]], 1.0);
     let rows = observed.rows.iter().flatten().count();
     // Every edge but where the bowed top and bottom run along the rows.
@@ -144,13 +159,8 @@ fn a_close_patch_is_found_through_distorted_lenses() {
 fn a_region_cut_by_the_image_side_has_no_edge_there() {
     let rig = StereoRig::default_cell(640, 480).unwrap();
     // Wider than the left view at 1.5 m: cut on both sides in the left image.
-    let patch = Patch {
-        x: (-1.5, 1.5),
-        y: (-0.3, 0.3),
-        z0: 1.5,
-        slope: 0.0,
-    };
-    let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+    let patch = Patch::upright((-1.5, 1.5), 1.5);
+    let masks = patch.masks(&rig);
     assert!(masks[0].get(0, 240) && masks[0].get(639, 240));
     let observed = observed_edges(&rig, [&masks[0], &masks[1]], 1.5);
     let rows: Vec<_> = observed.rows.iter().flatten().collect();
@@ -166,13 +176,8 @@ fn an_edge_cut_by_the_right_image_side_is_not_found() {
     let rig = StereoRig::default_cell(640, 480).unwrap();
     // In the left image the patch's left edge is a few pixels in; the right
     // camera, 12 cm to the right, sees it shifted past its left side.
-    let patch = Patch {
-        x: (-0.85, 0.0),
-        y: (-0.3, 0.3),
-        z0: 1.5,
-        slope: 0.0,
-    };
-    let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+    let patch = Patch::upright((-0.85, 0.0), 1.5);
+    let masks = patch.masks(&rig);
     assert!(!masks[0].get(0, 240) && masks[0].get(30, 240) && masks[1].get(0, 240));
     let observed = observed_edges(&rig, [&masks[0], &masks[1]], 1.5);
     let rows: Vec<_> = observed.rows.iter().flatten().collect();
@@ -187,13 +192,8 @@ fn an_edge_cut_by_the_right_image_side_is_not_found() {
 #[test]
 fn an_edge_outside_the_searched_range_is_not_found() {
     let rig = StereoRig::default_cell(640, 480).unwrap();
-    let patch = Patch {
-        x: (-0.2, 0.15),
-        y: (-0.3, 0.3),
-        z0: 1.5,
-        slope: 0.0,
-    };
-    let masks = [rig.left(), rig.right()].map(|c| patch.mask(c, rig.left()));
+    let patch = Patch::upright((-0.2, 0.15), 1.5);
+    let masks = patch.masks(&rig);
     // Searched around 4 m, a metre either way: the patch at 1.5 m is not in it.
     let observed = observed_edges(&rig, [&masks[0], &masks[1]], 4.0);
     assert!(observed.rows.iter().flatten().all(|r| r.left_m.is_none()));
