@@ -5,7 +5,10 @@
 
 Makes tuning scenes in DIR with the release build (`cargo build --release`
 first): the benchmark's 59 holds (`examples/hold list`) in both materials,
-seeded 5001 on (soft 5101 on), apart from `drape bench paper`'s 1001 on. Runs
+seeded 5001 on (soft 5101 on), apart from `drape bench paper`'s 1001 on (the
+seed sets the garment's measured sizes and the sensor noise; the world hangs
+the garment the same way at a hold whatever the seed, so the shapes are the
+benchmark's). Runs
 `drape estimate` on each, then recomputes the decision's confidence from each
 `estimate.json` at a range of temperatures and prints the log loss and Brier
 score of the decisions' rightness (the paper's rule: within half an edge of

@@ -20,8 +20,9 @@ pub struct Args {
     #[arg(long, default_value = "nodes")]
     holds: Holds,
     /// Which model: spring (the paper's, milliseconds) or cloth (the cell's
-    /// continuum cloth at a 5 cm mesh, four garments of slightly different
-    /// sizes: about 30 s for a pullover's nodes, 100 s with its midpoints).
+    /// continuum cloth at a 5 cm mesh, eight garments of slightly different
+    /// sizes: about a minute for a pullover's nodes, three with its
+    /// midpoints).
     #[arg(long, default_value = "spring")]
     model: PredictionModel,
 }

@@ -135,7 +135,9 @@ pub struct EstimateParams {
     /// extended procedure's ranking. 0.25, the maximum-likelihood fit (when
     /// the decisions were still by R, at e6ce66c) of the decisions' rightness on
     /// 118 world scenes at the 1.5 cm mesh, the benchmark's holds in both
-    /// materials with other seeds (5001 on, kept apart from the benchmark's):
+    /// materials with other seeds (5001 on; the world hangs the garment the
+    /// same way whatever the seed, so these are the benchmark's shapes with
+    /// other measured sizes and sensor noise, not a held-out set):
     /// log loss 0.536 there, against 0.573 at 0.15 (the fit on 40 node holds
     /// alone, still their best at 1.5 cm), 0.541 at 0.2 and 0.538 at 0.3. A
     /// temperature per material gained little (0.20 stiff, 0.35 soft: 0.499
@@ -145,7 +147,8 @@ pub struct EstimateParams {
     /// a state in the extended procedure's posterior, in units of R per
     /// metre: 10, so a state whose edges lie 2 cm further from the measured
     /// depth needs 0.2 more summed R. Fitted on the 118 tuning scenes (seeds
-    /// 5001 on) with the cloth prediction model, final right stiff and soft:
+    /// 5001 on, the benchmark's shapes again) with the cloth prediction model
+    /// at four variants, final right stiff and soft:
     /// 39, 32 without the cue; 39, 32 at 3; 41, 32 at 10; 43, 31 at 25;
     /// 39, 30 at 50. The spring model's shapes are too coarse in depth for it
     /// to help (21, 19 without; 21, 18 at 10; 19, 17 at 25), so 10, where it
