@@ -160,6 +160,11 @@ impl CoverageCounter {
         triangles: &[[usize; 3]],
         observed: &PackedMask,
     ) -> (usize, usize) {
+        debug_assert_eq!(
+            observed.bits.len(),
+            self.bits.len(),
+            "a mask of another size"
+        );
         let words_per_row = self.words_per_row;
         let (bits, extent, touched) = (&mut self.bits, &mut self.extent, &mut self.touched);
         row_spans(appearance, triangles, self.width, self.height, |v, a, b| {

@@ -48,7 +48,7 @@ const MAX_STEP_PX: usize = 2;
 const ERROR_CAP_M: Real = 0.15;
 
 /// A state that shares fewer edges than this with the observation (its
-/// appearance reaches few of the rows measured) counts as [`ERROR_CAP_M`]
+/// appearance reaches few of the rows measured) counts as `ERROR_CAP_M`
 /// off, rather than as well as a mean of a few rows makes it.
 const MIN_SHARED_EDGES: usize = 20;
 
@@ -84,15 +84,15 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
     // A region cut by the image's border has no edge of the garment there.
     let at_border = |p: Point2| p.x < 1.0 || p.y < 1.0 || p.x > w - 2.0 || p.y > h - 2.0;
     let (rho_near, rho_far) = (1.0 / near, 1.0 / far);
-    // Where the curve of `left_px`, walked towards increasing right-image u
-    // (`rightwards`) or decreasing, first enters the right region: the depth
-    // halfway between the last point outside and the first inside, a step
-    // apart and then bisected.
     // A point the walk can use: projected, and not far off the image (the
     // near end of a close grip's range can lie beyond a distorted lens's
     // fold, or thousands of pixels away).
     let usable = |p: Point2| p.x > -w && p.x < 2.0 * w && p.y > -h && p.y < 2.0 * h;
     let rho_grip = 1.0 / grip_depth_m.max(near);
+    // Where the curve of `left_px`, walked towards increasing right-image u
+    // (`rightwards`) or decreasing, first enters the right region: the depth
+    // halfway between the last point outside and the first inside, a step
+    // apart and then bisected.
     let entry = |left_px: Point2, rightwards: bool| -> Option<Real> {
         let ray = rig.epipolar_ray(&left_px)?;
         let ok = |rho: Real| ray.at_inverse_depth(rho).filter(|s| usable(s.right_px));
@@ -184,8 +184,8 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
 
 /// The mean absolute difference, metres, between the observed edge depths
 /// and those of `appearance` (adjusted, in the left view) at its own edges,
-/// over the rows and edges both have, each capped at [`ERROR_CAP_M`]; the
-/// cap if they share fewer than [`MIN_SHARED_EDGES`]; `None` if nothing was
+/// over the rows and edges both have, each capped at `ERROR_CAP_M`; the
+/// cap if they share fewer than `MIN_SHARED_EDGES`; `None` if nothing was
 /// measured.
 pub fn edge_depth_error(
     observed: &ObservedEdges,

@@ -1077,7 +1077,8 @@ pub fn synthesise(
 }
 
 /// The best summed R over the views of each state kept (not dropped) in
-/// every view that kept any, and which depth mirror gave it.
+/// every view that kept any, less `edge_depth_weight` times its edge depth
+/// error, and which depth mirror gave it.
 fn summed_r(views: [&ViewEstimate; 2], edge_depth_weight: Real) -> BTreeMap<usize, (Real, bool)> {
     let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
     for view in views {
@@ -1110,9 +1111,10 @@ fn summed_r(views: [&ViewEstimate; 2], edge_depth_weight: Real) -> BTreeMap<usiz
 
 /// For each state of the set, the probability that the garment is held
 /// within half an edge of its hold (where deciding it is right): the softmax
-/// weights, at `temperature`, of the summed R of the states not dropped (see
-/// [`summed_r`]) are a posterior over where the garment is held, summed over
-/// the states held within half an edge. All 0 when no state is left.
+/// weights, at the confidence's temperature, of the summed R of the states
+/// not dropped, less their edge depth penalty (see `summed_r`), are a
+/// posterior over where the garment is held, summed over the states held
+/// within half an edge. All 0 when no state is left.
 pub fn hold_posterior(
     views: [&ViewEstimate; 2],
     set: &PredictionSet,
