@@ -1,6 +1,7 @@
 //! `drape estimate --scene DIR | --left L --right R --rig RIG --grip GRIP
 //! --garment G [--out OUT] [--mask-left M] [--mask-right M]
-//! [--procedure paper|extended] [--prediction P.json]`.
+//! [--procedure paper|extended] [--prediction P.json] [--look DIR ...]
+//! [--single-look]`.
 //!
 //! Writes `estimate.json` (`drape.estimate/1`), `overlay_left.png`,
 //! `overlay_right.png` (the paper's Fig. 5) and `candidates_left.png`,
@@ -10,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use drape_estimate::overlay;
-use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate};
+use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate_looks};
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
 use drape_io::prediction_cache::{
@@ -79,6 +80,16 @@ pub struct Args {
     /// two the first time for a pullover, then cached).
     #[arg(long, default_value = "spring")]
     model: PredictionModel,
+    /// A further look at the same hold, after the first gripper turned the
+    /// garment: a folder of left.png, right.png, rig.json and grip.json
+    /// (`drape scene --turn` writes them). Repeatable. The extended
+    /// procedure weighs every look; the decision and its next points are
+    /// the first look's. [default: the scene's look_2, look_3, … folders]
+    #[arg(long)]
+    look: Vec<PathBuf>,
+    /// Use the first look only, even when the scene folder has more.
+    #[arg(long)]
+    single_look: bool,
 }
 
 /// The input files, with the scene's defaults filled in.
@@ -145,7 +156,8 @@ fn name(path: &Path) -> String {
     path.display().to_string()
 }
 
-/// Runs Section IV on one stereo pair and writes the estimate and figures.
+/// Runs Section IV on one stereo pair (and any further looks) and writes the
+/// estimate and figures.
 pub fn run(args: Args) -> Result<String> {
     let inputs = Inputs::resolve(&args)?;
     let images = [
@@ -161,6 +173,20 @@ pub fn run(args: Args) -> Result<String> {
         ..RigReadOptions::default()
     };
     let rig = read_rig(&inputs.rig, &options)?.rig;
+    let look_dirs = match (args.single_look, &args.scene) {
+        (true, _) => Vec::new(),
+        (false, _) if !args.look.is_empty() => args.look.clone(),
+        (false, Some(scene)) => drape_io::scene::further_look_dirs(scene),
+        (false, None) => Vec::new(),
+    };
+    let further = look_dirs
+        .iter()
+        .enumerate()
+        .map(|(k, dir)| {
+            drape_io::scene::read_look(dir)
+                .with_context(|| format!("look {} ({})", k + 2, dir.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let world_from_grip = drape_io::pose::read_pose(&name(&inputs.grip))?;
     let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
     let model = GarmentModel::build(&spec)
@@ -197,7 +223,8 @@ pub fn run(args: Args) -> Result<String> {
     };
     crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
-    let result = estimate(&observation, &set, &model, &params).context("estimate")?;
+    let result =
+        estimate_looks(&observation, &further, &set, &model, &params).context("estimate")?;
     let seconds = start.elapsed().as_secs_f64();
 
     let json_path = name(&inputs.out.join("estimate.json"));
@@ -209,6 +236,7 @@ pub fn run(args: Args) -> Result<String> {
         "garment": name(&inputs.garment),
         "mask_left": args.mask_left.as_deref().map(name),
         "mask_right": args.mask_right.as_deref().map(name),
+        "further_looks": look_dirs.iter().map(|d| name(d)).collect::<Vec<_>>(),
         "prediction": source.to_string(),
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
@@ -263,8 +291,12 @@ pub fn run(args: Args) -> Result<String> {
         }
         (None, _) => format!("no decision: {}", decision.reason),
     };
+    let looks = match result.further_looks.len() {
+        0 => String::new(),
+        n => format!(", {} looks", n + 1),
+    };
     Ok(format!(
-        "estimate: {verdict}; {:.1} ms, {source} (wrote {json_path})",
+        "estimate: {verdict}; {:.1} ms{looks}, {source} (wrote {json_path})",
         seconds * 1e3
     ))
 }

@@ -1,12 +1,13 @@
 //! `drape scene --garment G.json --hold SPEC --out DIR [--material stiff|soft]
-//! [--seed N] [--size WxH] [--background plain|textured|cluttered] [--edge M]`.
+//! [--seed N] [--size WxH] [--background plain|textured|cluttered] [--edge M]
+//! [--turn DEG ...]`.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use drape_garment::{HoldSpec, Material};
 use drape_world::render::Background;
-use drape_world::scene::{SceneParams, make_scene};
+use drape_world::scene::{SceneParams, look_seed, make_scene, turned_look};
 
 /// Arguments of `drape scene`.
 #[derive(clap::Args)]
@@ -35,6 +36,11 @@ pub struct Args {
     /// Dense mesh edge, metres (default 0.015, lifted at 0.025; 0.025 takes about half the time).
     #[arg(long, allow_negative_numbers = true)]
     edge: Option<f64>,
+    /// A further look: the stereo pair after the first gripper turns the
+    /// garment by DEG degrees about the vertical (counter-clockwise seen
+    /// from above), written to OUT/look_2, OUT/look_3, … in the order given.
+    #[arg(long, allow_negative_numbers = true)]
+    turn: Vec<f64>,
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32)> {
@@ -53,6 +59,9 @@ fn parse_size(text: &str) -> Result<(u32, u32)> {
 
 /// Holds the garment, renders both views and writes the scene folder.
 pub fn run(args: Args) -> Result<String> {
+    if let Some(bad) = args.turn.iter().find(|t| !t.is_finite() || t.abs() > 360.0) {
+        bail!("--turn {bad}: give a turn in degrees, -360 to 360");
+    }
     let mut spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
     if let Some(name) = &args.material {
         spec.material = Material::preset(name)?;
@@ -69,9 +78,20 @@ pub fn run(args: Args) -> Result<String> {
     let scene = make_scene(&spec, args.hold, &params, args.seed)?;
     let seconds = start.elapsed().as_secs_f64();
     drape_io::scene::write_scene(&scene, &args.out)?;
+    // Looks of an earlier scene in this folder would be read as this one's.
+    for stale in drape_io::scene::further_look_dirs(&args.out) {
+        std::fs::remove_dir_all(&stale)
+            .with_context(|| format!("cannot remove the old look {}", stale.display()))?;
+    }
+    for (k, turn) in args.turn.iter().enumerate() {
+        let number = k + 2;
+        let seed = look_seed(args.seed, number);
+        let look = turned_look(&scene, &params.render, turn.to_radians(), seed);
+        drape_io::scene::write_look(&look, &args.out, number)?;
+    }
     let settle = &scene.hold.settle;
     Ok(format!(
-        "scene {} held at {} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s -> {}",
+        "scene {} held at {} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s, {} look(s) -> {}",
         spec.style.name(),
         args.hold,
         scene.truth.held.nearest_node,
@@ -79,6 +99,7 @@ pub fn run(args: Args) -> Result<String> {
         settle.settled,
         settle.max_speed_m_s,
         settle.max_residual,
+        1 + args.turn.len(),
         args.out.display()
     ))
 }

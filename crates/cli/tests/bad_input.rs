@@ -55,6 +55,20 @@ fn command_line_mistakes_give_one_line() {
         ],
         "expected spring or cloth",
     );
+    assert_refused(
+        &[
+            "scene",
+            "--garment",
+            "g.json",
+            "--hold",
+            "node:1",
+            "--out",
+            "s",
+            "--turn",
+            "400",
+        ],
+        "--turn 400: give a turn in degrees",
+    );
     // A negative number is read as a value, so the message names the option.
     assert_refused(
         &["demo", "--seed", "-1", "--out", "d"],

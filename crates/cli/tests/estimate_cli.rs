@@ -71,6 +71,20 @@ fn world_from_grip() -> Pose {
 /// Writes a scene folder (left.png right.png rig.json grip.json
 /// garment.json) of state `held` seen by the default cell rig.
 fn write_scene(dir: &Path, held: HoldSpec, width: u32, height: u32) -> usize {
+    write_look(dir, held, width, height, world_from_grip());
+    let path = |name: &str| dir.join(name).display().to_string();
+    drape_io::garment::write_garment(&path("garment.json"), &shared().spec).unwrap();
+    shared()
+        .set
+        .states
+        .iter()
+        .position(|st| st.held == held)
+        .expect("the hold is in the set")
+}
+
+/// Writes the images, rig and grip of state `held` held at `grip` into `dir`.
+fn write_look(dir: &Path, held: HoldSpec, width: u32, height: u32, grip: Pose) {
+    std::fs::create_dir_all(dir).unwrap();
     let s = shared();
     let index = s
         .set
@@ -79,7 +93,6 @@ fn write_scene(dir: &Path, held: HoldSpec, width: u32, height: u32) -> usize {
         .position(|st| st.held == held)
         .expect("the hold is in the set");
     let rig = StereoRig::default_cell(width, height).unwrap();
-    let grip = world_from_grip();
     let observation = synthetic_observation(
         &rig, &s.set, &s.model, grip, index, false, GARMENT, BACKGROUND,
     )
@@ -90,8 +103,6 @@ fn write_scene(dir: &Path, held: HoldSpec, width: u32, height: u32) -> usize {
     let path = |name: &str| dir.join(name).display().to_string();
     drape_io::rig::write_rig(&path("rig.json"), &rig, true).unwrap();
     drape_io::pose::write_pose(&path("grip.json"), &grip).unwrap();
-    drape_io::garment::write_garment(&path("garment.json"), &s.spec).unwrap();
-    index
 }
 
 fn run(args: &[&str], cache: &Path) -> Output {
@@ -181,6 +192,92 @@ fn assert_refused(out: &Output, needle: &str) {
     assert!(stdout(out).is_empty(), "stdout: {}", stdout(out));
     assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
     assert!(err.contains(needle), "{needle:?} not in: {err}");
+}
+
+#[test]
+fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
+    let dir = scene("turned");
+    // The garment turned 45° clockwise by the first gripper.
+    let turn = Rotation::from_axis_angle(&Vector3::z_axis(), -std::f64::consts::FRAC_PI_4);
+    let grip = world_from_grip();
+    let turned = Pose::from_parts(grip.translation, turn * grip.rotation);
+    write_look(
+        &dir.join("look_2"),
+        HoldSpec::Node(drape_geom::NodeId(1)),
+        640,
+        480,
+        turned,
+    );
+    let read = |out: &Output| {
+        assert!(out.status.success(), "{}", stderr(out));
+        drape_io::estimate::read_estimate(&dir.join("estimate/estimate.json").display().to_string())
+            .unwrap()
+    };
+    let out = estimate_in(&dir, &[]);
+    let both = read(&out);
+    assert!(stdout(&out).contains(", 2 looks"), "{}", stdout(&out));
+    // Node 1, or a hold within half an edge of it.
+    assert_eq!(both["decision"]["state"], 1, "{}", stdout(&out));
+    let further = &both["further_looks"][0];
+    for view in ["left", "right"] {
+        // The turned look's own shape fits it as the first look's fits the first.
+        let candidates = further[view]["candidates"].as_array().unwrap();
+        let truth = candidates
+            .iter()
+            .find(|c| c["held"] == "node:1" && c["mirrored"] == false)
+            .unwrap();
+        assert!(truth["r"].as_f64().unwrap() > 1.9, "{view}: {truth:#}");
+    }
+    assert!(
+        both["inputs"]["further_looks"][0]
+            .as_str()
+            .unwrap()
+            .ends_with("look_2")
+    );
+    let out = estimate_in(&dir, &["--single-look"]);
+    let one = read(&out);
+    assert_eq!(one["further_looks"], serde_json::json!([]));
+    assert!(!stdout(&out).contains(" looks,"), "{}", stdout(&out));
+    // Seeing the same shape twice makes the decision surer.
+    let confidence = |e: &serde_json::Value| e["decision"]["confidence"].as_f64().unwrap();
+    assert!(
+        confidence(&both) > confidence(&one),
+        "{} against {}",
+        confidence(&both),
+        confidence(&one)
+    );
+}
+
+#[test]
+fn a_missing_or_corrupt_further_look_is_refused() {
+    let dir = scene("bad-look");
+    let missing = dir.join("nowhere").display().to_string();
+    assert_refused(&estimate_in(&dir, &["--look", &missing]), "look 2 (");
+    let look = dir.join("look_2");
+    write_look(
+        &look,
+        HoldSpec::Node(drape_geom::NodeId(1)),
+        640,
+        480,
+        world_from_grip(),
+    );
+    std::fs::write(look.join("left.png"), b"not a png").unwrap();
+    assert_refused(&estimate_in(&dir, &[]), "look 2 (");
+    // A look whose images are of another size than its rig.
+    write_look(
+        &look,
+        HoldSpec::Node(drape_geom::NodeId(1)),
+        320,
+        240,
+        world_from_grip(),
+    );
+    drape_io::rig::write_rig(
+        &look.join("rig.json").display().to_string(),
+        &StereoRig::default_cell(640, 480).unwrap(),
+        true,
+    )
+    .unwrap();
+    assert_refused(&estimate_in(&dir, &[]), "look 2: the left image is 320x240");
 }
 
 #[test]

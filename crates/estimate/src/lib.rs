@@ -292,6 +292,9 @@ pub struct StateEstimate {
     pub procedure: Procedure,
     /// Left and right results.
     pub views: [ViewEstimate; 2],
+    /// Left and right results of each further look ([`estimate_looks`]):
+    /// candidates scored and ranked, none chosen.
+    pub further_looks: Vec<[ViewEstimate; 2]>,
     /// The decision.
     pub decision: Decision,
     /// Seconds per step, summed over both views.
@@ -329,6 +332,15 @@ pub enum EstimateError {
         /// The garment's.
         garment: Style,
     },
+    /// Something is wrong with a further look (numbered from 2, the first
+    /// look being 1).
+    #[error("look {look}: {error}")]
+    InLook {
+        /// Its number.
+        look: usize,
+        /// What is wrong.
+        error: Box<EstimateError>,
+    },
     /// A target part does not exist.
     #[error("the {style} has no part {part:?}")]
     UnknownPart {
@@ -347,6 +359,24 @@ const MIRRORS_SCORED: usize = 10;
 /// Runs Section IV on an observation.
 pub fn estimate(
     observation: &Observation,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    params: &EstimateParams,
+) -> Result<StateEstimate, EstimateError> {
+    estimate_looks(observation, &[], set, model, params)
+}
+
+/// Beyond the paper: Section IV on the `first` look and `further` looks at
+/// the same hold, each its own stereo pair, rig and gripper pose (the first
+/// gripper turned about the vertical, say, or a second rig). The shape
+/// hanging from the gripper is the same in each, so in the extended
+/// procedure the views of every look are scored alike and their R summed
+/// into one posterior; the decision, its next points and the consistency
+/// check are the first look's. The paper's procedure reads the first look
+/// only.
+pub fn estimate_looks(
+    first: &Observation,
+    further: &[Observation],
     set: &PredictionSet,
     model: &GarmentModel,
     params: &EstimateParams,
@@ -374,34 +404,21 @@ pub fn estimate(
                 })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let cameras = [observation.rig.left(), observation.rig.right()];
-    for (k, camera) in cameras.iter().enumerate() {
-        let (w, h) = camera.image_size();
-        let image = &observation.images[k];
-        if (image.width(), image.height()) != (w, h) {
-            return Err(EstimateError::ImageSize {
-                view: VIEWS[k],
-                got_w: image.width(),
-                got_h: image.height(),
-                want_w: w,
-                want_h: h,
-            });
-        }
-        if let Some(mask) = &observation.masks[k]
-            && (mask.width() as u32, mask.height() as u32) != (w, h)
-        {
-            return Err(EstimateError::MaskSize(VIEWS[k]));
-        }
-    }
-    let grip_point =
-        Pose::from(observation.world_from_grip.translation) * drape_geom::Point3::origin();
-    let grip_px: Vec<Option<Point2>> = cameras
+    let further = match params.procedure {
+        Procedure::Paper => &[],
+        Procedure::Extended => further,
+    };
+    let first_grip_px = grip_pixels(first)?;
+    let further_grip_px = further
         .iter()
-        .map(|c| c.project_in_image(&grip_point))
-        .collect();
-    if grip_px.iter().all(Option::is_none) {
-        return Err(EstimateError::GripNotVisible);
-    }
+        .enumerate()
+        .map(|(k, look)| {
+            grip_pixels(look).map_err(|e| EstimateError::InLook {
+                look: k + 2,
+                error: Box::new(e),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     // Each state's triangles over its appearance's points.
     let triangles: Vec<Vec<[usize; 3]>> = set
         .states
@@ -409,39 +426,33 @@ pub fn estimate(
         .map(|s| s.drawn_triangles(&model.triangles))
         .collect();
     let mut timing = BTreeMap::new();
-    let mut scored = [0, 1].map(|k| {
-        score_view(
-            cameras[k],
-            &observation.images[k],
-            observation.masks[k].as_ref(),
-            grip_px[k],
-            set,
-            &triangles,
-            &observation.world_from_grip,
-            params,
-            &mut timing,
-        )
-    });
-    // Beyond the paper: how far each state's edges lie from the depth the
-    // stereo pair measures for the silhouette's.
-    if params.procedure == Procedure::Extended {
-        timed(&mut timing, "edge_depth", || {
-            score_edge_depth(&mut scored, &observation.rig, &grip_point, &triangles)
-        });
-    }
+    let mut score = |look: &Observation, grip_px: [Option<Point2>; 2]| {
+        score_look(look, grip_px, set, &triangles, params, &mut timing)
+    };
+    let mut scored = score(first, first_grip_px);
+    let mut further_scored: Vec<[ScoredView; 2]> = further
+        .iter()
+        .zip(further_grip_px)
+        .map(|(look, grip_px)| score(look, grip_px))
+        .collect();
     // The extended procedure ranks each view's candidates by how probably
-    // the garment is held within half an edge of their hold, over both views;
-    // the paper's, by the view's R alone.
+    // the garment is held within half an edge of their hold, over every
+    // view; the paper's, by the view's R alone.
     // The posterior over the holds, from every state scored, before the
     // consistency check drops any: the confidence's, and the extended
     // procedure's ranking.
     let posterior = timed(&mut timing, "ranking", || {
-        let posterior = hold_posterior([&scored[0].view, &scored[1].view], set, params);
+        let every_view: Vec<&ViewEstimate> = std::iter::once(&scored)
+            .chain(&further_scored)
+            .flatten()
+            .map(|s| &s.view)
+            .collect();
+        let posterior = hold_posterior(&every_view, set, params);
         let ranking: &[Real] = match params.procedure {
             Procedure::Paper => &[],
             Procedure::Extended => &posterior,
         };
-        for scored in &mut scored {
+        for scored in scored.iter_mut().chain(further_scored.iter_mut().flatten()) {
             rank_candidates(&mut scored.view.candidates, ranking);
         }
         posterior
@@ -457,15 +468,87 @@ pub fn estimate(
             &mut timing,
         )
     });
+    let further_looks: Vec<[ViewEstimate; 2]> = further_scored
+        .into_iter()
+        .map(|look| look.map(|s| s.view))
+        .collect();
     let start = Instant::now();
-    let decision = synthesise(&views, &posterior, set, params);
+    let decision = synthesise(&views, &further_looks, &posterior, set, params);
     *timing.entry("synthesis").or_insert(0.0) += start.elapsed().as_secs_f64();
     Ok(StateEstimate {
         procedure: params.procedure,
         views,
+        further_looks,
         decision,
         timing_s: timing,
     })
+}
+
+/// The holding point's pixel in each view of `look`, after checking that
+/// its images (and masks) are of its cameras' size and that at least one
+/// view sees the grip.
+fn grip_pixels(look: &Observation) -> Result<[Option<Point2>; 2], EstimateError> {
+    let cameras = [look.rig.left(), look.rig.right()];
+    for (k, camera) in cameras.iter().enumerate() {
+        let (w, h) = camera.image_size();
+        let image = &look.images[k];
+        if (image.width(), image.height()) != (w, h) {
+            return Err(EstimateError::ImageSize {
+                view: VIEWS[k],
+                got_w: image.width(),
+                got_h: image.height(),
+                want_w: w,
+                want_h: h,
+            });
+        }
+        if let Some(mask) = &look.masks[k]
+            && (mask.width() as u32, mask.height() as u32) != (w, h)
+        {
+            return Err(EstimateError::MaskSize(VIEWS[k]));
+        }
+    }
+    let grip_point = Pose::from(look.world_from_grip.translation) * drape_geom::Point3::origin();
+    let grip_px = cameras.map(|c| c.project_in_image(&grip_point));
+    if grip_px.iter().all(Option::is_none) {
+        return Err(EstimateError::GripNotVisible);
+    }
+    Ok(grip_px)
+}
+
+/// Steps 1-4 in both views of one look, and in the extended procedure the
+/// stereo depth of the silhouette's edges.
+fn score_look(
+    look: &Observation,
+    grip_px: [Option<Point2>; 2],
+    set: &PredictionSet,
+    triangles: &[Vec<[usize; 3]>],
+    params: &EstimateParams,
+    timing: &mut BTreeMap<&'static str, Real>,
+) -> [ScoredView; 2] {
+    let cameras = [look.rig.left(), look.rig.right()];
+    let mut scored = [0, 1].map(|k| {
+        score_view(
+            cameras[k],
+            &look.images[k],
+            look.masks[k].as_ref(),
+            grip_px[k],
+            set,
+            triangles,
+            &look.world_from_grip,
+            params,
+            timing,
+        )
+    });
+    // Beyond the paper: how far each state's edges lie from the depth the
+    // stereo pair measures for the silhouette's.
+    if params.procedure == Procedure::Extended {
+        let grip_point =
+            Pose::from(look.world_from_grip.translation) * drape_geom::Point3::origin();
+        timed(timing, "edge_depth", || {
+            score_edge_depth(&mut scored, &look.rig, &grip_point, triangles)
+        });
+    }
+    scored
 }
 
 fn timed<T>(
@@ -970,9 +1053,11 @@ pub fn contour_consistency(
 }
 
 /// Step 7: one decision from the two views, with `posterior` the
-/// [`hold_posterior`] of their states before the consistency check.
+/// [`hold_posterior`] of their states (and those of the `further_looks`)
+/// before the consistency check.
 pub fn synthesise(
     views: &[ViewEstimate; 2],
+    further_looks: &[[ViewEstimate; 2]],
     posterior: &[Real],
     set: &PredictionSet,
     params: &EstimateParams,
@@ -981,9 +1066,11 @@ pub fn synthesise(
         .iter()
         .map(|v| v.chosen.map(|k| &v.candidates[k]))
         .collect();
-    // The consistent states' summed R, for the better depth mirror and to
-    // break ties of the posterior.
-    let by_state = summed_r([&views[0], &views[1]], params.edge_depth_weight);
+    // The states' summed R over every view, for the better depth mirror and
+    // to break ties of the posterior.
+    let every_view: Vec<&ViewEstimate> =
+        views.iter().chain(further_looks.iter().flatten()).collect();
+    let by_state = summed_r(&every_view, params.edge_depth_weight);
     let confidence_of = |index: usize| posterior.get(index).copied().unwrap_or(0.0);
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.
@@ -1079,7 +1166,7 @@ pub fn synthesise(
 /// The best summed R over the views of each state kept (not dropped) in
 /// every view that kept any, less `edge_depth_weight` times its edge depth
 /// error, and which depth mirror gave it.
-fn summed_r(views: [&ViewEstimate; 2], edge_depth_weight: Real) -> BTreeMap<usize, (Real, bool)> {
+fn summed_r(views: &[&ViewEstimate], edge_depth_weight: Real) -> BTreeMap<usize, (Real, bool)> {
     let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
     for view in views {
         for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
@@ -1116,7 +1203,7 @@ fn summed_r(views: [&ViewEstimate; 2], edge_depth_weight: Real) -> BTreeMap<usiz
 /// posterior over where the garment is held, summed over the states held
 /// within half an edge. All 0 when no state is left.
 pub fn hold_posterior(
-    views: [&ViewEstimate; 2],
+    views: &[&ViewEstimate],
     set: &PredictionSet,
     params: &EstimateParams,
 ) -> Vec<Real> {

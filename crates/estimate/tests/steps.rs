@@ -499,8 +499,8 @@ fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstim
 
 /// Step 7 on two views, with their posterior.
 fn decide(views: &[ViewEstimate; 2], set: &PredictionSet, params: &EstimateParams) -> Decision {
-    let posterior = hold_posterior([&views[0], &views[1]], set, params);
-    synthesise(views, &posterior, set, params)
+    let posterior = hold_posterior(&[&views[0], &views[1]], set, params);
+    synthesise(views, &[], &posterior, set, params)
 }
 
 #[test]
@@ -571,7 +571,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     // it fit equally well after it: together they are the likelier.
     let r = [1.75, 1.75, 1.8];
     let views = [0, 1].map(|_| view_of(&set, r, None));
-    let posterior = hold_posterior([&views[0], &views[1]], &set, &params);
+    let posterior = hold_posterior(&[&views[0], &views[1]], &set, &params);
     let w = (-0.1 / params.confidence_temperature).exp();
     let expected = [2.0 * w, 2.0 * w, 1.0].map(|m| m / (2.0 * w + 1.0));
     for (index, mass) in expected.iter().enumerate() {
@@ -591,7 +591,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     let mut left = view_of(&set, r, None);
     left.candidates[0].dropped = Some("vertical length".into());
     let right = view_of(&set, r, None);
-    let posterior = hold_posterior([&left, &right], &set, &params);
+    let posterior = hold_posterior(&[&left, &right], &set, &params);
     assert!((posterior[0] - w / (w + 1.0)).abs() < 1e-12);
     assert!((posterior[2] - 1.0 / (w + 1.0)).abs() < 1e-12);
     // A view that kept no state at all does not veto the other's.
@@ -599,7 +599,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     for c in &mut empty.candidates {
         c.dropped = Some("vertical length".into());
     }
-    let posterior = hold_posterior([&empty, &right], &set, &params);
+    let posterior = hold_posterior(&[&empty, &right], &set, &params);
     let w_one = (-0.05 / params.confidence_temperature).exp();
     assert!((posterior[2] - 1.0 / (2.0 * w_one + 1.0)).abs() < 1e-12);
     // When the views choose differently, the extended synthesis takes the
@@ -626,7 +626,7 @@ fn a_state_whose_edges_lie_off_the_measured_depth_loses_posterior_weight() {
         c.edge_depth_error_m = Some(error);
     }
     let right = view_of(&set, [1.8; 3], None);
-    let posterior = hold_posterior([&left, &right], &set, &params);
+    let posterior = hold_posterior(&[&left, &right], &set, &params);
     let w = (-params.edge_depth_weight * 0.04 / params.confidence_temperature).exp();
     assert!((posterior[2] - w / (2.0 + w)).abs() < 1e-12);
     assert!((posterior[0] - 2.0 / (2.0 + w)).abs() < 1e-12);
@@ -635,7 +635,7 @@ fn a_state_whose_edges_lie_off_the_measured_depth_loses_posterior_weight() {
         edge_depth_weight: 0.0,
         ..params
     };
-    let posterior = hold_posterior([&left, &right], &set, &blind);
+    let posterior = hold_posterior(&[&left, &right], &set, &blind);
     assert!((posterior[2] - 1.0 / 3.0).abs() < 1e-12);
 }
 

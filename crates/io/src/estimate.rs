@@ -22,6 +22,7 @@
 //!                                                     "waived": false}},
 //!                                    ...]},
 //!            "right": {...}},
+//!  "further_looks": [{"left": {...}, "right": {...}}, ...],
 //!  "timing_s": {"observed_region": 0.001, ...},
 //!  "inputs": {...}}
 //! ```
@@ -35,6 +36,9 @@
 //! procedure's stereo cue (metres; left view only, `null` elsewhere). Pixels
 //! follow OpenCV (centre of the top-left pixel at (0, 0)); a value that does
 //! not exist (the grip's pixel in a view that does not see it) is `null`.
+//! `further_looks` holds the views of each look after the first, in the same
+//! form, none chosen (empty for one stereo pair; see
+//! `drape_estimate::estimate_looks`).
 //! `inputs` records what the estimate was run on (file names, the prediction
 //! set's source); its content is free.
 
@@ -64,11 +68,17 @@ pub fn estimate_to_value(estimate: &StateEstimate, inputs: Value) -> Value {
         *next = per_view(next.take());
     }
     let views = per_view(serde_json::to_value(&estimate.views).expect("views serialise to JSON"));
+    let further_looks: Vec<Value> = estimate
+        .further_looks
+        .iter()
+        .map(|look| per_view(serde_json::to_value(look).expect("views serialise to JSON")))
+        .collect();
     json!({
         "format": FORMAT,
         "procedure": estimate.procedure,
         "decision": decision,
         "views": views,
+        "further_looks": further_looks,
         "timing_s": estimate.timing_s,
         "inputs": inputs,
     })

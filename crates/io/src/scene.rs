@@ -2,9 +2,17 @@
 //! `rig.json` (`drape.rig/1`), `grip.json` (`drape.pose/1`), `garment.json`
 //! (`drape.garment/1`, the sizes as measured), `truth.json`
 //! (`drape.truth/1`, for benchmarks only), and for tests `mask_*.png` and
-//! `depth_*.png`.
+//! `depth_*.png`. A further look ([`drape_world::scene::turned_look`]) is a
+//! folder `look_2`, `look_3`, … inside the scene's, holding its own
+//! `left.png`, `right.png`, `rig.json` and `grip.json` (and the test files).
 
-use drape_world::scene::Scene;
+use std::path::{Path, PathBuf};
+
+use drape_camera::StereoRig;
+use drape_estimate::Observation;
+use drape_geom::Pose;
+use drape_world::render::View;
+use drape_world::scene::{Look, Scene};
 
 /// Why a scene folder could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -35,14 +43,91 @@ pub enum SceneFileError {
 /// for tests `mask_left.png`, `mask_right.png` (white = garment) and
 /// `depth_left.png`, `depth_right.png` (16-bit, millimetres along the
 /// optical axis, 0 = nothing). Returns the paths written.
-pub fn write_scene(scene: &Scene, dir: &std::path::Path) -> Result<Vec<String>, SceneFileError> {
+pub fn write_scene(scene: &Scene, dir: &Path) -> Result<Vec<String>, SceneFileError> {
+    let mut written = write_look_files(&scene.views, &scene.rig, &scene.world_from_grip, dir)?;
+    let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
+    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
+    let p = path_of("garment.json");
+    crate::garment::write_garment(&p, &scene.garment_known).map_err(|e| file(&e))?;
+    written.push(p);
+    let p = path_of("truth.json");
+    let text = serde_json::to_string_pretty(&scene.truth.to_json()).expect("JSON values serialise");
+    std::fs::write(&p, text + "\n").map_err(|source| SceneFileError::Io {
+        path: p.clone(),
+        source,
+    })?;
+    written.push(p);
+    Ok(written)
+}
+
+/// The folder of a scene's look `number` (2 for the first further look).
+pub fn look_dir(scene_dir: &Path, number: usize) -> PathBuf {
+    scene_dir.join(format!("look_{number}"))
+}
+
+/// Writes a further look as look `number` of the scene folder `scene_dir`
+/// (see [`look_dir`]). Returns the paths written.
+pub fn write_look(
+    look: &Look,
+    scene_dir: &Path,
+    number: usize,
+) -> Result<Vec<String>, SceneFileError> {
+    write_look_files(
+        &look.views,
+        &look.rig,
+        &look.world_from_grip,
+        &look_dir(scene_dir, number),
+    )
+}
+
+/// The further looks' folders of a scene folder, `look_2` on while they
+/// exist.
+pub fn further_look_dirs(scene_dir: &Path) -> Vec<PathBuf> {
+    (2..)
+        .map(|n| look_dir(scene_dir, n))
+        .take_while(|dir| dir.is_dir())
+        .collect()
+}
+
+/// Reads the look in `dir` (`left.png`, `right.png`, `rig.json` in any rig
+/// format, sized by the left image when it says no size, and `grip.json`)
+/// as the vision module sees it.
+pub fn read_look(dir: &Path) -> Result<Observation, SceneFileError> {
+    let path = |name: &str| dir.join(name).display().to_string();
+    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
+    let image = |name: &str| crate::image::read_rgb_image(&path(name)).map_err(|e| file(&e));
+    let images = [image("left.png")?, image("right.png")?];
+    let options = crate::rig::RigReadOptions {
+        image_size: Some((images[0].width(), images[0].height())),
+        ..Default::default()
+    };
+    let rig = crate::rig::read_rig(&path("rig.json"), &options)
+        .map_err(|e| file(&e))?
+        .rig;
+    let world_from_grip = crate::pose::read_pose(&path("grip.json")).map_err(|e| file(&e))?;
+    Ok(Observation {
+        images,
+        masks: [None, None],
+        rig,
+        world_from_grip,
+    })
+}
+
+/// The files every look has: the views (and their test files), the rig and
+/// the grip.
+fn write_look_files(
+    views: &[View; 2],
+    rig: &StereoRig,
+    world_from_grip: &Pose,
+    dir: &Path,
+) -> Result<Vec<String>, SceneFileError> {
     let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
     std::fs::create_dir_all(dir).map_err(|source| SceneFileError::Io {
         path: dir.to_string_lossy().into_owned(),
         source,
     })?;
     let mut written = Vec::new();
-    for (view, side) in scene.views.iter().zip(["left", "right"]) {
+    for (view, side) in views.iter().zip(["left", "right"]) {
         let (w, h) = (view.width as u32, view.height as u32);
         let rgb = image::RgbImage::from_raw(w, h, view.rgb.clone())
             .expect("a view holds width × height × 3 bytes");
@@ -76,20 +161,10 @@ pub fn write_scene(scene: &Scene, dir: &std::path::Path) -> Result<Vec<String>, 
     }
     let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
     let p = path_of("rig.json");
-    crate::rig::write_rig(&p, &scene.rig, true).map_err(|e| file(&e))?;
+    crate::rig::write_rig(&p, rig, true).map_err(|e| file(&e))?;
     written.push(p);
     let p = path_of("grip.json");
-    crate::pose::write_pose(&p, &scene.world_from_grip).map_err(|e| file(&e))?;
-    written.push(p);
-    let p = path_of("garment.json");
-    crate::garment::write_garment(&p, &scene.garment_known).map_err(|e| file(&e))?;
-    written.push(p);
-    let p = path_of("truth.json");
-    let text = serde_json::to_string_pretty(&scene.truth.to_json()).expect("JSON values serialise");
-    std::fs::write(&p, text + "\n").map_err(|source| SceneFileError::Io {
-        path: p.clone(),
-        source,
-    })?;
+    crate::pose::write_pose(&p, world_from_grip).map_err(|e| file(&e))?;
     written.push(p);
     Ok(written)
 }

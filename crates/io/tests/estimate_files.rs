@@ -143,7 +143,8 @@ fn sample_estimate() -> StateEstimate {
     };
     StateEstimate {
         procedure: Procedure::Extended,
-        views: [left, right],
+        views: [left.clone(), right.clone()],
+        further_looks: vec![[right, left]],
         decision: Decision {
             state: Some(13),
             held: Some("node:13".into()),
@@ -189,6 +190,10 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
     assert_eq!(left["candidates"][2]["dropped"], "too long");
     // A pixel that does not exist is null, not NaN (which is not JSON).
     assert_eq!(value["views"]["right"]["grip_px"], json!([null, null]));
+    // A further look's views, by name as the first look's.
+    let look = &value["further_looks"][0];
+    assert_eq!(look["left"]["grip_px"], json!([null, null]));
+    assert_eq!(look["right"]["candidates"][0]["r"], 1.9);
     assert_eq!(value["timing_s"]["overlap_ratio"], 0.004);
     assert_eq!(value["inputs"]["left"], "left.png");
 }

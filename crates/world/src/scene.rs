@@ -42,7 +42,7 @@
 
 use drape_camera::{CameraError, StereoRig, StereoRigSpec};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Sizes};
-use drape_geom::{Point3, Pose, Real, Vector3};
+use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -221,6 +221,60 @@ pub fn make_scene(
     })
 }
 
+/// The sensor-noise seed of look `number` (2 for the first further look) of
+/// a scene made with `scene_seed`.
+pub fn look_seed(scene_seed: u64, number: usize) -> u64 {
+    scene_seed.wrapping_add(7777_u64.wrapping_mul(number as u64))
+}
+
+/// A further look at a scene's garment: another stereo pair, after the
+/// first gripper has turned the garment about the vertical.
+pub struct Look {
+    /// The turn, radians, counter-clockwise seen from above.
+    pub turn_rad: Real,
+    /// The rig (the scene's: the cell's camera does not move).
+    pub rig: StereoRig,
+    /// The first gripper's pose after the turn.
+    pub world_from_grip: Pose,
+    /// The left and right views.
+    pub views: [View; 2],
+}
+
+/// The scene as its rig sees it after the first gripper turned the garment
+/// by `turn_rad` about the vertical through the held point (noise seeds
+/// derived from `seed`). The whole cell is turned rigidly, cloth and
+/// grippers: once the swing has died down, a garment hanging from one point
+/// hangs the same in the grip frame whichever way the gripper faces, since
+/// gravity is the same about the vertical. The cloth is not settled again.
+pub fn turned_look(scene: &Scene, params: &RenderParams, turn_rad: Real, seed: u64) -> Look {
+    let held = Point3::from(scene.world_from_grip.translation.vector);
+    let turn = Pose::rotation_wrt_point(
+        Rotation::from_axis_angle(&Vector3::z_axis(), turn_rad),
+        held,
+    );
+    let world = &scene.world;
+    let cloth = Surface {
+        vertices: world.sim.x.iter().map(|p| turn * p).collect(),
+        triangles: world.mesh.triangles.clone(),
+    };
+    let grippers = holding_grippers(world, &turn);
+    Look {
+        turn_rad,
+        rig: scene.rig.clone(),
+        world_from_grip: turn * scene.world_from_grip,
+        views: render_surfaces(&cloth, &grippers, &scene.rig, params, seed),
+    }
+}
+
+/// The surfaces of the holding grippers, each placed at `moved` times its pose.
+fn holding_grippers(world: &World, moved: &Pose) -> Vec<Surface> {
+    [world.first.as_ref(), world.second.as_ref()]
+        .into_iter()
+        .flatten()
+        .map(|g| gripper_surface(&(moved * g.world_from_grip)))
+        .collect()
+}
+
 /// Renders the world's cloth and holding grippers in both cameras of `rig`
 /// (noise seeds derived from `seed`, different per camera).
 pub fn render_world(world: &World, rig: &StereoRig, params: &RenderParams, seed: u64) -> [View; 2] {
@@ -228,16 +282,23 @@ pub fn render_world(world: &World, rig: &StereoRig, params: &RenderParams, seed:
         vertices: world.sim.x.clone(),
         triangles: world.mesh.triangles.clone(),
     };
-    let grippers: Vec<Surface> = [world.first.as_ref(), world.second.as_ref()]
-        .into_iter()
-        .flatten()
-        .map(|g| gripper_surface(&g.world_from_grip))
-        .collect();
+    let grippers = holding_grippers(world, &Pose::identity());
+    render_surfaces(&cloth, &grippers, rig, params, seed)
+}
+
+/// Renders a cloth and grippers in both cameras of `rig`.
+fn render_surfaces(
+    cloth: &Surface,
+    grippers: &[Surface],
+    rig: &StereoRig,
+    params: &RenderParams,
+    seed: u64,
+) -> [View; 2] {
     [rig.left(), rig.right()].map(|camera| {
         let camera_seed = seed
             .wrapping_mul(2)
             .wrapping_add(u64::from(camera == rig.right()));
-        render_view(camera, &cloth, &grippers, params, camera_seed)
+        render_view(camera, cloth, grippers, params, camera_seed)
     })
 }
 

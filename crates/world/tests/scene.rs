@@ -241,3 +241,50 @@ fn pullover_holds_stay_in_view_without_exploding() {
         }
     }
 }
+
+#[test]
+fn a_turned_look_sees_what_a_rig_turned_the_other_way_sees() {
+    // Turning the garment by θ about the vertical through the held point is
+    // turning the rig by −θ: the same silhouettes, pixel for pixel but for
+    // rounding at a few boundary pixels, and a different one unturned.
+    let params = coarse_towel_params();
+    let hold = HoldSpec::Node(NodeId(2));
+    let scene = make_scene(&towel(), hold, &params, 3).unwrap();
+    let turn = 40_f64.to_radians();
+    let look = drape_world::scene::turned_look(&scene, &params.render, turn, 3);
+    assert_eq!(look.rig, scene.rig);
+    let held = scene.world_from_grip.translation.vector;
+    assert!((look.world_from_grip.translation.vector - held).norm() < 1e-12);
+    let turned_normal = look.world_from_grip.rotation * Vector3::y();
+    let normal = scene.world_from_grip.rotation * Vector3::y();
+    assert!(
+        (turned_normal - Rotation::from_axis_angle(&Vector3::z_axis(), turn) * normal).norm()
+            < 1e-12
+    );
+
+    let counter = Pose::from_parts(
+        scene.world_from_grip.translation,
+        Rotation::from_axis_angle(&Vector3::z_axis(), -turn) * scene.world_from_grip.rotation,
+    );
+    let rig = drape_world::scene::rig_for_grip(&params, &counter).unwrap();
+    let seen = render_world(&scene.world, &rig, &params.render, 3);
+    for k in 0..2 {
+        let (a, b) = (&look.views[k].garment_mask, &seen[k].garment_mask);
+        let differ = (0..a.height())
+            .flat_map(|v| (0..a.width()).map(move |u| (u, v)))
+            .filter(|&(u, v)| a.get(u, v) != b.get(u, v))
+            .count();
+        assert!(a.count() > 500);
+        assert!(
+            differ * 200 < a.count(),
+            "{differ} of {} pixels differ",
+            a.count()
+        );
+        let unturned = &scene.views[k].garment_mask;
+        let moved = (0..a.height())
+            .flat_map(|v| (0..a.width()).map(move |u| (u, v)))
+            .filter(|&(u, v)| a.get(u, v) != unturned.get(u, v))
+            .count();
+        assert!(moved * 20 > a.count(), "the turn moved only {moved} pixels");
+    }
+}

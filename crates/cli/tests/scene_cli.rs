@@ -1,0 +1,77 @@
+//! `drape scene` run as a user runs it: its further looks.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn drape(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drape-scene-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
+    let dir = temp_dir("turn");
+    let garment = dir.join("towel.json").display().to_string();
+    let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
+    assert!(ok, "{stderr}");
+    let out = dir.join("scene");
+    let scene = |extra: &[&str]| {
+        let out = out.display().to_string();
+        let mut args = vec![
+            "scene",
+            "--garment",
+            &garment,
+            "--hold",
+            "node:1",
+            "--edge",
+            "0.05",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        let (ok, stdout, stderr) = drape(&args);
+        assert!(ok, "{stderr}");
+        stdout
+    };
+    let stdout = scene(&["--turn", "-45", "--turn", "90"]);
+    assert!(stdout.contains("3 look(s)"), "{stdout}");
+    for look in ["look_2", "look_3"] {
+        for file in ["left.png", "right.png", "rig.json", "grip.json"] {
+            assert!(out.join(look).join(file).is_file(), "{look}/{file}");
+        }
+    }
+    // The turned look's grip is the first's turned about the vertical; its rig
+    // is the same.
+    let read = |path: PathBuf| std::fs::read_to_string(path).unwrap();
+    assert_eq!(
+        read(out.join("rig.json")),
+        read(out.join("look_2/rig.json"))
+    );
+    let grip = |path: PathBuf| drape_io::pose::read_pose(&path.display().to_string()).unwrap();
+    let (first, turned) = (
+        grip(out.join("grip.json")),
+        grip(out.join("look_2/grip.json")),
+    );
+    let normal = |pose: &drape_geom::Pose| pose.rotation * drape_geom::Vector3::y();
+    let angle = normal(&first).xy().angle(&normal(&turned).xy());
+    assert!((angle - 45_f64.to_radians()).abs() < 1e-9, "{angle}");
+    assert!((first.translation.vector - turned.translation.vector).norm() < 1e-12);
+
+    let stdout = scene(&[]);
+    assert!(stdout.contains("1 look(s)"), "{stdout}");
+    assert!(!out.join("look_2").exists() && !out.join("look_3").exists());
+}

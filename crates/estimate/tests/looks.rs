@@ -1,0 +1,203 @@
+//! Several looks at one hold (`estimate_looks`): the garment turned by the
+//! first gripper between stereo pairs.
+
+use std::sync::OnceLock;
+
+use drape_camera::{StereoRig, StereoRigSpec};
+use drape_estimate::{
+    EstimateError, EstimateParams, Observation, Procedure, StateEstimate, estimate, estimate_looks,
+    overlay::synthetic_observation,
+};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
+use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
+use drape_predict::{Holds, PredictionSet, predict};
+use image::{Rgb, RgbImage};
+
+const CLOTH: Rgb<u8> = Rgb([190, 70, 60]);
+const BACKGROUND: Rgb<u8> = Rgb([60, 110, 170]);
+
+fn pullover() -> &'static (GarmentModel, PredictionSet) {
+    static SET: OnceLock<(GarmentModel, PredictionSet)> = OnceLock::new();
+    SET.get_or_init(|| {
+        let spec = GarmentSpec::with_defaults(Style::Pullover);
+        (
+            GarmentModel::build(&spec).unwrap(),
+            predict(&spec, Holds::Nodes, true).unwrap(),
+        )
+    })
+}
+
+/// The grip 1.55 m up, 2.4 m in front of the rig, its cloth normal (+Y)
+/// pointing away from the cameras, fingers down, turned by `turn` about the
+/// vertical.
+fn grip_turned(turn: Real) -> Pose {
+    let facing = Rotation::from_basis_unchecked(&[-Vector3::x(), Vector3::y(), -Vector3::z()]);
+    let about_vertical = Rotation::from_axis_angle(&Vector3::z_axis(), turn);
+    Pose::from_parts(Vector3::new(0.0, 0.0, 1.55).into(), about_vertical * facing)
+}
+
+/// The default cell's rig looking at the grip from `turn` about the
+/// vertical (0: from −Y).
+fn rig_turned(turn: Real) -> StereoRig {
+    let about_vertical = Rotation::from_axis_angle(&Vector3::z_axis(), turn);
+    let target = Point3::new(0.0, 0.0, 0.95);
+    StereoRig::looking_at(
+        &StereoRigSpec::default(),
+        &(target + about_vertical * Vector3::new(0.0, -2.4, 0.0)),
+        &target,
+        &Vector3::z(),
+    )
+    .unwrap()
+}
+
+/// State `index` of `set` painted through `rig` held at `world_from_grip`.
+fn look(set: &PredictionSet, index: usize, rig: &StereoRig, world_from_grip: Pose) -> Observation {
+    let (model, _) = pullover();
+    synthetic_observation(
+        rig,
+        set,
+        model,
+        world_from_grip,
+        index,
+        false,
+        CLOTH,
+        BACKGROUND,
+    )
+    .unwrap()
+}
+
+/// Summed R, over every view of every look, of the candidates of `index`.
+fn summed_r(result: &StateEstimate, index: usize) -> Real {
+    std::iter::once(&result.views)
+        .chain(&result.further_looks)
+        .flatten()
+        .flat_map(|view| &view.candidates)
+        .filter(|c| c.index == index && !c.mirrored)
+        .map(|c| c.r)
+        .sum()
+}
+
+#[test]
+fn the_same_look_twice_is_one_look_at_half_the_temperature() {
+    let (model, set) = pullover();
+    let first = look(set, 12, &rig_turned(0.0), grip_turned(0.0));
+    let params = EstimateParams::default();
+    let twice = estimate_looks(&first, std::slice::from_ref(&first), set, model, &params).unwrap();
+    let half = EstimateParams {
+        confidence_temperature: params.confidence_temperature / 2.0,
+        ..params.clone()
+    };
+    let once = estimate(&first, set, model, &half).unwrap();
+    // The further look is scored and ranked as the first, but nothing is
+    // chosen in it.
+    assert_eq!(twice.further_looks.len(), 1);
+    for (further, first) in twice.further_looks[0].iter().zip(&once.views) {
+        let scores = |view: &drape_estimate::ViewEstimate| -> Vec<_> {
+            view.candidates
+                .iter()
+                .map(|c| (c.index, c.mirrored, c.r, c.edge_depth_error_m))
+                .collect()
+        };
+        assert_eq!(scores(further), scores(first));
+        assert_eq!(further.chosen, None);
+        assert!(further.candidates.iter().all(|c| c.next_point.is_none()));
+    }
+    for (a, b) in twice.views.iter().zip(&once.views) {
+        assert_eq!(a.chosen, b.chosen);
+    }
+    assert_eq!(twice.decision.index, once.decision.index);
+    assert!((twice.decision.confidence - once.decision.confidence).abs() < 1e-9);
+}
+
+#[test]
+fn a_turned_look_tells_apart_shapes_alike_from_the_front() {
+    // Node 10 held: the garment hangs out of its grip plane. Its shape
+    // flattened into that plane looks the same from the front (up to
+    // perspective) but not from 45° aside.
+    let (model, nodes_set) = pullover();
+    let held = nodes_set.states[9].clone();
+    let mut flat = held.clone();
+    flat.held = HoldSpec::Node(NodeId(1));
+    for p in &mut flat.nodes {
+        p.y = 0.0;
+    }
+    let set = PredictionSet {
+        garment: nodes_set.garment.clone(),
+        states: vec![held, flat],
+    };
+    let params = EstimateParams {
+        edge_depth_weight: 0.0,
+        ..Default::default()
+    };
+    let rig = rig_turned(0.0);
+    let front = look(&set, 0, &rig, grip_turned(0.0));
+    let turn = (-45.0_f64).to_radians();
+    let turned = look(&set, 0, &rig, grip_turned(turn));
+    let once = estimate(&front, &set, model, &params).unwrap();
+    let alone = estimate(&turned, &set, model, &params).unwrap();
+    let both = estimate_looks(&front, &[turned], &set, model, &params).unwrap();
+    let margin = |result: &StateEstimate| summed_r(result, 0) - summed_r(result, 1);
+    assert!(margin(&once).abs() < 0.05, "front: {}", margin(&once));
+    assert!(margin(&alone) > 0.15, "turned: {}", margin(&alone));
+    assert!((margin(&both) - margin(&once) - margin(&alone)).abs() < 1e-9);
+    assert_eq!(both.decision.index, Some(0));
+    assert!(both.decision.confidence > once.decision.confidence + 0.2);
+}
+
+#[test]
+fn turning_the_garment_is_turning_the_rig_the_other_way() {
+    let (model, set) = pullover();
+    let turn = 30_f64.to_radians();
+    let by_gripper = look(set, 4, &rig_turned(0.0), grip_turned(turn));
+    let by_rig = look(set, 4, &rig_turned(-turn), grip_turned(0.0));
+    let params = EstimateParams::default();
+    let a = estimate(&by_gripper, set, model, &params).unwrap();
+    let b = estimate(&by_rig, set, model, &params).unwrap();
+    for k in 0..2 {
+        for (x, y) in a.views[k].candidates.iter().zip(&b.views[k].candidates) {
+            assert_eq!((x.index, x.mirrored), (y.index, y.mirrored));
+            assert!(
+                (x.r - y.r).abs() < 0.01,
+                "{}: {} against {}",
+                x.held,
+                x.r,
+                y.r
+            );
+        }
+    }
+    assert_eq!(a.decision.index, b.decision.index);
+}
+
+#[test]
+fn a_bad_further_look_is_named_and_the_paper_procedure_reads_the_first_only() {
+    let (model, set) = pullover();
+    let first = look(set, 12, &rig_turned(0.0), grip_turned(0.0));
+    let mut small = first.clone();
+    small.images[0] = RgbImage::new(320, 240);
+    let params = EstimateParams::default();
+    let error =
+        estimate_looks(&first, &[first.clone(), small.clone()], set, model, &params).unwrap_err();
+    assert!(matches!(error, EstimateError::InLook { look: 3, .. }));
+    assert!(
+        error
+            .to_string()
+            .starts_with("look 3: the left image is 320x240"),
+        "{error}"
+    );
+    let mut away = first.clone();
+    away.world_from_grip =
+        Pose::from_parts(Vector3::new(0.0, -9.0, 1.55).into(), Rotation::identity());
+    let error = estimate_looks(&first, &[away], set, model, &params).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "look 2: the first gripper is outside both images (or behind the cameras)"
+    );
+    let paper = EstimateParams {
+        procedure: Procedure::Paper,
+        ..Default::default()
+    };
+    let with = estimate_looks(&first, &[small], set, model, &paper).unwrap();
+    let without = estimate(&first, set, model, &paper).unwrap();
+    assert!(with.further_looks.is_empty());
+    assert_eq!(with.decision, without.decision);
+}
