@@ -16,13 +16,16 @@
 //!
 //! `estimate_640x480_cloth_model` is the same at 640×480 with the cloth
 //! model's set (every variant of every hold, each drawn from its mesh),
-//! painted from its own node-10 state.
+//! painted from its own node-10 state. `estimate_640x480_two_looks` is the
+//! spring model's at 640×480 with a further look, the garment turned as
+//! `bench paper`'s `two_looks` turns it
+//! ([`drape_world::scene::LOOK_TURN_DEG`], [`drape_estimate::estimate_looks`]).
 
 use std::collections::BTreeMap;
 
 use drape_camera::StereoRig;
 use drape_estimate::overlay::synthetic_observation;
-use drape_estimate::{EstimateParams, estimate};
+use drape_estimate::{EstimateParams, estimate_looks};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{NodeId, Pose, Real, Rotation, Vector3};
 use drape_predict::{Holds, PredictionSet, predict};
@@ -55,26 +58,40 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
     );
     let params = EstimateParams::default();
     let mut out = Vec::new();
-    for (stage, (w, h), set) in [
-        ("estimate_640x480", (640, 480), &set),
-        ("estimate_1280x960", (1280, 960), &set),
-        ("estimate_640x480_cloth_model", (640, 480), cloth_set),
+    let turn = Rotation::from_axis_angle(
+        &Vector3::z_axis(),
+        drape_world::scene::LOOK_TURN_DEG.to_radians(),
+    );
+    let turned_grip =
+        Pose::from_parts(world_from_grip.translation, turn * world_from_grip.rotation);
+    for (stage, (w, h), set, looks) in [
+        ("estimate_640x480", (640, 480), &set, 1),
+        ("estimate_1280x960", (1280, 960), &set, 1),
+        ("estimate_640x480_cloth_model", (640, 480), cloth_set, 1),
+        ("estimate_640x480_two_looks", (640, 480), &set, 2),
     ] {
         let index = index_in(set)?;
         let rig = StereoRig::default_cell(w, h).map_err(|e| failed(stage, e.to_string()))?;
-        let observation = synthetic_observation(
-            &rig,
-            set,
-            &model,
-            world_from_grip,
-            index,
-            false,
-            Rgb([200, 60, 50]),
-            Rgb([90, 110, 95]),
-        )
-        .ok_or_else(|| failed(stage, "the garment is behind a camera".into()))?;
-        let check = estimate(&observation, set, &model, &params)
-            .map_err(|e| failed(stage, e.to_string()))?;
+        let look_at = |grip: Pose| {
+            synthetic_observation(
+                &rig,
+                set,
+                &model,
+                grip,
+                index,
+                false,
+                Rgb([200, 60, 50]),
+                Rgb([90, 110, 95]),
+            )
+            .ok_or_else(|| failed(stage, "the garment is behind a camera".into()))
+        };
+        let observation = look_at(world_from_grip)?;
+        let further = match looks {
+            1 => Vec::new(),
+            _ => vec![look_at(turned_grip)?],
+        };
+        let estimate = || estimate_looks(&observation, &further, set, &model, &params);
+        let check = estimate().map_err(|e| failed(stage, e.to_string()))?;
         if check.decision.state.is_none() {
             return Err(failed(stage, check.decision.reason));
         }
@@ -82,7 +99,7 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
         let mut steps: BTreeMap<&'static str, Vec<Real>> = BTreeMap::new();
         let mut calls = 0usize;
         let total = time_runs(runs, || {
-            let result = estimate(&observation, set, &model, &params);
+            let result = estimate();
             if let Ok(e) = &result
                 && calls > 0
             {

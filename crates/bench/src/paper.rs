@@ -15,6 +15,15 @@
 //! counts as correct for a hold at either of its end nodes: the same half-edge
 //! error, the other way round.
 //!
+//! # Two looks
+//!
+//! The `two_looks` run is the extended procedure given a second stereo
+//! pair of each scene as well, taken after the first gripper has turned the
+//! garment by [`LOOK_TURN_DEG`] about the vertical
+//! ([`drape_world::scene::turned_look`], kept as the scene folder's
+//! `look_2`; [`drape_estimate::estimate_looks`]). Its first priority is the
+//! best R summed over the four views.
+//!
 //! # Ceiling
 //!
 //! With `--ceiling`, the estimator is run a second time on every scene, with
@@ -47,7 +56,9 @@ use drape_io::prediction_cache::{
 use drape_predict::{Holds, PredictedState, PredictionSet, Surface, hold_specs, predict};
 use drape_world::WorldParams;
 use drape_world::render::View;
-use drape_world::scene::{Look, Scene, SceneParams, look_seed, make_scene, turned_look};
+use drape_world::scene::{
+    LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
+};
 use image::RgbImage;
 use serde_json::{Value, json};
 
@@ -132,11 +143,15 @@ fn calibration(results: &[SceneResult]) -> (Value, String) {
     )
 }
 
-/// The states ranked by R summed over both views (each state once, its
-/// better depth mirror), best first.
+/// The states ranked by R summed over both views of every look (each state
+/// once, its better depth mirror), best first.
 fn ranking(estimate: &StateEstimate) -> Vec<usize> {
     let mut summed: BTreeMap<usize, BTreeMap<bool, f64>> = BTreeMap::new();
-    for view in &estimate.views {
+    for view in estimate
+        .views
+        .iter()
+        .chain(estimate.further_looks.iter().flatten())
+    {
         for c in &view.candidates {
             *summed
                 .entry(c.index)
@@ -285,13 +300,6 @@ const RUNS: [Run; 3] = [
         looks: 2,
     },
 ];
-
-/// The further look's turn of the garment, degrees about the vertical
-/// (clockwise seen from above). Probed on the benchmark's scenes with the
-/// cloth model, stiff, the posterior's best hold right for 45 of 59 with
-/// the first look alone; with a second look, the view turned by 90°: 47,
-/// by 45°: 52; both: 52.
-pub const LOOK_TURN_DEG: f64 = -45.0;
 
 /// Scores one estimate of a scene held at `hold`.
 fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f64) -> SceneResult {

@@ -84,7 +84,9 @@ pub struct Args {
     /// garment: a folder of left.png, right.png, rig.json and grip.json
     /// (`drape scene --turn` writes them). Repeatable. The extended
     /// procedure weighs every look; the decision and its next points are
-    /// the first look's. [default: the scene's look_2, look_3, … folders]
+    /// the first look's. It helps the cloth model; the spring model hangs
+    /// too flat in depth to be seen from aside (README). [default: the
+    /// scene's look_2, look_3, … folders]
     #[arg(long)]
     look: Vec<PathBuf>,
     /// Use the first look only, even when the scene folder has more.

@@ -57,6 +57,15 @@
 //! its own edges, and the mean difference counts against the state in the
 //! posterior ([`EstimateParams::edge_depth_weight`]). It tells apart shapes
 //! whose silhouettes are alike but which hang at other depths.
+//!
+//! And it may look more than once ([`estimate_looks`]): a garment hanging
+//! from one point hangs the same in the grip frame whichever way the
+//! gripper faces, so after the first gripper turns it about the vertical a
+//! second stereo pair sees the same shape from another side. Shapes alike
+//! from the front (one whose layers hang apart in depth, and one flat) are
+//! not alike from 45° aside. Every view of every look is scored alike, and
+//! their R, less their edge depth penalties, are summed into the one
+//! posterior; the decision and its next points are the first look's.
 
 pub mod appearance;
 pub mod edge_depth;

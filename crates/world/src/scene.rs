@@ -221,6 +221,15 @@ pub fn make_scene(
     })
 }
 
+/// The turn of the further look that `drape bench paper` takes: the
+/// garment turned by 45° clockwise seen from above. Probed on the
+/// benchmark's scenes with the cloth prediction model (the rig turned the
+/// other way, which sees the same silhouettes under other lighting), stiff:
+/// the posterior's best hold was right for 45 of 59 with the first look
+/// alone; with a second look, the view turned by 90°: 47, by 45°: 52, both
+/// further looks: 52; soft: 38 alone, then 40, 41 and 43.
+pub const LOOK_TURN_DEG: Real = -45.0;
+
 /// The sensor-noise seed of look `number` (2 for the first further look) of
 /// a scene made with `scene_seed`.
 pub fn look_seed(scene_seed: u64, number: usize) -> u64 {
