@@ -3,7 +3,7 @@
 //! and their synthesis, [`drape_estimate::estimate`] only) with the
 //! prediction set already computed, and per step of the estimate
 //! (`estimate_640x480.observed_region`, `.model_appearance`, ...: the
-//! estimate's own `timing_s`, summed over both views, median over the same
+//! estimate's own `timing_s`, summed over its views, median over the same
 //! runs).
 //!
 //! The observation is synthetic, so no world is needed: the default

@@ -49,7 +49,7 @@ use std::path::Path;
 use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate_looks};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
-use drape_geom::{Point3, Pose};
+use drape_geom::{Point3, Pose, Rotation, Vector3};
 use drape_io::prediction_cache::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS, PredictionModel,
 };
@@ -241,20 +241,38 @@ fn shape_error(state: &PredictedState, world_from_grip: &Pose, truth: &[Point3])
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Copies the files of scene folder `from` into `to`, and those of its
-/// further looks' folders.
-fn copy_scene(from: &Path, to: &Path) -> std::io::Result<()> {
+/// Copies the files of scene folder `from` into `to`, and with
+/// `with_looks` those of its further looks' folders.
+fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
     std::fs::create_dir_all(to)?;
     for entry in std::fs::read_dir(from)? {
         let entry = entry?;
         let kind = entry.file_type()?;
         if kind.is_file() {
             std::fs::copy(entry.path(), to.join(entry.file_name()))?;
-        } else if kind.is_dir() && entry.file_name().to_string_lossy().starts_with("look_") {
-            copy_scene(&entry.path(), &to.join(entry.file_name()))?;
+        } else if with_looks
+            && kind.is_dir()
+            && entry.file_name().to_string_lossy().starts_with("look_")
+        {
+            copy_scene(&entry.path(), &to.join(entry.file_name()), false)?;
         }
     }
     Ok(())
+}
+
+/// Whether the scene folder `dir` has this run's turned look: a `look_2`
+/// whose grip is the first look's turned by [`LOOK_TURN_DEG`] about the
+/// vertical through the held point.
+fn look_is_current(dir: &Path) -> bool {
+    let grip =
+        |d: &Path| drape_io::pose::read_pose(&d.join("grip.json").display().to_string()).ok();
+    let (Some(first), Some(turned)) = (grip(dir), grip(&drape_io::scene::look_dir(dir, 2))) else {
+        return false;
+    };
+    let turn = Rotation::from_axis_angle(&Vector3::z_axis(), LOOK_TURN_DEG.to_radians());
+    let expected = Pose::rotation_wrt_point(turn, Point3::from(first.translation.vector)) * first;
+    (expected.translation.vector - turned.translation.vector).norm() < 1e-9
+        && expected.rotation.angle_to(&turned.rotation) < 1e-9
 }
 
 fn rgb_image(view: &View) -> RgbImage {
@@ -580,11 +598,8 @@ fn run_material(
         let cached = scenes.map(|d| d.join(name).join(hold.to_string().replace(':', "_")));
         let start = std::time::Instant::now();
         let inputs = match &cached {
-            // A folder written before scenes had their turned look is made again.
-            Some(dir)
-                if dir.join("truth.json").exists()
-                    && drape_io::scene::look_dir(dir, 2).is_dir() =>
-            {
+            // A folder without this run's turned look is made again.
+            Some(dir) if dir.join("truth.json").exists() && look_is_current(dir) => {
                 read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
             }
             _ => {
@@ -665,12 +680,18 @@ fn run_material(
                     "failures/{name}/{label}/{}",
                     hold.to_string().replace(':', "_")
                 ));
+                // With the turned look only where the run had it, so that
+                // `drape estimate --scene` reruns this run.
+                let with_look = run.looks > 1;
                 match (&inputs.scene, &inputs.dir) {
                     (Some((scene, look)), _) => drape_io::scene::write_scene(scene, &dir)
-                        .and_then(|_| drape_io::scene::write_look(look, &dir, 2))
+                        .and_then(|_| match with_look {
+                            true => drape_io::scene::write_look(look, &dir, 2),
+                            false => Ok(Vec::new()),
+                        })
                         .map(|_| ())
                         .map_err(|e| failed(e.to_string()))?,
-                    (None, Some(from)) => copy_scene(from, &dir)
+                    (None, Some(from)) => copy_scene(from, &dir, with_look)
                         .map_err(|e| failed(format!("{}: {e}", dir.display())))?,
                     (None, None) => {}
                 }
@@ -961,7 +982,8 @@ fn counts_text(results: &[SceneResult]) -> String {
 }
 
 /// Runs the protocol: both materials, the extended procedure (whose figures
-/// are the protocol's keys) and the paper's (under `paper_procedure`).
+/// are the protocol's keys), the paper's (under `paper_procedure`) and the
+/// extended one with the turned look (under `two_looks`).
 pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, BenchError> {
     let mut figures = serde_json::Map::new();
     let mut report = String::new();
@@ -1250,17 +1272,38 @@ mod tests {
         let project = |rig: &drape_camera::StereoRig| rig.left().project_in_image(&held);
         let (p, q) = (project(&read.observation.rig), project(&direct.rig));
         assert!((p.unwrap() - q.unwrap()).norm() < 1e-6);
-        // A failure's folder is the scene's files.
-        copy_scene(&dir.join("saved"), &dir.join("copy")).unwrap();
-        let names = |d: &str| {
-            let mut n: Vec<_> = std::fs::read_dir(dir.join(d))
+        // Without its turned look, or with a look at another turn, the
+        // folder is not this run's.
+        let saved = dir.join("saved");
+        assert!(!look_is_current(&saved));
+        let look_at = |degrees: f64| turned_look(&scene, &params.render, degrees.to_radians(), 1);
+        drape_io::scene::write_look(&look_at(LOOK_TURN_DEG + 10.0), &saved, 2).unwrap();
+        assert!(!look_is_current(&saved));
+        drape_io::scene::write_look(&look_at(LOOK_TURN_DEG), &saved, 2).unwrap();
+        assert!(look_is_current(&saved));
+        let read = read_scene_inputs(&saved).unwrap();
+        assert_eq!(read.further.len(), 1);
+        assert_eq!(
+            read.further[0].images,
+            look_at(LOOK_TURN_DEG).views.each_ref().map(rgb_image)
+        );
+        // A failure's folder is the scene's files, and its look's only for a
+        // run that had it.
+        let names = |d: &Path| {
+            let mut n: Vec<_> = std::fs::read_dir(d)
                 .unwrap()
                 .map(|e| e.unwrap().file_name())
                 .collect();
             n.sort();
             n
         };
-        assert_eq!(names("saved"), names("copy"));
+        copy_scene(&saved, &dir.join("one"), false).unwrap();
+        copy_scene(&saved, &dir.join("two"), true).unwrap();
+        let files =
+            |d: &Path| -> Vec<_> { names(d).into_iter().filter(|n| n != "look_2").collect() };
+        assert_eq!(files(&saved), names(&dir.join("one")));
+        assert_eq!(names(&saved), names(&dir.join("two")));
+        assert_eq!(names(&saved.join("look_2")), names(&dir.join("two/look_2")));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use drape_estimate::overlay;
-use drape_estimate::{EstimateParams, Observation, PointKind, Procedure, estimate_looks};
+use drape_estimate::{
+    EstimateError, EstimateParams, Observation, PointKind, Procedure, estimate_looks,
+};
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
 use drape_io::prediction_cache::{
@@ -28,8 +30,9 @@ const CONTACT_SHEET_CANDIDATES: usize = 6;
 enum ProcedureArg {
     /// The paper's: node states only, the two views must agree.
     Paper,
-    /// Beyond the paper: states between nodes, depth mirrors, and ranking by
-    /// the probability of the hold over both views.
+    /// Beyond the paper: states between nodes, depth mirrors, the stereo
+    /// depth of the silhouette's edges, further looks, and ranking by the
+    /// probability of the hold over every view.
     Extended,
 }
 
@@ -90,7 +93,7 @@ pub struct Args {
     #[arg(long)]
     look: Vec<PathBuf>,
     /// Use the first look only, even when the scene folder has more.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "look")]
     single_look: bool,
 }
 
@@ -175,7 +178,9 @@ pub fn run(args: Args) -> Result<String> {
         ..RigReadOptions::default()
     };
     let rig = read_rig(&inputs.rig, &options)?.rig;
-    let look_dirs = match (args.single_look, &args.scene) {
+    // The paper's procedure reads the first look only.
+    let one_look = args.single_look || matches!(args.procedure, ProcedureArg::Paper);
+    let look_dirs = match (one_look, &args.scene) {
         (true, _) => Vec::new(),
         (false, _) if !args.look.is_empty() => args.look.clone(),
         (false, Some(scene)) => drape_io::scene::further_look_dirs(scene),
@@ -225,8 +230,17 @@ pub fn run(args: Args) -> Result<String> {
     };
     crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
-    let result =
-        estimate_looks(&observation, &further, &set, &model, &params).context("estimate")?;
+    let result = estimate_looks(&observation, &further, &set, &model, &params).map_err(|e| {
+        // A further look's trouble names its folder too.
+        let folder = match &e {
+            EstimateError::InLook { look, .. } => look_dirs.get(look - 2),
+            _ => None,
+        };
+        match folder {
+            Some(dir) => anyhow::anyhow!("estimate: {e} ({})", dir.display()),
+            None => anyhow::Error::new(e).context("estimate"),
+        }
+    })?;
     let seconds = start.elapsed().as_secs_f64();
 
     let json_path = name(&inputs.out.join("estimate.json"));

@@ -79,10 +79,7 @@ pub fn run(args: Args) -> Result<String> {
     let seconds = start.elapsed().as_secs_f64();
     drape_io::scene::write_scene(&scene, &args.out)?;
     // Looks of an earlier scene in this folder would be read as this one's.
-    for stale in drape_io::scene::further_look_dirs(&args.out) {
-        std::fs::remove_dir_all(&stale)
-            .with_context(|| format!("cannot remove the old look {}", stale.display()))?;
-    }
+    drape_io::scene::remove_looks(&args.out)?;
     for (k, turn) in args.turn.iter().enumerate() {
         let number = k + 2;
         let seed = look_seed(args.seed, number);

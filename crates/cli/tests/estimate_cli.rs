@@ -278,6 +278,13 @@ fn a_missing_or_corrupt_further_look_is_refused() {
     )
     .unwrap();
     assert_refused(&estimate_in(&dir, &[]), "look 2: the left image is 320x240");
+    // The error names the look's folder, and one look with more is refused.
+    assert_refused(&estimate_in(&dir, &[]), "look_2)");
+    let look = look.display().to_string();
+    assert_refused(
+        &estimate_in(&dir, &["--look", &look, "--single-look"]),
+        "cannot be used with",
+    );
 }
 
 #[test]

@@ -66,11 +66,16 @@ fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
         grip(out.join("grip.json")),
         grip(out.join("look_2/grip.json")),
     );
-    let normal = |pose: &drape_geom::Pose| pose.rotation * drape_geom::Vector3::y();
-    let angle = normal(&first).xy().angle(&normal(&turned).xy());
-    assert!((angle - 45_f64.to_radians()).abs() < 1e-9, "{angle}");
+    // Clockwise seen from above, as asked.
+    let normal = |pose: &drape_geom::Pose| (pose.rotation * drape_geom::Vector3::y()).xy();
+    let (a, b) = (normal(&first), normal(&turned));
+    let angle = a.perp(&b).atan2(a.dot(&b));
+    assert!((angle + 45_f64.to_radians()).abs() < 1e-9, "{angle}");
     assert!((first.translation.vector - turned.translation.vector).norm() < 1e-12);
 
+    // Made again without turns, the folder keeps no look of the old scene,
+    // not even one past a gap in the numbers.
+    std::fs::remove_dir_all(out.join("look_2")).unwrap();
     let stdout = scene(&[]);
     assert!(stdout.contains("1 look(s)"), "{stdout}");
     assert!(!out.join("look_2").exists() && !out.join("look_3").exists());

@@ -106,7 +106,8 @@ pub enum Procedure {
     /// The paper's, as published.
     Paper,
     /// With midpoint states, depth mirrors, and ranking and synthesis by the
-    /// posterior probability of the hold over both views.
+    /// posterior probability of the hold over both views (and those of any
+    /// further look, [`estimate_looks`]).
     Extended,
 }
 
@@ -306,7 +307,7 @@ pub struct StateEstimate {
     pub further_looks: Vec<[ViewEstimate; 2]>,
     /// The decision.
     pub decision: Decision,
-    /// Seconds per step, summed over both views.
+    /// Seconds per step, summed over every view of every look.
     pub timing_s: BTreeMap<&'static str, Real>,
 }
 
@@ -435,14 +436,40 @@ pub fn estimate_looks(
         .map(|s| s.drawn_triangles(&model.triangles))
         .collect();
     let mut timing = BTreeMap::new();
-    let mut score = |look: &Observation, grip_px: [Option<Point2>; 2]| {
-        score_look(look, grip_px, set, &triangles, params, &mut timing)
-    };
-    let mut scored = score(first, first_grip_px);
-    let mut further_scored: Vec<[ScoredView; 2]> = further
+    let mut scored = score_look(
+        first,
+        first_grip_px,
+        set,
+        &triangles,
+        None,
+        params,
+        &mut timing,
+    );
+    // A further look scores the depth mirrors the first look scored, so
+    // that each hypothesis is seen in every look: from aside, a state and
+    // its mirror no longer look alike, and the first look, where they do,
+    // tells which mirrors can win.
+    let contenders: Vec<usize> = scored
+        .iter()
+        .flat_map(|s| &s.view.candidates)
+        .filter(|c| c.mirrored && c.dropped.is_none())
+        .map(|c| c.index)
+        .collect();
+    let mut further_looks: Vec<[ViewEstimate; 2]> = further
         .iter()
         .zip(further_grip_px)
-        .map(|(look, grip_px)| score(look, grip_px))
+        .map(|(look, grip_px)| {
+            score_look(
+                look,
+                grip_px,
+                set,
+                &triangles,
+                Some(&contenders),
+                params,
+                &mut timing,
+            )
+            .map(|s| s.view)
+        })
         .collect();
     // The extended procedure ranks each view's candidates by how probably
     // the garment is held within half an edge of their hold, over every
@@ -451,18 +478,19 @@ pub fn estimate_looks(
     // consistency check drops any: the confidence's, and the extended
     // procedure's ranking.
     let posterior = timed(&mut timing, "ranking", || {
-        let every_view: Vec<&ViewEstimate> = std::iter::once(&scored)
-            .chain(&further_scored)
-            .flatten()
-            .map(|s| &s.view)
-            .collect();
-        let posterior = hold_posterior(&every_view, set, params);
+        let posterior = hold_posterior(
+            [&scored[0].view, &scored[1].view],
+            &further_looks,
+            set,
+            params,
+        );
         let ranking: &[Real] = match params.procedure {
             Procedure::Paper => &[],
             Procedure::Extended => &posterior,
         };
-        for scored in scored.iter_mut().chain(further_scored.iter_mut().flatten()) {
-            rank_candidates(&mut scored.view.candidates, ranking);
+        let views = scored.iter_mut().map(|s| &mut s.view);
+        for view in views.chain(further_looks.iter_mut().flatten()) {
+            rank_candidates(&mut view.candidates, ranking);
         }
         posterior
     });
@@ -477,10 +505,7 @@ pub fn estimate_looks(
             &mut timing,
         )
     });
-    let further_looks: Vec<[ViewEstimate; 2]> = further_scored
-        .into_iter()
-        .map(|look| look.map(|s| s.view))
-        .collect();
+
     let start = Instant::now();
     let decision = synthesise(&views, &further_looks, &posterior, set, params);
     *timing.entry("synthesis").or_insert(0.0) += start.elapsed().as_secs_f64();
@@ -526,11 +551,13 @@ fn grip_pixels(look: &Observation) -> Result<[Option<Point2>; 2], EstimateError>
 
 /// Steps 1-4 in both views of one look, and in the extended procedure the
 /// stereo depth of the silhouette's edges.
+#[allow(clippy::too_many_arguments)]
 fn score_look(
     look: &Observation,
     grip_px: [Option<Point2>; 2],
     set: &PredictionSet,
     triangles: &[Vec<[usize; 3]>],
+    mirror_contenders: Option<&[usize]>,
     params: &EstimateParams,
     timing: &mut BTreeMap<&'static str, Real>,
 ) -> [ScoredView; 2] {
@@ -544,6 +571,7 @@ fn score_look(
             set,
             triangles,
             &look.world_from_grip,
+            mirror_contenders,
             params,
             timing,
         )
@@ -646,7 +674,9 @@ pub fn rank_candidates(candidates: &mut [Candidate], posterior: &[Real]) {
 }
 
 /// Steps 1-4 in one view: the observed region, and every hypothesis's
-/// appearance selected by length, adjusted and scored by R (unranked).
+/// appearance selected by length, adjusted and scored by R (unranked). The
+/// depth mirrors scored are those of `mirror_contenders` when given, else
+/// of the view's [`MIRRORS_SCORED`] best direct states.
 #[allow(clippy::too_many_arguments)]
 fn score_view(
     camera: &Camera,
@@ -656,6 +686,7 @@ fn score_view(
     set: &PredictionSet,
     triangles: &[Vec<[usize; 3]>],
     world_from_grip: &Pose,
+    mirror_contenders: Option<&[usize]>,
     params: &EstimateParams,
     timing: &mut BTreeMap<&'static str, Real>,
 ) -> ScoredView {
@@ -774,13 +805,18 @@ fn score_view(
         .into_iter()
         .map(|((index, _), a)| score(index, false, a))
         .collect();
-    let mut by_r: Vec<&Candidate> = candidates
-        .iter()
-        .map(|(c, _)| c)
-        .filter(|c| c.dropped.is_none())
-        .collect();
-    by_r.sort_by(|a, b| b.r.total_cmp(&a.r));
-    let contenders: Vec<usize> = by_r.iter().take(MIRRORS_SCORED).map(|c| c.index).collect();
+    let contenders: Vec<usize> = match mirror_contenders {
+        Some(given) => given.to_vec(),
+        None => {
+            let mut by_r: Vec<&Candidate> = candidates
+                .iter()
+                .map(|(c, _)| c)
+                .filter(|c| c.dropped.is_none())
+                .collect();
+            by_r.sort_by(|a, b| b.r.total_cmp(&a.r));
+            by_r.iter().take(MIRRORS_SCORED).map(|c| c.index).collect()
+        }
+    };
     for ((index, _), appearance) in mirrors {
         if contenders.contains(&index) {
             candidates.push(score(index, true, appearance));
@@ -1077,9 +1113,11 @@ pub fn synthesise(
         .collect();
     // The states' summed R over every view, for the better depth mirror and
     // to break ties of the posterior.
-    let every_view: Vec<&ViewEstimate> =
-        views.iter().chain(further_looks.iter().flatten()).collect();
-    let by_state = summed_r(&every_view, params.edge_depth_weight);
+    let by_state = summed_r(
+        [&views[0], &views[1]],
+        further_looks,
+        params.edge_depth_weight,
+    );
     let confidence_of = |index: usize| posterior.get(index).copied().unwrap_or(0.0);
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.
@@ -1163,7 +1201,7 @@ pub fn synthesise(
                     index,
                     mirrored,
                     format!(
-                        "views disagreed ({} vs {}); the likelier hold over both views",
+                        "views disagreed ({} vs {}); the likelier hold over every view",
                         a.held, b.held
                     ),
                 )
@@ -1173,14 +1211,22 @@ pub fn synthesise(
 }
 
 /// The best summed R over the views of each state kept (not dropped) in
-/// every view that kept any, less `edge_depth_weight` times its edge depth
-/// error, and which depth mirror gave it.
-fn summed_r(views: &[&ViewEstimate], edge_depth_weight: Real) -> BTreeMap<usize, (Real, bool)> {
+/// every view of the first look that kept any, less `edge_depth_weight`
+/// times its edge depth error, and which depth mirror gave it. A further
+/// look's view adds the same for the states it kept, and nothing for those
+/// it dropped: a look that rules a state out (by its length, say) counts
+/// against the state rather than taking it out of every look.
+fn summed_r(
+    views: [&ViewEstimate; 2],
+    further_looks: &[[ViewEstimate; 2]],
+    edge_depth_weight: Real,
+) -> BTreeMap<usize, (Real, bool)> {
+    let score = |c: &Candidate| c.r - edge_depth_weight * c.edge_depth_error_m.unwrap_or(0.0);
     let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
     for view in views {
         for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
             let entry = summed.entry((c.index, c.mirrored)).or_insert((0.0, 0));
-            entry.0 += c.r - edge_depth_weight * c.edge_depth_error_m.unwrap_or(0.0);
+            entry.0 += score(c);
             entry.1 += 1;
         }
     }
@@ -1190,16 +1236,22 @@ fn summed_r(views: &[&ViewEstimate], edge_depth_weight: Real) -> BTreeMap<usize,
         .filter(|v| v.candidates.iter().any(|c| c.dropped.is_none()))
         .count()
         .max(1);
-    let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
-    for (&(index, mirrored), &(r, n)) in &summed {
-        if n == views_seen {
-            let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
-            // The depth mirror (after the direct state in this order) must
-            // be better by more than rounding: a flat state's two mirrors
-            // score the same.
-            if r > best.0 + 1e-9 {
-                *best = (r, mirrored);
+    summed.retain(|_, &mut (_, n)| n == views_seen);
+    for view in further_looks.iter().flatten() {
+        for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
+            if let Some(entry) = summed.get_mut(&(c.index, c.mirrored)) {
+                entry.0 += score(c);
             }
+        }
+    }
+    let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
+    for (&(index, mirrored), &(r, _)) in &summed {
+        let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
+        // The depth mirror (after the direct state in this order) must be
+        // better by more than rounding: a flat state's two mirrors score
+        // the same.
+        if r > best.0 + 1e-9 {
+            *best = (r, mirrored);
         }
     }
     by_state
@@ -1212,12 +1264,13 @@ fn summed_r(views: &[&ViewEstimate], edge_depth_weight: Real) -> BTreeMap<usize,
 /// posterior over where the garment is held, summed over the states held
 /// within half an edge. All 0 when no state is left.
 pub fn hold_posterior(
-    views: &[&ViewEstimate],
+    views: [&ViewEstimate; 2],
+    further_looks: &[[ViewEstimate; 2]],
     set: &PredictionSet,
     params: &EstimateParams,
 ) -> Vec<Real> {
     let temperature = params.confidence_temperature;
-    let by_state = summed_r(views, params.edge_depth_weight);
+    let by_state = summed_r(views, further_looks, params.edge_depth_weight);
     let top = by_state.values().map(|s| s.0).fold(Real::MIN, Real::max);
     let weights: Vec<(&HoldSpec, Real)> = by_state
         .iter()

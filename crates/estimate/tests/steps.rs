@@ -499,7 +499,7 @@ fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstim
 
 /// Step 7 on two views, with their posterior.
 fn decide(views: &[ViewEstimate; 2], set: &PredictionSet, params: &EstimateParams) -> Decision {
-    let posterior = hold_posterior(&[&views[0], &views[1]], set, params);
+    let posterior = hold_posterior([&views[0], &views[1]], &[], set, params);
     synthesise(views, &[], &posterior, set, params)
 }
 
@@ -522,6 +522,39 @@ fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for
     let expected = (w[0] + w[1]) / (w[0] + w[1] + w[2]);
     assert!((decision.confidence - expected).abs() < 1e-12);
     assert!(decision.confidence > 2.0 / 3.0);
+}
+
+#[test]
+fn a_further_look_adds_its_r_and_a_state_it_drops_scores_nothing_there() {
+    let set = three_holds();
+    let params = EstimateParams::default();
+    let t = params.confidence_temperature;
+    let first = [
+        view_of(&set, [1.8, 1.0, 1.6], None),
+        view_of(&set, [1.8, 1.0, 1.6], None),
+    ];
+    // The further look rules out node 3 by its length and sees node 10
+    // well.
+    let mut turned = view_of(&set, [0.0, 1.0, 1.9], None);
+    turned.candidates[0].dropped = Some("vertical length".into());
+    let further = [turned.clone(), turned];
+    let posterior = hold_posterior([&first[0], &first[1]], &[further], &set, &params);
+    // Summed R: node 3 3.6 + 0, the midpoint 2.0 + 2.0, node 10 3.2 + 3.8.
+    let w = [3.6, 4.0, 7.0].map(|r: f64| ((r - 7.0) / t).exp());
+    let total: f64 = w.iter().sum();
+    assert!((posterior[0] - (w[0] + w[1]) / total).abs() < 1e-12);
+    assert!((posterior[2] - w[2] / total).abs() < 1e-12);
+    // A further look that found no region says nothing.
+    let mut blind = view_of(&set, [0.0; 3], None);
+    blind.candidates.clear();
+    let alone = hold_posterior([&first[0], &first[1]], &[], &set, &params);
+    let with_blind = hold_posterior(
+        [&first[0], &first[1]],
+        &[[blind.clone(), blind]],
+        &set,
+        &params,
+    );
+    assert_eq!(alone, with_blind);
 }
 
 #[test]
@@ -571,7 +604,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     // it fit equally well after it: together they are the likelier.
     let r = [1.75, 1.75, 1.8];
     let views = [0, 1].map(|_| view_of(&set, r, None));
-    let posterior = hold_posterior(&[&views[0], &views[1]], &set, &params);
+    let posterior = hold_posterior([&views[0], &views[1]], &[], &set, &params);
     let w = (-0.1 / params.confidence_temperature).exp();
     let expected = [2.0 * w, 2.0 * w, 1.0].map(|m| m / (2.0 * w + 1.0));
     for (index, mass) in expected.iter().enumerate() {
@@ -591,7 +624,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     let mut left = view_of(&set, r, None);
     left.candidates[0].dropped = Some("vertical length".into());
     let right = view_of(&set, r, None);
-    let posterior = hold_posterior(&[&left, &right], &set, &params);
+    let posterior = hold_posterior([&left, &right], &[], &set, &params);
     assert!((posterior[0] - w / (w + 1.0)).abs() < 1e-12);
     assert!((posterior[2] - 1.0 / (w + 1.0)).abs() < 1e-12);
     // A view that kept no state at all does not veto the other's.
@@ -599,7 +632,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     for c in &mut empty.candidates {
         c.dropped = Some("vertical length".into());
     }
-    let posterior = hold_posterior(&[&empty, &right], &set, &params);
+    let posterior = hold_posterior([&empty, &right], &[], &set, &params);
     let w_one = (-0.05 / params.confidence_temperature).exp();
     assert!((posterior[2] - 1.0 / (2.0 * w_one + 1.0)).abs() < 1e-12);
     // When the views choose differently, the extended synthesis takes the
@@ -626,7 +659,7 @@ fn a_state_whose_edges_lie_off_the_measured_depth_loses_posterior_weight() {
         c.edge_depth_error_m = Some(error);
     }
     let right = view_of(&set, [1.8; 3], None);
-    let posterior = hold_posterior(&[&left, &right], &set, &params);
+    let posterior = hold_posterior([&left, &right], &[], &set, &params);
     let w = (-params.edge_depth_weight * 0.04 / params.confidence_temperature).exp();
     assert!((posterior[2] - w / (2.0 + w)).abs() < 1e-12);
     assert!((posterior[0] - 2.0 / (2.0 + w)).abs() < 1e-12);
@@ -635,7 +668,7 @@ fn a_state_whose_edges_lie_off_the_measured_depth_loses_posterior_weight() {
         edge_depth_weight: 0.0,
         ..params
     };
-    let posterior = hold_posterior(&[&left, &right], &set, &blind);
+    let posterior = hold_posterior([&left, &right], &[], &set, &blind);
     assert!((posterior[2] - 1.0 / 3.0).abs() < 1e-12);
 }
 

@@ -89,6 +89,33 @@ pub fn further_look_dirs(scene_dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Removes every further look's folder (`look_<n>`) of a scene folder, so
+/// that a scene written again in it is not read with an older scene's
+/// looks.
+pub fn remove_looks(scene_dir: &Path) -> Result<(), SceneFileError> {
+    let io = |path: &Path, source| SceneFileError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let entries = match std::fs::read_dir(scene_dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io(scene_dir, e)),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| io(scene_dir, e))?;
+        let name = entry.file_name();
+        let is_look = name
+            .to_str()
+            .and_then(|n| n.strip_prefix("look_"))
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+        if is_look && entry.path().is_dir() {
+            std::fs::remove_dir_all(entry.path()).map_err(|e| io(&entry.path(), e))?;
+        }
+    }
+    Ok(())
+}
+
 /// Reads the look in `dir` (`left.png`, `right.png`, `rig.json` in any rig
 /// format, sized by the left image when it says no size, and `grip.json`)
 /// as the vision module sees it.
