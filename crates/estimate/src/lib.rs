@@ -445,10 +445,13 @@ pub fn estimate_looks(
         params,
         &mut timing,
     );
-    // A further look scores the depth mirrors the first look scored, so
-    // that each hypothesis is seen in every look: from aside, a state and
-    // its mirror no longer look alike, and the first look, where they do,
-    // tells which mirrors can win.
+    // A further look scores the depth mirrors of the states that are among
+    // the best both there and in the first look (where a state and its
+    // mirror look alike, so its direct R tells which mirrors can win). The
+    // first look's contenders alone, scored in every look, gave the cloth
+    // model 47 and 40 of the benchmark's 59 holds right (stiff, soft)
+    // instead of 50 and 39, and the spring model 17 and 17 instead of 17
+    // and 20: more mirrors, more shapes to be confused with.
     let contenders: Vec<usize> = scored
         .iter()
         .flat_map(|s| &s.view.candidates)
@@ -675,8 +678,8 @@ pub fn rank_candidates(candidates: &mut [Candidate], posterior: &[Real]) {
 
 /// Steps 1-4 in one view: the observed region, and every hypothesis's
 /// appearance selected by length, adjusted and scored by R (unranked). The
-/// depth mirrors scored are those of `mirror_contenders` when given, else
-/// of the view's [`MIRRORS_SCORED`] best direct states.
+/// depth mirrors scored are those of the view's [`MIRRORS_SCORED`] best
+/// direct states, of `mirror_contenders` only when given.
 #[allow(clippy::too_many_arguments)]
 fn score_view(
     camera: &Camera,
@@ -805,18 +808,18 @@ fn score_view(
         .into_iter()
         .map(|((index, _), a)| score(index, false, a))
         .collect();
-    let contenders: Vec<usize> = match mirror_contenders {
-        Some(given) => given.to_vec(),
-        None => {
-            let mut by_r: Vec<&Candidate> = candidates
-                .iter()
-                .map(|(c, _)| c)
-                .filter(|c| c.dropped.is_none())
-                .collect();
-            by_r.sort_by(|a, b| b.r.total_cmp(&a.r));
-            by_r.iter().take(MIRRORS_SCORED).map(|c| c.index).collect()
-        }
-    };
+    let mut by_r: Vec<&Candidate> = candidates
+        .iter()
+        .map(|(c, _)| c)
+        .filter(|c| c.dropped.is_none())
+        .collect();
+    by_r.sort_by(|a, b| b.r.total_cmp(&a.r));
+    let contenders: Vec<usize> = by_r
+        .iter()
+        .take(MIRRORS_SCORED)
+        .map(|c| c.index)
+        .filter(|i| mirror_contenders.is_none_or(|given| given.contains(i)))
+        .collect();
     for ((index, _), appearance) in mirrors {
         if contenders.contains(&index) {
             candidates.push(score(index, true, appearance));
