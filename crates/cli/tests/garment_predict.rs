@@ -1,25 +1,8 @@
 //! `drape garment` and `drape predict`, run as a user runs them.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn drape(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{drape, temp_dir};
 
 #[test]
 fn garment_then_predict_writes_the_set_and_its_figure() {

@@ -1,26 +1,10 @@
 //! `drape scene` run as a user runs it: its further looks.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::Command;
 
-fn drape(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-scene-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{drape, temp_dir};
 
 #[test]
 fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {

@@ -1,31 +1,19 @@
 //! Several looks at one hold (`estimate_looks`): the garment turned by the
 //! first gripper between stereo pairs.
 
-use std::sync::OnceLock;
-
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
     EstimateError, EstimateParams, Observation, Procedure, StateEstimate, estimate, estimate_looks,
     overlay::synthetic_observation,
 };
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
+use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
-use drape_predict::{Holds, PredictionSet, predict};
-use image::{Rgb, RgbImage};
+use drape_predict::PredictionSet;
+use image::RgbImage;
 
-const CLOTH: Rgb<u8> = Rgb([190, 70, 60]);
-const BACKGROUND: Rgb<u8> = Rgb([60, 110, 170]);
+mod common;
 
-fn pullover() -> &'static (GarmentModel, PredictionSet) {
-    static SET: OnceLock<(GarmentModel, PredictionSet)> = OnceLock::new();
-    SET.get_or_init(|| {
-        let spec = GarmentSpec::with_defaults(Style::Pullover);
-        (
-            GarmentModel::build(&spec).unwrap(),
-            predict(&spec, Holds::Nodes, true).unwrap(),
-        )
-    })
-}
+use common::{BACKGROUND, CLOTH, pullover};
 
 /// The grip 1.55 m up, 2.4 m in front of the rig, its cloth normal (+Y)
 /// pointing away from the cameras, fingers down, turned by `turn` about the

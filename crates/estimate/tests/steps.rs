@@ -1,8 +1,6 @@
 //! Each step of Section IV on constructed cases with known answers, and the
 //! whole estimate on synthetic stereo pairs of known state.
 
-use std::sync::OnceLock;
-
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
     Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
@@ -10,25 +8,15 @@ use drape_estimate::{
     appearance::project_state, contour_consistency, estimate, hold_posterior, next_point,
     overlap_ratio, rank_candidates, region, select_by_length, synthesise,
 };
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
+use drape_garment::{GarmentModel, HoldSpec, NodeId};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
 use drape_imaging::{Mask, rasterize};
-use drape_predict::{Holds, PredictionSet, Surface, predict};
-use image::{Rgb, RgbImage};
+use drape_predict::{PredictionSet, Surface};
+use image::RgbImage;
 
-const CLOTH: Rgb<u8> = Rgb([190, 70, 60]);
-const BACKGROUND: Rgb<u8> = Rgb([60, 110, 170]);
+mod common;
 
-fn pullover() -> &'static (GarmentModel, PredictionSet) {
-    static SET: OnceLock<(GarmentModel, PredictionSet)> = OnceLock::new();
-    SET.get_or_init(|| {
-        let spec = GarmentSpec::with_defaults(Style::Pullover);
-        (
-            GarmentModel::build(&spec).unwrap(),
-            predict(&spec, Holds::Nodes, true).unwrap(),
-        )
-    })
-}
+use common::{BACKGROUND, CLOTH, pullover};
 
 /// The grip 1.55 m up in front of the default cell rig, its cloth normal
 /// (+Y) pointing away from the cameras, fingers down.
