@@ -703,7 +703,9 @@ fn run_material(
                     json!({"scene": dir.display().to_string()}),
                 )
                 .map_err(|e| failed(e.to_string()))?;
-                for (file, image) in figures(observation, &set, &known, &params, &result, 6) {
+                for (file, image) in
+                    figures(observation, further, &set, &known, &params, &result, 6)
+                {
                     let path = estimate_dir.join(file).display().to_string();
                     drape_io::image::write_png(&path, &image).map_err(|e| failed(e.to_string()))?;
                 }

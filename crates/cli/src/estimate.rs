@@ -5,7 +5,8 @@
 //!
 //! Writes `estimate.json` (`drape.estimate/1`), `overlay_left.png`,
 //! `overlay_right.png` (the paper's Fig. 5) and `candidates_left.png`,
-//! `candidates_right.png` (the top candidates with their R) in OUT.
+//! `candidates_right.png` (the top candidates with their R) in OUT, and the
+//! same for each further look (`look2_overlay_left.png`, ...).
 
 use std::path::{Path, PathBuf};
 
@@ -263,6 +264,7 @@ pub fn run(args: Args) -> Result<String> {
 
     for (file, image) in overlay::figures(
         &observation,
+        &further,
         &set,
         &model,
         &params,

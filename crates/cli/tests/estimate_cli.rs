@@ -234,6 +234,9 @@ fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
             .unwrap()
             .ends_with("look_2")
     );
+    for figure in ["look2_overlay_left.png", "look2_candidates_right.png"] {
+        assert!(dir.join("estimate").join(figure).is_file(), "{figure}");
+    }
     let out = estimate_in(&dir, &["--single-look"]);
     let one = read(&out);
     assert_eq!(one["further_looks"], serde_json::json!([]));

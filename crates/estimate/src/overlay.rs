@@ -457,9 +457,46 @@ fn text(image: &mut RgbImage, x: u32, y: u32, s: &str, colour: Rgb<u8>) {
 
 /// Every figure of an estimate, as `(file name, image)`: per view the
 /// Fig. 5 overlay (`overlay_left.png`, ...) and the contact sheet of the first
-/// `candidates` candidates (`candidates_left.png`, ...).
+/// `candidates` candidates (`candidates_left.png`, ...), and the same for
+/// each of the `further` looks the estimate was given (`overlay_look2_left.png`,
+/// ...), whose overlays show no next point: the decision's is the first
+/// look's.
 pub fn figures(
     observation: &Observation,
+    further: &[Observation],
+    set: &PredictionSet,
+    model: &GarmentModel,
+    params: &EstimateParams,
+    result: &StateEstimate,
+    candidates: usize,
+) -> Vec<(String, RgbImage)> {
+    let mut out = look_figures(
+        observation,
+        &result.views,
+        "",
+        set,
+        model,
+        params,
+        result,
+        candidates,
+    );
+    for (k, (look, views)) in further.iter().zip(&result.further_looks).enumerate() {
+        let prefix = format!("look{}_", k + 2);
+        out.extend(look_figures(
+            look, views, &prefix, set, model, params, result, candidates,
+        ));
+    }
+    out
+}
+
+/// The figures of one look's two `views`, their file names after `prefix`;
+/// the decision's next points are drawn on the first look's only (no
+/// prefix).
+#[allow(clippy::too_many_arguments)]
+fn look_figures(
+    observation: &Observation,
+    views: &[ViewEstimate; 2],
+    prefix: &str,
     set: &PredictionSet,
     model: &GarmentModel,
     params: &EstimateParams,
@@ -469,7 +506,7 @@ pub fn figures(
     let cameras = [observation.rig.left(), observation.rig.right()];
     let mut out = Vec::new();
     for (k, view_name) in ["left", "right"].into_iter().enumerate() {
-        let view = &result.views[k];
+        let view = &views[k];
         let context = ViewContext {
             camera: cameras[k],
             set,
@@ -484,15 +521,17 @@ pub fn figures(
             &params.region,
         );
         let candidate = overlay_candidate(view, &result.decision);
-        let next = candidate
-            .and_then(|c| c.next_point.as_ref())
-            .or(result.decision.next_point[k].as_ref());
+        let decided = match prefix {
+            "" => result.decision.next_point[k].as_ref(),
+            _ => None,
+        };
+        let next = candidate.and_then(|c| c.next_point.as_ref()).or(decided);
         out.push((
-            format!("overlay_{view_name}.png"),
+            format!("{prefix}overlay_{view_name}.png"),
             view_overlay(image, observed.as_ref(), view, candidate, next, &context),
         ));
         if let Some(sheet) = contact_sheet(image, observed.as_ref(), view, candidates, &context) {
-            out.push((format!("candidates_{view_name}.png"), sheet));
+            out.push((format!("{prefix}candidates_{view_name}.png"), sheet));
         }
     }
     out
