@@ -458,7 +458,7 @@ fn text(image: &mut RgbImage, x: u32, y: u32, s: &str, colour: Rgb<u8>) {
 /// Every figure of an estimate, as `(file name, image)`: per view the
 /// Fig. 5 overlay (`overlay_left.png`, ...) and the contact sheet of the first
 /// `candidates` candidates (`candidates_left.png`, ...), and the same for
-/// each of the `further` looks the estimate was given (`overlay_look2_left.png`,
+/// each of the `further` looks the estimate was given (`look2_overlay_left.png`,
 /// ...), whose overlays show no next point: the decision's is the first
 /// look's.
 pub fn figures(
@@ -470,23 +470,15 @@ pub fn figures(
     result: &StateEstimate,
     candidates: usize,
 ) -> Vec<(String, RgbImage)> {
-    let mut out = look_figures(
-        observation,
-        &result.views,
-        "",
-        set,
-        model,
-        params,
-        result,
-        candidates,
-    );
-    for (k, (look, views)) in further.iter().zip(&result.further_looks).enumerate() {
-        let prefix = format!("look{}_", k + 2);
-        out.extend(look_figures(
-            look, views, &prefix, set, model, params, result, candidates,
-        ));
-    }
-    out
+    let first = (observation, &result.views, String::new());
+    let others = (further.iter().zip(&result.further_looks).enumerate())
+        .map(|(k, (look, views))| (look, views, format!("look{}_", k + 2)));
+    std::iter::once(first)
+        .chain(others)
+        .flat_map(|(look, views, prefix)| {
+            look_figures(look, views, &prefix, set, model, params, result, candidates)
+        })
+        .collect()
 }
 
 /// The figures of one look's two `views`, their file names after `prefix`;
