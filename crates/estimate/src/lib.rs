@@ -565,12 +565,31 @@ fn score_look(
     timing: &mut BTreeMap<&'static str, Real>,
 ) -> [ScoredView; 2] {
     let cameras = [look.rig.left(), look.rig.right()];
+    // Step 1 in both views.
+    let regions = [0, 1].map(|k| {
+        let grip = grip_px[k].ok_or(NoRegion::GripOutside)?;
+        timed(timing, "observed_region", || {
+            region::view_region(
+                &look.images[k],
+                look.masks[k].as_ref(),
+                grip,
+                &params.region,
+            )
+        })
+    });
+    let grip_point = Pose::from(look.world_from_grip.translation) * drape_geom::Point3::origin();
+    let seen_lengths = match params.procedure {
+        Procedure::Paper => [None, None],
+        Procedure::Extended => seen_lengths(&cameras, &grip_point, grip_px, &regions),
+    };
+    let mut regions = regions.map(Some);
     let mut scored = [0, 1].map(|k| {
         score_view(
             cameras[k],
             &look.images[k],
-            look.masks[k].as_ref(),
+            regions[k].take().expect("each view's region is taken once"),
             grip_px[k],
+            seen_lengths[k],
             set,
             triangles,
             &look.world_from_grip,
@@ -582,13 +601,36 @@ fn score_look(
     // Beyond the paper: how far each state's edges lie from the depth the
     // stereo pair measures for the silhouette's.
     if params.procedure == Procedure::Extended {
-        let grip_point =
-            Pose::from(look.world_from_grip.translation) * drape_geom::Point3::origin();
         timed(timing, "edge_depth", || {
             score_edge_depth(&mut scored, &look.rig, &grip_point, triangles)
         });
     }
     scored
+}
+
+/// Beyond the paper: how long each view sees the garment below the grip,
+/// in pixels, as the *other* view of the look saw it (its observed length
+/// scaled by the two cameras' pixels per metre at the grip's depth). A part
+/// seen edge-on can be thinner than a pixel in one view and plain in the
+/// other, so a view's own region can be shorter than the garment hangs, and
+/// by more than step 2's tolerance (a sleeve's edge-on tip, 15 % of the
+/// length, on a world scene).
+fn seen_lengths(
+    cameras: &[&Camera; 2],
+    grip_point: &drape_geom::Point3,
+    grip_px: [Option<Point2>; 2],
+    regions: &[Result<Mask, NoRegion>; 2],
+) -> [Option<Real>; 2] {
+    let scale = |camera: &Camera| {
+        let depth = (camera.camera_from_world() * grip_point).z;
+        camera.intrinsics().fy / depth
+    };
+    let length = |k: usize| {
+        let (grip, region) = (grip_px[k]?, regions[k].as_ref().ok()?);
+        let (_, _, _, low) = region::bounding_box(region)?;
+        Some((low as Real - grip.y).max(1.0) / scale(cameras[k]))
+    };
+    [0, 1].map(|k| Some(length(1 - k)? * scale(cameras[k])))
 }
 
 fn timed<T>(
@@ -676,16 +718,19 @@ pub fn rank_candidates(candidates: &mut [Candidate], posterior: &[Real]) {
     });
 }
 
-/// Steps 1-4 in one view: the observed region, and every hypothesis's
-/// appearance selected by length, adjusted and scored by R (unranked). The
+/// Steps 2-4 in one view, given its observed region (step 1): every
+/// hypothesis's appearance selected by length (against the longer of the
+/// region's length and `seen_length`, the other view's, when given),
+/// adjusted and scored by R (unranked). The
 /// depth mirrors scored are those of the view's [`MIRRORS_SCORED`] best
 /// direct states, of `mirror_contenders` only when given.
 #[allow(clippy::too_many_arguments)]
 fn score_view(
     camera: &Camera,
     image: &RgbImage,
-    mask: Option<&Mask>,
+    region: Result<Mask, NoRegion>,
     grip_px: Option<Point2>,
+    seen_length: Option<Real>,
     set: &PredictionSet,
     triangles: &[Vec<[usize; 3]>],
     world_from_grip: &Pose,
@@ -710,10 +755,6 @@ fn score_view(
     let Some(grip) = grip_px else {
         return empty(None, NoRegion::GripOutside.to_string(), counter);
     };
-    // Step 1.
-    let region = timed(timing, "observed_region", || {
-        region::view_region(image, mask, grip, &params.region)
-    });
     let observed = match region {
         Ok(m) => m,
         Err(why) => return empty(Some(grip), why.to_string(), counter),
@@ -723,7 +764,10 @@ fn score_view(
     let Some((obs_left, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
         return empty(Some(grip), "empty region".into(), counter);
     };
-    let observed_length = (obs_low as Real - grip.y).max(1.0);
+    // The longer of this view's length and the other view's.
+    let observed_length = (obs_low as Real - grip.y)
+        .max(1.0)
+        .max(seen_length.unwrap_or(0.0));
     let truncated = obs_low + 1 >= h;
 
     // Step 2.
@@ -1116,11 +1160,7 @@ pub fn synthesise(
         .collect();
     // The states' summed R over every view, for the better depth mirror and
     // to break ties of the posterior.
-    let by_state = summed_r(
-        [&views[0], &views[1]],
-        further_looks,
-        params.edge_depth_weight,
-    );
+    let by_state = summed_r([&views[0], &views[1]], further_looks, params);
     let confidence_of = |index: usize| posterior.get(index).copied().unwrap_or(0.0);
     // The next point of the decided state, from the decided depth mirror
     // where that view reached it.
@@ -1222,9 +1262,10 @@ pub fn synthesise(
 fn summed_r(
     views: [&ViewEstimate; 2],
     further_looks: &[[ViewEstimate; 2]],
-    edge_depth_weight: Real,
+    params: &EstimateParams,
 ) -> BTreeMap<usize, (Real, bool)> {
-    let score = |c: &Candidate| c.r - edge_depth_weight * c.edge_depth_error_m.unwrap_or(0.0);
+    let score =
+        |c: &Candidate| c.r - params.edge_depth_weight * c.edge_depth_error_m.unwrap_or(0.0);
     let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
     for view in views {
         for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
@@ -1273,7 +1314,7 @@ pub fn hold_posterior(
     params: &EstimateParams,
 ) -> Vec<Real> {
     let temperature = params.confidence_temperature;
-    let by_state = summed_r(views, further_looks, params.edge_depth_weight);
+    let by_state = summed_r(views, further_looks, params);
     let top = by_state.values().map(|s| s.0).fold(Real::MIN, Real::max);
     let weights: Vec<(&HoldSpec, Real)> = by_state
         .iter()

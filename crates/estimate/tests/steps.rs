@@ -420,6 +420,54 @@ fn synthetic_pairs_of_known_state_are_recognised() {
 }
 
 #[test]
+fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
+    // The left image loses the lowest fifth of the garment (as a part seen
+    // edge-on can vanish in one view): by its own length the true state is
+    // 1.25 times too long there, beyond step 2's tolerance.
+    let (model, set) = pullover();
+    let state = 9;
+    let mut observation = observation_of(state, false);
+    let grip_v = observation
+        .rig
+        .left()
+        .project(&Point3::new(0.0, 0.0, 1.55))
+        .unwrap()
+        .y;
+    let image = &mut observation.images[0];
+    let low = (0..image.height())
+        .rev()
+        .find(|&v| (0..image.width()).any(|u| *image.get_pixel(u, v) == CLOTH))
+        .unwrap() as f64;
+    let cut = grip_v + 0.8 * (low - grip_v);
+    for (_, v, pixel) in image.enumerate_pixels_mut() {
+        if v as f64 > cut {
+            *pixel = BACKGROUND;
+        }
+    }
+    let true_state_left = |procedure| {
+        let params = EstimateParams {
+            procedure,
+            ..EstimateParams::default()
+        };
+        let result = estimate(&observation, set, model, &params).unwrap();
+        result.views[0]
+            .candidates
+            .iter()
+            .find(|c| c.index == state && !c.mirrored)
+            .cloned()
+            .unwrap()
+    };
+    // The paper's procedure takes each view's own length.
+    let paper = true_state_left(Procedure::Paper);
+    assert!(paper.dropped.is_some(), "{paper:?}");
+    assert!((paper.length_ratio - 1.25).abs() < 0.03, "{paper:?}");
+    // The extended one the longer of the two views'.
+    let extended = true_state_left(Procedure::Extended);
+    assert!(extended.dropped.is_none(), "{extended:?}");
+    assert!((extended.length_ratio - 1.0).abs() < 0.03, "{extended:?}");
+}
+
+#[test]
 fn a_failed_consistency_check_moves_to_the_next_candidate() {
     let (model, set) = pullover();
     let observation = observation_of(9, false);
