@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Refit the confidence temperature (`EstimateParams::confidence_temperature`).
 
-    python3 tools/fit_confidence.py DIR [JOBS]
+    python3 tools/fit_confidence.py DIR [JOBS] [MODEL]
 
 Makes tuning scenes in DIR with the release build (`cargo build --release`
 first): the benchmark's 59 holds (`examples/hold list`) in both materials,
 seeded 5001 on (soft 5101 on), apart from `drape bench paper`'s 1001 on (the
-seed sets the garment's measured sizes and the sensor noise; the world hangs
-the garment the same way at a hold whatever the seed, so the shapes are the
-benchmark's). Runs
-`drape estimate` on each, then recomputes the decision's confidence from each
+seed sets the garment's measured sizes and the sensor noise). Each is held
+after the garment lay ruffled on the table (`drape scene --ruffle`, seeded
+alike), so its hanging shape is not the benchmark's: the scenes are held
+out. Each has the benchmark's further look (`--turn -45`). Runs
+`drape estimate --model MODEL` (default spring; or cloth) on each, with
+every look, then recomputes the decision's confidence from each
 `estimate.json` at a range of temperatures and prints the log loss and Brier
 score of the decisions' rightness (the paper's rule: within half an edge of
 the held point). Scenes already in DIR are kept. The recomputation must match
@@ -54,39 +56,56 @@ def within_half_edge(a, b):
     return a == b
 
 
+# `drape_world::scene::LOOK_TURN_DEG`, the benchmark's further look.
+TURN_DEG = -45
+
+
 def make_scene(job):
-    out, material, hold, seed = job
-    if not os.path.exists(os.path.join(out, "truth.json")):
+    out, material, hold, seed, model = job
+    if not os.path.exists(os.path.join(out, "look_2", "grip.json")):
         garment = os.path.join(os.path.dirname(os.path.dirname(out)), "pullover.json")
         subprocess.run(
             [DRAPE, "scene", "--garment", garment, "--hold", hold, "--material", material,
-             "--seed", str(seed), "--out", out],
+             "--seed", str(seed), "--ruffle", str(seed), "--turn", str(TURN_DEG),
+             "--out", out],
             check=True, capture_output=True)
-    subprocess.run([DRAPE, "estimate", "--scene", out, "--out", os.path.join(out, "estimate")],
+    subprocess.run([DRAPE, "estimate", "--scene", out, "--model", model,
+                    "--out", os.path.join(out, "estimate_" + model)],
                    check=True, capture_output=True)
-    return out
+    return out, model
 
 
-def load(scene):
+def load(job):
     """The states' summed R less the edge depth penalty (as `summed_r` sums
     them), the decision and the truth."""
-    estimate = json.load(open(os.path.join(scene, "estimate", "estimate.json")))
+    scene, model = job
+    estimate = json.load(open(os.path.join(scene, "estimate_" + model, "estimate.json")))
     # The states scored, before the consistency check dropped any.
     def kept(c):
         return c["dropped"] is None or c["consistency"] is not None
+    def score(c):
+        return c["r"] - EDGE_DEPTH_WEIGHT * (c.get("edge_depth_error_m") or 0.0)
     views = [v for v in estimate["views"].values() if any(kept(c) for c in v["candidates"])]
     summed, held_of = {}, {}
     for view in views:
         for c in view["candidates"]:
             if kept(c):
                 entry = summed.setdefault((c["index"], c["mirrored"]), [0.0, 0])
-                entry[0] += c["r"] - EDGE_DEPTH_WEIGHT * (c.get("edge_depth_error_m") or 0.0)
+                entry[0] += score(c)
                 entry[1] += 1
                 held_of[c["index"]] = c["held"]
+    # States in every view of the first look; further looks add their R.
+    summed = {k: e for k, e in summed.items() if e[1] == max(len(views), 1)}
+    for look in estimate.get("further_looks", []):
+        for view in look.values():
+            for c in view["candidates"]:
+                key = (c["index"], c["mirrored"])
+                if c["dropped"] is None and key in summed:
+                    summed[key][0] += score(c)
     by_state = {}
     # The direct state first; its depth mirror must beat it by more than rounding.
     for (index, _), (r, n) in sorted(summed.items()):
-        if n == max(len(views), 1) and r > by_state.get(index, -math.inf) + 1e-9:
+        if r > by_state.get(index, -math.inf) + 1e-9:
             by_state[index] = r
     decision = estimate["decision"]
     truth = json.load(open(os.path.join(scene, "truth.json")))["held"]["spec"]
@@ -127,12 +146,13 @@ def main():
         sys.exit(__doc__)
     out = sys.argv[1]
     jobs_at_once = int(sys.argv[2]) if len(sys.argv) > 2 else 2
+    model = sys.argv[3] if len(sys.argv) > 3 else "spring"
     os.makedirs(out, exist_ok=True)
     subprocess.run([DRAPE, "garment", "--style", "pullover", "--out",
                     os.path.join(out, "pullover.json")], check=True, capture_output=True)
     holds = subprocess.run([HOLD, "list"], check=True, capture_output=True, text=True).stdout.split()
     jobs = [(os.path.join(out, material, hold.replace(":", "_")), material, hold,
-             5000 + offset + k)
+             5000 + offset + k, model)
             for material, offset in (("stiff", 0), ("soft", 100))
             for k, hold in enumerate(holds, start=1)]
     with concurrent.futures.ThreadPoolExecutor(jobs_at_once) as pool:

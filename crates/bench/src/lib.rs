@@ -138,6 +138,10 @@ pub struct Options {
     /// shapes from twin garments (true sizes off by a few percent) as its
     /// prediction set (see the `paper` module docs). About doubles the run.
     pub ceiling: bool,
+    /// `paper`: lay the garment ruffled on the table before each hold
+    /// (`drape scene --ruffle`, seeded by the scene's seed), so that the
+    /// garment hangs in shapes no parameter was tuned on: a held-out run.
+    pub ruffled: bool,
 }
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
@@ -147,7 +151,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
-        Protocol::Paper => paper::run(out, options.scenes.as_deref(), options.ceiling)?,
+        Protocol::Paper => paper::run(out, options)?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

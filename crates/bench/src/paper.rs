@@ -24,6 +24,16 @@
 //! `look_2`; [`drape_estimate::estimate_looks`]). Its first priority is the
 //! best R summed over the four views.
 //!
+//! # Held out
+//!
+//! The world hangs the garment the same way at a hold whatever the seed, and
+//! the defaults were tuned on those shapes. With `--ruffle`, the garment
+//! lies ruffled on the table before each hold ([`drape_world::Ruffle`],
+//! bumps up to [`RUFFLE_AMPLITUDE_M`], seeded by the scene's seed), so it
+//! hangs in other shapes, as a garment picked up again does: a held-out
+//! run. The predictions (and the ceiling's twins) still hang from a flat
+//! lay, as a prediction model knows nothing of how the garment lay.
+//!
 //! # Ceiling
 //!
 //! With `--ceiling`, the estimator is run a second time on every scene, with
@@ -54,11 +64,11 @@ use drape_io::prediction_cache::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS, PredictionModel,
 };
 use drape_predict::{Holds, PredictedState, PredictionSet, Surface, hold_specs, predict};
-use drape_world::WorldParams;
 use drape_world::render::View;
 use drape_world::scene::{
     LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
 };
+use drape_world::{RUFFLE_AMPLITUDE_M, Ruffle, WorldParams};
 use image::RgbImage;
 use serde_json::{Value, json};
 
@@ -258,6 +268,14 @@ fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The seed of the ruffle the scene folder `dir`'s garment lay in before
+/// its hold (`None` for a flat lay, or no readable truth).
+fn ruffle_seed(dir: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(dir.join("truth.json")).ok()?;
+    let truth: Value = serde_json::from_str(&text).ok()?;
+    truth.get("ruffle")?.get("seed")?.as_u64()
 }
 
 /// Whether the scene folder `dir` has this run's turned look: a `look_2`
@@ -576,9 +594,9 @@ fn run_material(
     material: Material,
     name: &str,
     out: &Path,
-    scenes: Option<&Path>,
-    ceiling: bool,
+    options: &crate::Options,
 ) -> Result<MaterialResults, BenchError> {
+    let (scenes, ceiling) = (options.scenes.as_deref(), options.ceiling);
     let failed = |reason: String| BenchError::Stage {
         stage: format!("paper/{name}"),
         reason,
@@ -589,21 +607,31 @@ fn run_material(
     };
     let model = GarmentModel::build(&spec).map_err(|e| failed(e.to_string()))?;
     let holds = hold_specs(&model, Holds::NodesAndMidpoints);
+    // The cell; the predictions of the other models hang from its flat lay.
     let scene_params = SceneParams::default();
     let mut results: Vec<Vec<SceneResult>> = RUNS.iter().map(|_| Vec::new()).collect();
     // For the ceiling: each scene's observation, known model and prediction set.
     let mut kept = Vec::new();
     for (k, hold) in holds.iter().enumerate() {
         let seed = 1000 + k as u64;
+        let mut lay = scene_params;
+        lay.world.ruffle = options.ruffled.then_some(Ruffle {
+            amplitude_m: RUFFLE_AMPLITUDE_M,
+            seed,
+        });
         let cached = scenes.map(|d| d.join(name).join(hold.to_string().replace(':', "_")));
         let start = std::time::Instant::now();
         let inputs = match &cached {
-            // A folder without this run's turned look is made again.
-            Some(dir) if dir.join("truth.json").exists() && look_is_current(dir) => {
+            // A folder without this run's turned look or lay is made again.
+            Some(dir)
+                if dir.join("truth.json").exists()
+                    && look_is_current(dir)
+                    && ruffle_seed(dir) == options.ruffled.then_some(seed) =>
+            {
                 read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
             }
             _ => {
-                let scene = make_scene(&spec, *hold, &scene_params, seed)
+                let scene = make_scene(&spec, *hold, &lay, seed)
                     .map_err(|e| failed(format!("{hold}: {e}")))?;
                 let look = turned_look(
                     &scene,
@@ -986,9 +1014,17 @@ fn counts_text(results: &[SceneResult]) -> String {
 /// Runs the protocol: both materials, the extended procedure (whose figures
 /// are the protocol's keys), the paper's (under `paper_procedure`) and the
 /// extended one with the turned look (under `two_looks`).
-pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, BenchError> {
+pub fn run(out: &Path, options: &crate::Options) -> Result<Outcome, BenchError> {
     let mut figures = serde_json::Map::new();
+    figures.insert("ruffled".into(), Value::Bool(options.ruffled));
     let mut report = String::new();
+    if options.ruffled {
+        let _ = writeln!(
+            report,
+            "Held out (`--ruffle`): before each hold the garment lay ruffled on the table, so it hangs in \
+             other shapes than those the defaults were tuned on.\n"
+        );
+    }
     let _ = writeln!(
         report,
         "Holds: every node and every adjacent-node midpoint of the default pullover, one world scene each \
@@ -1008,7 +1044,7 @@ pub fn run(out: &Path, scenes: Option<&Path>, ceiling: bool) -> Result<Outcome, 
         let MaterialResults {
             per_procedure,
             others,
-        } = run_material(material, name, out, scenes, ceiling)?;
+        } = run_material(material, name, out, options)?;
         shape_error_lines.push(format!("{name}: {}", shape_error_text(&per_procedure)));
         let mut entry = serde_json::Map::new();
         for (run, results) in RUNS.iter().zip(&per_procedure) {
@@ -1289,6 +1325,17 @@ mod tests {
             read.further[0].images,
             look_at(LOOK_TURN_DEG).views.each_ref().map(rgb_image)
         );
+        // A held-out run reads only scenes laid in its ruffle, and others
+        // only flat ones.
+        assert_eq!(ruffle_seed(&saved), None);
+        let mut lay = params;
+        lay.world.ruffle = Some(Ruffle {
+            amplitude_m: RUFFLE_AMPLITUDE_M,
+            seed: 7,
+        });
+        let ruffled = make_scene(&spec, hold("node:1"), &lay, 7).unwrap();
+        drape_io::scene::write_scene(&ruffled, &dir.join("ruffled")).unwrap();
+        assert_eq!(ruffle_seed(&dir.join("ruffled")), Some(7));
         // A failure's folder is the scene's files, and its look's only for a
         // run that had it.
         let names = |d: &Path| {

@@ -20,6 +20,11 @@ pub struct Args {
     /// from twin garments (sizes off by ±3 %) as its predictions.
     #[arg(long)]
     ceiling: bool,
+    /// `paper` only: lay the garment ruffled on the table before each hold,
+    /// so that it hangs in other shapes than those the defaults were tuned
+    /// on (a held-out run).
+    #[arg(long)]
+    ruffle: bool,
 }
 
 /// Runs the protocol and writes its files.
@@ -27,6 +32,7 @@ pub fn run(args: Args) -> Result<String> {
     let paper_only = [
         ("--scenes", args.scenes.is_some()),
         ("--ceiling", args.ceiling),
+        ("--ruffle", args.ruffle),
     ];
     if let Some((flag, _)) = paper_only.iter().find(|(_, given)| *given)
         && args.protocol != drape_bench::Protocol::Paper
@@ -43,6 +49,7 @@ pub fn run(args: Args) -> Result<String> {
     let options = drape_bench::Options {
         scenes: args.scenes,
         ceiling: args.ceiling,
+        ruffled: args.ruffle,
     };
     Ok(drape_bench::run(args.protocol, &args.out, &options)?)
 }

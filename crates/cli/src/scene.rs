@@ -1,6 +1,6 @@
 //! `drape scene --garment G.json --hold SPEC --out DIR [--material stiff|soft]
 //! [--seed N] [--size WxH] [--background plain|textured|cluttered] [--edge M]
-//! [--turn DEG ...]`.
+//! [--turn DEG ...] [--ruffle SEED]`.
 
 use std::path::PathBuf;
 
@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 use drape_garment::{HoldSpec, Material};
 use drape_world::render::Background;
 use drape_world::scene::{SceneParams, look_seed, make_scene, turned_look};
+use drape_world::{RUFFLE_AMPLITUDE_M, Ruffle};
 
 /// Arguments of `drape scene`.
 #[derive(clap::Args)]
@@ -41,6 +42,12 @@ pub struct Args {
     /// from above), written to OUT/look_2, OUT/look_3, … in the order given.
     #[arg(long, allow_negative_numbers = true)]
     turn: Vec<f64>,
+    /// Lay the garment on the table in smooth bumps up to 2 cm high drawn
+    /// from SEED, instead of flat, before the hold: the same hold then
+    /// hangs in another shape, as a garment picked up twice does (for a
+    /// held-out set).
+    #[arg(long)]
+    ruffle: Option<u64>,
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32)> {
@@ -73,6 +80,10 @@ pub fn run(args: Args) -> Result<String> {
     if let Some(edge) = args.edge {
         params.world.edge_m = edge;
     }
+    params.world.ruffle = args.ruffle.map(|seed| Ruffle {
+        amplitude_m: RUFFLE_AMPLITUDE_M,
+        seed,
+    });
     crate::create_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
     let scene = make_scene(&spec, args.hold, &params, args.seed)?;
@@ -88,9 +99,12 @@ pub fn run(args: Args) -> Result<String> {
     }
     let settle = &scene.hold.settle;
     Ok(format!(
-        "scene {} held at {} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s, {} look(s) -> {}",
+        "scene {} held at {}{} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s, {} look(s) -> {}",
         spec.style.name(),
         args.hold,
+        args.ruffle.map_or(String::new(), |seed| format!(
+            " after lying ruffled (seed {seed})"
+        )),
         scene.truth.held.nearest_node,
         scene.world.sim.x.len(),
         settle.settled,

@@ -5,7 +5,11 @@ use std::process::Command;
 #[test]
 fn the_paper_protocols_options_are_refused_by_the_others() {
     let out = std::env::temp_dir().join(format!("drape-cli-bench-{}", std::process::id()));
-    for (protocol, flag) in [("speed", "--ceiling"), ("hang", "--ceiling")] {
+    for (protocol, flag) in [
+        ("speed", "--ceiling"),
+        ("hang", "--ceiling"),
+        ("speed", "--ruffle"),
+    ] {
         let result = Command::new(env!("CARGO_BIN_EXE_drape"))
             .args(["bench", protocol, "--out", &out.display().to_string(), flag])
             .output()

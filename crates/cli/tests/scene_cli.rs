@@ -1,4 +1,5 @@
-//! `drape scene` run as a user runs it: its further looks.
+//! `drape scene` run as a user runs it: its further looks, and a garment
+//! laid ruffled.
 
 mod common;
 
@@ -63,4 +64,41 @@ fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
     let stdout = scene(&[]);
     assert!(stdout.contains("1 look(s)"), "{stdout}");
     assert!(!out.join("look_2").exists() && !out.join("look_3").exists());
+}
+
+#[test]
+fn a_ruffled_scene_records_its_ruffle_in_the_truth() {
+    let dir = temp_dir("ruffle");
+    let garment = dir.join("towel.json").display().to_string();
+    let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
+    assert!(ok, "{stderr}");
+    let truth = |name: &str, extra: &[&str]| {
+        let out = dir.join(name).display().to_string();
+        let mut args = vec![
+            "scene",
+            "--garment",
+            &garment,
+            "--hold",
+            "node:1",
+            "--edge",
+            "0.05",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        let (ok, stdout, stderr) = drape(&args);
+        assert!(ok, "{stderr}");
+        let text = std::fs::read_to_string(dir.join(name).join("truth.json")).unwrap();
+        (
+            stdout,
+            serde_json::from_str::<serde_json::Value>(&text).unwrap(),
+        )
+    };
+    let (stdout, ruffled) = truth("ruffled", &["--ruffle", "3"]);
+    assert!(stdout.contains("after lying ruffled (seed 3)"), "{stdout}");
+    assert_eq!(ruffled["ruffle"]["seed"], 3);
+    assert_eq!(ruffled["ruffle"]["amplitude_m"], 0.02);
+    let (_, flat) = truth("flat", &[]);
+    assert!(flat["ruffle"].is_null());
+    assert_ne!(flat["nodes"], ruffled["nodes"]);
 }

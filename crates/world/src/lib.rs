@@ -139,6 +139,62 @@ pub struct WorldParams {
     pub move_newton_per_step: usize,
     /// The jaws of both grippers.
     pub jaws: actions::Jaws,
+    /// How the garment lies on the table before the hold: flat (`None`, the
+    /// default), or with seeded smooth bumps ([`Ruffle`]), so that the same
+    /// hold can hang in other shapes.
+    pub ruffle: Option<Ruffle>,
+}
+
+/// The [`Ruffle`] of `drape scene --ruffle`: bumps up to 2 cm high, a
+/// garment smoothed out by hand on a table. With seeds 1 to 3 the stiff
+/// pullover's hanging shapes at `node:10`, `node:5`, `node:14` and
+/// `mid:8-12` moved by 0.6 to 17 cm RMS at the nodes (`examples/ruffle.rs`).
+pub const RUFFLE_AMPLITUDE_M: Real = 0.02;
+
+/// Smooth bumps in the garment lying on the table, as a garment dropped
+/// there by hand lies: each vertex raised by `amplitude_m · (1 + f(uv)) / 2`
+/// for a sum `f` (scaled to ±1) of four plane waves over the flat layout,
+/// their wavelengths 15 to 40 cm, directions and phases drawn from `seed`.
+/// The lift then starts from another state, and where the hanging shape
+/// has more than one rest (which side a fold falls to), it may end in
+/// another.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ruffle {
+    /// Highest bump, metres.
+    pub amplitude_m: Real,
+    /// The waves' seed.
+    pub seed: u64,
+}
+
+impl Ruffle {
+    /// The height added at layout point `uv`, metres (0 to `amplitude_m`).
+    pub fn height_at(&self, uv: &Point2) -> Real {
+        let waves = self.waves();
+        let total: Real = waves.iter().map(|w| w.0).sum();
+        let f: Real = waves
+            .iter()
+            .map(|&(a, k, phase)| a * (k.dot(&uv.coords) + phase).cos())
+            .sum::<Real>()
+            / total;
+        self.amplitude_m * (1.0 + f) / 2.0
+    }
+
+    /// (weight, wave vector in rad/m, phase) of each wave.
+    fn waves(&self) -> [(Real, drape_geom::Vector2, Real); 4] {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(self.seed ^ 0x7a11_e5ee_d000_0003);
+        std::array::from_fn(|_| {
+            let wavelength: Real = rng.random_range(0.15..0.40);
+            let direction: Real = rng.random_range(0.0..std::f64::consts::TAU);
+            let phase: Real = rng.random_range(0.0..std::f64::consts::TAU);
+            let k = std::f64::consts::TAU / wavelength;
+            (
+                rng.random_range(0.5..1.0),
+                drape_geom::Vector2::new(k * direction.cos(), k * direction.sin()),
+                phase,
+            )
+        })
+    }
 }
 
 impl Default for WorldParams {
@@ -168,6 +224,7 @@ impl Default for WorldParams {
             move_step_s: 0.1,
             move_newton_per_step: 2,
             jaws: actions::Jaws::default(),
+            ruffle: None,
         }
     }
 }
@@ -230,7 +287,12 @@ impl World {
             cloth_material(&garment.material, params.poisson),
         )?;
         let lying = Pose::translation(0.0, 0.0, params.table_z_m + 1e-3);
-        let x = cloth.flat_positions(&lying);
+        let mut x = cloth.flat_positions(&lying);
+        if let Some(ruffle) = &params.ruffle {
+            for (p, uv) in x.iter_mut().zip(&mesh.uv) {
+                p.z += ruffle.height_at(uv);
+            }
+        }
         let surroundings = Surroundings {
             table: Some(Table {
                 z_m: params.table_z_m,
@@ -249,6 +311,11 @@ impl World {
             second: None,
             params: *params,
         })
+    }
+
+    /// The cell's parameters.
+    pub fn params(&self) -> &WorldParams {
+        &self.params
     }
 
     /// Position of coarse node `k` (0-based) in the world.
@@ -517,6 +584,97 @@ mod tests {
             ..WorldParams::default()
         };
         World::new(garment, &params).unwrap()
+    }
+
+    #[test]
+    fn a_ruffle_raises_the_flat_cloth_smoothly_by_up_to_its_amplitude() {
+        let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel)).unwrap();
+        let laid = |ruffle: Option<Ruffle>| {
+            let params = WorldParams {
+                edge_m: 0.025,
+                ruffle,
+                ..WorldParams::default()
+            };
+            World::new(garment.clone(), &params).unwrap()
+        };
+        let flat = laid(None);
+        let ruffle = Ruffle {
+            amplitude_m: 0.02,
+            seed: 7,
+        };
+        let ruffled = laid(Some(ruffle));
+        let lift: Vec<Real> = flat
+            .sim
+            .x
+            .iter()
+            .zip(&ruffled.sim.x)
+            .map(|(f, r)| {
+                assert_eq!(f.xy(), r.xy(), "raised, not moved sideways");
+                r.z - f.z
+            })
+            .collect();
+        for (v, &dz) in lift.iter().enumerate() {
+            assert!((0.0..=0.02).contains(&dz), "{dz}");
+            assert!((dz - ruffle.height_at(&flat.mesh.uv[v])).abs() < 1e-12);
+        }
+        // Bumps, not a tilt or a constant: most of the range is used.
+        let (lo, hi) = lift.iter().fold((Real::MAX, Real::MIN), |(lo, hi), &z| {
+            (lo.min(z), hi.max(z))
+        });
+        assert!(hi - lo > 0.01, "{lo}..{hi}");
+        // Smooth: a plane wave's slope is at most its wave number, and the
+        // shortest wavelength is 15 cm.
+        let steepest = 0.02 / 2.0 * std::f64::consts::TAU / 0.15;
+        for t in &flat.mesh.triangles {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let run = (flat.mesh.uv[a] - flat.mesh.uv[b]).norm();
+                assert!((lift[a] - lift[b]).abs() <= steepest * run + 1e-12);
+            }
+        }
+        // The seed decides the bumps.
+        assert_eq!(laid(Some(ruffle)).sim.x, ruffled.sim.x);
+        let other = laid(Some(Ruffle { seed: 8, ..ruffle }));
+        assert_ne!(other.sim.x, ruffled.sim.x);
+    }
+
+    /// Where a hold's hanging shape has more than one rest, how the cloth
+    /// lay decides which: the towel held at a corner folds one way or the
+    /// other about the vertical (see the next test).
+    #[test]
+    fn a_ruffled_towel_can_hang_in_another_shape() {
+        let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel)).unwrap();
+        let hold = HoldSpec::Node(drape_geom::NodeId(1));
+        let nodes = |ruffle: Option<Ruffle>| {
+            let params = WorldParams {
+                edge_m: 0.05,
+                lift_edge_m: 0.05,
+                ruffle,
+                ..WorldParams::default()
+            };
+            let mut world = World::new(garment.clone(), &params).unwrap();
+            world.hold(hold).unwrap();
+            (0..world.garment.nodes.len())
+                .map(|k| world.node_position(k))
+                .collect::<Vec<_>>()
+        };
+        let flat = nodes(None);
+        let rms: Vec<Real> = (1..=4)
+            .map(|seed| {
+                let ruffled = nodes(Some(Ruffle {
+                    amplitude_m: RUFFLE_AMPLITUDE_M,
+                    seed,
+                }));
+                let sum: Real = flat
+                    .iter()
+                    .zip(&ruffled)
+                    .map(|(a, b)| (a - b).norm_squared())
+                    .sum();
+                (sum / flat.len() as Real).sqrt()
+            })
+            .collect();
+        // One of the four seeds tips the towel into the other fold (24 cm
+        // RMS away; the rest hang within 5 cm of the flat lay's shape).
+        assert!(rms.iter().any(|&d| d > 0.15), "{rms:?}");
     }
 
     /// A towel corner held with the lift on a mesh twice as coarse: the

@@ -125,6 +125,8 @@ pub struct SceneTruth {
     /// Every coarse node's place on the dense cloth, world frame, metres
     /// (node k at index k − 1): what a predicted shape is compared with.
     pub nodes: Vec<Point3>,
+    /// How the garment lay on the table before the hold (`None`: flat).
+    pub ruffle: Option<crate::Ruffle>,
 }
 
 /// A rendered scene.
@@ -402,6 +404,7 @@ fn scene_truth(
         },
         parts,
         nodes: world.mesh.node_vertex.iter().map(|&v| x[v]).collect(),
+        ruffle: world.params().ruffle,
     }
 }
 
@@ -463,7 +466,11 @@ impl SceneTruth {
                 "world": vec_json(&self.held.world.coords),
             },
             "parts": parts,
-            "nodes": self.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
+                        "nodes": self.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
+            "ruffle": self.ruffle.map(|r| serde_json::json!({
+                "amplitude_m": r.amplitude_m,
+                "seed": r.seed,
+            })),
         })
     }
 }
