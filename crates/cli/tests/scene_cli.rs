@@ -7,15 +7,16 @@ use std::path::PathBuf;
 
 use common::{drape, temp_dir};
 
-#[test]
-fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
-    let dir = temp_dir("turn");
+/// A towel garment file in `dir`, and a runner of `drape scene` holding it
+/// at `node:1` on a coarse mesh into `dir/<name>`, with `extra` options;
+/// it returns the summary line.
+fn towel_scenes(dir: &std::path::Path) -> impl Fn(&str, &[&str]) -> String {
     let garment = dir.join("towel.json").display().to_string();
     let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
     assert!(ok, "{stderr}");
-    let out = dir.join("scene");
-    let scene = |extra: &[&str]| {
-        let out = out.display().to_string();
+    let dir = dir.to_path_buf();
+    move |name, extra| {
+        let out = dir.join(name).display().to_string();
         let mut args = vec![
             "scene",
             "--garment",
@@ -31,7 +32,15 @@ fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
         let (ok, stdout, stderr) = drape(&args);
         assert!(ok, "{stderr}");
         stdout
-    };
+    }
+}
+
+#[test]
+fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
+    let dir = temp_dir("turn");
+    let out = dir.join("scene");
+    let scenes = towel_scenes(&dir);
+    let scene = |extra: &[&str]| scenes("scene", extra);
     let stdout = scene(&["--turn", "-45", "--turn", "90"]);
     assert!(stdout.contains("3 look(s)"), "{stdout}");
     for look in ["look_2", "look_3"] {
@@ -69,30 +78,12 @@ fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
 #[test]
 fn a_ruffled_scene_records_its_ruffle_in_the_truth() {
     let dir = temp_dir("ruffle");
-    let garment = dir.join("towel.json").display().to_string();
-    let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
-    assert!(ok, "{stderr}");
+    let scene = towel_scenes(&dir);
     let truth = |name: &str, extra: &[&str]| {
-        let out = dir.join(name).display().to_string();
-        let mut args = vec![
-            "scene",
-            "--garment",
-            &garment,
-            "--hold",
-            "node:1",
-            "--edge",
-            "0.05",
-            "--out",
-            &out,
-        ];
-        args.extend_from_slice(extra);
-        let (ok, stdout, stderr) = drape(&args);
-        assert!(ok, "{stderr}");
+        let stdout = scene(name, extra);
         let text = std::fs::read_to_string(dir.join(name).join("truth.json")).unwrap();
-        (
-            stdout,
-            serde_json::from_str::<serde_json::Value>(&text).unwrap(),
-        )
+        let truth: serde_json::Value = serde_json::from_str(&text).unwrap();
+        (stdout, truth)
     };
     let (stdout, ruffled) = truth("ruffled", &["--ruffle", "3"]);
     assert!(stdout.contains("after lying ruffled (seed 3)"), "{stdout}");
