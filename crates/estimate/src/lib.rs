@@ -151,7 +151,9 @@ pub struct EstimateParams {
     /// log loss 0.536 there, against 0.573 at 0.15 (the fit on 40 node holds
     /// alone, still their best at 1.5 cm), 0.541 at 0.2 and 0.538 at 0.3. A
     /// temperature per material gained little (0.20 stiff, 0.35 soft: 0.499
-    /// and 0.560 against 0.506 and 0.565). `tools/fit_confidence.py` refits it.
+    /// and 0.560 against 0.506 and 0.565). `tools/fit_confidence.py` refits it,
+    /// now on held-out scenes (the garment laid ruffled, with the further
+    /// look): there the spring model with two looks would be best at 0.6.
     pub confidence_temperature: Real,
     /// How much the stereo edge depth error ([`edge_depth`]) counts against
     /// a state in the extended procedure's posterior, in units of R per
