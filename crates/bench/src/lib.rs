@@ -202,12 +202,24 @@ pub fn machine_description() -> String {
     format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
 }
 
+/// The repository's commit: of the working folder's, or else of the one the
+/// running binary was built in (`target/release/drape` run from elsewhere).
 fn commit_id() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short", "HEAD"])
-        .output()
+    let exe_dir = std::env::current_exe()
         .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .and_then(|exe| exe.parent().map(Path::to_path_buf));
+    let head_in = |dir: Option<&Path>| {
+        let mut git = std::process::Command::new("git");
+        if let Some(dir) = dir {
+            git.arg("-C").arg(dir);
+        }
+        git.args(["rev-parse", "--short", "HEAD"])
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    head_in(None)
+        .or_else(|| head_in(exe_dir.as_deref()))
         .unwrap_or_else(|| "unknown".into())
 }
