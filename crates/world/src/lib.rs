@@ -157,7 +157,9 @@ pub const RUFFLE_AMPLITUDE_M: Real = 0.02;
 /// their wavelengths 15 to 40 cm, directions and phases drawn from `seed`.
 /// The lift then starts from another state, and where the hanging shape
 /// has more than one rest (which side a fold falls to), it may end in
-/// another.
+/// another. Raising the vertices stretches the cloth a little (a slope `s`
+/// lengthens it by `√(1 + s²) − 1`, at most 9 % at 2 cm, where the
+/// shortest waves add up), and it relaxes as the lift begins.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ruffle {
     /// Highest bump, metres.
