@@ -62,7 +62,9 @@ TURN_DEG = -45
 
 def make_scene(job):
     out, material, hold, seed, model = job
-    if not os.path.exists(os.path.join(out, "look_2", "grip.json")):
+    if not (os.path.exists(os.path.join(out, "look_2", "grip.json"))
+            and (json.load(open(os.path.join(out, "truth.json"))).get("ruffle") or {}).get("seed")
+            == seed):
         garment = os.path.join(os.path.dirname(os.path.dirname(out)), "pullover.json")
         subprocess.run(
             [DRAPE, "scene", "--garment", garment, "--hold", hold, "--material", material,

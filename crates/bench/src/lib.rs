@@ -202,8 +202,8 @@ pub fn machine_description() -> String {
     format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
 }
 
-/// The repository's commit: of the working folder's, or else of the one the
-/// running binary was built in (`target/release/drape` run from elsewhere).
+/// The repository's commit: of the one the running binary lies in (its
+/// `target/release`), or else of the working folder's.
 fn commit_id() -> String {
     let exe_dir = std::env::current_exe()
         .ok()
@@ -219,7 +219,7 @@ fn commit_id() -> String {
             .filter(|o| o.status.success())
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
-    head_in(None)
-        .or_else(|| head_in(exe_dir.as_deref()))
+    head_in(exe_dir.as_deref())
+        .or_else(|| head_in(None))
         .unwrap_or_else(|| "unknown".into())
 }

@@ -32,7 +32,8 @@
 //! bumps up to [`RUFFLE_AMPLITUDE_M`], seeded by the scene's seed), so it
 //! hangs in other shapes, as a garment picked up again does: a held-out
 //! run. The predictions (and the ceiling's twins) still hang from a flat
-//! lay, as a prediction model knows nothing of how the garment lay.
+//! lay, as a prediction model knows nothing of how the garment lay. With
+//! `--scenes S`, its scenes are kept in `S/ruffled/<material>/<hold>`.
 //!
 //! # Ceiling
 //!
@@ -270,12 +271,16 @@ fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
     Ok(())
 }
 
-/// The seed of the ruffle the scene folder `dir`'s garment lay in before
-/// its hold (`None` for a flat lay, or no readable truth).
-fn ruffle_seed(dir: &Path) -> Option<u64> {
+/// The ruffle the scene folder `dir`'s garment lay in before its hold
+/// (`None` for a flat lay, or no readable truth).
+fn ruffle_of(dir: &Path) -> Option<Ruffle> {
     let text = std::fs::read_to_string(dir.join("truth.json")).ok()?;
     let truth: Value = serde_json::from_str(&text).ok()?;
-    truth.get("ruffle")?.get("seed")?.as_u64()
+    let ruffle = truth.get("ruffle")?;
+    Some(Ruffle {
+        amplitude_m: ruffle.get("amplitude_m")?.as_f64()?,
+        seed: ruffle.get("seed")?.as_u64()?,
+    })
 }
 
 /// Whether the scene folder `dir` has this run's turned look: a `look_2`
@@ -619,14 +624,20 @@ fn run_material(
             amplitude_m: RUFFLE_AMPLITUDE_M,
             seed,
         });
-        let cached = scenes.map(|d| d.join(name).join(hold.to_string().replace(':', "_")));
+        // Ruffled scenes have folders of their own, so that the two runs do
+        // not simulate each other's again.
+        let folder = hold.to_string().replace(':', "_");
+        let cached = scenes.map(|d| match options.ruffled {
+            true => d.join("ruffled").join(name).join(&folder),
+            false => d.join(name).join(&folder),
+        });
         let start = std::time::Instant::now();
         let inputs = match &cached {
             // A folder without this run's turned look or lay is made again.
             Some(dir)
                 if dir.join("truth.json").exists()
                     && look_is_current(dir)
-                    && ruffle_seed(dir) == options.ruffled.then_some(seed) =>
+                    && ruffle_of(dir) == lay.world.ruffle =>
             {
                 read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
             }
@@ -1327,7 +1338,7 @@ mod tests {
         );
         // A held-out run reads only scenes laid in its ruffle, and others
         // only flat ones.
-        assert_eq!(ruffle_seed(&saved), None);
+        assert_eq!(ruffle_of(&saved), None);
         let mut lay = params;
         lay.world.ruffle = Some(Ruffle {
             amplitude_m: RUFFLE_AMPLITUDE_M,
@@ -1335,7 +1346,7 @@ mod tests {
         });
         let ruffled = make_scene(&spec, hold("node:1"), &lay, 7).unwrap();
         drape_io::scene::write_scene(&ruffled, &dir.join("ruffled")).unwrap();
-        assert_eq!(ruffle_seed(&dir.join("ruffled")), Some(7));
+        assert_eq!(ruffle_of(&dir.join("ruffled")), lay.world.ruffle);
         // A failure's folder is the scene's files, and its look's only for a
         // run that had it.
         let names = |d: &Path| {

@@ -3,7 +3,8 @@
 //!
 //! For each view separately, every predicted state is placed at the first
 //! gripper's pose and projected through that camera ([`appearance`]). Then,
-//! in the paper's order:
+//! in the paper's order (the extended procedure takes the observed length of
+//! steps 2 and 3 from both views, the longer of the two):
 //!
 //! 1. **observed region** ([`region::observed_region`]): the largest region
 //!    of uniform colour under the holding position (or a mask the user gives);
@@ -616,13 +617,15 @@ fn score_look(
 /// seen edge-on can be thinner than a pixel in one view and plain in the
 /// other, so a view's own region can be shorter than the garment hangs, and
 /// by more than step 2's tolerance (a sleeve's edge-on tip, 15 % of the
-/// length, on a world scene).
+/// length, on a world scene). With it, whether that view's region was cut
+/// by its image's bottom edge (then its length is only a lower bound). The
+/// scaling takes both images' columns to be upright, as steps 2 and 3 do.
 fn seen_lengths(
     cameras: &[&Camera; 2],
     grip_point: &drape_geom::Point3,
     grip_px: [Option<Point2>; 2],
     regions: &[Result<Mask, NoRegion>; 2],
-) -> [Option<Real>; 2] {
+) -> [Option<(Real, bool)>; 2] {
     let scale = |camera: &Camera| {
         let depth = (camera.camera_from_world() * grip_point).z;
         camera.intrinsics().fy / depth
@@ -630,9 +633,16 @@ fn seen_lengths(
     let length = |k: usize| {
         let (grip, region) = (grip_px[k]?, regions[k].as_ref().ok()?);
         let (_, _, _, low) = region::bounding_box(region)?;
-        Some((low as Real - grip.y).max(1.0) / scale(cameras[k]))
+        let truncated = low + 1 >= region.height();
+        Some((
+            (low as Real - grip.y).max(1.0) / scale(cameras[k]),
+            truncated,
+        ))
     };
-    [0, 1].map(|k| Some(length(1 - k)? * scale(cameras[k])))
+    [0, 1].map(|k| {
+        let (metres, truncated) = length(1 - k)?;
+        Some((metres * scale(cameras[k]), truncated))
+    })
 }
 
 fn timed<T>(
@@ -732,7 +742,7 @@ fn score_view(
     image: &RgbImage,
     region: Result<Mask, NoRegion>,
     grip_px: Option<Point2>,
-    seen_length: Option<Real>,
+    seen_length: Option<(Real, bool)>,
     set: &PredictionSet,
     triangles: &[Vec<[usize; 3]>],
     world_from_grip: &Pose,
@@ -766,11 +776,13 @@ fn score_view(
     let Some((obs_left, _, obs_right, obs_low)) = region::bounding_box(&observed) else {
         return empty(Some(grip), "empty region".into(), counter);
     };
-    // The longer of this view's length and the other view's.
-    let observed_length = (obs_low as Real - grip.y)
-        .max(1.0)
-        .max(seen_length.unwrap_or(0.0));
-    let truncated = obs_low + 1 >= h;
+    // The longer of this view's length and the other view's, and whether
+    // the region it comes from was cut by its image's bottom.
+    let own = ((obs_low as Real - grip.y).max(1.0), obs_low + 1 >= h);
+    let (observed_length, truncated) = match seen_length {
+        Some(seen) if seen.0 > own.0 => seen,
+        _ => own,
+    };
 
     // Step 2.
     let appearances: Vec<((usize, bool), Option<Appearance>)> =

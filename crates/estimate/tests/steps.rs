@@ -423,10 +423,28 @@ fn synthetic_pairs_of_known_state_are_recognised() {
 fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
     // The left image loses the lowest fifth of the garment (as a part seen
     // edge-on can vanish in one view): by its own length the true state is
-    // 1.25 times too long there, beyond step 2's tolerance.
+    // 1.25 times too long there, beyond step 2's tolerance. The right
+    // camera has a 15 % longer lens, so its length must be scaled.
     let (model, set) = pullover();
     let state = 9;
     let mut observation = observation_of(state, false);
+    let right = observation.rig.right();
+    let longer = drape_camera::Intrinsics {
+        fx: 1.15 * right.intrinsics().fx,
+        fy: 1.15 * right.intrinsics().fy,
+        ..*right.intrinsics()
+    };
+    let right =
+        drape_camera::Camera::new(longer, *right.distortion(), *right.world_from_camera()).unwrap();
+    observation.rig = StereoRig::from_cameras(observation.rig.left().clone(), right).unwrap();
+    let appearance = project_state(
+        observation.rig.right(),
+        &set.states[state],
+        &world_from_grip(),
+        false,
+    )
+    .unwrap();
+    observation.images[1] = render(&appearance, &model.triangles).0;
     let grip_v = observation
         .rig
         .left()

@@ -466,7 +466,7 @@ impl SceneTruth {
                 "world": vec_json(&self.held.world.coords),
             },
             "parts": parts,
-                        "nodes": self.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
+            "nodes": self.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
             "ruffle": self.ruffle.map(|r| serde_json::json!({
                 "amplitude_m": r.amplitude_m,
                 "seed": r.seed,
