@@ -80,8 +80,8 @@ pub struct Args {
     prediction: Option<PathBuf>,
     /// The model that predicts the hanging shapes, when no --prediction is
     /// given: spring (the paper's) or cloth (the cell's continuum cloth at
-    /// a 5 cm mesh, the garment and three variants of its sizes; a minute or
-    /// two the first time for a pullover, then cached).
+    /// a 5 cm mesh, the garment and seven variants of its sizes; about three
+    /// minutes on two cores the first time for a pullover, then cached).
     #[arg(long, default_value = "spring")]
     model: PredictionModel,
     /// A further look at the same hold, after the first gripper turned the

@@ -59,6 +59,9 @@ pub enum WorldError {
     /// An action needs a gripper that is not holding anything.
     #[error("the {0} gripper is not holding the garment")]
     NotHolding(&'static str),
+    /// A parameter of the cell is out of its range.
+    #[error("{0}")]
+    Params(String),
 }
 
 /// Parameters of the cell (plain data; defaults are the default cell).
@@ -144,6 +147,10 @@ pub struct WorldParams {
     /// hold can hang in other shapes.
     pub ruffle: Option<Ruffle>,
 }
+
+/// The highest [`Ruffle`] the cell lays a garment in: 5 cm, where its
+/// shortest waves would stretch the cloth by up to 45 %.
+pub const RUFFLE_AMPLITUDE_MAX_M: Real = 0.05;
 
 /// The [`Ruffle`] of `drape scene --ruffle`: bumps up to 2 cm high, a
 /// garment smoothed out by hand on a table. With seeds 1 to 3 the stiff
@@ -280,8 +287,18 @@ pub struct World {
 }
 
 impl World {
-    /// The garment meshed and laid flat on the table, front face up.
+    /// The garment meshed and laid on the table, front face up: flat, or in
+    /// the ruffle of `params`, whose amplitude must be 0 to
+    /// [`RUFFLE_AMPLITUDE_MAX_M`].
     pub fn new(garment: GarmentModel, params: &WorldParams) -> Result<World, WorldError> {
+        if let Some(ruffle) = &params.ruffle
+            && !(0.0..=RUFFLE_AMPLITUDE_MAX_M).contains(&ruffle.amplitude_m)
+        {
+            return Err(WorldError::Params(format!(
+                "a ruffle's amplitude must be 0 to {RUFFLE_AMPLITUDE_MAX_M} m, not {}",
+                ruffle.amplitude_m
+            )));
+        }
         let mesh = mesh_garment(&garment.outline, &garment.nodes, params.edge_m)?;
         let cloth = Cloth::new(
             mesh.uv.clone(),
@@ -635,6 +652,21 @@ mod tests {
         }
         // The seed decides the bumps.
         assert_eq!(laid(Some(ruffle)).sim.x, ruffled.sim.x);
+        // Bumps higher than the cloth can follow, or no number, are refused.
+        for amplitude_m in [-0.01, RUFFLE_AMPLITUDE_MAX_M + 0.01, Real::NAN] {
+            let params = WorldParams {
+                ruffle: Some(Ruffle {
+                    amplitude_m,
+                    ..ruffle
+                }),
+                ..WorldParams::default()
+            };
+            let refused = World::new(garment.clone(), &params).err();
+            assert!(
+                matches!(refused, Some(WorldError::Params(_))),
+                "{amplitude_m}"
+            );
+        }
         let other = laid(Some(Ruffle { seed: 8, ..ruffle }));
         assert_ne!(other.sim.x, ruffled.sim.x);
     }
