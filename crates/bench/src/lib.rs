@@ -146,8 +146,8 @@ pub struct Options {
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
 pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, BenchError> {
-    // The commit when the run starts: a long run may outlive a new commit.
-    let commit = commit_id();
+    // The commit the binary was built from (build.rs), not the checkout's.
+    let commit = env!("DRAPE_COMMIT");
     let outcome = match protocol {
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
@@ -200,26 +200,4 @@ pub fn machine_description() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
-}
-
-/// The repository's commit: of the one the running binary lies in (its
-/// `target/release`), or else of the working folder's.
-fn commit_id() -> String {
-    let exe_dir = std::env::current_exe()
-        .ok()
-        .and_then(|exe| exe.parent().map(Path::to_path_buf));
-    let head_in = |dir: Option<&Path>| {
-        let mut git = std::process::Command::new("git");
-        if let Some(dir) = dir {
-            git.arg("-C").arg(dir);
-        }
-        git.args(["rev-parse", "--short", "HEAD"])
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    head_in(exe_dir.as_deref())
-        .or_else(|| head_in(None))
-        .unwrap_or_else(|| "unknown".into())
 }
