@@ -106,31 +106,34 @@ fn row_spans(
         if area == 0.0 || !area.is_finite() {
             continue;
         }
-        let v0 = p.y.min(q.y).min(r.y).ceil().max(0.0);
-        let v1 = p.y.max(q.y).max(r.y).floor().min(height as Real - 1.0);
+        // Scanline: the corners top to bottom; each row's span runs from
+        // the long edge (top to bottom) to the short edge beside it.
+        let mut corners = [p, q, r];
+        corners.sort_by(|s, t| s.y.total_cmp(&t.y));
+        let [top, middle, bottom] = corners;
+        let v0 = top.y.ceil().max(0.0);
+        let v1 = bottom.y.floor().min(height as Real - 1.0);
         if v0 > v1 {
             continue;
         }
-        let edges = [(p, q), (q, r), (r, p)];
+        // Columns per row along each edge (a non-zero area makes the long
+        // edge span rows; a short edge's is used only on rows it spans).
+        let long = (bottom.x - top.x) / (bottom.y - top.y);
+        let upper = (middle.x - top.x) / (middle.y - top.y);
+        let lower = (bottom.x - middle.x) / (bottom.y - middle.y);
         for v in v0 as usize..=v1 as usize {
-            // The row's span inside the triangle: where it crosses the
-            // edges that straddle it.
             let y = v as Real;
-            let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-            for (a, b) in edges {
-                if (a.y <= y && y <= b.y) || (b.y <= y && y <= a.y) {
-                    if a.y == b.y {
-                        lo = lo.min(a.x.min(b.x));
-                        hi = hi.max(a.x.max(b.x));
-                    } else {
-                        let x = a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
-                        lo = lo.min(x);
-                        hi = hi.max(x);
-                    }
-                }
-            }
-            let u0 = lo.ceil().max(0.0);
-            let u1 = hi.floor().min(width as Real - 1.0);
+            let x_long = top.x + (y - top.y) * long;
+            let x_short = if y < middle.y {
+                top.x + (y - top.y) * upper
+            } else if middle.y < bottom.y {
+                middle.x + (y - middle.y) * lower
+            } else {
+                // The flat bottom edge's row: it runs to the middle corner.
+                middle.x
+            };
+            let u0 = x_long.min(x_short).ceil().max(0.0);
+            let u1 = x_long.max(x_short).floor().min(width as Real - 1.0);
             if u0 <= u1 {
                 span(v, u0 as usize, u1 as usize);
             }

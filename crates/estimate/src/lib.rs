@@ -784,24 +784,20 @@ fn score_view(
         _ => own,
     };
 
-    // Step 2.
-    let appearances: Vec<((usize, bool), Option<Appearance>)> =
+    // Step 2, for the direct states; a depth mirror is projected only
+    // when it is scored (below).
+    let project = |timing: &mut BTreeMap<&'static str, Real>, index: usize, mirrored: bool| {
         timed(timing, "model_appearance", || {
-            hypotheses(set, params.procedure)
-                .into_iter()
-                .map(|(i, mirrored)| {
-                    (
-                        (i, mirrored),
-                        appearance::project_state(
-                            camera,
-                            &set.states[i],
-                            world_from_grip,
-                            mirrored,
-                        ),
-                    )
-                })
-                .collect()
-        });
+            appearance::project_state(camera, &set.states[index], world_from_grip, mirrored)
+        })
+    };
+    let (direct, mirrors): (Vec<_>, Vec<_>) = hypotheses(set, params.procedure)
+        .into_iter()
+        .partition(|(_, mirrored)| !mirrored);
+    let direct: Vec<(usize, Option<Appearance>)> = direct
+        .into_iter()
+        .map(|(index, _)| (index, project(timing, index, false)))
+        .collect();
 
     // Steps 2-4: select, adjust, overlap ratio.
     let blank = |index: usize, mirrored: bool| Candidate {
@@ -817,7 +813,10 @@ fn score_view(
         next_point: None,
         consistency: None,
     };
-    let mut score = |index: usize, mirrored: bool, appearance: Option<Appearance>| {
+    let mut score = |timing: &mut BTreeMap<&'static str, Real>,
+                     index: usize,
+                     mirrored: bool,
+                     appearance: Option<Appearance>| {
         let mut candidate = blank(index, mirrored);
         let Some(appearance) = appearance else {
             candidate.dropped = Some("a node is behind the camera".into());
@@ -859,12 +858,9 @@ fn score_view(
     // A depth mirror looks almost the same as its state (exactly so under
     // weak perspective), so it is scored only for the states whose direct
     // appearance ranks among the best: elsewhere it cannot win.
-    let (direct, mirrors): (Vec<_>, Vec<_>) = appearances
-        .into_iter()
-        .partition(|((_, mirrored), _)| !mirrored);
     let mut candidates: Vec<(Candidate, Option<Appearance>)> = direct
         .into_iter()
-        .map(|((index, _), a)| score(index, false, a))
+        .map(|(index, a)| score(timing, index, false, a))
         .collect();
     let mut by_r: Vec<&Candidate> = candidates
         .iter()
@@ -878,9 +874,10 @@ fn score_view(
         .map(|c| c.index)
         .filter(|i| mirror_contenders.is_none_or(|given| given.contains(i)))
         .collect();
-    for ((index, _), appearance) in mirrors {
+    for (index, _) in mirrors {
         if contenders.contains(&index) {
-            candidates.push(score(index, true, appearance));
+            let appearance = project(timing, index, true);
+            candidates.push(score(timing, index, true, appearance));
         } else {
             let mut candidate = blank(index, true);
             candidate.dropped = Some(format!(

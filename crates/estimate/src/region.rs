@@ -125,32 +125,29 @@ pub fn observed_region(
     }
     let samples: Vec<_> = window.iter().map(|w| w.2).collect();
     let cloth = median_colour(&samples);
-    let like: Vec<bool> = image
-        .as_raw()
-        .chunks_exact(3)
-        .map(|p| similar(chromaticity(&image::Rgb([p[0], p[1], p[2]])), cloth, params))
-        .collect();
-    let like = close_pinholes(&Mask::from_vec(w, h, like).expect("one flag per pixel"));
-    // Parts of the cloth seen edge-on can leave hairline gaps; connect
-    // across gaps of up to `BRIDGE_PX` pixels, then keep only cloth pixels.
-    let bridged = dilate(&like, BRIDGE_PX);
-    // The largest component (of the bridged mask) among those touching the
-    // window, as pixel indices.
+    let raw = image.as_raw();
+    let mut pixels = ClothPixels::new(w, h, |i| {
+        let p = &raw[3 * i..3 * i + 3];
+        similar(chromaticity(&image::Rgb([p[0], p[1], p[2]])), cloth, params)
+    });
+    // The largest component among those touching the window, as pixel
+    // indices.
     let mut seen = vec![false; w * h];
     let mut best: Vec<usize> = Vec::new();
     for &(u, v, _) in &window {
         let start = v * w + u;
-        if like.get(u, v) && !seen[start] {
-            let component = flood(&bridged, start, &mut seen);
+        if !seen[start] && pixels.closed(start) {
+            let component = flood(&mut pixels, start, &mut seen);
             if component.len() > best.len() {
                 best = component;
             }
         }
     }
     let mut region = Mask::new(w, h);
-    let cloth_pixels = like.as_slice();
-    for &i in best.iter().filter(|&&i| cloth_pixels[i]) {
-        region.set(i % w, i / w, true);
+    for i in best {
+        if pixels.closed(i) {
+            region.set(i % w, i / w, true);
+        }
     }
     let count = region.count();
     if count < params.min_pixels {
@@ -188,11 +185,14 @@ pub fn view_region(
     }
 }
 
-/// The 4-connected component of `mask` containing pixel index `start`, as
-/// indices; marks them in `seen`.
-fn flood(mask: &Mask, start: usize, seen: &mut [bool]) -> Vec<usize> {
-    let (w, h) = (mask.width(), mask.height());
-    let data = mask.as_slice();
+/// The 4-connected component of the bridged cloth pixels containing pixel
+/// index `start`, as indices; marks them in `seen`.
+fn flood<F: FnMut(usize) -> bool>(
+    pixels: &mut ClothPixels<F>,
+    start: usize,
+    seen: &mut [bool],
+) -> Vec<usize> {
+    let (w, h) = (pixels.width, pixels.height);
     let mut out = Vec::new();
     let mut stack = vec![start];
     seen[start] = true;
@@ -200,7 +200,7 @@ fn flood(mask: &Mask, start: usize, seen: &mut [bool]) -> Vec<usize> {
         out.push(i);
         let (u, v) = (i % w, i / w);
         let mut visit = |j: usize| {
-            if data[j] && !seen[j] {
+            if !seen[j] && pixels.bridged(j) {
                 seen[j] = true;
                 stack.push(j);
             }
@@ -224,69 +224,74 @@ fn flood(mask: &Mask, start: usize, seen: &mut [bool]) -> Vec<usize> {
 /// The widest gap, pixels, across which cloth pixels count as one region.
 const BRIDGE_PX: usize = 2;
 
-/// Dilation by a `(2r + 1)²` square: a pixel is set when a set pixel lies
-/// within `r` of it along its row, and then along its column, found by
-/// scanning each way with the distance to the last set pixel.
-fn dilate(mask: &Mask, r: usize) -> Mask {
-    let (w, h) = (mask.width(), mask.height());
-    let mut rows = vec![false; w * h];
-    for (line, out) in mask
-        .as_slice()
-        .chunks_exact(w)
-        .zip(rows.chunks_exact_mut(w))
-    {
-        let mut since = usize::MAX;
-        for (x, &set) in out.iter_mut().zip(line) {
-            since = if set { 0 } else { since.saturating_add(1) };
-            *x = since <= r;
-        }
-        since = usize::MAX;
-        for (x, &set) in out.iter_mut().zip(line).rev() {
-            since = if set { 0 } else { since.saturating_add(1) };
-            *x |= since <= r;
-        }
-    }
-    // Columns, a row at a time (cache-friendly): per column the distance
-    // to the last set pixel above, then below.
-    let mut both = vec![false; w * h];
-    let mut since = vec![usize::MAX; w];
-    for v in 0..h {
-        let range = v * w..(v + 1) * w;
-        for ((x, &set), s) in both[range.clone()]
-            .iter_mut()
-            .zip(&rows[range])
-            .zip(&mut since)
-        {
-            *s = if set { 0 } else { s.saturating_add(1) };
-            *x = *s <= r;
-        }
-    }
-    since.fill(usize::MAX);
-    for v in (0..h).rev() {
-        let range = v * w..(v + 1) * w;
-        for ((x, &set), s) in both[range.clone()]
-            .iter_mut()
-            .zip(&rows[range])
-            .zip(&mut since)
-        {
-            *s = if set { 0 } else { s.saturating_add(1) };
-            *x |= *s <= r;
-        }
-    }
-    Mask::from_vec(w, h, both).expect("one flag per pixel")
+/// The cloth pixels of an image, each worked out only when the flood
+/// reaches it (a garment covers a small part of the image), and then kept:
+/// `like`, the colour test, given; `closed`, with one-pixel holes (all four
+/// neighbours cloth) closed; `bridged`, within [`BRIDGE_PX`] of a closed
+/// pixel along both the row and the column (a `(2r + 1)²` square), which
+/// connects across the hairline gaps that parts seen edge-on can leave.
+struct ClothPixels<F> {
+    width: usize,
+    height: usize,
+    like: F,
+    /// Per pixel and mask: 0 not yet known, 1 unset, 2 set.
+    known_like: Vec<u8>,
+    known_closed: Vec<u8>,
+    known_bridged: Vec<u8>,
 }
 
-/// Sets pixels whose four neighbours are all set.
-fn close_pinholes(mask: &Mask) -> Mask {
-    let (w, h) = (mask.width(), mask.height());
-    let data = mask.as_slice();
-    let mut out = data.to_vec();
-    for v in 1..h.saturating_sub(1) {
-        for i in v * w + 1..(v + 1) * w - 1 {
-            out[i] |= data[i - 1] && data[i + 1] && data[i - w] && data[i + w];
+impl<F: FnMut(usize) -> bool> ClothPixels<F> {
+    fn new(width: usize, height: usize, like: F) -> Self {
+        ClothPixels {
+            width,
+            height,
+            like,
+            known_like: vec![0; width * height],
+            known_closed: vec![0; width * height],
+            known_bridged: vec![0; width * height],
         }
     }
-    Mask::from_vec(w, h, out).expect("one flag per pixel")
+
+    fn like(&mut self, i: usize) -> bool {
+        if self.known_like[i] == 0 {
+            self.known_like[i] = 1 + u8::from((self.like)(i));
+        }
+        self.known_like[i] == 2
+    }
+
+    fn closed(&mut self, i: usize) -> bool {
+        if self.known_closed[i] == 0 {
+            let (w, h) = (self.width, self.height);
+            let (u, v) = (i % w, i / w);
+            let set = self.like(i)
+                || (u > 0
+                    && v > 0
+                    && u + 1 < w
+                    && v + 1 < h
+                    && self.like(i - 1)
+                    && self.like(i + 1)
+                    && self.like(i - w)
+                    && self.like(i + w));
+            self.known_closed[i] = 1 + u8::from(set);
+        }
+        self.known_closed[i] == 2
+    }
+
+    fn bridged(&mut self, i: usize) -> bool {
+        if self.known_bridged[i] == 0 {
+            let (w, h) = (self.width, self.height);
+            let (u, v) = (i % w, i / w);
+            let rows = v.saturating_sub(BRIDGE_PX)..=(v + BRIDGE_PX).min(h - 1);
+            let columns = u.saturating_sub(BRIDGE_PX)..=(u + BRIDGE_PX).min(w - 1);
+            // The pixel itself first: inside the cloth that settles it.
+            let set = self.closed(i)
+                || rows
+                    .into_iter()
+                    .any(|y| columns.clone().any(|x| self.closed(y * w + x)));
+            self.known_bridged[i] = 1 + u8::from(set);
+        }
+        self.known_bridged[i] == 2
+    }
 }
 
 /// The 4-connected component of `mask` containing `(u, v)`.
@@ -365,36 +370,42 @@ mod tests {
 
     proptest! {
         #[test]
-        fn dilation_sets_exactly_the_pixels_within_the_square_of_a_set_one(
-            w in 1usize..12, h in 1usize..12, r in 0usize..4,
-            bits in proptest::collection::vec(proptest::bool::weighted(0.15), 1..144),
-        ) {
-            let mask = mask_of(w, h, &bits);
-            let dilated = dilate(&mask, r);
-            for v in 0..h {
-                for u in 0..w {
-                    let near = (v.saturating_sub(r)..=(v + r).min(h - 1)).any(|y| {
-                        (u.saturating_sub(r)..=(u + r).min(w - 1)).any(|x| mask.get(x, y))
-                    });
-                    prop_assert_eq!(dilated.get(u, v), near, "({}, {})", u, v);
-                }
-            }
-        }
-
-        #[test]
         fn a_pinhole_is_closed_and_nothing_else_changes(
             w in 1usize..12, h in 1usize..12,
             bits in proptest::collection::vec(proptest::bool::weighted(0.8), 1..144),
         ) {
             let mask = mask_of(w, h, &bits);
-            let closed = close_pinholes(&mask);
+            let mut pixels = ClothPixels::new(w, h, |i| mask.get(i % w, i / w));
             for v in 0..h {
                 for u in 0..w {
                     let surrounded = u > 0 && v > 0 && u + 1 < w && v + 1 < h
                         && mask.get(u - 1, v) && mask.get(u + 1, v)
                         && mask.get(u, v - 1) && mask.get(u, v + 1);
-                    prop_assert_eq!(closed.get(u, v), mask.get(u, v) || surrounded);
+                    prop_assert_eq!(pixels.closed(v * w + u), mask.get(u, v) || surrounded);
                 }
+            }
+        }
+
+        #[test]
+        fn bridging_sets_exactly_the_pixels_within_the_square_of_a_closed_one(
+            w in 1usize..12, h in 1usize..12,
+            bits in proptest::collection::vec(proptest::bool::weighted(0.15), 1..144),
+        ) {
+            let mask = mask_of(w, h, &bits);
+            let mut pixels = ClothPixels::new(w, h, |i| mask.get(i % w, i / w));
+            // Asked in a scattered order, as the flood asks: the answers
+            // may not depend on what was asked before.
+            let order = (0..w * h).map(|k| (k * 7919) % (w * h));
+            let r = BRIDGE_PX;
+            for i in order {
+                let (u, v) = (i % w, i / w);
+                let near = (v.saturating_sub(r)..=(v + r).min(h - 1)).any(|y| {
+                    (u.saturating_sub(r)..=(u + r).min(w - 1)).any(|x| {
+                        let mut alone = ClothPixels::new(w, h, |j| mask.get(j % w, j / w));
+                        alone.closed(y * w + x)
+                    })
+                });
+                prop_assert_eq!(pixels.bridged(i), near, "({}, {})", u, v);
             }
         }
     }

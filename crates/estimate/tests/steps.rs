@@ -772,7 +772,8 @@ fn the_edge_depth_tells_a_state_from_its_depth_mirror() {
 #[test]
 fn coverage_counted_by_spans_is_the_union_of_the_triangles_pixels() {
     // Three overlapping triangles, one partly off the image, one a sliver,
-    // against a mask of every third column.
+    // one with a flat top and one with a flat bottom on a pixel row (clear
+    // of the others), against a mask of every third column.
     let appearance = Appearance {
         nodes_px: vec![
             Point2::new(10.3, 5.2),
@@ -782,10 +783,23 @@ fn coverage_counted_by_spans_is_the_union_of_the_triangles_pixels() {
             Point2::new(130.5, 50.5),
             Point2::new(20.0, 40.0),
             Point2::new(40.0, 40.0),
+            Point2::new(100.5, 2.0),
+            Point2::new(115.0, 2.0),
+            Point2::new(108.2, 9.6),
+            Point2::new(2.0, 58.0),
+            Point2::new(14.0, 58.0),
+            Point2::new(6.3, 47.5),
         ],
-        depth_m: vec![2.0; 7],
+        depth_m: vec![2.0; 12],
     };
-    let triangles = [[0, 1, 2], [1, 3, 4], [2, 4, 0], [5, 6, 5]];
+    let triangles = [
+        [0, 1, 2],
+        [1, 3, 4],
+        [2, 4, 0],
+        [5, 6, 5],
+        [7, 8, 9],
+        [10, 11, 12],
+    ];
     let (w, h) = (120, 60);
     let observed = Mask::from_fn(w, h, |u, v| u % 3 == 0 && v > 10);
     let mut counter = CoverageCounter::new(w, h);

@@ -89,9 +89,11 @@ pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
 /// The extended procedure's posterior sums over a hold's variants, so more
 /// of them sample its shapes better: final states right of 59 on the
 /// benchmark's scenes, stiff and soft, at b814c0d: 4 garments 41 and 32, 6
-/// 43 and 34, 8 44 and 35. Eight, at twice four's cost. (Before the posterior
-/// ranking, at 36c5be0, with the tuning scenes' figures added: 1 garment 68
-/// and 65, 2 64 and 64, 3 70 and 61, 4 73 and 67, 6 77 and 61.)
+/// 43 and 34, 8 44 and 35. Eight, at twice four's cost; sixteen gave no
+/// more (at 0b7ed49, two looks: 49 and 41 against eight's 51 and 39).
+/// (Before the posterior ranking, at 36c5be0, with the tuning scenes'
+/// figures added: 1 garment 68 and 65, 2 64 and 64, 3 70 and 61, 4 73 and
+/// 67, 6 77 and 61.)
 pub const CLOTH_MODEL_VARIANTS: usize = 8;
 
 /// The spread of the variants' sizes: each size scaled by `1 + e`, `e`
