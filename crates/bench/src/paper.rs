@@ -19,7 +19,7 @@
 //!
 //! The `two_looks` run is the extended procedure given a second stereo
 //! pair of each scene as well, taken after the first gripper has turned the
-//! garment by [`LOOK_TURN_DEG`](drape_world::scene::LOOK_TURN_DEG) about the vertical
+//! garment by [`LOOK_TURN_DEG`] about the vertical
 //! ([`drape_world::scene::turned_look`], kept as the scene folder's
 //! `look_2`; [`drape_estimate::estimate_looks`]). Its first priority is the
 //! best R summed over the four views.
@@ -58,9 +58,7 @@ use std::fmt::Write;
 use std::path::Path;
 
 use drape_estimate::overlay::figures;
-use drape_estimate::{
-    EstimateParams, Observation, Procedure, StateEstimate, choose_look, estimate_looks,
-};
+use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate_looks};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
 use drape_io::prediction_cache::{
@@ -69,7 +67,7 @@ use drape_io::prediction_cache::{
 use drape_predict::{Holds, PredictedState, PredictionSet, Surface, hold_specs, predict};
 use drape_world::render::View;
 use drape_world::scene::{
-    LOOK_TURNS_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
+    LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
 };
 use drape_world::{RUFFLE_AMPLITUDE_M, Ruffle, WorldParams};
 use image::RgbImage;
@@ -184,14 +182,14 @@ fn ranking(estimate: &StateEstimate) -> Vec<usize> {
 /// What the vision module gets of one scene, and where it came from.
 struct SceneInputs {
     observation: Observation,
-    /// The further looks: the garment turned by each of [`LOOK_TURNS_DEG`].
+    /// The further look: the garment turned by [`LOOK_TURN_DEG`].
     further: Vec<Observation>,
     /// The garment as a tape measure gives it.
     garment_known: GarmentSpec,
     /// The cloth's coarse nodes in the world (the truth, for the shape error).
     truth_nodes: Vec<Point3>,
-    /// The simulated scene and its further looks, when simulated in this run.
-    scene: Option<(Scene, Vec<Look>)>,
+    /// The simulated scene and its further look, when simulated in this run.
+    scene: Option<(Scene, Look)>,
     /// The scene's folder, when it is on disk.
     dir: Option<std::path::PathBuf>,
 }
@@ -254,26 +252,21 @@ fn shape_error(state: &PredictedState, world_from_grip: &Pose, truth: &[Point3])
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Copies the files of scene folder `from` into `to`, and those of the
-/// further looks `looks` (indices: 0 is `look_2`), renumbered `look_2`, …
-/// in that order.
-fn copy_scene(from: &Path, to: &Path, looks: &[usize]) -> std::io::Result<()> {
-    let copy_files = |from: &Path, to: &Path| -> std::io::Result<()> {
-        std::fs::create_dir_all(to)?;
-        for entry in std::fs::read_dir(from)? {
-            let entry = entry?;
-            if entry.file_type()?.is_file() {
-                std::fs::copy(entry.path(), to.join(entry.file_name()))?;
-            }
+/// Copies the files of scene folder `from` into `to`, and with
+/// `with_looks` those of its further looks' folders.
+fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let kind = entry.file_type()?;
+        if kind.is_file() {
+            std::fs::copy(entry.path(), to.join(entry.file_name()))?;
+        } else if with_looks
+            && kind.is_dir()
+            && entry.file_name().to_string_lossy().starts_with("look_")
+        {
+            copy_scene(&entry.path(), &to.join(entry.file_name()), false)?;
         }
-        Ok(())
-    };
-    copy_files(from, to)?;
-    for (number, &k) in (2..).zip(looks) {
-        copy_files(
-            &drape_io::scene::look_dir(from, k + 2),
-            &drape_io::scene::look_dir(to, number),
-        )?;
     }
     Ok(())
 }
@@ -290,25 +283,19 @@ fn ruffle_of(dir: &Path) -> Option<Ruffle> {
     })
 }
 
-/// Whether the scene folder `dir` has this run's further looks: a
-/// `look_2`, `look_3`, … whose grips are the first look's turned by each of
-/// [`LOOK_TURNS_DEG`] about the vertical through the held point.
-fn looks_are_current(dir: &Path) -> bool {
+/// Whether the scene folder `dir` has this run's turned look: a `look_2`
+/// whose grip is the first look's turned by [`LOOK_TURN_DEG`] about the
+/// vertical through the held point.
+fn look_is_current(dir: &Path) -> bool {
     let grip =
         |d: &Path| drape_io::pose::read_pose(&d.join("grip.json").display().to_string()).ok();
-    let Some(first) = grip(dir) else {
+    let (Some(first), Some(turned)) = (grip(dir), grip(&drape_io::scene::look_dir(dir, 2))) else {
         return false;
     };
-    (2..).zip(LOOK_TURNS_DEG).all(|(number, degrees)| {
-        let Some(turned) = grip(&drape_io::scene::look_dir(dir, number)) else {
-            return false;
-        };
-        let turn = Rotation::from_axis_angle(&Vector3::z_axis(), degrees.to_radians());
-        let expected =
-            Pose::rotation_wrt_point(turn, Point3::from(first.translation.vector)) * first;
-        (expected.translation.vector - turned.translation.vector).norm() < 1e-9
-            && expected.rotation.angle_to(&turned.rotation) < 1e-9
-    })
+    let turn = Rotation::from_axis_angle(&Vector3::z_axis(), LOOK_TURN_DEG.to_radians());
+    let expected = Pose::rotation_wrt_point(turn, Point3::from(first.translation.vector)) * first;
+    (expected.translation.vector - turned.translation.vector).norm() < 1e-9
+        && expected.rotation.angle_to(&turned.rotation) < 1e-9
 }
 
 fn rgb_image(view: &View) -> RgbImage {
@@ -330,74 +317,30 @@ struct Run {
     procedure: Procedure,
     /// Its name in the report and the figures' key.
     label: &'static str,
-    /// Which looks it is given.
-    looks: Looks,
-}
-
-/// Which looks a [`Run`] is given besides the first.
-#[derive(Clone, Copy, PartialEq)]
-enum Looks {
-    /// None.
-    First,
-    /// The scene's fixed second look, the garment turned by [`LOOK_TURN_DEG`](drape_world::scene::LOOK_TURN_DEG).
-    Turned,
-    /// The one of the scene's further looks ([`LOOK_TURNS_DEG`]) that
-    /// [`choose_look`] chooses after the first look.
-    Chosen,
+    /// How many looks it is given: the first, or also the turned one.
+    looks: usize,
 }
 
 /// The runs compared, in report order: the extended procedure (whose
-/// figures are the protocol's keys), the paper's, the extended one with a
-/// second look at the garment turned by [`LOOK_TURN_DEG`](drape_world::scene::LOOK_TURN_DEG), and with the
-/// second look chosen among [`LOOK_TURNS_DEG`].
-const RUNS: [Run; 4] = [
+/// figures are the protocol's keys), the paper's, and the extended one with
+/// a second look at the garment turned by [`LOOK_TURN_DEG`].
+const RUNS: [Run; 3] = [
     Run {
         procedure: Procedure::Extended,
         label: "extended",
-        looks: Looks::First,
+        looks: 1,
     },
     Run {
         procedure: Procedure::Paper,
         label: "paper",
-        looks: Looks::First,
+        looks: 1,
     },
     Run {
         procedure: Procedure::Extended,
         label: "two_looks",
-        looks: Looks::Turned,
-    },
-    Run {
-        procedure: Procedure::Extended,
-        label: "chosen_look",
-        looks: Looks::Chosen,
+        looks: 2,
     },
 ];
-
-/// Which of the scene's further looks (indices into them) `looks` gives
-/// the estimator: for [`Looks::Chosen`] the one [`choose_look`] picks by
-/// their grip poses, from the extended procedure's estimate of the first
-/// look.
-fn looks_given(
-    looks: Looks,
-    observation: &Observation,
-    further: &[Observation],
-    set: &PredictionSet,
-    known: &GarmentModel,
-) -> Result<Vec<usize>, drape_estimate::EstimateError> {
-    Ok(match looks {
-        Looks::First => Vec::new(),
-        Looks::Turned => vec![0],
-        Looks::Chosen => {
-            let params = EstimateParams::default();
-            let first = estimate_looks(observation, &[], set, known, &params)?;
-            let poses: Vec<Pose> = further.iter().map(|look| look.world_from_grip).collect();
-            choose_look(&first, &observation.rig, &poses, set, known, &params)
-                .chosen
-                .into_iter()
-                .collect()
-        }
-    })
-}
 
 /// Scores one estimate of a scene held at `hold`.
 fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f64) -> SceneResult {
@@ -421,45 +364,28 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
     }
 }
 
-/// What one run made of a scene.
-struct Estimated {
-    params: EstimateParams,
-    /// The further looks it was given (indices into the scene's).
-    looks: Vec<usize>,
-    result: StateEstimate,
-    scored: SceneResult,
-}
-
-/// Runs `run` on the observation of a scene held at `hold` (and those of
-/// its further looks the run is given) and scores it (timed, the choice of
-/// look included), with the true state's shape error given.
+/// Runs `procedure` on the observation of a scene held at `hold` and scores
+/// it (timed), with the true state's shape error given.
 fn estimate_scored(
     hold: HoldSpec,
     observation: &Observation,
     further: &[Observation],
     set: &PredictionSet,
     known: &GarmentModel,
-    run: &Run,
+    procedure: Procedure,
     shape_error_m: f64,
-) -> Result<Estimated, drape_estimate::EstimateError> {
+) -> Result<(EstimateParams, StateEstimate, SceneResult), drape_estimate::EstimateError> {
     let params = EstimateParams {
-        procedure: run.procedure,
+        procedure,
         ..Default::default()
     };
     let start = std::time::Instant::now();
-    let looks = looks_given(run.looks, observation, further, set, known)?;
-    let given: Vec<Observation> = looks.iter().map(|&k| further[k].clone()).collect();
-    let result = estimate_looks(observation, &given, set, known, &params)?;
+    let result = estimate_looks(observation, further, set, known, &params)?;
     let scored = SceneResult {
         shape_error_m,
         ..score(hold, set, &result, start.elapsed().as_secs_f64())
     };
-    Ok(Estimated {
-        params,
-        looks,
-        result,
-        scored,
-    })
+    Ok((params, result, scored))
 }
 
 /// The seed of the twin garments' size perturbation.
@@ -707,10 +633,10 @@ fn run_material(
         });
         let start = std::time::Instant::now();
         let inputs = match &cached {
-            // A folder without this run's further looks or lay is made again.
+            // A folder without this run's turned look or lay is made again.
             Some(dir)
                 if dir.join("truth.json").exists()
-                    && looks_are_current(dir)
+                    && look_is_current(dir)
                     && ruffle_of(dir) == lay.world.ruffle =>
             {
                 read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
@@ -718,39 +644,28 @@ fn run_material(
             _ => {
                 let scene = make_scene(&spec, *hold, &lay, seed)
                     .map_err(|e| failed(format!("{hold}: {e}")))?;
-                let looks: Vec<Look> = (2..)
-                    .zip(LOOK_TURNS_DEG)
-                    .map(|(number, degrees)| {
-                        turned_look(
-                            &scene,
-                            &scene_params.render,
-                            degrees.to_radians(),
-                            look_seed(seed, number),
-                        )
-                    })
-                    .collect();
+                let look = turned_look(
+                    &scene,
+                    &scene_params.render,
+                    LOOK_TURN_DEG.to_radians(),
+                    look_seed(seed, 2),
+                );
                 if let Some(dir) = &cached {
                     drape_io::scene::write_scene(&scene, dir).map_err(|e| failed(e.to_string()))?;
-                    drape_io::scene::remove_looks(dir).map_err(|e| failed(e.to_string()))?;
-                    for (number, look) in (2..).zip(&looks) {
-                        drape_io::scene::write_look(look, dir, number)
-                            .map_err(|e| failed(e.to_string()))?;
-                    }
+                    drape_io::scene::write_look(&look, dir, 2)
+                        .map_err(|e| failed(e.to_string()))?;
                 }
                 SceneInputs {
-                    further: looks
-                        .iter()
-                        .map(|look| Observation {
-                            images: look.views.each_ref().map(rgb_image),
-                            masks: [None, None],
-                            rig: look.rig.clone(),
-                            world_from_grip: look.world_from_grip,
-                        })
-                        .collect(),
+                    further: vec![Observation {
+                        images: look.views.each_ref().map(rgb_image),
+                        masks: [None, None],
+                        rig: look.rig.clone(),
+                        world_from_grip: look.world_from_grip,
+                    }],
                     observation: observation(&scene),
                     garment_known: scene.garment_known.clone(),
                     truth_nodes: scene.truth.nodes.clone(),
-                    scene: Some((scene, looks)),
+                    scene: Some((scene, look)),
                     dir: cached.clone(),
                 }
             }
@@ -779,23 +694,17 @@ fn run_material(
         );
         for (p, run) in RUNS.iter().enumerate() {
             let label = run.label;
-            let Estimated {
-                params,
-                looks,
-                result,
-                scored,
-            } = estimate_scored(
+            let further = &inputs.further[..run.looks - 1];
+            let (params, result, scored) = estimate_scored(
                 *hold,
                 observation,
-                &inputs.further,
+                further,
                 &set,
                 &known,
-                run,
+                run.procedure,
                 shape_error_m,
             )
             .map_err(|e| failed(format!("{hold}: {e}")))?;
-            let further: Vec<Observation> =
-                looks.iter().map(|&k| inputs.further[k].clone()).collect();
             let _ = write!(
                 line,
                 " | {label}: first {} final {} rank {}",
@@ -810,18 +719,18 @@ fn run_material(
                     "failures/{name}/{label}/{}",
                     hold.to_string().replace(':', "_")
                 ));
-                // With the further looks the run had, as look_2, …, so that
+                // With the turned look only where the run had it, so that
                 // `drape estimate --scene` reruns this run.
+                let with_look = run.looks > 1;
                 match (&inputs.scene, &inputs.dir) {
-                    (Some((scene, scene_looks)), _) => {
-                        drape_io::scene::write_scene(scene, &dir)
-                            .map_err(|e| failed(e.to_string()))?;
-                        for (number, &k) in (2..).zip(&looks) {
-                            drape_io::scene::write_look(&scene_looks[k], &dir, number)
-                                .map_err(|e| failed(e.to_string()))?;
-                        }
-                    }
-                    (None, Some(from)) => copy_scene(from, &dir, &looks)
+                    (Some((scene, look)), _) => drape_io::scene::write_scene(scene, &dir)
+                        .and_then(|_| match with_look {
+                            true => drape_io::scene::write_look(look, &dir, 2),
+                            false => Ok(Vec::new()),
+                        })
+                        .map(|_| ())
+                        .map_err(|e| failed(e.to_string()))?,
+                    (None, Some(from)) => copy_scene(from, &dir, with_look)
                         .map_err(|e| failed(format!("{}: {e}", dir.display())))?,
                     (None, None) => {}
                 }
@@ -834,7 +743,7 @@ fn run_material(
                 )
                 .map_err(|e| failed(e.to_string()))?;
                 for (file, image) in
-                    figures(observation, &further, &set, &known, &params, &result, 6)
+                    figures(observation, further, &set, &known, &params, &result, 6)
                 {
                     let path = estimate_dir.join(file).display().to_string();
                     drape_io::image::write_png(&path, &image).map_err(|e| failed(e.to_string()))?;
@@ -911,13 +820,13 @@ fn run_material(
                 other.key
             );
             for (run, results) in RUNS.iter().zip(per_procedure.iter_mut()) {
-                let Estimated { scored, .. } = estimate_scored(
+                let (_, _, scored) = estimate_scored(
                     *hold,
                     observation,
-                    further,
+                    &further[..run.looks - 1],
                     twin_set,
                     known,
-                    run,
+                    run.procedure,
                     shape_error_m,
                 )
                 .map_err(|e| failed(format!("{} {hold}: {e}", other.key)))?;
@@ -1412,30 +1321,20 @@ mod tests {
         let project = |rig: &drape_camera::StereoRig| rig.left().project_in_image(&held);
         let (p, q) = (project(&read.observation.rig), project(&direct.rig));
         assert!((p.unwrap() - q.unwrap()).norm() < 1e-6);
-        // Without its further looks, with one missing, or with a look at
-        // another turn, the folder is not this run's.
+        // Without its turned look, or with a look at another turn, the
+        // folder is not this run's.
         let saved = dir.join("saved");
-        assert!(!looks_are_current(&saved));
+        assert!(!look_is_current(&saved));
         let look_at = |degrees: f64| turned_look(&scene, &params.render, degrees.to_radians(), 1);
-        let write_looks = |turns: &[f64]| {
-            drape_io::scene::remove_looks(&saved).unwrap();
-            for (number, &degrees) in (2..).zip(turns) {
-                drape_io::scene::write_look(&look_at(degrees), &saved, number).unwrap();
-            }
-        };
-        let mut turns = LOOK_TURNS_DEG.to_vec();
-        write_looks(&turns[..3]);
-        assert!(!looks_are_current(&saved));
-        turns[1] += 10.0;
-        write_looks(&turns);
-        assert!(!looks_are_current(&saved));
-        write_looks(&LOOK_TURNS_DEG);
-        assert!(looks_are_current(&saved));
+        drape_io::scene::write_look(&look_at(LOOK_TURN_DEG + 10.0), &saved, 2).unwrap();
+        assert!(!look_is_current(&saved));
+        drape_io::scene::write_look(&look_at(LOOK_TURN_DEG), &saved, 2).unwrap();
+        assert!(look_is_current(&saved));
         let read = read_scene_inputs(&saved).unwrap();
-        assert_eq!(read.further.len(), LOOK_TURNS_DEG.len());
+        assert_eq!(read.further.len(), 1);
         assert_eq!(
-            read.further[1].images,
-            look_at(LOOK_TURNS_DEG[1]).views.each_ref().map(rgb_image)
+            read.further[0].images,
+            look_at(LOOK_TURN_DEG).views.each_ref().map(rgb_image)
         );
         // A held-out run reads only scenes laid in its ruffle, and others
         // only flat ones.
@@ -1448,30 +1347,23 @@ mod tests {
         let ruffled = make_scene(&spec, hold("node:1"), &lay, 7).unwrap();
         drape_io::scene::write_scene(&ruffled, &dir.join("ruffled")).unwrap();
         assert_eq!(ruffle_of(&dir.join("ruffled")), lay.world.ruffle);
-        // A failure's folder is the scene's files, and only the looks its
-        // run had, renumbered from look_2.
+        // A failure's folder is the scene's files, and its look's only for a
+        // run that had it.
         let names = |d: &Path| {
             let mut n: Vec<_> = std::fs::read_dir(d)
                 .unwrap()
-                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .map(|e| e.unwrap().file_name())
                 .collect();
             n.sort();
             n
         };
-        copy_scene(&saved, &dir.join("one"), &[]).unwrap();
-        copy_scene(&saved, &dir.join("two"), &[2]).unwrap();
-        let files = names(&saved)
-            .into_iter()
-            .filter(|n| !n.starts_with("look_"))
-            .collect::<Vec<_>>();
-        assert_eq!(files, names(&dir.join("one")));
-        let mut with_look = [files.clone(), vec!["look_2".into()]].concat();
-        with_look.sort();
-        assert_eq!(names(&dir.join("two")), with_look);
-        let two = read_scene_inputs(&dir.join("two")).unwrap();
-        assert_eq!(two.observation.images, read.observation.images);
-        assert_eq!(two.further.len(), 1);
-        assert_eq!(two.further[0].images, read.further[2].images);
+        copy_scene(&saved, &dir.join("one"), false).unwrap();
+        copy_scene(&saved, &dir.join("two"), true).unwrap();
+        let files =
+            |d: &Path| -> Vec<_> { names(d).into_iter().filter(|n| n != "look_2").collect() };
+        assert_eq!(files(&saved), names(&dir.join("one")));
+        assert_eq!(names(&saved), names(&dir.join("two")));
+        assert_eq!(names(&saved.join("look_2")), names(&dir.join("two/look_2")));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use drape_estimate::overlay;
 use drape_estimate::{
-    EstimateError, EstimateParams, Observation, PointKind, Procedure, choose_look, estimate_looks,
+    EstimateError, EstimateParams, Observation, PointKind, Procedure, estimate_looks,
 };
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
@@ -96,12 +96,6 @@ pub struct Args {
     /// Use the first look only, even when the scene folder has more.
     #[arg(long, conflicts_with = "look")]
     single_look: bool,
-    /// Of the further looks, weigh only the one that best tells apart the
-    /// first look's rival holds, chosen by their grip poses before their
-    /// images are read (`look_choice` in estimate.json says how each was
-    /// rated).
-    #[arg(long, conflicts_with = "single_look")]
-    choose_look: bool,
 }
 
 /// The input files, with the scene's defaults filled in.
@@ -193,7 +187,6 @@ pub fn run(args: Args) -> Result<String> {
         (false, Some(scene)) => drape_io::scene::further_look_dirs(scene),
         (false, None) => Vec::new(),
     };
-    let mut look_dirs = look_dirs;
     let further = look_dirs
         .iter()
         .enumerate()
@@ -238,19 +231,6 @@ pub fn run(args: Args) -> Result<String> {
     };
     crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
-    let mut further = further;
-    let mut look_choice = None;
-    if args.choose_look && further.len() > 1 && params.procedure == Procedure::Extended {
-        let first = estimate_looks(&observation, &[], &set, &model, &params)
-            .map_err(|e| anyhow::Error::new(e).context("estimate"))?;
-        let poses: Vec<_> = further.iter().map(|look| look.world_from_grip).collect();
-        let choice = choose_look(&first, &observation.rig, &poses, &set, &model, &params);
-        if let Some(k) = choice.chosen {
-            further = vec![further.swap_remove(k)];
-            look_dirs = vec![look_dirs.swap_remove(k)];
-        }
-        look_choice = Some(choice);
-    }
     let result = estimate_looks(&observation, &further, &set, &model, &params).map_err(|e| {
         // A further look's trouble names its folder too.
         let folder = match &e {
@@ -279,7 +259,6 @@ pub fn run(args: Args) -> Result<String> {
         // was given (`prediction` says which).
         "prediction_model": args.model.name(),
         "prediction_states": set.states.len(),
-        "look_choice": look_choice,
     });
     drape_io::estimate::write_estimate(&json_path, &result, record)?;
 

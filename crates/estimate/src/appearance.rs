@@ -88,23 +88,6 @@ impl PackedMask {
     pub fn total(&self) -> usize {
         self.total
     }
-
-    /// The overlap ratio of two masks of one size, `overlap/self +
-    /// overlap/other` (0 to 2, 2 when they are the same), as step 4 rates a
-    /// state against the observation; 0 when either is empty.
-    pub fn overlap_ratio(&self, other: &PackedMask) -> Real {
-        debug_assert_eq!(self.bits.len(), other.bits.len(), "masks of two sizes");
-        if self.total == 0 || other.total == 0 {
-            return 0.0;
-        }
-        let overlap: usize = self
-            .bits
-            .iter()
-            .zip(&other.bits)
-            .map(|(a, b)| (a & b).count_ones() as usize)
-            .sum();
-        overlap as Real / self.total as Real + overlap as Real / other.total as Real
-    }
 }
 
 /// Calls `span(v, first, last)` for each row `v` of each triangle of
@@ -158,17 +141,6 @@ fn row_spans(
     }
 }
 
-/// Sets the bits of pixels `a..=b` in a row of 64-pixel words.
-fn set_bits(row: &mut [u64], a: usize, b: usize) {
-    let (first, last) = (a / 64, b / 64);
-    for (word, bits) in row.iter_mut().enumerate().take(last + 1).skip(first) {
-        let lo = if word == first { a % 64 } else { 0 };
-        let hi = if word == last { b % 64 } else { 63 };
-        // Bits lo..=hi.
-        *bits |= (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
-    }
-}
-
 impl CoverageCounter {
     /// A counter for `width × height` images.
     pub fn new(width: usize, height: usize) -> CoverageCounter {
@@ -205,7 +177,12 @@ impl CoverageCounter {
                 touched.push(v);
             }
             *row = (row.0.min(first), row.1.max(last));
-            set_bits(&mut bits[v * words_per_row..(v + 1) * words_per_row], a, b);
+            for word in first..=last {
+                let lo = if word == first { a % 64 } else { 0 };
+                let hi = if word == last { b % 64 } else { 63 };
+                // Bits lo..=hi.
+                bits[v * words_per_row + word] |= (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
+            }
         });
         let (mut area, mut overlap) = (0, 0);
         for &v in touched.iter() {
@@ -218,17 +195,6 @@ impl CoverageCounter {
         }
         touched.clear();
         (area, overlap)
-    }
-
-    /// The covered pixels as bits.
-    pub fn packed(&self, appearance: &Appearance, triangles: &[[usize; 3]]) -> PackedMask {
-        let words_per_row = self.words_per_row;
-        let mut bits = vec![0u64; self.bits.len()];
-        row_spans(appearance, triangles, self.width, self.height, |v, a, b| {
-            set_bits(&mut bits[v * words_per_row..(v + 1) * words_per_row], a, b);
-        });
-        let total = bits.iter().map(|w| w.count_ones() as usize).sum();
-        PackedMask { bits, total }
     }
 
     /// The covered pixels as a mask.

@@ -70,7 +70,6 @@
 
 pub mod appearance;
 pub mod edge_depth;
-pub mod next_look;
 pub mod overlay;
 pub mod region;
 
@@ -86,7 +85,6 @@ use image::RgbImage;
 use serde::Serialize;
 
 pub use appearance::{Adjustment, Appearance, CoverageCounter, PackedMask};
-pub use next_look::{LookChoice, choose_look};
 pub use region::{NoRegion, RegionParams};
 
 /// What a real robot gives the vision module.

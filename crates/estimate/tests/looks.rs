@@ -3,8 +3,8 @@
 
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
-    EstimateError, EstimateParams, Observation, Procedure, StateEstimate, choose_look, estimate,
-    estimate_looks, overlay::synthetic_observation,
+    EstimateError, EstimateParams, Observation, Procedure, StateEstimate, estimate, estimate_looks,
+    overlay::synthetic_observation,
 };
 use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
@@ -130,59 +130,6 @@ fn a_turned_look_tells_apart_shapes_alike_from_the_front() {
     assert!((margin(&both) - margin(&once) - margin(&alone)).abs() < 1e-9);
     assert_eq!(both.decision.index, Some(0));
     assert!(both.decision.confidence > once.decision.confidence + 0.2);
-}
-
-#[test]
-fn the_look_chosen_is_the_one_that_tells_the_rivals_apart() {
-    // As above: node 10's shape, and the same flattened into its grip plane
-    // under another hold. From the front the two are alike; turned, not.
-    let (model, nodes_set) = pullover();
-    let held = nodes_set.states[9].clone();
-    let mut flat = held.clone();
-    flat.held = HoldSpec::Node(NodeId(1));
-    for p in &mut flat.nodes {
-        p.y = 0.0;
-    }
-    let set = PredictionSet {
-        garment: nodes_set.garment.clone(),
-        states: vec![held.clone(), flat],
-    };
-    let params = EstimateParams {
-        edge_depth_weight: 0.0,
-        ..Default::default()
-    };
-    let rig = rig_turned(0.0);
-    let first = estimate(&look(&set, 0, &rig, grip_turned(0.0)), &set, model, &params).unwrap();
-    let turns = [0.0, -45.0, -90.0].map(|t: Real| grip_turned(t.to_radians()));
-    let choice = choose_look(&first, &rig, &turns, &set, model, &params);
-    assert_eq!(choice.rivals, 2);
-    // Two rivals about equally likely, each wrong for the other.
-    assert!((choice.error_before - 0.5).abs() < 0.05, "{choice:?}");
-    // Looking again from the front tells little; from aside, much.
-    assert!(choice.expected_error[0] > 0.4, "{choice:?}");
-    assert!(choice.expected_error[1] < 0.25, "{choice:?}");
-    assert_ne!(choice.chosen, Some(0), "{choice:?}");
-    // Rivals that are the same hold need no look: nothing can go wrong.
-    let twins = PredictionSet {
-        garment: nodes_set.garment.clone(),
-        states: vec![held.clone(), held],
-    };
-    let first = estimate(
-        &look(&twins, 0, &rig, grip_turned(0.0)),
-        &twins,
-        model,
-        &params,
-    )
-    .unwrap();
-    let choice = choose_look(&first, &rig, &turns, &twins, model, &params);
-    assert_eq!(choice.error_before, 0.0);
-    assert_eq!(choice.expected_error, vec![0.0; 3]);
-    assert_eq!(choice.chosen, Some(0));
-    // Without candidates there is nothing to choose.
-    assert_eq!(
-        choose_look(&first, &rig, &[], &twins, model, &params).chosen,
-        None
-    );
 }
 
 #[test]

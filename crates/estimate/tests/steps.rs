@@ -823,16 +823,4 @@ fn coverage_counted_by_spans_is_the_union_of_the_triangles_pixels() {
     // The buffers are reused: the same count again.
     let again = counter.area_and_overlap(&appearance, &triangles, &PackedMask::new(&observed));
     assert_eq!(again, (area, overlap));
-    // The same coverage as bits, and the overlap ratio of two bit masks.
-    let packed = counter.packed(&appearance, &triangles);
-    assert_eq!(packed.total(), brute.count());
-    let observed = PackedMask::new(&observed);
-    let ratio = overlap as f64 / area as f64 + overlap as f64 / observed.total() as f64;
-    assert!((packed.overlap_ratio(&observed) - ratio).abs() < 1e-12);
-    assert!((observed.overlap_ratio(&packed) - ratio).abs() < 1e-12);
-    assert_eq!(packed.overlap_ratio(&PackedMask::new(&brute)), 2.0);
-    assert_eq!(
-        packed.overlap_ratio(&PackedMask::new(&Mask::new(w, h))),
-        0.0
-    );
 }

@@ -232,12 +232,6 @@ pub fn make_scene(
 /// further looks: 52; soft: 38 alone, then 40, 41 and 43.
 pub const LOOK_TURN_DEG: Real = -45.0;
 
-/// The further looks `drape bench paper` takes of each scene, in order
-/// (`look_2`, `look_3`, …): [`LOOK_TURN_DEG`], its fixed second look, then
-/// the other turns a second look may be chosen from, a quarter turn either
-/// way at most.
-pub const LOOK_TURNS_DEG: [Real; 4] = [LOOK_TURN_DEG, -90.0, 45.0, 90.0];
-
 /// The sensor-noise seed of look `number` (2 for the first further look) of
 /// a scene made with `scene_seed`.
 pub fn look_seed(scene_seed: u64, number: usize) -> u64 {
