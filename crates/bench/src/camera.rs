@@ -5,7 +5,7 @@
 //! buffer).
 //!
 //! The rig is the simulated cell's default with a ZED2i's real factory
-//! distortion (`shared/data/camera_vectors`), so that undistortion does real
+//! distortion (`tests/data/camera_vectors`), so that undistortion does real
 //! work. Points are a deterministic low-discrepancy (Halton) set in the
 //! hanging garment's volume, so every run times the same work.
 

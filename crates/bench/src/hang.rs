@@ -1,6 +1,6 @@
 //! Protocol `hang`: the world's cloth physics against peer simulators.
 //!
-//! The task is `shared/peers/common.py`'s: a 0.5 × 0.7 m rectangle of
+//! The task is `peers/task.py`'s: a 0.5 × 0.7 m rectangle of
 //! 0.3 kg on an `nx × ny` vertex grid, membrane stiffness 500 N/m
 //! (Young's modulus × thickness, Poisson 0.3, as MuJoCo's `elasticity`
 //! element is given), bending stiffness that of MuJoCo's 1 mm plate
@@ -15,9 +15,9 @@
 //!
 //! Our figures are the median wall time of three runs on one thread. The
 //! peers run in the same benchmark when `python3 -c "import mujoco,
-//! pybullet"` works (`DRAPE_PEERS_DIR`, default `../shared/peers` beside
-//! the repository); otherwise their README's figures are quoted with
-//! `measured_here: false`.
+//! pybullet"` works (the project's own scripts in `peers/`, or the folder
+//! `DRAPE_PEERS_DIR` names); otherwise the figures in `peers/README.md` are
+//! quoted with `measured_here: false`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -198,7 +198,7 @@ fn drape_row(nx: usize, ny: usize, runs: usize) -> Result<HangResult, BenchError
 fn peers_dir() -> PathBuf {
     std::env::var_os("DRAPE_PEERS_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/peers"))
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("peers"))
 }
 
 fn peers_available(dir: &Path) -> bool {
@@ -209,7 +209,7 @@ fn peers_available(dir: &Path) -> bool {
             .is_ok_and(|o| o.status.success())
 }
 
-/// Runs one peer script and parses its result line (a Python dict).
+/// Runs one peer script and parses its result line (a JSON object).
 fn run_peer(dir: &Path, engine: &str, script: &str, args: &[&str], grid: [usize; 2]) -> HangResult {
     let output = Command::new("python3")
         .arg(dir.join(script))
@@ -220,7 +220,7 @@ fn run_peer(dir: &Path, engine: &str, script: &str, args: &[&str], grid: [usize;
             .lines()
             .rev()
             .find(|l| l.starts_with('{'))
-            .and_then(|l| serde_json::from_str::<Value>(&python_dict_to_json(l)).ok())
+            .and_then(|l| serde_json::from_str::<Value>(l).ok())
     });
     match parsed {
         Some(v) => {
@@ -251,16 +251,7 @@ fn run_peer(dir: &Path, engine: &str, script: &str, args: &[&str], grid: [usize;
     }
 }
 
-/// The peers' result line is a Python dict literal of numbers, strings and
-/// booleans: make it JSON.
-fn python_dict_to_json(line: &str) -> String {
-    line.replace('\'', "\"")
-        .replace("True", "true")
-        .replace("False", "false")
-        .replace("None", "null")
-}
-
-/// The peers' README figures (a 2-core machine like ours), for when they
+/// The figures of `peers/README.md` (a 2-core machine like ours), for when they
 /// cannot run here.
 fn quoted_peers() -> Vec<HangResult> {
     let row =
@@ -273,7 +264,7 @@ fn quoted_peers() -> Vec<HangResult> {
             strain_mean,
             strain_p99,
             z_extent_m,
-            details: serde_json::json!({"source": "shared/peers/README.md"}),
+            details: serde_json::json!({"source": "crates/bench/peers/README.md"}),
         };
     vec![
         row([21, 29], "mujoco", 4.8, 0.0038, 0.034, 0.874),
@@ -362,7 +353,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     let note = if peers_here {
         "Peers measured in this run, on this machine.\n"
     } else {
-        "Peers could not run here (python3 with mujoco and pybullet); their figures are quoted from shared/peers/README.md (measured_here: false).\n"
+        "Peers could not run here (python3 with mujoco and pybullet); their figures are quoted from crates/bench/peers/README.md (measured_here: false).\n"
     };
     Ok(Outcome {
         figures: serde_json::to_value(&rows).map_err(|e| BenchError::Stage {
@@ -370,7 +361,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
             reason: e.to_string(),
         })?,
         report_md: format!(
-            "Task: shared/peers/common.py (0.5 × 0.7 m, 0.3 kg, 500 N/m, corner pinned, damping 2/s, settle below 1 cm/s, where every engine's figures are taken). drape times are medians of 3 runs on one thread; `details.equilibrium_wall_s` in bench.json is drape's time to rest (also a force residual below 2 % of a vertex weight).\n\n{table}\n{note}"
+            "Task: crates/bench/peers/task.py (0.5 × 0.7 m, 0.3 kg, 500 N/m, corner pinned, damping 2/s, settle below 1 cm/s, where every engine's figures are taken). drape times are medians of 3 runs on one thread; `details.equilibrium_wall_s` in bench.json is drape's time to rest (also a force residual below 2 % of a vertex weight).\n\n{table}\n{note}"
         ),
         summary: summary.trim_end_matches(';').to_string(),
     })
@@ -386,11 +377,22 @@ mod tests {
         assert!((percentile(&[4.0, 1.0, 3.0, 2.0], 99.0) - 3.97).abs() < 1e-12);
     }
 
+    /// The peers run the task `peers/task.py` defines: the same one as ours.
     #[test]
-    fn python_result_line_parses() {
-        let line = "{'peer': 'mujoco-fem', 'nx': 21, 'settled': True, 'z_extent': 0.874, 'realtime_factor': None}";
-        let v: Value = serde_json::from_str(&python_dict_to_json(line)).unwrap();
-        assert_eq!(v["settled"], Value::Bool(true));
+    fn peer_task_is_ours() {
+        let script = std::fs::read_to_string(peers_dir().join("task.py")).unwrap();
+        let value = |name: &str| -> Real {
+            let line = script
+                .lines()
+                .find(|l| l.starts_with(&format!("{name} ")))
+                .unwrap_or_else(|| panic!("{name} in task.py"));
+            let expr = line.split('=').nth(1).unwrap().split('#').next().unwrap();
+            expr.trim().parse().unwrap()
+        };
+        assert_eq!(value("MASS"), MASS_KG);
+        assert_eq!(value("Z0"), Z0_M);
+        assert_eq!(value("MEMBRANE_STIFFNESS"), MEMBRANE_N_M);
+        assert!(script.contains(&format!("W, H = {WIDTH_M}, {HEIGHT_M}")));
     }
 
     #[test]

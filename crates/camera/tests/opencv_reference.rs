@@ -1,7 +1,7 @@
 //! Our camera model against OpenCV on real data: the OpenCV sample stereo
-//! chessboard pairs calibrated by OpenCV (`shared/data/opencv_stereo_chessboard`,
+//! chessboard pairs calibrated by OpenCV (`tests/data/opencv_stereo_chessboard`,
 //! `reference_opencv.json`; unit = one chessboard square), and the AIRO lab's
-//! camera test vectors (`shared/data/camera_vectors`).
+//! camera test vectors (`tests/data/camera_vectors`).
 
 use drape_camera::{
     Camera, Distortion, Intrinsics, StereoRig, UndistortOptions, triangulate_linear,
@@ -12,15 +12,15 @@ use serde_json::Value;
 
 const CHESSBOARD: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/opencv_stereo_chessboard/reference_opencv.json"
+    "/../../tests/data/opencv_stereo_chessboard/reference_opencv.json"
 );
 const VECTORS: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/camera_vectors/airo_test_vectors.json"
+    "/../../tests/data/camera_vectors/airo_test_vectors.json"
 );
 
 fn load(path: &str) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("shared test data"))
+    serde_json::from_str(&std::fs::read_to_string(path).expect("test data in tests/data"))
         .expect("valid JSON")
 }
 

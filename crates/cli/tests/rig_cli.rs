@@ -1,5 +1,5 @@
 //! `drape rig ...` run as a user would, on OpenCV's calibration of its
-//! sample stereo chessboard (`shared/data/opencv_stereo_chessboard`).
+//! sample stereo chessboard (`tests/data/opencv_stereo_chessboard`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/opencv_stereo_chessboard/reference_opencv.json"
+    "/../../tests/data/opencv_stereo_chessboard/reference_opencv.json"
 );
 
 fn reference() -> Value {
@@ -94,7 +94,7 @@ fn check_reports_the_rig_and_flags_the_unit() {
     // Taking the image size from an image of the pair, with squares of 25 mm.
     let image = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/opencv_stereo_chessboard/left01.jpg"
+        "/../../tests/data/opencv_stereo_chessboard/left01.jpg"
     );
     let report = dir.join("check.json");
     let (code, out, err) = drape(&[

@@ -2,7 +2,7 @@
 //! format can be written, and bad files refused with the field named.
 //!
 //! The OpenCV and ROS fixtures carry OpenCV's own calibration of its sample
-//! stereo chessboard pairs (`shared/data/opencv_stereo_chessboard/
+//! stereo chessboard pairs (`tests/data/opencv_stereo_chessboard/
 //! reference_opencv.json`, unit = one square), written the way OpenCV's
 //! FileStorage and ROS's `camera_calibration_parsers` write them.
 
@@ -14,7 +14,7 @@ use proptest::prelude::*;
 
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/opencv_stereo_chessboard/reference_opencv.json"
+    "/../../tests/data/opencv_stereo_chessboard/reference_opencv.json"
 );
 
 const M1: &str = "5.3606537523293332e+02, 0., 3.4237039756834781e+02, 0., 5.3600815520113190e+02, 2.3553241334219496e+02, 0., 0., 1.";
