@@ -208,13 +208,11 @@ fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
         .collect::<Result<Vec<_>, _>>()?;
     Ok(SceneInputs {
         further,
-        observation: Observation {
-            images: [image("left.png")?, image("right.png")?],
-            masks: [None, None],
+        observation: Observation::new(
+            [image("left.png")?, image("right.png")?],
             rig,
-            world_from_grip: drape_io::pose::read_pose(&path("grip.json"))
-                .map_err(|e| e.to_string())?,
-        },
+            drape_io::pose::read_pose(&path("grip.json")).map_err(|e| e.to_string())?,
+        ),
         garment_known: drape_io::garment::read_garment(&path("garment.json"))
             .map_err(|e| e.to_string())?,
         truth_nodes: read_truth_nodes(&path("truth.json"))?,
@@ -304,12 +302,11 @@ fn rgb_image(view: &View) -> RgbImage {
 }
 
 fn observation(scene: &Scene) -> Observation {
-    Observation {
-        images: scene.views.each_ref().map(rgb_image),
-        masks: [None, None],
-        rig: scene.rig.clone(),
-        world_from_grip: scene.world_from_grip,
-    }
+    Observation::new(
+        scene.views.each_ref().map(rgb_image),
+        scene.rig.clone(),
+        scene.world_from_grip,
+    )
 }
 
 /// One way of running the estimator on a scene.
@@ -656,12 +653,11 @@ fn run_material(
                         .map_err(|e| failed(e.to_string()))?;
                 }
                 SceneInputs {
-                    further: vec![Observation {
-                        images: look.views.each_ref().map(rgb_image),
-                        masks: [None, None],
-                        rig: look.rig.clone(),
-                        world_from_grip: look.world_from_grip,
-                    }],
+                    further: vec![Observation::new(
+                        look.views.each_ref().map(rgb_image),
+                        look.rig.clone(),
+                        look.world_from_grip,
+                    )],
                     observation: observation(&scene),
                     garment_known: scene.garment_known.clone(),
                     truth_nodes: scene.truth.nodes.clone(),

@@ -224,10 +224,8 @@ pub fn run(args: Args) -> Result<String> {
         ..EstimateParams::default()
     };
     let observation = Observation {
-        images,
         masks,
-        rig,
-        world_from_grip,
+        ..Observation::new(images, rig, world_from_grip)
     };
     crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();

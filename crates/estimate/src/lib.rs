@@ -85,20 +85,9 @@ use image::RgbImage;
 use serde::Serialize;
 
 pub use appearance::{Adjustment, Appearance, CoverageCounter, PackedMask};
+/// The look the estimate reads ([`drape_robot::Observation`]).
+pub use drape_robot::Observation;
 pub use region::{NoRegion, RegionParams};
-
-/// What a real robot gives the vision module.
-#[derive(Clone, Debug)]
-pub struct Observation {
-    /// Left and right images.
-    pub images: [RgbImage; 2],
-    /// Optional garment masks per view, replacing the colour region.
-    pub masks: [Option<Mask>; 2],
-    /// The calibrated rig, in the world.
-    pub rig: StereoRig,
-    /// The first gripper's pose in the world.
-    pub world_from_grip: Pose,
-}
 
 /// Which procedure to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

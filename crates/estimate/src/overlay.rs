@@ -151,12 +151,11 @@ pub fn synthetic_observation(
         };
         context.paint_state(index, mirrored, garment, background)
     };
-    Some(Observation {
-        images: [paint(rig.left())?, paint(rig.right())?],
-        masks: [None, None],
-        rig: rig.clone(),
+    Some(Observation::new(
+        [paint(rig.left())?, paint(rig.right())?],
+        rig.clone(),
         world_from_grip,
-    })
+    ))
 }
 
 /// Step 1 again, as the estimate ran it: the component of the user's mask

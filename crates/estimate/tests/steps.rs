@@ -64,12 +64,7 @@ fn observation_of(state: usize, mirrored: bool) -> Observation {
             project_state(camera, &set.states[state], &world_from_grip(), mirrored).unwrap();
         render(&appearance, &model.triangles).0
     });
-    Observation {
-        images,
-        masks: [None, None],
-        rig,
-        world_from_grip: world_from_grip(),
-    }
+    Observation::new(images, rig, world_from_grip())
 }
 
 #[test]

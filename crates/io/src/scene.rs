@@ -132,12 +132,7 @@ pub fn read_look(dir: &Path) -> Result<Observation, SceneFileError> {
         .map_err(|e| file(&e))?
         .rig;
     let world_from_grip = crate::pose::read_pose(&path("grip.json")).map_err(|e| file(&e))?;
-    Ok(Observation {
-        images,
-        masks: [None, None],
-        rig,
-        world_from_grip,
-    })
+    Ok(Observation::new(images, rig, world_from_grip))
 }
 
 /// The files every look has: the views (and their test files), the rig and
