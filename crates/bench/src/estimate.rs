@@ -25,7 +25,7 @@ use std::collections::BTreeMap;
 
 use drape_camera::StereoRig;
 use drape_estimate::overlay::synthetic_observation;
-use drape_estimate::{EstimateParams, estimate_looks};
+use drape_estimate::{EstimateParams, Estimator};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{NodeId, Pose, Real, Rotation, Vector3};
 use drape_predict::{Holds, PredictionSet, predict};
@@ -85,26 +85,26 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
             )
             .ok_or_else(|| failed(stage, "the garment is behind a camera".into()))
         };
-        let observation = look_at(world_from_grip)?;
-        let further = match looks {
-            1 => Vec::new(),
-            _ => vec![look_at(turned_grip)?],
-        };
-        let estimate = || estimate_looks(&observation, &further, set, &model, &params);
-        let check = estimate().map_err(|e| failed(stage, e.to_string()))?;
-        if check.decision.state.is_none() {
+        let mut views = vec![look_at(world_from_grip)?];
+        if looks > 1 {
+            views.push(look_at(turned_grip)?);
+        }
+        let mut estimator = Estimator::new(set.clone(), model.clone(), params.clone())
+            .map_err(|e| failed(stage, e.to_string()))?;
+        let check = estimator
+            .estimate(&views)
+            .map_err(|e| failed(stage, e.to_string()))?;
+        if check.decision.chosen.is_none() {
             return Err(failed(stage, check.decision.reason));
         }
         // Per-step seconds of the timed runs (not of `time_runs`'s warm-up).
         let mut steps: BTreeMap<&'static str, Vec<Real>> = BTreeMap::new();
         let mut calls = 0usize;
         let total = time_runs(runs, || {
-            let result = estimate();
-            if let Ok(e) = &result
-                && calls > 0
-            {
-                for (step, seconds) in &e.timing_s {
-                    steps.entry(step).or_default().push(*seconds);
+            let result = estimator.estimate(&views);
+            if result.is_ok() && calls > 0 {
+                for (step, seconds) in estimator.timings().steps() {
+                    steps.entry(step).or_default().push(seconds);
                 }
             }
             calls += 1;

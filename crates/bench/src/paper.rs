@@ -21,7 +21,7 @@
 //! pair of each scene as well, taken after the first gripper has turned the
 //! garment by [`LOOK_TURN_DEG`] about the vertical
 //! ([`drape_world::scene::turned_look`], kept as the scene folder's
-//! `look_2`; [`drape_estimate::estimate_looks`]). Its first priority is the
+//! `look_2`; [`drape_estimate::Estimator::estimate`]). Its first priority is the
 //! best R summed over the four views.
 //!
 //! # Held out
@@ -58,7 +58,7 @@ use std::fmt::Write;
 use std::path::Path;
 
 use drape_estimate::overlay::figures;
-use drape_estimate::{EstimateParams, Observation, Procedure, StateEstimate, estimate_looks};
+use drape_estimate::{EstimateParams, Estimator, Observation, Procedure, StateEstimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
 use drape_io::prediction_cache::{
@@ -343,7 +343,7 @@ const RUNS: [Run; 3] = [
 fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f64) -> SceneResult {
     let ranked = ranking(result);
     let first = ranked.first().map(|&i| &set.states[i].held);
-    let final_held = result.decision.index.map(|i| &set.states[i].held);
+    let final_held = result.decision.chosen.as_ref().map(|c| &c.held);
     SceneResult {
         hold,
         truth_state: state_of(&hold),
@@ -362,7 +362,8 @@ fn score(hold: HoldSpec, set: &PredictionSet, result: &StateEstimate, seconds: f
 }
 
 /// Runs `procedure` on the observation of a scene held at `hold` and scores
-/// it (timed), with the true state's shape error given.
+/// it (timed), with the true state's shape error given: the estimator, the
+/// looks it was given, its estimate and the score.
 fn estimate_scored(
     hold: HoldSpec,
     observation: &Observation,
@@ -371,18 +372,24 @@ fn estimate_scored(
     known: &GarmentModel,
     procedure: Procedure,
     shape_error_m: f64,
-) -> Result<(EstimateParams, StateEstimate, SceneResult), drape_estimate::EstimateError> {
+) -> Result<(Estimator, Vec<Observation>, StateEstimate, SceneResult), drape_estimate::EstimateError>
+{
     let params = EstimateParams {
         procedure,
         ..Default::default()
     };
+    let mut estimator = Estimator::new(set.clone(), known.clone(), params)?;
+    let looks: Vec<Observation> = std::iter::once(observation)
+        .chain(further)
+        .cloned()
+        .collect();
     let start = std::time::Instant::now();
-    let result = estimate_looks(observation, further, set, known, &params)?;
+    let result = estimator.estimate(&looks)?;
     let scored = SceneResult {
         shape_error_m,
         ..score(hold, set, &result, start.elapsed().as_secs_f64())
     };
-    Ok((params, result, scored))
+    Ok((estimator, looks, result, scored))
 }
 
 /// The seed of the twin garments' size perturbation.
@@ -691,7 +698,7 @@ fn run_material(
         for (p, run) in RUNS.iter().enumerate() {
             let label = run.label;
             let further = &inputs.further[..run.looks - 1];
-            let (params, result, scored) = estimate_scored(
+            let (estimator, looks, result, scored) = estimate_scored(
                 *hold,
                 observation,
                 further,
@@ -735,12 +742,11 @@ fn run_material(
                 drape_io::estimate::write_estimate(
                     &json_path,
                     &result,
+                    estimator.timings(),
                     json!({"scene": dir.display().to_string()}),
                 )
                 .map_err(|e| failed(e.to_string()))?;
-                for (file, image) in
-                    figures(observation, further, &set, &known, &params, &result, 6)
-                {
+                for (file, image) in figures(&looks, &estimator, &result, 6) {
                     let path = estimate_dir.join(file).display().to_string();
                     drape_io::image::write_png(&path, &image).map_err(|e| failed(e.to_string()))?;
                 }
@@ -816,7 +822,7 @@ fn run_material(
                 other.key
             );
             for (run, results) in RUNS.iter().zip(per_procedure.iter_mut()) {
-                let (_, _, scored) = estimate_scored(
+                let (_, _, _, scored) = estimate_scored(
                     *hold,
                     observation,
                     &further[..run.looks - 1],

@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use drape_estimate::overlay;
 use drape_estimate::{
-    EstimateError, EstimateParams, Observation, PointKind, Procedure, estimate_looks,
+    EstimateError, EstimateParams, Estimator, NextPoint, NextTarget, Observation, PointKind,
+    Procedure,
 };
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
@@ -223,13 +224,16 @@ pub fn run(args: Args) -> Result<String> {
         },
         ..EstimateParams::default()
     };
-    let observation = Observation {
+    let first = Observation {
         masks,
         ..Observation::new(images, rig, world_from_grip)
     };
+    let looks: Vec<Observation> = std::iter::once(first).chain(further).collect();
+    let set_states = set.states.len();
+    let mut estimator = Estimator::new(set, model, params).context("estimate")?;
     crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
-    let result = estimate_looks(&observation, &further, &set, &model, &params).map_err(|e| {
+    let result = estimator.estimate(&looks).map_err(|e| {
         // A further look's trouble names its folder too.
         let folder = match &e {
             EstimateError::InLook { look, .. } => look_dirs.get(look - 2),
@@ -256,63 +260,63 @@ pub fn run(args: Args) -> Result<String> {
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
         "prediction_model": args.model.name(),
-        "prediction_states": set.states.len(),
+        "prediction_states": set_states,
     });
-    drape_io::estimate::write_estimate(&json_path, &result, record)?;
+    drape_io::estimate::write_estimate(&json_path, &result, estimator.timings(), record)?;
 
-    for (file, image) in overlay::figures(
-        &observation,
-        &further,
-        &set,
-        &model,
-        &params,
-        &result,
-        CONTACT_SHEET_CANDIDATES,
-    ) {
+    for (file, image) in overlay::figures(&looks, &estimator, &result, CONTACT_SHEET_CANDIDATES) {
         write_png(&name(&inputs.out.join(file)), &image)?;
     }
 
     let decision = &result.decision;
-    let verdict = match (&decision.held, decision.mirrored) {
-        (Some(held), mirrored) => {
-            let next: Vec<String> = decision
-                .next_point
-                .iter()
-                .zip(["left", "right"])
-                .filter_map(|(p, v)| {
-                    p.as_ref().map(|p| {
-                        let kind = match &p.kind {
-                            PointKind::TargetPart { part, .. } => part.clone(),
-                            PointKind::LowestPoint => "lowest point".into(),
-                        };
-                        format!("{v} ({:.0}, {:.0}) {kind}", p.pixel[0], p.pixel[1])
-                    })
-                })
-                .collect();
-            format!(
-                "{held}{}, confidence {:.2} ({}); next point {}",
-                if mirrored == Some(true) {
-                    " (depth mirror)"
-                } else {
-                    ""
-                },
-                decision.confidence,
-                decision.reason,
-                if next.is_empty() {
-                    "none".into()
-                } else {
-                    next.join(", ")
-                }
-            )
-        }
-        (None, _) => format!("no decision: {}", decision.reason),
+    let verdict = match &decision.chosen {
+        Some(chosen) => format!(
+            "{}{}, confidence {:.2} ({}); next point {}",
+            chosen.held,
+            if chosen.mirrored {
+                " (depth mirror)"
+            } else {
+                ""
+            },
+            decision.confidence,
+            decision.reason,
+            next_summary(chosen.next.as_ref()),
+        ),
+        None => format!("no decision: {}", decision.reason),
     };
-    let looks = match result.further_looks.len() {
+    let look_count = match result.further_looks.len() {
         0 => String::new(),
         n => format!(", {} looks", n + 1),
     };
     Ok(format!(
-        "estimate: {verdict}; {:.1} ms{looks}, {source} (wrote {json_path})",
+        "estimate: {verdict}; {:.1} ms{look_count}, {source} (wrote {json_path})",
         seconds * 1e3
     ))
+}
+
+/// The next point in the summary line: per view its pixel and what it is.
+fn next_summary(next: Option<&NextTarget>) -> String {
+    let point = |view: &str, p: &NextPoint| {
+        let kind = match &p.kind {
+            PointKind::TargetPart { part, .. } => part.clone(),
+            PointKind::LowestPoint => "lowest point".into(),
+        };
+        format!("{view} ({:.0}, {:.0}) {kind}", p.pixel[0], p.pixel[1])
+    };
+    match next {
+        None => "none".into(),
+        Some(NextTarget::Disagree { left, right }) => format!(
+            "not agreed: the views name different points, {} and {}",
+            point("left", left),
+            point("right", right)
+        ),
+        Some(target) => {
+            let seen: Vec<String> = ["left", "right"]
+                .iter()
+                .enumerate()
+                .filter_map(|(k, view)| Some(point(view, &target.in_view(k)?)))
+                .collect();
+            seen.join(", ")
+        }
+    }
 }

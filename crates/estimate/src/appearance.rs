@@ -11,7 +11,7 @@ use drape_predict::PredictedState;
 use crate::edge_depth::RowEdges;
 
 /// A state's projection into one camera.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Appearance {
     /// Node pixels (node k at index k − 1), then the pixels of the state's
     /// surface vertices when it has a surface
@@ -153,6 +153,11 @@ impl CoverageCounter {
             extent: vec![(usize::MAX, 0); height],
             touched: Vec::new(),
         }
+    }
+
+    /// The image size it counts in: width, height.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
     }
 
     /// `(covered pixels, covered pixels also in `observed`)`, for a mask of

@@ -76,82 +76,15 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
     let [left, right] = regions;
     let near = (grip_depth_m - SEARCH_HALF_RANGE_M).max(0.05);
     let far = grip_depth_m + SEARCH_HALF_RANGE_M;
-    let (w, h) = (right.width() as Real, right.height() as Real);
-    let inside = |p: Point2| {
-        let (u, v) = (p.x.round(), p.y.round());
-        u >= 0.0 && v >= 0.0 && u < w && v < h && right.get(u as usize, v as usize)
+    let walk = EpipolarWalk {
+        rig,
+        right,
+        size: (right.width() as Real, right.height() as Real),
+        rho_near: 1.0 / near,
+        rho_far: 1.0 / far,
+        rho_grip: 1.0 / grip_depth_m.max(near),
     };
-    // A region cut by the image's border has no edge of the garment there.
-    let at_border = |p: Point2| p.x < 1.0 || p.y < 1.0 || p.x > w - 2.0 || p.y > h - 2.0;
-    let (rho_near, rho_far) = (1.0 / near, 1.0 / far);
-    // A point the walk can use: projected, and not far off the image (the
-    // near end of a close grip's range can lie beyond a distorted lens's
-    // fold, or thousands of pixels away).
-    let usable = |p: Point2| p.x > -w && p.x < 2.0 * w && p.y > -h && p.y < 2.0 * h;
-    let rho_grip = 1.0 / grip_depth_m.max(near);
-    // Where the curve of `left_px`, walked towards increasing right-image u
-    // (`rightwards`) or decreasing, first enters the right region: the depth
-    // halfway between the last point outside and the first inside, a step
-    // apart and then bisected.
-    let entry = |left_px: Point2, rightwards: bool| -> Option<Real> {
-        let ray = rig.epipolar_ray(&left_px)?;
-        let ok = |rho: Real| ray.at_inverse_depth(rho).filter(|s| usable(s.right_px));
-        // Each end of the range, pulled towards the grip's depth until usable.
-        let end = |rho_end: Real| {
-            if ok(rho_end).is_some() {
-                return Some(rho_end);
-            }
-            let (mut good, mut bad) = (rho_grip, rho_end);
-            ok(good)?;
-            for _ in 0..30 {
-                let mid = 0.5 * (good + bad);
-                if ok(mid).is_some() {
-                    good = mid
-                } else {
-                    bad = mid
-                }
-            }
-            Some(good)
-        };
-        let (rho_near, rho_far) = (end(rho_near)?, end(rho_far)?);
-        let (a, b) = (ok(rho_near)?, ok(rho_far)?);
-        let (from, to) = if (a.right_px.x <= b.right_px.x) == rightwards {
-            (rho_near, rho_far)
-        } else {
-            (rho_far, rho_near)
-        };
-        let steps = ((a.right_px - b.right_px).norm() / WALK_STEP_PX)
-            .ceil()
-            .max(1.0);
-        let step = (to - from) / steps;
-        let inside_at = |rho: Real| ray.at_inverse_depth(rho).map(|s| (inside(s.right_px), s));
-        if inside_at(from)?.0 {
-            // Already inside at the end of the range: no edge found in it.
-            return None;
-        }
-        let k = (1..=steps as usize)
-            .find(|&k| matches!(inside_at(from + step * k as Real), Some((true, _))))?;
-        let (mut out, mut into) = (from + step * (k - 1) as Real, from + step * k as Real);
-        if at_border(inside_at(into)?.1.right_px) {
-            return None;
-        }
-        for _ in 0..BISECTIONS {
-            let mid = 0.5 * (out + into);
-            if inside_at(mid)?.0 {
-                into = mid;
-            } else {
-                out = mid;
-            }
-        }
-        Some(2.0 / (out + into))
-    };
-    let extremes: Vec<Option<(usize, usize)>> = (0..left.height())
-        .map(|v| {
-            let first = (0..left.width()).find(|&u| left.get(u, v))?;
-            let last = (first..left.width()).rfind(|&u| left.get(u, v))?;
-            Some((first, last))
-        })
-        .collect();
+    let extremes = row_extremes(left);
     // Where the boundary runs nearly along the row (its end moves more than
     // MAX_STEP_PX to a neighbouring row, or there is none), the walk meets
     // it at a grazing angle, so the row's end is not a point either view
@@ -171,15 +104,124 @@ pub fn observed_edges(rig: &StereoRig, regions: [&Mask; 2], grip_depth_m: Real) 
             // none where the region meets the image's side.
             Some(RowEdges {
                 left_m: (first > 0 && steep(v, |e| e.0))
-                    .then(|| entry(Point2::new(first as Real - 0.5, y), true))
+                    .then(|| walk.entry(Point2::new(first as Real - 0.5, y), true))
                     .flatten(),
                 right_m: (last + 1 < left.width() && steep(v, |e| e.1))
-                    .then(|| entry(Point2::new(last as Real + 0.5, y), false))
+                    .then(|| walk.entry(Point2::new(last as Real + 0.5, y), false))
                     .flatten(),
             })
         })
         .collect();
     ObservedEdges { rows }
+}
+
+/// Each row's first and last pixel of `mask`, `None` for an empty row.
+fn row_extremes(mask: &Mask) -> Vec<Option<(usize, usize)>> {
+    (0..mask.height())
+        .map(|v| {
+            let first = (0..mask.width()).find(|&u| mask.get(u, v))?;
+            let last = (first..mask.width()).rfind(|&u| mask.get(u, v))?;
+            Some((first, last))
+        })
+        .collect()
+}
+
+/// A walk along left pixels' epipolar curves into the right region, over
+/// inverse depths from `rho_near` to `rho_far`.
+struct EpipolarWalk<'a> {
+    rig: &'a StereoRig,
+    right: &'a Mask,
+    /// The right image's width and height, pixels.
+    size: (Real, Real),
+    rho_near: Real,
+    rho_far: Real,
+    /// The grip's inverse depth, where the walk's ends are pulled to.
+    rho_grip: Real,
+}
+
+impl EpipolarWalk<'_> {
+    fn inside(&self, p: Point2) -> bool {
+        let (w, h) = self.size;
+        let (u, v) = (p.x.round(), p.y.round());
+        u >= 0.0 && v >= 0.0 && u < w && v < h && self.right.get(u as usize, v as usize)
+    }
+
+    /// A region cut by the image's border has no edge of the garment there.
+    fn at_border(&self, p: Point2) -> bool {
+        let (w, h) = self.size;
+        p.x < 1.0 || p.y < 1.0 || p.x > w - 2.0 || p.y > h - 2.0
+    }
+
+    /// A point the walk can use: projected, and not far off the image (the
+    /// near end of a close grip's range can lie beyond a distorted lens's
+    /// fold, or thousands of pixels away).
+    fn usable(&self, p: Point2) -> bool {
+        let (w, h) = self.size;
+        p.x > -w && p.x < 2.0 * w && p.y > -h && p.y < 2.0 * h
+    }
+
+    /// Where the curve of `left_px`, walked towards increasing right-image
+    /// u (`rightwards`) or decreasing, first enters the right region: the
+    /// depth halfway between the last point outside and the first inside, a
+    /// step apart and then bisected.
+    fn entry(&self, left_px: Point2, rightwards: bool) -> Option<Real> {
+        let ray = self.rig.epipolar_ray(&left_px)?;
+        let ok = |rho: Real| {
+            ray.at_inverse_depth(rho)
+                .filter(|s| self.usable(s.right_px))
+        };
+        // Each end of the range, pulled towards the grip's depth until usable.
+        let end = |rho_end: Real| {
+            if ok(rho_end).is_some() {
+                return Some(rho_end);
+            }
+            let (mut good, mut bad) = (self.rho_grip, rho_end);
+            ok(good)?;
+            for _ in 0..30 {
+                let mid = 0.5 * (good + bad);
+                if ok(mid).is_some() {
+                    good = mid
+                } else {
+                    bad = mid
+                }
+            }
+            Some(good)
+        };
+        let (rho_near, rho_far) = (end(self.rho_near)?, end(self.rho_far)?);
+        let (a, b) = (ok(rho_near)?, ok(rho_far)?);
+        let (from, to) = if (a.right_px.x <= b.right_px.x) == rightwards {
+            (rho_near, rho_far)
+        } else {
+            (rho_far, rho_near)
+        };
+        let steps = ((a.right_px - b.right_px).norm() / WALK_STEP_PX)
+            .ceil()
+            .max(1.0);
+        let step = (to - from) / steps;
+        let inside_at = |rho: Real| {
+            ray.at_inverse_depth(rho)
+                .map(|s| (self.inside(s.right_px), s))
+        };
+        if inside_at(from)?.0 {
+            // Already inside at the end of the range: no edge found in it.
+            return None;
+        }
+        let k = (1..=steps as usize)
+            .find(|&k| matches!(inside_at(from + step * k as Real), Some((true, _))))?;
+        let (mut out, mut into) = (from + step * (k - 1) as Real, from + step * k as Real);
+        if self.at_border(inside_at(into)?.1.right_px) {
+            return None;
+        }
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (out + into);
+            if inside_at(mid)?.0 {
+                into = mid;
+            } else {
+                out = mid;
+            }
+        }
+        Some(2.0 / (out + into))
+    }
 }
 
 /// The mean absolute difference, metres, between the observed edge depths

@@ -31,9 +31,7 @@ use image::{Rgb, RgbImage};
 
 use crate::appearance::{self, Appearance};
 use crate::region::{self, RegionParams};
-use crate::{
-    Candidate, Decision, EstimateParams, NextPoint, Observation, StateEstimate, ViewEstimate,
-};
+use crate::{Candidate, Decision, Estimator, NextPoint, Observation, StateEstimate, ViewEstimate};
 
 /// Observed region tint.
 pub const REGION_COLOUR: Rgb<u8> = Rgb([40, 140, 255]);
@@ -160,30 +158,28 @@ pub fn synthetic_observation(
 
 /// Step 1 again, as the estimate ran it: the component of the user's mask
 /// under the grip (the whole mask if the grip's sample misses it), or the
-/// colour region; `None` when there is none.
+/// colour region; `None` when there is none (or the view does not see the
+/// grip).
 pub fn observed_mask(
     image: &RgbImage,
     user_mask: Option<&Mask>,
-    grip_px: [Real; 2],
+    grip_px: Option<[Real; 2]>,
     params: &RegionParams,
 ) -> Option<Mask> {
-    let grip = Point2::new(grip_px[0], grip_px[1]);
-    if !(grip.x.is_finite() && grip.y.is_finite()) {
-        return None;
-    }
-    region::view_region(image, user_mask, grip, params).ok()
+    let [u, v] = grip_px?;
+    region::view_region(image, user_mask, Point2::new(u, v), params).ok()
 }
 
 /// The candidate to draw in view `view` and its next point: the decided
 /// state (its depth mirror as decided) if the view ranked it, else the
 /// view's own choice, else its best-ranked candidate.
 pub fn overlay_candidate<'v>(view: &'v ViewEstimate, decision: &Decision) -> Option<&'v Candidate> {
-    let decided = decision.index.and_then(|index| {
-        let same = |c: &&Candidate| c.index == index;
+    let decided = decision.chosen.as_ref().and_then(|chosen| {
+        let same = |c: &&Candidate| c.index == chosen.index;
         view.candidates
             .iter()
             .filter(same)
-            .find(|c| Some(c.mirrored) == decision.mirrored)
+            .find(|c| c.mirrored == chosen.mirrored)
             .or_else(|| view.candidates.iter().find(same))
     });
     decided
@@ -210,7 +206,8 @@ pub fn view_overlay(
         tint(&mut out, mask, REGION_COLOUR, REGION_ALPHA);
     }
     if let Some(candidate) = candidate
-        && let Some((before, after)) = context.appearances(candidate, view.grip_px[0])
+        && let Some([grip_u, _]) = view.grip_px
+        && let Some((before, after)) = context.appearances(candidate, grip_u)
     {
         let before_mask = context.silhouette(candidate.index, &before, w, h);
         outline(&mut out, &before_mask, BEFORE_COLOUR, thickness);
@@ -218,7 +215,9 @@ pub fn view_overlay(
         outline(&mut out, &after_mask, AFTER_COLOUR, thickness);
     }
     let arm = (h as Real * 0.02).max(4.0);
-    cross(&mut out, view.grip_px, arm * 0.6, thickness, GRIP_COLOUR);
+    if let Some(grip) = view.grip_px {
+        cross(&mut out, grip, arm * 0.6, thickness, GRIP_COLOUR);
+    }
     if let Some(point) = next_point {
         cross(&mut out, point.pixel, arm, thickness + 1, NEXT_POINT_COLOUR);
     }
@@ -262,7 +261,9 @@ pub fn contact_sheet(
     }
     for (slot, (k, candidate)) in shown.into_iter().enumerate() {
         let mut full = base.clone();
-        if let Some((_, after)) = context.appearances(candidate, view.grip_px[0]) {
+        if let Some([grip_u, _]) = view.grip_px
+            && let Some((_, after)) = context.appearances(candidate, grip_u)
+        {
             outline(
                 &mut full,
                 &context.silhouette(candidate.index, &after, w, h),
@@ -310,10 +311,8 @@ pub fn contact_sheet(
 
 /// `13 R=1.84`, `1-2M R=1.70`, `7 XR=0.90`.
 fn tile_label(candidate: &Candidate) -> String {
-    let state = candidate
-        .held
-        .split_once(':')
-        .map_or(candidate.held.as_str(), |(_, rest)| rest);
+    let held = candidate.held.to_string();
+    let state = held.split_once(':').map_or(held.as_str(), |(_, rest)| rest);
     format!(
         "{state}{} {}R={:.2}",
         if candidate.mirrored { "M" } else { "" },
@@ -326,7 +325,7 @@ fn tile_label(candidate: &Candidate) -> String {
 /// each way, clamped to the image; the whole image without a region.
 fn crop_box(
     observed: Option<&Mask>,
-    grip_px: [Real; 2],
+    grip_px: Option<[Real; 2]>,
     w: usize,
     h: usize,
 ) -> (usize, usize, usize, usize) {
@@ -334,11 +333,11 @@ fn crop_box(
         return (0, 0, w - 1, h - 1);
     };
     let (mut u0, mut v0, mut u1, mut v1) = (a as Real, b as Real, c as Real, d as Real);
-    if grip_px.iter().all(|x| x.is_finite()) {
-        u0 = u0.min(grip_px[0]);
-        u1 = u1.max(grip_px[0]);
-        v0 = v0.min(grip_px[1]);
-        v1 = v1.max(grip_px[1]);
+    if let Some([gu, gv]) = grip_px {
+        u0 = u0.min(gu);
+        u1 = u1.max(gu);
+        v0 = v0.min(gv);
+        v1 = v1.max(gv);
     }
     let margin = 0.15 * (u1 - u0).max(v1 - v0).max(10.0);
     let clamp = |x: Real, n: usize| x.round().clamp(0.0, (n - 1) as Real) as usize;
@@ -454,28 +453,28 @@ fn text(image: &mut RgbImage, x: u32, y: u32, s: &str, colour: Rgb<u8>) {
     }
 }
 
-/// Every figure of an estimate, as `(file name, image)`: per view the
-/// Fig. 5 overlay (`overlay_left.png`, ...) and the contact sheet of the first
-/// `candidates` candidates (`candidates_left.png`, ...), and the same for
-/// each of the `further` looks the estimate was given (`look2_overlay_left.png`,
-/// ...), whose overlays show no next point: the decision's is the first
-/// look's.
+/// Every figure of an estimate of `looks` by `estimator`, as `(file name,
+/// image)`: per view the Fig. 5 overlay (`overlay_left.png`, ...) and the
+/// contact sheet of the first `candidates` candidates (`candidates_left.png`,
+/// ...), and the same for each further look (`look2_overlay_left.png`, ...),
+/// whose overlays show no next point: the decision's is the first look's.
 pub fn figures(
-    observation: &Observation,
-    further: &[Observation],
-    set: &PredictionSet,
-    model: &GarmentModel,
-    params: &EstimateParams,
+    looks: &[Observation],
+    estimator: &Estimator,
     result: &StateEstimate,
     candidates: usize,
 ) -> Vec<(String, RgbImage)> {
-    let first = (observation, &result.views, String::new());
-    let others = (further.iter().zip(&result.further_looks).enumerate())
-        .map(|(k, (look, views))| (look, views, format!("look{}_", k + 2)));
-    std::iter::once(first)
-        .chain(others)
-        .flat_map(|(look, views, prefix)| {
-            look_figures(look, views, &prefix, set, model, params, result, candidates)
+    let views = std::iter::once(&result.views).chain(&result.further_looks);
+    looks
+        .iter()
+        .zip(views)
+        .enumerate()
+        .flat_map(|(k, (look, views))| {
+            let prefix = match k {
+                0 => String::new(),
+                _ => format!("look{}_", k + 1),
+            };
+            look_figures(look, views, &prefix, estimator, result, candidates)
         })
         .collect()
 }
@@ -483,14 +482,11 @@ pub fn figures(
 /// The figures of one look's two `views`, their file names after `prefix`;
 /// the decision's next points are drawn on the first look's only (no
 /// prefix).
-#[allow(clippy::too_many_arguments)]
 fn look_figures(
     observation: &Observation,
     views: &[ViewEstimate; 2],
     prefix: &str,
-    set: &PredictionSet,
-    model: &GarmentModel,
-    params: &EstimateParams,
+    estimator: &Estimator,
     result: &StateEstimate,
     candidates: usize,
 ) -> Vec<(String, RgbImage)> {
@@ -500,8 +496,8 @@ fn look_figures(
         let view = &views[k];
         let context = ViewContext {
             camera: cameras[k],
-            set,
-            model,
+            set: estimator.set(),
+            model: estimator.model(),
             world_from_grip: &observation.world_from_grip,
         };
         let image = &observation.images[k];
@@ -509,17 +505,26 @@ fn look_figures(
             image,
             observation.masks[k].as_ref(),
             view.grip_px,
-            &params.region,
+            &estimator.params().region,
         );
         let candidate = overlay_candidate(view, &result.decision);
         let decided = match prefix {
-            "" => result.decision.next_point[k].as_ref(),
+            "" => (result.decision.chosen.as_ref())
+                .and_then(|c| c.next.as_ref())
+                .and_then(|next| next.in_view(k)),
             _ => None,
         };
-        let next = candidate.and_then(|c| c.next_point.as_ref()).or(decided);
+        let next = candidate.and_then(|c| c.next_point.clone()).or(decided);
         out.push((
             format!("{prefix}overlay_{view_name}.png"),
-            view_overlay(image, observed.as_ref(), view, candidate, next, &context),
+            view_overlay(
+                image,
+                observed.as_ref(),
+                view,
+                candidate,
+                next.as_ref(),
+                &context,
+            ),
         ));
         if let Some(sheet) = contact_sheet(image, observed.as_ref(), view, candidates, &context) {
             out.push((format!("{prefix}candidates_{view_name}.png"), sheet));
@@ -531,7 +536,6 @@ fn look_figures(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Adjustment;
 
     #[test]
     fn tint_blends_only_masked_pixels() {
@@ -566,22 +570,13 @@ mod tests {
     #[test]
     fn labels_name_state_mirror_drop_and_r() {
         let mut c = Candidate {
-            index: 0,
-            state: 1,
-            held: "mid:1-2".into(),
-            mirrored: true,
-            dropped: None,
-            length_ratio: 1.0,
-            adjustment: Adjustment::NONE,
             r: 1.8412,
-            edge_depth_error_m: None,
-            next_point: None,
-            consistency: None,
+            ..Candidate::unscored(0, "mid:1-2".parse().unwrap(), true)
         };
         assert_eq!(tile_label(&c), "1-2M R=1.84");
         c.mirrored = false;
         c.dropped = Some("why".into());
-        c.held = "node:13".into();
+        c.held = "node:13".parse().unwrap();
         assert_eq!(tile_label(&c), "13 XR=1.84");
         // Every character of a label has a glyph.
         assert!(

@@ -1,9 +1,9 @@
-//! Several looks at one hold (`estimate_looks`): the garment turned by the
+//! Several looks at one hold (`Estimator::estimate` with more than one): the garment turned by the
 //! first gripper between stereo pairs.
 
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_estimate::{
-    EstimateError, EstimateParams, Observation, Procedure, StateEstimate, estimate, estimate_looks,
+    EstimateError, EstimateParams, Observation, Procedure, StateEstimate,
     overlay::synthetic_observation,
 };
 use drape_garment::{HoldSpec, NodeId};
@@ -13,7 +13,7 @@ use image::RgbImage;
 
 mod common;
 
-use common::{BACKGROUND, CLOTH, pullover};
+use common::{BACKGROUND, CLOTH, estimate, estimate_looks, pullover};
 
 /// The grip 1.55 m up, 2.4 m in front of the rig, its cloth normal (+Y)
 /// pointing away from the cameras, fingers down, turned by `turn` about the
@@ -93,7 +93,10 @@ fn the_same_look_twice_is_one_look_at_half_the_temperature() {
     for (a, b) in twice.views.iter().zip(&once.views) {
         assert_eq!(a.chosen, b.chosen);
     }
-    assert_eq!(twice.decision.index, once.decision.index);
+    assert_eq!(
+        twice.decision.chosen.as_ref().map(|c| c.index),
+        once.decision.chosen.as_ref().map(|c| c.index)
+    );
     assert!((twice.decision.confidence - once.decision.confidence).abs() < 1e-9);
 }
 
@@ -128,7 +131,7 @@ fn a_turned_look_tells_apart_shapes_alike_from_the_front() {
     assert!(margin(&once).abs() < 0.05, "front: {}", margin(&once));
     assert!(margin(&alone) > 0.15, "turned: {}", margin(&alone));
     assert!((margin(&both) - margin(&once) - margin(&alone)).abs() < 1e-9);
-    assert_eq!(both.decision.index, Some(0));
+    assert_eq!(both.decision.chosen.as_ref().map(|c| c.index), Some(0));
     assert!(both.decision.confidence > once.decision.confidence + 0.2);
 }
 
@@ -153,7 +156,10 @@ fn turning_the_garment_is_turning_the_rig_the_other_way() {
             );
         }
     }
-    assert_eq!(a.decision.index, b.decision.index);
+    assert_eq!(
+        a.decision.chosen.as_ref().map(|c| c.index),
+        b.decision.chosen.as_ref().map(|c| c.index)
+    );
 }
 
 #[test]

@@ -2,11 +2,15 @@
 //! whole estimate on synthetic stereo pairs of known state.
 
 use drape_camera::{StereoRig, StereoRigSpec};
+use drape_estimate::adjustment::adjust_appearance;
+use drape_estimate::consistency::contour_consistency;
+use drape_estimate::next_point::next_point;
+use drape_estimate::ranking::{hold_posterior, overlap_ratio, rank_candidates};
+use drape_estimate::selection::select_by_length;
+use drape_estimate::synthesis::synthesise;
 use drape_estimate::{
     Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
-    Observation, PackedMask, PointKind, Procedure, ViewEstimate, adjust_appearance,
-    appearance::project_state, contour_consistency, estimate, hold_posterior, next_point,
-    overlap_ratio, rank_candidates, region, select_by_length, synthesise,
+    Observation, PackedMask, PointKind, Procedure, ViewEstimate, appearance::project_state, region,
 };
 use drape_garment::{GarmentModel, HoldSpec, NodeId};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
@@ -16,7 +20,7 @@ use image::RgbImage;
 
 mod common;
 
-use common::{BACKGROUND, CLOTH, pullover};
+use common::{BACKGROUND, CLOTH, estimate, pullover};
 
 /// The grip 1.55 m up in front of the default cell rig, its cloth normal
 /// (+Y) pointing away from the cameras, fingers down.
@@ -195,10 +199,10 @@ fn synthetic_pairs_drawn_from_surfaces_are_recognised() {
     for state in [0, 9, 11] {
         let observation = painted(&set, state);
         let result = estimate(&observation, &set, model, &EstimateParams::default()).unwrap();
-        let held = set.states[state].held.to_string();
+        let held = set.states[state].held;
         assert_eq!(
-            result.decision.held.as_deref(),
-            Some(held.as_str()),
+            result.decision.chosen.as_ref().map(|c| c.held),
+            Some(held),
             "{:?}",
             result.decision
         );
@@ -300,7 +304,7 @@ fn a_concave_or_overlapped_target_is_not_chosen() {
     // Node 1, a corner on the hull and under no other cloth: chosen, snapped
     // to the observed edge nearest it.
     let (sq, tris) = square(Point2::new(400.0, 400.0));
-    let corner = next(&sq, &tris, &[("corner".into(), 1)]);
+    let corner = next(&sq, &tris, &[("corner".into(), 1)]).unwrap();
     assert_eq!(
         corner.kind,
         PointKind::TargetPart {
@@ -312,7 +316,7 @@ fn a_concave_or_overlapped_target_is_not_chosen() {
     // Node 4 is the centre: concave (deep inside the hull) and overlapped
     // by the triangles it is not a corner of? It is a corner of all four, so
     // only concavity excludes it: the lowest point is indicated.
-    let centre = next(&sq, &tris, &[("centre".into(), 4)]);
+    let centre = next(&sq, &tris, &[("centre".into(), 4)]).unwrap();
     assert_eq!(centre.kind, PointKind::LowestPoint);
     assert_eq!(centre.pixel[1], 200.0);
     // Node 5 lies on the hull but inside triangle 0-1-4 seen from the front:
@@ -325,7 +329,8 @@ fn a_concave_or_overlapped_target_is_not_chosen() {
         &hull_nodes,
         &tris,
         &[("hidden".into(), 5), ("corner".into(), 3)],
-    );
+    )
+    .unwrap();
     assert_eq!(
         choice.kind,
         PointKind::TargetPart {
@@ -384,8 +389,8 @@ fn synthetic_pairs_of_known_state_are_recognised() {
         let result = estimate(&observation, set, model, &EstimateParams::default()).unwrap();
         let held = &set.states[state].held;
         assert_eq!(
-            result.decision.held.as_deref(),
-            Some(held.to_string().as_str()),
+            result.decision.chosen.as_ref().map(|c| c.held),
+            Some(*held),
             "{:?}",
             result.decision
         );
@@ -403,7 +408,9 @@ fn synthetic_pairs_of_known_state_are_recognised() {
         &EstimateParams::default(),
     )
     .unwrap();
-    for point in result.decision.next_point.iter().flatten() {
+    let next = result.decision.chosen.as_ref().and_then(|c| c.next.clone());
+    let next = next.expect("a next point");
+    for point in (0..2).filter_map(|k| next.in_view(k)) {
         assert_ne!(
             point.kind,
             PointKind::TargetPart {
@@ -473,11 +480,17 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
     // The paper's procedure takes each view's own length.
     let paper = true_state_left(Procedure::Paper);
     assert!(paper.dropped.is_some(), "{paper:?}");
-    assert!((paper.length_ratio - 1.25).abs() < 0.03, "{paper:?}");
+    assert!(
+        (paper.length_ratio.unwrap() - 1.25).abs() < 0.03,
+        "{paper:?}"
+    );
     // The extended one the longer of the two views'.
     let extended = true_state_left(Procedure::Extended);
     assert!(extended.dropped.is_none(), "{extended:?}");
-    assert!((extended.length_ratio - 1.0).abs() < 0.03, "{extended:?}");
+    assert!(
+        (extended.length_ratio.unwrap() - 1.0).abs() < 0.03,
+        "{extended:?}"
+    );
 }
 
 #[test]
@@ -506,7 +519,7 @@ fn a_failed_consistency_check_moves_to_the_next_candidate() {
                 .all(|c| c.dropped.as_deref().unwrap_or("").contains("inconsistent"))
         );
     }
-    assert_eq!(result.decision.state, None);
+    assert_eq!(result.decision.chosen, None);
 }
 
 /// Three states: node 3, the midpoint of its edge to node 6 (half an edge
@@ -524,22 +537,14 @@ fn three_holds() -> PredictionSet {
 /// A view of [`three_holds`] whose candidates have overlap ratios `r`.
 fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstimate {
     ViewEstimate {
-        grip_px: [320.0, 100.0],
+        grip_px: Some([320.0, 100.0]),
         region_pixels: 1000,
         no_region: None,
         candidates: (0..3)
             .map(|index| Candidate {
-                index,
-                state: 0,
-                held: set.states[index].held.to_string(),
-                mirrored: false,
-                dropped: None,
-                length_ratio: 1.0,
-                adjustment: Adjustment::NONE,
+                length_ratio: Some(1.0),
                 r: r[index],
-                edge_depth_error_m: None,
-                next_point: None,
-                consistency: None,
+                ..Candidate::unscored(index, set.states[index].held, false)
             })
             .collect(),
         chosen,
@@ -559,7 +564,10 @@ fn the_confidence_is_the_posterior_weight_of_the_holds_the_decision_is_right_for
     let params = EstimateParams::default();
     // Equal R everywhere: node 3 is right for two holds of the three.
     let decision = decide(&[view([1.8; 3]), view([1.8; 3])], &set, &params);
-    assert_eq!(decision.held.as_deref(), Some("node:3"));
+    assert_eq!(
+        decision.chosen.map(|c| c.held.to_string()).as_deref(),
+        Some("node:3")
+    );
     assert!((decision.confidence - 2.0 / 3.0).abs() < 1e-12);
     // R lower by 0.1 and 0.3 per view: softmax weights over the summed R.
     let decision = decide(
@@ -688,13 +696,16 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     // likelier hold, and the paper's makes no decision.
     let views = [view_of(&set, r, Some(2)), view_of(&set, r, Some(0))];
     let decision = decide(&views, &set, &params);
-    assert_eq!(decision.held.as_deref(), Some("node:3"));
+    assert_eq!(
+        decision.chosen.map(|c| c.held.to_string()).as_deref(),
+        Some("node:3")
+    );
     assert!((decision.confidence - expected[0]).abs() < 1e-12);
     let paper = EstimateParams {
         procedure: Procedure::Paper,
         ..params
     };
-    assert_eq!(decide(&views, &set, &paper).held, None);
+    assert_eq!(decide(&views, &set, &paper).chosen, None);
 }
 
 #[test]
@@ -739,8 +750,11 @@ fn the_edge_depth_tells_a_state_from_its_depth_mirror() {
         };
         let (seen, other) = (error_of(mirrored), error_of(!mirrored));
         assert!(seen + 0.02 < other, "{mirrored}: {seen} against {other}");
-        assert_eq!(result.decision.index, Some(9));
-        assert_eq!(result.decision.mirrored, Some(mirrored));
+        assert_eq!(result.decision.chosen.as_ref().map(|c| c.index), Some(9));
+        assert_eq!(
+            result.decision.chosen.as_ref().map(|c| c.mirrored),
+            Some(mirrored)
+        );
         // The right view's candidates carry no edge depth; the paper's
         // procedure measures none.
         assert!(

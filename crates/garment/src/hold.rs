@@ -60,7 +60,30 @@ impl fmt::Display for HoldSpec {
     }
 }
 
+/// A hold is written as users write it (`"node:10"`), in every file.
+impl serde::Serialize for HoldSpec {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for HoldSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<HoldSpec, D::Error> {
+        let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 impl HoldSpec {
+    /// The state the paper names a hold by: its node, or the first of its
+    /// two nodes for a hold between them; `None` for a point of the layout.
+    pub fn state(&self) -> Option<NodeId> {
+        match self {
+            HoldSpec::Node(n) | HoldSpec::Mid(n, _) => Some(*n),
+            HoldSpec::Uv(_) => None,
+        }
+    }
+
     /// A hold at every node of `model`, in node order.
     pub fn every_node(model: &GarmentModel) -> impl Iterator<Item = HoldSpec> {
         (0..model.nodes.len()).map(|i| HoldSpec::Node(NodeId::from_index(i)))

@@ -5,19 +5,19 @@
 //! {"format": "drape.estimate/1", "procedure": "extended",
 //!  "decision": {"state": 13, "held": "node:13", "index": 12, "mirrored": false,
 //!               "confidence": 0.93, "reason": "left and right views agree",
-//!               "next_point": {"left": {"pixel": [u, v], "kind": "target_part",
-//!                                       "part": "left_shoulder", "node": 1},
-//!                              "right": {...}}},
+//!               "next": {"agreement": "agreed", "kind": "target_part",
+//!                        "part": "left_shoulder", "node": 1,
+//!                        "pixels": [[u, v], [u, v]]}},
 //!  "views": {"left": {"grip_px": [u, v], "region_pixels": n, "no_region": null,
 //!                     "chosen": 0,
-//!                     "candidates": [{"index": 12, "state": 13, "held": "node:13",
+//!                     "candidates": [{"index": 12, "held": "node:13",
 //!                                     "mirrored": false, "dropped": null,
 //!                                     "length_ratio": 1.02,
 //!                                     "adjustment": {"shift_px": -3.0,
 //!                                                    "width_ratio_left": 0.97,
 //!                                                    "width_ratio_right": 1.04},
 //!                                     "r": 1.91, "edge_depth_error_m": 0.031,
-//!                                     "next_point": {...},
+//!                                     "next_point": {"pixel": [u, v], "kind": ...},
 //!                                     "consistency": {"iou": 0.88, "consistent": true,
 //!                                                     "waived": false}},
 //!                                    ...]},
@@ -28,21 +28,27 @@
 //! ```
 //!
 //! `state` is the held node (the first of the two for a hold between nodes;
-//! `held` is the hold exactly), or `null` when there is no decision and
-//! `reason` says why. Candidates are ranked (by `r`, the overlap ratio R, 0
-//! to 2, in the paper's procedure; by the hold's posterior in the extended
-//! one), dropped ones last; `dropped` says why a candidate was dropped;
-//! `chosen` indexes `candidates`. `edge_depth_error_m` is the extended
+//! `held` is the hold exactly), or `null` with `held`, `index`, `mirrored`
+//! and `next` when there is no decision, and `reason` says why. `next` is
+//! the point to hold next in both views: `"agreement": "agreed"`, with its
+//! kind (`target_part` with `part` and `node`, or `lowest_point`) and a
+//! pixel per view (`null` in a view that did not reach the state), or
+//! `"agreement": "disagree"` with the `left` and `right` view's own points
+//! when they name different ones. Candidates are ranked (by `r`, the overlap
+//! ratio R, 0 to 2, in the paper's procedure; by the hold's posterior in the
+//! extended one), dropped ones last; `dropped` says why a candidate was
+//! dropped; `chosen` indexes `candidates`; `length_ratio` is `null` where
+//! step 2 did not reach the candidate. `edge_depth_error_m` is the extended
 //! procedure's stereo cue (metres; left view only, `null` elsewhere). Pixels
 //! follow OpenCV (centre of the top-left pixel at (0, 0)); a value that does
 //! not exist (the grip's pixel in a view that does not see it) is `null`.
 //! `further_looks` holds the views of each look after the first, in the same
-//! form, none chosen (empty for one stereo pair; see
-//! `drape_estimate::estimate_looks`).
+//! form, none chosen (empty for one stereo pair). `timing_s` is seconds per
+//! step ([`drape_estimate::Timings`]).
 //! `inputs` records what the estimate was run on (file names, the prediction
 //! set's source); its content is free.
 
-use drape_estimate::StateEstimate;
+use drape_estimate::{StateEstimate, Timings};
 use serde_json::{Map, Value, json};
 
 use crate::file_error::{FileError, check_format, read_json, write_json};
@@ -52,8 +58,9 @@ pub const FORMAT: &str = "drape.estimate/1";
 
 const VIEWS: [&str; 2] = ["left", "right"];
 
-/// The JSON of an estimate; `inputs` is stored under `"inputs"`.
-pub fn estimate_to_value(estimate: &StateEstimate, inputs: Value) -> Value {
+/// The JSON of an estimate and its timings; `inputs` is stored under
+/// `"inputs"`.
+pub fn estimate_to_value(estimate: &StateEstimate, timings: &Timings, inputs: Value) -> Value {
     let per_view = |pair: Value| -> Value {
         match pair {
             Value::Array(items) if items.len() == 2 => {
@@ -62,24 +69,34 @@ pub fn estimate_to_value(estimate: &StateEstimate, inputs: Value) -> Value {
             other => other,
         }
     };
-    let mut decision =
-        serde_json::to_value(&estimate.decision).expect("a decision serialises to JSON");
-    if let Some(next) = decision.get_mut("next_point") {
-        *next = per_view(next.take());
-    }
+    let decision = &estimate.decision;
+    let chosen = decision.chosen.as_ref();
     let views = per_view(serde_json::to_value(&estimate.views).expect("views serialise to JSON"));
     let further_looks: Vec<Value> = estimate
         .further_looks
         .iter()
         .map(|look| per_view(serde_json::to_value(look).expect("views serialise to JSON")))
         .collect();
+    let timing: Map<String, Value> = timings
+        .steps()
+        .iter()
+        .map(|&(step, seconds)| (step.to_string(), json!(seconds)))
+        .collect();
     json!({
         "format": FORMAT,
         "procedure": estimate.procedure,
-        "decision": decision,
+        "decision": {
+            "state": chosen.and_then(|c| c.held.state()).map(|n| n.0),
+            "held": chosen.map(|c| c.held),
+            "index": chosen.map(|c| c.index),
+            "mirrored": chosen.map(|c| c.mirrored),
+            "confidence": decision.confidence,
+            "reason": decision.reason,
+            "next": chosen.and_then(|c| c.next.as_ref()),
+        },
         "views": views,
         "further_looks": further_looks,
-        "timing_s": estimate.timing_s,
+        "timing_s": timing,
         "inputs": inputs,
     })
 }
@@ -88,9 +105,10 @@ pub fn estimate_to_value(estimate: &StateEstimate, inputs: Value) -> Value {
 pub fn write_estimate(
     path: &str,
     estimate: &StateEstimate,
+    timings: &Timings,
     inputs: Value,
 ) -> Result<(), FileError> {
-    write_json(path, &estimate_to_value(estimate, inputs))
+    write_json(path, &estimate_to_value(estimate, timings, inputs))
 }
 
 /// Reads an estimate file and checks the keys scripts rely on: `format`,

@@ -1,14 +1,13 @@
 //! Images and masks, estimate files and the prediction cache: round trips,
 //! and bad files refused with the file named.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use drape_estimate::{
-    Adjustment, Candidate, Consistency, Decision, NextPoint, PointKind, Procedure, StateEstimate,
-    ViewEstimate,
+    Adjustment, Candidate, Chosen, Consistency, Decision, NextPoint, NextTarget, PointKind,
+    Procedure, StateEstimate, Timings, ViewEstimate,
 };
-use drape_garment::{GarmentSpec, Sizes, Style};
+use drape_garment::{GarmentSpec, HoldSpec, NodeId, Sizes, Style};
 use drape_io::estimate::{read_estimate, write_estimate};
 use drape_io::file_error::FileError;
 use drape_io::image::{ImageFileError, read_mask, read_rgb_image, write_png};
@@ -91,11 +90,10 @@ fn missing_and_corrupt_images_name_the_file() {
 fn candidate(index: usize, r: f64, dropped: Option<&str>) -> Candidate {
     Candidate {
         index,
-        state: index as u32 + 1,
-        held: format!("node:{}", index + 1),
+        held: HoldSpec::Node(NodeId(index as u32 + 1)),
         mirrored: false,
         dropped: dropped.map(String::from),
-        length_ratio: 1.0,
+        length_ratio: Some(1.0),
         adjustment: Adjustment {
             shift_px: -3.0,
             width_ratio_left: 0.9,
@@ -124,7 +122,7 @@ fn sample_estimate() -> StateEstimate {
         waived: false,
     });
     let left = ViewEstimate {
-        grip_px: [320.0, 90.0],
+        grip_px: Some([320.0, 90.0]),
         region_pixels: 5000,
         no_region: None,
         candidates: vec![
@@ -135,7 +133,7 @@ fn sample_estimate() -> StateEstimate {
         chosen: Some(0),
     };
     let right = ViewEstimate {
-        grip_px: [f64::NAN, f64::NAN],
+        grip_px: None,
         region_pixels: 0,
         no_region: Some("the holding point is outside the image".into()),
         candidates: Vec::new(),
@@ -146,15 +144,24 @@ fn sample_estimate() -> StateEstimate {
         views: [left.clone(), right.clone()],
         further_looks: vec![[right, left]],
         decision: Decision {
-            state: Some(13),
-            held: Some("node:13".into()),
-            index: Some(12),
-            mirrored: Some(false),
+            chosen: Some(Chosen {
+                index: 12,
+                held: HoldSpec::Node(NodeId(13)),
+                mirrored: false,
+                next: NextTarget::of([Some(next), None]),
+            }),
             confidence: 0.8,
             reason: "only one view found a consistent state".into(),
-            next_point: [Some(next), None],
         },
-        timing_s: BTreeMap::from([("observed_region", 0.001), ("overlap_ratio", 0.004)]),
+        shape: None,
+    }
+}
+
+fn sample_timings() -> Timings {
+    Timings {
+        observed_region: 0.001,
+        overlap_ratio: 0.004,
+        ..Timings::default()
     }
 }
 
@@ -162,25 +169,24 @@ fn sample_estimate() -> StateEstimate {
 fn estimate_files_carry_the_keys_scripts_rely_on() {
     let dir = temp_dir("estimate");
     let path = s(&dir.join("out").join("estimate.json"));
-    write_estimate(&path, &sample_estimate(), json!({"left": "left.png"})).unwrap();
+    write_estimate(
+        &path,
+        &sample_estimate(),
+        &sample_timings(),
+        json!({"left": "left.png"}),
+    )
+    .unwrap();
     let value = read_estimate(&path).unwrap();
     assert_eq!(value["format"], "drape.estimate/1");
     assert_eq!(value["procedure"], "extended");
     assert_eq!(value["decision"]["state"], 13);
     assert_eq!(value["decision"]["confidence"], 0.8);
-    assert_eq!(
-        value["decision"]["next_point"]["left"]["kind"],
-        "target_part"
-    );
-    assert_eq!(
-        value["decision"]["next_point"]["left"]["part"],
-        "left_shoulder"
-    );
-    assert_eq!(
-        value["decision"]["next_point"]["left"]["pixel"],
-        json!([320.0, 200.0])
-    );
-    assert!(value["decision"]["next_point"]["right"].is_null());
+    assert_eq!(value["decision"]["held"], "node:13");
+    let next = &value["decision"]["next"];
+    assert_eq!(next["agreement"], "agreed");
+    assert_eq!(next["kind"], "target_part");
+    assert_eq!(next["part"], "left_shoulder");
+    assert_eq!(next["pixels"], json!([[320.0, 200.0], null]));
     let left = &value["views"]["left"];
     assert_eq!(left["chosen"], 0);
     assert_eq!(left["candidates"][0]["r"], 1.9);
@@ -188,11 +194,11 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
     assert_eq!(left["candidates"][0]["adjustment"]["width_ratio_left"], 0.9);
     assert_eq!(left["candidates"][0]["consistency"]["consistent"], true);
     assert_eq!(left["candidates"][2]["dropped"], "too long");
-    // A pixel that does not exist is null, not NaN (which is not JSON).
-    assert_eq!(value["views"]["right"]["grip_px"], json!([null, null]));
+    // A pixel that does not exist is null.
+    assert!(value["views"]["right"]["grip_px"].is_null());
     // A further look's views, by name as the first look's.
     let look = &value["further_looks"][0];
-    assert_eq!(look["left"]["grip_px"], json!([null, null]));
+    assert!(look["left"]["grip_px"].is_null());
     assert_eq!(look["right"]["candidates"][0]["r"], 1.9);
     assert_eq!(value["timing_s"]["overlap_ratio"], 0.004);
     assert_eq!(value["inputs"]["left"], "left.png");
@@ -202,7 +208,8 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
 fn estimate_files_without_the_required_keys_are_refused() {
     let dir = temp_dir("estimate-bad");
     let path = s(&dir.join("estimate.json"));
-    let mut good = drape_io::estimate::estimate_to_value(&sample_estimate(), json!({}));
+    let mut good =
+        drape_io::estimate::estimate_to_value(&sample_estimate(), &sample_timings(), json!({}));
     for (field, breaks) in [
         ("format", json!("drape.prediction/1")),
         ("decision.state", json!(0)),

@@ -31,17 +31,6 @@ pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
             state.nodes.iter().map(|p| Point2::new(p.x, p.z)).collect(),
         ));
     }
-    let span = |pts: &[Point2]| {
-        let (mut lo, mut hi) = (
-            Point2::new(f64::MAX, f64::MAX),
-            Point2::new(f64::MIN, f64::MIN),
-        );
-        for p in pts {
-            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
-        (lo, hi)
-    };
     let cell = panels.iter().fold((0.0f64, 0.0f64), |(w, h), (_, pts)| {
         let (lo, hi) = span(pts);
         (w.max(hi.x - lo.x), h.max(hi.y - lo.y))
@@ -74,35 +63,58 @@ pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
                 format!("state {title}")
             }
         );
-        for &[a, b, c] in &model.triangles {
-            let corners: Vec<String> = [a, b, c]
-                .iter()
-                .map(|&i| {
-                    let (x, y) = at(pts[i]);
-                    format!("{x:.1},{y:.1}")
-                })
-                .collect();
-            let _ = writeln!(
-                svg,
-                r##"<polygon points="{}" fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8"/>"##,
-                corners.join(" ")
-            );
-        }
-        for (i, &p) in pts.iter().enumerate() {
-            let (x, y) = at(p);
-            let _ = writeln!(
-                svg,
-                r##"<circle cx="{x:.1}" cy="{y:.1}" r="2" fill="#c03030"/>"##
-            );
-            let _ = writeln!(
-                svg,
-                r##"<text x="{:.1}" y="{:.1}" font-size="8" fill="#603030">{}</text>"##,
-                x + 2.5,
-                y - 2.5,
-                i + 1
-            );
-        }
+        draw_shape(&mut svg, model, pts, at);
     }
     svg.push_str("</svg>\n");
     svg
+}
+
+/// The smallest box holding `pts`: its low and high corners.
+fn span(pts: &[Point2]) -> (Point2, Point2) {
+    let (mut lo, mut hi) = (
+        Point2::new(f64::MAX, f64::MAX),
+        Point2::new(f64::MIN, f64::MIN),
+    );
+    for p in pts {
+        lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    (lo, hi)
+}
+
+/// One shape's triangles and numbered nodes, its points placed by `at`.
+fn draw_shape(
+    svg: &mut String,
+    model: &GarmentModel,
+    pts: &[Point2],
+    at: impl Fn(Point2) -> (f64, f64),
+) {
+    for &[a, b, c] in &model.triangles {
+        let corners: Vec<String> = [a, b, c]
+            .iter()
+            .map(|&i| {
+                let (x, y) = at(pts[i]);
+                format!("{x:.1},{y:.1}")
+            })
+            .collect();
+        let _ = writeln!(
+            svg,
+            r##"<polygon points="{}" fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8"/>"##,
+            corners.join(" ")
+        );
+    }
+    for (i, &p) in pts.iter().enumerate() {
+        let (x, y) = at(p);
+        let _ = writeln!(
+            svg,
+            r##"<circle cx="{x:.1}" cy="{y:.1}" r="2" fill="#c03030"/>"##
+        );
+        let _ = writeln!(
+            svg,
+            r##"<text x="{:.1}" y="{:.1}" font-size="8" fill="#603030">{}</text>"##,
+            x + 2.5,
+            y - 2.5,
+            i + 1
+        );
+    }
 }

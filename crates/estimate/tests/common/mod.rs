@@ -24,3 +24,27 @@ pub fn pullover() -> &'static (GarmentModel, PredictionSet) {
         )
     })
 }
+
+/// Section IV on the `first` look and `further` ones, with an estimator
+/// made for this call.
+#[allow(dead_code)]
+pub fn estimate_looks(
+    first: &drape_estimate::Observation,
+    further: &[drape_estimate::Observation],
+    set: &PredictionSet,
+    model: &GarmentModel,
+    params: &drape_estimate::EstimateParams,
+) -> Result<drape_estimate::StateEstimate, drape_estimate::EstimateError> {
+    let looks: Vec<_> = std::iter::once(first).chain(further).cloned().collect();
+    drape_estimate::Estimator::new(set.clone(), model.clone(), params.clone())?.estimate(&looks)
+}
+
+/// Section IV on one look.
+pub fn estimate(
+    look: &drape_estimate::Observation,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    params: &drape_estimate::EstimateParams,
+) -> Result<drape_estimate::StateEstimate, drape_estimate::EstimateError> {
+    estimate_looks(look, &[], set, model, params)
+}

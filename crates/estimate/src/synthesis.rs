@@ -1,0 +1,130 @@
+//! Step 7, synthesis: one decision from the two views' choices.
+
+use std::collections::BTreeMap;
+
+use drape_geom::Real;
+use drape_predict::PredictionSet;
+
+use crate::ranking::summed_r;
+use crate::result::{Candidate, Chosen, Decision, NextPoint, NextTarget, ViewEstimate};
+use crate::scoring::VIEWS;
+use crate::{EstimateParams, Procedure};
+
+/// Step 7: one decision from the two views, with `posterior` the
+/// [`crate::ranking::hold_posterior`] of their states (and those of the
+/// `further_looks`) before the consistency check.
+pub fn synthesise(
+    views: &[ViewEstimate; 2],
+    further_looks: &[[ViewEstimate; 2]],
+    posterior: &[Real],
+    set: &PredictionSet,
+    params: &EstimateParams,
+) -> Decision {
+    let chosen = views.each_ref().map(|v| v.chosen.map(|k| &v.candidates[k]));
+    // The states' summed R over every view, for the better depth mirror and
+    // to break ties of the posterior.
+    let by_state = summed_r([&views[0], &views[1]], further_looks, params);
+    let pick = Pick {
+        by_state: &by_state,
+        posterior,
+    };
+    let (choice, reason) = match (chosen[0], chosen[1]) {
+        // The same hold, though perhaps not the same of its shapes.
+        (Some(a), Some(b)) if a.held == b.held => {
+            (Some(pick.better(a, b)), "left and right views agree".into())
+        }
+        (Some(only), None) | (None, Some(only)) => (
+            Some((only.index, only.mirrored)),
+            "only one view found a consistent state".into(),
+        ),
+        (None, None) => (None, no_state_reason(views)),
+        (Some(a), Some(b)) => match params.procedure {
+            Procedure::Paper => (
+                None,
+                format!("left view chose {}, right view {}", a.held, b.held),
+            ),
+            Procedure::Extended => (
+                Some(pick.better(a, b)),
+                format!(
+                    "views disagreed ({} vs {}); the likelier hold over every view",
+                    a.held, b.held
+                ),
+            ),
+        },
+    };
+    match choice {
+        Some((index, mirrored)) => Decision {
+            chosen: Some(Chosen {
+                index,
+                held: set.states[index].held,
+                mirrored,
+                next: NextTarget::of(next_points(views, index, mirrored)),
+            }),
+            confidence: pick.confidence(index),
+            reason,
+        },
+        None => Decision {
+            chosen: None,
+            confidence: 0.0,
+            reason,
+        },
+    }
+}
+
+/// How step 7 weighs two views' choices.
+struct Pick<'a> {
+    by_state: &'a BTreeMap<usize, (Real, bool)>,
+    posterior: &'a [Real],
+}
+
+impl Pick<'_> {
+    fn confidence(&self, index: usize) -> Real {
+        self.posterior.get(index).copied().unwrap_or(0.0)
+    }
+
+    /// Of two views' choices, the one more probably within half an edge of
+    /// the hold, then of better summed R over both views; and its better
+    /// depth mirror.
+    fn better(&self, a: &Candidate, b: &Candidate) -> (usize, bool) {
+        let score = |c: &Candidate| {
+            (
+                self.confidence(c.index),
+                self.by_state.get(&c.index).map_or(c.r, |s| s.0),
+            )
+        };
+        let best = if score(a) >= score(b) { a } else { b };
+        let mirrored = self
+            .by_state
+            .get(&best.index)
+            .map_or(best.mirrored, |s| s.1);
+        (best.index, mirrored)
+    }
+}
+
+/// The next point of the decided state in each view, from the decided
+/// depth mirror where that view reached it.
+fn next_points(views: &[ViewEstimate; 2], index: usize, mirrored: bool) -> [Option<NextPoint>; 2] {
+    views.each_ref().map(|view| {
+        let reached = |c: &&Candidate| c.index == index && c.next_point.is_some();
+        let candidates = &view.candidates;
+        candidates
+            .iter()
+            .filter(reached)
+            .find(|c| c.mirrored == mirrored)
+            .or_else(|| candidates.iter().find(reached))
+            .and_then(|c| c.next_point.clone())
+    })
+}
+
+/// Why neither view chose a state.
+fn no_state_reason(views: &[ViewEstimate; 2]) -> String {
+    views
+        .iter()
+        .zip(VIEWS)
+        .map(|(v, name)| {
+            let why = v.no_region.as_deref().unwrap_or("no consistent state");
+            format!("{name}: {why}")
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
