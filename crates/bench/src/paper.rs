@@ -197,22 +197,13 @@ struct SceneInputs {
 /// Reads the inputs of a scene folder written by `write_scene`.
 fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
     let path = |name: &str| dir.join(name).display().to_string();
-    let image =
-        |name: &str| drape_io::image::read_rgb_image(&path(name)).map_err(|e| e.to_string());
-    let rig = drape_io::rig::read_rig(&path("rig.json"), &Default::default())
-        .map_err(|e| e.to_string())?
-        .rig;
     let further = drape_io::scene::further_look_dirs(dir)
         .iter()
         .map(|look| drape_io::scene::read_look(look).map_err(|e| e.to_string()))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(SceneInputs {
         further,
-        observation: Observation::new(
-            [image("left.png")?, image("right.png")?],
-            rig,
-            drape_io::pose::read_pose(&path("grip.json")).map_err(|e| e.to_string())?,
-        ),
+        observation: drape_io::scene::read_look(dir).map_err(|e| e.to_string())?,
         garment_known: drape_io::garment::read_garment(&path("garment.json"))
             .map_err(|e| e.to_string())?,
         truth_nodes: read_truth_nodes(&path("truth.json"))?,
@@ -448,7 +439,8 @@ fn other_models(cell: &WorldParams) -> [OtherModel; 2] {
 /// The twin garment of `spec`: its sizes perturbed by up to `size_error`,
 /// seeded by [`TWIN_SEED`].
 fn twin_of(spec: &GarmentSpec, size_error: f64) -> Result<GarmentSpec, String> {
-    drape_world::scene::perturbed_sizes(spec, size_error, TWIN_SEED).map_err(|e| e.to_string())
+    spec.perturbed(size_error, TWIN_SEED)
+        .map_err(|e| e.to_string())
 }
 
 /// The cloth prediction model's set of `garment`, read from the prediction

@@ -86,6 +86,33 @@ impl GarmentSpec {
             material: Material::stiff(),
         }
     }
+
+    /// The same garment with every size scaled by `1 + e`, `e` drawn
+    /// uniformly in ±`error` from `seed`: a tape measure's reading of it (the
+    /// simulated cell's measured garment), or another garment of the same
+    /// make (the cloth prediction model's variants). The same seed gives
+    /// the same sizes forever.
+    pub fn perturbed(&self, error: f64, seed: u64) -> Result<GarmentSpec, GarmentError> {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0x5157_a3e5_0000_0001);
+        let given: Vec<(String, f64)> = self
+            .sizes
+            .iter()
+            .map(|(name, value)| {
+                let e = if error > 0.0 {
+                    rng.random_range(-error..=error)
+                } else {
+                    0.0
+                };
+                (name.to_string(), value * (1.0 + e))
+            })
+            .collect();
+        Ok(GarmentSpec {
+            style: self.style,
+            sizes: Sizes::new(self.style, &given)?,
+            material: self.material,
+        })
+    }
 }
 
 /// Why a garment cannot be built.

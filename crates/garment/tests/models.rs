@@ -259,3 +259,16 @@ fn size_errors_print_extreme_values_readably() {
         .to_string();
     assert!(message.contains("= 1e300 m"), "{message}");
 }
+
+#[test]
+fn perturbed_sizes_stay_within_the_error_and_follow_the_seed() {
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let a = spec.perturbed(0.03, 7).unwrap();
+    assert_eq!(a, spec.perturbed(0.03, 7).unwrap());
+    assert_ne!(a, spec.perturbed(0.03, 8).unwrap());
+    for ((name, true_m), (_, measured_m)) in spec.sizes.iter().zip(a.sizes.iter()) {
+        let e = measured_m / true_m - 1.0;
+        assert!(e.abs() <= 0.03 + 1e-12 && e != 0.0, "{name}: {e}");
+    }
+    assert_eq!(spec.perturbed(0.0, 7).unwrap(), spec);
+}

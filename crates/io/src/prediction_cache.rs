@@ -37,7 +37,6 @@ use drape_physics::spring_model::SolveDiagnostics;
 use drape_predict::{
     Holds, MODEL_VERSION, PredictError, PredictedState, PredictionSet, Surface, hold_specs, predict,
 };
-use drape_world::scene::perturbed_sizes;
 use drape_world::{WorldError, WorldParams, hanging_shapes};
 use serde_json::Value;
 
@@ -170,7 +169,9 @@ pub fn predict_cloth(
     for variant in 0..variants {
         let garment = match variant {
             0 => spec.clone(),
-            v => perturbed_sizes(spec, CLOTH_MODEL_SIZE_SPREAD, v as u64)?,
+            v => spec
+                .perturbed(CLOTH_MODEL_SIZE_SPREAD, v as u64)
+                .map_err(PredictError::from)?,
         };
         let model = GarmentModel::build(&garment).map_err(PredictError::from)?;
         let specs = hold_specs(&model, holds);
