@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 
 use drape_camera::StereoRig;
 use drape_estimate::Observation;
-use drape_geom::Pose;
+use drape_geom::{Pose, Vector3};
 use drape_world::render::View;
-use drape_world::scene::{Look, Scene};
+use drape_world::scene::{Look, Scene, SceneTruth};
 
 /// Why a scene folder could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -51,13 +51,55 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<Vec<String>, SceneFileEr
     crate::garment::write_garment(&p, &scene.garment_known).map_err(|e| file(&e))?;
     written.push(p);
     let p = path_of("truth.json");
-    let text = serde_json::to_string_pretty(&scene.truth.to_json()).expect("JSON values serialise");
+    let text =
+        serde_json::to_string_pretty(&truth_json(&scene.truth)).expect("JSON values serialise");
     std::fs::write(&p, text + "\n").map_err(|source| SceneFileError::Io {
         path: p.clone(),
         source,
     })?;
     written.push(p);
     Ok(written)
+}
+
+fn vec_json(v: &Vector3) -> serde_json::Value {
+    serde_json::json!([v.x, v.y, v.z])
+}
+
+/// A scene's truth as `truth.json` (`drape.truth/1`; keys as in
+/// ARCHITECTURE.md).
+pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
+    let parts: serde_json::Map<String, serde_json::Value> = truth
+        .parts
+        .iter()
+        .map(|p| {
+            (
+                p.name.clone(),
+                serde_json::json!({
+                    "node": p.node,
+                    "world": vec_json(&p.world.coords),
+                    "normal": vec_json(&p.normal),
+                    "edge_tangent": vec_json(&p.edge_tangent),
+                    "into_cloth": vec_json(&p.into_cloth),
+                    "visible": {"left": p.visible[0], "right": p.visible[1]},
+                }),
+            )
+        })
+        .collect();
+    serde_json::json!({
+        "format": "drape.truth/1",
+        "held": {
+            "spec": truth.held.spec.to_string(),
+            "nearest_node": truth.held.nearest_node,
+            "distance_m": truth.held.distance_m,
+            "world": vec_json(&truth.held.world.coords),
+        },
+        "parts": parts,
+        "nodes": truth.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
+        "ruffle": truth.ruffle.map(|r| serde_json::json!({
+            "amplitude_m": r.amplitude_m,
+            "seed": r.seed,
+        })),
+    })
 }
 
 /// The folder of a scene's look `number` (2 for the first further look).

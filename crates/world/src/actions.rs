@@ -180,6 +180,29 @@ impl World {
         Ok(self.sim.settle(&self.params.relax)?)
     }
 
+    /// Moves the garment and every holding gripper rigidly by `moved` (a
+    /// world-frame motion: each position `p` becomes `moved · p`, each
+    /// gripper pose `P` becomes `moved · P`, velocities turn with it), and
+    /// does not settle. A garment at rest stays at rest under a turn about
+    /// the vertical, since gravity and the table are the same about it;
+    /// under any other motion it is left where the motion puts it.
+    pub fn move_rigidly(&mut self, moved: &Pose) {
+        for p in &mut self.sim.x {
+            *p = moved * *p;
+        }
+        for v in &mut self.sim.v {
+            *v = moved.rotation * *v;
+        }
+        for gripper in [self.first.as_mut(), self.second.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            gripper.world_from_grip = moved * gripper.world_from_grip;
+            self.sim
+                .move_attachment(&gripper.attachment, &gripper.world_from_grip);
+        }
+    }
+
     /// The gripper `hand`, when it holds the garment.
     pub fn gripper(&self, hand: Hand) -> Option<&Gripper> {
         match hand {

@@ -28,6 +28,7 @@
 //! ```
 
 pub mod actions;
+pub mod cell;
 pub mod mesh;
 pub mod render;
 pub mod scene;
@@ -42,6 +43,7 @@ use drape_physics::cloth::{
 };
 
 pub use actions::{GraspReport, Hand, Jaws};
+pub use cell::Cell;
 pub use mesh::{DenseMesh, MeshError, mesh_garment};
 
 /// Errors of the simulated cell.

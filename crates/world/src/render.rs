@@ -115,6 +115,14 @@ pub struct View {
     pub depth_m: Vec<Real>,
 }
 
+impl View {
+    /// The view's colour image.
+    pub fn rgb_image(&self) -> image::RgbImage {
+        image::RgbImage::from_raw(self.width as u32, self.height as u32, self.rgb.clone())
+            .expect("a view holds width × height × 3 bytes")
+    }
+}
+
 /// Area-weighted vertex normals of a mesh (unit, or zero for an isolated
 /// vertex).
 pub fn vertex_normals(x: &[Point3], triangles: &[[usize; 3]]) -> Vec<Vector3> {

@@ -41,13 +41,14 @@
 //! fidelity is measured.
 
 use drape_camera::{CameraError, StereoRig, StereoRigSpec};
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Sizes};
-use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
+use drape_garment::{GarmentSpec, HoldSpec, Sizes};
+use drape_geom::{Point3, Pose, Real, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
+use crate::cell::{Cell, turn_about_grip};
 use crate::render::{RenderParams, Surface, View, gripper_surface, render_view, vertex_normals};
-use crate::{World, WorldError, WorldParams};
+use crate::{Hand, World, WorldError, WorldParams};
 
 /// How to make a scene (plain data; defaults are the default cell).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -191,27 +192,23 @@ pub fn perturbed_sizes(
 }
 
 /// Builds the world, holds the garment at `hold`, places the rig, renders
-/// both views and collects the truth. The same inputs and seed give the
-/// same scene, byte for byte.
+/// both views and collects the truth: the first look of a [`Cell`] set up
+/// with these inputs. The same inputs and seed give the same scene, byte
+/// for byte.
 pub fn make_scene(
     spec: &GarmentSpec,
     hold: HoldSpec,
     params: &SceneParams,
     seed: u64,
 ) -> Result<Scene, WorldError> {
-    let garment = GarmentModel::build(spec).map_err(|e| WorldError::Hold(e.to_string()))?;
-    let mut world = World::new(garment, &params.world)?;
-    let report = world.hold(hold)?;
-    let grip = world
-        .first
-        .as_ref()
+    let mut cell = Cell::hold(spec, hold, params, seed)?;
+    let views = cell.observe_views();
+    let truth = cell.truth_in(&views);
+    let world_from_grip = cell
+        .world_from_grip(Hand::First)
         .ok_or(WorldError::NotHolding("first"))?;
-    let world_from_grip = grip.world_from_grip;
-    let rig =
-        rig_for_grip(params, &world_from_grip).map_err(|e| WorldError::Hold(e.to_string()))?;
-    let views = render_world(&world, &rig, &params.render, seed);
-    let truth = scene_truth(&world, hold, &report, &rig, &views);
     let garment_known = perturbed_sizes(spec, params.size_error, seed)?;
+    let (world, rig, report) = cell.into_parts();
     Ok(Scene {
         world,
         rig,
@@ -253,37 +250,23 @@ pub struct Look {
 
 /// The scene as its rig sees it after the first gripper turned the garment
 /// by `turn_rad` about the vertical through the held point (noise seeds
-/// derived from `seed`). The whole cell is turned rigidly, cloth and
+/// derived from `seed`): what [`Cell::observe`] sees after
+/// [`Cell::turn_first_gripper`]. The whole cell is turned rigidly, cloth and
 /// grippers: once the swing has died down, a garment hanging from one point
 /// hangs the same in the grip frame whichever way the gripper faces, since
 /// gravity is the same about the vertical. The cloth is not settled again.
+///
+/// The scene's world is borrowed, so it is turned here in the rendering
+/// only, by the same motion ([`turn_about_grip`]) that the cell applies to
+/// its world: the images are the cell's, byte for byte.
 pub fn turned_look(scene: &Scene, params: &RenderParams, turn_rad: Real, seed: u64) -> Look {
-    let held = Point3::from(scene.world_from_grip.translation.vector);
-    let turn = Pose::rotation_wrt_point(
-        Rotation::from_axis_angle(&Vector3::z_axis(), turn_rad),
-        held,
-    );
-    let world = &scene.world;
-    let cloth = Surface {
-        vertices: world.sim.x.iter().map(|p| turn * p).collect(),
-        triangles: world.mesh.triangles.clone(),
-    };
-    let grippers = holding_grippers(world, &turn);
+    let turn = turn_about_grip(&scene.world_from_grip, turn_rad);
     Look {
         turn_rad,
         rig: scene.rig.clone(),
         world_from_grip: turn * scene.world_from_grip,
-        views: render_surfaces(&cloth, &grippers, &scene.rig, params, seed),
+        views: render_moved(&scene.world, &turn, &scene.rig, params, seed),
     }
-}
-
-/// The surfaces of the holding grippers, each placed at `moved` times its pose.
-fn holding_grippers(world: &World, moved: &Pose) -> Vec<Surface> {
-    [world.first.as_ref(), world.second.as_ref()]
-        .into_iter()
-        .flatten()
-        .map(|g| gripper_surface(&(moved * g.world_from_grip)))
-        .collect()
 }
 
 /// Renders the world's cloth and holding grippers in both cameras of `rig`
@@ -295,6 +278,32 @@ pub fn render_world(world: &World, rig: &StereoRig, params: &RenderParams, seed:
     };
     let grippers = holding_grippers(world, &Pose::identity());
     render_surfaces(&cloth, &grippers, rig, params, seed)
+}
+
+/// Renders the world's cloth and holding grippers as if moved rigidly by
+/// `moved` ([`World::move_rigidly`]), in both cameras of `rig`.
+fn render_moved(
+    world: &World,
+    moved: &Pose,
+    rig: &StereoRig,
+    params: &RenderParams,
+    seed: u64,
+) -> [View; 2] {
+    let cloth = Surface {
+        vertices: world.sim.x.iter().map(|p| moved * p).collect(),
+        triangles: world.mesh.triangles.clone(),
+    };
+    let grippers = holding_grippers(world, moved);
+    render_surfaces(&cloth, &grippers, rig, params, seed)
+}
+
+/// The surfaces of the holding grippers, each placed at `moved` times its pose.
+fn holding_grippers(world: &World, moved: &Pose) -> Vec<Surface> {
+    [world.first.as_ref(), world.second.as_ref()]
+        .into_iter()
+        .flatten()
+        .map(|g| gripper_surface(&(moved * g.world_from_grip)))
+        .collect()
 }
 
 /// Renders a cloth and grippers in both cameras of `rig`.
@@ -313,7 +322,9 @@ fn render_surfaces(
     })
 }
 
-fn scene_truth(
+/// The truth about `world` held at `hold`, each part's visibility judged in
+/// `views` of `rig`.
+pub(crate) fn scene_truth(
     world: &World,
     hold: HoldSpec,
     report: &crate::HoldReport,
@@ -431,46 +442,4 @@ fn boundary_neighbours(triangles: &[[usize; 3]], n: usize) -> Vec<Option<(usize,
             _ => None,
         })
         .collect()
-}
-
-fn vec_json(v: &Vector3) -> serde_json::Value {
-    serde_json::json!([v.x, v.y, v.z])
-}
-
-impl SceneTruth {
-    /// `truth.json` (`drape.truth/1`; keys as in ARCHITECTURE.md).
-    pub fn to_json(&self) -> serde_json::Value {
-        let parts: serde_json::Map<String, serde_json::Value> = self
-            .parts
-            .iter()
-            .map(|p| {
-                (
-                    p.name.clone(),
-                    serde_json::json!({
-                        "node": p.node,
-                        "world": vec_json(&p.world.coords),
-                        "normal": vec_json(&p.normal),
-                        "edge_tangent": vec_json(&p.edge_tangent),
-                        "into_cloth": vec_json(&p.into_cloth),
-                        "visible": {"left": p.visible[0], "right": p.visible[1]},
-                    }),
-                )
-            })
-            .collect();
-        serde_json::json!({
-            "format": "drape.truth/1",
-            "held": {
-                "spec": self.held.spec.to_string(),
-                "nearest_node": self.held.nearest_node,
-                "distance_m": self.held.distance_m,
-                "world": vec_json(&self.held.world.coords),
-            },
-            "parts": parts,
-            "nodes": self.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
-            "ruffle": self.ruffle.map(|r| serde_json::json!({
-                "amplitude_m": r.amplitude_m,
-                "seed": r.seed,
-            })),
-        })
-    }
 }
