@@ -232,3 +232,56 @@ fn write_look_files(
     written.push(p);
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_garment::HoldSpec;
+    use drape_geom::{NodeId, Point3};
+    use drape_world::Ruffle;
+    use drape_world::scene::{HeldTruth, PartTruth};
+
+    #[test]
+    fn the_truth_file_holds_the_held_point_parts_nodes_and_ruffle() {
+        let truth = SceneTruth {
+            held: HeldTruth {
+                spec: HoldSpec::Node(NodeId(10)),
+                nearest_node: 10,
+                distance_m: 0.0,
+                world: Point3::new(0.0, 0.0, 1.5),
+            },
+            parts: vec![PartTruth {
+                name: "left_shoulder".into(),
+                node: 1,
+                world: Point3::new(0.1, 0.2, 0.3),
+                normal: Vector3::y(),
+                edge_tangent: Vector3::x(),
+                into_cloth: -Vector3::z(),
+                visible: [true, false],
+            }],
+            nodes: vec![Point3::new(1.0, 2.0, 3.0)],
+            ruffle: Some(Ruffle {
+                amplitude_m: 0.02,
+                seed: 4,
+            }),
+        };
+        let json = truth_json(&truth);
+        assert_eq!(json["format"], "drape.truth/1");
+        assert_eq!(json["held"]["spec"], "node:10");
+        assert_eq!(json["held"]["world"], serde_json::json!([0.0, 0.0, 1.5]));
+        let part = &json["parts"]["left_shoulder"];
+        assert_eq!(part["node"], 1);
+        assert_eq!(part["into_cloth"], serde_json::json!([-0.0, -0.0, -1.0]));
+        assert_eq!(
+            part["visible"],
+            serde_json::json!({"left": true, "right": false})
+        );
+        assert_eq!(json["nodes"], serde_json::json!([[1.0, 2.0, 3.0]]));
+        assert_eq!(json["ruffle"]["seed"], 4);
+        let flat = truth_json(&SceneTruth {
+            ruffle: None,
+            ..truth
+        });
+        assert!(flat["ruffle"].is_null());
+    }
+}

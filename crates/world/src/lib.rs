@@ -18,6 +18,38 @@
 //! the grip plane (grip +Y = cloth normal, +Z = approach pointing down), and
 //! the garment settles to its static hanging shape.
 //!
+//! A [`Cell`] is the cell as a robot program sees it: set up around the
+//! first hold, with its stereo rig mounted once and fixed from then on, it
+//! gives an observation (both images, the rig, the first gripper's pose)
+//! whenever asked, the truth at any moment, and the actions. Here a towel,
+//! meshed coarsely to keep the example fast, hangs from a corner and is
+//! seen twice, the second time turned by 45°:
+//!
+//! ```
+//! use drape_garment::{GarmentSpec, HoldSpec, NodeId, Style};
+//! use drape_world::scene::SceneParams;
+//! use drape_world::{Cell, Hand, WorldParams};
+//! let params = SceneParams {
+//!     world: WorldParams { edge_m: 0.05, ..WorldParams::default() },
+//!     ..SceneParams::default()
+//! };
+//! let towel = GarmentSpec::with_defaults(Style::Towel);
+//! let mut cell = Cell::hold(&towel, HoldSpec::Node(NodeId(1)), &params, 7)?;
+//! let look = cell.observe()?;
+//! assert_eq!(look.images[0].dimensions(), look.rig.left().image_size());
+//! assert!(look.masks.iter().all(Option::is_none), "a robot has no perfect mask");
+//! cell.turn_first_gripper(-45_f64.to_radians())?;
+//! let turned = cell.observe()?;
+//! assert_eq!(turned.rig, look.rig, "the rig does not move");
+//! assert_ne!(turned.images, look.images);
+//! assert_eq!(Some(turned.world_from_grip), cell.world_from_grip(Hand::First));
+//! let truth = cell.truth();
+//! assert_eq!(truth.held.nearest_node, 1);
+//! # Ok::<(), drape_world::WorldError>(())
+//! ```
+//!
+//! The world alone, without rig or renderer:
+//!
 //! ```no_run
 //! use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 //! use drape_world::{World, WorldParams};
