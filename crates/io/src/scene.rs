@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 
 use drape_camera::StereoRig;
 use drape_estimate::Observation;
-use drape_geom::Pose;
+use drape_geom::{Pose, Vector3};
 use drape_world::render::View;
-use drape_world::scene::{Look, Scene};
+use drape_world::scene::{Look, Scene, SceneTruth};
 
 /// Why a scene folder could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -51,13 +51,55 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<Vec<String>, SceneFileEr
     crate::garment::write_garment(&p, &scene.garment_known).map_err(|e| file(&e))?;
     written.push(p);
     let p = path_of("truth.json");
-    let text = serde_json::to_string_pretty(&scene.truth.to_json()).expect("JSON values serialise");
+    let text =
+        serde_json::to_string_pretty(&truth_json(&scene.truth)).expect("JSON values serialise");
     std::fs::write(&p, text + "\n").map_err(|source| SceneFileError::Io {
         path: p.clone(),
         source,
     })?;
     written.push(p);
     Ok(written)
+}
+
+fn vec_json(v: &Vector3) -> serde_json::Value {
+    serde_json::json!([v.x, v.y, v.z])
+}
+
+/// A scene's truth as `truth.json` (`drape.truth/1`; keys as in
+/// ARCHITECTURE.md).
+pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
+    let parts: serde_json::Map<String, serde_json::Value> = truth
+        .parts
+        .iter()
+        .map(|p| {
+            (
+                p.name.clone(),
+                serde_json::json!({
+                    "node": p.node,
+                    "world": vec_json(&p.world.coords),
+                    "normal": vec_json(&p.normal),
+                    "edge_tangent": vec_json(&p.edge_tangent),
+                    "into_cloth": vec_json(&p.into_cloth),
+                    "visible": {"left": p.visible[0], "right": p.visible[1]},
+                }),
+            )
+        })
+        .collect();
+    serde_json::json!({
+        "format": "drape.truth/1",
+        "held": {
+            "spec": truth.held.spec.to_string(),
+            "nearest_node": truth.held.nearest_node,
+            "distance_m": truth.held.distance_m,
+            "world": vec_json(&truth.held.world.coords),
+        },
+        "parts": parts,
+        "nodes": truth.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
+        "ruffle": truth.ruffle.map(|r| serde_json::json!({
+            "amplitude_m": r.amplitude_m,
+            "seed": r.seed,
+        })),
+    })
 }
 
 /// The folder of a scene's look `number` (2 for the first further look).
@@ -189,4 +231,57 @@ fn write_look_files(
     crate::pose::write_pose(&p, world_from_grip).map_err(|e| file(&e))?;
     written.push(p);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_garment::HoldSpec;
+    use drape_geom::{NodeId, Point3};
+    use drape_world::Ruffle;
+    use drape_world::scene::{HeldTruth, PartTruth};
+
+    #[test]
+    fn the_truth_file_holds_the_held_point_parts_nodes_and_ruffle() {
+        let truth = SceneTruth {
+            held: HeldTruth {
+                spec: HoldSpec::Node(NodeId(10)),
+                nearest_node: 10,
+                distance_m: 0.0,
+                world: Point3::new(0.0, 0.0, 1.5),
+            },
+            parts: vec![PartTruth {
+                name: "left_shoulder".into(),
+                node: 1,
+                world: Point3::new(0.1, 0.2, 0.3),
+                normal: Vector3::y(),
+                edge_tangent: Vector3::x(),
+                into_cloth: -Vector3::z(),
+                visible: [true, false],
+            }],
+            nodes: vec![Point3::new(1.0, 2.0, 3.0)],
+            ruffle: Some(Ruffle {
+                amplitude_m: 0.02,
+                seed: 4,
+            }),
+        };
+        let json = truth_json(&truth);
+        assert_eq!(json["format"], "drape.truth/1");
+        assert_eq!(json["held"]["spec"], "node:10");
+        assert_eq!(json["held"]["world"], serde_json::json!([0.0, 0.0, 1.5]));
+        let part = &json["parts"]["left_shoulder"];
+        assert_eq!(part["node"], 1);
+        assert_eq!(part["into_cloth"], serde_json::json!([-0.0, -0.0, -1.0]));
+        assert_eq!(
+            part["visible"],
+            serde_json::json!({"left": true, "right": false})
+        );
+        assert_eq!(json["nodes"], serde_json::json!([[1.0, 2.0, 3.0]]));
+        assert_eq!(json["ruffle"]["seed"], 4);
+        let flat = truth_json(&SceneTruth {
+            ruffle: None,
+            ..truth
+        });
+        assert!(flat["ruffle"].is_null());
+    }
 }
