@@ -1,16 +1,23 @@
-//! `drape demo [--out DIR]`: the main job on built-in defaults.
+//! `drape demo [--out DIR]`: the main job on built-in defaults, through the
+//! libraries as a robot program would call them.
 //!
 //! The default adult pullover is held near its hem (at the left hem corner)
-//! in the simulated cell; the vision module computes its prediction set,
-//! looks at the stereo pair and decides which state the garment is in and
-//! where the next part to hold lies in each image. Everything lands in DIR
-//! with a `report.html` that shows it.
+//! in the simulated cell, which writes the look to `DIR/scene` as a camera
+//! rig would. From there the vision module sees only that folder: the
+//! stereo pair, the rig, the first gripper's pose and the garment as a tape
+//! measure gives it. It computes the garment's prediction set, estimates
+//! which state the garment is in and where the next part to hold lies in
+//! each image. Everything lands in DIR with a `report.html` that shows it;
+//! `drape estimate --scene DIR/scene` reruns the estimate.
 
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
+use drape_estimate::{EstimateParams, Estimator, overlay};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_io::prediction_cache::{PredictionModel, cache_dir_from_env, load_prediction};
+use drape_world::scene::{SceneParams, make_scene};
 
 /// Arguments of `drape demo`.
 #[derive(clap::Args)]
@@ -26,70 +33,134 @@ pub struct Args {
     seed: u64,
 }
 
-/// Runs the steps as the commands a user would type, then writes the report.
+/// One step of the demo: its name, the command that does the same, and
+/// its summary.
+struct Step {
+    name: &'static str,
+    command: String,
+    summary: String,
+}
+
+/// Runs the cell, then the vision module on what the cell wrote, then the
+/// report.
 pub fn run(args: Args) -> Result<String> {
+    let garment = GarmentSpec::with_defaults(Style::Pullover);
     // A hold the default pullover does not have is refused before any step runs.
-    let pullover = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover))?;
+    let pullover = GarmentModel::build(&garment)?;
     args.hold.weights(&pullover).map_err(|e| anyhow!(e))?;
-    let hold = args.hold.to_string();
     let out = &args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let path = |name: &str| out.join(name).display().to_string();
-    let (garment, prediction, scene) = (path("garment.json"), path("prediction"), path("scene"));
-    let seed = args.seed.to_string();
-    let steps: Vec<(&str, Vec<&str>)> = vec![
-        (
-            "garment",
-            vec!["garment", "--style", "pullover", "--out", &garment],
-        ),
-        (
-            "prediction set",
-            vec!["predict", "--garment", &garment, "--out", &prediction],
-        ),
-        (
-            "scene",
-            vec![
-                "scene",
-                "--garment",
-                &garment,
-                "--hold",
-                &hold,
-                "--seed",
-                &seed,
-                "--out",
-                &scene,
-            ],
-        ),
-        ("estimate", vec!["estimate", "--scene", &scene]),
-    ];
-    let mut summaries = Vec::new();
-    for (name, command_line) in steps {
-        eprintln!("demo: {name} ...");
-        let summary =
-            crate::run_command_line(&command_line).with_context(|| format!("demo step {name}"))?;
-        eprintln!("demo: {summary}");
-        summaries.push((name, command_line.join(" "), summary));
-    }
-    let report = path("report.html");
-    std::fs::write(&report, html(&summaries)).with_context(|| format!("cannot write {report}"))?;
-    let estimate = &summaries.last().expect("four steps ran").2;
+    crate::create_output_folder("--out", out)?;
+    let garment_file = out.join("garment.json");
+    drape_io::garment::write_garment(&garment_file.display().to_string(), &garment)?;
+    let scene_dir = out.join("scene");
+    let mut steps = vec![cell_step(&args, &garment, &scene_dir)?];
+    steps.extend(vision_steps(out, &scene_dir)?);
+    let report = out.join("report.html");
+    std::fs::write(&report, html(&steps))
+        .with_context(|| format!("cannot write {}", report.display()))?;
+    let estimate = &steps.last().expect("the estimate ran").summary;
     Ok(format!(
-        "demo: pullover held at {}; {estimate} (report: {report})",
-        args.hold
+        "demo: pullover held at {}; {estimate} (report: {})",
+        args.hold,
+        report.display()
     ))
 }
 
-fn html(summaries: &[(&str, String, String)]) -> String {
+/// The simulated cell: the garment lifted at the hold, the rig's look and
+/// the truth written to `scene_dir`.
+fn cell_step(args: &Args, garment: &GarmentSpec, scene_dir: &Path) -> Result<Step> {
+    eprintln!(
+        "demo: holding the pullover at {} in the simulated cell ...",
+        args.hold
+    );
+    let scene = make_scene(garment, args.hold, &SceneParams::default(), args.seed)?;
+    crate::create_output_folder("--out", scene_dir)?;
+    drape_io::scene::write_scene(&scene, scene_dir)?;
+    drape_io::scene::remove_looks(scene_dir)?;
+    let summary = format!(
+        "the pullover held at {} (nearest node {}), settled {}, both views rendered",
+        args.hold, scene.truth.held.nearest_node, scene.hold.settle.settled
+    );
+    eprintln!("demo: {summary}");
+    Ok(Step {
+        name: "scene",
+        command: format!(
+            "drape scene --garment garment.json --hold {} --seed {} --out scene",
+            args.hold, args.seed
+        ),
+        summary,
+    })
+}
+
+/// The vision module on the scene folder: the measured garment's prediction
+/// set (and its figure in `out/prediction`), then the estimate (in
+/// `scene/estimate`).
+fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
+    let look = drape_io::scene::read_look(scene_dir)?;
+    let measured =
+        drape_io::garment::read_garment(&scene_dir.join("garment.json").display().to_string())?;
+    let model = GarmentModel::build(&measured)?;
+    eprintln!("demo: the prediction set of the measured pullover ...");
+    let cache = cache_dir_from_env(|k| std::env::var(k).ok());
+    let (set, source) =
+        load_prediction(&measured, PredictionModel::Spring, None, cache.as_deref())?;
+    let prediction_dir = out.join("prediction");
+    crate::create_output_folder("--out", &prediction_dir)?;
+    let prediction_file = prediction_dir.join("prediction.json").display().to_string();
+    drape_io::prediction::write_prediction(&prediction_file, &set)?;
+    let svg = prediction_dir.join("prediction.svg");
+    std::fs::write(&svg, drape_predict::prediction_svg(&model, &set))
+        .with_context(|| format!("cannot write {}", svg.display()))?;
+    let predicted = Step {
+        name: "prediction set",
+        command: "drape predict --garment scene/garment.json --out prediction".into(),
+        summary: format!("{} states, {source}", set.states.len()),
+    };
+
+    eprintln!("demo: estimating the state ...");
+    let mut estimator = Estimator::new(set, model, EstimateParams::default())?;
+    let looks = [look];
+    let result = estimator.estimate(&looks)?;
+    let estimate_dir = scene_dir.join("estimate");
+    crate::create_output_folder("--out", &estimate_dir)?;
+    let inputs = serde_json::json!({"scene": scene_dir.display().to_string()});
+    let json = estimate_dir.join("estimate.json").display().to_string();
+    drape_io::estimate::write_estimate(&json, &result, estimator.timings(), inputs)?;
+    let figures = overlay::figures(
+        &looks,
+        &estimator,
+        &result,
+        crate::estimate::CONTACT_SHEET_CANDIDATES,
+    );
+    for (file, image) in figures {
+        drape_io::image::write_png(&estimate_dir.join(file).display().to_string(), &image)?;
+    }
+    let summary = format!(
+        "estimate: {}; {:.1} ms",
+        crate::estimate::verdict(&result),
+        estimator.timings().total() * 1e3
+    );
+    eprintln!("demo: {summary}");
+    let estimated = Step {
+        name: "estimate",
+        command: "drape estimate --scene scene".into(),
+        summary,
+    };
+    Ok(vec![predicted, estimated])
+}
+
+fn html(steps: &[Step]) -> String {
     let mut page = String::from(
         "<!doctype html><meta charset=utf-8><title>drape demo</title>\n\
          <style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%}\
          code{background:#eee;padding:2px 4px}figure{display:inline-block;margin:4px}</style>\n\
          <h1>drape demo</h1>\n",
     );
-    for (name, command, summary) in summaries {
+    for step in steps {
         let _ = writeln!(
             page,
-            "<h2>{name}</h2><p><code>drape {command}</code></p><p>{summary}</p>"
+            "<h2>{}</h2><p>{}</p><p>The same from the command line: <code>{}</code></p>",
+            step.name, step.summary, step.command
         );
     }
     let figures = [

@@ -25,7 +25,7 @@ use drape_io::rig::{RigReadOptions, read_rig};
 use serde_json::json;
 
 /// How many candidates the contact sheets show.
-const CONTACT_SHEET_CANDIDATES: usize = 6;
+pub const CONTACT_SHEET_CANDIDATES: usize = 6;
 
 /// Which Section IV procedure to run.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -268,8 +268,22 @@ pub fn run(args: Args) -> Result<String> {
         write_png(&name(&inputs.out.join(file)), &image)?;
     }
 
+    let verdict = verdict(&result);
+    let look_count = match result.further_looks.len() {
+        0 => String::new(),
+        n => format!(", {} looks", n + 1),
+    };
+    Ok(format!(
+        "estimate: {verdict}; {:.1} ms{look_count}, {source} (wrote {json_path})",
+        seconds * 1e3
+    ))
+}
+
+/// The decision in a summary line: the hold, its confidence and why, and
+/// the next point.
+pub fn verdict(result: &drape_estimate::StateEstimate) -> String {
     let decision = &result.decision;
-    let verdict = match &decision.chosen {
+    match &decision.chosen {
         Some(chosen) => format!(
             "{}{}, confidence {:.2} ({}); next point {}",
             chosen.held,
@@ -283,15 +297,7 @@ pub fn run(args: Args) -> Result<String> {
             next_summary(chosen.next.as_ref()),
         ),
         None => format!("no decision: {}", decision.reason),
-    };
-    let look_count = match result.further_looks.len() {
-        0 => String::new(),
-        n => format!(", {} looks", n + 1),
-    };
-    Ok(format!(
-        "estimate: {verdict}; {:.1} ms{look_count}, {source} (wrote {json_path})",
-        seconds * 1e3
-    ))
+    }
 }
 
 /// The next point in the summary line: per view its pixel and what it is.

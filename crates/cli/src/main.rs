@@ -55,14 +55,6 @@ fn dispatch(command: Command) -> anyhow::Result<String> {
     }
 }
 
-/// Parses and runs a command line as if typed, for commands that chain
-/// others (the demo).
-fn run_command_line(args: &[&str]) -> anyhow::Result<String> {
-    let cli = Cli::try_parse_from(std::iter::once("drape").chain(args.iter().copied()))
-        .map_err(|error| anyhow::anyhow!(usage_error(&error)))?;
-    dispatch(cli.command)
-}
-
 /// Creates the output folder of option `flag` before a long run, so that a
 /// path that cannot be a folder is refused at once rather than at the end.
 fn create_output_folder(flag: &str, dir: &Path) -> anyhow::Result<()> {

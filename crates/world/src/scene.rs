@@ -41,10 +41,8 @@
 //! fidelity is measured.
 
 use drape_camera::{CameraError, StereoRig, StereoRigSpec};
-use drape_garment::{GarmentSpec, HoldSpec, Sizes};
+use drape_garment::{GarmentSpec, HoldSpec};
 use drape_geom::{Point3, Pose, Real, Vector3};
-use rand::{RngExt, SeedableRng};
-use rand_pcg::Pcg64;
 
 use crate::cell::{Cell, turn_about_grip};
 use crate::render::{RenderParams, Surface, View, gripper_surface, render_view, vertex_normals};
@@ -164,33 +162,6 @@ pub fn rig_for_grip(
     StereoRig::looking_at(&params.rig, &centre, &target, &Vector3::z())
 }
 
-/// The sizes of `spec` each scaled by `1 + e`, `e` uniform in ±`error`.
-pub fn perturbed_sizes(
-    spec: &GarmentSpec,
-    error: Real,
-    seed: u64,
-) -> Result<GarmentSpec, WorldError> {
-    let mut rng = Pcg64::seed_from_u64(seed ^ 0x5157_a3e5_0000_0001);
-    let given: Vec<(String, Real)> = spec
-        .sizes
-        .iter()
-        .map(|(name, value)| {
-            let e = if error > 0.0 {
-                rng.random_range(-error..=error)
-            } else {
-                0.0
-            };
-            (name.to_string(), value * (1.0 + e))
-        })
-        .collect();
-    let sizes = Sizes::new(spec.style, &given).map_err(|e| WorldError::Hold(e.to_string()))?;
-    Ok(GarmentSpec {
-        style: spec.style,
-        sizes,
-        material: spec.material,
-    })
-}
-
 /// Builds the world, holds the garment at `hold`, places the rig, renders
 /// both views and collects the truth: the first look of a [`Cell`] set up
 /// with these inputs. The same inputs and seed give the same scene, byte
@@ -207,7 +178,9 @@ pub fn make_scene(
     let world_from_grip = cell
         .world_from_grip(Hand::First)
         .ok_or(WorldError::NotHolding("first"))?;
-    let garment_known = perturbed_sizes(spec, params.size_error, seed)?;
+    let garment_known = spec
+        .perturbed(params.size_error, seed)
+        .map_err(|e| WorldError::Hold(e.to_string()))?;
     let (world, rig, report) = cell.into_parts();
     Ok(Scene {
         world,
