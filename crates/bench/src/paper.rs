@@ -206,22 +206,10 @@ fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
         observation: drape_io::scene::read_look(dir).map_err(|e| e.to_string())?,
         garment_known: drape_io::garment::read_garment(&path("garment.json"))
             .map_err(|e| e.to_string())?,
-        truth_nodes: read_truth_nodes(&path("truth.json"))?,
+        truth_nodes: drape_io::scene::read_truth_nodes(&path("truth.json"))?,
         scene: None,
         dir: Some(dir.to_path_buf()),
     })
-}
-
-/// The coarse nodes' world positions recorded in a `truth.json`.
-fn read_truth_nodes(path: &str) -> Result<Vec<Point3>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-    let truth: Value = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
-    if truth.get("nodes").is_none() {
-        return Err(format!(
-            "{path} has no nodes (written by an older drape): delete its folder to simulate it again"
-        ));
-    }
-    points_of(&truth["nodes"]).ok_or_else(|| format!("{path}: nodes are not [[x, y, z], ...]"))
 }
 
 /// RMS distance of `state`'s nodes, placed at `world_from_grip`, from
@@ -258,18 +246,6 @@ fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
         }
     }
     Ok(())
-}
-
-/// The ruffle the scene folder `dir`'s garment lay in before its hold
-/// (`None` for a flat lay, or no readable truth).
-fn ruffle_of(dir: &Path) -> Option<Ruffle> {
-    let text = std::fs::read_to_string(dir.join("truth.json")).ok()?;
-    let truth: Value = serde_json::from_str(&text).ok()?;
-    let ruffle = truth.get("ruffle")?;
-    Some(Ruffle {
-        amplitude_m: ruffle.get("amplitude_m")?.as_f64()?,
-        seed: ruffle.get("seed")?.as_u64()?,
-    })
 }
 
 /// Whether the scene folder `dir` has this run's turned look: a `look_2`
@@ -633,7 +609,7 @@ fn run_material(
             Some(dir)
                 if dir.join("truth.json").exists()
                     && look_is_current(dir)
-                    && ruffle_of(dir) == lay.world.ruffle =>
+                    && drape_io::scene::read_truth_ruffle(dir) == lay.world.ruffle =>
             {
                 read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
             }
@@ -1259,13 +1235,13 @@ mod tests {
             r#"{"format": "drape.truth/1", "parts": {}}"#,
         )
         .unwrap();
-        let why = read_truth_nodes(&path("old.json")).unwrap_err();
+        let why = drape_io::scene::read_truth_nodes(&path("old.json")).unwrap_err();
         assert!(why.contains("has no nodes") && !why.contains('\n'), "{why}");
         std::fs::write(path("bad.json"), r#"{"nodes": [[0.0, 1.0]]}"#).unwrap();
-        assert!(read_truth_nodes(&path("bad.json")).is_err());
+        assert!(drape_io::scene::read_truth_nodes(&path("bad.json")).is_err());
         std::fs::write(path("good.json"), r#"{"nodes": [[0.0, 1.0, 2.5]]}"#).unwrap();
         assert_eq!(
-            read_truth_nodes(&path("good.json")).unwrap(),
+            drape_io::scene::read_truth_nodes(&path("good.json")).unwrap(),
             vec![Point3::new(0.0, 1.0, 2.5)]
         );
         std::fs::remove_dir_all(&dir).unwrap();
@@ -1332,7 +1308,7 @@ mod tests {
         );
         // A held-out run reads only scenes laid in its ruffle, and others
         // only flat ones.
-        assert_eq!(ruffle_of(&saved), None);
+        assert_eq!(drape_io::scene::read_truth_ruffle(&saved), None);
         let mut lay = params;
         lay.world.ruffle = Some(Ruffle {
             amplitude_m: RUFFLE_AMPLITUDE_M,
@@ -1340,7 +1316,10 @@ mod tests {
         });
         let ruffled = make_scene(&spec, hold("node:1"), &lay, 7).unwrap();
         drape_io::scene::write_scene(&ruffled, &dir.join("ruffled")).unwrap();
-        assert_eq!(ruffle_of(&dir.join("ruffled")), lay.world.ruffle);
+        assert_eq!(
+            drape_io::scene::read_truth_ruffle(&dir.join("ruffled")),
+            lay.world.ruffle
+        );
         // A failure's folder is the scene's files, and its look's only for a
         // run that had it.
         let names = |d: &Path| {

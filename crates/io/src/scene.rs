@@ -233,6 +233,44 @@ fn write_look_files(
     Ok(written)
 }
 
+/// The coarse nodes' world positions a `truth.json` records (node 1 first),
+/// for measuring a predicted shape against the cloth.
+pub fn read_truth_nodes(path: &str) -> Result<Vec<drape_geom::Point3>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let truth: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+    let Some(nodes) = truth.get("nodes") else {
+        return Err(format!(
+            "{path} has no nodes (written by an older drape): delete its folder to simulate it again"
+        ));
+    };
+    let point = |p: &serde_json::Value| match p.as_array()?.as_slice() {
+        [x, y, z] => Some(drape_geom::Point3::new(
+            x.as_f64()?,
+            y.as_f64()?,
+            z.as_f64()?,
+        )),
+        _ => None,
+    };
+    nodes
+        .as_array()
+        .and_then(|ps| ps.iter().map(point).collect())
+        .ok_or_else(|| format!("{path}: nodes are not [[x, y, z], ...]"))
+}
+
+/// The ruffle the garment of the scene folder `dir` lay in before its hold,
+/// as its `truth.json` records it (`None` for a flat lay, or no readable
+/// truth).
+pub fn read_truth_ruffle(dir: &Path) -> Option<drape_world::Ruffle> {
+    let text = std::fs::read_to_string(dir.join("truth.json")).ok()?;
+    let truth: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let ruffle = truth.get("ruffle")?;
+    Some(drape_world::Ruffle {
+        amplitude_m: ruffle.get("amplitude_m")?.as_f64()?,
+        seed: ruffle.get("seed")?.as_u64()?,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
