@@ -140,7 +140,7 @@ fn finds_the_rendered_state_and_caches_the_prediction_set() {
     assert_eq!(estimate["decision"]["state"], 10, "{estimate:#}");
     for view in ["left", "right"] {
         let top = &estimate["views"][view]["candidates"][0];
-        assert_eq!(top["state"], 10, "{view}: {top:#}");
+        assert_eq!(top["held"], "node:10", "{view}: {top:#}");
         assert!(top["r"].as_f64().unwrap() > 1.9, "{view}: {top:#}");
         for figure in ["overlay", "candidates"] {
             let png = out.join(format!("{figure}_{view}.png"));
