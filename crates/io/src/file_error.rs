@@ -30,6 +30,14 @@ pub enum FileError {
         /// What is wrong.
         reason: String,
     },
+    /// An object has a key the format does not have (a typo, usually).
+    #[error("{path}: {unknown}")]
+    UnknownKey {
+        /// The file.
+        path: String,
+        /// The key and the one it probably meant.
+        unknown: UnknownKey,
+    },
 }
 
 impl FileError {
@@ -40,6 +48,133 @@ impl FileError {
             field: field.into(),
             reason: reason.into(),
         }
+    }
+}
+
+/// A key an object of a drape format does not allow, and the allowed key it
+/// probably meant. Shared by every drape-format reader, so that a misspelt
+/// key is refused rather than silently ignored.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnknownKey {
+    /// The key found.
+    pub key: String,
+    /// The object it sits in, as a JSON path (`left`, `states[0]`); empty
+    /// at the top level.
+    pub parent: String,
+    /// The nearest allowed key (edit distance at most 2), if any.
+    pub suggestion: Option<String>,
+    /// Every allowed key, for the message when nothing is near.
+    pub allowed: Vec<String>,
+}
+
+impl std::fmt::Display for UnknownKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "unknown key {:?}", self.key)?;
+        if !self.parent.is_empty() {
+            write!(f, " in {}", self.parent)?;
+        }
+        match &self.suggestion {
+            Some(s) => write!(f, " (did you mean {s:?}?)"),
+            None => write!(f, " (expected one of: {})", self.allowed.join(", ")),
+        }
+    }
+}
+
+/// Checks that every key of `object` is one of `allowed`; `parent` names
+/// the object in the error (empty at the top level). A value that is not an
+/// object passes: its shape is the readers' business.
+pub fn check_keys(
+    object: &serde_json::Value,
+    parent: &str,
+    allowed: &[&str],
+) -> Result<(), UnknownKey> {
+    let Some(map) = object.as_object() else {
+        return Ok(());
+    };
+    match map.keys().find(|k| !allowed.contains(&k.as_str())) {
+        None => Ok(()),
+        Some(key) => Err(UnknownKey {
+            key: key.clone(),
+            parent: parent.to_string(),
+            suggestion: nearest(key, allowed).map(str::to_string),
+            allowed: allowed.iter().map(|a| a.to_string()).collect(),
+        }),
+    }
+}
+
+/// Refuses a key of `object` not in `allowed`, naming the file.
+pub(crate) fn known_keys(
+    path: &str,
+    object: &serde_json::Value,
+    parent: &str,
+    allowed: &[&str],
+) -> Result<(), FileError> {
+    check_keys(object, parent, allowed).map_err(|unknown| FileError::UnknownKey {
+        path: path.into(),
+        unknown,
+    })
+}
+
+/// The allowed key nearest `key` by edit distance (case-insensitive), if
+/// within 2; the first such in `allowed` on a tie.
+fn nearest<'a>(key: &str, allowed: &[&'a str]) -> Option<&'a str> {
+    let key = key.to_lowercase();
+    allowed
+        .iter()
+        .map(|a| (edit_distance(&key, &a.to_lowercase()), *a))
+        .filter(|&(d, _)| d <= 2)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, a)| a)
+}
+
+/// Levenshtein distance, counting an adjacent transposition as one edit
+/// (`materail` is one edit from `material`).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for j in 0..=b.len() {
+        d[0][j] = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = best;
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn unknown_keys_are_named_with_the_nearest_allowed() {
+        let allowed = ["format", "style", "sizes", "material"];
+        assert!(check_keys(&json!({"style": 1, "sizes": {}}), "", &allowed).is_ok());
+        let e = check_keys(&json!({"szies": {}}), "", &allowed).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"unknown key "szies" (did you mean "sizes"?)"#
+        );
+        let e = check_keys(&json!({"materail": 1}), "", &allowed).unwrap_err();
+        assert_eq!(e.suggestion.as_deref(), Some("material"));
+        let e = check_keys(&json!({"colour": 1}), "garment", &allowed).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"unknown key "colour" in garment (expected one of: format, style, sizes, material)"#
+        );
+        assert_eq!(edit_distance("world_from_lef", "world_from_left"), 1);
     }
 }
 

@@ -8,15 +8,26 @@
 //! `sizes` may name only some of the style's sizes (the rest take the
 //! style's defaults) or be absent; `material` is a preset name (`stiff`,
 //! `soft`) or an object with every field of [`Material`], and defaults to
-//! `stiff`.
+//! `stiff`. A key not listed here (a misspelt `szies`, an unknown size
+//! name) is refused, naming the key it probably meant.
 
 use drape_garment::{GarmentModel, GarmentSpec, Material, Sizes, Style};
 use serde_json::{Value, json};
 
-use crate::file_error::{FileError, check_format, read_json, write_json};
+use crate::file_error::{FileError, check_format, known_keys, read_json, write_json};
 
 /// The format tag.
 pub const FORMAT: &str = "drape.garment/1";
+
+/// The top-level keys of a garment file.
+const KEYS: [&str; 4] = ["format", "style", "sizes", "material"];
+/// The keys of a `material` object.
+const MATERIAL_KEYS: [&str; 4] = [
+    "areal_density_kg_m2",
+    "stretch_stiffness_n_m",
+    "shear_stiffness_n_m",
+    "bending_stiffness_n_m",
+];
 
 /// Reads and validates a garment file.
 pub fn read_garment(path: &str) -> Result<GarmentSpec, FileError> {
@@ -25,6 +36,7 @@ pub fn read_garment(path: &str) -> Result<GarmentSpec, FileError> {
 
 /// Validates a garment file's JSON; `path` is for messages.
 pub fn garment_from_value(path: &str, value: &Value) -> Result<GarmentSpec, FileError> {
+    known_keys(path, value, "", &KEYS)?;
     check_format(path, value, FORMAT)?;
     let style: Style = value
         .get("style")
@@ -36,7 +48,9 @@ pub fn garment_from_value(path: &str, value: &Value) -> Result<GarmentSpec, File
     let mut given = Vec::new();
     match value.get("sizes") {
         None => {}
-        Some(Value::Object(sizes)) => {
+        Some(object @ Value::Object(sizes)) => {
+            let names: Vec<&str> = style.size_defs().iter().map(|d| d.name).collect();
+            known_keys(path, object, "sizes", &names)?;
             for (name, v) in sizes {
                 let field = format!("sizes.{name}");
                 let metres = v
@@ -61,6 +75,7 @@ pub fn garment_from_value(path: &str, value: &Value) -> Result<GarmentSpec, File
             Material::preset(name).map_err(|e| FileError::field(path, "material", e.to_string()))?
         }
         Some(object @ Value::Object(_)) => {
+            known_keys(path, object, "material", &MATERIAL_KEYS)?;
             let field = |name: &str| -> Result<f64, FileError> {
                 object.get(name).and_then(Value::as_f64).ok_or_else(|| {
                     FileError::field(path, &format!("material.{name}"), "missing or not a number")

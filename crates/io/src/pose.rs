@@ -12,7 +12,8 @@
 //! `[0 0 0 1]`, as numpy users and the AIRO toolkit write it. Reading checks
 //! that the quaternion has unit norm (within 1e-3, then normalised) or that
 //! the matrix's rotation block is a rotation; writing uses the quaternion
-//! form with `w ≥ 0`.
+//! form with `w ≥ 0`. A pose given in both forms, or with a key not shown
+//! here, is refused.
 
 use drape_camera::{rotation_from_matrix, rotation_from_xyzw, xyzw_from_rotation};
 use drape_geom::{Matrix3, Pose, Real};
@@ -39,7 +40,7 @@ pub fn parse_pose(path: &str, text: &str) -> Result<Pose, RigFileError> {
             return Err(doc.invalid("format", format!("expected {POSE_FORMAT:?}, got {format}")));
         }
     }
-    pose_from_value(&doc, &doc.value, "pose")
+    pose_from_value(&doc, &doc.value, "pose", true)
 }
 
 /// Writes `pose` as `drape.pose/1` (quaternion form).
@@ -91,9 +92,39 @@ pub(crate) fn pose_from_matrix_entries(
     ))
 }
 
+/// The keys of a pose object; a pose file's top level also has `format`.
+const POSE_KEYS: [&str; 4] = ["format", "position", "orientation_xyzw", "matrix_4x4"];
+
 /// A pose from a value of either form (`{position, orientation_xyzw}`,
 /// `{matrix_4x4}` or a bare 4×4 list); `field` names it in errors.
-pub(crate) fn pose_from_value(doc: &Doc, v: &Value, field: &str) -> Result<Pose, RigFileError> {
+/// `whole_file` when the value is a pose file's top level (which has
+/// `format`, and whose errors say "the pose"). Both forms at once, or an
+/// unknown key, are refused.
+pub(crate) fn pose_from_value(
+    doc: &Doc,
+    v: &Value,
+    field: &str,
+    whole_file: bool,
+) -> Result<Pose, RigFileError> {
+    if v.is_object() {
+        let quaternion_form = v.get("position").is_some() || v.get("orientation_xyzw").is_some();
+        if v.get("matrix_4x4").is_some() && quaternion_form {
+            return Err(RigFileError::PoseGivenTwice {
+                path: doc.path.clone(),
+                what: if whole_file {
+                    "the pose".into()
+                } else {
+                    format!("`{field}`")
+                },
+            });
+        }
+        let allowed = if whole_file {
+            &POSE_KEYS[..]
+        } else {
+            &POSE_KEYS[1..]
+        };
+        doc.check_keys(v, if whole_file { "" } else { field }, allowed)?;
+    }
     if v.is_array() {
         let m = doc.matrix(v, field, 4, 4)?;
         return pose_from_matrix_entries(doc, &m, field);

@@ -24,7 +24,7 @@ use drape_physics::spring_model::SolveDiagnostics;
 use drape_predict::{PredictedState, PredictionSet, Surface};
 use serde_json::{Value, json};
 
-use crate::file_error::{FileError, check_format, read_json, write_json};
+use crate::file_error::{FileError, check_format, known_keys, read_json, write_json};
 use crate::garment::{garment_from_value, garment_to_value};
 
 /// The format tag.
@@ -75,9 +75,31 @@ pub fn write_prediction(path: &str, set: &PredictionSet) -> Result<(), FileError
     write_json(path, &prediction_to_value(set))
 }
 
+/// The top-level keys of a prediction file.
+const KEYS: [&str; 3] = ["format", "garment", "states"];
+/// The keys of a state.
+const STATE_KEYS: [&str; 6] = [
+    "state",
+    "held",
+    "nodes",
+    "mirror_nodes",
+    "diagnostics",
+    "surface",
+];
+/// The keys of a state's `diagnostics`.
+const DIAGNOSTICS_KEYS: [&str; 4] = [
+    "iterations",
+    "final_iterations",
+    "residual_relative",
+    "converged",
+];
+/// The keys of a state's `surface`.
+const SURFACE_KEYS: [&str; 2] = ["vertices", "triangles"];
+
 /// Reads and validates a prediction file.
 pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
     let value = read_json(path)?;
+    known_keys(path, &value, "", &KEYS)?;
     check_format(path, &value, FORMAT)?;
     let garment = garment_from_value(
         path,
@@ -101,6 +123,13 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
     let mut out = Vec::with_capacity(states.len());
     for (k, s) in states.iter().enumerate() {
         let field = |name: &str| format!("states[{k}].{name}");
+        known_keys(path, s, &format!("states[{k}]"), &STATE_KEYS)?;
+        if let Some(d) = s.get("diagnostics") {
+            known_keys(path, d, &field("diagnostics"), &DIAGNOSTICS_KEYS)?;
+        }
+        if let Some(surface) = s.get("surface") {
+            known_keys(path, surface, &field("surface"), &SURFACE_KEYS)?;
+        }
         let held: HoldSpec = s
             .get("held")
             .and_then(Value::as_str)

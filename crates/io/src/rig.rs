@@ -16,7 +16,9 @@
 //! metres, `right_from_left` is OpenCV's stereo `R`, `T`. `distortion` may be
 //! omitted (none); `world_from_left` may be omitted, and then the world is
 //! the left camera's frame. Either pose may also be a 4×4 matrix (see
-//! [`crate::pose`]).
+//! [`crate::pose`]). A key not shown here is refused, naming the key it
+//! probably meant (a misspelt `world_from_lef` must not silently put the
+//! rig at the origin).
 //!
 //! [`read_rig`] takes one argument, as the command line does: a `drape.rig/1`
 //! file; an OpenCV FileStorage YAML with `M1 D1 M2 D2 R T`; OpenCV's pair
@@ -80,6 +82,22 @@ pub enum RigFileError {
         field: String,
         /// What is wrong and what is expected.
         reason: String,
+    },
+    /// An object has a key the format does not have (a typo, usually).
+    #[error("{path}: {unknown}")]
+    UnknownKey {
+        /// The file.
+        path: String,
+        /// The key and the one it probably meant.
+        unknown: crate::file_error::UnknownKey,
+    },
+    /// A pose is given in two forms at once (one would silently win).
+    #[error("{path}: {what} is given both as a matrix and as position + quaternion; give one")]
+    PoseGivenTwice {
+        /// The file.
+        path: String,
+        /// `the pose`, or the pose's field (`world_from_left`).
+        what: String,
     },
     /// The file is none of the formats drape reads.
     #[error("{path}: {reason}")]
@@ -213,7 +231,29 @@ pub fn parse_drape_rig(path: &str, text: &str) -> Result<LoadedRig, RigFileError
     rig_from_doc(&parse(path, text)?)
 }
 
+/// The top-level keys of `drape.rig/1`.
+const RIG_KEYS: [&str; 5] = [
+    "format",
+    "left",
+    "right",
+    "right_from_left",
+    "world_from_left",
+];
+/// The keys of a camera of `drape.rig/1`.
+const LENS_KEYS: [&str; 7] = [
+    "width_px",
+    "height_px",
+    "fx",
+    "fy",
+    "cx",
+    "cy",
+    "distortion",
+];
+/// The keys of a camera's `distortion`.
+const DISTORTION_KEYS: [&str; 5] = ["k1", "k2", "p1", "p2", "k3"];
+
 fn rig_from_doc(doc: &Doc) -> Result<LoadedRig, RigFileError> {
+    doc.check_keys(&doc.value, "", &RIG_KEYS)?;
     let (_, format) = doc.require(&["format"])?;
     if format.as_str() != Some(RIG_FORMAT) {
         return Err(doc.invalid("format", format!("expected {RIG_FORMAT:?}, got {format}")));
@@ -223,9 +263,9 @@ fn rig_from_doc(doc: &Doc) -> Result<LoadedRig, RigFileError> {
     let (kl, dl) = lens_from_value(doc, left, "left")?;
     let (kr, dr) = lens_from_value(doc, right, "right")?;
     let (_, rfl) = doc.require(&["right_from_left"])?;
-    let right_from_left = pose_from_value(doc, rfl, "right_from_left")?;
+    let right_from_left = pose_from_value(doc, rfl, "right_from_left", false)?;
     let world_from_left = match doc.find(&["world_from_left"]) {
-        Some((_, v)) => Some(pose_from_value(doc, v, "world_from_left")?),
+        Some((_, v)) => Some(pose_from_value(doc, v, "world_from_left", false)?),
         None => None,
     };
     let rig = build_rig(
@@ -250,6 +290,7 @@ fn lens_from_value(
     v: &Value,
     name: &str,
 ) -> Result<(Intrinsics, Distortion), RigFileError> {
+    doc.check_keys(v, name, &LENS_KEYS)?;
     let size = |key: &str| doc.size(doc.child(v, name, key)?, &format!("{name}.{key}"));
     let k = Intrinsics {
         fx: doc.number_at(v, name, "fx")?,
@@ -264,6 +305,7 @@ fn lens_from_value(
         None => Distortion::NONE,
         Some(d) => {
             let field = format!("{name}.distortion");
+            doc.check_keys(d, &field, &DISTORTION_KEYS)?;
             let c = |key: &str| match d.get(key) {
                 None => Ok(0.0),
                 Some(x) => doc.number(x, &format!("{field}.{key}")),

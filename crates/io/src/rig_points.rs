@@ -5,12 +5,15 @@
 //! ```json
 //! {"format": "drape.pairs/1", "pairs": [{"left": [u, v], "right": [u, v]}, ...]}
 //! ```
-//! Points (only `xyz` is read; `null` where no point could be made):
+//! Points (only `xyz` is read, but `frame`, `world_is_left_camera` and
+//! `reprojection_error_px`, which `drape rig triangulate` writes, are
+//! allowed; `null` where no point could be made):
 //! ```json
 //! {"format": "drape.points/1", "frame": "world", "world_is_left_camera": false,
 //!  "points": [{"xyz": [x, y, z], "reprojection_error_px": [left, right]}, ...]}
 //! ```
-//! `format` is optional on reading, so hand-written files work.
+//! `format` is optional on reading, so hand-written files work; any other
+//! key is refused (a misspelt key must not pass unnoticed).
 
 use drape_camera::Triangulation;
 use drape_geom::{Point2, Point3};
@@ -49,10 +52,12 @@ fn optional<const N: usize>(
 /// Reads a pairs file: `[left, right]` per pair.
 pub fn read_pairs(path: &str) -> Result<Vec<[Option<Point2>; 2]>, RigFileError> {
     let doc = read_doc(path)?;
+    doc.check_keys(&doc.value, "", &["format", "pairs"])?;
     list(&doc, "pairs")?
         .iter()
         .enumerate()
         .map(|(i, pair)| {
+            doc.check_keys(pair, &format!("pairs[{i}]"), &["left", "right"])?;
             let left = optional::<2>(&doc, pair, "left", &format!("pairs[{i}].left"))?;
             let right = optional::<2>(&doc, pair, "right", &format!("pairs[{i}].right"))?;
             Ok([left.map(Point2::from), right.map(Point2::from)])
@@ -73,10 +78,20 @@ pub fn pairs_to_value(pairs: &[[Option<Point2>; 2]]) -> Value {
 /// Reads a points file: the `xyz` of each point.
 pub fn read_points(path: &str) -> Result<Vec<Option<Point3>>, RigFileError> {
     let doc = read_doc(path)?;
+    doc.check_keys(
+        &doc.value,
+        "",
+        &["format", "frame", "world_is_left_camera", "points"],
+    )?;
     list(&doc, "points")?
         .iter()
         .enumerate()
         .map(|(i, p)| {
+            doc.check_keys(
+                p,
+                &format!("points[{i}]"),
+                &["xyz", "reprojection_error_px"],
+            )?;
             Ok(optional::<3>(&doc, p, "xyz", &format!("points[{i}].xyz"))?.map(Point3::from))
         })
         .collect()

@@ -74,6 +74,22 @@ impl Doc {
         }
     }
 
+    /// Refuses a key of the object `v` not in `allowed` (see
+    /// [`crate::file_error::check_keys`]); `parent` names the object.
+    pub fn check_keys(
+        &self,
+        v: &Value,
+        parent: &str,
+        allowed: &[&str],
+    ) -> Result<(), RigFileError> {
+        crate::file_error::check_keys(v, parent, allowed).map_err(|unknown| {
+            RigFileError::UnknownKey {
+                path: self.path.clone(),
+                unknown,
+            }
+        })
+    }
+
     pub fn missing(&self, key: &str) -> RigFileError {
         RigFileError::Missing {
             path: self.path.clone(),

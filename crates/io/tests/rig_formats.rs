@@ -705,7 +705,10 @@ fn pairs_and_points_files() {
     ))
     .unwrap_err()
     .to_string();
-    assert!(e.contains("pairs[0].right"), "{e}");
+    assert!(
+        e.contains(r#"unknown key "rigth" in pairs[0] (did you mean "right"?)"#),
+        "{e}"
+    );
     let e = read_points(&put(
         &dir,
         "bad5.json",
@@ -713,7 +716,10 @@ fn pairs_and_points_files() {
     ))
     .unwrap_err()
     .to_string();
-    assert!(e.contains("points[0].xyz"), "{e}");
+    assert!(
+        e.contains(r#"unknown key "xzy" in points[0] (did you mean "xyz"?)"#),
+        "{e}"
+    );
 }
 
 proptest! {
