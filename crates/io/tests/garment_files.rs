@@ -187,4 +187,93 @@ fn prediction_files_round_trip_and_check_their_garment() {
         message.contains("states") && message.contains("empty"),
         "{message}"
     );
+    // A misspelt key anywhere in the file is refused, naming the key meant.
+    write_prediction(&path, &with_surface).unwrap();
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let rename = |pointer: &str, from: &str, to: &str| {
+        let mut v = written.clone();
+        let object = v.pointer_mut(pointer).unwrap().as_object_mut().unwrap();
+        let moved = object.remove(from).unwrap();
+        object.insert(to.into(), moved);
+        v
+    };
+    for (broken, needle) in [
+        (
+            rename("", "states", "sates"),
+            r#"unknown key "sates" (did you mean "states"?)"#,
+        ),
+        (
+            rename("/states/0", "surface", "surfce"),
+            r#"unknown key "surfce" in states[0] (did you mean "surface"?)"#,
+        ),
+        (
+            rename("/states/0/diagnostics", "converged", "convergd"),
+            r#"unknown key "convergd" in states[0].diagnostics (did you mean "converged"?)"#,
+        ),
+        (
+            rename("/garment", "sizes", "szies"),
+            r#"unknown key "szies" (did you mean "sizes"?)"#,
+        ),
+    ] {
+        std::fs::write(&path, broken.to_string()).unwrap();
+        let message = read_prediction(&path).unwrap_err().to_string();
+        assert!(
+            message.contains(needle) && message.contains(&path),
+            "{message}"
+        );
+    }
+}
+
+#[test]
+fn misspelt_garment_keys_are_refused_with_the_key_meant() {
+    let cases = [
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "szies": {"trunk_width_m": 0.45}}),
+            r#"g.json: unknown key "szies" (did you mean "sizes"?)"#,
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "materail": "soft"}),
+            r#"g.json: unknown key "materail" (did you mean "material"?)"#,
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "sizes": {"trunk_widht_m": 0.45}}),
+            r#"g.json: unknown key "trunk_widht_m" in sizes (did you mean "trunk_width_m"?)"#,
+        ),
+        (
+            json!({"format": "drape.garment/1", "style": "pullover", "colour": "red"}),
+            r#"g.json: unknown key "colour" (expected one of: format, style, sizes, material)"#,
+        ),
+    ];
+    for (value, expected) in cases {
+        let message = garment_from_value("g.json", &value)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(message, expected);
+    }
+    let mut material = serde_json::to_value(Material::soft()).unwrap();
+    let object = material.as_object_mut().unwrap();
+    let density = object.remove("areal_density_kg_m2").unwrap();
+    object.insert("areal_density_kg_m".into(), density);
+    let value = json!({"format": "drape.garment/1", "style": "towel", "material": material});
+    let message = garment_from_value("g.json", &value)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains(r#"in material (did you mean "areal_density_kg_m2"?)"#),
+        "{message}"
+    );
+}
+
+#[test]
+fn every_garment_drape_writes_reads_back() {
+    for style in Style::ALL {
+        for material in [Material::stiff(), Material::soft()] {
+            let mut spec = GarmentSpec::with_defaults(style);
+            spec.material = material;
+            let path = temp(&format!("written-{}.json", style.name()));
+            write_garment(&path, &spec).unwrap();
+            assert_eq!(read_garment(&path).unwrap(), spec);
+        }
+    }
 }

@@ -745,3 +745,97 @@ proptest! {
         prop_assert!(parsed.rotation.angle_to(&r) < 1e-9);
     }
 }
+
+// ------------------------------------------------------- misspelt keys
+
+#[test]
+fn misspelt_drape_rig_keys_are_refused_with_the_key_meant() {
+    let dir = scratch("typo-rig");
+    let rename = |pointer: &str, from: &str, to: &str| {
+        let mut v = good_drape_rig();
+        let object = v.pointer_mut(pointer).unwrap().as_object_mut().unwrap();
+        let moved = object.remove(from).unwrap();
+        object.insert(to.into(), moved);
+        v.to_string()
+    };
+    let cases = [
+        (
+            rename("", "world_from_left", "world_from_lef"),
+            r#"unknown key "world_from_lef" (did you mean "world_from_left"?)"#,
+        ),
+        (
+            rename("/left", "fx", "fxx"),
+            r#"unknown key "fxx" in left (did you mean "fx"?)"#,
+        ),
+        (
+            rename("/right/distortion", "k3", "k_3"),
+            r#"unknown key "k_3" in right.distortion (did you mean "k3"?)"#,
+        ),
+        (
+            rename("/right_from_left", "position", "postion"),
+            r#"unknown key "postion" in right_from_left (did you mean "position"?)"#,
+        ),
+    ];
+    for (k, (text, needle)) in cases.iter().enumerate() {
+        let name = format!("typo{k}.json");
+        let e = read_drape(&dir, &name, text).unwrap_err().to_string();
+        assert!(e.contains(needle) && e.contains(&name), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+    // A pose in a rig given in both forms is refused.
+    let mut v = good_drape_rig();
+    v["world_from_left"]["matrix_4x4"] = serde_json::json!(pose::pose_to_matrix(&Pose::identity()));
+    let e = read_drape(&dir, "twice.json", &v.to_string())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(
+            "`world_from_left` is given both as a matrix and as position + quaternion; give one"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn misspelt_or_doubled_pose_files_are_refused() {
+    let grip = Pose::new(Vector3::new(0.1, 0.2, 1.4), Vector3::new(-0.3, 0.2, 2.5));
+    let mut quaternion = pose::pose_to_value(&grip);
+    quaternion["format"] = serde_json::json!(pose::POSE_FORMAT);
+    let mut typo = quaternion.clone();
+    let object = typo.as_object_mut().unwrap();
+    let q = object.remove("orientation_xyzw").unwrap();
+    object.insert("orientation_xyz".into(), q);
+    let e = pose::parse_pose("grip.json", &typo.to_string())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        r#"grip.json: unknown key "orientation_xyz" (did you mean "orientation_xyzw"?)"#
+    );
+    let mut both = quaternion.clone();
+    both["matrix_4x4"] = serde_json::json!(pose::pose_to_matrix(&grip));
+    let e = pose::parse_pose("grip.json", &both.to_string())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "grip.json: the pose is given both as a matrix and as position + quaternion; give one"
+    );
+    // Each form alone still reads.
+    let matrix =
+        serde_json::json!({"format": pose::POSE_FORMAT, "matrix_4x4": pose::pose_to_matrix(&grip)});
+    for text in [quaternion.to_string(), matrix.to_string()] {
+        let back = pose::parse_pose("grip.json", &text).unwrap();
+        assert!((back.to_homogeneous() - grip.to_homogeneous()).amax() < 1e-12);
+    }
+}
+
+#[test]
+fn the_committed_scene_files_still_read() {
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/scene_pullover_node10");
+    let file = |name: &str| scene.join(name).display().to_string();
+    read_rig(&file("rig.json"), &RigReadOptions::default()).unwrap();
+    pose::read_pose(&file("grip.json")).unwrap();
+    drape_io::garment::read_garment(&file("garment.json")).unwrap();
+}
