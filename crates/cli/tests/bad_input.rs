@@ -127,3 +127,79 @@ fn an_output_folder_that_is_a_file_is_refused_before_the_run() {
     }
     assert!(start.elapsed() < Duration::from_secs(30), "something ran");
 }
+
+/// The committed scene, copied into `dir` so that a file of it can be broken.
+fn copy_scene(dir: &std::path::Path) -> PathBuf {
+    let from = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/scene_pullover_node10");
+    let to = dir.join("scene");
+    std::fs::create_dir_all(&to).unwrap();
+    for entry in std::fs::read_dir(&from).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+    }
+    to
+}
+
+/// `text` with the first `"from"` key renamed `"to"`.
+fn rename_key(text: &str, from: &str, to: &str) -> String {
+    let (from, to) = (format!("\"{from}\""), format!("\"{to}\""));
+    assert!(text.contains(&from), "{from} not in {text}");
+    text.replacen(&from, &to, 1)
+}
+
+#[test]
+fn misspelt_keys_and_doubled_poses_are_refused_in_one_line() {
+    let dir = temp_dir("typo-keys");
+    let scene = copy_scene(&dir);
+    let read = |name: &str| std::fs::read_to_string(scene.join(name)).unwrap();
+    let out = dir.join("out").display().to_string();
+
+    // A garment file with `szies`.
+    let garment = dir.join("g.json");
+    std::fs::write(
+        &garment,
+        rename_key(&read("garment.json"), "sizes", "szies"),
+    )
+    .unwrap();
+    let garment = garment.display().to_string();
+    assert_refused(
+        &["predict", "--garment", &garment, "--out", &out],
+        r#"g.json: unknown key "szies" (did you mean "sizes"?)"#,
+    );
+
+    // A rig file with `world_from_lef`.
+    let rig = dir.join("rig.json");
+    std::fs::write(
+        &rig,
+        rename_key(&read("rig.json"), "world_from_left", "world_from_lef"),
+    )
+    .unwrap();
+    let rig = rig.display().to_string();
+    assert_refused(
+        &["rig", "check", &rig],
+        r#"rig.json: unknown key "world_from_lef" (did you mean "world_from_left"?)"#,
+    );
+
+    // A scene whose grip is given both as a quaternion and as a matrix.
+    let mut grip: serde_json::Value = serde_json::from_str(&read("grip.json")).unwrap();
+    grip["matrix_4x4"] = serde_json::json!([
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0]
+    ]);
+    std::fs::write(scene.join("grip.json"), grip.to_string()).unwrap();
+    let start = Instant::now();
+    assert_refused(
+        &[
+            "estimate",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            &out,
+        ],
+        "grip.json: the pose is given both as a matrix and as position + quaternion; give one",
+    );
+    assert!(start.elapsed() < Duration::from_secs(30), "something ran");
+}

@@ -153,31 +153,6 @@ fn edit_distance(a: &str, b: &str) -> usize {
     d[a.len()][b.len()]
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use serde_json::json;
-
-    #[test]
-    fn unknown_keys_are_named_with_the_nearest_allowed() {
-        let allowed = ["format", "style", "sizes", "material"];
-        assert!(check_keys(&json!({"style": 1, "sizes": {}}), "", &allowed).is_ok());
-        let e = check_keys(&json!({"szies": {}}), "", &allowed).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            r#"unknown key "szies" (did you mean "sizes"?)"#
-        );
-        let e = check_keys(&json!({"materail": 1}), "", &allowed).unwrap_err();
-        assert_eq!(e.suggestion.as_deref(), Some("material"));
-        let e = check_keys(&json!({"colour": 1}), "garment", &allowed).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            r#"unknown key "colour" in garment (expected one of: format, style, sizes, material)"#
-        );
-        assert_eq!(edit_distance("world_from_lef", "world_from_left"), 1);
-    }
-}
-
 /// Reads a JSON file.
 pub fn read_json(path: &str) -> Result<serde_json::Value, FileError> {
     let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
@@ -222,5 +197,30 @@ pub fn check_format(
             "format",
             format!("missing; expected {expected:?}"),
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn unknown_keys_are_named_with_the_nearest_allowed() {
+        let allowed = ["format", "style", "sizes", "material"];
+        assert!(check_keys(&json!({"style": 1, "sizes": {}}), "", &allowed).is_ok());
+        let e = check_keys(&json!({"szies": {}}), "", &allowed).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"unknown key "szies" (did you mean "sizes"?)"#
+        );
+        let e = check_keys(&json!({"materail": 1}), "", &allowed).unwrap_err();
+        assert_eq!(e.suggestion.as_deref(), Some("material"));
+        let e = check_keys(&json!({"colour": 1}), "garment", &allowed).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"unknown key "colour" in garment (expected one of: format, style, sizes, material)"#
+        );
+        assert_eq!(edit_distance("world_from_lef", "world_from_left"), 1);
     }
 }
