@@ -61,7 +61,7 @@ enum RigCommand {
         #[arg(long, default_value = "points.json")]
         out: PathBuf,
     },
-    /// Project points (drape.points/1; only `xyz` is read) into both images.
+    /// Project points (drape.points/1: their `xyz`; a key drape does not write is refused) into both images.
     Project {
         /// The rig.
         #[arg(long)]

@@ -121,36 +121,10 @@ fn nearest<'a>(key: &str, allowed: &[&'a str]) -> Option<&'a str> {
     let key = key.to_lowercase();
     allowed
         .iter()
-        .map(|a| (edit_distance(&key, &a.to_lowercase()), *a))
+        .map(|a| (strsim::osa_distance(&key, &a.to_lowercase()), *a))
         .filter(|&(d, _)| d <= 2)
         .min_by_key(|&(d, _)| d)
         .map(|(_, a)| a)
-}
-
-/// Levenshtein distance, counting an adjacent transposition as one edit
-/// (`materail` is one edit from `material`).
-fn edit_distance(a: &str, b: &str) -> usize {
-    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
-    for (i, row) in d.iter_mut().enumerate() {
-        row[0] = i;
-    }
-    for j in 0..=b.len() {
-        d[0][j] = j;
-    }
-    for i in 1..=a.len() {
-        for j in 1..=b.len() {
-            let cost = usize::from(a[i - 1] != b[j - 1]);
-            let mut best = (d[i - 1][j] + 1)
-                .min(d[i][j - 1] + 1)
-                .min(d[i - 1][j - 1] + cost);
-            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                best = best.min(d[i - 2][j - 2] + 1);
-            }
-            d[i][j] = best;
-        }
-    }
-    d[a.len()][b.len()]
 }
 
 /// Reads a JSON file.
@@ -221,6 +195,9 @@ mod tests {
             e.to_string(),
             r#"unknown key "colour" in garment (expected one of: format, style, sizes, material)"#
         );
-        assert_eq!(edit_distance("world_from_lef", "world_from_left"), 1);
+        assert_eq!(
+            nearest("world_from_lef", &["world_from_left"]),
+            Some("world_from_left")
+        );
     }
 }
