@@ -8,6 +8,8 @@ use drape_io::prediction::{read_prediction, write_prediction};
 use drape_predict::{Holds, Surface, predict};
 use serde_json::json;
 
+mod common;
+
 fn temp(name: &str) -> String {
     let dir = std::env::temp_dir().join(format!("drape-io-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -191,13 +193,8 @@ fn prediction_files_round_trip_and_check_their_garment() {
     write_prediction(&path, &with_surface).unwrap();
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    let rename = |pointer: &str, from: &str, to: &str| {
-        let mut v = written.clone();
-        let object = v.pointer_mut(pointer).unwrap().as_object_mut().unwrap();
-        let moved = object.remove(from).unwrap();
-        object.insert(to.into(), moved);
-        v
-    };
+    let rename =
+        |pointer: &str, from: &str, to: &str| common::with_key_renamed(&written, pointer, from, to);
     for (broken, needle) in [
         (
             rename("", "states", "sates"),

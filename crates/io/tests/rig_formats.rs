@@ -12,6 +12,8 @@ use drape_io::rig::{RigFileError, RigFormat, RigReadOptions, read_rig, rig_to_va
 use drape_io::{cloth_competition, opencv, pose, ros};
 use proptest::prelude::*;
 
+mod common;
+
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../tests/data/opencv_stereo_chessboard/reference_opencv.json"
@@ -752,11 +754,7 @@ proptest! {
 fn misspelt_drape_rig_keys_are_refused_with_the_key_meant() {
     let dir = scratch("typo-rig");
     let rename = |pointer: &str, from: &str, to: &str| {
-        let mut v = good_drape_rig();
-        let object = v.pointer_mut(pointer).unwrap().as_object_mut().unwrap();
-        let moved = object.remove(from).unwrap();
-        object.insert(to.into(), moved);
-        v.to_string()
+        common::with_key_renamed(&good_drape_rig(), pointer, from, to).to_string()
     };
     let cases = [
         (

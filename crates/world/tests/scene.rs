@@ -154,16 +154,7 @@ fn a_grasp_in_empty_air_fails_and_one_on_cloth_holds() {
     assert!(world.second.is_none());
     assert!(world.move_gripper(Hand::Second, &air).is_err());
     // On the cloth: at the lowest vertex, jaws closing along its normal.
-    let (v, _) =
-        world.sim.x.iter().enumerate().fold(
-            (0, f64::MAX),
-            |a, (i, p)| if p.z < a.1 { (i, p.z) } else { a },
-        );
-    let normals = drape_world::render::vertex_normals(&world.sim.x, &world.mesh.triangles);
-    let y = normals[v];
-    let z = Vector3::z().cross(&y).cross(&y).normalize() * -1.0;
-    let rotation = Rotation::from_basis_unchecked(&[y.cross(&z), y, z]);
-    let at = Pose::from_parts(world.sim.x[v].coords.into(), rotation);
+    let (v, at) = grasp_at_the_lowest_vertex(&world);
     let report = world.grasp(&at).unwrap();
     assert!(report.succeeded && report.caught_vertices.contains(&v));
     assert_eq!(report.distance_to_parts_m.len(), world.garment.parts.len());
@@ -296,9 +287,8 @@ fn towel_cell(hold: u32, seed: u64) -> Cell {
 }
 
 /// A grasp of the second gripper at the garment's lowest vertex, the jaws
-/// closing along its normal.
-fn grasp_at_the_lowest_vertex(cell: &Cell) -> Pose {
-    let world = cell.world();
+/// closing along its normal: the vertex and the grasp pose.
+fn grasp_at_the_lowest_vertex(world: &World) -> (usize, Pose) {
     let (v, _) =
         world.sim.x.iter().enumerate().fold(
             (0, f64::MAX),
@@ -308,7 +298,7 @@ fn grasp_at_the_lowest_vertex(cell: &Cell) -> Pose {
     let y = normals[v];
     let z = -Vector3::z().cross(&y).cross(&y).normalize();
     let rotation = Rotation::from_basis_unchecked(&[y.cross(&z), y, z]);
-    Pose::from_parts(world.sim.x[v].coords.into(), rotation)
+    (v, Pose::from_parts(world.sim.x[v].coords.into(), rotation))
 }
 
 #[test]
@@ -364,7 +354,7 @@ fn the_rig_stays_put_when_the_grippers_move() {
         assert!((cell.world().sim.x[v] - now * p_in_grip).norm() < 1e-12);
     }
     // A second gripper grasps and moves; the rig does not follow.
-    let at = grasp_at_the_lowest_vertex(&cell);
+    let (_, at) = grasp_at_the_lowest_vertex(cell.world());
     assert!(cell.grasp(&at).unwrap().succeeded);
     let to = Pose::from_parts(
         (at.translation.vector + Vector3::new(0.1, 0.0, 0.2)).into(),
