@@ -109,6 +109,8 @@ mod scoring;
 pub mod selection;
 pub mod synthesis;
 
+use std::collections::BTreeMap;
+
 use drape_garment::GarmentModel;
 use drape_predict::PredictionSet;
 
@@ -277,14 +279,16 @@ impl Estimator {
         for (k, view) in scored.iter_mut().enumerate() {
             choosing.choose_in_view(view, &mut counters[k], &mut timings);
         }
-        let views = scored.each_ref().map(|s| s.view.clone());
+        let [left, right] = scored;
+        let views = [left.view, right.view];
+        let mut adjusted = [left.adjusted, right.adjusted];
         let decision = timed(&mut timings.synthesis, || {
             synthesis::synthesise(&views, &further_looks, &posterior, &self.set, &self.params)
         });
         let shape = decision
             .chosen
             .as_ref()
-            .map(|c| self.chosen_shape(c, first, &mut scored));
+            .map(|c| self.chosen_shape(c, first, &mut adjusted));
         self.counters = Some(counters);
         self.timings = timings;
         Ok(StateEstimate {
@@ -310,18 +314,18 @@ impl Estimator {
     }
 
     /// The decided state placed at the first look's gripper and adjusted in
-    /// each of its views.
+    /// each of its views (taken from the views' `adjusted` appearances).
     fn chosen_shape(
         &self,
         chosen: &Chosen,
         first: &Observation,
-        scored: &mut [ScoredView; 2],
+        adjusted: &mut [BTreeMap<(usize, bool), Appearance>; 2],
     ) -> ChosenShape {
         let key = (chosen.index, chosen.mirrored);
         ChosenShape {
             points_in_world: self.set.states[chosen.index]
                 .place_drawn(&first.world_from_grip, chosen.mirrored),
-            adjusted: [0, 1].map(|k| scored[k].adjusted.remove(&key)),
+            adjusted: [0, 1].map(|k| adjusted[k].remove(&key)),
         }
     }
 }
