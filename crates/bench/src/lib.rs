@@ -13,6 +13,7 @@ use serde_json::{Map, Value, json};
 
 mod camera;
 mod estimate;
+mod grasp;
 mod hang;
 mod paper;
 mod prediction;
@@ -49,6 +50,8 @@ pub enum Protocol {
     Hang,
     /// Section VII.A: state estimation on world scenes (`paper`).
     Paper,
+    /// Section V on the same scenes, executed in the cell (`grasp`).
+    Grasp,
 }
 
 impl std::str::FromStr for Protocol {
@@ -58,8 +61,9 @@ impl std::str::FromStr for Protocol {
             "speed" => Ok(Protocol::Speed),
             "hang" => Ok(Protocol::Hang),
             "paper" => Ok(Protocol::Paper),
+            "grasp" => Ok(Protocol::Grasp),
             other => Err(format!(
-                "unknown protocol {other:?}; expected one of: speed, hang, paper"
+                "unknown protocol {other:?}; expected one of: speed, hang, paper, grasp"
             )),
         }
     }
@@ -72,6 +76,7 @@ impl Protocol {
             Protocol::Speed => "speed",
             Protocol::Hang => "hang",
             Protocol::Paper => "paper",
+            Protocol::Grasp => "grasp",
         }
     }
 }
@@ -142,6 +147,8 @@ pub struct Options {
     /// (`drape scene --ruffle`, seeded by the scene's seed), so that the
     /// garment hangs in shapes no parameter was tuned on: a held-out run.
     pub ruffled: bool,
+    /// `grasp`: only the first this many holds of each material.
+    pub holds: Option<usize>,
 }
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
@@ -152,6 +159,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         Protocol::Speed => speed::run(out)?,
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out, options)?,
+        Protocol::Grasp => grasp::run(out, options.holds)?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

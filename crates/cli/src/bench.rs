@@ -7,7 +7,7 @@ use anyhow::Result;
 /// Arguments of `drape bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The protocol: speed, hang or paper.
+    /// The protocol: speed, hang, paper or grasp.
     protocol: drape_bench::Protocol,
     /// Folder for bench.json and report.md.
     #[arg(long)]
@@ -25,6 +25,9 @@ pub struct Args {
     /// on (a held-out run).
     #[arg(long)]
     ruffle: bool,
+    /// `grasp` only: the first N holds of each material (all 59 by default).
+    #[arg(long)]
+    holds: Option<usize>,
 }
 
 /// Runs the protocol and writes its files.
@@ -42,6 +45,12 @@ pub fn run(args: Args) -> Result<String> {
             args.protocol.name()
         );
     }
+    if args.holds.is_some() && args.protocol != drape_bench::Protocol::Grasp {
+        anyhow::bail!(
+            "--holds is an option of `drape bench grasp`, not of {}",
+            args.protocol.name()
+        );
+    }
     crate::create_output_folder("--out", &args.out)?;
     if let Some(scenes) = &args.scenes {
         crate::create_output_folder("--scenes", scenes)?;
@@ -50,6 +59,7 @@ pub fn run(args: Args) -> Result<String> {
         scenes: args.scenes,
         ceiling: args.ceiling,
         ruffled: args.ruffle,
+        holds: args.holds,
     };
     Ok(drape_bench::run(args.protocol, &args.out, &options)?)
 }

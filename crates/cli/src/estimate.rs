@@ -110,7 +110,9 @@ struct Inputs {
 }
 
 impl Inputs {
-    fn resolve(args: &Args) -> Result<Inputs> {
+    /// The inputs of `args`; the output folder defaults to `SCENE/<stage>`,
+    /// or `./<stage>`.
+    fn resolve(args: &Args, stage: &str) -> Result<Inputs> {
         let scene = args.scene.as_deref();
         if let Some(dir) = scene
             && !dir.is_dir()
@@ -152,8 +154,8 @@ impl Inputs {
             grip: pick(&args.grip, "grip.json"),
             garment: pick(&args.garment, "garment.json"),
             out: args.out.clone().unwrap_or_else(|| match scene {
-                Some(dir) => dir.join("estimate"),
-                None => PathBuf::from("estimate"),
+                Some(dir) => dir.join(stage),
+                None => PathBuf::from(stage),
             }),
         })
     }
@@ -163,10 +165,28 @@ fn name(path: &Path) -> String {
     path.display().to_string()
 }
 
-/// Runs Section IV on one stereo pair (and any further looks) and writes the
-/// estimate and figures.
-pub fn run(args: Args) -> Result<String> {
-    let inputs = Inputs::resolve(&args)?;
+/// An estimate made, with what it was made from.
+pub struct Estimated {
+    /// The looks, the first first.
+    pub looks: Vec<Observation>,
+    /// The estimator, with its set and model.
+    pub estimator: Estimator,
+    /// The estimate.
+    pub result: drape_estimate::StateEstimate,
+    /// The output folder (created).
+    pub out: PathBuf,
+    /// What it was made from, for the output files' `inputs`.
+    pub record: serde_json::Value,
+    /// Where the prediction set came from.
+    pub source: String,
+    /// Seconds the estimate took.
+    pub seconds: f64,
+}
+
+/// Reads the inputs of `args` and runs Section IV on them; `stage` names
+/// the default output folder.
+pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
+    let inputs = Inputs::resolve(args, stage)?;
     let images = [
         read_rgb_image(&name(&inputs.left))?,
         read_rgb_image(&name(&inputs.right))?,
@@ -245,8 +265,6 @@ pub fn run(args: Args) -> Result<String> {
         }
     })?;
     let seconds = start.elapsed().as_secs_f64();
-
-    let json_path = name(&inputs.out.join("estimate.json"));
     let record = json!({
         "left": name(&inputs.left),
         "right": name(&inputs.right),
@@ -262,20 +280,54 @@ pub fn run(args: Args) -> Result<String> {
         "prediction_model": args.model.name(),
         "prediction_states": set_states,
     });
-    drape_io::estimate::write_estimate(&json_path, &result, estimator.timings(), record)?;
+    Ok(Estimated {
+        looks,
+        estimator,
+        result,
+        out: inputs.out,
+        record,
+        source: source.to_string(),
+        seconds,
+    })
+}
 
-    for (file, image) in overlay::figures(&looks, &estimator, &result, CONTACT_SHEET_CANDIDATES) {
-        write_png(&name(&inputs.out.join(file)), &image)?;
+/// Writes `estimate.json` and the estimate's figures into the output
+/// folder; returns the JSON file's path.
+pub fn write_outputs(estimated: &Estimated) -> Result<String> {
+    let json_path = name(&estimated.out.join("estimate.json"));
+    drape_io::estimate::write_estimate(
+        &json_path,
+        &estimated.result,
+        estimated.estimator.timings(),
+        estimated.record.clone(),
+    )?;
+    let figures = overlay::figures(
+        &estimated.looks,
+        &estimated.estimator,
+        &estimated.result,
+        CONTACT_SHEET_CANDIDATES,
+    );
+    for (file, image) in figures {
+        write_png(&name(&estimated.out.join(file)), &image)?;
     }
+    Ok(json_path)
+}
 
-    let verdict = verdict(&result);
+/// Runs Section IV on one stereo pair (and any further looks) and writes the
+/// estimate and figures.
+pub fn run(args: Args) -> Result<String> {
+    let estimated = estimate(&args, "estimate")?;
+    let json_path = write_outputs(&estimated)?;
+    let result = &estimated.result;
+    let verdict = verdict(result);
     let look_count = match result.further_looks.len() {
         0 => String::new(),
         n => format!(", {} looks", n + 1),
     };
     Ok(format!(
-        "estimate: {verdict}; {:.1} ms{look_count}, {source} (wrote {json_path})",
-        seconds * 1e3
+        "estimate: {verdict}; {:.1} ms{look_count}, {} (wrote {json_path})",
+        estimated.seconds * 1e3,
+        estimated.source
     ))
 }
 

@@ -11,6 +11,7 @@ mod bench;
 mod demo;
 mod estimate;
 mod garment;
+mod grasp;
 mod predict;
 mod rig;
 mod scene;
@@ -38,6 +39,9 @@ enum Command {
     Rig(rig::Args),
     /// Section IV: which state a hanging garment is in, from a stereo pair.
     Estimate(estimate::Args),
+    /// Section V: where the second gripper takes the garment, from a stereo
+    /// pair (runs the estimate first).
+    Grasp(grasp::Args),
     /// A world scene: the garment held, both camera images, rig, grip, truth.
     Scene(scene::Args),
 }
@@ -51,6 +55,7 @@ fn dispatch(command: Command) -> anyhow::Result<String> {
         Command::Bench(args) => bench::run(args),
         Command::Rig(args) => rig::run(args),
         Command::Estimate(args) => estimate::run(args),
+        Command::Grasp(args) => grasp::run(args),
         Command::Scene(args) => scene::run(args),
     }
 }

@@ -280,6 +280,7 @@ impl Estimator {
             choosing.choose_in_view(view, &mut counters[k], &mut timings);
         }
         let [left, right] = scored;
+        let regions = [left.observed, right.observed].map(|o| o.map(|(mask, _)| mask));
         let views = [left.view, right.view];
         let mut adjusted = [left.adjusted, right.adjusted];
         let decision = timed(&mut timings.synthesis, || {
@@ -297,6 +298,7 @@ impl Estimator {
             further_looks,
             decision,
             shape,
+            regions,
         })
     }
 

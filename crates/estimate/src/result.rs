@@ -222,6 +222,10 @@ pub struct StateEstimate {
     /// decision.
     #[serde(skip)]
     pub shape: Option<ChosenShape>,
+    /// The first look's observed regions, left and right (step 1); `None`
+    /// in a view without one.
+    #[serde(skip)]
+    pub regions: [Option<drape_imaging::Mask>; 2],
 }
 
 /// Seconds per step of one estimate, summed over every view of every look.

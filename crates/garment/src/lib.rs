@@ -62,7 +62,7 @@ mod sizes;
 pub use drape_geom::NodeId;
 pub use hold::HoldSpec;
 pub use material::Material;
-pub use model::{GarmentModel, Part, Spring, SpringKind};
+pub use model::{GarmentModel, GraspEdge, Part, Spring, SpringKind};
 pub use sizes::{SizeDef, Sizes, Style};
 
 /// What a user knows of a garment: its style, its sizes and its material.

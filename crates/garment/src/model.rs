@@ -2,7 +2,7 @@
 
 use std::collections::BTreeSet;
 
-use drape_geom::{NodeId, Point2, Real};
+use drape_geom::{NodeId, Point2, Real, Vector2};
 use serde::Serialize;
 
 use crate::layout::layout;
@@ -42,6 +42,16 @@ pub struct Part {
     pub name: String,
     /// The node.
     pub node: NodeId,
+}
+
+/// The edge a part is grasped across, in the flat layout: the jaws close
+/// over it, the fingers pointing `into` the cloth perpendicular to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GraspEdge {
+    /// Unit direction of the edge from the part's node.
+    pub along: Vector2,
+    /// Unit direction perpendicular to it, into the cloth.
+    pub into: Vector2,
 }
 
 /// An individual garment model in its flat layout (see the crate docs).
@@ -174,6 +184,34 @@ impl GarmentModel {
     /// The node of a named part.
     pub fn part(&self, name: &str) -> Option<NodeId> {
         self.parts.iter().find(|p| p.name == name).map(|p| p.node)
+    }
+
+    /// The edge a part at `node` is grasped across: of the two outline
+    /// edges at the node, the more nearly horizontal in the flat layout
+    /// (the shoulder line 1-2 at a shoulder, as the paper grasps it; the hem
+    /// at a hem corner, the waist at a waist corner), the shorter of two
+    /// equally steep ones (the cuff at a cuff). `None` for a node inside
+    /// the outline.
+    pub fn grasp_edge(&self, node: NodeId) -> Option<GraspEdge> {
+        let p = self.nodes[node.index()];
+        let n = self.outline.len();
+        let at = self.outline.iter().position(|q| (q - p).norm() < 1e-9)?;
+        // The outline runs counter-clockwise, so the cloth lies to the left
+        // of the way forward and to the right of the way back.
+        let left = |d: Vector2| Vector2::new(-d.y, d.x);
+        let forward = self.outline[(at + 1) % n] - p;
+        let back = self.outline[(at + n - 1) % n] - p;
+        let steepness = |d: &Vector2| d.y.abs() / d.norm();
+        let forward_first = match steepness(&forward) - steepness(&back) {
+            s if s.abs() < 1e-6 => forward.norm() <= back.norm(),
+            s => s < 0.0,
+        };
+        let (along, into) = if forward_first {
+            (forward.normalize(), left(forward.normalize()))
+        } else {
+            (back.normalize(), -left(back.normalize()))
+        };
+        Some(GraspEdge { along, into })
     }
 
     /// Total mass, kg.

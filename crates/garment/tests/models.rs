@@ -272,3 +272,28 @@ fn perturbed_sizes_stay_within_the_error_and_follow_the_seed() {
     }
     assert_eq!(spec.perturbed(0.0, 7).unwrap(), spec);
 }
+
+/// The paper grasps a shoulder across the shoulder line 1-2, fingers
+/// pointing down the trunk (1 → 4); a hem corner across the hem, a cuff
+/// across the cuff.
+#[test]
+fn parts_are_grasped_across_the_edge_the_paper_names() {
+    let g = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let edge = |name: &str| g.grasp_edge(g.part(name).unwrap()).unwrap();
+    let direction = |a: usize, b: usize| (g.nodes[b - 1] - g.nodes[a - 1]).normalize();
+    let shoulder = edge("left_shoulder");
+    assert!(shoulder.along.y.abs() < 1e-9 && shoulder.along.x > 0.0);
+    assert!(shoulder.into.dot(&direction(1, 4)) > 1.0 - 1e-9);
+    let right = edge("right_shoulder");
+    assert!(right.along.x < 0.0 && right.into.dot(&direction(3, 6)) > 1.0 - 1e-9);
+    let hem = edge("left_hem_corner");
+    assert!(hem.along.dot(&direction(10, 11)) > 1.0 - 1e-9);
+    assert!(hem.into.dot(&direction(10, 7)) > 1.0 - 1e-9);
+    let cuff = edge("left_cuff");
+    assert!(cuff.along.dot(&direction(15, 16)) > 1.0 - 1e-9);
+    for e in [shoulder, right, hem, cuff] {
+        assert!((e.along.norm() - 1.0).abs() < 1e-12 && e.along.dot(&e.into).abs() < 1e-12);
+    }
+    // A node inside the outline has no edge to be grasped across.
+    assert!(g.grasp_edge(drape_geom::NodeId::from_index(4)).is_none());
+}

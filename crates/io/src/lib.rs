@@ -6,6 +6,7 @@ pub mod cloth_competition;
 pub mod estimate;
 pub mod file_error;
 pub mod garment;
+pub mod grasp;
 pub mod image;
 pub mod opencv;
 pub mod pose;

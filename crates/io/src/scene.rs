@@ -12,7 +12,7 @@ use drape_camera::StereoRig;
 use drape_estimate::Observation;
 use drape_geom::{Pose, Vector3};
 use drape_world::render::View;
-use drape_world::scene::{Look, Scene, SceneTruth};
+use drape_world::scene::{Look, Scene, SceneTruth, SurfaceTruth};
 
 /// Why a scene folder could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -65,6 +65,16 @@ fn vec_json(v: &Vector3) -> serde_json::Value {
     serde_json::json!([v.x, v.y, v.z])
 }
 
+fn surface_json(s: &SurfaceTruth) -> serde_json::Value {
+    serde_json::json!({
+        "world": vec_json(&s.world.coords),
+        "normal": vec_json(&s.normal),
+        "edge_tangent": vec_json(&s.edge_tangent),
+        "into_cloth": vec_json(&s.into_cloth),
+        "visible": {"left": s.visible[0], "right": s.visible[1]},
+    })
+}
+
 /// A scene's truth as `truth.json` (`drape.truth/1`; keys as in
 /// ARCHITECTURE.md).
 pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
@@ -72,17 +82,9 @@ pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
         .parts
         .iter()
         .map(|p| {
-            (
-                p.name.clone(),
-                serde_json::json!({
-                    "node": p.node,
-                    "world": vec_json(&p.world.coords),
-                    "normal": vec_json(&p.normal),
-                    "edge_tangent": vec_json(&p.edge_tangent),
-                    "into_cloth": vec_json(&p.into_cloth),
-                    "visible": {"left": p.visible[0], "right": p.visible[1]},
-                }),
-            )
+            let mut json = surface_json(&p.surface);
+            json["node"] = p.node.into();
+            (p.name.clone(), json)
         })
         .collect();
     serde_json::json!({
@@ -94,6 +96,7 @@ pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
             "world": vec_json(&truth.held.world.coords),
         },
         "parts": parts,
+        "lowest_point": surface_json(&truth.lowest),
         "nodes": truth.nodes.iter().map(|p| vec_json(&p.coords)).collect::<Vec<_>>(),
         "ruffle": truth.ruffle.map(|r| serde_json::json!({
             "amplitude_m": r.amplitude_m,
@@ -277,7 +280,7 @@ mod tests {
     use drape_garment::HoldSpec;
     use drape_geom::{NodeId, Point3};
     use drape_world::Ruffle;
-    use drape_world::scene::{HeldTruth, PartTruth};
+    use drape_world::scene::{HeldTruth, PartTruth, SurfaceTruth};
 
     #[test]
     fn the_truth_file_holds_the_held_point_parts_nodes_and_ruffle() {
@@ -291,12 +294,21 @@ mod tests {
             parts: vec![PartTruth {
                 name: "left_shoulder".into(),
                 node: 1,
-                world: Point3::new(0.1, 0.2, 0.3),
+                surface: SurfaceTruth {
+                    world: Point3::new(0.1, 0.2, 0.3),
+                    normal: Vector3::y(),
+                    edge_tangent: Vector3::x(),
+                    into_cloth: -Vector3::z(),
+                    visible: [true, false],
+                },
+            }],
+            lowest: SurfaceTruth {
+                world: Point3::new(0.0, 0.0, 0.5),
                 normal: Vector3::y(),
                 edge_tangent: Vector3::x(),
-                into_cloth: -Vector3::z(),
-                visible: [true, false],
-            }],
+                into_cloth: Vector3::z(),
+                visible: [true, true],
+            },
             nodes: vec![Point3::new(1.0, 2.0, 3.0)],
             ruffle: Some(Ruffle {
                 amplitude_m: 0.02,
@@ -313,6 +325,10 @@ mod tests {
         assert_eq!(
             part["visible"],
             serde_json::json!({"left": true, "right": false})
+        );
+        assert_eq!(
+            json["lowest_point"]["world"],
+            serde_json::json!([0.0, 0.0, 0.5])
         );
         assert_eq!(json["nodes"], serde_json::json!([[1.0, 2.0, 3.0]]));
         assert_eq!(json["ruffle"]["seed"], 4);

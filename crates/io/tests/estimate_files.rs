@@ -154,6 +154,7 @@ fn sample_estimate() -> StateEstimate {
             reason: "only one view found a consistent state".into(),
         },
         shape: None,
+        regions: [None, None],
     }
 }
 

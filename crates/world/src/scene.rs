@@ -94,6 +94,25 @@ pub struct HeldTruth {
     pub world: Point3,
 }
 
+/// The truth about a point of the cloth where a gripper may take it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceTruth {
+    /// Position, world frame, metres.
+    pub world: Point3,
+    /// Unit cloth normal (front-face side), world frame.
+    pub normal: Vector3,
+    /// Unit tangent of the edge a gripper takes it across, world frame:
+    /// for a part, along its grasp edge ([`drape_garment::GarmentModel::grasp_edge`],
+    /// the shoulder line for a shoulder); at the lowest point, along the
+    /// bottom edge.
+    pub edge_tangent: Vector3,
+    /// Unit into-cloth direction, perpendicular to the edge and the normal,
+    /// world frame: the approach a grasp should take.
+    pub into_cloth: Vector3,
+    /// Whether the left and the right camera see it.
+    pub visible: [bool; 2],
+}
+
 /// The truth about one named part.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PartTruth {
@@ -101,16 +120,8 @@ pub struct PartTruth {
     pub name: String,
     /// Its node (1-based).
     pub node: usize,
-    /// Position, world frame, metres.
-    pub world: Point3,
-    /// Unit cloth normal (front-face side), world frame.
-    pub normal: Vector3,
-    /// Unit edge tangent, world frame.
-    pub edge_tangent: Vector3,
-    /// Unit into-cloth direction, perpendicular to the edge, world frame.
-    pub into_cloth: Vector3,
-    /// Whether the left and the right camera see it.
-    pub visible: [bool; 2],
+    /// Where it is and how a gripper takes it.
+    pub surface: SurfaceTruth,
 }
 
 /// A scene's ground truth (for the benchmark only; the vision module never
@@ -121,6 +132,9 @@ pub struct SceneTruth {
     pub held: HeldTruth,
     /// Every named part, in the garment's part order.
     pub parts: Vec<PartTruth>,
+    /// The cloth's lowest point (its into-cloth direction is up, along the
+    /// cloth).
+    pub lowest: SurfaceTruth,
     /// Every coarse node's place on the dense cloth, world frame, metres
     /// (node k at index k − 1): what a predicted shape is compared with.
     pub nodes: Vec<Point3>,
@@ -317,68 +331,45 @@ pub(crate) fn scene_truth(
     let x = &world.sim.x;
     let normals = vertex_normals(x, &world.mesh.triangles);
     let boundary = boundary_neighbours(&world.mesh.triangles, x.len());
+    let visible = |p: &Point3| {
+        [0, 1].map(|k| {
+            let camera = if k == 0 { rig.left() } else { rig.right() };
+            let view = &views[k];
+            let depth = (camera.camera_from_world() * p).z;
+            camera.project_in_image(p).is_some_and(|px| {
+                let (u, vv) = (px.x.round() as usize, px.y.round() as usize);
+                u < view.width
+                    && vv < view.height
+                    && view.depth_m[vv * view.width + u] > depth - 0.015
+            })
+        })
+    };
     let parts = g
         .parts
         .iter()
         .map(|part| {
             let v = world.mesh.node_vertex[part.node.index()];
-            let p = x[v];
-            let normal = normals[v];
-            let tangent = match boundary[v] {
-                Some((prev, next)) => {
-                    let a = (p - x[prev])
-                        .try_normalize(1e-12)
-                        .unwrap_or_else(Vector3::zeros);
-                    let b = (x[next] - p)
-                        .try_normalize(1e-12)
-                        .unwrap_or_else(Vector3::zeros);
-                    (a + b).try_normalize(1e-12).unwrap_or(a)
-                }
-                None => normal
-                    .cross(&Vector3::z())
-                    .try_normalize(1e-12)
-                    .unwrap_or_else(Vector3::x),
-            };
-            let mut into = normal
-                .cross(&tangent)
-                .try_normalize(1e-12)
-                .unwrap_or_else(Vector3::zeros);
-            // Towards the interior: the side of the neighbours' centroid.
-            let (sum, count) = world
-                .mesh
-                .triangles
-                .iter()
-                .filter(|t| t.contains(&v))
-                .flat_map(|t| t.iter().copied())
-                .filter(|&w| w != v)
-                .fold((Vector3::zeros(), 0usize), |(s, c), w| {
-                    (s + (x[w] - p), c + 1)
-                });
-            if count > 0 && into.dot(&(sum / count as Real)) < 0.0 {
-                into = -into;
-            }
-            let visible = [0, 1].map(|k| {
-                let camera = if k == 0 { rig.left() } else { rig.right() };
-                let view = &views[k];
-                let depth = (camera.camera_from_world() * p).z;
-                camera.project_in_image(&p).is_some_and(|px| {
-                    let (u, vv) = (px.x.round() as usize, px.y.round() as usize);
-                    u < view.width
-                        && vv < view.height
-                        && view.depth_m[vv * view.width + u] > depth - 0.015
-                })
-            });
+            let (edge_tangent, into_cloth) = grasp_directions(world, v, &normals[v], &boundary);
             PartTruth {
                 name: part.name.clone(),
                 node: part.node.index() + 1,
-                world: p,
-                normal,
-                edge_tangent: tangent,
-                into_cloth: into,
-                visible,
+                surface: SurfaceTruth {
+                    world: x[v],
+                    normal: normals[v],
+                    edge_tangent,
+                    into_cloth,
+                    visible: visible(&x[v]),
+                },
             }
         })
         .collect();
+    let lowest = (0..x.len())
+        .min_by(|&a, &b| x[a].z.total_cmp(&x[b].z))
+        .expect("a garment has vertices");
+    let normal = normals[lowest];
+    let into_cloth = (Vector3::z() - normal * normal.z)
+        .try_normalize(1e-9)
+        .unwrap_or_else(Vector3::z);
     SceneTruth {
         held: HeldTruth {
             spec: hold,
@@ -387,9 +378,68 @@ pub(crate) fn scene_truth(
             world: held_world,
         },
         parts,
+        lowest: SurfaceTruth {
+            world: x[lowest],
+            normal,
+            edge_tangent: into_cloth.cross(&normal),
+            into_cloth,
+            visible: visible(&x[lowest]),
+        },
         nodes: world.mesh.node_vertex.iter().map(|&v| x[v]).collect(),
         ruffle: world.params().ruffle,
     }
+}
+
+/// How far along its grasp edge a part's edge tangent is measured, flat
+/// metres: a few dense edges, so that one vertex's placement does not set it.
+const EDGE_TANGENT_REACH_M: Real = 0.02;
+
+/// The edge tangent and into-cloth direction at the part vertex `v`: the
+/// tangent from `v` to the boundary vertex `EDGE_TANGENT_REACH_M` along its
+/// grasp edge, and the direction perpendicular to it and the normal on the
+/// side of the cloth the flat layout's into-cloth direction points to.
+fn grasp_directions(
+    world: &World,
+    v: usize,
+    normal: &Vector3,
+    boundary: &[Option<(usize, usize)>],
+) -> (Vector3, Vector3) {
+    let (x, uv) = (&world.sim.x, &world.mesh.uv);
+    let node = world.mesh.node_vertex.iter().position(|&w| w == v);
+    let edge = node.and_then(|k| world.garment.grasp_edge(drape_geom::NodeId::from_index(k)));
+    let (Some(edge), Some((prev, next))) = (edge, boundary[v]) else {
+        let tangent = normal
+            .cross(&Vector3::z())
+            .try_normalize(1e-12)
+            .unwrap_or_else(Vector3::x);
+        return (tangent, tangent.cross(normal));
+    };
+    let forward = (uv[next] - uv[v]).dot(&edge.along) > (uv[prev] - uv[v]).dot(&edge.along);
+    let mut end = v;
+    while (uv[end] - uv[v]).norm() < EDGE_TANGENT_REACH_M {
+        let Some((p, n)) = boundary[end] else { break };
+        end = if forward { n } else { p };
+        if end == v {
+            break;
+        }
+    }
+    let tangent = (x[end] - x[v])
+        .try_normalize(1e-12)
+        .unwrap_or_else(Vector3::x);
+    let mut into = normal
+        .cross(&tangent)
+        .try_normalize(1e-12)
+        .unwrap_or_else(Vector3::zeros);
+    // The cloth's side: towards the vertex nearest a point just inside along
+    // the layout's into-cloth direction.
+    let inside = uv[v] + edge.into * EDGE_TANGENT_REACH_M;
+    let w = (0..uv.len())
+        .min_by(|&a, &b| (uv[a] - inside).norm().total_cmp(&(uv[b] - inside).norm()))
+        .unwrap_or(v);
+    if into.dot(&(x[w] - x[v])) < 0.0 {
+        into = -into;
+    }
+    (tangent, into)
 }
 
 /// For each boundary vertex, its previous and next boundary neighbours

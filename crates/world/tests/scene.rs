@@ -48,11 +48,17 @@ fn same_seed_same_bytes_other_seed_other_noise() {
     // Truth: the held node is node 1 at distance 0, at the gripper.
     assert_eq!(scene.truth.held.nearest_node, 1);
     assert!(scene.truth.held.distance_m < 1e-12);
-    for part in &scene.truth.parts {
-        assert!((part.normal.norm() - 1.0).abs() < 1e-9);
-        assert!(part.normal.dot(&part.into_cloth).abs() < 1e-9);
-        assert!(part.edge_tangent.dot(&part.into_cloth).abs() < 1e-6);
+    let lowest = &scene.truth.lowest;
+    let surfaces = scene.truth.parts.iter().map(|p| &p.surface);
+    for s in surfaces.chain([lowest]) {
+        assert!((s.normal.norm() - 1.0).abs() < 1e-9);
+        assert!(s.normal.dot(&s.into_cloth).abs() < 1e-9);
+        assert!(s.edge_tangent.dot(&s.into_cloth).abs() < 1e-6);
+        assert!(s.edge_tangent.dot(&s.normal).abs() < 1e-6);
     }
+    // The lowest point is the lowest vertex, and a grasp there goes up.
+    assert!(scene.world.sim.x.iter().all(|p| p.z >= lowest.world.z));
+    assert!(lowest.into_cloth.z > 0.0);
 }
 
 #[test]
