@@ -61,10 +61,12 @@ use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Estimator, Observation, Procedure, StateEstimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
-use drape_io::prediction_cache::{
-    CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS, PredictionModel,
+use drape_predict::cloth_model::{
+    CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS,
 };
-use drape_predict::{Holds, PredictedState, PredictionSet, Surface, hold_specs, predict};
+use drape_predict::{
+    Holds, PredictedState, PredictionModel, PredictionSet, Surface, hold_specs, predict,
+};
 use drape_world::render::View;
 use drape_world::scene::{
     LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
@@ -437,8 +439,9 @@ fn cloth_model_set(
             return Ok(set);
         }
     }
+    let cloth = drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M);
     let set = PredictionModel::Cloth
-        .predict(garment, Holds::NodesAndMidpoints)
+        .predict(garment, Holds::NodesAndMidpoints, &cloth)
         .map_err(|e| e.to_string())?;
     if let Some(path) = cache {
         std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))

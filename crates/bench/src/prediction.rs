@@ -3,8 +3,8 @@
 use std::time::Instant;
 
 use drape_garment::{GarmentSpec, Style};
-use drape_io::prediction_cache::PredictionModel;
-use drape_predict::{Holds, PredictionSet, predict};
+use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
+use drape_predict::{Holds, PredictionModel, PredictionSet, predict};
 
 use crate::{BenchError, Timing, time_runs};
 
@@ -21,8 +21,9 @@ pub fn stages(runs: usize) -> Result<(Vec<(String, Timing)>, PredictionSet), Ben
     };
     predict(&spec, Holds::Nodes, false).map_err(failed)?;
     let start = Instant::now();
+    let cloth = drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M);
     let cloth_set = PredictionModel::Cloth
-        .predict(&spec, Holds::NodesAndMidpoints)
+        .predict(&spec, Holds::NodesAndMidpoints, &cloth)
         .map_err(|e| BenchError::Stage {
             stage: "prediction_set_cloth_model".into(),
             reason: e.to_string(),

@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 use drape_estimate::{EstimateParams, Estimator, overlay};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
-use drape_io::prediction_cache::{PredictionModel, cache_dir_from_env, load_prediction};
+use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
+use drape_predict::PredictionModel;
+use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
 use drape_world::scene::{SceneParams, make_scene};
 
 /// Arguments of `drape demo`.
@@ -102,8 +104,13 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
     let model = GarmentModel::build(&measured)?;
     eprintln!("demo: the prediction set of the measured pullover ...");
     let cache = cache_dir_from_env(|k| std::env::var(k).ok());
-    let (set, source) =
-        load_prediction(&measured, PredictionModel::Spring, None, cache.as_deref())?;
+    let (set, source) = load_prediction(
+        &measured,
+        PredictionModel::Spring,
+        None,
+        cache.as_deref(),
+        &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
+    )?;
     let prediction_dir = out.join("prediction");
     crate::create_output_folder("--out", &prediction_dir)?;
     let prediction_file = prediction_dir.join("prediction.json").display().to_string();

@@ -18,10 +18,10 @@ use drape_estimate::{
 };
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
-use drape_io::prediction_cache::{
-    PredictionModel, cache_dir_from_env, cache_path, load_prediction,
-};
+use drape_io::prediction_cache::{cache_dir_from_env, cache_path, load_prediction};
 use drape_io::rig::{RigReadOptions, read_rig};
+use drape_predict::PredictionModel;
+use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
 use serde_json::json;
 
 /// How many candidates the contact sheets show.
@@ -215,6 +215,7 @@ pub fn run(args: Args) -> Result<String> {
         args.model,
         args.prediction.as_deref(),
         cache_dir.as_deref(),
+        &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
     )?;
 
     let params = EstimateParams {

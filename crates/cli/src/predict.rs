@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use drape_garment::GarmentModel;
-use drape_io::prediction_cache::PredictionModel;
-use drape_predict::{Holds, prediction_svg};
+use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
+use drape_predict::{Holds, PredictionModel, prediction_svg};
 
 /// Arguments of `drape predict`.
 #[derive(clap::Args)]
@@ -37,7 +37,8 @@ pub fn run(args: Args) -> Result<String> {
             "drape: hanging the garment and its size variants in the cloth model at every hold (a few minutes)"
         );
     }
-    let set = args.model.predict(&spec, args.holds)?;
+    let cloth = drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M);
+    let set = args.model.predict(&spec, args.holds, &cloth)?;
     let seconds = start.elapsed().as_secs_f64();
     let json = args.out.join("prediction.json").display().to_string();
     drape_io::prediction::write_prediction(&json, &set)?;

@@ -55,7 +55,7 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
     ]);
     assert!(ok, "{stderr}");
     // Every hold of the towel as described and as variants of its sizes.
-    let states = 12 * drape_io::prediction_cache::CLOTH_MODEL_VARIANTS;
+    let states = 12 * drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
     assert!(
         stdout.contains(&format!("{states} states (12 holds)")) && stdout.contains("0 unconverged"),
         "{stdout}"

@@ -22,22 +22,21 @@
 //! procedures.
 //!
 //! Two models predict the hanging shapes ([`PredictionModel`]): the paper's
-//! spring model (`drape_predict`), and a finer one the paper's conclusion
-//! calls for, the cell's continuum cloth with contact
-//! ([`drape_world::hanging_shapes`]) simulated from the same garment file
-//! at a [`CLOTH_MODEL_EDGE_M`] mesh. The cloth model's sets are keyed apart
-//! (its name and [`CLOTH_MODEL_VERSION`] join the key).
+//! spring model, and the cloth model ([`drape_predict::cloth_model`]),
+//! whose cloth simulation the caller hands in ([`ClothSimulation`]; the
+//! cell's, `drape_world::hanging_shapes_at`). A missing set is computed by
+//! the model asked for, in `drape_predict`; this module only finds, reads and
+//! writes the files. The cloth model's sets are keyed apart (its name,
+//! [`CLOTH_MODEL_VARIANTS`] and [`CLOTH_MODEL_VERSION`] join the key).
 
 use std::path::{Path, PathBuf};
 
 use drape_estimate::EstimateError;
-use drape_garment::GarmentModel;
 use drape_garment::GarmentSpec;
-use drape_physics::spring_model::SolveDiagnostics;
+use drape_predict::cloth_model::{CLOTH_MODEL_VARIANTS, CLOTH_MODEL_VERSION};
 use drape_predict::{
-    Holds, MODEL_VERSION, PredictError, PredictedState, PredictionSet, Surface, hold_specs, predict,
+    ClothSimulation, Holds, MODEL_VERSION, PredictError, PredictionModel, PredictionSet,
 };
-use drape_world::{WorldError, WorldParams, hanging_shapes};
 use serde_json::Value;
 
 use crate::file_error::FileError;
@@ -61,148 +60,6 @@ pub enum PredictionCacheError {
     /// The prediction set cannot be computed.
     #[error("cannot compute the prediction set: {0}")]
     Predict(#[from] PredictError),
-    /// The cloth model's simulation failed.
-    #[error("cannot compute the cloth model's prediction set: {0}")]
-    Cloth(#[from] WorldError),
-}
-
-/// Mesh edge of the cloth prediction model, metres. 5 cm: the pullover's
-/// 59 holds take about 27 s a garment on two cores. With one garment per
-/// hold and its nodes only (at 3e0de6c, `drape bench paper --ceiling`), the
-/// final state was right for 29 (stiff) and 22 (soft) of 59, against 21 and
-/// 19 with the spring model; the same twin held at other edges gave 28 and
-/// 21 at 3.5 cm, 24 and 16 at 7 cm, and 35 and 31 at 2.5 cm; but at 2.5 cm
-/// the model lifts the garment exactly as the cell does (the cell's lift
-/// edge), so there it is the cell's own simulation again, and it takes 3 to
-/// 5 minutes.
-pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
-
-/// How many garments the cloth model hangs at every hold: the garment as
-/// described, and `CLOTH_MODEL_VARIANTS − 1` more whose sizes are drawn
-/// within [`CLOTH_MODEL_SIZE_SPREAD`] of it (it joins the cache key).
-///
-/// A hanging cloth has many resting shapes, and which one it takes turns on
-/// details: two garments a few percent apart, held at the same point, often
-/// hang 10 cm apart (RMS over the nodes). Each variant is one more shape the
-/// estimate matches (states of the same hold; the decision is the hold).
-/// The extended procedure's posterior sums over a hold's variants, so more
-/// of them sample its shapes better: final states right of 59 on the
-/// benchmark's scenes, stiff and soft, at b814c0d: 4 garments 41 and 32, 6
-/// 43 and 34, 8 44 and 35. Eight, at twice four's cost; sixteen gave no
-/// more (at 0b7ed49, two looks: 49 and 41 against eight's 51 and 39).
-/// (Before the posterior ranking, at 36c5be0, with the tuning scenes'
-/// figures added: 1 garment 68 and 65, 2 64 and 64, 3 70 and 61, 4 73 and
-/// 67, 6 77 and 61.)
-pub const CLOTH_MODEL_VARIANTS: usize = 8;
-
-/// The spread of the variants' sizes: each size scaled by `1 + e`, `e`
-/// uniform in ±3 %, a tape measure's error on cloth.
-pub const CLOTH_MODEL_SIZE_SPREAD: f64 = 0.03;
-
-/// The version of the cloth model's shapes (see [`MODEL_VERSION`]).
-/// 1: the first release; 2: each state keeps its mesh as its surface, and
-/// the set holds [`CLOTH_MODEL_VARIANTS`] shapes per hold.
-pub const CLOTH_MODEL_VERSION: u32 = 2;
-
-/// Which model predicts the hanging shapes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PredictionModel {
-    /// The paper's spring model: milliseconds a garment.
-    Spring,
-    /// The cell's continuum cloth at [`CLOTH_MODEL_EDGE_M`], lifted from the
-    /// table as the cell's gripper lifts it: closer to a hanging garment, a
-    /// thousand times slower. In the simulated cell it is the cell's own
-    /// physics (at a coarser mesh), so there its gain is an upper bound of
-    /// what it gains on real cloth.
-    Cloth,
-}
-
-impl std::str::FromStr for PredictionModel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<PredictionModel, String> {
-        [PredictionModel::Spring, PredictionModel::Cloth]
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| format!("model {s:?}: expected spring or cloth"))
-    }
-}
-
-impl PredictionModel {
-    /// The model's name on the command line and in estimate files.
-    pub fn name(self) -> &'static str {
-        match self {
-            PredictionModel::Spring => "spring",
-            PredictionModel::Cloth => "cloth",
-        }
-    }
-
-    /// The cell parameters the cloth model hangs the garment with.
-    pub fn cloth_params() -> WorldParams {
-        WorldParams {
-            edge_m: CLOTH_MODEL_EDGE_M,
-            ..WorldParams::default()
-        }
-    }
-
-    /// Computes the prediction set of `spec` at `holds`, on every core.
-    pub fn predict(
-        self,
-        spec: &GarmentSpec,
-        holds: Holds,
-    ) -> Result<PredictionSet, PredictionCacheError> {
-        match self {
-            PredictionModel::Spring => Ok(predict(spec, holds, true)?),
-            PredictionModel::Cloth => predict_cloth(spec, holds, CLOTH_MODEL_VARIANTS),
-        }
-    }
-}
-
-/// The cloth model's prediction set with `variants` garments per hold (see
-/// [`CLOTH_MODEL_VARIANTS`]): the states of the garment as described, then
-/// those of each variant, every one in the same hold order.
-pub fn predict_cloth(
-    spec: &GarmentSpec,
-    holds: Holds,
-    variants: usize,
-) -> Result<PredictionSet, PredictionCacheError> {
-    let mut states = Vec::new();
-    for variant in 0..variants {
-        let garment = match variant {
-            0 => spec.clone(),
-            v => spec
-                .perturbed(CLOTH_MODEL_SIZE_SPREAD, v as u64)
-                .map_err(PredictError::from)?,
-        };
-        let model = GarmentModel::build(&garment).map_err(PredictError::from)?;
-        let specs = hold_specs(&model, holds);
-        let hung = hanging_shapes(&model, &specs, &PredictionModel::cloth_params())?;
-        states.extend(
-            specs
-                .into_iter()
-                .zip(hung.shapes)
-                .map(|(held, shape)| PredictedState {
-                    held,
-                    nodes: shape.nodes,
-                    surface: Some(Surface {
-                        vertices: shape.vertices,
-                        triangles: hung.triangles.clone(),
-                    }),
-                    // The cloth's settle in the spring solve's terms: its
-                    // time steps, and its largest vertex residual over the
-                    // vertex's weight.
-                    diagnostics: SolveDiagnostics {
-                        iterations: shape.report.lift_stages + shape.report.settle.steps,
-                        final_iterations: shape.report.settle.steps,
-                        residual_relative: shape.report.settle.max_residual,
-                        converged: shape.report.settle.settled,
-                    },
-                }),
-        );
-    }
-    Ok(PredictionSet {
-        garment: spec.clone(),
-        states,
-    })
 }
 
 /// Where a prediction set came from.
@@ -338,12 +195,15 @@ pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec, model: PredictionModel) 
 
 /// The prediction set for `spec`: from `explicit` when given (refused if it
 /// is for another style), else from the cache in `cache_dir`, else computed
-/// by `model` (all nodes and midpoints, on every core) and stored there.
+/// by `model` (all nodes and midpoints, on every core; the cloth model with
+/// the simulation `cloth`, which the spring model does not use) and stored
+/// there.
 pub fn load_prediction(
     spec: &GarmentSpec,
     model: PredictionModel,
     explicit: Option<&Path>,
     cache_dir: Option<&Path>,
+    cloth: &ClothSimulation<'_>,
 ) -> Result<(PredictionSet, PredictionSource), PredictionCacheError> {
     if let Some(path) = explicit {
         let name = path.display().to_string();
@@ -367,7 +227,7 @@ pub fn load_prediction(
         ));
     }
     let Some(dir) = cache_dir else {
-        let set = model.predict(spec, Holds::NodesAndMidpoints)?;
+        let set = model.predict(spec, Holds::NodesAndMidpoints, cloth)?;
         let note = Some("no cache folder: set DRAPE_CACHE, XDG_CACHE_HOME or HOME".into());
         return Ok((
             set,
@@ -387,7 +247,7 @@ pub fn load_prediction(
             Err(e) => note = Some(format!("unreadable cache file replaced: {e}")),
         }
     }
-    let set = model.predict(spec, Holds::NodesAndMidpoints)?;
+    let set = model.predict(spec, Holds::NodesAndMidpoints, cloth)?;
     let temporary = dir.join(format!(
         "prediction-{}.json.tmp-{}",
         garment_key(spec, model),
@@ -424,13 +284,5 @@ mod tests {
         assert_eq!(spring, key_for(&spec, MODEL_VERSION, ""));
         assert_ne!(spring, key_for(&spec, MODEL_VERSION + 1, ""));
         assert_ne!(spring, garment_key(&spec, PredictionModel::Cloth));
-    }
-
-    #[test]
-    fn the_model_names_parse_and_others_are_refused() {
-        assert_eq!("spring".parse(), Ok(PredictionModel::Spring));
-        assert_eq!("cloth".parse(), Ok(PredictionModel::Cloth));
-        let why = "mass".parse::<PredictionModel>().unwrap_err();
-        assert!(why.contains("spring or cloth"), "{why}");
     }
 }

@@ -12,10 +12,12 @@ use drape_io::estimate::{read_estimate, write_estimate};
 use drape_io::file_error::FileError;
 use drape_io::image::{ImageFileError, read_mask, read_rgb_image, write_png};
 use drape_io::prediction_cache::{
-    PredictionCacheError, PredictionModel, PredictionSource, cache_dir_from_env, cache_path,
-    canonical_garment_json, garment_key, load_prediction, predict_cloth,
+    PredictionCacheError, PredictionSource, cache_dir_from_env, cache_path, canonical_garment_json,
+    garment_key, load_prediction,
 };
-use drape_predict::Holds;
+use drape_physics::cloth::{ClothShape, ClothShapes, SettleReport};
+use drape_predict::PredictionModel;
+use drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
@@ -301,7 +303,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     let dir = temp_dir("cache");
     let spec = towel(0.5);
     let (first, source) =
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir)).unwrap();
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth).unwrap();
     let file = cache_path(&dir, &spec, PredictionModel::Spring);
     assert_eq!(
         source,
@@ -313,7 +315,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     // Nodes and midpoints, for both procedures.
     assert!(first.states.len() > 12);
     let (second, source) =
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir)).unwrap();
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth).unwrap();
     assert_eq!(source, PredictionSource::Cached(file.clone()));
     assert_eq!(second, first, "the cache reloads bit-exactly");
     // No temporary files are left behind.
@@ -322,7 +324,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     // A corrupt cache file is replaced, and says so.
     std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
     let (third, source) =
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir)).unwrap();
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth).unwrap();
     assert_eq!(third, first);
     match source {
         PredictionSource::Computed {
@@ -332,7 +334,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir))
+        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth)
             .unwrap()
             .1,
         PredictionSource::Cached(_)
@@ -342,11 +344,24 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 #[test]
 fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let dir = temp_dir("explicit");
-    let (set, _) = load_prediction(&towel(0.5), PredictionModel::Spring, None, Some(&dir)).unwrap();
+    let (set, _) = load_prediction(
+        &towel(0.5),
+        PredictionModel::Spring,
+        None,
+        Some(&dir),
+        &no_cloth,
+    )
+    .unwrap();
     let file = cache_path(&dir, &towel(0.5), PredictionModel::Spring);
     // Other sizes of the same style: used, and flagged.
-    let (other, source) =
-        load_prediction(&towel(0.6), PredictionModel::Spring, Some(&file), None).unwrap();
+    let (other, source) = load_prediction(
+        &towel(0.6),
+        PredictionModel::Spring,
+        Some(&file),
+        None,
+        &no_cloth,
+    )
+    .unwrap();
     assert_eq!(other, set);
     assert_eq!(
         source,
@@ -357,7 +372,14 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     );
     // Another style: refused, naming the file.
     let pullover = GarmentSpec::with_defaults(Style::Pullover);
-    let err = load_prediction(&pullover, PredictionModel::Spring, Some(&file), None).unwrap_err();
+    let err = load_prediction(
+        &pullover,
+        PredictionModel::Spring,
+        Some(&file),
+        None,
+        &no_cloth,
+    )
+    .unwrap_err();
     assert!(matches!(err, PredictionCacheError::Style { .. }), "{err:?}");
     let message = err.to_string();
     assert!(
@@ -367,41 +389,87 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     );
 }
 
+/// The cloth simulation a spring-model test hands the cache: never called.
+fn no_cloth(_: &drape_garment::GarmentModel, _: &[HoldSpec]) -> Result<ClothShapes, String> {
+    Err("the spring model hangs no cloth".into())
+}
+
+/// A stand-in for the cell's cloth: the garment in its flat layout at
+/// every hold, its dense mesh its nodes.
+fn flat_cloth(
+    garment: &drape_garment::GarmentModel,
+    holds: &[HoldSpec],
+) -> Result<ClothShapes, String> {
+    let layout: Vec<drape_geom::Point3> = garment
+        .nodes
+        .iter()
+        .map(|p| drape_geom::Point3::new(p.x, p.y, 0.0))
+        .collect();
+    let shape = ClothShape {
+        nodes: layout.clone(),
+        vertices: layout,
+        lift_stages: 3,
+        settle: SettleReport {
+            settled: true,
+            steps: 7,
+            factorizations: 7,
+            simulated_s: 1.0,
+            max_speed_m_s: 0.0,
+            max_residual: 1e-3,
+            wall_s: 0.0,
+        },
+    };
+    Ok(ClothShapes {
+        triangles: garment.triangles.clone(),
+        shapes: vec![shape; holds.len()],
+    })
+}
+
 #[test]
-fn the_cloth_model_hangs_every_state_from_its_held_node() {
-    // The towel at the cloth model's 5 cm mesh: its 12 node holds, as
-    // described and as one variant of other sizes.
-    let set = predict_cloth(&towel(0.5), Holds::Nodes, 2).unwrap();
-    assert_eq!(set.states.len(), 24);
-    let (described, variant) = set.states.split_at(12);
-    for (k, (state, other)) in described.iter().zip(variant).enumerate() {
-        assert_eq!(state.held, other.held);
-        // Other sizes, another shape.
-        assert_ne!(state.nodes, other.nodes);
-        for state in [state, other] {
-            // The held node is between the jaws, at the grip frame's origin,
-            // and the cloth hangs below it (+Z down), settled, its surface
-            // with it.
-            assert!(
-                state.nodes[k].coords.norm() < 0.01,
-                "{}: {:?}",
-                state.held,
-                state.nodes[k]
-            );
-            let surface = state
-                .surface
-                .as_ref()
-                .expect("the cloth model keeps its mesh");
-            assert!(surface.vertices.len() > state.nodes.len());
-            for points in [&state.nodes, &surface.vertices] {
-                assert!(points.iter().all(|p| p.z > -0.05), "{}", state.held);
-                assert!(points.iter().any(|p| p.z > 0.3), "{}", state.held);
-            }
-            assert!(
-                state.diagnostics.converged,
-                "{}: {:?}",
-                state.held, state.diagnostics
-            );
+fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
+    let dir = temp_dir("cloth");
+    let spec = towel(0.5);
+    let (set, source) =
+        load_prediction(&spec, PredictionModel::Cloth, None, Some(&dir), &flat_cloth).unwrap();
+    let file = cache_path(&dir, &spec, PredictionModel::Cloth);
+    assert_ne!(file, cache_path(&dir, &spec, PredictionModel::Spring));
+    assert_eq!(
+        source,
+        PredictionSource::Computed {
+            written: Some(file.clone()),
+            note: None
         }
-    }
+    );
+    // Every node and midpoint of the towel as described and of each variant.
+    let spring =
+        drape_predict::predict(&spec, drape_predict::Holds::NodesAndMidpoints, false).unwrap();
+    assert_eq!(set.states.len(), spring.states.len() * CLOTH_MODEL_VARIANTS);
+    let model = drape_garment::GarmentModel::build(&spec).unwrap();
+    assert_eq!(set.states[0].nodes.len(), model.nodes.len());
+    assert_eq!(set.states[0].nodes[1].x, model.nodes[1].x);
+    assert!(set.states.iter().all(|s| s.surface.is_some()));
+    // Read back from the cache, without simulating again.
+    let failing = |_: &drape_garment::GarmentModel,
+                   _: &[HoldSpec]|
+     -> Result<ClothShapes, String> { Err("simulated again".into()) };
+    let (again, source) =
+        load_prediction(&spec, PredictionModel::Cloth, None, Some(&dir), &failing).unwrap();
+    assert_eq!(source, PredictionSource::Cached(file));
+    assert_eq!(again, set);
+    // A simulation that fails says so, in one line.
+    let err = load_prediction(
+        &towel(0.6),
+        PredictionModel::Cloth,
+        None,
+        Some(&dir),
+        &failing,
+    )
+    .unwrap_err();
+    let message = err.to_string();
+    assert!(
+        matches!(err, PredictionCacheError::Predict(_))
+            && message.contains("cloth model's simulation: simulated again")
+            && !message.contains('\n'),
+        "{message}"
+    );
 }

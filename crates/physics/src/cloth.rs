@@ -71,8 +71,11 @@
 
 pub mod bending;
 pub mod contact;
+pub mod hanging;
 pub mod membrane;
 pub mod solver;
+
+pub use hanging::{ClothShape, ClothShapes};
 
 use std::time::Instant;
 

@@ -7,6 +7,10 @@
 //! down, +Y the cloth normal at the grip, the view direction), so it can be
 //! placed at any gripper pose with [`PredictedState::place`].
 //!
+//! Two models predict the shapes ([`PredictionModel`]): the paper's spring
+//! model, here, and the cloth model ([`cloth_model`]), a simulation of the
+//! garment's cloth the caller hands in.
+//!
 //! Each shape has a **depth mirror**: its reflection through the plane that
 //! contains the held point and is perpendicular to the view direction, i.e.
 //! `y → −y` in the grip frame. Under weak perspective both look the same;
@@ -20,8 +24,10 @@
 //! assert_eq!(set.states.len(), 12);
 //! ```
 
+pub mod cloth_model;
 mod figure;
 
+pub use cloth_model::{ClothSimulation, PredictionModel};
 pub use figure::prediction_svg;
 
 /// The version of the predicted shapes: bump it whenever a change to the
@@ -159,6 +165,9 @@ pub enum PredictError {
     /// The solve failed.
     #[error(transparent)]
     Physics(#[from] drape_physics::spring_model::PhysicsError),
+    /// The cloth model's simulation failed ([`ClothSimulation`]).
+    #[error("the cloth model's simulation: {0}")]
+    Cloth(String),
 }
 
 /// The held points of `holds` for `model`, in a fixed order.

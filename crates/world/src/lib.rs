@@ -73,6 +73,7 @@ use drape_physics::cloth::{
     Cloth, ClothError, ClothMaterial, ClothSim, GripAttachment, RelaxParams, SettleReport,
     Surroundings,
 };
+pub use drape_physics::cloth::{ClothShape, ClothShapes};
 
 pub use actions::{GraspReport, Hand, Jaws};
 pub use cell::Cell;
@@ -492,26 +493,6 @@ impl World {
     }
 }
 
-/// A garment hanging from the first gripper, in that gripper's frame.
-#[derive(Clone, Debug)]
-pub struct ClothShape {
-    /// The coarse nodes (node k at index k − 1).
-    pub nodes: Vec<Point3>,
-    /// Every vertex of the dense mesh ([`ClothShapes::triangles`]).
-    pub vertices: Vec<Point3>,
-    /// How the hold went.
-    pub report: HoldReport,
-}
-
-/// [`hanging_shapes`]' result: one shape per hold, over one dense mesh.
-#[derive(Clone, Debug)]
-pub struct ClothShapes {
-    /// The dense mesh's triangles, the same at every hold.
-    pub triangles: Vec<[usize; 3]>,
-    /// The shapes, in the order of the holds.
-    pub shapes: Vec<ClothShape>,
-}
-
 /// The garment held at each of `holds`, each in a cell of its own (laid flat,
 /// lifted, settled as [`World::hold`] does): per hold its coarse nodes and
 /// its dense mesh in the first gripper's frame, and the hold's report. The
@@ -520,7 +501,8 @@ pub struct ClothShapes {
 ///
 /// This is the cell's cloth simulation of a garment description, which is
 /// what the cloth prediction model and the benchmark's twin garment are; it
-/// knows nothing of any scene.
+/// knows nothing of any scene. The shapes' type is `drape_physics`', so the
+/// prediction side can name it without this crate ([`hanging_shapes_at`]).
 pub fn hanging_shapes(
     garment: &GarmentModel,
     holds: &[HoldSpec],
@@ -542,7 +524,8 @@ pub fn hanging_shapes(
         Ok(ClothShape {
             nodes,
             vertices,
-            report,
+            lift_stages: report.lift_stages,
+            settle: report.settle,
         })
     };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -565,6 +548,21 @@ pub fn hanging_shapes(
         triangles,
         shapes: parts.into_iter().flatten().collect(),
     })
+}
+
+/// [`hanging_shapes`] in a cell of the default parameters but a mesh edge of
+/// `edge_m`, as a function of the garment and its holds with its error as
+/// text: the form in which the prediction side is handed the cell's garment
+/// simulation (`drape_predict::ClothSimulation`; the cloth prediction model
+/// is this at `drape_predict::cloth_model::CLOTH_MODEL_EDGE_M`).
+pub fn hanging_shapes_at(
+    edge_m: Real,
+) -> impl Fn(&GarmentModel, &[HoldSpec]) -> Result<ClothShapes, String> {
+    let params = WorldParams {
+        edge_m,
+        ..WorldParams::default()
+    };
+    move |garment, holds| hanging_shapes(garment, holds, &params).map_err(|e| e.to_string())
 }
 
 /// The first gripper after the lift and turn, and how many lift stages it took.
@@ -849,5 +847,37 @@ mod tests {
         // keeps them apart.
         let crossings = self_intersections(&world.sim.x, &world.sim.cloth.triangles);
         assert_eq!(crossings, 0, "{crossings} self-intersections");
+    }
+
+    #[test]
+    fn a_garment_description_hangs_from_each_held_node_at_a_coarse_mesh() {
+        // The towel at the cloth prediction model's 5 cm mesh, at its 12
+        // node holds.
+        let garment = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel)).unwrap();
+        let holds: Vec<HoldSpec> = HoldSpec::every_node(&garment).collect();
+        let hung = hanging_shapes_at(0.05)(&garment, &holds).unwrap();
+        assert_eq!(hung.shapes.len(), 12);
+        for (k, (hold, shape)) in holds.iter().zip(&hung.shapes).enumerate() {
+            // The held node is between the jaws, at the grip frame's origin,
+            // and the cloth hangs below it (+Z down), settled, its dense
+            // mesh with it.
+            assert!(
+                shape.nodes[k].coords.norm() < 0.01,
+                "{hold}: {:?}",
+                shape.nodes[k]
+            );
+            assert!(shape.vertices.len() > shape.nodes.len());
+            assert!(
+                hung.triangles
+                    .iter()
+                    .flatten()
+                    .all(|&v| v < shape.vertices.len())
+            );
+            for points in [&shape.nodes, &shape.vertices] {
+                assert!(points.iter().all(|p| p.z > -0.05), "{hold}");
+                assert!(points.iter().any(|p| p.z > 0.3), "{hold}");
+            }
+            assert!(shape.settle.settled, "{hold}: {:?}", shape.settle);
+        }
     }
 }

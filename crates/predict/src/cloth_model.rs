@@ -1,0 +1,269 @@
+//! Which model predicts the hanging shapes ([`PredictionModel`]), and the
+//! cloth prediction model: a finer one than the paper's spring model, as the
+//! paper's conclusion calls for.
+//!
+//! The cloth model is a continuum cloth with contact, the simulated cell's,
+//! hanging the garment file and [`CLOTH_MODEL_VARIANTS`] − 1 variants of its
+//! sizes at a [`CLOTH_MODEL_EDGE_M`] mesh, each state keeping its mesh as
+//! its [`Surface`]. This crate does not simulate cloth: the caller hands in
+//! the simulation as a [`ClothSimulation`] (the cell's, at
+//! [`CLOTH_MODEL_EDGE_M`]: `drape_world::hanging_shapes_at`), whose shapes
+//! are `drape_physics`' [`ClothShapes`]. So the vision module never depends
+//! on the cell, and sees only what a simulation of the garment description
+//! gives.
+
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec};
+use drape_physics::cloth::ClothShapes;
+use drape_physics::spring_model::SolveDiagnostics;
+
+use crate::{Holds, PredictError, PredictedState, PredictionSet, Surface, hold_specs, predict};
+
+/// Mesh edge of the cloth prediction model, metres: the edge the caller's
+/// [`ClothSimulation`] runs at. 5 cm: the pullover's
+/// 59 holds take about 27 s a garment on two cores. With one garment per
+/// hold and its nodes only (at 3e0de6c, `drape bench paper --ceiling`), the
+/// final state was right for 29 (stiff) and 22 (soft) of 59, against 21 and
+/// 19 with the spring model; the same twin held at other edges gave 28 and
+/// 21 at 3.5 cm, 24 and 16 at 7 cm, and 35 and 31 at 2.5 cm; but at 2.5 cm
+/// the model lifts the garment exactly as the cell does (the cell's lift
+/// edge), so there it is the cell's own simulation again, and it takes 3 to
+/// 5 minutes.
+pub const CLOTH_MODEL_EDGE_M: f64 = 0.05;
+
+/// How many garments the cloth model hangs at every hold: the garment as
+/// described, and `CLOTH_MODEL_VARIANTS − 1` more whose sizes are drawn
+/// within [`CLOTH_MODEL_SIZE_SPREAD`] of it (it joins the cache key).
+///
+/// A hanging cloth has many resting shapes, and which one it takes turns on
+/// details: two garments a few percent apart, held at the same point, often
+/// hang 10 cm apart (RMS over the nodes). Each variant is one more shape the
+/// estimate matches (states of the same hold; the decision is the hold).
+/// The extended procedure's posterior sums over a hold's variants, so more
+/// of them sample its shapes better: final states right of 59 on the
+/// benchmark's scenes, stiff and soft, at b814c0d: 4 garments 41 and 32, 6
+/// 43 and 34, 8 44 and 35. Eight, at twice four's cost; sixteen gave no
+/// more (at 0b7ed49, two looks: 49 and 41 against eight's 51 and 39).
+/// (Before the posterior ranking, at 36c5be0, with the tuning scenes'
+/// figures added: 1 garment 68 and 65, 2 64 and 64, 3 70 and 61, 4 73 and
+/// 67, 6 77 and 61.)
+pub const CLOTH_MODEL_VARIANTS: usize = 8;
+
+/// The spread of the variants' sizes: each size scaled by `1 + e`, `e`
+/// uniform in ±3 %, a tape measure's error on cloth.
+pub const CLOTH_MODEL_SIZE_SPREAD: f64 = 0.03;
+
+/// The version of the cloth model's shapes (see [`crate::MODEL_VERSION`]).
+/// 1: the first release; 2: each state keeps its mesh as its surface, and
+/// the set holds [`CLOTH_MODEL_VARIANTS`] shapes per hold.
+pub const CLOTH_MODEL_VERSION: u32 = 2;
+
+/// A simulation of a garment description held at each of `holds`: per hold
+/// its coarse nodes and its dense mesh in the grip frame, in the order of
+/// the holds, or why it failed. The cloth model is made of one; the caller
+/// hands it in.
+pub type ClothSimulation<'a> =
+    dyn Fn(&GarmentModel, &[HoldSpec]) -> Result<ClothShapes, String> + 'a;
+
+/// Which model predicts the hanging shapes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PredictionModel {
+    /// The paper's spring model: milliseconds a garment.
+    Spring,
+    /// The cell's continuum cloth at [`CLOTH_MODEL_EDGE_M`], lifted from the
+    /// table as the cell's gripper lifts it: closer to a hanging garment, a
+    /// thousand times slower. In the simulated cell it is the cell's own
+    /// physics (at a coarser mesh), so there its gain is an upper bound of
+    /// what it gains on real cloth.
+    Cloth,
+}
+
+impl std::str::FromStr for PredictionModel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<PredictionModel, String> {
+        [PredictionModel::Spring, PredictionModel::Cloth]
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("model {s:?}: expected spring or cloth"))
+    }
+}
+
+impl PredictionModel {
+    /// The model's name on the command line and in estimate files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PredictionModel::Spring => "spring",
+            PredictionModel::Cloth => "cloth",
+        }
+    }
+
+    /// Computes the prediction set of `spec` at `holds`, on every core; the
+    /// cloth model hangs its garments with `cloth`, which the spring model
+    /// does not use.
+    pub fn predict(
+        self,
+        spec: &GarmentSpec,
+        holds: Holds,
+        cloth: &ClothSimulation<'_>,
+    ) -> Result<PredictionSet, PredictError> {
+        match self {
+            PredictionModel::Spring => predict(spec, holds, true),
+            PredictionModel::Cloth => predict_cloth(spec, holds, CLOTH_MODEL_VARIANTS, cloth),
+        }
+    }
+}
+
+/// The cloth model's prediction set with `variants` garments per hold (see
+/// [`CLOTH_MODEL_VARIANTS`]), each hung by `simulate`: the states of the
+/// garment as described, then those of each variant, every one in the same
+/// hold order.
+pub fn predict_cloth(
+    spec: &GarmentSpec,
+    holds: Holds,
+    variants: usize,
+    simulate: &ClothSimulation<'_>,
+) -> Result<PredictionSet, PredictError> {
+    let mut states = Vec::new();
+    for variant in 0..variants {
+        let garment = match variant {
+            0 => spec.clone(),
+            v => spec.perturbed(CLOTH_MODEL_SIZE_SPREAD, v as u64)?,
+        };
+        let model = GarmentModel::build(&garment)?;
+        let specs = hold_specs(&model, holds);
+        let hung = simulate(&model, &specs).map_err(PredictError::Cloth)?;
+        if hung.shapes.len() != specs.len() {
+            return Err(PredictError::Cloth(format!(
+                "{} shapes for {} holds",
+                hung.shapes.len(),
+                specs.len()
+            )));
+        }
+        states.extend(
+            specs
+                .into_iter()
+                .zip(hung.shapes)
+                .map(|(held, shape)| PredictedState {
+                    held,
+                    nodes: shape.nodes,
+                    surface: Some(Surface {
+                        vertices: shape.vertices,
+                        triangles: hung.triangles.clone(),
+                    }),
+                    // The cloth's settle in the spring solve's terms: its
+                    // time steps, and its largest vertex residual over the
+                    // vertex's weight.
+                    diagnostics: SolveDiagnostics {
+                        iterations: shape.lift_stages + shape.settle.steps,
+                        final_iterations: shape.settle.steps,
+                        residual_relative: shape.settle.max_residual,
+                        converged: shape.settle.settled,
+                    },
+                }),
+        );
+    }
+    Ok(PredictionSet {
+        garment: spec.clone(),
+        states,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_garment::Style;
+    use drape_physics::cloth::{ClothShape, SettleReport};
+
+    /// The flat layout's nodes at z = 0.
+    fn layout(garment: &GarmentModel) -> Vec<drape_geom::Point3> {
+        garment
+            .nodes
+            .iter()
+            .map(|p| drape_geom::Point3::new(p.x, p.y, 0.0))
+            .collect()
+    }
+
+    /// A stand-in for the cell: each garment "hangs" in its flat layout,
+    /// its one triangle of dense mesh over its first three nodes, settled
+    /// in as many steps as it has holds.
+    fn flat_layout(garment: &GarmentModel, holds: &[HoldSpec]) -> Result<ClothShapes, String> {
+        let settle = SettleReport {
+            settled: true,
+            steps: holds.len(),
+            factorizations: 1,
+            simulated_s: 1.0,
+            max_speed_m_s: 0.0,
+            max_residual: 1e-4,
+            wall_s: 0.0,
+        };
+        let shape = ClothShape {
+            nodes: layout(garment),
+            vertices: layout(garment)[..3].to_vec(),
+            lift_stages: 5,
+            settle,
+        };
+        Ok(ClothShapes {
+            triangles: vec![[0, 1, 2]],
+            shapes: vec![shape; holds.len()],
+        })
+    }
+
+    #[test]
+    fn the_cloth_model_is_the_simulation_of_the_garment_then_of_each_variant() {
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        let set = predict_cloth(&spec, Holds::Nodes, 3, &flat_layout).unwrap();
+        assert_eq!(set.garment, spec);
+        assert_eq!(set.states.len(), 36);
+        let described = GarmentModel::build(&spec).unwrap();
+        let variant = |v: u64| {
+            GarmentModel::build(&spec.perturbed(CLOTH_MODEL_SIZE_SPREAD, v).unwrap()).unwrap()
+        };
+        for (part, model) in set
+            .states
+            .chunks(12)
+            .zip([described, variant(1), variant(2)])
+        {
+            for (state, held) in part.iter().zip(HoldSpec::every_node(&model)) {
+                assert_eq!(state.held, held);
+                assert_eq!(state.nodes, layout(&model));
+                let surface = state.surface.as_ref().unwrap();
+                assert_eq!(surface.triangles, [[0, 1, 2]]);
+                assert_eq!(surface.vertices, layout(&model)[..3]);
+                let expected = SolveDiagnostics {
+                    iterations: 5 + 12,
+                    final_iterations: 12,
+                    residual_relative: 1e-4,
+                    converged: true,
+                };
+                assert_eq!(state.diagnostics, expected);
+            }
+        }
+        // Other sizes, another shape.
+        assert_ne!(set.states[0].nodes, set.states[12].nodes);
+    }
+
+    #[test]
+    fn a_failed_or_short_simulation_is_an_error() {
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        let failing = |_: &GarmentModel, _: &[HoldSpec]| Err("diverged".to_string());
+        let e = PredictionModel::Cloth
+            .predict(&spec, Holds::Nodes, &failing)
+            .unwrap_err();
+        assert!(e.to_string().contains("diverged"), "{e}");
+        let short = |g: &GarmentModel, h: &[HoldSpec]| flat_layout(g, &h[1..]);
+        let e = predict_cloth(&spec, Holds::Nodes, 1, &short).unwrap_err();
+        assert!(e.to_string().contains("11 shapes for 12 holds"), "{e}");
+        // The spring model hangs nothing in it.
+        let set = PredictionModel::Spring
+            .predict(&spec, Holds::Nodes, &failing)
+            .unwrap();
+        assert!(set.states.iter().all(|s| s.surface.is_none()));
+    }
+
+    #[test]
+    fn the_model_names_parse_and_others_are_refused() {
+        assert_eq!("spring".parse(), Ok(PredictionModel::Spring));
+        assert_eq!("cloth".parse(), Ok(PredictionModel::Cloth));
+        let why = "mass".parse::<PredictionModel>().unwrap_err();
+        assert!(why.contains("spring or cloth"), "{why}");
+    }
+}
