@@ -61,6 +61,7 @@ use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Estimator, Observation, Procedure, StateEstimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
+use drape_io::twins::{self, TwinShape, TwinShapes};
 use drape_predict::cloth_model::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS,
 };
@@ -460,14 +461,11 @@ struct MaterialResults {
     others: Vec<(OtherModel, Vec<Vec<SceneResult>>)>,
 }
 
-/// The format tag of a twin cache file; a file of another (older) format is
-/// recomputed.
-const TWINS_FORMAT: &str = "drape.twins/2";
-
 /// The twin garment of `spec` (its sizes perturbed by up to `size_error`,
 /// seeded by [`TWIN_SEED`]) held at each of `holds` in a cell of `world`:
 /// per hold its coarse nodes and its dense surface in its grip frame. Cached
-/// in the file `cache` when given.
+/// in the file `cache` when given (`drape_io::twins`); a file of another
+/// (older) format, or none, is recomputed.
 fn twin_shapes(
     spec: &GarmentSpec,
     holds: &[HoldSpec],
@@ -475,95 +473,54 @@ fn twin_shapes(
     size_error: f64,
     cache: Option<&Path>,
 ) -> Result<Vec<(Vec<Point3>, Surface)>, String> {
-    let cached = cache.and_then(|path| {
-        let value: Value = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
-        (value["format"] == TWINS_FORMAT).then_some((path, value))
-    });
-    if let Some((path, value)) = cached {
-        let triangles: Option<Vec<[usize; 3]>> = value["triangles"]
-            .as_array()
-            .and_then(|ts| ts.iter().map(triangle_of).collect());
-        return holds
-            .iter()
-            .map(|h| {
-                let hold = &value["holds"][h.to_string()];
-                Some((
-                    points_of(&hold["nodes"])?,
-                    Surface {
-                        vertices: points_of(&hold["vertices"])?,
-                        triangles: triangles.clone()?,
-                    },
-                ))
-            })
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(|| format!("{}: a hold is missing or malformed", path.display()));
-    }
-    let twin = twin_of(spec, size_error)?;
-    let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
-    let hung =
-        drape_world::hanging_shapes(&model, holds, world).map_err(|e| format!("twin: {e}"))?;
-    if let Some(path) = cache {
-        let points =
-            |ps: &[Point3]| -> Vec<Value> { ps.iter().map(|p| json!([p.x, p.y, p.z])).collect() };
-        let holds_json: serde_json::Map<String, Value> = holds
-            .iter()
-            .zip(&hung.shapes)
-            .map(|(h, shape)| {
-                (
-                    h.to_string(),
-                    json!({"nodes": points(&shape.nodes), "vertices": points(&shape.vertices)}),
-                )
-            })
-            .collect();
-        let text = json!({
-            "format": TWINS_FORMAT,
-            "sizes": twin.sizes,
-            "triangles": hung.triangles,
-            "holds": holds_json,
-        });
-        std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
-            .and_then(|()| std::fs::write(path, text.to_string()))
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-    }
-    Ok(hung
-        .shapes
-        .into_iter()
-        .map(|shape| {
-            (
-                shape.nodes,
-                Surface {
-                    vertices: shape.vertices,
-                    triangles: hung.triangles.clone(),
-                },
-            )
-        })
-        .collect())
-}
-
-/// `[a, b, c]` as a triangle.
-fn triangle_of(value: &Value) -> Option<[usize; 3]> {
-    let c = value.as_array()?;
-    match c.as_slice() {
-        [a, b, c] => Some([
-            a.as_u64()? as usize,
-            b.as_u64()? as usize,
-            c.as_u64()? as usize,
-        ]),
-        _ => None,
-    }
-}
-
-/// `[[x, y, z], ...]` as points.
-fn points_of(value: &Value) -> Option<Vec<Point3>> {
-    value
-        .as_array()?
-        .iter()
-        .map(|p| {
-            let c = p.as_array()?;
-            match c.as_slice() {
-                [x, y, z] => Some(Point3::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
-                _ => None,
+    let name = cache.map(|path| path.display().to_string());
+    let cached = match name.as_deref().map(twins::read_twins) {
+        Some(Err(e)) if !twins::is_other_version(&e) => return Err(e.to_string()),
+        Some(read) => read.ok(),
+        None => None,
+    };
+    let twins = match cached {
+        Some(twins) => twins,
+        None => {
+            let twin = twin_of(spec, size_error)?;
+            let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
+            let hung = drape_world::hanging_shapes(&model, holds, world)
+                .map_err(|e| format!("twin: {e}"))?;
+            let twins = TwinShapes {
+                sizes: twin.sizes.iter().map(|(k, v)| (k.to_string(), v)).collect(),
+                triangles: hung.triangles,
+                shapes: holds
+                    .iter()
+                    .zip(hung.shapes)
+                    .map(|(held, shape)| TwinShape {
+                        held: *held,
+                        nodes: shape.nodes,
+                        vertices: shape.vertices,
+                    })
+                    .collect(),
+            };
+            if let Some(name) = &name {
+                twins::write_twins(name, &twins).map_err(|e| e.to_string())?;
             }
+            twins
+        }
+    };
+    holds
+        .iter()
+        .map(|held| {
+            let shape = twins.at(held).ok_or_else(|| {
+                format!(
+                    "{}: no shape held at {held}",
+                    name.as_deref().unwrap_or("twins")
+                )
+            })?;
+            Ok((
+                shape.nodes.clone(),
+                Surface {
+                    vertices: shape.vertices.clone(),
+                    triangles: twins.triangles.clone(),
+                },
+            ))
         })
         .collect()
 }

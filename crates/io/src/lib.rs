@@ -16,3 +16,4 @@ pub mod rig_points;
 mod rig_value;
 pub mod ros;
 pub mod scene;
+pub mod twins;

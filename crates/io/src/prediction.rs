@@ -192,7 +192,7 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
 }
 
 /// `[[x, y, z], ...]` as points, each coordinate finite.
-fn points_of(values: &[Value]) -> Option<Vec<Point3>> {
+pub(crate) fn points_of(values: &[Value]) -> Option<Vec<Point3>> {
     values
         .iter()
         .map(|p| match p.as_array().map(Vec::as_slice) {
