@@ -1,4 +1,4 @@
-//! Section IV stages of `drape bench speed`: `estimate_640x480` and
+//! Section IV and V stages of `drape bench speed`: `estimate_640x480` and
 //! `estimate_1280x960`, the state estimate of one stereo pair (both views
 //! and their synthesis, [`drape_estimate::estimate`] only) with the
 //! prediction set already computed, and per step of the estimate
@@ -20,6 +20,8 @@
 //! spring model's at 640×480 with a further look, the garment turned as
 //! `bench paper`'s `two_looks` turns it
 //! ([`drape_world::scene::LOOK_TURN_DEG`], [`drape_estimate::estimate_looks`]).
+//! `grasp_640x480` is Section V's plan of the `estimate_640x480` pair's
+//! decision, what it adds to the estimate.
 
 use std::collections::BTreeMap;
 
@@ -111,6 +113,16 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
             result
         });
         out.push((stage.to_string(), total));
+        if stage == "estimate_640x480" {
+            // Section V on the same pair: what the grasp plan adds.
+            let params = drape_grasp::GraspParams::default();
+            let plan = || {
+                let (set, model) = (estimator.set(), estimator.model());
+                drape_grasp::plan_grasp(&views[0], &check, set, model, &params)
+            };
+            plan().map_err(|e| failed("grasp_640x480", e.to_string()))?;
+            out.push(("grasp_640x480".into(), time_runs(runs, plan)));
+        }
         for (step, seconds) in steps {
             out.push((format!("{stage}.{step}"), Timing::from_samples(seconds)));
         }

@@ -7,8 +7,9 @@
 //! stereo pair, the rig, the first gripper's pose and the garment as a tape
 //! measure gives it. It computes the garment's prediction set, estimates
 //! which state the garment is in and where the next part to hold lies in
-//! each image. Everything lands in DIR with a `report.html` that shows it;
-//! `drape estimate --scene DIR/scene` reruns the estimate.
+//! each image, and plans the second gripper's grasp of it (Section V).
+//! Everything lands in DIR with a `report.html` that shows it;
+//! `drape grasp --scene DIR/scene` reruns the estimate and the grasp.
 
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -60,7 +61,7 @@ pub fn run(args: Args) -> Result<String> {
     let report = out.join("report.html");
     std::fs::write(&report, html(&steps))
         .with_context(|| format!("cannot write {}", report.display()))?;
-    let estimate = &steps.last().expect("the estimate ran").summary;
+    let estimate = &steps.last().expect("the grasp ran").summary;
     Ok(format!(
         "demo: pullover held at {}; {estimate} (report: {})",
         args.hold,
@@ -153,7 +154,52 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
         command: "drape estimate --scene scene".into(),
         summary,
     };
-    Ok(vec![predicted, estimated])
+    let grasped = grasp_step(&looks[0], &estimator, &result, scene_dir)?;
+    Ok(vec![predicted, estimated, grasped])
+}
+
+/// Section V on the estimate: `grasp.json`, the competition's
+/// `grasp_pose.json` and the grasp figures in `scene/grasp`. An estimate
+/// with nothing to grasp is said in the report, not an error.
+fn grasp_step(
+    look: &drape_estimate::Observation,
+    estimator: &Estimator,
+    result: &drape_estimate::StateEstimate,
+    scene_dir: &Path,
+) -> Result<Step> {
+    eprintln!("demo: planning the grasp ...");
+    let grasp_dir = scene_dir.join("grasp");
+    crate::create_output_folder("--out", &grasp_dir)?;
+    let path = |file: &str| grasp_dir.join(file).display().to_string();
+    let start = std::time::Instant::now();
+    let summary = match drape_grasp::plan_grasp(
+        look,
+        result,
+        estimator.set(),
+        estimator.model(),
+        &drape_grasp::GraspParams::default(),
+    ) {
+        Ok(plan) => {
+            let seconds = start.elapsed().as_secs_f64();
+            let inputs = serde_json::json!({"scene": scene_dir.display().to_string()});
+            drape_io::grasp::write_grasp(&path("grasp.json"), &plan, seconds, inputs)?;
+            drape_io::grasp::write_competition_grasp(
+                &path("grasp_pose.json"),
+                &plan.world_from_grasp,
+            )?;
+            let [left, right] = drape_grasp::overlay::grasp_figures(look, &plan);
+            drape_io::image::write_png(&path("grasp_left.png"), &left)?;
+            drape_io::image::write_png(&path("grasp_right.png"), &right)?;
+            format!("{}; {:.2} ms", crate::grasp::summary(&plan), seconds * 1e3)
+        }
+        Err(e) => format!("no grasp: {e}"),
+    };
+    eprintln!("demo: {summary}");
+    Ok(Step {
+        name: "grasp",
+        command: "drape grasp --scene scene".into(),
+        summary,
+    })
 }
 
 fn html(steps: &[Step]) -> String {
@@ -183,6 +229,14 @@ fn html(steps: &[Step]) -> String {
         ),
         ("scene/estimate/overlay_right.png", "Right"),
         (
+            "scene/grasp/grasp_left.png",
+            "Left: the grasp frame (X red, Y green, Z blue; the model's Z light blue) and the outline fitted",
+        ),
+        (
+            "scene/grasp/grasp_right.png",
+            "Right: the epipolar curve searched (yellow) and the grasp frame",
+        ),
+        (
             "scene/estimate/candidates_left.png",
             "Left: the top candidates with their R",
         ),
@@ -195,6 +249,7 @@ fn html(steps: &[Step]) -> String {
         );
     }
     page.push_str("<p>The estimate in full: <a href=\"scene/estimate/estimate.json\">estimate.json</a>; \
+                   the grasp: <a href=\"scene/grasp/grasp.json\">grasp.json</a>; \
                    the truth (never read by the vision module): <a href=\"scene/truth.json\">truth.json</a>.</p>\n");
     page
 }

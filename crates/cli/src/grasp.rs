@@ -15,7 +15,7 @@ use crate::estimate;
 
 /// Arguments of `drape grasp`.
 #[derive(clap::Args)]
-pub struct Args {
+pub struct GraspArgs {
     #[command(flatten)]
     estimate: estimate::Args,
     /// How far inside the cloth along the approach the grip origin lies,
@@ -25,7 +25,7 @@ pub struct Args {
 }
 
 /// Estimates, plans the grasp, writes both.
-pub fn run(args: Args) -> Result<String> {
+pub fn run(args: GraspArgs) -> Result<String> {
     let mut params = GraspParams::default();
     if let Some(depth) = args.jaw_depth {
         anyhow::ensure!(

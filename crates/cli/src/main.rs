@@ -41,7 +41,7 @@ enum Command {
     Estimate(estimate::Args),
     /// Section V: where the second gripper takes the garment, from a stereo
     /// pair (runs the estimate first).
-    Grasp(grasp::Args),
+    Grasp(grasp::GraspArgs),
     /// A world scene: the garment held, both camera images, rig, grip, truth.
     Scene(scene::Args),
 }

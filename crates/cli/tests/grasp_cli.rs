@@ -1,0 +1,105 @@
+//! `drape grasp` run as a user runs it, on the committed demo scene: the
+//! grasp file, the competition's pose and the figures; and its bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn drape(args: &[&str], cache: &Path) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .env("DRAPE_CACHE", cache)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code(), text)
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drape-grasp-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn scene() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10")
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn a_grasp_writes_its_plan_the_competitions_pose_and_figures() {
+    let dir = temp_dir("plan");
+    let out = dir.join("grasp");
+    let scene = scene().display().to_string();
+    let (code, text) = drape(
+        &["grasp", "--scene", &scene, "--out", out.to_str().unwrap()],
+        &dir,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.starts_with("grasp: "), "{text}");
+    let plan = read_json(&out.join("grasp.json"));
+    assert_eq!(plan["format"], "drape.grasp/1");
+    assert_eq!(plan["target"]["kind"], "target_part");
+    // The grasp pose's rotation is orthonormal, and its Z is the corrected
+    // frame's approach.
+    let m = &plan["world_from_grasp"]["matrix"];
+    let entry = |r: usize, c: usize| m[r][c].as_f64().unwrap();
+    for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+        let dot: f64 = (0..3).map(|r| entry(r, a) * entry(r, b)).sum();
+        assert!(dot.abs() < 1e-9);
+    }
+    for r in 0..3 {
+        let z = plan["corrected_frame"]["z"][r].as_f64().unwrap();
+        assert!((entry(r, 2) - z).abs() < 1e-9);
+    }
+    let competition = read_json(&out.join("grasp_pose.json"));
+    for k in ["x", "y", "z"] {
+        assert!(competition["position_in_meters"][k].is_f64());
+    }
+    for file in ["estimate.json", "grasp_left.png", "grasp_right.png"] {
+        assert!(out.join(file).exists(), "{file} missing");
+    }
+}
+
+#[test]
+fn an_impossible_jaw_depth_is_refused_in_one_line() {
+    let dir = temp_dir("jaw");
+    let scene = scene().display().to_string();
+    let out = dir.join("grasp");
+    let (code, text) = drape(
+        &[
+            "grasp",
+            "--scene",
+            &scene,
+            "--jaw-depth",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    assert_eq!(code, Some(2), "{text}");
+    assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+    assert!(text.contains("--jaw-depth 5"), "{text}");
+    assert!(!out.exists(), "a refused grasp left its output folder");
+    let (code, text) = drape(
+        &[
+            "bench",
+            "paper",
+            "--out",
+            out.to_str().unwrap(),
+            "--holds",
+            "3",
+        ],
+        &dir,
+    );
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains("--holds is an option of `drape bench grasp`"),
+        "{text}"
+    );
+}
