@@ -248,24 +248,13 @@ impl Estimator {
             .filter(|c| c.mirrored && c.dropped.is_none())
             .map(|c| c.index)
             .collect();
-        let mut further_looks: Vec<[ViewEstimate; 2]> = further
-            .iter()
-            .zip(further_grip_px)
-            .map(|(look, grip_px)| {
-                let mut counters = look.images.each_ref().map(|image| {
-                    CoverageCounter::new(image.width() as usize, image.height() as usize)
-                });
-                scoring
-                    .score_look(
-                        look,
-                        grip_px,
-                        Some(&contenders),
-                        &mut counters,
-                        &mut timings,
-                    )
-                    .map(|s| s.view)
-            })
-            .collect();
+        let mut further_looks = score_further_looks(
+            &scoring,
+            further,
+            further_grip_px,
+            &contenders,
+            &mut timings,
+        );
         let posterior = timed(&mut timings.ranking, || {
             rank_every_view(&mut scored, &mut further_looks, &self.set, &self.params)
         });
@@ -330,6 +319,30 @@ impl Estimator {
             adjusted: [0, 1].map(|k| adjusted[k].remove(&key)),
         }
     }
+}
+
+/// Steps 1-4 in each view of each further look, its depth mirrors scored
+/// for `contenders` only.
+fn score_further_looks(
+    scoring: &Scoring,
+    further: &[Observation],
+    grip_px: Vec<[Option<drape_geom::Point2>; 2]>,
+    contenders: &[usize],
+    timings: &mut Timings,
+) -> Vec<[ViewEstimate; 2]> {
+    further
+        .iter()
+        .zip(grip_px)
+        .map(|(look, grip_px)| {
+            let mut counters = look
+                .images
+                .each_ref()
+                .map(|image| CoverageCounter::new(image.width() as usize, image.height() as usize));
+            scoring
+                .score_look(look, grip_px, Some(contenders), &mut counters, timings)
+                .map(|s| s.view)
+        })
+        .collect()
 }
 
 /// The holding point's pixels in each further look (numbered from 2 in an

@@ -322,6 +322,115 @@ pub fn plan_grasp(
     model: &GarmentModel,
     params: &GraspParams,
 ) -> Result<GraspPlan, GraspError> {
+    let (chosen, seen, left_px) = next_target(look, estimate)?;
+    let regions: [&Mask; 2] = [0, 1].try_map_views(|k| {
+        estimate.regions[k]
+            .as_ref()
+            .ok_or(GraspError::NoRegion(VIEWS[k]))
+    })?;
+    let state = set
+        .states
+        .get(chosen.index)
+        .ok_or(GraspError::UnknownState {
+            index: chosen.index,
+            states: set.states.len(),
+        })?;
+    let shapes = [false, true].map(|m| state.place_drawn(&look.world_from_grip, m));
+    let triangles = state.drawn_triangles(&model.triangles);
+    let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
+    let targets = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
+    let stereo = grasp_point(
+        look,
+        regions,
+        left_px,
+        seen.pixels[1],
+        &targets,
+        usize::from(chosen.mirrored),
+        params,
+    )?;
+    let point = stereo.point;
+    let mirror = choose_mirror(&targets, &point, chosen.mirrored);
+    let shape = &shapes[usize::from(mirror.mirrored)];
+    let towards = look.rig.left().centre_in_world();
+    let nodes = state.nodes.len();
+    let model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
+    let observed = observed_edge(look, regions, &stereo, &model_frame, params);
+    let corrected_frame = observed.frame.unwrap_or(model_frame);
+    let correction = Correction {
+        source: observed.source,
+        turned_deg: model_frame.approach_angle_to(&corrected_frame).to_degrees(),
+    };
+    let (world_from_grasp, world_from_pre_grasp) = grasp_poses(&point, &corrected_frame, params);
+    let uncertainty = Uncertainty {
+        position_sigma_m: point_sigma(look, &stereo, &observed.pixels[1], &corrected_frame, params),
+        state_confidence: estimate.decision.confidence,
+    };
+    let checks = check_approach(
+        look,
+        shape,
+        &triangles,
+        &point,
+        [&world_from_grasp, &world_from_pre_grasp],
+        params,
+    );
+    Ok(GraspPlan {
+        target: seen.kind.clone(),
+        pixels: [stereo.left, stereo.right].map(|p| [p.x, p.y]),
+        point_in_world: point.coords.into(),
+        depth: stereo.source,
+        mirror,
+        model_frame,
+        corrected_frame,
+        correction,
+        world_from_grasp,
+        world_from_pre_grasp,
+        world_from_goal: goal_pose(look, &point),
+        uncertainty,
+        checks,
+        seen: Seen {
+            epipolar_curve: stereo.curve,
+            edge_pixels: observed.pixels,
+        },
+    })
+}
+
+/// V.3: the model's frame at what is grasped in `shape` (its `nodes` nodes
+/// first, then its surface's vertices, over `triangles`).
+fn model_frame(
+    kind: &PointKind,
+    model: &GarmentModel,
+    shape: &[Point3],
+    nodes: usize,
+    triangles: &[[usize; 3]],
+    towards: &Point3,
+) -> Result<Frame, GraspError> {
+    match kind {
+        PointKind::TargetPart { node, .. } => {
+            let id = NodeId(*node);
+            model.grasp_edge(id).ok_or(GraspError::NoGraspEdge(*node))?;
+            frame::part_frame(model, &shape[..nodes], id, towards)
+        }
+        PointKind::LowestPoint => {
+            let lowest = target_index(kind, shape, nodes);
+            frame::lowest_point_frame(shape, triangles, lowest, towards)
+        }
+    }
+    .ok_or(GraspError::DegenerateModel)
+}
+
+/// The decided state, its next point seen in both views, and that point's
+/// left pixel, checked to lie in the left image.
+fn next_target<'e>(
+    look: &Observation,
+    estimate: &'e StateEstimate,
+) -> Result<
+    (
+        &'e drape_estimate::Chosen,
+        &'e drape_estimate::SeenPoint,
+        [Real; 2],
+    ),
+    GraspError,
+> {
     let chosen = estimate
         .decision
         .chosen
@@ -350,111 +459,46 @@ pub fn plan_grasp(
             height,
         });
     }
-    let regions: [&Mask; 2] = [0, 1].try_map_views(|k| {
-        estimate.regions[k]
-            .as_ref()
-            .ok_or(GraspError::NoRegion(VIEWS[k]))
-    })?;
-    let state = set
-        .states
-        .get(chosen.index)
-        .ok_or(GraspError::UnknownState {
-            index: chosen.index,
-            states: set.states.len(),
-        })?;
-    let shapes = [false, true].map(|m| state.place_drawn(&look.world_from_grip, m));
-    let triangles = state.drawn_triangles(&model.triangles);
-    let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
-    let expected = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
-    let stereo = grasp_point(
-        look,
-        regions,
-        left_px,
-        seen.pixels[1],
-        &expected,
-        usize::from(chosen.mirrored),
-        params,
-    )?;
-    let point = stereo.point;
-    // V.2: the mirror whose target is nearer the point seen.
-    let distance = |m: usize| (shapes[m][target_of(&shapes[m])] - point).norm();
+    Ok((chosen, seen, left_px))
+}
+
+/// V.2: of the target in the state (`targets[0]`) and in its depth mirror
+/// (`targets[1]`), the one nearer the point seen.
+fn choose_mirror(targets: &[Point3; 2], point: &Point3, estimated: bool) -> MirrorChoice {
+    let distance = |m: usize| (targets[m] - point).norm();
     let mirrored = distance(1) < distance(0);
     let kept = usize::from(mirrored);
-    let mirror = MirrorChoice {
+    MirrorChoice {
         mirrored,
-        changed: mirrored != chosen.mirrored,
+        changed: mirrored != estimated,
         distance_m: distance(kept),
         other_distance_m: distance(1 - kept),
-    };
-    let shape = &shapes[kept];
-    let towards = look.rig.left().centre_in_world();
-    let model_frame = match &seen.kind {
-        PointKind::TargetPart { node, .. } => {
-            let id = NodeId(*node);
-            model.grasp_edge(id).ok_or(GraspError::NoGraspEdge(*node))?;
-            frame::part_frame(model, &shape[..state.nodes.len()], id, &towards)
-        }
-        PointKind::LowestPoint => {
-            frame::lowest_point_frame(shape, &triangles, target_of(shape), &towards)
-        }
     }
-    .ok_or(GraspError::DegenerateModel)?;
-    let observed = observed_edge(look, regions, &stereo, &model_frame, params);
-    let corrected_frame = observed.frame.unwrap_or(model_frame);
-    let correction = Correction {
-        source: observed.source,
-        turned_deg: model_frame.approach_angle_to(&corrected_frame).to_degrees(),
-    };
-    let (world_from_grasp, world_from_pre_grasp) = grasp_poses(&point, &corrected_frame, params);
-    let world_from_goal = goal_pose(look, &point);
-    let covariance = match stereo.source {
-        DepthSource::Stereo { .. } => {
-            let outline = frame::fit_line(&observed.pixels[1]).map(|line| line.direction);
-            point::triangulation_covariance(
-                &look.rig,
-                &point,
-                params.pixel_sigma_px,
-                &stereo.along,
-                outline.as_ref(),
-            )
-        }
-        DepthSource::Model { .. } => None,
-    };
-    let uncertainty = Uncertainty {
-        position_sigma_m: covariance.map(|c| sigma_in(&c, &corrected_frame)),
-        state_confidence: estimate.decision.confidence,
-    };
-    let checks = check_approach(
-        look,
-        shape,
-        &triangles,
-        &point,
-        &world_from_grasp,
-        &world_from_pre_grasp,
-        params,
-    );
-    Ok(GraspPlan {
-        target: seen.kind.clone(),
-        pixels: [
-            [stereo.left.x, stereo.left.y],
-            [stereo.right.x, stereo.right.y],
-        ],
-        point_in_world: point.coords.into(),
-        depth: stereo.source,
-        mirror,
-        model_frame,
-        corrected_frame,
-        correction,
-        world_from_grasp,
-        world_from_pre_grasp,
-        world_from_goal,
-        uncertainty,
-        checks,
-        seen: Seen {
-            epipolar_curve: stereo.curve,
-            edge_pixels: observed.pixels,
-        },
-    })
+}
+
+/// One standard deviation of the triangulated point along each axis of
+/// `frame`, from pixel noise, the right match placed along its epipolar
+/// curve as well as the right outline beside it (`right_outline`) allows;
+/// `None` when the depth is the model's.
+fn point_sigma(
+    look: &Observation,
+    stereo: &StereoPoint,
+    right_outline: &[Point2],
+    frame: &Frame,
+    params: &GraspParams,
+) -> Option<[Real; 3]> {
+    if !matches!(stereo.source, DepthSource::Stereo { .. }) {
+        return None;
+    }
+    let outline = frame::fit_line(right_outline).map(|line| line.direction);
+    let covariance = point::triangulation_covariance(
+        &look.rig,
+        &stereo.point,
+        params.pixel_sigma_px,
+        &stereo.along,
+        outline.as_ref(),
+    )?;
+    Some(sigma_in(&covariance, frame))
 }
 
 /// A pair of views mapped by a fallible function.
@@ -609,7 +653,8 @@ fn observed_edge(
         let radius = cameras[k].intrinsics().fx * params.edge_reach_m / depth;
         outline_beside(regions[k], at[k], direction, radius, both_sides)
     });
-    let lines = [0, 1].map(|k| {
+    // Each view's line, as the normal of its interpretation plane (world).
+    let planes = [0, 1].map(|k| {
         let normalised: Vec<Point2> = pixels[k]
             .iter()
             .filter_map(|p| cameras[k].undistort_normalized(p).ok())
@@ -621,17 +666,58 @@ fn observed_edge(
                 cameras[k].world_from_camera().rotation * frame::interpretation_plane(&line)
             })
     });
-    let [left_plane, right_plane] = lines;
     let counts = [pixels[0].len(), pixels[1].len()];
-    let (edge, source) = match (left_plane, right_plane) {
-        (Some(l), Some(r)) if l.cross(&r).norm() >= params.min_plane_angle_deg.to_radians().sin() => (
+    let (edge, source) = edge_from_planes(planes, counts, model, params);
+    let (frame, source) = match edge.map(|e| (e, frame::corrected(model, &e))) {
+        None => (None, source),
+        Some((_, None)) => (
+            None,
+            CorrectionSource::None {
+                why: "the observed edge runs along the model's normal".into(),
+            },
+        ),
+        Some((_, Some(f))) => {
+            let turn = f.axis(0).angle(&model.axis(0));
+            match turn <= params.max_turn_deg.to_radians() {
+                true => (Some(f), source),
+                false => (
+                    None,
+                    CorrectionSource::None {
+                        why: format!(
+                            "the observed edge is {:.0}° from the model's: another part's outline",
+                            turn.to_degrees()
+                        ),
+                    },
+                ),
+            }
+        }
+    };
+    ObservedEdge {
+        frame,
+        source,
+        pixels,
+    }
+}
+
+/// The edge's direction from the two views' interpretation planes where
+/// they are far enough apart, else from the left plane and the model's
+/// cloth plane, and what was used.
+fn edge_from_planes(
+    planes: [Option<Vector3>; 2],
+    counts: [usize; 2],
+    model: &Frame,
+    params: &GraspParams,
+) -> (Option<Vector3>, CorrectionSource) {
+    let apart = params.min_plane_angle_deg.to_radians().sin();
+    match planes {
+        [Some(l), Some(r)] if l.cross(&r).norm() >= apart => (
             Some(l.cross(&r)),
             CorrectionSource::BothViews {
                 pixels: counts,
                 plane_angle_deg: l.cross(&r).norm().asin().to_degrees(),
             },
         ),
-        (Some(l), right) => (
+        [Some(l), right] => (
             Some(l.cross(&model.axis(1))),
             CorrectionSource::LeftViewAndModel {
                 pixels: counts[0],
@@ -641,44 +727,15 @@ fn observed_edge(
                 },
             },
         ),
-        (None, _) => (
+        [None, _] => (
             None,
             CorrectionSource::None {
-                why: format!("the left view has {} outline pixels beside the point", counts[0]),
-            },
-        ),
-    };
-    let frame = edge.and_then(|e| frame::corrected(model, &e));
-    match frame {
-        Some(f) if f.axis(0).angle(&model.axis(0)) <= params.max_turn_deg.to_radians() => {
-            ObservedEdge {
-                frame: Some(f),
-                source,
-                pixels,
-            }
-        }
-        Some(f) => ObservedEdge {
-            frame: None,
-            source: CorrectionSource::None {
                 why: format!(
-                    "the observed edge is {:.0}° from the model's: another part's outline",
-                    f.axis(0).angle(&model.axis(0)).to_degrees()
+                    "the left view has {} outline pixels beside the point",
+                    counts[0]
                 ),
             },
-            pixels,
-        },
-        None if edge.is_some() => ObservedEdge {
-            frame: None,
-            source: CorrectionSource::None {
-                why: "the observed edge runs along the model's normal".into(),
-            },
-            pixels,
-        },
-        None => ObservedEdge {
-            frame: None,
-            source,
-            pixels,
-        },
+        ),
     }
 }
 
@@ -768,8 +825,7 @@ fn check_approach(
     shape: &[Point3],
     triangles: &[[usize; 3]],
     point: &Point3,
-    grasp: &Pose,
-    pre: &Pose,
+    [grasp, pre]: [&Pose; 2],
     params: &GraspParams,
 ) -> Checks {
     let first = Point3::from(look.world_from_grip.translation.vector);
