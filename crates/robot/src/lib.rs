@@ -1,5 +1,6 @@
-//! What a robot cell gives drape's vision module: an [`Observation`], one
-//! look at the garment hanging from the first gripper.
+//! What a robot cell gives drape's vision module, an [`Observation`] (one
+//! look at the garment hanging from a gripper), and what it takes from the
+//! controller, the actions of the [`Robot`] trait.
 //!
 //! Both sides of the project produce it: a real cell from its cameras, its
 //! calibration and its arm's forward kinematics; the simulated cell
@@ -28,6 +29,69 @@
 
 use drape_camera::StereoRig;
 use drape_geom::Pose;
+
+/// Which gripper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Hand {
+    /// The gripper that holds the garment first (the hold).
+    First,
+    /// The gripper the vision module plans grasps for.
+    Second,
+}
+
+impl Hand {
+    /// The other gripper.
+    pub fn other(self) -> Hand {
+        match self {
+            Hand::First => Hand::Second,
+            Hand::Second => Hand::First,
+        }
+    }
+
+    /// `"first"` or `"second"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Hand::First => "first",
+            Hand::Second => "second",
+        }
+    }
+}
+
+impl std::fmt::Display for Hand {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A two-armed cell as a controller drives it: look, move a gripper, close
+/// it, open it. The simulated cell (`drape_world::Cell`) implements it; a
+/// real robot would through an adapter over its arms' and cameras'
+/// drivers. Nothing here reads the cell's ground truth.
+pub trait Robot {
+    /// Why an action failed.
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// One look at the garment as it hangs now, from the gripper that holds
+    /// it (the first when both do). Fails when no gripper holds it.
+    fn observe(&mut self) -> Result<Observation, Self::Error>;
+
+    /// Where a gripper is, `None` before it was ever placed.
+    fn gripper_pose(&self, hand: Hand) -> Option<Pose>;
+
+    /// Whether a gripper holds cloth.
+    fn holds(&self, hand: Hand) -> bool;
+
+    /// Moves a gripper to `world_from_grip`, gradually, carrying what it
+    /// holds.
+    fn move_gripper(&mut self, hand: Hand, world_from_grip: &Pose) -> Result<(), Self::Error>;
+
+    /// Closes an open gripper where it is; `true` when it caught cloth (an
+    /// empty close leaves it open).
+    fn close(&mut self, hand: Hand) -> Result<bool, Self::Error>;
+
+    /// Opens a gripper, letting go of what it holds; the garment settles.
+    fn open(&mut self, hand: Hand) -> Result<(), Self::Error>;
+}
 use drape_imaging::Mask;
 use image::{ImageBuffer, Luma, RgbImage};
 

@@ -19,23 +19,7 @@ use drape_physics::cloth::{GripAttachment, RelaxParams, SettleReport};
 
 use crate::{Gripper, World, WorldError};
 
-/// Which gripper.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Hand {
-    /// The gripper that holds the garment first (the hold).
-    First,
-    /// The gripper the vision module plans grasps for.
-    Second,
-}
-
-impl Hand {
-    fn name(self) -> &'static str {
-        match self {
-            Hand::First => "first",
-            Hand::Second => "second",
-        }
-    }
-}
+pub use drape_robot::Hand;
 
 /// The jaw geometry of a gripper (plain data; defaults are a parallel
 /// gripper with flat 5 cm × 5 cm pads, the size of the flat cloth-handling
@@ -88,15 +72,28 @@ pub struct GraspReport {
 }
 
 impl World {
-    /// Closes the second gripper at `world_from_grasp`. It succeeds only if
-    /// cloth lies between the jaws; then the caught vertices follow the
-    /// gripper and the garment settles. A failed grasp changes nothing.
+    /// Closes the second gripper at `world_from_grasp` ([`World::grasp_with`]).
     pub fn grasp(&mut self, world_from_grasp: &Pose) -> Result<GraspReport, WorldError> {
+        self.grasp_with(Hand::Second, world_from_grasp)
+    }
+
+    /// Closes the open gripper `hand` at `world_from_grasp`. It succeeds
+    /// only if cloth lies between the jaws (cloth the other gripper holds
+    /// excepted); then the caught vertices follow the gripper and the
+    /// garment settles. A failed grasp changes nothing; a gripper that
+    /// already holds is refused.
+    pub fn grasp_with(
+        &mut self,
+        hand: Hand,
+        world_from_grasp: &Pose,
+    ) -> Result<GraspReport, WorldError> {
+        if self.gripper(hand).is_some() {
+            return Err(WorldError::AlreadyHolding(hand.name()));
+        }
         let grasp_from_world = world_from_grasp.inverse();
         let jaws = self.params.jaws;
         let first_held: Vec<usize> = self
-            .first
-            .as_ref()
+            .gripper(hand.other())
             .map(|g| g.attachment.vertices.iter().map(|&(v, _)| v).collect())
             .unwrap_or_default();
         let caught: Vec<usize> = (0..self.sim.x.len())
@@ -134,10 +131,14 @@ impl World {
             .collect();
         let attachment = self.sim.attach(&caught, world_from_grasp);
         self.sim.settle(&self.params.relax)?;
-        self.second = Some(Gripper {
+        let gripper = Some(Gripper {
             world_from_grip: *world_from_grasp,
             attachment,
         });
+        match hand {
+            Hand::First => self.first = gripper,
+            Hand::Second => self.second = gripper,
+        }
         Ok(GraspReport {
             succeeded: true,
             caught_vertices: caught,

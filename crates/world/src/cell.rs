@@ -39,6 +39,7 @@ use drape_robot::Observation;
 use crate::render::{RenderParams, View};
 use crate::scene::{SceneParams, SceneTruth, look_seed, render_world, rig_for_grip, scene_truth};
 use crate::{GraspReport, Hand, HoldReport, World, WorldError};
+use drape_robot::Robot;
 
 /// The sensor-noise seed of observation `number` (1 for the first look
 /// after the hold) of a cell set up with `seed`: the seed itself for the
@@ -71,6 +72,9 @@ pub struct Cell {
     observations: usize,
     hold: HoldSpec,
     report: HoldReport,
+    /// Where each open gripper is (first, second): placed by
+    /// [`Robot::move_gripper`], `None` before that.
+    open_at: [Option<Pose>; 2],
 }
 
 impl Cell {
@@ -102,6 +106,7 @@ impl Cell {
             observations: 0,
             hold,
             report,
+            open_at: [None, None],
         })
     }
 
@@ -155,12 +160,14 @@ impl Cell {
     }
 
     /// One look as a robot's cameras and arm give it: both images, the rig,
-    /// and the first gripper's pose; no masks, no depth. Fails, taking no
-    /// look, when the first gripper holds nothing.
+    /// and the pose of the gripper the garment hangs from (the first when
+    /// both hold it); no masks, no depth. Fails, taking no look, when no
+    /// gripper holds the garment.
     pub fn observe(&mut self) -> Result<Observation, WorldError> {
         let world_from_grip = self
             .world_from_grip(Hand::First)
-            .ok_or(WorldError::NotHolding("first"))?;
+            .or_else(|| self.world_from_grip(Hand::Second))
+            .ok_or(WorldError::NotHolding("first or the second"))?;
         let images = self.observe_views().map(|view| view.rgb_image());
         Ok(Observation::new(images, self.rig.clone(), world_from_grip))
     }
@@ -217,5 +224,58 @@ impl Cell {
     /// The world, the rig and the first hold's report, the cell taken apart.
     pub fn into_parts(self) -> (World, StereoRig, HoldReport) {
         (self.world, self.rig, self.report)
+    }
+}
+
+fn slot(hand: Hand) -> usize {
+    match hand {
+        Hand::First => 0,
+        Hand::Second => 1,
+    }
+}
+
+/// The cell as a controller drives it. An open gripper moves through the
+/// air at once (the cell has no arm to collide); a holding one moves
+/// gradually, carrying the cloth ([`World::move_gripper`]). Closing catches
+/// the cloth between the pads where the gripper is ([`World::grasp_with`]).
+impl Robot for Cell {
+    type Error = WorldError;
+
+    fn observe(&mut self) -> Result<Observation, WorldError> {
+        Cell::observe(self)
+    }
+
+    fn gripper_pose(&self, hand: Hand) -> Option<Pose> {
+        self.world_from_grip(hand).or(self.open_at[slot(hand)])
+    }
+
+    fn holds(&self, hand: Hand) -> bool {
+        self.world.gripper(hand).is_some()
+    }
+
+    fn move_gripper(&mut self, hand: Hand, world_from_grip: &Pose) -> Result<(), WorldError> {
+        match self.holds(hand) {
+            true => Cell::move_gripper(self, hand, world_from_grip).map(|_| ()),
+            false => {
+                self.open_at[slot(hand)] = Some(*world_from_grip);
+                Ok(())
+            }
+        }
+    }
+
+    fn close(&mut self, hand: Hand) -> Result<bool, WorldError> {
+        if self.holds(hand) {
+            return Ok(true);
+        }
+        let at = self.open_at[slot(hand)].ok_or(WorldError::NotPlaced(hand.name()))?;
+        Ok(self.world.grasp_with(hand, &at)?.succeeded)
+    }
+
+    fn open(&mut self, hand: Hand) -> Result<(), WorldError> {
+        if let Some(at) = self.world_from_grip(hand) {
+            self.release(hand)?;
+            self.open_at[slot(hand)] = Some(at);
+        }
+        Ok(())
     }
 }

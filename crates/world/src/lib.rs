@@ -94,6 +94,12 @@ pub enum WorldError {
     /// An action needs a gripper that is not holding anything.
     #[error("the {0} gripper is not holding the garment")]
     NotHolding(&'static str),
+    /// A grasp needs an open gripper.
+    #[error("the {0} gripper already holds the garment; open it first")]
+    AlreadyHolding(&'static str),
+    /// A gripper was closed before it was placed anywhere.
+    #[error("the {0} gripper has not been moved to a pose yet")]
+    NotPlaced(&'static str),
     /// A parameter of the cell is out of its range.
     #[error("{0}")]
     Params(String),

@@ -408,3 +408,38 @@ fn a_look_after_the_turn_is_the_turned_look() {
     assert_eq!(second.world_from_grip, look.world_from_grip);
     assert_eq!(second.rig, look.rig);
 }
+
+/// The cell driven only through the controller's trait: place and close the
+/// second gripper (empty air catches nothing), hand the garment over, and
+/// look at it hanging from the second gripper.
+fn hand_over<R: drape_robot::Robot>(robot: &mut R, air: &Pose, at: &Pose) {
+    assert!(robot.close(Hand::Second).is_err(), "closed before placed");
+    robot.move_gripper(Hand::Second, air).unwrap();
+    assert!(!robot.close(Hand::Second).unwrap());
+    assert!(!robot.holds(Hand::Second));
+    robot.move_gripper(Hand::Second, at).unwrap();
+    assert!(robot.close(Hand::Second).unwrap());
+    assert!(robot.holds(Hand::Second) && robot.holds(Hand::First));
+    let first = robot.gripper_pose(Hand::First).unwrap();
+    robot.open(Hand::First).unwrap();
+    assert!(!robot.holds(Hand::First));
+    assert_eq!(robot.gripper_pose(Hand::First), Some(first));
+    let look = robot.observe().unwrap();
+    assert_eq!(Some(look.world_from_grip), robot.gripper_pose(Hand::Second));
+    let up = Pose::from_parts(
+        (at.translation.vector + Vector3::new(0.0, 0.0, 0.1)).into(),
+        at.rotation,
+    );
+    robot.move_gripper(Hand::Second, &up).unwrap();
+    assert_eq!(robot.gripper_pose(Hand::Second), Some(up));
+}
+
+#[test]
+fn the_cell_is_driven_through_the_robot_trait() {
+    let mut cell = towel_cell(1, 3);
+    let (_, at) = grasp_at_the_lowest_vertex(cell.world());
+    let air = Pose::translation(5.0, 5.0, 5.0);
+    hand_over(&mut cell, &air, &at);
+    // The cloth hangs from the second gripper alone now.
+    assert!(cell.world().first.is_none() && cell.world().second.is_some());
+}
