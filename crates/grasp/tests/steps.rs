@@ -7,7 +7,9 @@ use drape_estimate::{
 };
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{NodeId, Point2, Point3, Pose, Real, Rotation, Vector3};
-use drape_grasp::{CorrectionSource, DepthSource, Frame, GraspParams, GraspPlan, plan_grasp};
+use drape_grasp::{
+    CorrectionSource, DepthSource, Frame, GraspError, GraspParams, GraspPlan, plan_grasp,
+};
 use drape_imaging::{Mask, rasterize};
 use drape_physics::spring_model::SolveDiagnostics;
 use drape_predict::{PredictedState, PredictionSet};
@@ -107,6 +109,16 @@ fn nearest_outline_pixel(mask: &Mask, p: Point2) -> [Real; 2] {
 /// estimate decided a state whose shape placed at the grip is `model_shape`
 /// (not mirrored) and named the left shoulder in both views.
 fn plan(flat: &Flat, seen: &[Point3], model_shape: &[Point3], params: &GraspParams) -> GraspPlan {
+    let (look, estimate, set) = inputs(flat, seen, model_shape);
+    plan_grasp(&look, &estimate, &set, &flat.model, params).unwrap()
+}
+
+/// What [`plan`] plans from: the look, the estimate and the prediction set.
+fn inputs(
+    flat: &Flat,
+    seen: &[Point3],
+    model_shape: &[Point3],
+) -> (Observation, StateEstimate, PredictionSet) {
     let grip = Pose::translation(seen[HELD - 1].x, seen[HELD - 1].y, seen[HELD - 1].z);
     let nodes = model_shape.iter().map(|p| grip.inverse() * p).collect();
     let spec = GarmentSpec::with_defaults(Style::Pullover);
@@ -167,7 +179,7 @@ fn plan(flat: &Flat, seen: &[Point3], model_shape: &[Point3], params: &GraspPara
     };
     let images = [0, 1].map(|_| RgbImage::new(640, 480));
     let look = Observation::new(images, flat.rig.clone(), grip);
-    plan_grasp(&look, &estimate, &set, &flat.model, params).unwrap()
+    (look, estimate, set)
 }
 
 fn assert_orthonormal_right_handed(frame: &Frame) {
@@ -396,4 +408,68 @@ fn the_goal_is_parallel_to_the_first_gripper_at_the_targets_distance() {
     );
     // On the shoulder's side of the hem corner.
     assert!((goal - grip).dot(&flat.right) * (flat.truth[0] - grip).dot(&flat.right) > 0.0);
+}
+
+/// An estimate the plan cannot act on is refused, saying why.
+#[test]
+fn estimates_without_a_graspable_next_point_are_refused() {
+    let flat = flat();
+    let (look, estimate, set) = inputs(&flat, &flat.truth, &flat.truth);
+    let params = GraspParams::default();
+    let plan_of = |estimate: &StateEstimate| {
+        plan_grasp(&look, estimate, &set, &flat.model, &params).map(|_| ())
+    };
+    assert_eq!(plan_of(&estimate), Ok(()));
+    let with_next = |next: Option<NextTarget>| {
+        let mut e = estimate.clone();
+        e.decision.chosen.as_mut().unwrap().next = next;
+        e
+    };
+    assert_eq!(plan_of(&with_next(None)), Err(GraspError::NoNextPoint));
+    let point = |kind: PointKind| drape_estimate::NextPoint {
+        pixel: [100.0, 100.0],
+        kind,
+    };
+    let disagree = NextTarget::Disagree {
+        left: point(PointKind::LowestPoint),
+        right: point(PointKind::TargetPart {
+            part: "left_shoulder".into(),
+            node: 1,
+        }),
+    };
+    match plan_of(&with_next(Some(disagree))) {
+        Err(GraspError::ViewsDisagree { left, right }) => {
+            assert_eq!(
+                (left.as_str(), right.as_str()),
+                ("the lowest point", "left_shoulder")
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    let outside = NextTarget::Agreed(SeenPoint {
+        kind: PointKind::LowestPoint,
+        pixels: [Some([700.0, 10.0]), None],
+    });
+    assert!(matches!(
+        plan_of(&with_next(Some(outside))),
+        Err(GraspError::OutsideImage { width: 640, .. })
+    ));
+    let mut other_set = estimate.clone();
+    other_set.decision.chosen.as_mut().unwrap().index = 7;
+    assert_eq!(
+        plan_of(&other_set),
+        Err(GraspError::UnknownState {
+            index: 7,
+            states: 1
+        })
+    );
+    let mut no_region = estimate.clone();
+    no_region.regions[1] = None;
+    assert_eq!(plan_of(&no_region), Err(GraspError::NoRegion("right")));
+    let mut undecided = estimate;
+    undecided.decision.chosen = None;
+    assert!(matches!(
+        plan_of(&undecided),
+        Err(GraspError::NoDecision(_))
+    ));
 }
