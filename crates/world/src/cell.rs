@@ -167,7 +167,7 @@ impl Cell {
         let world_from_grip = self
             .world_from_grip(Hand::First)
             .or_else(|| self.world_from_grip(Hand::Second))
-            .ok_or(WorldError::NotHolding("first or the second"))?;
+            .ok_or(WorldError::NothingHeld)?;
         let images = self.observe_views().map(|view| view.rgb_image());
         Ok(Observation::new(images, self.rig.clone(), world_from_grip))
     }

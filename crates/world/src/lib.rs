@@ -94,6 +94,9 @@ pub enum WorldError {
     /// An action needs a gripper that is not holding anything.
     #[error("the {0} gripper is not holding the garment")]
     NotHolding(&'static str),
+    /// A look needs the garment held.
+    #[error("no gripper holds the garment")]
+    NothingHeld,
     /// A grasp needs an open gripper.
     #[error("the {0} gripper already holds the garment; open it first")]
     AlreadyHolding(&'static str),

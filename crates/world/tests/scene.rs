@@ -378,13 +378,10 @@ fn the_rig_stays_put_when_the_grippers_move() {
     assert_eq!(truth.nodes[0], node(0));
     cell.release(Hand::Second).unwrap();
     assert_eq!(cell.world_from_grip(Hand::Second), None);
-    // Without the first gripper there is no observation to take.
+    // With no gripper holding the garment there is no observation to take.
     cell.release(Hand::First).unwrap();
     let taken = cell.observations();
-    assert!(matches!(
-        cell.observe(),
-        Err(WorldError::NotHolding("first"))
-    ));
+    assert!(matches!(cell.observe(), Err(WorldError::NothingHeld)));
     assert!(cell.turn_first_gripper(0.1).is_err());
     assert_eq!(cell.observations(), taken);
     assert_eq!(cell.rig(), &rig);
