@@ -351,8 +351,8 @@ pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError
                    })).collect::<Vec<_>>()}),
         );
     }
-    let (plan_value, plan_text) = spread(&plan_seconds, 1e3, "ms");
-    figures.insert("plan_s".into(), plan_value);
+    let (plan_value, plan_text) = spread(&plan_seconds, 1e6, "µs");
+    figures.insert("plan_us".into(), plan_value);
     let _ = writeln!(
         report,
         "\nThe paper: approach 40° off before correction and under 5° after (stiff); 20° (soft), the \
