@@ -29,10 +29,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use drape_estimate::{EstimateParams, Estimator, PointKind};
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material};
 use drape_geom::{Point3, Real};
 use drape_grasp::{CorrectionSource, Frame, GraspParams, GraspPlan, plan_grasp};
-use drape_predict::{Holds, hold_specs, predict};
+use drape_predict::{Holds, predict};
 use drape_world::Hand;
 use drape_world::cell::Cell;
 use drape_world::scene::{SceneParams, SceneTruth, SurfaceTruth};
@@ -285,12 +285,7 @@ pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError
             stage: format!("grasp/{name}"),
             reason,
         };
-        let spec = GarmentSpec {
-            material,
-            ..GarmentSpec::with_defaults(Style::Pullover)
-        };
-        let model = GarmentModel::build(&spec).map_err(|e| failed(e.to_string()))?;
-        let holds = hold_specs(&model, Holds::NodesAndMidpoints);
+        let (spec, holds) = crate::paper::pullover_holds(material).map_err(failed)?;
         let take = holds_limit.unwrap_or(holds.len()).min(holds.len());
         let mut results = Vec::new();
         let mut no_grasp = 0;

@@ -527,6 +527,17 @@ fn twin_shapes(
 
 /// Runs every hold of one material through both procedures, and the
 /// ceiling when asked.
+/// The default pullover in `material`, and its holds: every node, then
+/// every adjacent-node midpoint.
+pub(crate) fn pullover_holds(material: Material) -> Result<(GarmentSpec, Vec<HoldSpec>), String> {
+    let spec = GarmentSpec {
+        material,
+        ..GarmentSpec::with_defaults(Style::Pullover)
+    };
+    let model = GarmentModel::build(&spec).map_err(|e| e.to_string())?;
+    Ok((spec, hold_specs(&model, Holds::NodesAndMidpoints)))
+}
+
 fn run_material(
     material: Material,
     name: &str,
@@ -538,12 +549,7 @@ fn run_material(
         stage: format!("paper/{name}"),
         reason,
     };
-    let spec = GarmentSpec {
-        material,
-        ..GarmentSpec::with_defaults(Style::Pullover)
-    };
-    let model = GarmentModel::build(&spec).map_err(|e| failed(e.to_string()))?;
-    let holds = hold_specs(&model, Holds::NodesAndMidpoints);
+    let (spec, holds) = pullover_holds(material).map_err(failed)?;
     // The cell; the predictions of the other models hang from its flat lay.
     let scene_params = SceneParams::default();
     let mut results: Vec<Vec<SceneResult>> = RUNS.iter().map(|_| Vec::new()).collect();

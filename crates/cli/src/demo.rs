@@ -61,10 +61,14 @@ pub fn run(args: Args) -> Result<String> {
     let report = out.join("report.html");
     std::fs::write(&report, html(&steps))
         .with_context(|| format!("cannot write {}", report.display()))?;
-    let estimate = &steps.last().expect("the grasp ran").summary;
+    let summaries: Vec<&str> = steps[steps.len() - 2..]
+        .iter()
+        .map(|step| step.summary.as_str())
+        .collect();
     Ok(format!(
-        "demo: pullover held at {}; {estimate} (report: {})",
+        "demo: pullover held at {}; {} (report: {})",
         args.hold,
+        summaries.join("; "),
         report.display()
     ))
 }

@@ -30,6 +30,9 @@ fn the_demo_writes_every_step_and_its_report() {
         "scene/truth.json",
         "scene/estimate/estimate.json",
         "scene/estimate/overlay_left.png",
+        "scene/grasp/grasp.json",
+        "scene/grasp/grasp_pose.json",
+        "scene/grasp/grasp_left.png",
         "report.html",
     ] {
         assert!(dir.join(file).is_file(), "{file} missing");
@@ -41,5 +44,6 @@ fn the_demo_writes_every_step_and_its_report() {
     assert_eq!(estimate["format"], "drape.estimate/1");
     let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(report.contains("scene/estimate/overlay_left.png"));
+    assert!(report.contains("scene/grasp/grasp_left.png"));
     std::fs::remove_dir_all(&dir).ok();
 }

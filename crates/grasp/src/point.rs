@@ -48,14 +48,7 @@ pub fn epipolar_crossings(
     };
     let steps = ((a - b).norm() / SEARCH_STEP_PX).ceil().clamp(1.0, 1e5) as usize;
     let rho = |k: Real| rho_near + (rho_far - rho_near) * k / steps as Real;
-    let inside = |p: &Point2| {
-        let (u, v) = (p.x.round(), p.y.round());
-        u >= 0.0
-            && v >= 0.0
-            && (u as usize) < right.width()
-            && (v as usize) < right.height()
-            && right.get(u as usize, v as usize)
-    };
+    let inside = |p: &Point2| right.covers(p.x, p.y);
     let samples: Vec<(Real, Point2)> = (0..=steps)
         .filter_map(|k| at(rho(k as Real)).map(|p| (rho(k as Real), p)))
         .collect();
@@ -96,12 +89,7 @@ pub fn onto_outline(mask: &Mask, pixel: [Real; 2], direction: &Vector2) -> Point
     let p = Point2::new(pixel[0], pixel[1]);
     let inside = |t: Real| {
         let q = p + direction * t;
-        let (u, v) = (q.x.round(), q.y.round());
-        u >= 0.0
-            && v >= 0.0
-            && (u as usize) < mask.width()
-            && (v as usize) < mask.height()
-            && mask.get(u as usize, v as usize)
+        mask.covers(q.x, q.y)
     };
     let steps: Vec<Real> = (-8..=8).map(|k| k as Real * 0.25).collect();
     let nearest = steps

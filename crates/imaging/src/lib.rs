@@ -84,6 +84,13 @@ impl Mask {
         u < self.width && v < self.height && self.data[v * self.width + u]
     }
 
+    /// Whether the pixel whose centre is nearest the point `(x, y)` (pixel
+    /// units, centres at integers) is set; false outside the image.
+    pub fn covers(&self, x: f64, y: f64) -> bool {
+        let (u, v) = (x.round(), y.round());
+        u >= 0.0 && v >= 0.0 && self.get(u as usize, v as usize)
+    }
+
     /// Sets pixel `(u, v)` (which must be inside the image).
     pub fn set(&mut self, u: usize, v: usize, value: bool) {
         assert!(
@@ -329,6 +336,16 @@ fn is_top_left(a: &Point2, b: &Point2) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_point_is_covered_by_the_pixel_whose_centre_is_nearest() {
+        let mut mask = Mask::new(3, 2);
+        mask.set(2, 1, true);
+        assert!(mask.covers(2.0, 1.0) && mask.covers(1.6, 1.4) && mask.covers(2.49, 0.5));
+        assert!(!mask.covers(1.4, 1.0) && !mask.covers(2.0, 0.4));
+        // Outside the image, left, above or beyond, nothing is covered.
+        assert!(!mask.covers(-0.6, 1.0) && !mask.covers(3.5, 1.0) && !mask.covers(2.0, 1.6));
+    }
     use drape_geom::polygon_signed_area;
     use proptest::prelude::*;
 
