@@ -78,7 +78,8 @@ pub fn part_frame(
     })?;
     let inverse = coefficients.try_inverse()?;
     // The map from the flat layout to the hanging shape over the triangle.
-    let shape = crate::point::columns(points[a] - points[n], points[b] - points[n]) * inverse;
+    let shape = nalgebra::Matrix3x2::from_columns(&[points[a] - points[n], points[b] - points[n]])
+        * inverse;
     let along = shape * edge.along;
     let into = shape * edge.into;
     let mut y = along.cross(&into);

@@ -323,11 +323,12 @@ pub fn plan_grasp(
     params: &GraspParams,
 ) -> Result<GraspPlan, GraspError> {
     let (chosen, seen, left_px) = next_target(look, estimate)?;
-    let regions: [&Mask; 2] = [0, 1].try_map_views(|k| {
+    let region = |k: usize| {
         estimate.regions[k]
             .as_ref()
             .ok_or(GraspError::NoRegion(VIEWS[k]))
-    })?;
+    };
+    let regions: [&Mask; 2] = [region(0)?, region(1)?];
     let state = set
         .states
         .get(chosen.index)
@@ -501,17 +502,6 @@ fn point_sigma(
     Some(sigma_in(&covariance, frame))
 }
 
-/// A pair of views mapped by a fallible function.
-trait TryMapViews {
-    fn try_map_views<T, E>(self, f: impl FnMut(usize) -> Result<T, E>) -> Result<[T; 2], E>;
-}
-
-impl TryMapViews for [usize; 2] {
-    fn try_map_views<T, E>(self, mut f: impl FnMut(usize) -> Result<T, E>) -> Result<[T; 2], E> {
-        Ok([f(self[0])?, f(self[1])?])
-    }
-}
-
 fn kind_name(kind: &PointKind) -> String {
     match kind {
         PointKind::TargetPart { part, .. } => part.clone(),
@@ -559,17 +549,7 @@ fn grasp_point(
     let depth = depths[chosen];
     let expected = &expected[chosen];
     let pixel = Point2::new(left_px[0], left_px[1]);
-    let left = rig
-        .left()
-        .ray(&pixel)
-        .map(|ray| {
-            ray.at(depth
-                / ray
-                    .direction
-                    .vector()
-                    .dot(&rig.left().optical_axis_in_world().vector())
-                    .max(1e-6))
-        })
+    let left = point::at_depth(rig.left(), &pixel, depth)
         .and_then(|on_ray| point::left_epipolar_direction(rig, &on_ray))
         .map_or(pixel, |direction| {
             point::onto_outline(regions[0], left_px, &direction)
@@ -606,9 +586,7 @@ fn grasp_point(
         });
     }
     // No match: the model's depth on the left pixel's ray.
-    let ray = rig.left().ray(&left).ok_or(GraspError::NoRay)?;
-    let axis = rig.left().optical_axis_in_world().vector();
-    let point = ray.at(depth / ray.direction.vector().dot(&axis).max(1e-6));
+    let point = point::at_depth(rig.left(), &left, depth).ok_or(GraspError::NoRay)?;
     let why = match crossings.len() {
         0 => "the epipolar curve does not cross the right region's outline".to_string(),
         n => format!("none of the {n} crossings triangulates"),

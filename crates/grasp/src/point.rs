@@ -5,7 +5,7 @@
 use drape_camera::StereoRig;
 use drape_geom::{Matrix3, Point2, Point3, Real, Vector2};
 use drape_imaging::Mask;
-use nalgebra::{Matrix2, Matrix2x3, Matrix3x2};
+use nalgebra::{Matrix2, Matrix2x3};
 use serde::Serialize;
 
 /// Step of the search along the epipolar curve, right-image pixels.
@@ -166,7 +166,10 @@ pub fn image_direction(
     d.try_normalize(1e-12)
 }
 
-/// A 3×2 matrix of two column vectors.
-pub(crate) fn columns(a: drape_geom::Vector3, b: drape_geom::Vector3) -> Matrix3x2<Real> {
-    Matrix3x2::from_columns(&[a, b])
+/// The point of `pixel`'s ray at `depth_m` along the camera's optical
+/// axis, world frame; `None` when the pixel cannot be undistorted.
+pub fn at_depth(camera: &drape_camera::Camera, pixel: &Point2, depth_m: Real) -> Option<Point3> {
+    let ray = camera.ray(pixel)?;
+    let axis = camera.optical_axis_in_world().vector();
+    Some(ray.at(depth_m / ray.direction.vector().dot(&axis).max(1e-6)))
 }

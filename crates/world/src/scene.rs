@@ -349,7 +349,8 @@ pub(crate) fn scene_truth(
         .iter()
         .map(|part| {
             let v = world.mesh.node_vertex[part.node.index()];
-            let (edge_tangent, into_cloth) = grasp_directions(world, v, &normals[v], &boundary);
+            let (edge_tangent, into_cloth) =
+                grasp_directions(world, part.node, &normals[v], &boundary);
             PartTruth {
                 name: part.name.clone(),
                 node: part.node.index() + 1,
@@ -394,19 +395,19 @@ pub(crate) fn scene_truth(
 /// metres: a few dense edges, so that one vertex's placement does not set it.
 const EDGE_TANGENT_REACH_M: Real = 0.02;
 
-/// The edge tangent and into-cloth direction at the part vertex `v`: the
+/// The edge tangent and into-cloth direction at the vertex `v` of the part at `node`: the
 /// tangent from `v` to the boundary vertex `EDGE_TANGENT_REACH_M` along its
 /// grasp edge, and the direction perpendicular to it and the normal on the
 /// side of the cloth the flat layout's into-cloth direction points to.
 fn grasp_directions(
     world: &World,
-    v: usize,
+    node: drape_geom::NodeId,
     normal: &Vector3,
     boundary: &[Option<(usize, usize)>],
 ) -> (Vector3, Vector3) {
     let (x, uv) = (&world.sim.x, &world.mesh.uv);
-    let node = world.mesh.node_vertex.iter().position(|&w| w == v);
-    let edge = node.and_then(|k| world.garment.grasp_edge(drape_geom::NodeId::from_index(k)));
+    let v = world.mesh.node_vertex[node.index()];
+    let edge = world.garment.grasp_edge(node);
     let (Some(edge), Some((prev, next))) = (edge, boundary[v]) else {
         let tangent = normal
             .cross(&Vector3::z())
