@@ -231,6 +231,8 @@ struct Energy<'a> {
     table: Table,
     hold: &'a Hold,
     hold_target: Point3,
+    /// A second held point and where it is pulled ([`hang_between`]).
+    second: Option<(&'a Hold, Point3)>,
     hold_stiffness: Real,
     /// Grip plane normal and the nodes it applies to, once hanging.
     grip: Option<(Vector3, Vec<usize>, Real)>,
@@ -242,6 +244,11 @@ struct Energy<'a> {
 }
 
 impl Energy<'_> {
+    /// Every held point and its target.
+    fn holds(&self) -> impl Iterator<Item = (&Hold, Point3)> {
+        std::iter::once((self.hold, self.hold_target)).chain(self.second)
+    }
+
     fn value(&self, x: &[Point3]) -> Real {
         let mut e = 0.0;
         for s in &self.model.springs {
@@ -251,7 +258,9 @@ impl Energy<'_> {
         for (i, p) in x.iter().enumerate() {
             e += self.model.node_mass_kg[i] * GRAVITY_M_S2 * p.z + self.table.penalty(p.z).0;
         }
-        e += 0.5 * self.hold_stiffness * (self.hold.point(x) - self.hold_target).norm_squared();
+        for (hold, target) in self.holds() {
+            e += 0.5 * self.hold_stiffness * (hold.point(x) - target).norm_squared();
+        }
         if let Some((n, ring, k)) = &self.grip {
             e += ring
                 .iter()
@@ -335,17 +344,19 @@ impl Energy<'_> {
             g[3 * i + 2] += self.model.node_mass_kg[i] * GRAVITY_M_S2 + dz;
             h[(3 * i + 2, 3 * i + 2)] += dzz;
         }
-        let r = self.hold.point(x) - self.hold_target;
-        for &(i, wi) in &self.hold.weights {
-            g.fixed_rows_mut::<3>(3 * i)
-                .add_assign(&(self.hold_stiffness * wi * r));
-            for &(j, wj) in &self.hold.weights {
-                add_block(
-                    h,
-                    i,
-                    j,
-                    &(Matrix3::identity() * (self.hold_stiffness * wi * wj)),
-                );
+        for (hold, target) in self.holds() {
+            let r = hold.point(x) - target;
+            for &(i, wi) in &hold.weights {
+                g.fixed_rows_mut::<3>(3 * i)
+                    .add_assign(&(self.hold_stiffness * wi * r));
+                for &(j, wj) in &hold.weights {
+                    add_block(
+                        h,
+                        i,
+                        j,
+                        &(Matrix3::identity() * (self.hold_stiffness * wi * wj)),
+                    );
+                }
             }
         }
         if let Some((n, ring, k)) = &self.grip {
@@ -458,19 +469,7 @@ pub fn hang(
     params: &HangParams,
 ) -> Result<HangingShape, PhysicsError> {
     let n = model.nodes.len();
-    let weight_sum: Real = hold.weights.iter().map(|w| w.1).sum();
-    if hold.weights.is_empty()
-        || hold
-            .weights
-            .iter()
-            .any(|&(i, w)| i >= n || w.is_nan() || w <= 0.0)
-        || (weight_sum - 1.0).abs() > 1e-9
-    {
-        return Err(PhysicsError::BadHold(format!(
-            "weights {:?} must name nodes below {n}, be positive and sum to 1",
-            hold.weights
-        )));
-    }
+    check_hold(hold, n)?;
     let node_weight_n = model.mass_kg() * GRAVITY_M_S2 / n as Real;
     let total_weight_n = model.mass_kg() * GRAVITY_M_S2;
     let mut x: Vec<Point3> = model
@@ -481,12 +480,7 @@ pub fn hang(
     let start = hold.point(&x);
     let lift_height = longest_spring_path(model, hold) * 1.1 + 0.05;
     let material = &model.material;
-    let params = &HangParams {
-        compression_ratio: params.compression_ratio
-            * (material.areal_density_kg_m2 / material.stretch_stiffness_n_m)
-            / REFERENCE_WEIGHT_PER_STIFFNESS,
-        ..*params
-    };
+    let params = &for_material(params, material);
     let mut energy = Energy {
         model,
         params,
@@ -497,6 +491,7 @@ pub fn hang(
         },
         hold,
         hold_target: start,
+        second: None,
         // The held point gives by 10 µm under the whole garment's weight.
         hold_stiffness: total_weight_n / 1e-5,
         grip: None,
@@ -548,6 +543,115 @@ pub fn hang(
             converged: residual_relative < params.residual_tolerance,
         },
     })
+}
+
+/// Refuses a hold that names no node of the `n`, or whose weights are not
+/// positive and summing to 1.
+fn check_hold(hold: &Hold, n: usize) -> Result<(), PhysicsError> {
+    let weight_sum: Real = hold.weights.iter().map(|w| w.1).sum();
+    if hold.weights.is_empty()
+        || hold
+            .weights
+            .iter()
+            .any(|&(i, w)| i >= n || w.is_nan() || w <= 0.0)
+        || (weight_sum - 1.0).abs() > 1e-9
+    {
+        return Err(PhysicsError::BadHold(format!(
+            "weights {:?} must name nodes below {n}, be positive and sum to 1",
+            hold.weights
+        )));
+    }
+    Ok(())
+}
+
+/// `params` for `material`: the compression ratio scaled by its weight per
+/// stiffness ([`REFERENCE_WEIGHT_PER_STIFFNESS`]).
+fn for_material(params: &HangParams, material: &drape_garment::Material) -> HangParams {
+    HangParams {
+        compression_ratio: params.compression_ratio
+            * (material.areal_density_kg_m2 / material.stretch_stiffness_n_m)
+            / REFERENCE_WEIGHT_PER_STIFFNESS,
+        ..*params
+    }
+}
+
+/// The garment held at two points (paper Section VI: the shape to expect
+/// after the second gripper's action), from the shape `start` it hangs in
+/// from `first` alone (world frame, metres; a predicted state placed at the
+/// first gripper, say).
+///
+/// The first held point stays where `start` has it. The second is drawn
+/// from where `start` has it to `second_target` in
+/// [`HangParams::lift_steps`] heavily damped steps, as a gripper carrying
+/// it would, and the static equilibrium is then solved. There is no table:
+/// the cell's grippers hold the garment in the air. Returns the node
+/// positions, world frame, and how the final solve went.
+pub fn hang_between(
+    model: &GarmentModel,
+    start: &[Point3],
+    first: &Hold,
+    second: &Hold,
+    second_target: Point3,
+    params: &HangParams,
+) -> Result<(Vec<Point3>, SolveDiagnostics), PhysicsError> {
+    let n = model.nodes.len();
+    check_hold(first, n)?;
+    check_hold(second, n)?;
+    if start.len() != n {
+        return Err(PhysicsError::BadHold(format!(
+            "the start shape has {} nodes, the model {n}",
+            start.len()
+        )));
+    }
+    let node_weight_n = model.mass_kg() * GRAVITY_M_S2 / n as Real;
+    let params = &for_material(params, &model.material);
+    let mut x = start.to_vec();
+    let from = second.point(&x);
+    let mut energy = Energy {
+        model,
+        params,
+        table: Table {
+            z_m: Real::MIN,
+            stiffness_n_m: 0.0,
+        },
+        hold: first,
+        hold_target: first.point(&x),
+        second: Some((second, from)),
+        hold_stiffness: model.mass_kg() * GRAVITY_M_S2 / 1e-5,
+        grip: None,
+        proximal: None,
+        hinges: bending::hinges(&model.triangles, &model.nodes),
+        bending_nm: model.material.bending_stiffness_n_m * params.bending_scale,
+    };
+    let proximal_k: Vec<Real> = model
+        .node_mass_kg
+        .iter()
+        .map(|m| m / params.lift_time_step_s.powi(2))
+        .collect();
+    let mut iterations = 0;
+    for step in 1..=params.lift_steps {
+        let f = step as Real / params.lift_steps as Real;
+        energy.second = Some((second, from + (second_target - from) * f));
+        energy.proximal = Some((x.clone(), proximal_k.clone()));
+        iterations += minimise(&energy, &mut x, 1e-3 * node_weight_n, params.max_iterations).0;
+    }
+    energy.proximal = None;
+    let (final_iterations, force) = minimise(
+        &energy,
+        &mut x,
+        params.residual_tolerance * node_weight_n,
+        params.max_iterations,
+    );
+    let residual_relative = force / node_weight_n;
+    Ok((
+        x,
+        SolveDiagnostics {
+            iterations: iterations + final_iterations,
+            final_iterations,
+            residual_relative,
+            converged: residual_relative < params.residual_tolerance,
+        },
+    ))
 }
 
 /// The held nodes and their neighbours along structural springs.

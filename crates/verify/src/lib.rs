@@ -1,0 +1,334 @@
+//! Paper Section VI: verification. The model that predicted the garment's
+//! state also predicts what an action does to it; after the action, the
+//! cameras see whether it did.
+//!
+//! An [`Expectation`] is the model garment as the estimate believes it hangs
+//! after the action, in the world:
+//!
+//! - [`Expectation::two_holds`]: the estimated state, placed at the first
+//!   gripper, also held at the grasped part by the second gripper where that
+//!   gripper now is (its goal pose). The spring model is solved anew for the
+//!   two holds ([`drape_physics::spring_model::hang_between`]). This is the
+//!   paper's check, and it comes while the first gripper still holds: a
+//!   wrong grasp is undone by opening the second gripper.
+//! - [`Expectation::one_hold`]: a predicted state hanging from one gripper,
+//!   as after the first gripper let go; its appearance is the prediction
+//!   set's own.
+//!
+//! [`verify`] projects the expectation into both cameras and compares it with
+//! the garment region observed under the holding gripper (Section IV's step
+//! 1), per view: the overlap ratio `R = overlap/predicted + overlap/observed`
+//! (0 to 2, as the estimate scores states) and the mean distance between the
+//! two outlines, in pixels. The [`Verdict`] confirms the expectation when
+//! every view that sees the garment agrees well, rejects it when one
+//! disagrees clearly, and is unsure in between ([`VerifyParams`]).
+//!
+//! Nothing here reads the simulated cell: an [`Observation`] is what a
+//! real robot gives.
+
+use drape_camera::Camera;
+use drape_estimate::region::{boundary_pixels, view_region};
+use drape_estimate::{Observation, RegionParams};
+use drape_garment::GarmentModel;
+use drape_geom::{Point3, Pose, Real};
+use drape_imaging::{Mask, rasterize};
+use drape_physics::spring_model::{HangParams, Hold, SolveDiagnostics, hang_between};
+use drape_predict::PredictedState;
+use image::{GrayImage, Luma};
+use serde::Serialize;
+
+const VIEWS: [&str; 2] = ["left", "right"];
+
+/// What the model predicts the garment looks like after an action: points
+/// in the world and the triangles over them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expectation {
+    /// What was expected, in words ("held at node:10 and left_shoulder").
+    pub what: String,
+    /// The drawn points, world frame, metres.
+    pub points_in_world: Vec<Point3>,
+    /// Triangles over `points_in_world`.
+    pub triangles: Vec<[usize; 3]>,
+    /// The two-hold solve's diagnostics, when there was one.
+    pub solve: Option<SolveDiagnostics>,
+}
+
+/// Why there is nothing to verify against.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VerifyError {
+    /// The state's hold or the grasped node is not the model's.
+    #[error("cannot hold the model there: {0}")]
+    BadHold(String),
+    /// An image's size disagrees with its camera.
+    #[error("the {view} image is {got_w}x{got_h} but its camera is {want_w}x{want_h}")]
+    ImageSize {
+        /// left or right.
+        view: &'static str,
+        /// Image width.
+        got_w: u32,
+        /// Image height.
+        got_h: u32,
+        /// Camera width.
+        want_w: u32,
+        /// Camera height.
+        want_h: u32,
+    },
+}
+
+impl Expectation {
+    /// `state` (its depth mirror if `mirrored`) placed at the first gripper
+    /// `world_from_first`, then held also at node `second` (0-based) by a
+    /// gripper at `second_at`: the spring model solved for both holds.
+    pub fn two_holds(
+        model: &GarmentModel,
+        state: &PredictedState,
+        mirrored: bool,
+        world_from_first: &Pose,
+        second: usize,
+        second_at: &Point3,
+        params: &HangParams,
+    ) -> Result<Expectation, VerifyError> {
+        let first = Hold {
+            weights: state.held.weights(model).map_err(VerifyError::BadHold)?,
+        };
+        let start = state.place(world_from_first, mirrored);
+        let (nodes, solve) = hang_between(
+            model,
+            &start,
+            &first,
+            &Hold::node(second),
+            *second_at,
+            params,
+        )
+        .map_err(|e| VerifyError::BadHold(e.to_string()))?;
+        Ok(Expectation {
+            what: format!("held at {} and at node {}", state.held, second + 1),
+            points_in_world: nodes,
+            triangles: model.triangles.clone(),
+            solve: Some(solve),
+        })
+    }
+
+    /// `state` (its depth mirror if `mirrored`) hanging from a gripper at
+    /// `world_from_grip`, drawn as the prediction set draws it.
+    pub fn one_hold(
+        model: &GarmentModel,
+        state: &PredictedState,
+        mirrored: bool,
+        world_from_grip: &Pose,
+    ) -> Expectation {
+        Expectation {
+            what: format!("held at {}", state.held),
+            points_in_world: state.place_drawn(world_from_grip, mirrored),
+            triangles: state.drawn_triangles(&model.triangles),
+            solve: None,
+        }
+    }
+
+    /// Its silhouette in `camera`; `None` when a point is behind it.
+    pub fn silhouette(&self, camera: &Camera) -> Option<Mask> {
+        let camera_from_world = camera.camera_from_world();
+        let mut pixels = Vec::with_capacity(self.points_in_world.len());
+        let mut depth = Vec::with_capacity(self.points_in_world.len());
+        for p in &self.points_in_world {
+            let q = camera_from_world * p;
+            pixels.push(camera.project_from_camera_frame(&q)?);
+            depth.push(q.z);
+        }
+        let (w, h) = camera.image_size();
+        Some(rasterize(w as usize, h as usize, &pixels, &depth, &self.triangles).mask)
+    }
+}
+
+/// The thresholds of the verdict.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VerifyParams {
+    /// The observed region's extraction (the estimate's step 1).
+    #[serde(skip)]
+    pub region: RegionParams,
+    /// Every view seeing the garment at R at least this confirms.
+    pub confirm_overlap: Real,
+    /// A view at R below this rejects.
+    pub reject_overlap: Real,
+}
+
+impl Default for VerifyParams {
+    fn default() -> Self {
+        VerifyParams {
+            region: RegionParams::default(),
+            confirm_overlap: 1.5,
+            reject_overlap: 1.3,
+        }
+    }
+}
+
+/// How well one view agrees with the expectation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ViewAgreement {
+    /// `overlap/predicted + overlap/observed`, 0 to 2.
+    pub overlap_ratio: Real,
+    /// Mean distance from each outline's pixels to the other outline,
+    /// pixels, both ways averaged.
+    pub contour_distance_px: Real,
+    /// Pixels the expectation covers.
+    pub predicted_pixels: usize,
+    /// Pixels of the observed region.
+    pub observed_pixels: usize,
+}
+
+/// The decision of a verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Decision {
+    /// The observation is what the model expected.
+    Confirmed,
+    /// It is not: the state acted on was wrong, or the action went astray.
+    Rejected,
+    /// Neither clearly.
+    Unsure,
+}
+
+/// Section VI's verdict on one expectation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Verdict {
+    /// What was expected.
+    pub expected: String,
+    /// Per view (left, right), `None` where the view had no region or the
+    /// expectation is behind its camera.
+    pub views: [Option<ViewAgreement>; 2],
+    /// The decision.
+    pub decision: Decision,
+    /// Why, in words.
+    pub reason: String,
+}
+
+/// Compares `expected` with the garment in `look`, whose region is grown
+/// under `look`'s gripper in each view.
+pub fn verify(
+    look: &Observation,
+    expected: &Expectation,
+    params: &VerifyParams,
+) -> Result<Verdict, VerifyError> {
+    let cameras = [look.rig.left(), look.rig.right()];
+    let grip = Point3::from(look.world_from_grip.translation.vector);
+    let mut views = [None, None];
+    let mut missing = Vec::new();
+    for k in 0..2 {
+        let camera = cameras[k];
+        let (w, h) = camera.image_size();
+        let image = &look.images[k];
+        if (image.width(), image.height()) != (w, h) {
+            return Err(VerifyError::ImageSize {
+                view: VIEWS[k],
+                got_w: image.width(),
+                got_h: image.height(),
+                want_w: w,
+                want_h: h,
+            });
+        }
+        let observed = camera
+            .project_in_image(&grip)
+            .ok_or("the grip is outside the image".to_string())
+            .and_then(|px| {
+                view_region(image, look.masks[k].as_ref(), px, &params.region)
+                    .map_err(|e| e.to_string())
+            });
+        let predicted = expected
+            .silhouette(camera)
+            .ok_or("the expectation is behind the camera".to_string());
+        match (observed, predicted) {
+            (Ok(observed), Ok(predicted)) => views[k] = Some(agreement(&predicted, &observed)),
+            (Err(why), _) | (_, Err(why)) => missing.push(format!("{}: {why}", VIEWS[k])),
+        }
+    }
+    let (decision, reason) = decide(&views, &missing, params);
+    Ok(Verdict {
+        expected: expected.what.clone(),
+        views,
+        decision,
+        reason,
+    })
+}
+
+fn decide(
+    views: &[Option<ViewAgreement>; 2],
+    missing: &[String],
+    params: &VerifyParams,
+) -> (Decision, String) {
+    let seen: Vec<(usize, &ViewAgreement)> = views
+        .iter()
+        .enumerate()
+        .filter_map(|(k, v)| v.as_ref().map(|v| (k, v)))
+        .collect();
+    let Some(&(worst, agreement)) = seen
+        .iter()
+        .min_by(|a, b| a.1.overlap_ratio.total_cmp(&b.1.overlap_ratio))
+    else {
+        return (
+            Decision::Unsure,
+            format!("no view to compare in ({})", missing.join("; ")),
+        );
+    };
+    let r = agreement.overlap_ratio;
+    let what = format!(
+        "R {r:.2} in the {} view (confirm at {:.2}, reject below {:.2})",
+        VIEWS[worst], params.confirm_overlap, params.reject_overlap
+    );
+    if r < params.reject_overlap {
+        (
+            Decision::Rejected,
+            format!("does not look as expected: {what}"),
+        )
+    } else if r >= params.confirm_overlap {
+        (Decision::Confirmed, format!("looks as expected: {what}"))
+    } else {
+        (Decision::Unsure, format!("between: {what}"))
+    }
+}
+
+/// The overlap ratio and outline distance of `predicted` against
+/// `observed`.
+pub fn agreement(predicted: &Mask, observed: &Mask) -> ViewAgreement {
+    let (a, b) = (predicted.count(), observed.count());
+    let overlap = predicted.intersection_count(observed);
+    let overlap_ratio = match a == 0 || b == 0 {
+        true => 0.0,
+        false => overlap as Real / a as Real + overlap as Real / b as Real,
+    };
+    ViewAgreement {
+        overlap_ratio,
+        contour_distance_px: contour_distance(predicted, observed),
+        predicted_pixels: a,
+        observed_pixels: b,
+    }
+}
+
+/// The mean distance of each mask's outline pixels to the other's outline,
+/// averaged both ways; infinite when either has no outline.
+pub fn contour_distance(a: &Mask, b: &Mask) -> Real {
+    let (outline_a, outline_b) = (boundary_pixels(a), boundary_pixels(b));
+    if outline_a.is_empty() || outline_b.is_empty() {
+        return Real::INFINITY;
+    }
+    let mean_to = |from: &[(usize, usize)], to: &[(usize, usize)]| {
+        let distance = distance_to(to, a.width(), a.height());
+        from.iter()
+            .map(|&(u, v)| distance.get_pixel(u as u32, v as u32)[0].sqrt())
+            .sum::<Real>()
+            / from.len() as Real
+    };
+    0.5 * (mean_to(&outline_a, &outline_b) + mean_to(&outline_b, &outline_a))
+}
+
+/// The squared distance of every pixel to the nearest of `pixels`.
+fn distance_to(
+    pixels: &[(usize, usize)],
+    width: usize,
+    height: usize,
+) -> image::ImageBuffer<Luma<Real>, Vec<Real>> {
+    let mut marked = GrayImage::new(width as u32, height as u32);
+    for &(u, v) in pixels {
+        marked.put_pixel(u as u32, v as u32, Luma([255]));
+    }
+    imageproc::distance_transform::euclidean_squared_distance_transform(&marked)
+}

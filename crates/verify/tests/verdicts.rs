@@ -1,0 +1,147 @@
+//! The verdict on constructed cases: a pullover held at its hem corner by
+//! the first gripper and at a second point by the second, before a known
+//! rig, its images painted from the spring model's own two-hold shape.
+
+use drape_camera::{StereoRig, StereoRigSpec};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_geom::{Matrix3, Point3, Pose, Rotation, Vector3};
+use drape_physics::spring_model::HangParams;
+use drape_predict::{PredictedState, predict_state};
+use drape_robot::Observation;
+use drape_verify::{Decision, Expectation, VerifyParams, agreement, contour_distance, verify};
+use image::{Rgb, RgbImage};
+
+fn rig() -> StereoRig {
+    StereoRig::looking_at(
+        &StereoRigSpec::default(),
+        &Point3::new(0.0, -1.6, 1.0),
+        &Point3::new(0.0, 0.0, 1.0),
+        &Vector3::z(),
+    )
+    .unwrap()
+}
+
+/// The first gripper above the scene: fingers (+Z) down, jaws (+Y) closing
+/// towards the cameras.
+fn first_grip() -> Pose {
+    let (x, y, z) = (Vector3::x(), -Vector3::y(), -Vector3::z());
+    let rotation = Rotation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[x, y, z]),
+    ));
+    Pose::from_parts(Point3::new(-0.2, 0.0, 1.5).coords.into(), rotation)
+}
+
+struct Setup {
+    model: GarmentModel,
+    state: PredictedState,
+}
+
+fn held_at_hem() -> Setup {
+    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let hem = model.part("left_hem_corner").unwrap();
+    let state = predict_state(&model, HoldSpec::Node(hem), &HangParams::default()).unwrap();
+    Setup { model, state }
+}
+
+impl Setup {
+    /// The garment also held at `part` by a second gripper 40 cm along
+    /// world X from the first, at its height.
+    fn expect(&self, part: &str) -> Expectation {
+        let node = self.model.part(part).unwrap().index();
+        let at = first_grip() * Point3::origin() + Vector3::x() * 0.4;
+        Expectation::two_holds(
+            &self.model,
+            &self.state,
+            false,
+            &first_grip(),
+            node,
+            &at,
+            &HangParams::default(),
+        )
+        .unwrap()
+    }
+}
+
+/// What the cameras see of `shape`: cloth blue on a grey background.
+fn look_at(shape: &Expectation) -> Observation {
+    let rig = rig();
+    let images = [rig.left(), rig.right()].map(|camera| {
+        let (w, h) = camera.image_size();
+        let mask = shape.silhouette(camera).unwrap();
+        RgbImage::from_fn(w, h, |u, v| match mask.get(u as usize, v as usize) {
+            true => Rgb([40, 60, 170]),
+            false => Rgb([128, 128, 128]),
+        })
+    });
+    Observation::new(images, rig, first_grip())
+}
+
+#[test]
+fn an_action_that_went_as_planned_is_confirmed() {
+    let setup = held_at_hem();
+    let expected = setup.expect("left_shoulder");
+    assert!(expected.solve.unwrap().converged);
+    let verdict = verify(&look_at(&expected), &expected, &VerifyParams::default()).unwrap();
+    assert_eq!(verdict.decision, Decision::Confirmed, "{verdict:?}");
+    for view in verdict.views.iter().map(|v| v.as_ref().unwrap()) {
+        // The region is grown from the painted image, so it is the
+        // silhouette itself.
+        assert!(view.overlap_ratio > 1.99, "{view:?}");
+        assert!(view.contour_distance_px < 0.5, "{view:?}");
+    }
+}
+
+#[test]
+fn a_grasp_at_the_wrong_point_is_rejected() {
+    // Believed: the second gripper took the left shoulder. In truth it took
+    // the right cuff, and the garment hangs quite otherwise.
+    let setup = held_at_hem();
+    let believed = setup.expect("left_shoulder");
+    let happened = setup.expect("right_cuff");
+    let verdict = verify(&look_at(&happened), &believed, &VerifyParams::default()).unwrap();
+    assert_eq!(verdict.decision, Decision::Rejected, "{verdict:?}");
+    assert!(verdict.reason.contains("does not look as expected"));
+}
+
+#[test]
+fn a_second_hold_where_the_model_already_hangs_expects_the_one_hold_shape() {
+    // Holding the shoulder where the state already has it changes nothing,
+    // so the two expectations look alike in both views.
+    let setup = held_at_hem();
+    let shoulder = setup.model.part("left_shoulder").unwrap().index();
+    let at = setup.state.place(&first_grip(), false)[shoulder];
+    let two = Expectation::two_holds(
+        &setup.model,
+        &setup.state,
+        false,
+        &first_grip(),
+        shoulder,
+        &at,
+        &HangParams::default(),
+    )
+    .unwrap();
+    let one = Expectation::one_hold(&setup.model, &setup.state, false, &first_grip());
+    for camera in [rig().left(), rig().right()] {
+        let a = agreement(
+            &two.silhouette(camera).unwrap(),
+            &one.silhouette(camera).unwrap(),
+        );
+        assert!(a.overlap_ratio > 1.9, "{a:?}");
+    }
+}
+
+#[test]
+fn contour_distance_of_a_shifted_square_is_the_shift() {
+    let square = |x0: usize| {
+        drape_imaging::Mask::from_fn(100, 100, |u, v| {
+            (x0..x0 + 40).contains(&u) && (30..70).contains(&v)
+        })
+    };
+    assert_eq!(contour_distance(&square(20), &square(20)), 0.0);
+    // Shifted 3 px: the left and right sides are 3 px from the other's, the
+    // top and bottom rows 0 px (they overlap but for 3 px at an end).
+    let d = contour_distance(&square(20), &square(23));
+    assert!(d > 1.0 && d < 3.0, "{d}");
+    let empty = drape_imaging::Mask::new(100, 100);
+    assert!(contour_distance(&square(20), &empty).is_infinite());
+}
