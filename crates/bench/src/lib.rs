@@ -13,6 +13,7 @@ use serde_json::{Map, Value, json};
 
 mod camera;
 mod estimate;
+pub mod episodes;
 mod grasp;
 mod hang;
 mod paper;
@@ -52,6 +53,8 @@ pub enum Protocol {
     Paper,
     /// Section V on the same scenes, executed in the cell (`grasp`).
     Grasp,
+    /// The closed loop to both shoulders (`episodes`).
+    Episodes,
 }
 
 impl std::str::FromStr for Protocol {
@@ -62,8 +65,9 @@ impl std::str::FromStr for Protocol {
             "hang" => Ok(Protocol::Hang),
             "paper" => Ok(Protocol::Paper),
             "grasp" => Ok(Protocol::Grasp),
+            "episodes" => Ok(Protocol::Episodes),
             other => Err(format!(
-                "unknown protocol {other:?}; expected one of: speed, hang, paper, grasp"
+                "unknown protocol {other:?}; expected one of: speed, hang, paper, grasp, episodes"
             )),
         }
     }
@@ -77,6 +81,7 @@ impl Protocol {
             Protocol::Hang => "hang",
             Protocol::Paper => "paper",
             Protocol::Grasp => "grasp",
+            Protocol::Episodes => "episodes",
         }
     }
 }
@@ -147,7 +152,8 @@ pub struct Options {
     /// (`drape scene --ruffle`, seeded by the scene's seed), so that the
     /// garment hangs in shapes no parameter was tuned on: a held-out run.
     pub ruffled: bool,
-    /// `grasp`: only the first this many holds of each material.
+    /// `grasp`: only the first this many holds of each material;
+    /// `episodes`: this many seeds per material and set of first holds.
     pub holds: Option<usize>,
 }
 
@@ -160,6 +166,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out, options)?,
         Protocol::Grasp => grasp::run(out, options.holds)?,
+        Protocol::Episodes => episodes::run(out, options.holds)?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

@@ -25,7 +25,8 @@ pub struct Args {
     /// on (a held-out run).
     #[arg(long)]
     ruffle: bool,
-    /// `grasp` only: the first N holds of each material (all 59 by default).
+    /// `grasp`: the first N holds of each material (all 59 by default);
+    /// `episodes`: N seeds per material and set of first holds (default 50).
     #[arg(long)]
     holds: Option<usize>,
 }
@@ -45,9 +46,13 @@ pub fn run(args: Args) -> Result<String> {
             args.protocol.name()
         );
     }
-    if args.holds.is_some() && args.protocol != drape_bench::Protocol::Grasp {
+    if args.holds.is_some()
+        && !matches!(
+            args.protocol,
+            drape_bench::Protocol::Grasp | drape_bench::Protocol::Episodes
+        ) {
         anyhow::bail!(
-            "--holds is an option of `drape bench grasp`, not of {}",
+            "--holds is an option of `drape bench grasp` and `episodes`, not of {}",
             args.protocol.name()
         );
     }

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod demo;
+mod episode;
 mod estimate;
 mod garment;
 mod grasp;
@@ -42,6 +43,9 @@ enum Command {
     /// Section V: where the second gripper takes the garment, from a stereo
     /// pair (runs the estimate first).
     Grasp(grasp::GraspArgs),
+    /// One closed-loop episode in the simulated cell: observe, estimate,
+    /// grasp, act and verify until both shoulders are held.
+    Episode(episode::Args),
     /// A world scene: the garment held, both camera images, rig, grip, truth.
     Scene(scene::Args),
 }
@@ -56,6 +60,7 @@ fn dispatch(command: Command) -> anyhow::Result<String> {
         Command::Rig(args) => rig::run(args),
         Command::Estimate(args) => estimate::run(args),
         Command::Grasp(args) => grasp::run(args),
+        Command::Episode(args) => episode::run(args),
         Command::Scene(args) => scene::run(args),
     }
 }

@@ -1,0 +1,368 @@
+//! `episodes`: the closed loop in the cell (BENCHMARKS.md).
+//!
+//! Each episode sets up the cell with the default pullover held by the
+//! first gripper, gives the vision module the tape-measured garment and its
+//! prediction set, and runs the controller ([`drape_episode::run_episode`])
+//! until it stops. Then the cell's truth judges it ([`judge`]): it succeeded
+//! when each gripper holds cloth whose centre lies within 3 cm, in the flat
+//! garment, of a different true shoulder, and the grippers are at least
+//! 70 % of the flat shoulder distance apart (spread). Two sets of first
+//! holds, drawn per seed: near the hem (the paper's start: within 10 cm,
+//! flat, of the hem line) and anywhere on the garment.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use drape_episode::{Action, Episode, EpisodeParams, Outcome as EpisodeOutcome, Step, StepData, Vision};
+use drape_estimate::EstimateParams;
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
+use drape_geom::{Point2, Real};
+use drape_grasp::GraspParams;
+use drape_physics::spring_model::HangParams;
+use drape_predict::PredictionSet;
+use drape_verify::{Decision, VerifyParams};
+use drape_world::Hand;
+use drape_world::cell::Cell;
+use drape_world::scene::SceneParams;
+use serde::Serialize;
+use serde_json::{Value, json};
+
+use crate::{BenchError, Outcome};
+
+/// A shoulder held within this distance of the true one, flat metres, counts.
+pub const SHOULDER_TOLERANCE_M: Real = 0.03;
+/// The grippers at least this fraction of the flat shoulder distance apart
+/// count as spread.
+pub const SPREAD_FRACTION: Real = 0.7;
+
+/// What one gripper holds, by the truth.
+#[derive(Clone, Debug, Serialize)]
+pub struct HeldTruth {
+    /// The gripper.
+    pub hand: &'static str,
+    /// The nearest named part to the held cloth's centre, flat.
+    pub nearest_part: String,
+    /// Flat distance to it, metres.
+    pub part_distance_m: Real,
+    /// Flat distance to the left and right shoulder, metres.
+    pub shoulder_distance_m: [Real; 2],
+}
+
+/// The truth's judgement of an episode's end.
+#[derive(Clone, Debug, Serialize)]
+pub struct Judgement {
+    /// Both shoulders held, spread.
+    pub success: bool,
+    /// Per gripper holding.
+    pub held: Vec<HeldTruth>,
+    /// Distance between the grippers, metres, when both hold.
+    pub grippers_apart_m: Option<Real>,
+    /// Why it failed, in words; empty on success.
+    pub why: String,
+}
+
+/// Judges the cell as it is now (see the module docs).
+pub fn judge(cell: &Cell) -> Judgement {
+    let world = cell.world();
+    let model = &world.garment;
+    let uv_of = |name: &str| model.part(name).map(|n| model.nodes[n.index()]);
+    let shoulders = [uv_of("left_shoulder"), uv_of("right_shoulder")];
+    let held: Vec<HeldTruth> = [Hand::First, Hand::Second]
+        .into_iter()
+        .filter_map(|hand| {
+            let gripper = world.gripper(hand)?;
+            let vertices = &gripper.attachment.vertices;
+            let n = vertices.len().max(1) as Real;
+            let centre = Point2::from(
+                vertices
+                    .iter()
+                    .fold(drape_geom::Vector2::zeros(), |s, &(v, _)| s + world.mesh.uv[v].coords)
+                    / n,
+            );
+            let (nearest_part, part_distance_m) = model
+                .parts
+                .iter()
+                .map(|p| (p.name.clone(), (model.nodes[p.node.index()] - centre).norm()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))?;
+            let to = |s: Option<Point2>| s.map_or(Real::INFINITY, |s| (s - centre).norm());
+            Some(HeldTruth {
+                hand: hand.name(),
+                nearest_part,
+                part_distance_m,
+                shoulder_distance_m: [to(shoulders[0]), to(shoulders[1])],
+            })
+        })
+        .collect();
+    let poses = [Hand::First, Hand::Second].map(|h| cell.world_from_grip(h));
+    let grippers_apart_m = match poses {
+        [Some(a), Some(b)] => Some((a.translation.vector - b.translation.vector).norm()),
+        _ => None,
+    };
+    let span = match shoulders {
+        [Some(a), Some(b)] => (a - b).norm(),
+        _ => Real::INFINITY,
+    };
+    let within = |h: &HeldTruth, k: usize| h.shoulder_distance_m[k] <= SHOULDER_TOLERANCE_M;
+    let both = held.len() == 2
+        && ((within(&held[0], 0) && within(&held[1], 1))
+            || (within(&held[0], 1) && within(&held[1], 0)));
+    let spread = grippers_apart_m.is_some_and(|d| d >= SPREAD_FRACTION * span);
+    let why = match (held.len(), both, spread) {
+        (n, _, _) if n < 2 => format!("{n} gripper(s) hold the garment"),
+        (_, false, _) => {
+            let parts: Vec<String> = held
+                .iter()
+                .map(|h| format!("{} holds near {} ({:.1} cm)", h.hand, h.nearest_part, h.part_distance_m * 100.0))
+                .collect();
+            format!("not both shoulders: {}", parts.join(", "))
+        }
+        (_, true, false) => format!(
+            "both shoulders, but only {:.2} m apart of {span:.2} m",
+            grippers_apart_m.unwrap_or(0.0)
+        ),
+        _ => String::new(),
+    };
+    Judgement {
+        success: both && spread,
+        held,
+        grippers_apart_m,
+        why,
+    }
+}
+
+/// Which prediction model the vision module uses.
+pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<Vision, String> {
+    Ok(Vision {
+        set,
+        model: GarmentModel::build(known).map_err(|e| e.to_string())?,
+        estimate: EstimateParams::default(),
+        grasp: GraspParams::default(),
+        verify: VerifyParams::default(),
+        hang: HangParams::default(),
+    })
+}
+
+/// One episode's setup.
+#[derive(Clone, Debug)]
+pub struct EpisodeSetup {
+    /// The true garment.
+    pub spec: GarmentSpec,
+    /// The first hold.
+    pub hold: HoldSpec,
+    /// The cell's seed (measured sizes, sensor noise).
+    pub seed: u64,
+}
+
+/// An episode run and judged.
+pub struct EpisodeRun {
+    /// What the controller did.
+    pub episode: Episode,
+    /// The truth's judgement.
+    pub judgement: Judgement,
+    /// Wall time, seconds.
+    pub seconds: Real,
+}
+
+/// Sets up the cell, runs one episode with `predict_set` making the
+/// measured garment's prediction set, and judges it.
+pub fn run_one(
+    setup: &EpisodeSetup,
+    params: &EpisodeParams,
+    predict_set: impl FnOnce(&GarmentSpec) -> Result<PredictionSet, String>,
+    on_step: impl FnMut(&Step, &StepData),
+) -> Result<EpisodeRun, String> {
+    let start = std::time::Instant::now();
+    let scene = SceneParams::default();
+    let mut cell = Cell::hold(&setup.spec, setup.hold, &scene, setup.seed).map_err(|e| e.to_string())?;
+    let known = setup
+        .spec
+        .perturbed(scene.size_error, setup.seed)
+        .map_err(|e| e.to_string())?;
+    let vision = vision_for(&known, predict_set(&known)?)?;
+    let episode = drape_episode::run_episode(&mut cell, &vision, params, on_step)
+        .map_err(|e| e.to_string())?;
+    Ok(EpisodeRun {
+        judgement: judge(&cell),
+        episode,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// A first hold drawn from `seed`: a node or adjacent-node midpoint near
+/// the hem (within 10 cm, flat, of its lowest line), or anywhere.
+pub fn first_hold(model: &GarmentModel, seed: u64, near_hem: bool) -> HoldSpec {
+    let holds: Vec<HoldSpec> = drape_predict::hold_specs(model, drape_predict::Holds::NodesAndMidpoints);
+    let hem_v = model.nodes.iter().map(|p| p.y).fold(Real::INFINITY, Real::min);
+    let eligible: Vec<HoldSpec> = holds
+        .into_iter()
+        .filter(|h| {
+            !near_hem
+                || h.weights(model).is_ok_and(|w| {
+                    let v: Real = w.iter().map(|&(i, wi)| model.nodes[i].y * wi).sum();
+                    v - hem_v <= 0.10
+                })
+        })
+        .collect();
+    // SplitMix64 of the seed picks one.
+    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    eligible[(z % eligible.len() as u64) as usize]
+}
+
+/// The verdicts while the garment still hung from its first hold, against
+/// whether the state acted on was right there (within half an edge of the
+/// first hold): (wrong states caught, wrong states acted on, right states
+/// rejected, right states verified). After the first release the truth of
+/// the hold is not the first hold's, and verdicts are not counted.
+fn confusion(episode: &Episode, first: &HoldSpec) -> [usize; 4] {
+    let mut counts = [0; 4];
+    for step in &episode.steps {
+        let state = step.estimate.as_ref().and_then(|e| e.state.as_ref());
+        let state: Option<HoldSpec> = state.and_then(|s| s.parse().ok());
+        if let (Some(verdict), Some(state)) = (&step.verdict, state) {
+            let rejected = usize::from(verdict.decision == Decision::Rejected);
+            match state.within_half_edge(first) {
+                false => [counts[0], counts[1]] = [counts[0] + rejected, counts[1] + 1],
+                true => [counts[2], counts[3]] = [counts[2] + rejected, counts[3] + 1],
+            }
+        }
+        if step.actions.iter().any(|a| matches!(a, Action::Release { .. })) {
+            break;
+        }
+    }
+    counts
+}
+
+/// `drape bench episodes --out D [--holds N]`: `N` seeds per material and
+/// set of first holds (default 50).
+pub fn run(out: &Path, seeds: Option<usize>) -> Result<Outcome, BenchError> {
+    let seeds = seeds.unwrap_or(50);
+    let mut figures = serde_json::Map::new();
+    let mut report = String::from(
+        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the spring model, the default \
+         controller; success = both shoulders held within 3 cm, spread.\n\n\
+         | material | first holds | episodes | succeeded | actions per success | wall time per episode, median | wrong grasps caught by the verdict | right grasps rejected |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    let mut summary = Vec::new();
+    for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
+        let spec = GarmentSpec {
+            material,
+            ..GarmentSpec::with_defaults(Style::Pullover)
+        };
+        let model = GarmentModel::build(&spec).map_err(|e| BenchError::Stage {
+            stage: format!("episodes/{name}"),
+            reason: e.to_string(),
+        })?;
+        for (near_hem, set_name) in [(true, "near_hem"), (false, "anywhere")] {
+            let result = run_set(out, &spec, &model, name, set_name, near_hem, seeds)?;
+            let _ = writeln!(report, "{}", result.1);
+            summary.push(format!("{name}/{set_name}: {}", result.2));
+            figures.insert(format!("{name}_{set_name}"), result.0);
+        }
+    }
+    Ok(Outcome {
+        figures: Value::Object(figures),
+        report_md: report,
+        summary: summary.join("; "),
+    })
+}
+
+fn run_set(
+    out: &Path,
+    spec: &GarmentSpec,
+    model: &GarmentModel,
+    name: &str,
+    set_name: &str,
+    near_hem: bool,
+    seeds: usize,
+) -> Result<(Value, String, String), BenchError> {
+    let mut runs = Vec::new();
+    let mut per_episode = Vec::new();
+    let mut confusion_total = [0usize; 4];
+    for k in 0..seeds {
+        let seed = 7000 + k as u64 + if near_hem { 0 } else { 500 };
+        let setup = EpisodeSetup {
+            spec: spec.clone(),
+            hold: first_hold(model, seed, near_hem),
+            seed,
+        };
+        let run = run_one(
+            &setup,
+            &EpisodeParams::default(),
+            |known| drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true).map_err(|e| e.to_string()),
+            |_, _| {},
+        )
+        .map_err(|e| BenchError::Stage {
+            stage: format!("episodes/{name}/{set_name}/seed {seed}"),
+            reason: e,
+        })?;
+        let c = confusion(&run.episode, &setup.hold);
+        for i in 0..4 {
+            confusion_total[i] += c[i];
+        }
+        eprintln!(
+            "episodes/{name}/{set_name} {:>3}/{seeds} {:<10} {} in {} actions, {:.0} s: {}",
+            k + 1,
+            setup.hold.to_string(),
+            if run.judgement.success { "succeeded" } else { "failed" },
+            run.episode.actions,
+            run.seconds,
+            outcome_text(&run)
+        );
+        per_episode.push(json!({
+            "seed": seed,
+            "first_hold": setup.hold.to_string(),
+            "success": run.judgement.success,
+            "outcome": run.episode.outcome,
+            "actions": run.episode.actions,
+            "looks": run.episode.looks,
+            "seconds": run.seconds,
+            "judgement": run.judgement,
+        }));
+        if !run.judgement.success {
+            let path = out.join(format!("failures/{name}_{set_name}_{seed}.json"));
+            if let Some(parent) = path.parent() {
+                let _ = std::fs::create_dir_all(parent);
+            }
+            let _ = std::fs::write(&path, serde_json::to_string_pretty(&run.episode).unwrap_or_default());
+        }
+        runs.push(run);
+    }
+    let succeeded: Vec<&EpisodeRun> = runs.iter().filter(|r| r.judgement.success).collect();
+    let actions_per_success = match succeeded.len() {
+        0 => None,
+        n => Some(succeeded.iter().map(|r| r.episode.actions).sum::<usize>() as Real / n as Real),
+    };
+    let mut seconds: Vec<Real> = runs.iter().map(|r| r.seconds).collect();
+    seconds.sort_by(Real::total_cmp);
+    let median_s = seconds.get(seconds.len() / 2).copied().unwrap_or(0.0);
+    let [caught, wrong, rejected_right, right] = confusion_total;
+    let text = format!(
+        "| {name} | {set_name} | {} | {} | {} | {median_s:.0} s | {caught} of {wrong} | {rejected_right} of {right} |",
+        runs.len(),
+        succeeded.len(),
+        actions_per_success.map_or("–".into(), |a| format!("{a:.1}"))
+    );
+    let value = json!({
+        "runs": runs.len(),
+        "succeeded": succeeded.len(),
+        "actions_per_success": actions_per_success,
+        "wall_time_per_episode_s": median_s,
+        "verification": {"wrong_caught": caught, "wrong_acted_on": wrong, "right_rejected": rejected_right, "right_verified": right},
+        "episodes": per_episode,
+    });
+    let line = format!("{}/{} succeeded", succeeded.len(), runs.len());
+    Ok((value, text, line))
+}
+
+fn outcome_text(run: &EpisodeRun) -> String {
+    match (&run.episode.outcome, run.judgement.success) {
+        (_, true) => "both shoulders".into(),
+        (EpisodeOutcome::BothShoulders, false) => format!("believed done, but {}", run.judgement.why),
+        (EpisodeOutcome::BudgetSpent, _) => format!("budget spent; {}", run.judgement.why),
+        (EpisodeOutcome::Dropped, _) => "dropped".into(),
+    }
+}

@@ -1,0 +1,306 @@
+//! `drape episode [--garment G.json] [--hold SPEC] [--material M] [--seed N]
+//! [--max-actions K] --out DIR`: one closed-loop episode in the simulated
+//! cell, from the first hold to both shoulders held.
+//!
+//! The cell holds the garment at the hold; the vision module gets the
+//! tape-measured garment (its sizes off by up to 3 %, drawn from the seed)
+//! and its spring-model prediction set; the controller
+//! ([`drape_episode::run_episode`]) looks, estimates, grasps and verifies
+//! until it stops. In DIR, per round `step_NN/`: the look's `left.png`
+//! and `right.png`, `grasp_left.png` (the grasp frame) when a grasp was
+//! planned and `verify_left.png` (the look the verdict compared with); and
+//! `episode.json` (`drape.episode/1`), rewritten after every round, so an
+//! interrupted episode leaves one that says where it stopped; then
+//! `report.html`, the filmstrip. The cell's truth judges the end in
+//! `episode.json`'s `truth`; the controller never saw it.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow};
+use drape_bench::episodes::{EpisodeSetup, Judgement, run_one};
+use drape_episode::{Action, EpisodeParams, Step, StepData};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
+use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
+use drape_predict::PredictionModel;
+use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
+use serde_json::{Value, json};
+
+/// Arguments of `drape episode`.
+#[derive(clap::Args, Clone)]
+pub struct Args {
+    /// The garment file (the default pullover if not given).
+    #[arg(long)]
+    garment: Option<PathBuf>,
+    /// Where the first gripper holds it.
+    #[arg(long, default_value = "node:10")]
+    hold: HoldSpec,
+    /// The cell's cloth: `stiff` or `soft` (the garment file's if not given).
+    #[arg(long)]
+    material: Option<String>,
+    /// Seed of the cell (measured sizes, sensor noise).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Actions before the episode ends unfinished.
+    #[arg(long, default_value_t = 8)]
+    max_actions: usize,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+impl Args {
+    /// The default episode, written to `out`.
+    pub fn default_in(out: PathBuf) -> Args {
+        Args {
+            garment: None,
+            hold: "node:10".parse().expect("a hold"),
+            material: None,
+            seed: 1,
+            max_actions: 8,
+            out,
+        }
+    }
+}
+
+/// What the episode wrote, for the demo's report.
+pub struct Written {
+    /// The one-line summary.
+    pub summary: String,
+    /// The truth's judgement.
+    pub judgement: Judgement,
+}
+
+/// Runs the episode and writes its files.
+pub fn run(args: Args) -> Result<String> {
+    Ok(run_written(&args)?.summary)
+}
+
+/// [`run`], returning what it wrote.
+pub fn run_written(args: &Args) -> Result<Written> {
+    let spec = garment_of(args)?;
+    let model = GarmentModel::build(&spec)?;
+    args.hold.weights(&model).map_err(|e| anyhow!("--hold {}: {e}", args.hold))?;
+    anyhow::ensure!(
+        (1..=100).contains(&args.max_actions),
+        "--max-actions {}: give 1 to 100",
+        args.max_actions
+    );
+    let out = &args.out;
+    crate::create_output_folder("--out", out)?;
+    let setup = EpisodeSetup {
+        spec: spec.clone(),
+        hold: args.hold,
+        seed: args.seed,
+    };
+    let params = EpisodeParams {
+        max_actions: args.max_actions,
+        ..EpisodeParams::default()
+    };
+    let mut record = json!({
+        "format": "drape.episode/1",
+        "garment": drape_io::garment::garment_to_value(&spec),
+        "first_hold": args.hold.to_string(),
+        "seed": args.seed,
+        "params": params,
+        "status": "running",
+        "steps": [],
+    });
+    let episode_file = out.join("episode.json");
+    write_json(&episode_file, &record)?;
+    let mut failure: Option<anyhow::Error> = None;
+    let mut steps: Vec<Step> = Vec::new();
+    eprintln!("episode: holding the garment at {} in the cell ...", args.hold);
+    let run = run_one(&setup, &params, |known| prediction_of(known), |step, data| {
+        eprintln!("episode: step {}: {}", step.number, step_line(step));
+        if let Err(e) = write_step(out, step, data) {
+            failure.get_or_insert(e);
+        }
+        steps.push(step.clone());
+        record["steps"] = serde_json::to_value(&steps).unwrap_or(Value::Null);
+        if let Err(e) = write_json(&episode_file, &record) {
+            failure.get_or_insert(e);
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let run = match run {
+        Ok(run) => run,
+        Err(e) => {
+            record["status"] = json!("failed");
+            record["error"] = json!(e);
+            write_json(&episode_file, &record)?;
+            anyhow::bail!("the episode stopped after {} steps: {e}", steps.len());
+        }
+    };
+    record["status"] = json!("finished");
+    record["steps"] = serde_json::to_value(&run.episode.steps)?;
+    record["outcome"] = serde_json::to_value(&run.episode.outcome)?;
+    record["actions"] = json!(run.episode.actions);
+    record["looks"] = json!(run.episode.looks);
+    record["wall_time_s"] = json!(run.seconds);
+    record["truth"] = serde_json::to_value(&run.judgement)?;
+    write_json(&episode_file, &record)?;
+    let report = out.join("report.html");
+    std::fs::write(&report, filmstrip(&run.episode.steps, &run.judgement, args))
+        .with_context(|| format!("cannot write {}", report.display()))?;
+    let verdict = match run.judgement.success {
+        true => "both shoulders held, spread".to_string(),
+        false => format!("not done: {}", run.judgement.why),
+    };
+    Ok(Written {
+        summary: format!(
+            "episode: {} in {} actions, {} looks, {:.0} s; the truth: {verdict} (wrote {})",
+            outcome_name(&run.episode.outcome),
+            run.episode.actions,
+            run.episode.looks,
+            run.seconds,
+            episode_file.display()
+        ),
+        judgement: run.judgement,
+    })
+}
+
+fn garment_of(args: &Args) -> Result<GarmentSpec> {
+    let mut spec = match &args.garment {
+        Some(path) => drape_io::garment::read_garment(&path.display().to_string())?,
+        None => GarmentSpec::with_defaults(Style::Pullover),
+    };
+    if let Some(name) = &args.material {
+        spec.material = Material::preset(name).map_err(|e| anyhow!("--material {name}: {e}"))?;
+    }
+    Ok(spec)
+}
+
+/// The measured garment's spring-model set, from the cache when there is one.
+fn prediction_of(known: &GarmentSpec) -> Result<drape_predict::PredictionSet, String> {
+    let cache = cache_dir_from_env(|k| std::env::var(k).ok());
+    load_prediction(
+        known,
+        PredictionModel::Spring,
+        None,
+        cache.as_deref(),
+        &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
+    )
+    .map(|(set, _)| set)
+    .map_err(|e| e.to_string())
+}
+
+fn write_json(path: &Path, value: &Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn step_dir(out: &Path, number: usize) -> PathBuf {
+    out.join(format!("step_{number:02}"))
+}
+
+/// A round's images: the look, the grasp frame over it, the verdict's look.
+fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
+    let dir = step_dir(out, step.number);
+    crate::create_output_folder("--out", &dir)?;
+    let path = |file: &str| dir.join(file).display().to_string();
+    if let Some(look) = data.looks.first() {
+        drape_io::image::write_png(&path("left.png"), &look.images[0])?;
+        drape_io::image::write_png(&path("right.png"), &look.images[1])?;
+        if let Some(plan) = data.plan {
+            let [left, _] = drape_grasp::overlay::grasp_figures(look, plan);
+            drape_io::image::write_png(&path("grasp_left.png"), &left)?;
+        }
+    }
+    if let Some(look) = data.verify_look {
+        drape_io::image::write_png(&path("verify_left.png"), &look.images[0])?;
+    }
+    Ok(())
+}
+
+fn action_text(action: &Action) -> String {
+    match action {
+        Action::Turn { hand, angle_deg } => format!("{hand} gripper turns {angle_deg:.0}°"),
+        Action::Grasp { hand, target, caught } => format!(
+            "{hand} gripper grasps the {target}: {}",
+            if *caught { "caught" } else { "missed" }
+        ),
+        Action::Undo { hand } => format!("{hand} gripper opens again"),
+        Action::Release { hand } => format!("{hand} gripper lets go"),
+    }
+}
+
+fn step_line(step: &Step) -> String {
+    let estimate = step.estimate.as_ref().map_or("no estimate".to_string(), |e| {
+        format!(
+            "{} (confidence {:.2}{})",
+            e.state.as_deref().unwrap_or("no decision"),
+            e.confidence,
+            if e.hold_known { ", hold known" } else { "" }
+        )
+    });
+    let verdict = step
+        .verdict
+        .as_ref()
+        .map_or(String::new(), |v| format!("; verdict {:?}", v.decision).to_lowercase());
+    let actions: Vec<String> = step.actions.iter().map(action_text).collect();
+    format!("{estimate}; {}{verdict}; {}", actions.join(", "), step.why)
+}
+
+fn outcome_name(outcome: &drape_episode::Outcome) -> &'static str {
+    match outcome {
+        drape_episode::Outcome::BothShoulders => "both shoulders held",
+        drape_episode::Outcome::BudgetSpent => "budget spent",
+        drape_episode::Outcome::Dropped => "dropped",
+    }
+}
+
+/// `report.html`: per round the left image (with the grasp frame when one
+/// was planned), the verdict's look, and what was decided and why.
+pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
+    let mut page = String::from(
+        "<!doctype html><meta charset=utf-8><title>drape episode</title>\n\
+         <style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}\
+         .step{display:flex;gap:12px;border-top:1px solid #ccc;padding:8px 0}\
+         img{width:320px}code{background:#eee;padding:2px 4px}</style>\n",
+    );
+    let _ = writeln!(
+        page,
+        "<h1>drape episode</h1><p>First hold {}, seed {}. The same from the command line: \
+         <code>drape episode --hold {} --seed {} --out DIR</code></p>",
+        args.hold, args.seed, args.hold, args.seed
+    );
+    for step in steps {
+        let dir = format!("step_{:02}", step.number);
+        let image = match step.grasp.is_some() {
+            true => "grasp_left.png",
+            false => "left.png",
+        };
+        let verify = match step.verdict.is_some() {
+            true => format!("<img src=\"{dir}/verify_left.png\" alt=\"after the grasp\">"),
+            false => String::new(),
+        };
+        let verdict = step.verdict.as_ref().map_or(String::new(), |v| {
+            format!("<br>Verdict: <b>{:?}</b>, {}", v.decision, v.reason)
+        });
+        let _ = writeln!(
+            page,
+            "<div class=step><img src=\"{dir}/{image}\" alt=\"step {}\">{verify}<p><b>Step {}</b>, \
+             the garment hanging from the {} gripper{}.<br>{}{verdict}</p></div>",
+            step.number,
+            step.number,
+            step.holder,
+            step.known_hold
+                .as_ref()
+                .map_or(String::new(), |h| format!(" (known to hold {h})")),
+            step_line(step)
+        );
+    }
+    let end = match judgement.success {
+        true => "both shoulders held, spread".to_string(),
+        false => judgement.why.clone(),
+    };
+    let _ = writeln!(
+        page,
+        "<h2>The end</h2><p>By the cell's truth (never read by the controller): {end}.</p>\
+         <p>In full: <a href=\"episode.json\">episode.json</a>.</p>"
+    );
+    page
+}

@@ -1,0 +1,455 @@
+//! The loop itself (see the crate docs).
+
+use drape_estimate::{Estimator, Observation, PointKind, StateEstimate};
+use drape_garment::{HoldSpec, NodeId};
+use drape_geom::{Point3, Pose, Rotation, Vector3};
+use drape_grasp::{GraspPlan, plan_grasp};
+use drape_predict::PredictionSet;
+use drape_robot::{Hand, Robot};
+use drape_verify::{Decision, Expectation, Verdict, verify};
+
+use crate::{
+    Action, Episode, EpisodeError, EpisodeParams, EstimateSummary, GraspSummary, Outcome, Step,
+    StepData, Vision, hand_name,
+};
+
+const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
+
+/// Runs one episode on `robot`, whose garment hangs from one gripper, until
+/// both shoulders are held, the garment is dropped, or the budget is
+/// spent. `on_step` sees every round as it ends (to record it, say).
+pub fn run_episode<R: Robot>(
+    robot: &mut R,
+    vision: &Vision,
+    params: &EpisodeParams,
+    mut on_step: impl FnMut(&Step, &StepData),
+) -> Result<Episode, EpisodeError> {
+    let shoulders = SHOULDERS.map(|name| vision.model.part(name));
+    let [Some(left), Some(right)] = shoulders else {
+        return Err(EpisodeError::NoShoulders(vision.model.style));
+    };
+    let holder = [Hand::First, Hand::Second]
+        .into_iter()
+        .find(|&h| robot.holds(h))
+        .unwrap_or(Hand::First);
+    let mut controller = Controller {
+        presentation: robot.gripper_pose(holder),
+        robot,
+        vision,
+        params,
+        shoulders: [left, right],
+        holder,
+        known: None,
+        rejected: Vec::new(),
+        actions: 0,
+        looks: 0,
+        steps: Vec::new(),
+    };
+    let outcome = loop {
+        if !controller.robot.holds(controller.holder) {
+            break Outcome::Dropped;
+        }
+        if controller.actions >= params.max_actions {
+            break Outcome::BudgetSpent;
+        }
+        if let Some(outcome) = controller.round(&mut on_step)? {
+            break outcome;
+        }
+    };
+    Ok(Episode {
+        steps: controller.steps,
+        outcome,
+        actions: controller.actions,
+        looks: controller.looks,
+        holder: hand_name(controller.holder),
+    })
+}
+
+struct Controller<'a, R: Robot> {
+    robot: &'a mut R,
+    vision: &'a Vision,
+    params: &'a EpisodeParams,
+    shoulders: [NodeId; 2],
+    /// Where the garment hung when the episode began: the cameras see it
+    /// best there, so a new holder brings it back there.
+    presentation: Option<Pose>,
+    holder: Hand,
+    /// The hold the controller made and verified.
+    known: Option<NodeId>,
+    /// States a verdict rejected at the present hold.
+    rejected: Vec<HoldSpec>,
+    actions: usize,
+    looks: usize,
+    steps: Vec<Step>,
+}
+
+/// What one round saw and did, built up as it goes.
+struct Round {
+    step: Step,
+    looks: Vec<Observation>,
+    estimate: Option<StateEstimate>,
+    plan: Option<GraspPlan>,
+    verify_look: Option<Observation>,
+}
+
+impl<R: Robot> Controller<'_, R> {
+    fn round(
+        &mut self,
+        on_step: &mut impl FnMut(&Step, &StepData),
+    ) -> Result<Option<Outcome>, EpisodeError> {
+        let mut round = Round {
+            step: Step {
+                number: self.steps.len() + 1,
+                holder: hand_name(self.holder),
+                known_hold: self.known.map(|n| HoldSpec::Node(n).to_string()),
+                estimate: None,
+                grasp: None,
+                verdict: None,
+                actions: Vec::new(),
+                why: String::new(),
+            },
+            looks: Vec::new(),
+            estimate: None,
+            plan: None,
+            verify_look: None,
+        };
+        let outcome = self.play(&mut round)?;
+        let data = StepData {
+            looks: &round.looks,
+            estimate: round.estimate.as_ref(),
+            plan: round.plan.as_ref(),
+            verify_look: round.verify_look.as_ref(),
+        };
+        on_step(&round.step, &data);
+        self.steps.push(round.step);
+        Ok(outcome)
+    }
+
+    /// The round's work; `Some` when the episode is over.
+    fn play(&mut self, round: &mut Round) -> Result<Option<Outcome>, EpisodeError> {
+        let Some(estimate) = self.look_and_estimate(round)? else {
+            return Ok(None);
+        };
+        let set = self.set_for_round();
+        let plan = match plan_grasp(
+            &round.looks[0],
+            &estimate,
+            &set,
+            &self.vision.model,
+            &self.vision.grasp,
+        ) {
+            Ok(plan) => plan,
+            Err(e) => {
+                round.step.why = format!("no grasp: {e}");
+                round.estimate = Some(estimate);
+                return self.turn(round).map(|_| None);
+            }
+        };
+        round.step.grasp = Some(summary_of(&plan));
+        let shoulder = self.shoulder_of(&plan.target);
+        if self.known.is_some() && shoulder.is_none() && round.looks.len() == 1 {
+            // Holding a shoulder, the lowest point would give it up: look
+            // from another side for the other shoulder first.
+            round.step.why = "the other shoulder is not graspable from here".into();
+            round.estimate = Some(estimate);
+            round.plan = Some(plan);
+            return self.turn(round).map(|_| None);
+        }
+        let outcome = self.grasp_and_verify(round, &estimate, &set, &plan, shoulder)?;
+        round.estimate = Some(estimate);
+        round.plan = Some(plan);
+        Ok(outcome)
+    }
+
+    /// The prediction set this round matches: the known hold's states, or
+    /// every state not rejected at this hold.
+    fn set_for_round(&self) -> PredictionSet {
+        let set = &self.vision.set;
+        let keep = |held: &HoldSpec| match self.known {
+            Some(node) => *held == HoldSpec::Node(node),
+            None => !self.rejected.contains(held),
+        };
+        PredictionSet {
+            garment: set.garment.clone(),
+            states: set
+                .states
+                .iter()
+                .filter(|s| keep(&s.held))
+                .cloned()
+                .collect(),
+        }
+    }
+
+    /// The shoulders still to take: the other one when one is held.
+    fn targets(&self) -> Vec<String> {
+        let names = SHOULDERS.iter().zip(self.shoulders);
+        names
+            .filter(|&(_, node)| Some(node) != self.known)
+            .map(|(name, _)| name.to_string())
+            .collect()
+    }
+
+    /// Looks, estimates, and looks again after a turn while unsure.
+    fn look_and_estimate(&mut self, round: &mut Round) -> Result<Option<StateEstimate>, EpisodeError> {
+        let params = drape_estimate::EstimateParams {
+            targets: self.targets(),
+            ..self.vision.estimate.clone()
+        };
+        let set = self.set_for_round();
+        if set.states.is_empty() {
+            // Every state was rejected here: start afresh.
+            self.rejected.clear();
+            round.step.why = "every state was rejected at this hold; starting afresh".into();
+            return Ok(None);
+        }
+        let mut estimator = Estimator::new(set, self.vision.model.clone(), params)?;
+        let mut turns = 0;
+        loop {
+            round.looks.insert(0, self.observe()?);
+            let estimate = match estimator.estimate(&round.looks) {
+                Ok(estimate) => estimate,
+                Err(e) => {
+                    round.step.why = format!("no estimate: {e}");
+                    self.turn(round)?;
+                    return Ok(None);
+                }
+            };
+            round.step.estimate = Some(self.summary(&estimate, round.looks.len()));
+            let unsure = estimate.decision.chosen.is_none()
+                || (self.known.is_none() && estimate.decision.confidence < self.params.unsure_below);
+            if !unsure {
+                return Ok(Some(estimate));
+            }
+            if turns >= self.params.max_turns_per_round || self.budget_spent() {
+                if estimate.decision.chosen.is_none() {
+                    round.step.why = format!("no decision: {}", estimate.decision.reason);
+                    round.estimate = Some(estimate);
+                    return Ok(None);
+                }
+                return Ok(Some(estimate));
+            }
+            self.turn(round)?;
+            turns += 1;
+        }
+    }
+
+    fn summary(&self, estimate: &StateEstimate, looks: usize) -> EstimateSummary {
+        let chosen = estimate.decision.chosen.as_ref();
+        EstimateSummary {
+            state: chosen.map(|c| c.held.to_string()),
+            mirrored: chosen.is_some_and(|c| c.mirrored),
+            confidence: estimate.decision.confidence,
+            reason: estimate.decision.reason.clone(),
+            looks,
+            hold_known: self.known.is_some(),
+        }
+    }
+
+    fn observe(&mut self) -> Result<Observation, EpisodeError> {
+        self.looks += 1;
+        self.robot.observe().map_err(robot_error)
+    }
+
+    fn budget_spent(&self) -> bool {
+        self.actions >= self.params.max_actions
+    }
+
+    fn act(&mut self, round: &mut Round, action: Action) {
+        self.actions += 1;
+        round.step.actions.push(action);
+    }
+
+    /// Turns the holder about the vertical through its grip point.
+    fn turn(&mut self, round: &mut Round) -> Result<(), EpisodeError> {
+        if self.budget_spent() {
+            return Ok(());
+        }
+        let Some(pose) = self.robot.gripper_pose(self.holder) else {
+            return Ok(());
+        };
+        let angle = self.params.turn_rad;
+        let turn = Rotation::from_axis_angle(&Vector3::z_axis(), angle);
+        let turned = Pose::from_parts(pose.translation, turn * pose.rotation);
+        self.robot
+            .move_gripper(self.holder, &turned)
+            .map_err(robot_error)?;
+        self.act(
+            round,
+            Action::Turn {
+                hand: hand_name(self.holder),
+                angle_deg: angle.to_degrees(),
+            },
+        );
+        Ok(())
+    }
+
+    /// The shoulder a target names, if it is one.
+    fn shoulder_of(&self, target: &PointKind) -> Option<NodeId> {
+        match target {
+            PointKind::TargetPart { node, .. } => self
+                .shoulders
+                .into_iter()
+                .find(|s| s.0 == *node && Some(*s) != self.known),
+            PointKind::LowestPoint => None,
+        }
+    }
+
+    /// Steps 3 to 5 of the crate docs.
+    fn grasp_and_verify(
+        &mut self,
+        round: &mut Round,
+        estimate: &StateEstimate,
+        set: &PredictionSet,
+        plan: &GraspPlan,
+        shoulder: Option<NodeId>,
+    ) -> Result<Option<Outcome>, EpisodeError> {
+        let free = self.holder.other();
+        let caught = self.grasp(free, plan)?;
+        self.act(
+            round,
+            Action::Grasp {
+                hand: hand_name(free),
+                target: target_name(&plan.target),
+                caught,
+            },
+        );
+        if !caught {
+            round.step.why = "the grasp caught no cloth".into();
+            return Ok(None);
+        }
+        let Some(node) = shoulder else {
+            round.step.why = "took the lowest point; the hold is unknown from here".into();
+            self.release(round, None)?;
+            return Ok(None);
+        };
+        let verdict = self.verify(round, estimate, set, plan, node)?;
+        let decision = verdict.as_ref().map(|v| v.decision);
+        round.step.verdict = verdict;
+        if decision == Some(Decision::Rejected) {
+            self.undo(round, estimate)?;
+            return Ok(None);
+        }
+        if self.known.is_some() {
+            round.step.why = "the second shoulder is held: done".into();
+            return Ok(Some(Outcome::BothShoulders));
+        }
+        round.step.why = "the first shoulder is held; the other gripper lets go".into();
+        self.release(round, Some(node))?;
+        Ok(None)
+    }
+
+    /// Pre-grasp, grasp, close, and when it caught, the goal.
+    fn grasp(&mut self, hand: Hand, plan: &GraspPlan) -> Result<bool, EpisodeError> {
+        let robot = &mut *self.robot;
+        robot
+            .move_gripper(hand, &plan.world_from_pre_grasp)
+            .map_err(robot_error)?;
+        robot
+            .move_gripper(hand, &plan.world_from_grasp)
+            .map_err(robot_error)?;
+        let caught = robot.close(hand).map_err(robot_error)?;
+        if caught {
+            robot
+                .move_gripper(hand, &plan.world_from_goal)
+                .map_err(robot_error)?;
+        }
+        Ok(caught)
+    }
+
+    /// Section VI: the look after the grasp against the model held at the
+    /// estimated state and at the grasped shoulder where the gripper is.
+    fn verify(
+        &mut self,
+        round: &mut Round,
+        estimate: &StateEstimate,
+        set: &PredictionSet,
+        plan: &GraspPlan,
+        node: NodeId,
+    ) -> Result<Option<Verdict>, EpisodeError> {
+        let chosen = estimate.decision.chosen.as_ref();
+        let (Some(chosen), Some(at)) = (chosen, self.robot.gripper_pose(self.holder.other())) else {
+            return Ok(None);
+        };
+        let state = &set.states[chosen.index];
+        let look = self.observe()?;
+        let first = round.looks[0].world_from_grip;
+        let second_at = Point3::from(at.translation.vector);
+        let v = &self.vision;
+        let verdict = Expectation::two_holds(
+            &v.model,
+            state,
+            plan.mirror.mirrored,
+            &first,
+            node.index(),
+            &second_at,
+            &v.hang,
+        )
+        .and_then(|expected| verify(&look, &expected, &v.verify));
+        round.verify_look = Some(look);
+        // A verdict that cannot be formed (an image of the wrong size, the
+        // model unable to hold there) rejects nothing: the step says so.
+        Ok(match verdict {
+            Ok(verdict) => Some(verdict),
+            Err(e) => {
+                round.step.why = format!("no verdict: {e}");
+                None
+            }
+        })
+    }
+
+    /// Opens the grasping gripper after a rejected verdict and strikes the
+    /// state out.
+    fn undo(&mut self, round: &mut Round, estimate: &StateEstimate) -> Result<(), EpisodeError> {
+        let free = self.holder.other();
+        self.robot.open(free).map_err(robot_error)?;
+        self.act(round, Action::Undo { hand: hand_name(free) });
+        if let Some(chosen) = &estimate.decision.chosen {
+            self.rejected.push(chosen.held);
+        }
+        round.step.why = "the verdict rejected the state: undone, and struck out".into();
+        Ok(())
+    }
+
+    /// The holder lets go; the new holder, now holding `known` (when it is
+    /// a part), brings the garment back before the cameras.
+    fn release(&mut self, round: &mut Round, known: Option<NodeId>) -> Result<(), EpisodeError> {
+        let old = self.holder;
+        self.robot.open(old).map_err(robot_error)?;
+        self.act(round, Action::Release { hand: hand_name(old) });
+        self.holder = old.other();
+        self.known = known;
+        self.rejected.clear();
+        if let (Some(presentation), Some(now)) =
+            (self.presentation, self.robot.gripper_pose(self.holder))
+        {
+            // Back where the garment first hung, keeping the gripper's own
+            // orientation (its goal pose is parallel to the first grip).
+            let back = Pose::from_parts(presentation.translation, now.rotation);
+            self.robot
+                .move_gripper(self.holder, &back)
+                .map_err(robot_error)?;
+        }
+        Ok(())
+    }
+}
+
+fn robot_error(e: impl std::error::Error + Send + Sync + 'static) -> EpisodeError {
+    EpisodeError::Robot(Box::new(e))
+}
+
+fn target_name(target: &PointKind) -> String {
+    match target {
+        PointKind::TargetPart { part, .. } => part.clone(),
+        PointKind::LowestPoint => "lowest point".into(),
+    }
+}
+
+fn summary_of(plan: &GraspPlan) -> GraspSummary {
+    let at = |pose: &Pose| pose.translation.vector.into();
+    GraspSummary {
+        target: target_name(&plan.target),
+        point_in_world: plan.point_in_world,
+        grasp_at: at(&plan.world_from_grasp),
+        goal_at: at(&plan.world_from_goal),
+    }
+}

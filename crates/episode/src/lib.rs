@@ -1,0 +1,236 @@
+//! The closed loop: a controller that brings a garment hanging from one
+//! gripper to being held at both shoulders, spread, over any [`Robot`].
+//!
+//! Each round it looks, estimates the state (Section IV), plans the grasp
+//! of the next point (Section V), acts, and checks the result against the
+//! model (Section VI):
+//!
+//! 1. **Look and estimate.** While the hold is unknown, the whole
+//!    prediction set is searched, less the states a verdict has already
+//!    rejected at this hold. When the estimate is unsure (its confidence
+//!    below [`EpisodeParams::unsure_below`]), the holding gripper turns the
+//!    garment about the vertical and the estimate takes the further look
+//!    too. Once the controller has itself put a gripper on a part and
+//!    verified it, the hold is known and only that hold's states are
+//!    matched: the estimate then finds where the next part is, not what is
+//!    held.
+//! 2. **Plan.** The next point is a shoulder when one is graspable, else
+//!    the lowest point. With a shoulder already held, the lowest point would
+//!    throw that away, so the controller turns and looks again first.
+//! 3. **Grasp.** The free gripper goes to the pre-grasp pose, the grasp
+//!    pose, closes, and carries its cloth to the goal pose (V.6). An empty
+//!    close is a miss: the round ends and the next looks again.
+//! 4. **Verify** while both grippers hold. The model garment, held at the
+//!    estimated state and at the grasped part where the gripper now is, is
+//!    compared with the new look ([`drape_verify`]). A rejected verdict is
+//!    never acted on: the free gripper opens (the garment hangs as before),
+//!    the state is struck out, and the next round estimates again. A grasp
+//!    of the lowest point has nothing to verify.
+//! 5. **Release.** Otherwise the old holder lets go and the new one brings
+//!    the garment back where the cameras saw it first. With the second
+//!    shoulder confirmed instead, the episode is done: both shoulders held,
+//!    the grippers apart by the shoulders' distance.
+//!
+//! An action is a turn, a grasp (approach, close and carry), an undo or a
+//! release; [`EpisodeParams::max_actions`] of them end the episode. Looks
+//! are not counted. The controller never reads the cell's truth: it sees
+//! observations and gripper poses, as [`Robot`] gives them.
+
+mod controller;
+
+pub use controller::run_episode;
+
+use drape_estimate::{EstimateError, EstimateParams, Observation, StateEstimate};
+use drape_garment::GarmentModel;
+use drape_geom::Real;
+use drape_grasp::{GraspParams, GraspPlan};
+use drape_physics::spring_model::HangParams;
+use drape_predict::PredictionSet;
+use drape_robot::Hand;
+use drape_verify::{Verdict, VerifyParams};
+use serde::Serialize;
+
+/// What the vision module knows of the garment, and how each stage runs.
+#[derive(Clone, Debug)]
+pub struct Vision {
+    /// The prediction set (Section III).
+    pub set: PredictionSet,
+    /// The garment model it was made from.
+    pub model: GarmentModel,
+    /// The estimate's parameters; its targets are the style's default.
+    pub estimate: EstimateParams,
+    /// The grasp's.
+    pub grasp: GraspParams,
+    /// The verdict's.
+    pub verify: VerifyParams,
+    /// The two-hold solve of the verification.
+    pub hang: HangParams,
+}
+
+/// The controller's budget and choices.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EpisodeParams {
+    /// Actions before the episode ends unfinished: 8.
+    pub max_actions: usize,
+    /// An estimate less confident than this takes a further look: 0.5.
+    pub unsure_below: Real,
+    /// The turn for a further look, radians: 45°, the further look of the
+    /// estimation benchmark.
+    pub turn_rad: Real,
+    /// Further looks per round at most: 1.
+    pub max_turns_per_round: usize,
+}
+
+impl Default for EpisodeParams {
+    fn default() -> Self {
+        EpisodeParams {
+            max_actions: 8,
+            unsure_below: 0.5,
+            turn_rad: 45f64.to_radians(),
+            max_turns_per_round: 1,
+        }
+    }
+}
+
+/// One action of the controller.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Action {
+    /// The holding gripper turned the garment about the vertical.
+    Turn {
+        /// Which gripper.
+        hand: &'static str,
+        /// By how much, degrees, counter-clockwise from above.
+        angle_deg: Real,
+    },
+    /// The free gripper approached, closed and, holding, went to the goal.
+    Grasp {
+        /// Which gripper.
+        hand: &'static str,
+        /// The part aimed at ("left_shoulder", "lowest point").
+        target: String,
+        /// Whether it caught cloth.
+        caught: bool,
+    },
+    /// The grasping gripper opened again after a rejected verdict.
+    Undo {
+        /// Which gripper.
+        hand: &'static str,
+    },
+    /// The old holder let go; the new one brought the garment back before
+    /// the cameras.
+    Release {
+        /// The gripper that let go.
+        hand: &'static str,
+    },
+}
+
+/// What an estimate decided, in short.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EstimateSummary {
+    /// The hold decided on, `None` without a decision.
+    pub state: Option<String>,
+    /// Whether its depth mirror.
+    pub mirrored: bool,
+    /// The decision's confidence.
+    pub confidence: Real,
+    /// Why.
+    pub reason: String,
+    /// How many looks it used.
+    pub looks: usize,
+    /// Whether only the known hold's states were matched.
+    pub hold_known: bool,
+}
+
+/// What a grasp plan aimed at, in short.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GraspSummary {
+    /// The target ("left_shoulder", "lowest point").
+    pub target: String,
+    /// The grasp point, world frame, metres.
+    pub point_in_world: [Real; 3],
+    /// The grasp pose's position, world frame, metres.
+    pub grasp_at: [Real; 3],
+    /// The goal pose's position.
+    pub goal_at: [Real; 3],
+}
+
+/// One round of the loop: what was seen, decided and done, and why.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Step {
+    /// 1-based.
+    pub number: usize,
+    /// The gripper the garment hung from at the start of the round.
+    pub holder: &'static str,
+    /// The hold the controller knew it had made, if any.
+    pub known_hold: Option<String>,
+    /// The estimate, if one was made.
+    pub estimate: Option<EstimateSummary>,
+    /// The grasp planned, if any.
+    pub grasp: Option<GraspSummary>,
+    /// The verdict after the grasp, if any.
+    pub verdict: Option<Verdict>,
+    /// The actions taken, in order.
+    pub actions: Vec<Action>,
+    /// Why the round went as it did.
+    pub why: String,
+}
+
+/// The round's data beside its [`Step`], for whoever records the episode:
+/// the looks (newest first) and what the vision module made of them.
+pub struct StepData<'a> {
+    /// The looks the estimate used, newest first.
+    pub looks: &'a [Observation],
+    /// The estimate.
+    pub estimate: Option<&'a StateEstimate>,
+    /// The plan.
+    pub plan: Option<&'a GraspPlan>,
+    /// The look the verdict compared with.
+    pub verify_look: Option<&'a Observation>,
+}
+
+/// How an episode ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Outcome {
+    /// Both shoulders held, each grasp confirmed (the controller's belief;
+    /// a benchmark checks it against the truth).
+    BothShoulders,
+    /// The action budget ran out first.
+    BudgetSpent,
+    /// No gripper holds the garment any more.
+    Dropped,
+}
+
+/// A whole episode.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Episode {
+    /// Every round.
+    pub steps: Vec<Step>,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Actions taken.
+    pub actions: usize,
+    /// Looks taken.
+    pub looks: usize,
+    /// The gripper holding the first shoulder at the end, when done.
+    pub holder: &'static str,
+}
+
+/// Why an episode could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum EpisodeError {
+    /// The robot failed an action or a look.
+    #[error("the robot: {0}")]
+    Robot(Box<dyn std::error::Error + Send + Sync>),
+    /// The vision module cannot run on this garment.
+    #[error("the estimate: {0}")]
+    Estimate(#[from] EstimateError),
+    /// The style has no shoulders to bring the garment to.
+    #[error("style {0} has no left_shoulder and right_shoulder to hold")]
+    NoShoulders(drape_garment::Style),
+}
+
+fn hand_name(hand: Hand) -> &'static str {
+    hand.name()
+}
