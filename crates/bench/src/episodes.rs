@@ -13,7 +13,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use drape_episode::{Action, Episode, EpisodeParams, Outcome as EpisodeOutcome, Step, StepData, Vision};
+use drape_episode::{
+    Action, Episode, EpisodeParams, Outcome as EpisodeOutcome, Step, StepData, Vision,
+};
 use drape_estimate::EstimateParams;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point2, Real};
@@ -76,13 +78,20 @@ pub fn judge(cell: &Cell) -> Judgement {
             let centre = Point2::from(
                 vertices
                     .iter()
-                    .fold(drape_geom::Vector2::zeros(), |s, &(v, _)| s + world.mesh.uv[v].coords)
+                    .fold(drape_geom::Vector2::zeros(), |s, &(v, _)| {
+                        s + world.mesh.uv[v].coords
+                    })
                     / n,
             );
             let (nearest_part, part_distance_m) = model
                 .parts
                 .iter()
-                .map(|p| (p.name.clone(), (model.nodes[p.node.index()] - centre).norm()))
+                .map(|p| {
+                    (
+                        p.name.clone(),
+                        (model.nodes[p.node.index()] - centre).norm(),
+                    )
+                })
                 .min_by(|a, b| a.1.total_cmp(&b.1))?;
             let to = |s: Option<Point2>| s.map_or(Real::INFINITY, |s| (s - centre).norm());
             Some(HeldTruth {
@@ -112,7 +121,14 @@ pub fn judge(cell: &Cell) -> Judgement {
         (_, false, _) => {
             let parts: Vec<String> = held
                 .iter()
-                .map(|h| format!("{} holds near {} ({:.1} cm)", h.hand, h.nearest_part, h.part_distance_m * 100.0))
+                .map(|h| {
+                    format!(
+                        "{} holds near {} ({:.1} cm)",
+                        h.hand,
+                        h.nearest_part,
+                        h.part_distance_m * 100.0
+                    )
+                })
                 .collect();
             format!("not both shoulders: {}", parts.join(", "))
         }
@@ -173,7 +189,8 @@ pub fn run_one(
 ) -> Result<EpisodeRun, String> {
     let start = std::time::Instant::now();
     let scene = SceneParams::default();
-    let mut cell = Cell::hold(&setup.spec, setup.hold, &scene, setup.seed).map_err(|e| e.to_string())?;
+    let mut cell =
+        Cell::hold(&setup.spec, setup.hold, &scene, setup.seed).map_err(|e| e.to_string())?;
     let known = setup
         .spec
         .perturbed(scene.size_error, setup.seed)
@@ -191,8 +208,13 @@ pub fn run_one(
 /// A first hold drawn from `seed`: a node or adjacent-node midpoint near
 /// the hem (within 10 cm, flat, of its lowest line), or anywhere.
 pub fn first_hold(model: &GarmentModel, seed: u64, near_hem: bool) -> HoldSpec {
-    let holds: Vec<HoldSpec> = drape_predict::hold_specs(model, drape_predict::Holds::NodesAndMidpoints);
-    let hem_v = model.nodes.iter().map(|p| p.y).fold(Real::INFINITY, Real::min);
+    let holds: Vec<HoldSpec> =
+        drape_predict::hold_specs(model, drape_predict::Holds::NodesAndMidpoints);
+    let hem_v = model
+        .nodes
+        .iter()
+        .map(|p| p.y)
+        .fold(Real::INFINITY, Real::min);
     let eligible: Vec<HoldSpec> = holds
         .into_iter()
         .filter(|h| {
@@ -228,7 +250,11 @@ fn confusion(episode: &Episode, first: &HoldSpec) -> [usize; 4] {
                 true => [counts[2], counts[3]] = [counts[2] + rejected, counts[3] + 1],
             }
         }
-        if step.actions.iter().any(|a| matches!(a, Action::Release { .. })) {
+        if step
+            .actions
+            .iter()
+            .any(|a| matches!(a, Action::Release { .. }))
+        {
             break;
         }
     }
@@ -292,7 +318,10 @@ fn run_set(
         let run = run_one(
             &setup,
             &EpisodeParams::default(),
-            |known| drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true).map_err(|e| e.to_string()),
+            |known| {
+                drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true)
+                    .map_err(|e| e.to_string())
+            },
             |_, _| {},
         )
         .map_err(|e| BenchError::Stage {
@@ -307,7 +336,11 @@ fn run_set(
             "episodes/{name}/{set_name} {:>3}/{seeds} {:<10} {} in {} actions, {:.0} s: {}",
             k + 1,
             setup.hold.to_string(),
-            if run.judgement.success { "succeeded" } else { "failed" },
+            if run.judgement.success {
+                "succeeded"
+            } else {
+                "failed"
+            },
             run.episode.actions,
             run.seconds,
             outcome_text(&run)
@@ -327,7 +360,10 @@ fn run_set(
             if let Some(parent) = path.parent() {
                 let _ = std::fs::create_dir_all(parent);
             }
-            let _ = std::fs::write(&path, serde_json::to_string_pretty(&run.episode).unwrap_or_default());
+            let _ = std::fs::write(
+                &path,
+                serde_json::to_string_pretty(&run.episode).unwrap_or_default(),
+            );
         }
         runs.push(run);
     }
@@ -361,7 +397,9 @@ fn run_set(
 fn outcome_text(run: &EpisodeRun) -> String {
     match (&run.episode.outcome, run.judgement.success) {
         (_, true) => "both shoulders".into(),
-        (EpisodeOutcome::BothShoulders, false) => format!("believed done, but {}", run.judgement.why),
+        (EpisodeOutcome::BothShoulders, false) => {
+            format!("believed done, but {}", run.judgement.why)
+        }
         (EpisodeOutcome::BudgetSpent, _) => format!("budget spent; {}", run.judgement.why),
         (EpisodeOutcome::Dropped, _) => "dropped".into(),
     }

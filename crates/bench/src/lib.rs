@@ -12,8 +12,8 @@ use serde::Serialize;
 use serde_json::{Map, Value, json};
 
 mod camera;
-mod estimate;
 pub mod episodes;
+mod estimate;
 mod grasp;
 mod hang;
 mod paper;

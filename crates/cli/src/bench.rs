@@ -50,7 +50,8 @@ pub fn run(args: Args) -> Result<String> {
         && !matches!(
             args.protocol,
             drape_bench::Protocol::Grasp | drape_bench::Protocol::Episodes
-        ) {
+        )
+    {
         anyhow::bail!(
             "--holds is an option of `drape bench grasp` and `episodes`, not of {}",
             args.protocol.name()

@@ -80,7 +80,9 @@ pub fn run(args: Args) -> Result<String> {
 pub fn run_written(args: &Args) -> Result<Written> {
     let spec = garment_of(args)?;
     let model = GarmentModel::build(&spec)?;
-    args.hold.weights(&model).map_err(|e| anyhow!("--hold {}: {e}", args.hold))?;
+    args.hold
+        .weights(&model)
+        .map_err(|e| anyhow!("--hold {}: {e}", args.hold))?;
     anyhow::ensure!(
         (1..=100).contains(&args.max_actions),
         "--max-actions {}: give 1 to 100",
@@ -110,18 +112,26 @@ pub fn run_written(args: &Args) -> Result<Written> {
     write_json(&episode_file, &record)?;
     let mut failure: Option<anyhow::Error> = None;
     let mut steps: Vec<Step> = Vec::new();
-    eprintln!("episode: holding the garment at {} in the cell ...", args.hold);
-    let run = run_one(&setup, &params, |known| prediction_of(known), |step, data| {
-        eprintln!("episode: step {}: {}", step.number, step_line(step));
-        if let Err(e) = write_step(out, step, data) {
-            failure.get_or_insert(e);
-        }
-        steps.push(step.clone());
-        record["steps"] = serde_json::to_value(&steps).unwrap_or(Value::Null);
-        if let Err(e) = write_json(&episode_file, &record) {
-            failure.get_or_insert(e);
-        }
-    });
+    eprintln!(
+        "episode: holding the garment at {} in the cell ...",
+        args.hold
+    );
+    let run = run_one(
+        &setup,
+        &params,
+        |known| prediction_of(known),
+        |step, data| {
+            eprintln!("episode: step {}: {}", step.number, step_line(step));
+            if let Err(e) = write_step(out, step, data) {
+                failure.get_or_insert(e);
+            }
+            steps.push(step.clone());
+            record["steps"] = serde_json::to_value(&steps).unwrap_or(Value::Null);
+            if let Err(e) = write_json(&episode_file, &record) {
+                failure.get_or_insert(e);
+            }
+        },
+    );
     if let Some(e) = failure {
         return Err(e);
     }
@@ -218,7 +228,11 @@ fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
 fn action_text(action: &Action) -> String {
     match action {
         Action::Turn { hand, angle_deg } => format!("{hand} gripper turns {angle_deg:.0}°"),
-        Action::Grasp { hand, target, caught } => format!(
+        Action::Grasp {
+            hand,
+            target,
+            caught,
+        } => format!(
             "{hand} gripper grasps the {target}: {}",
             if *caught { "caught" } else { "missed" }
         ),
@@ -228,18 +242,20 @@ fn action_text(action: &Action) -> String {
 }
 
 fn step_line(step: &Step) -> String {
-    let estimate = step.estimate.as_ref().map_or("no estimate".to_string(), |e| {
-        format!(
-            "{} (confidence {:.2}{})",
-            e.state.as_deref().unwrap_or("no decision"),
-            e.confidence,
-            if e.hold_known { ", hold known" } else { "" }
-        )
-    });
-    let verdict = step
-        .verdict
+    let estimate = step
+        .estimate
         .as_ref()
-        .map_or(String::new(), |v| format!("; verdict {:?}", v.decision).to_lowercase());
+        .map_or("no estimate".to_string(), |e| {
+            format!(
+                "{} (confidence {:.2}{})",
+                e.state.as_deref().unwrap_or("no decision"),
+                e.confidence,
+                if e.hold_known { ", hold known" } else { "" }
+            )
+        });
+    let verdict = step.verdict.as_ref().map_or(String::new(), |v| {
+        format!("; verdict {:?}", v.decision).to_lowercase()
+    });
     let actions: Vec<String> = step.actions.iter().map(action_text).collect();
     format!("{estimate}; {}{verdict}; {}", actions.join(", "), step.why)
 }

@@ -2,7 +2,7 @@
 
 use drape_estimate::{Estimator, Observation, PointKind, StateEstimate};
 use drape_garment::{HoldSpec, NodeId};
-use drape_geom::{Point3, Pose, Rotation, Vector3};
+use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_grasp::{GraspPlan, plan_grasp};
 use drape_predict::PredictionSet;
 use drape_robot::{Hand, Robot};
@@ -190,11 +190,21 @@ impl<R: Robot> Controller<'_, R> {
     }
 
     /// Looks, estimates, and looks again after a turn while unsure.
-    fn look_and_estimate(&mut self, round: &mut Round) -> Result<Option<StateEstimate>, EpisodeError> {
-        let params = drape_estimate::EstimateParams {
+    fn look_and_estimate(
+        &mut self,
+        round: &mut Round,
+    ) -> Result<Option<StateEstimate>, EpisodeError> {
+        let mut params = drape_estimate::EstimateParams {
             targets: self.targets(),
             ..self.vision.estimate.clone()
         };
+        if self.known.is_some() {
+            // The hold is known: the selection by length and the contour
+            // consistency tell states apart, and there is none to tell
+            // apart, only the next point to find.
+            params.length_tolerance = Real::INFINITY;
+            params.consistency_min_iou = 0.0;
+        }
         let set = self.set_for_round();
         if set.states.is_empty() {
             // Every state was rejected here: start afresh.
@@ -216,7 +226,8 @@ impl<R: Robot> Controller<'_, R> {
             };
             round.step.estimate = Some(self.summary(&estimate, round.looks.len()));
             let unsure = estimate.decision.chosen.is_none()
-                || (self.known.is_none() && estimate.decision.confidence < self.params.unsure_below);
+                || (self.known.is_none()
+                    && estimate.decision.confidence < self.params.unsure_below);
             if !unsure {
                 return Ok(Some(estimate));
             }
@@ -314,8 +325,9 @@ impl<R: Robot> Controller<'_, R> {
             },
         );
         if !caught {
-            round.step.why = "the grasp caught no cloth".into();
-            return Ok(None);
+            // The same look would plan the same grasp: look from elsewhere.
+            round.step.why = "the grasp caught no cloth; turning for another view".into();
+            return self.turn(round).map(|_| None);
         }
         let Some(node) = shoulder else {
             round.step.why = "took the lowest point; the hold is unknown from here".into();
@@ -367,7 +379,8 @@ impl<R: Robot> Controller<'_, R> {
         node: NodeId,
     ) -> Result<Option<Verdict>, EpisodeError> {
         let chosen = estimate.decision.chosen.as_ref();
-        let (Some(chosen), Some(at)) = (chosen, self.robot.gripper_pose(self.holder.other())) else {
+        let (Some(chosen), Some(at)) = (chosen, self.robot.gripper_pose(self.holder.other()))
+        else {
             return Ok(None);
         };
         let state = &set.states[chosen.index];
@@ -402,7 +415,12 @@ impl<R: Robot> Controller<'_, R> {
     fn undo(&mut self, round: &mut Round, estimate: &StateEstimate) -> Result<(), EpisodeError> {
         let free = self.holder.other();
         self.robot.open(free).map_err(robot_error)?;
-        self.act(round, Action::Undo { hand: hand_name(free) });
+        self.act(
+            round,
+            Action::Undo {
+                hand: hand_name(free),
+            },
+        );
         if let Some(chosen) = &estimate.decision.chosen {
             self.rejected.push(chosen.held);
         }
@@ -415,7 +433,12 @@ impl<R: Robot> Controller<'_, R> {
     fn release(&mut self, round: &mut Round, known: Option<NodeId>) -> Result<(), EpisodeError> {
         let old = self.holder;
         self.robot.open(old).map_err(robot_error)?;
-        self.act(round, Action::Release { hand: hand_name(old) });
+        self.act(
+            round,
+            Action::Release {
+                hand: hand_name(old),
+            },
+        );
         self.holder = old.other();
         self.known = known;
         self.rejected.clear();

@@ -19,7 +19,8 @@
 //!    throw that away, so the controller turns and looks again first.
 //! 3. **Grasp.** The free gripper goes to the pre-grasp pose, the grasp
 //!    pose, closes, and carries its cloth to the goal pose (V.6). An empty
-//!    close is a miss: the round ends and the next looks again.
+//!    close is a miss: the holder turns the garment, and the next round
+//!    looks again from there.
 //! 4. **Verify** while both grippers hold. The model garment, held at the
 //!    estimated state and at the grasped part where the gripper now is, is
 //!    compared with the new look ([`drape_verify`]). A rejected verdict is

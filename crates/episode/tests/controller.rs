@@ -1,0 +1,283 @@
+//! The controller's decisions on scripted observations: a robot whose
+//! cameras see the spring model's own shapes, painted, and whose grasps
+//! catch as the script says. The looks after a grasp show the garment
+//! either as the controller's model expects it or held elsewhere.
+
+use drape_camera::{StereoRig, StereoRigSpec};
+use drape_episode::{Action, EpisodeParams, Outcome, Vision, run_episode};
+use drape_estimate::{EstimateParams, Observation};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_geom::{Matrix3, Point3, Pose, Rotation, Vector3};
+use drape_grasp::GraspParams;
+use drape_physics::spring_model::HangParams;
+use drape_predict::{Holds, PredictionSet, predict};
+use drape_robot::{Hand, Robot};
+use drape_verify::{Decision, Expectation, VerifyParams};
+use image::{Rgb, RgbImage};
+
+fn rig() -> StereoRig {
+    StereoRig::looking_at(
+        &StereoRigSpec::default(),
+        &Point3::new(0.0, -1.6, 1.0),
+        &Point3::new(0.0, 0.0, 1.0),
+        &Vector3::z(),
+    )
+    .unwrap()
+}
+
+fn first_grip() -> Pose {
+    let (x, y, z) = (Vector3::x(), -Vector3::y(), -Vector3::z());
+    let rotation = Rotation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[x, y, z]),
+    ));
+    Pose::from_parts(Point3::new(-0.2, 0.0, 1.5).coords.into(), rotation)
+}
+
+/// What the robot's cameras show once both grippers hold.
+#[derive(Clone, Copy, PartialEq)]
+enum AfterGrasp {
+    /// The garment held at the hem corner and at the part `node` (0-based)
+    /// where the second gripper is.
+    HeldAt(usize),
+}
+
+struct ScriptedRobot {
+    model: GarmentModel,
+    set: PredictionSet,
+    /// The state the garment hangs in from the first gripper.
+    hanging: usize,
+    after: AfterGrasp,
+    catches: bool,
+    holds: [bool; 2],
+    poses: [Option<Pose>; 2],
+    actions: Vec<String>,
+}
+
+impl ScriptedRobot {
+    fn new(after: AfterGrasp, catches: bool) -> ScriptedRobot {
+        let spec = GarmentSpec::with_defaults(Style::Pullover);
+        let model = GarmentModel::build(&spec).unwrap();
+        let set = predict(&spec, Holds::NodesAndMidpoints, true).unwrap();
+        let hem: HoldSpec = "node:10".parse().unwrap();
+        let hanging = set.states.iter().position(|s| s.held == hem).unwrap();
+        ScriptedRobot {
+            model,
+            set,
+            hanging,
+            after,
+            catches,
+            holds: [true, false],
+            poses: [Some(first_grip()), None],
+            actions: Vec::new(),
+        }
+    }
+
+    fn vision(&self) -> Vision {
+        Vision {
+            set: self.set.clone(),
+            model: self.model.clone(),
+            estimate: EstimateParams::default(),
+            grasp: GraspParams::default(),
+            verify: VerifyParams::default(),
+            hang: HangParams::default(),
+        }
+    }
+
+    fn shown(&self) -> Expectation {
+        let state = &self.set.states[self.hanging];
+        let first = self.poses[0].unwrap();
+        match (self.holds, self.after) {
+            ([true, true], AfterGrasp::HeldAt(node)) => {
+                let at = Point3::from(self.poses[1].unwrap().translation.vector);
+                Expectation::two_holds(
+                    &self.model,
+                    state,
+                    false,
+                    &first,
+                    node,
+                    &at,
+                    &HangParams::default(),
+                )
+                .unwrap()
+            }
+            _ => Expectation::one_hold(&self.model, state, false, &first),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("scripted robot: {0}")]
+struct ScriptError(String);
+
+impl Robot for ScriptedRobot {
+    type Error = ScriptError;
+
+    fn observe(&mut self) -> Result<Observation, ScriptError> {
+        if !self.holds[0] {
+            return Err(ScriptError(
+                "the script ends when the first gripper lets go".into(),
+            ));
+        }
+        let shape = self.shown();
+        let rig = rig();
+        let images = [rig.left(), rig.right()].map(|camera| {
+            let (w, h) = camera.image_size();
+            let mask = shape.silhouette(camera).unwrap();
+            RgbImage::from_fn(w, h, |u, v| match mask.get(u as usize, v as usize) {
+                true => Rgb([40, 60, 170]),
+                false => Rgb([128, 128, 128]),
+            })
+        });
+        Ok(Observation::new(images, rig, self.poses[0].unwrap()))
+    }
+
+    fn gripper_pose(&self, hand: Hand) -> Option<Pose> {
+        self.poses[hand as usize]
+    }
+
+    fn holds(&self, hand: Hand) -> bool {
+        self.holds[hand as usize]
+    }
+
+    fn move_gripper(&mut self, hand: Hand, to: &Pose) -> Result<(), ScriptError> {
+        if hand == Hand::First && self.poses[0].unwrap().rotation != to.rotation {
+            // A turn: this script's garment does not turn; refuse rather
+            // than show a look the controller did not ask for.
+            self.actions.push("turn".into());
+            return Ok(());
+        }
+        self.poses[hand as usize] = Some(*to);
+        self.actions.push(format!("move {hand}"));
+        Ok(())
+    }
+
+    fn close(&mut self, hand: Hand) -> Result<bool, ScriptError> {
+        self.actions.push(format!("close {hand}"));
+        self.holds[hand as usize] = self.catches;
+        Ok(self.catches)
+    }
+
+    fn open(&mut self, hand: Hand) -> Result<(), ScriptError> {
+        self.actions.push(format!("open {hand}"));
+        self.holds[hand as usize] = false;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_rejected_verdict_is_undone_and_never_released_on() {
+    // After every grasp the garment shows as held at the right cuff, not the
+    // shoulder the controller aimed at.
+    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let cuff = model.part("right_cuff").unwrap().index();
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(cuff), true);
+    let vision = robot.vision();
+    let params = EpisodeParams {
+        max_actions: 4,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    let verdicts: Vec<_> = episode
+        .steps
+        .iter()
+        .filter_map(|s| s.verdict.as_ref())
+        .collect();
+    assert!(
+        !verdicts.is_empty(),
+        "no grasp was verified: {:#?}",
+        episode.steps
+    );
+    for step in &episode.steps {
+        let released = step
+            .actions
+            .iter()
+            .any(|a| matches!(a, Action::Release { .. }));
+        if let Some(verdict) = &step.verdict {
+            assert_eq!(verdict.decision, Decision::Rejected, "{verdict:?}");
+            assert!(!released, "released on a rejected verdict: {step:?}");
+            assert!(
+                matches!(step.actions.last(), Some(Action::Undo { .. })),
+                "{step:?}"
+            );
+        }
+    }
+    assert_eq!(episode.outcome, Outcome::BudgetSpent);
+    assert!(episode.actions <= 4);
+    assert!(
+        robot.holds[0] && !robot.holds[1],
+        "the first gripper keeps the garment"
+    );
+    // A rejected state is struck out: the next round decides another.
+    let states: Vec<_> = episode
+        .steps
+        .iter()
+        .filter(|s| s.verdict.is_some())
+        .filter_map(|s| s.estimate.as_ref()?.state.clone())
+        .collect();
+    let mut distinct = states.clone();
+    distinct.dedup();
+    assert_eq!(distinct, states, "a rejected state was acted on again");
+}
+
+#[test]
+fn a_confirmed_grasp_of_a_shoulder_is_released_on() {
+    // A dry run, whose grasp misses, tells which shoulder the first plan
+    // aims at; the script then shows the garment held there, where the
+    // gripper is: what the controller's model expects.
+    let mut dry = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
+    let vision = dry.vision();
+    let one = EpisodeParams {
+        max_actions: 1,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut dry, &vision, &one, |_, _| {}).unwrap();
+    let target = episode
+        .steps
+        .iter()
+        .find_map(|s| s.grasp.as_ref())
+        .map(|g| g.target.clone())
+        .expect("a grasp was planned");
+    let node = dry.model.part(&target).expect("a shoulder").index();
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(node), true);
+    let mut verdicts = Vec::new();
+    let result = run_episode(&mut robot, &vision, &EpisodeParams::default(), |step, _| {
+        verdicts.extend(step.verdict.clone());
+    });
+    // The script ends when the first gripper lets go.
+    let error = result.unwrap_err().to_string();
+    assert!(error.contains("the script ends"), "{error}");
+    // States the painted shape is not are rejected, and struck out, until
+    // the true one (node:10) is confirmed and the first gripper lets go.
+    let (last, earlier) = verdicts.split_last().expect("a verdict");
+    assert_eq!(last.decision, Decision::Confirmed, "{verdicts:#?}");
+    assert!(last.expected.starts_with("held at node:10 "), "{last:?}");
+    assert!(
+        earlier.iter().all(|v| v.decision == Decision::Rejected),
+        "{verdicts:#?}"
+    );
+    assert!(
+        robot.actions.iter().any(|a| a == "open first"),
+        "{:?}",
+        robot.actions
+    );
+}
+
+#[test]
+fn the_budget_ends_an_episode_cleanly() {
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
+    let vision = robot.vision();
+    let params = EpisodeParams {
+        max_actions: 2,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    assert_eq!(episode.outcome, Outcome::BudgetSpent);
+    assert_eq!(episode.actions, 2);
+    // Every grasp missed: the holder turned after each for another view.
+    for step in &episode.steps {
+        if let Some(Action::Grasp { caught, .. }) = step.actions.first() {
+            assert!(!caught);
+        }
+    }
+    assert!(robot.holds[0]);
+}
