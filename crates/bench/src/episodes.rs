@@ -22,10 +22,11 @@ use drape_geom::{Point2, Real};
 use drape_grasp::GraspParams;
 use drape_physics::spring_model::HangParams;
 use drape_predict::PredictionSet;
+use drape_robot::{Observation, Robot};
 use drape_verify::{Decision, VerifyParams};
-use drape_world::Hand;
 use drape_world::cell::Cell;
 use drape_world::scene::SceneParams;
+use drape_world::{Hand, World, WorldError};
 use serde::Serialize;
 use serde_json::{Value, json};
 
@@ -63,6 +64,40 @@ pub struct Judgement {
     pub why: String,
 }
 
+/// What gripper `hand` holds, by the truth; `None` when it holds nothing.
+pub fn held_truth(world: &World, hand: Hand) -> Option<HeldTruth> {
+    let model = &world.garment;
+    let uv_of = |name: &str| model.part(name).map(|n| model.nodes[n.index()]);
+    let gripper = world.gripper(hand)?;
+    let vertices = &gripper.attachment.vertices;
+    let n = vertices.len().max(1) as Real;
+    let centre = Point2::from(
+        vertices
+            .iter()
+            .fold(drape_geom::Vector2::zeros(), |s, &(v, _)| {
+                s + world.mesh.uv[v].coords
+            })
+            / n,
+    );
+    let (nearest_part, part_distance_m) = model
+        .parts
+        .iter()
+        .map(|p| {
+            (
+                p.name.clone(),
+                (model.nodes[p.node.index()] - centre).norm(),
+            )
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let to = |name: &str| uv_of(name).map_or(Real::INFINITY, |s| (s - centre).norm());
+    Some(HeldTruth {
+        hand: hand.name(),
+        nearest_part,
+        part_distance_m,
+        shoulder_distance_m: [to("left_shoulder"), to("right_shoulder")],
+    })
+}
+
 /// Judges the cell as it is now (see the module docs).
 pub fn judge(cell: &Cell) -> Judgement {
     let world = cell.world();
@@ -71,36 +106,7 @@ pub fn judge(cell: &Cell) -> Judgement {
     let shoulders = [uv_of("left_shoulder"), uv_of("right_shoulder")];
     let held: Vec<HeldTruth> = [Hand::First, Hand::Second]
         .into_iter()
-        .filter_map(|hand| {
-            let gripper = world.gripper(hand)?;
-            let vertices = &gripper.attachment.vertices;
-            let n = vertices.len().max(1) as Real;
-            let centre = Point2::from(
-                vertices
-                    .iter()
-                    .fold(drape_geom::Vector2::zeros(), |s, &(v, _)| {
-                        s + world.mesh.uv[v].coords
-                    })
-                    / n,
-            );
-            let (nearest_part, part_distance_m) = model
-                .parts
-                .iter()
-                .map(|p| {
-                    (
-                        p.name.clone(),
-                        (model.nodes[p.node.index()] - centre).norm(),
-                    )
-                })
-                .min_by(|a, b| a.1.total_cmp(&b.1))?;
-            let to = |s: Option<Point2>| s.map_or(Real::INFINITY, |s| (s - centre).norm());
-            Some(HeldTruth {
-                hand: hand.name(),
-                nearest_part,
-                part_distance_m,
-                shoulder_distance_m: [to(shoulders[0]), to(shoulders[1])],
-            })
-        })
+        .filter_map(|hand| held_truth(world, hand))
         .collect();
     let poses = [Hand::First, Hand::Second].map(|h| cell.world_from_grip(h));
     let grippers_apart_m = match poses {
@@ -146,7 +152,60 @@ pub fn judge(cell: &Cell) -> Judgement {
     }
 }
 
-/// Which prediction model the vision module uses.
+/// The cell as the controller drives it, with the truth of what each
+/// successful close caught kept aside, for the benchmark only.
+pub struct JudgedCell {
+    /// The cell.
+    pub cell: Cell,
+    /// Per close that caught cloth, in order: what it caught.
+    pub grasps: Vec<HeldTruth>,
+    /// Seconds spent in the cell's looks and actions (rendering and
+    /// physics), apart from the controller's own.
+    pub cell_seconds: Real,
+}
+
+impl JudgedCell {
+    fn timed<T>(&mut self, f: impl FnOnce(&mut Cell) -> T) -> T {
+        let start = std::time::Instant::now();
+        let out = f(&mut self.cell);
+        self.cell_seconds += start.elapsed().as_secs_f64();
+        out
+    }
+}
+
+impl Robot for JudgedCell {
+    type Error = WorldError;
+
+    fn observe(&mut self) -> Result<Observation, WorldError> {
+        self.timed(|cell| cell.observe())
+    }
+
+    fn gripper_pose(&self, hand: Hand) -> Option<drape_geom::Pose> {
+        Robot::gripper_pose(&self.cell, hand)
+    }
+
+    fn holds(&self, hand: Hand) -> bool {
+        Robot::holds(&self.cell, hand)
+    }
+
+    fn move_gripper(&mut self, hand: Hand, to: &drape_geom::Pose) -> Result<(), WorldError> {
+        self.timed(|cell| Robot::move_gripper(cell, hand, to))
+    }
+
+    fn close(&mut self, hand: Hand) -> Result<bool, WorldError> {
+        let caught = self.timed(|cell| Robot::close(cell, hand))?;
+        if caught {
+            self.grasps.extend(held_truth(self.cell.world(), hand));
+        }
+        Ok(caught)
+    }
+
+    fn open(&mut self, hand: Hand) -> Result<(), WorldError> {
+        self.timed(|cell| Robot::open(cell, hand))
+    }
+}
+
+/// The vision module for the measured garment `known` and its set.
 pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<Vision, String> {
     Ok(Vision {
         set,
@@ -175,7 +234,12 @@ pub struct EpisodeRun {
     pub episode: Episode,
     /// The truth's judgement.
     pub judgement: Judgement,
-    /// Wall time, seconds.
+    /// What each close that caught cloth caught, in order.
+    pub grasps: Vec<HeldTruth>,
+    /// Of the wall time, the seconds spent in the cell (its physics and
+    /// renderer); the rest is the vision module's and the controller's.
+    pub cell_seconds: Real,
+    /// Wall time, seconds, from setting up the cell to the judgement.
     pub seconds: Real,
 }
 
@@ -189,8 +253,13 @@ pub fn run_one(
 ) -> Result<EpisodeRun, String> {
     let start = std::time::Instant::now();
     let scene = SceneParams::default();
-    let mut cell =
+    let cell =
         Cell::hold(&setup.spec, setup.hold, &scene, setup.seed).map_err(|e| e.to_string())?;
+    let mut cell = JudgedCell {
+        cell,
+        grasps: Vec::new(),
+        cell_seconds: 0.0,
+    };
     let known = setup
         .spec
         .perturbed(scene.size_error, setup.seed)
@@ -199,7 +268,9 @@ pub fn run_one(
     let episode = drape_episode::run_episode(&mut cell, &vision, params, on_step)
         .map_err(|e| e.to_string())?;
     Ok(EpisodeRun {
-        judgement: judge(&cell),
+        judgement: judge(&cell.cell),
+        grasps: cell.grasps,
+        cell_seconds: cell.cell_seconds,
         episode,
         seconds: start.elapsed().as_secs_f64(),
     })
@@ -261,6 +332,43 @@ fn confusion(episode: &Episode, first: &HoldSpec) -> [usize; 4] {
     counts
 }
 
+/// The verdicts against what each verified grasp truly caught: right when
+/// the caught cloth lies within [`SHOULDER_TOLERANCE_M`] of the shoulder
+/// aimed at. Same order as [`confusion`].
+fn grasp_confusion(episode: &Episode, grasps: &[HeldTruth]) -> [usize; 4] {
+    let mut counts = [0; 4];
+    let mut caught = grasps.iter();
+    for step in &episode.steps {
+        for action in &step.actions {
+            let Action::Grasp {
+                target,
+                caught: true,
+                ..
+            } = action
+            else {
+                continue;
+            };
+            let Some(truth) = caught.next() else {
+                return counts;
+            };
+            let Some(verdict) = &step.verdict else {
+                continue;
+            };
+            let k = match target.as_str() {
+                "left_shoulder" => 0,
+                "right_shoulder" => 1,
+                _ => continue,
+            };
+            let rejected = usize::from(verdict.decision == Decision::Rejected);
+            match truth.shoulder_distance_m[k] <= SHOULDER_TOLERANCE_M {
+                false => [counts[0], counts[1]] = [counts[0] + rejected, counts[1] + 1],
+                true => [counts[2], counts[3]] = [counts[2] + rejected, counts[3] + 1],
+            }
+        }
+    }
+    counts
+}
+
 /// `drape bench episodes --out D [--holds N]`: `N` seeds per material and
 /// set of first holds (default 50).
 pub fn run(out: &Path, seeds: Option<usize>) -> Result<Outcome, BenchError> {
@@ -269,8 +377,8 @@ pub fn run(out: &Path, seeds: Option<usize>) -> Result<Outcome, BenchError> {
     let mut report = String::from(
         "The closed loop in the cell (BENCHMARKS.md, `episodes`): the spring model, the default \
          controller; success = both shoulders held within 3 cm, spread.\n\n\
-         | material | first holds | episodes | succeeded | actions per success | wall time per episode, median | wrong grasps caught by the verdict | right grasps rejected |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         | material | first holds | episodes | succeeded | actions per success | wall time per episode, median | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
@@ -308,6 +416,7 @@ fn run_set(
     let mut runs = Vec::new();
     let mut per_episode = Vec::new();
     let mut confusion_total = [0usize; 4];
+    let mut grasp_total = [0usize; 4];
     for k in 0..seeds {
         let seed = 7000 + k as u64 + if near_hem { 0 } else { 500 };
         let setup = EpisodeSetup {
@@ -329,8 +438,10 @@ fn run_set(
             reason: e,
         })?;
         let c = confusion(&run.episode, &setup.hold);
+        let g = grasp_confusion(&run.episode, &run.grasps);
         for i in 0..4 {
             confusion_total[i] += c[i];
+            grasp_total[i] += g[i];
         }
         eprintln!(
             "episodes/{name}/{set_name} {:>3}/{seeds} {:<10} {} in {} actions, {:.0} s: {}",
@@ -353,7 +464,9 @@ fn run_set(
             "actions": run.episode.actions,
             "looks": run.episode.looks,
             "seconds": run.seconds,
+            "cell_seconds": run.cell_seconds,
             "judgement": run.judgement,
+            "grasps_caught": run.grasps,
         }));
         if !run.judgement.success {
             let path = out.join(format!("failures/{name}_{set_name}_{seed}.json"));
@@ -376,8 +489,9 @@ fn run_set(
     seconds.sort_by(Real::total_cmp);
     let median_s = seconds.get(seconds.len() / 2).copied().unwrap_or(0.0);
     let [caught, wrong, rejected_right, right] = confusion_total;
+    let [g_caught, g_wrong, g_rejected, g_right] = grasp_total;
     let text = format!(
-        "| {name} | {set_name} | {} | {} | {} | {median_s:.0} s | {caught} of {wrong} | {rejected_right} of {right} |",
+        "| {name} | {set_name} | {} | {} | {} | {median_s:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
         runs.len(),
         succeeded.len(),
         actions_per_success.map_or("–".into(), |a| format!("{a:.1}"))
@@ -387,7 +501,8 @@ fn run_set(
         "succeeded": succeeded.len(),
         "actions_per_success": actions_per_success,
         "wall_time_per_episode_s": median_s,
-        "verification": {"wrong_caught": caught, "wrong_acted_on": wrong, "right_rejected": rejected_right, "right_verified": right},
+        "verification_by_state": {"wrong_caught": caught, "wrong_acted_on": wrong, "right_rejected": rejected_right, "right_verified": right},
+        "verification_by_grasp": {"wrong_caught": g_caught, "wrong_acted_on": g_wrong, "right_rejected": g_rejected, "right_verified": g_right},
         "episodes": per_episode,
     });
     let line = format!("{}/{} succeeded", succeeded.len(), runs.len());
@@ -403,4 +518,38 @@ fn outcome_text(run: &EpisodeRun) -> String {
         (EpisodeOutcome::BudgetSpent, _) => format!("budget spent; {}", run.judgement.why),
         (EpisodeOutcome::Dropped, _) => "dropped".into(),
     }
+}
+
+/// `drape bench speed`'s episode rows: the default episode (the pullover
+/// held at node 10, seed 1, stiff), run once: `episode_default`, its wall
+/// time, and `episode_default.vision`, that time less the cell's own
+/// (physics and rendering), which a real robot's arms and cameras would
+/// take instead.
+pub fn speed_stages() -> Result<Vec<(String, crate::Timing)>, BenchError> {
+    let setup = EpisodeSetup {
+        spec: GarmentSpec::with_defaults(Style::Pullover),
+        hold: HoldSpec::Node(drape_geom::NodeId(10)),
+        seed: 1,
+    };
+    let run = run_one(
+        &setup,
+        &EpisodeParams::default(),
+        |known| {
+            drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true)
+                .map_err(|e| e.to_string())
+        },
+        |_, _| {},
+    )
+    .map_err(|reason| BenchError::Stage {
+        stage: "episode_default".into(),
+        reason,
+    })?;
+    let one = |s: Real| crate::Timing::from_samples(vec![s]);
+    Ok(vec![
+        ("episode_default".into(), one(run.seconds)),
+        (
+            "episode_default.vision".into(),
+            one(run.seconds - run.cell_seconds),
+        ),
+    ])
 }

@@ -21,7 +21,11 @@
 //! `bench paper`'s `two_looks` turns it
 //! ([`drape_world::scene::LOOK_TURN_DEG`], [`drape_estimate::estimate_looks`]).
 //! `grasp_640x480` is Section V's plan of the `estimate_640x480` pair's
-//! decision, what it adds to the estimate.
+//! decision, what it adds to the estimate. `verify_640x480` is Section VI
+//! after that grasp: the spring model solved anew for the decided state
+//! held also at the grasped part at the plan's goal, projected into both
+//! views and compared with the garment region of a pair at 640×480 (the
+//! same pair: the timing is the same work whatever the verdict).
 
 use std::collections::BTreeMap;
 
@@ -120,12 +124,48 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
                 let (set, model) = (estimator.set(), estimator.model());
                 drape_grasp::plan_grasp(&views[0], &check, set, model, &params)
             };
-            plan().map_err(|e| failed("grasp_640x480", e.to_string()))?;
+            let planned = plan().map_err(|e| failed("grasp_640x480", e.to_string()))?;
             out.push(("grasp_640x480".into(), time_runs(runs, plan)));
+            let verify = verify_stage(&views[0], &check, estimator.set(), &model, &planned)
+                .map_err(|e| failed("verify_640x480", e))?;
+            out.push(("verify_640x480".into(), time_runs(runs, verify)));
         }
         for (step, seconds) in steps {
             out.push((format!("{stage}.{step}"), Timing::from_samples(seconds)));
         }
     }
     Ok(out)
+}
+
+/// Section VI's work after `plan`: the two-hold expectation and its
+/// verdict against `look`, as a closure to time.
+fn verify_stage<'a>(
+    look: &'a drape_estimate::Observation,
+    estimate: &'a drape_estimate::StateEstimate,
+    set: &'a PredictionSet,
+    model: &'a GarmentModel,
+    plan: &'a drape_grasp::GraspPlan,
+) -> Result<impl FnMut() -> Result<drape_verify::Verdict, drape_verify::VerifyError> + 'a, String> {
+    let chosen = estimate.decision.chosen.as_ref().ok_or("no decision")?;
+    let node = match &plan.target {
+        drape_estimate::PointKind::TargetPart { node, .. } => NodeId(*node).index(),
+        drape_estimate::PointKind::LowestPoint => {
+            return Err("the plan takes the lowest point".into());
+        }
+    };
+    let state = &set.states[chosen.index];
+    let goal = plan.world_from_goal.translation.vector.into();
+    let params = drape_verify::VerifyParams::default();
+    Ok(move || {
+        let expected = drape_verify::Expectation::two_holds(
+            model,
+            state,
+            plan.mirror.mirrored,
+            &look.world_from_grip,
+            node,
+            &goal,
+            &drape_physics::spring_model::HangParams::default(),
+        )?;
+        drape_verify::verify(look, &expected, &params)
+    })
 }

@@ -14,6 +14,7 @@ pub fn run(_out: &Path) -> Result<Outcome, BenchError> {
     stages.extend(crate::camera::stages(5)?);
     stages.extend(crate::estimate::stages(15, &cloth_set)?);
     stages.extend(crate::world::stages(3)?);
+    stages.extend(crate::episodes::speed_stages()?);
     let mut figures = Map::new();
     let mut table = String::from("| stage | median | min | max | runs |\n|---|---|---|---|---|\n");
     for (name, t) in &stages {

@@ -8,6 +8,9 @@
 //! measure gives it. It computes the garment's prediction set, estimates
 //! which state the garment is in and where the next part to hold lies in
 //! each image, and plans the second gripper's grasp of it (Section V).
+//! Then the whole closed loop runs from the same hold in a cell of its own
+//! (`drape episode`, in `DIR/episode`): look, estimate, grasp, verify
+//! (Section VI), until both shoulders are held or the budget is spent.
 //! Everything lands in DIR with a `report.html` that shows it;
 //! `drape grasp --scene DIR/scene` reruns the estimate and the grasp.
 
@@ -34,6 +37,9 @@ pub struct Args {
     /// Seed of the scene (sizes as measured, sensor noise).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     seed: u64,
+    /// The episode's budget of actions.
+    #[arg(long, default_value_t = 8)]
+    max_actions: usize,
 }
 
 /// One step of the demo: its name, the command that does the same, and
@@ -51,6 +57,7 @@ pub fn run(args: Args) -> Result<String> {
     // A hold the default pullover does not have is refused before any step runs.
     let pullover = GarmentModel::build(&garment)?;
     args.hold.weights(&pullover).map_err(|e| anyhow!(e))?;
+    crate::episode::check_budget(args.max_actions)?;
     let out = &args.out;
     crate::create_output_folder("--out", out)?;
     let garment_file = out.join("garment.json");
@@ -58,10 +65,11 @@ pub fn run(args: Args) -> Result<String> {
     let scene_dir = out.join("scene");
     let mut steps = vec![cell_step(&args, &garment, &scene_dir)?];
     steps.extend(vision_steps(out, &scene_dir)?);
+    steps.push(episode_step(&args, out)?);
     let report = out.join("report.html");
     std::fs::write(&report, html(&steps))
         .with_context(|| format!("cannot write {}", report.display()))?;
-    let summaries: Vec<&str> = steps[steps.len() - 2..]
+    let summaries: Vec<&str> = steps[steps.len() - 3..]
         .iter()
         .map(|step| step.summary.as_str())
         .collect();
@@ -162,6 +170,26 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
     Ok(vec![predicted, estimated, grasped])
 }
 
+/// The closed loop from the same hold and seed, in `out/episode`: the
+/// controller acts in a cell of its own until both shoulders are held or
+/// its budget is spent, and `episode/report.html` is its filmstrip.
+fn episode_step(args: &Args, out: &Path) -> Result<Step> {
+    let mut episode = crate::episode::Args::default_in(out.join("episode"));
+    episode.hold = args.hold;
+    episode.seed = args.seed;
+    episode.max_actions = args.max_actions;
+    let written = crate::episode::run_written(&episode)?;
+    eprintln!("demo: {}", written.summary);
+    Ok(Step {
+        name: "episode",
+        command: format!(
+            "drape episode --hold {} --seed {} --out episode",
+            args.hold, args.seed
+        ),
+        summary: written.summary,
+    })
+}
+
 /// Section V on the estimate: `grasp.json`, the competition's
 /// `grasp_pose.json` and the grasp figures in `scene/grasp`. An estimate
 /// with nothing to grasp is said in the report, not an error.
@@ -252,6 +280,10 @@ fn html(steps: &[Step]) -> String {
             "<figure><img src=\"{file}\"><figcaption>{caption}</figcaption></figure>"
         );
     }
+    page.push_str(
+        "<h2>The episode</h2><p>Every round of the closed loop, with its grasp frame, verdict and \
+         decision: <a href=\"episode/report.html\">episode/report.html</a>.</p>\n",
+    );
     page.push_str("<p>The estimate in full: <a href=\"scene/estimate/estimate.json\">estimate.json</a>; \
                    the grasp: <a href=\"scene/grasp/grasp.json\">grasp.json</a>; \
                    the truth (never read by the vision module): <a href=\"scene/truth.json\">truth.json</a>.</p>\n");

@@ -34,23 +34,24 @@ pub struct Args {
     garment: Option<PathBuf>,
     /// Where the first gripper holds it.
     #[arg(long, default_value = "node:10")]
-    hold: HoldSpec,
+    pub hold: HoldSpec,
     /// The cell's cloth: `stiff` or `soft` (the garment file's if not given).
     #[arg(long)]
     material: Option<String>,
     /// Seed of the cell (measured sizes, sensor noise).
     #[arg(long, default_value_t = 1)]
-    seed: u64,
+    pub seed: u64,
     /// Actions before the episode ends unfinished.
     #[arg(long, default_value_t = 8)]
-    max_actions: usize,
+    pub max_actions: usize,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
 }
 
 impl Args {
-    /// The default episode, written to `out`.
+    /// The default episode (the default pullover, stiff, 8 actions),
+    /// written to `out`.
     pub fn default_in(out: PathBuf) -> Args {
         Args {
             garment: None,
@@ -67,8 +68,6 @@ impl Args {
 pub struct Written {
     /// The one-line summary.
     pub summary: String,
-    /// The truth's judgement.
-    pub judgement: Judgement,
 }
 
 /// Runs the episode and writes its files.
@@ -83,11 +82,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
     args.hold
         .weights(&model)
         .map_err(|e| anyhow!("--hold {}: {e}", args.hold))?;
-    anyhow::ensure!(
-        (1..=100).contains(&args.max_actions),
-        "--max-actions {}: give 1 to 100",
-        args.max_actions
-    );
+    check_budget(args.max_actions)?;
     let out = &args.out;
     crate::create_output_folder("--out", out)?;
     let setup = EpisodeSetup {
@@ -168,8 +163,16 @@ pub fn run_written(args: &Args) -> Result<Written> {
             run.seconds,
             episode_file.display()
         ),
-        judgement: run.judgement,
     })
+}
+
+/// Refuses a budget of no actions or an absurd one.
+pub fn check_budget(max_actions: usize) -> Result<()> {
+    anyhow::ensure!(
+        (1..=100).contains(&max_actions),
+        "--max-actions {max_actions}: give 1 to 100"
+    );
+    Ok(())
 }
 
 fn garment_of(args: &Args) -> Result<GarmentSpec> {

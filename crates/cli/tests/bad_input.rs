@@ -203,3 +203,24 @@ fn misspelt_keys_and_doubled_poses_are_refused_in_one_line() {
     );
     assert!(start.elapsed() < Duration::from_secs(30), "something ran");
 }
+
+#[test]
+fn an_episode_refuses_bad_input_before_it_simulates() {
+    let dir = temp_dir("episode");
+    let out = dir.join("episode").display().to_string();
+    assert_refused(&["episode", "--hold", "node:99", "--out", &out], "node:99");
+    assert_refused(
+        &["episode", "--material", "rubber", "--out", &out],
+        "rubber",
+    );
+    assert_refused(
+        &["episode", "--max-actions", "0", "--out", &out],
+        "--max-actions 0",
+    );
+    assert!(!dir.join("episode").exists(), "an episode began");
+    // An output folder that cannot be made: a file stands in its place.
+    let file = dir.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let file = file.display().to_string();
+    assert_refused(&["episode", "--out", &file], "is a file");
+}

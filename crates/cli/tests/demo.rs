@@ -6,7 +6,9 @@ use std::process::Command;
 fn the_demo_writes_every_step_and_its_report() {
     let dir = std::env::temp_dir().join(format!("drape-demo-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(["demo", "--out", dir.to_str().unwrap()])
+        // One action keeps the episode short here; the loop itself is
+        // tested in drape-episode.
+        .args(["demo", "--max-actions", "1", "--out", dir.to_str().unwrap()])
         .env("DRAPE_CACHE", dir.join("cache"))
         .output()
         .unwrap();
@@ -33,6 +35,9 @@ fn the_demo_writes_every_step_and_its_report() {
         "scene/grasp/grasp.json",
         "scene/grasp/grasp_pose.json",
         "scene/grasp/grasp_left.png",
+        "episode/episode.json",
+        "episode/report.html",
+        "episode/step_01/left.png",
         "report.html",
     ] {
         assert!(dir.join(file).is_file(), "{file} missing");
@@ -42,7 +47,17 @@ fn the_demo_writes_every_step_and_its_report() {
     )
     .unwrap();
     assert_eq!(estimate["format"], "drape.estimate/1");
+    let episode: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("episode/episode.json")).unwrap())
+            .unwrap();
+    assert_eq!(episode["format"], "drape.episode/1");
+    assert_eq!(episode["status"], "finished");
+    // The budget, and the release or undo that may complete its grasp.
+    let actions = episode["actions"].as_u64().unwrap();
+    assert!((1..=2).contains(&actions), "{actions} actions");
+    assert!(episode["truth"]["success"].is_boolean());
     let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(report.contains("episode/report.html"));
     assert!(report.contains("scene/estimate/overlay_left.png"));
     assert!(report.contains("scene/grasp/grasp_left.png"));
     std::fs::remove_dir_all(&dir).ok();

@@ -155,6 +155,12 @@ impl<R: Robot> Controller<'_, R> {
             round.plan = Some(plan);
             return self.turn(round).map(|_| None);
         }
+        if self.budget_spent() {
+            round.step.why = "the budget was spent before the grasp".into();
+            round.estimate = Some(estimate);
+            round.plan = Some(plan);
+            return Ok(None);
+        }
         let outcome = self.grasp_and_verify(round, &estimate, &set, &plan, shoulder)?;
         round.estimate = Some(estimate);
         round.plan = Some(plan);
@@ -424,7 +430,15 @@ impl<R: Robot> Controller<'_, R> {
         if let Some(chosen) = &estimate.decision.chosen {
             self.rejected.push(chosen.held);
         }
-        round.step.why = "the verdict rejected the state: undone, and struck out".into();
+        round.step.why = match self.known.take() {
+            // The hold the controller believed it had made is what the
+            // verdict doubts: from here the hold is estimated again.
+            Some(node) => format!(
+                "the verdict rejected the known hold {}: undone; estimating the hold again",
+                HoldSpec::Node(node)
+            ),
+            None => "the verdict rejected the state: undone, and struck out".into(),
+        };
         Ok(())
     }
 

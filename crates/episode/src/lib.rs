@@ -25,7 +25,8 @@
 //!    estimated state and at the grasped part where the gripper now is, is
 //!    compared with the new look ([`drape_verify`]). A rejected verdict is
 //!    never acted on: the free gripper opens (the garment hangs as before),
-//!    the state is struck out, and the next round estimates again. A grasp
+//!    the state is struck out, and the next round estimates again; a
+//!    rejection while the hold was known makes it unknown again. A grasp
 //!    of the lowest point has nothing to verify.
 //! 5. **Release.** Otherwise the old holder lets go and the new one brings
 //!    the garment back where the cameras saw it first. With the second
@@ -33,8 +34,9 @@
 //!    the grippers apart by the shoulders' distance.
 //!
 //! An action is a turn, a grasp (approach, close and carry), an undo or a
-//! release; [`EpisodeParams::max_actions`] of them end the episode. Looks
-//! are not counted. The controller never reads the cell's truth: it sees
+//! release. No round begins, and no turn starts, once
+//! [`EpisodeParams::max_actions`] are spent; the undo or release that
+//! completes a round's grasp may still follow it. Looks are not counted. The controller never reads the cell's truth: it sees
 //! observations and gripper poses, as [`Robot`] gives them.
 
 mod controller;
