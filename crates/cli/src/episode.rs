@@ -111,22 +111,17 @@ pub fn run_written(args: &Args) -> Result<Written> {
         "episode: holding the garment at {} in the cell ...",
         args.hold
     );
-    let run = run_one(
-        &setup,
-        &params,
-        |known| prediction_of(known),
-        |step, data| {
-            eprintln!("episode: step {}: {}", step.number, step_line(step));
-            if let Err(e) = write_step(out, step, data) {
-                failure.get_or_insert(e);
-            }
-            steps.push(step.clone());
-            record["steps"] = serde_json::to_value(&steps).unwrap_or(Value::Null);
-            if let Err(e) = write_json(&episode_file, &record) {
-                failure.get_or_insert(e);
-            }
-        },
-    );
+    let run = run_one(&setup, &params, prediction_of, |step, data| {
+        eprintln!("episode: step {}: {}", step.number, step_line(step));
+        if let Err(e) = write_step(out, step, data) {
+            failure.get_or_insert(e);
+        }
+        steps.push(step.clone());
+        record["steps"] = serde_json::to_value(&steps).unwrap_or(Value::Null);
+        if let Err(e) = write_json(&episode_file, &record) {
+            failure.get_or_insert(e);
+        }
+    });
     if let Some(e) = failure {
         return Err(e);
     }

@@ -774,7 +774,7 @@ fn grasp_poses(point: &Point3, frame: &Frame, params: &GraspParams) -> (Pose, Po
 /// V.6: parallel to the first gripper, displaced horizontally and
 /// perpendicular to the left camera's view by the target's distance from
 /// the first gripper, on the target's side.
-fn goal_pose(look: &Observation, point: &Point3) -> Pose {
+pub fn goal_pose(look: &Observation, point: &Point3) -> Pose {
     let grip = &look.world_from_grip;
     let at = Point3::from(grip.translation.vector);
     let view = look.rig.left().optical_axis_in_world().vector();

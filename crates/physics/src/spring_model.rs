@@ -800,6 +800,8 @@ mod tests {
             },
         ] {
             let hold = Hold::midpoint(0, 1);
+            // A second hold too, so its terms are checked (`hang_between`).
+            let second = Hold::node(5);
             let x0 = crumpled(&model);
             let ring = grip_ring(&model, &hold);
             let energy = Energy {
@@ -811,6 +813,7 @@ mod tests {
                 },
                 hold: &hold,
                 hold_target: Point3::new(0.1, 0.2, 0.3),
+                second: Some((&second, Point3::new(-0.2, 0.1, 0.4))),
                 hold_stiffness: 1e3,
                 grip: Some((Vector3::new(0.6, 0.8, 0.0), ring, 5.0)),
                 hinges: bending::hinges(&model.triangles, &model.nodes),

@@ -49,6 +49,9 @@ pub struct Expectation {
     pub points_in_world: Vec<Point3>,
     /// Triangles over `points_in_world`.
     pub triangles: Vec<[usize; 3]>,
+    /// Where the garment is held, world frame: the observed region is grown
+    /// under the first of these that gives one.
+    pub held_at: Vec<Point3>,
     /// The two-hold solve's diagnostics, when there was one.
     pub solve: Option<SolveDiagnostics>,
 }
@@ -105,6 +108,10 @@ impl Expectation {
             what: format!("held at {} and at node {}", state.held, second + 1),
             points_in_world: nodes,
             triangles: model.triangles.clone(),
+            held_at: vec![
+                Point3::from(world_from_first.translation.vector),
+                *second_at,
+            ],
             solve: Some(solve),
         })
     }
@@ -121,6 +128,7 @@ impl Expectation {
             what: format!("held at {}", state.held),
             points_in_world: state.place_drawn(world_from_grip, mirrored),
             triangles: state.drawn_triangles(&model.triangles),
+            held_at: vec![Point3::from(world_from_grip.translation.vector)],
             solve: None,
         }
     }
@@ -210,7 +218,10 @@ pub fn verify(
     params: &VerifyParams,
 ) -> Result<Verdict, VerifyError> {
     let cameras = [look.rig.left(), look.rig.right()];
-    let grip = Point3::from(look.world_from_grip.translation.vector);
+    // The look's gripper first, then the expectation's holds: with two
+    // grippers holding, the cloth below one of them may run sideways.
+    let mut seeds = vec![Point3::from(look.world_from_grip.translation.vector)];
+    seeds.extend(expected.held_at.iter().copied());
     let mut views = [None, None];
     let mut missing = Vec::new();
     for k in 0..2 {
@@ -226,13 +237,7 @@ pub fn verify(
                 want_h: h,
             });
         }
-        let observed = camera
-            .project_in_image(&grip)
-            .ok_or("the grip is outside the image".to_string())
-            .and_then(|px| {
-                view_region(image, look.masks[k].as_ref(), px, &params.region)
-                    .map_err(|e| e.to_string())
-            });
+        let observed = observed_region(camera, image, look.masks[k].as_ref(), &seeds, params);
         let predicted = expected
             .silhouette(camera)
             .ok_or("the expectation is behind the camera".to_string());
@@ -248,6 +253,28 @@ pub fn verify(
         decision,
         reason,
     })
+}
+
+/// The garment region in one view, grown under the first of `seeds` that
+/// the camera sees and that gives one; the last reason otherwise.
+fn observed_region(
+    camera: &Camera,
+    image: &image::RgbImage,
+    mask: Option<&Mask>,
+    seeds: &[Point3],
+    params: &VerifyParams,
+) -> Result<Mask, String> {
+    let mut why = "no holding point is inside the image".to_string();
+    for seed in seeds {
+        let Some(px) = camera.project_in_image(seed) else {
+            continue;
+        };
+        match view_region(image, mask, px, &params.region) {
+            Ok(region) => return Ok(region),
+            Err(e) => why = e.to_string(),
+        }
+    }
+    Err(why)
 }
 
 fn decide(
