@@ -158,6 +158,9 @@ pub struct VerifyParams {
     pub confirm_overlap: Real,
     /// A view at R below this rejects.
     pub reject_overlap: Real,
+    /// A view whose observed garment hangs further below the grippers, or
+    /// less far, than the expectation by more than this fraction rejects.
+    pub height_tolerance: Real,
 }
 
 impl Default for VerifyParams {
@@ -166,6 +169,7 @@ impl Default for VerifyParams {
             region: RegionParams::default(),
             confirm_overlap: 1.5,
             reject_overlap: 1.3,
+            height_tolerance: 0.15,
         }
     }
 }
@@ -178,6 +182,11 @@ pub struct ViewAgreement {
     /// Mean distance from each outline's pixels to the other outline,
     /// pixels, both ways averaged.
     pub contour_distance_px: Real,
+    /// The expectation's height in the image (its rows, top to bottom) over
+    /// the observed region's: how far the garment hangs below the grippers.
+    /// The spring model's hanging length is close to the cloth's (within
+    /// 2–3 % for one hold), far closer than its width.
+    pub height_ratio: Real,
     /// Pixels the expectation covers.
     pub predicted_pixels: usize,
     /// Pixels of the observed region.
@@ -301,6 +310,19 @@ fn decide(
         "R {r:.2} in the {} view (confirm at {:.2}, reject below {:.2})",
         VIEWS[worst], params.confirm_overlap, params.reject_overlap
     );
+    let limit = 1.0 + params.height_tolerance;
+    let off_height = seen
+        .iter()
+        .find(|(_, v)| !(v.height_ratio <= limit && v.height_ratio * limit >= 1.0));
+    if let Some((k, v)) = off_height {
+        let why = format!(
+            "it hangs {:.2} times as far below the grippers as expected in the {} view (tolerance {:.0} %)",
+            1.0 / v.height_ratio,
+            VIEWS[*k],
+            100.0 * params.height_tolerance
+        );
+        return (Decision::Rejected, format!("does not look as expected: {why}"));
+    }
     if r < params.reject_overlap {
         (
             Decision::Rejected,
@@ -322,12 +344,25 @@ pub fn agreement(predicted: &Mask, observed: &Mask) -> ViewAgreement {
         true => 0.0,
         false => overlap as Real / a as Real + overlap as Real / b as Real,
     };
+    let height_ratio = match (rows(predicted), rows(observed)) {
+        (Some((a0, a1)), Some((b0, b1))) => (a1 - a0 + 1) as Real / (b1 - b0 + 1) as Real,
+        _ => 0.0,
+    };
     ViewAgreement {
         overlap_ratio,
         contour_distance_px: contour_distance(predicted, observed),
+        height_ratio,
         predicted_pixels: a,
         observed_pixels: b,
     }
+}
+
+/// The first and last row a mask covers.
+fn rows(mask: &Mask) -> Option<(usize, usize)> {
+    let covered = |v: &usize| (0..mask.width()).any(|u| mask.get(u, *v));
+    let first = (0..mask.height()).find(covered)?;
+    let last = (0..mask.height()).rev().find(covered)?;
+    Some((first, last))
 }
 
 /// The mean distance of each mask's outline pixels to the other's outline,
