@@ -102,6 +102,7 @@ pub mod edge_depth;
 pub mod next_point;
 pub mod overlay;
 mod params;
+pub mod plausibility;
 pub mod ranking;
 pub mod region;
 mod result;
@@ -143,12 +144,17 @@ pub struct Estimator {
     /// Per view, the coverage counter of the last image size seen.
     counters: Option<[CoverageCounter; 2]>,
     timings: Timings,
+    /// What is doubtful about the set, for every estimate's warnings.
+    set_warnings: Vec<String>,
+    /// The last estimate's warnings.
+    warnings: Vec<String>,
 }
 
 impl Estimator {
     /// An estimator of `model`'s states in `set`; fails when the set is of
-    /// another style or a target part (`params.targets`, or the style's
-    /// [`default_targets`]) does not exist.
+    /// another style or other sizes ([`plausibility::check_set_matches`]) or
+    /// a target part (`params.targets`, or the style's [`default_targets`])
+    /// does not exist.
     pub fn new(
         set: PredictionSet,
         model: GarmentModel,
@@ -160,6 +166,10 @@ impl Estimator {
                 garment: model.style,
             });
         }
+        plausibility::check_set_matches(&set, &model)?;
+        let set_warnings = plausibility::unconverged_warning(&set)
+            .into_iter()
+            .collect();
         let names = match params.targets.is_empty() {
             true => default_targets(model.style),
             false => params.targets.clone(),
@@ -187,6 +197,8 @@ impl Estimator {
             triangles,
             counters: None,
             timings: Timings::default(),
+            set_warnings,
+            warnings: Vec::new(),
         })
     }
 
@@ -210,6 +222,13 @@ impl Estimator {
         &self.timings
     }
 
+    /// What was doubtful about the last estimate's inputs (the set's
+    /// unconverged states, say), each a sentence; kept, like the timings,
+    /// outside the result.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
     /// Section IV on `looks` at the same hold: the first, and beyond the
     /// paper further ones, each its own stereo pair, rig and gripper pose
     /// (the first gripper turned about the vertical, say, or a second rig).
@@ -226,6 +245,7 @@ impl Estimator {
         };
         let first_grip_px = scoring::grip_pixels(first)?;
         let further_grip_px = further_grip_pixels(further)?;
+        plausibility::check_distinct_looks(&looks[..1 + further.len()])?;
         let mut timings = Timings::default();
         let mut counters = self.take_counters(first);
         let scoring = Scoring {
@@ -235,6 +255,12 @@ impl Estimator {
         };
         let mut scored =
             scoring.score_look(first, first_grip_px, None, &mut counters, &mut timings);
+        plausibility::check_not_swapped(
+            first_grip_px,
+            scored
+                .each_ref()
+                .map(|s| s.observed.as_ref().map(|(mask, _)| mask)),
+        )?;
         // A further look scores the depth mirrors of the states that are
         // among the best both there and in the first look (where a state and
         // its mirror look alike, so its direct R tells which mirrors can
@@ -281,6 +307,7 @@ impl Estimator {
             .map(|c| self.chosen_shape(c, first, &mut adjusted));
         self.counters = Some(counters);
         self.timings = timings;
+        self.warnings = self.set_warnings.clone();
         Ok(StateEstimate {
             procedure: self.params.procedure,
             views,

@@ -73,6 +73,17 @@ pub struct EstimateParams {
     /// to help (21, 19 without; 21, 18 at 10; 19, 17 at 25), so 10, where it
     /// costs the spring model least. 0 turns the cue off.
     pub edge_depth_weight: Real,
+    /// The least best R (over both views of the first look) at which the
+    /// observation is taken to be this garment at all; below it the
+    /// estimate says "does not match this garment" instead of deciding.
+    /// 1.35: on the demo scene and seven more of the default pullover (held
+    /// at nodes 1, 4, 10, 13, 17, mid:2-3) and a towel's and trousers'
+    /// scene, each estimated with its own garment file, the best R was 1.53
+    /// to 1.71; so 1.35 keeps a margin of 0.18 below the lowest right one.
+    /// It catches only the grossest mismatches: a towel's file on those
+    /// pullover scenes scored 1.14 to 1.63 (1.51 on the demo scene), since
+    /// width normalisation stretches any silhouette to the observed one.
+    pub min_best_r: Real,
 }
 
 impl Default for EstimateParams {
@@ -88,6 +99,7 @@ impl Default for EstimateParams {
             targets: Vec::new(),
             confidence_temperature: 0.25,
             edge_depth_weight: 10.0,
+            min_best_r: 1.35,
         }
     }
 }

@@ -327,6 +327,38 @@ pub enum EstimateError {
         /// What is wrong.
         error: Box<EstimateError>,
     },
+    /// The prediction set was made for other sizes than the garment's.
+    #[error(
+        "the prediction set is for {size} = {set:.3} m, but the garment file says {garment:.3} m: give the set of this garment (or no --prediction, to compute it)"
+    )]
+    SizeMismatch {
+        /// The size's name.
+        size: String,
+        /// The set's value, metres.
+        set: Real,
+        /// The garment's, metres.
+        garment: Real,
+    },
+    /// A look is taken from where an earlier one was.
+    #[error(
+        "look {look} is look {of} again (the cameras see the grip from the same place): give a look after the gripper turned the garment, or leave it out"
+    )]
+    RepeatedLook {
+        /// Its number (1-based).
+        look: usize,
+        /// The earlier look's.
+        of: usize,
+    },
+    /// The left and right images look swapped.
+    #[error(
+        "the left and right images look swapped: the garment moves {observed_px:.0} px from left to right image, but the rig moves the grip {expected_px:.0} px; give the left camera's image as the left one"
+    )]
+    SwappedViews {
+        /// The region's horizontal move, pixels.
+        observed_px: Real,
+        /// The grip's.
+        expected_px: Real,
+    },
     /// A target part does not exist.
     #[error("the {style} has no part {part:?}")]
     UnknownPart {

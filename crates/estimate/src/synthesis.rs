@@ -6,7 +6,7 @@ use drape_geom::Real;
 use drape_predict::PredictionSet;
 
 use crate::ranking::summed_r;
-use crate::result::{Candidate, Chosen, Decision, NextPoint, NextTarget, ViewEstimate};
+use crate::result::{Candidate, Chosen, Decision, NextPoint, NextTarget, PointKind, ViewEstimate};
 use crate::scoring::VIEWS;
 use crate::{EstimateParams, Procedure};
 
@@ -52,22 +52,59 @@ pub fn synthesise(
             ),
         },
     };
+    let best_r = best_r(views);
     match choice {
-        Some((index, mirrored)) => Decision {
-            chosen: Some(Chosen {
-                index,
-                held: set.states[index].held,
-                mirrored,
-                next: NextTarget::of(next_points(views, index, mirrored)),
-            }),
-            confidence: pick.confidence(index),
-            reason,
+        Some(_) if best_r < params.min_best_r => Decision {
+            chosen: None,
+            confidence: 0.0,
+            reason: format!(
+                "does not match this garment: the best overlap ratio R is {best_r:.2}, below {:.2} (a right state scores 1.5 or more); check the garment file is of the garment held",
+                params.min_best_r
+            ),
         },
+        Some((index, mirrored)) => {
+            let next = NextTarget::of(next_points(views, index, mirrored));
+            let reason = match &next {
+                Some(NextTarget::Disagree { left, right }) => format!(
+                    "{reason}; but the views name different next points (left {}, right {}): no stereo pair to grasp",
+                    kind_name(left),
+                    kind_name(right)
+                ),
+                _ => reason,
+            };
+            Decision {
+                chosen: Some(Chosen {
+                    index,
+                    held: set.states[index].held,
+                    mirrored,
+                    next,
+                }),
+                confidence: pick.confidence(index),
+                reason,
+            }
+        }
         None => Decision {
             chosen: None,
             confidence: 0.0,
             reason,
         },
+    }
+}
+
+/// The best R of any candidate in either view.
+fn best_r(views: &[ViewEstimate; 2]) -> Real {
+    views
+        .iter()
+        .flat_map(|v| &v.candidates)
+        .map(|c| c.r)
+        .fold(0.0, Real::max)
+}
+
+/// What a next point is, in a reason.
+fn kind_name(point: &NextPoint) -> String {
+    match &point.kind {
+        PointKind::TargetPart { part, .. } => part.clone(),
+        PointKind::LowestPoint => "the lowest point".into(),
     }
 }
 

@@ -66,38 +66,27 @@ fn summed_r(result: &StateEstimate, index: usize) -> Real {
 }
 
 #[test]
-fn the_same_look_twice_is_one_look_at_half_the_temperature() {
+fn the_same_look_twice_is_refused_rather_than_counted_twice() {
     let (model, set) = pullover();
     let first = look(set, 12, &rig_turned(0.0), grip_turned(0.0));
     let params = EstimateParams::default();
-    let twice = estimate_looks(&first, std::slice::from_ref(&first), set, model, &params).unwrap();
-    let half = EstimateParams {
-        confidence_temperature: params.confidence_temperature / 2.0,
-        ..params.clone()
-    };
-    let once = estimate(&first, set, model, &half).unwrap();
-    // The further look is scored and ranked as the first, but nothing is
-    // chosen in it.
-    assert_eq!(twice.further_looks.len(), 1);
-    for (further, first) in twice.further_looks[0].iter().zip(&once.views) {
-        let scores = |view: &drape_estimate::ViewEstimate| -> Vec<_> {
-            view.candidates
-                .iter()
-                .map(|c| (c.index, c.mirrored, c.r, c.edge_depth_error_m))
-                .collect()
-        };
-        assert_eq!(scores(further), scores(first));
-        assert_eq!(further.chosen, None);
-        assert!(further.candidates.iter().all(|c| c.next_point.is_none()));
-    }
-    for (a, b) in twice.views.iter().zip(&once.views) {
-        assert_eq!(a.chosen, b.chosen);
-    }
-    assert_eq!(
-        twice.decision.chosen.as_ref().map(|c| c.index),
-        once.decision.chosen.as_ref().map(|c| c.index)
+    // The same look again, even with a pixel changed (a second capture
+    // without turning): its evidence would double the confidence.
+    let mut again = first.clone();
+    again.images[0].put_pixel(0, 0, image::Rgb([1, 2, 3]));
+    let error = estimate_looks(&first, &[again], set, model, &params).unwrap_err();
+    assert!(
+        matches!(error, EstimateError::RepeatedLook { look: 2, of: 1 }),
+        "{error}"
     );
-    assert!((twice.decision.confidence - once.decision.confidence).abs() < 1e-9);
+    assert!(
+        error.to_string().starts_with("look 2 is look 1 again"),
+        "{error}"
+    );
+    // Turned by 10°, it is a look of its own.
+    let turned = look(set, 12, &rig_turned(0.0), grip_turned(10_f64.to_radians()));
+    let two = estimate_looks(&first, &[turned], set, model, &params).unwrap();
+    assert_eq!(two.further_looks.len(), 1);
 }
 
 #[test]
@@ -169,8 +158,8 @@ fn a_bad_further_look_is_named_and_the_paper_procedure_reads_the_first_only() {
     let mut small = first.clone();
     small.images[0] = RgbImage::new(320, 240);
     let params = EstimateParams::default();
-    let error =
-        estimate_looks(&first, &[first.clone(), small.clone()], set, model, &params).unwrap_err();
+    let turned = look(set, 12, &rig_turned(0.0), grip_turned(0.5));
+    let error = estimate_looks(&first, &[turned, small.clone()], set, model, &params).unwrap_err();
     assert!(matches!(error, EstimateError::InLook { look: 3, .. }));
     assert!(
         error

@@ -10,7 +10,8 @@ use drape_estimate::selection::select_by_length;
 use drape_estimate::synthesis::synthesise;
 use drape_estimate::{
     Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
-    Observation, PackedMask, PointKind, Procedure, ViewEstimate, appearance::project_state, region,
+    NextTarget, Observation, PackedMask, PointKind, Procedure, ViewEstimate,
+    appearance::project_state, region,
 };
 use drape_garment::{GarmentModel, HoldSpec, NodeId};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
@@ -555,6 +556,67 @@ fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstim
 fn decide(views: &[ViewEstimate; 2], set: &PredictionSet, params: &EstimateParams) -> Decision {
     let posterior = hold_posterior([&views[0], &views[1]], &[], set, params);
     synthesise(views, &[], &posterior, set, params)
+}
+
+#[test]
+fn views_naming_different_next_points_say_so_in_the_decision() {
+    let set = three_holds();
+    let params = EstimateParams::default();
+    let shoulder = PointKind::TargetPart {
+        part: "left_shoulder".into(),
+        node: 1,
+    };
+    let views_with = |right: PointKind| {
+        let mut views = [0, 1].map(|_| view_of(&set, [1.8, 1.0, 1.6], Some(0)));
+        views[0].candidates[0].next_point = Some(NextPoint {
+            pixel: [300.0, 400.0],
+            kind: PointKind::LowestPoint,
+        });
+        views[1].candidates[0].next_point = Some(NextPoint {
+            pixel: [280.0, 150.0],
+            kind: right,
+        });
+        views
+    };
+    let decision = decide(&views_with(shoulder), &set, &params);
+    let next = decision.chosen.as_ref().and_then(|c| c.next.clone());
+    assert!(
+        matches!(next, Some(NextTarget::Disagree { .. })),
+        "{next:?}"
+    );
+    assert!(
+        decision.reason.contains(
+            "the views name different next points (left the lowest point, right left_shoulder)"
+        ),
+        "{}",
+        decision.reason
+    );
+    // Both naming the lowest point: agreed, and the reason says nothing of it.
+    let decision = decide(&views_with(PointKind::LowestPoint), &set, &params);
+    let next = decision.chosen.as_ref().and_then(|c| c.next.clone());
+    assert!(matches!(next, Some(NextTarget::Agreed(_))), "{next:?}");
+    assert_eq!(decision.reason, "left and right views agree");
+}
+
+#[test]
+fn an_observation_no_state_fits_does_not_match_the_garment() {
+    let set = three_holds();
+    let params = EstimateParams::default();
+    // Below the threshold in both views: no decision, and why.
+    let low = [0, 1].map(|_| view_of(&set, [1.2, 1.0, 1.1], Some(0)));
+    let decision = decide(&low, &set, &params);
+    assert!(decision.chosen.is_none());
+    assert_eq!(decision.confidence, 0.0);
+    assert!(
+        decision
+            .reason
+            .starts_with("does not match this garment: the best overlap ratio R is 1.20"),
+        "{}",
+        decision.reason
+    );
+    // A right state's R decides as before.
+    let good = [0, 1].map(|_| view_of(&set, [1.6, 1.0, 1.1], Some(0)));
+    assert!(decide(&good, &set, &params).chosen.is_some());
 }
 
 #[test]

@@ -133,6 +133,11 @@ pub struct SizeDef {
 /// No part of a garment is longer than this; a longer size is a typo.
 pub const MAX_SIZE_M: f64 = 3.0;
 
+/// No part of a garment the robot handles is shorter than this (a doll's
+/// sleeve is wider); a shorter size is a unit slip (millimetres written as
+/// kilometres, say), and its prediction set hangs unconverged.
+pub const MIN_SIZE_M: f64 = 0.01;
+
 /// A style's sizes, metres, by name; always complete and valid for its style.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(transparent)]
@@ -195,6 +200,12 @@ impl Sizes {
             }
             if value > MAX_SIZE_M {
                 return Err(bad(name, format!("longer than {MAX_SIZE_M} m")));
+            }
+            if value < MIN_SIZE_M {
+                return Err(bad(
+                    name,
+                    format!("shorter than {MIN_SIZE_M} m; sizes are in metres"),
+                ));
             }
         }
         let must_be_less = |small: &str, large: &str| {

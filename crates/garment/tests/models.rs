@@ -175,6 +175,13 @@ fn impossible_sizes_are_refused_naming_the_field() {
         (Style::Pullover, "trunk_length_m", -0.5, "must be positive"),
         (Style::Pullover, "sleeve_length_m", f64::NAN, "not a number"),
         (Style::Pullover, "sleeve_length_m", 3.5, "longer than 3 m"),
+        // A 0.5 mm pullover: a unit slip, not a garment.
+        (
+            Style::Pullover,
+            "trunk_width_m",
+            0.0005,
+            "shorter than 0.01 m",
+        ),
         (
             Style::Pullover,
             "neck_width_m",
