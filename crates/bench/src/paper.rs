@@ -677,6 +677,7 @@ fn run_material(
                     &json_path,
                     &result,
                     estimator.timings(),
+                    estimator.warnings(),
                     json!({"scene": dir.display().to_string()}),
                 )
                 .map_err(|e| failed(e.to_string()))?;

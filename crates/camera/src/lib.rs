@@ -107,6 +107,9 @@ pub enum CameraError {
         /// Iterations taken.
         iterations: usize,
     },
+    /// A rig whose values are valid numbers but no real rig's.
+    #[error("implausible rig: {0}")]
+    Implausible(String),
     /// A rig cannot be placed as asked.
     #[error("cannot place the rig: {0}")]
     Placement(&'static str),

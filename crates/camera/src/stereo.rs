@@ -522,6 +522,35 @@ impl StereoRig {
         })
     }
 
+    /// Refuses a rig no cell has, though each number is valid: a camera
+    /// farther than [`MAX_CAMERA_DISTANCE_M`] from the world origin, a
+    /// baseline over [`MAX_BASELINE_M`], or a lens whose distortion scales
+    /// the image's edge by more than [`MAX_DISTORTION_SCALE`] either way
+    /// (or cannot be inverted there though it does not fold). Each is a unit
+    /// or format slip, and an estimate on it would be silently wrong.
+    pub fn check_plausible(&self) -> Result<(), CameraError> {
+        let implausible = |why: String| Err(CameraError::Implausible(why));
+        for (name, cam) in [("left", &self.left), ("right", &self.right)] {
+            // The largest coordinate: a norm of 1e308 would overflow.
+            let distance = cam.centre_in_world().coords.amax();
+            if distance > MAX_CAMERA_DISTANCE_M {
+                return implausible(format!(
+                    "the {name} camera is {distance:.3e} m from the world origin (at most {MAX_CAMERA_DISTANCE_M} m): check world_from_left is in metres"
+                ));
+            }
+            if let Some(why) = implausible_distortion(cam) {
+                return implausible(format!("the {name} camera's distortion {why}"));
+            }
+        }
+        let baseline_m = self.baseline_m();
+        if baseline_m > MAX_BASELINE_M {
+            return implausible(format!(
+                "the baseline is {baseline_m:.3e} m (at most {MAX_BASELINE_M} m): was the translation given in millimetres? (drape rig --t-unit mm)"
+            ));
+        }
+        Ok(())
+    }
+
     /// Sizes, fields of view, rectification and warnings; see [`RigReport`].
     pub fn report(&self) -> RigReport {
         let right_from_left = self.right_from_left();
@@ -629,10 +658,97 @@ impl StereoRig {
     }
 }
 
+/// No camera of a cell is farther from the world origin than this, metres:
+/// a kilometre is beyond any robot's workspace, and a frame that far is a
+/// unit slip.
+pub const MAX_CAMERA_DISTANCE_M: Real = 1000.0;
+
+/// No stereo head is wider than this, metres.
+pub const MAX_BASELINE_M: Real = 10.0;
+
+/// The most a lens may scale the radius of a point at the image's edge,
+/// either way: strong wide-angle lenses in OpenCV's five-coefficient model
+/// stay within 0.5 to 1.5; 4 is a model for another lens, resolution or
+/// unit (k1 = 10⁶ scales the corner by hundreds).
+pub const MAX_DISTORTION_SCALE: Real = 4.0;
+
+/// Why `camera`'s distortion is no real lens's, if it is not: checked at
+/// the image's corners and edge midpoints.
+fn implausible_distortion(camera: &Camera) -> Option<String> {
+    let k = camera.intrinsics();
+    let (w, h) = (k.width_px as Real - 0.5, k.height_px as Real - 0.5);
+    let edge = [
+        (-0.5, -0.5),
+        (w, -0.5),
+        (-0.5, h),
+        (w, h),
+        (k.cx, -0.5),
+        (k.cx, h),
+        (-0.5, k.cy),
+        (w, k.cy),
+    ];
+    for (u, v) in edge {
+        let pixel = Point2::new(u, v);
+        let distorted = k.normalized_from_pixel(&pixel).coords.norm();
+        match camera.undistort_normalized(&pixel) {
+            Ok(ideal) => {
+                let ideal = ideal.coords.norm();
+                if distorted < 1e-9 || ideal < 1e-9 {
+                    continue;
+                }
+                let scale = distorted / ideal;
+                if !(1.0 / MAX_DISTORTION_SCALE..=MAX_DISTORTION_SCALE).contains(&scale) {
+                    return Some(format!(
+                        "scales pixel ({u}, {v})'s radius by {scale:.3e} (a lens's is within 1/{MAX_DISTORTION_SCALE} to {MAX_DISTORTION_SCALE}): coefficients of another model or resolution?"
+                    ));
+                }
+            }
+            // A fold inside the image is a warning of the report.
+            Err(_) if camera.fold_radius_sq().is_finite() => {}
+            Err(_) => {
+                return Some(format!(
+                    "cannot be inverted at pixel ({u}, {v}): coefficients of another model or resolution?"
+                ));
+            }
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn implausible_rigs_are_refused_and_real_ones_pass() {
+        let rig = calibrated_rig();
+        assert!(rig.check_plausible().is_ok());
+        let mut lens = *rig.left().distortion();
+        lens.k1 = 1e6;
+        let wild = Camera::new(*rig.left().intrinsics(), lens, *rig.left().world_from_camera())
+            .unwrap();
+        let bad = StereoRig::from_cameras(wild, rig.right().clone()).unwrap();
+        let e = bad.check_plausible().unwrap_err().to_string();
+        assert!(e.contains("left camera's distortion"), "{e}");
+        let far = Pose::translation(1e308, 0.0, 0.0) * rig.left().world_from_camera();
+        let moved = StereoRig::from_cameras(
+            rig.left().with_world_from_camera(far),
+            rig.right().with_world_from_camera(far * rig.right_from_left().inverse()),
+        )
+        .unwrap();
+        let e = moved.check_plausible().unwrap_err().to_string();
+        assert!(e.contains("m from the world origin"), "{e}");
+        let wide = StereoRig::new(
+            rig.left().clone(),
+            *rig.right().intrinsics(),
+            *rig.right().distortion(),
+            Pose::translation(-120.0, 0.0, 0.0),
+        )
+        .unwrap();
+        let e = wide.check_plausible().unwrap_err().to_string();
+        assert!(e.contains("--t-unit mm"), "{e}");
+    }
 
     fn calibrated_rig() -> StereoRig {
         let kl = Intrinsics {

@@ -137,7 +137,13 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
     crate::create_output_folder("--out", &estimate_dir)?;
     let inputs = serde_json::json!({"scene": scene_dir.display().to_string()});
     let json = estimate_dir.join("estimate.json").display().to_string();
-    drape_io::estimate::write_estimate(&json, &result, estimator.timings(), inputs)?;
+    drape_io::estimate::write_estimate(
+        &json,
+        &result,
+        estimator.timings(),
+        estimator.warnings(),
+        inputs,
+    )?;
     let figures = overlay::figures(
         &looks,
         &estimator,

@@ -173,8 +173,12 @@ pub struct Estimated {
     pub estimator: Estimator,
     /// The estimate.
     pub result: drape_estimate::StateEstimate,
-    /// The output folder (created).
+    /// The output folder (checked, not created: [`crate::output::Staged`]
+    /// writes it).
     pub out: PathBuf,
+    /// What was doubtful about the inputs, each a sentence (printed, and
+    /// written in `estimate.json`).
+    pub warnings: Vec<String>,
     /// What it was made from, for the output files' `inputs`.
     pub record: serde_json::Value,
     /// Where the prediction set came from.
@@ -252,7 +256,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
     let looks: Vec<Observation> = std::iter::once(first).chain(further).collect();
     let set_states = set.states.len();
     let mut estimator = Estimator::new(set, model, params).context("estimate")?;
-    crate::create_output_folder("--out", &inputs.out)?;
+    crate::output::check_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
     let result = estimator.estimate(&looks).map_err(|e| {
         // A further look's trouble names its folder too.
@@ -266,6 +270,10 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         }
     })?;
     let seconds = start.elapsed().as_secs_f64();
+    let warnings = warnings(&estimator, &looks);
+    for warning in &warnings {
+        eprintln!("drape: warning: {warning}");
+    }
     let record = json!({
         "left": name(&inputs.left),
         "right": name(&inputs.right),
@@ -286,20 +294,40 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         estimator,
         result,
         out: inputs.out,
+        warnings,
         record,
         source: source.to_string(),
         seconds,
     })
 }
 
-/// Writes `estimate.json` and the estimate's figures into the output
-/// folder; returns the JSON file's path.
-pub fn write_outputs(estimated: &Estimated) -> Result<String> {
-    let json_path = name(&estimated.out.join("estimate.json"));
+/// The estimator's warnings, then each look's rig's (a lens that folds
+/// inside the image, say).
+fn warnings(estimator: &Estimator, looks: &[Observation]) -> Vec<String> {
+    let mut warnings = estimator.warnings().to_vec();
+    for (k, look) in looks.iter().enumerate() {
+        for warning in look.rig.report().warnings {
+            let warning = match k {
+                0 => format!("the rig: {warning}"),
+                _ => format!("look {}'s rig: {warning}", k + 1),
+            };
+            if !warnings.contains(&warning) {
+                warnings.push(warning);
+            }
+        }
+    }
+    warnings
+}
+
+/// Writes `estimate.json` and the estimate's figures into `dir` (a staging
+/// folder, moved to the output folder once everything is written).
+pub fn write_outputs(estimated: &Estimated, dir: &Path) -> Result<()> {
+    let json_path = name(&dir.join("estimate.json"));
     drape_io::estimate::write_estimate(
         &json_path,
         &estimated.result,
         estimated.estimator.timings(),
+        &estimated.warnings,
         estimated.record.clone(),
     )?;
     let figures = overlay::figures(
@@ -309,16 +337,19 @@ pub fn write_outputs(estimated: &Estimated) -> Result<String> {
         CONTACT_SHEET_CANDIDATES,
     );
     for (file, image) in figures {
-        write_png(&name(&estimated.out.join(file)), &image)?;
+        write_png(&name(&dir.join(file)), &image)?;
     }
-    Ok(json_path)
+    Ok(())
 }
 
 /// Runs Section IV on one stereo pair (and any further looks) and writes the
 /// estimate and figures.
 pub fn run(args: Args) -> Result<String> {
     let estimated = estimate(&args, "estimate")?;
-    let json_path = write_outputs(&estimated)?;
+    let stage = crate::output::Staged::begin("--out", &estimated.out)?;
+    write_outputs(&estimated, stage.path())?;
+    stage.commit(crate::output::estimate_file)?;
+    let json_path = name(&estimated.out.join("estimate.json"));
     let result = &estimated.result;
     let verdict = verdict(result);
     let look_count = match result.further_looks.len() {

@@ -35,7 +35,6 @@ pub fn run(args: GraspArgs) -> Result<String> {
         params.jaw_depth_m = depth;
     }
     let estimated = estimate::estimate(&args.estimate, "grasp")?;
-    estimate::write_outputs(&estimated)?;
     let look = &estimated.looks[0];
     let estimator = &estimated.estimator;
     let start = std::time::Instant::now();
@@ -48,8 +47,10 @@ pub fn run(args: GraspArgs) -> Result<String> {
     )
     .with_context(|| format!("grasp: {}", estimate::verdict(&estimated.result)))?;
     let seconds = start.elapsed().as_secs_f64();
-    let out = &estimated.out;
-    let path = |file: &str| out.join(file).display().to_string();
+    // The estimate's files and the plan's are written together, or none.
+    let stage = crate::output::Staged::begin("--out", &estimated.out)?;
+    estimate::write_outputs(&estimated, stage.path())?;
+    let path = |file: &str| stage.path().join(file).display().to_string();
     drape_io::grasp::write_grasp(
         &path("grasp.json"),
         &plan,
@@ -60,6 +61,8 @@ pub fn run(args: GraspArgs) -> Result<String> {
     let [left, right] = drape_grasp::overlay::grasp_figures(look, &plan);
     write_png(&path("grasp_left.png"), &left)?;
     write_png(&path("grasp_right.png"), &right)?;
+    stage.commit(crate::output::estimate_file)?;
+    let path = |file: &str| estimated.out.join(file).display().to_string();
     Ok(format!(
         "grasp: {}; {} ({:.1} ms) (wrote {})",
         estimate::verdict(&estimated.result),

@@ -12,6 +12,7 @@ mod demo;
 mod estimate;
 mod garment;
 mod grasp;
+mod output;
 mod predict;
 mod rig;
 mod scene;

@@ -30,7 +30,7 @@ pub struct Args {
 /// Computes the prediction set, writes it and its figure.
 pub fn run(args: Args) -> Result<String> {
     let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
-    crate::create_output_folder("--out", &args.out)?;
+    crate::output::check_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
     if args.model == PredictionModel::Cloth {
         eprintln!(
@@ -39,13 +39,22 @@ pub fn run(args: Args) -> Result<String> {
     }
     let cloth = drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M);
     let set = args.model.predict(&spec, args.holds, &cloth)?;
+    // Refused before anything is written; some unconverged states are
+    // written (each state's `converged` says which) and said.
+    let warning = set.convergence()?;
+    if let Some(warning) = &warning {
+        eprintln!("drape: warning: {warning}");
+    }
     let seconds = start.elapsed().as_secs_f64();
-    let json = args.out.join("prediction.json").display().to_string();
-    drape_io::prediction::write_prediction(&json, &set)?;
+    let stage = crate::output::Staged::begin("--out", &args.out)?;
+    let staged = stage.path().join("prediction.json").display().to_string();
+    drape_io::prediction::write_prediction(&staged, &set)?;
     let model = GarmentModel::build(&spec)?;
-    let svg = args.out.join("prediction.svg");
+    let svg = stage.path().join("prediction.svg");
     std::fs::write(&svg, prediction_svg(&model, &set))
         .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+    stage.commit(crate::output::prediction_file)?;
+    let json = args.out.join("prediction.json").display().to_string();
     let worst = set
         .states
         .iter()

@@ -270,7 +270,9 @@ fn write_json(path: &Path, value: &Value) -> Result<()> {
 
 fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Result<String> {
     let loaded = source.load(spec)?;
-    let pairs = rig_points::read_pairs(&pairs.display().to_string())?;
+    let pairs_path = pairs.display().to_string();
+    let pairs = rig_points::read_pairs(&pairs_path)?;
+    rig_points::check_pairs_in_images(&pairs_path, &pairs, &loaded.rig)?;
     let triangulations: Vec<_> = pairs
         .iter()
         .map(|pair| match pair {

@@ -84,19 +84,21 @@ pub fn run(args: Args) -> Result<String> {
         amplitude_m: RUFFLE_AMPLITUDE_M,
         seed,
     });
-    crate::create_output_folder("--out", &args.out)?;
+    crate::output::check_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
     let scene = make_scene(&spec, args.hold, &params, args.seed)?;
     let seconds = start.elapsed().as_secs_f64();
-    drape_io::scene::write_scene(&scene, &args.out)?;
-    // Looks of an earlier scene in this folder would be read as this one's.
-    drape_io::scene::remove_looks(&args.out)?;
+    // Written whole: looks, an estimate or a grasp of an earlier scene in
+    // this folder would be read as this one's, so they go.
+    let stage = crate::output::Staged::begin("--out", &args.out)?;
+    drape_io::scene::write_scene(&scene, stage.path())?;
     for (k, turn) in args.turn.iter().enumerate() {
         let number = k + 2;
         let seed = look_seed(args.seed, number);
         let look = turned_look(&scene, &params.render, turn.to_radians(), seed);
-        drape_io::scene::write_look(&look, &args.out, number)?;
+        drape_io::scene::write_look(&look, stage.path(), number)?;
     }
+    stage.commit(crate::output::scene_file)?;
     let settle = &scene.hold.settle;
     Ok(format!(
         "scene {} held at {}{} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s, {} look(s) -> {}",

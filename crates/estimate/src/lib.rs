@@ -152,7 +152,8 @@ pub struct Estimator {
 
 impl Estimator {
     /// An estimator of `model`'s states in `set`; fails when the set is of
-    /// another style or other sizes ([`plausibility::check_set_matches`]) or
+    /// another style or other sizes ([`plausibility::check_set_matches`]),
+    /// when most of its states did not converge, or when
     /// a target part (`params.targets`, or the style's [`default_targets`])
     /// does not exist.
     pub fn new(
@@ -167,7 +168,9 @@ impl Estimator {
             });
         }
         plausibility::check_set_matches(&set, &model)?;
-        let set_warnings = plausibility::unconverged_warning(&set)
+        let set_warnings = set
+            .convergence()
+            .map_err(|e| EstimateError::Prediction(e.to_string()))?
             .into_iter()
             .collect();
         let names = match params.targets.is_empty() {
@@ -246,6 +249,7 @@ impl Estimator {
         let first_grip_px = scoring::grip_pixels(first)?;
         let further_grip_px = further_grip_pixels(further)?;
         plausibility::check_distinct_looks(&looks[..1 + further.len()])?;
+        plausibility::check_not_swapped(&first.images, first_grip_px)?;
         let mut timings = Timings::default();
         let mut counters = self.take_counters(first);
         let scoring = Scoring {

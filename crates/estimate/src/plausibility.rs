@@ -5,7 +5,7 @@
 
 use drape_garment::GarmentModel;
 use drape_geom::{Point2, Real};
-use drape_imaging::Mask;
+use image::RgbImage;
 use drape_predict::PredictionSet;
 
 use crate::{EstimateError, Observation};
@@ -35,25 +35,6 @@ pub fn check_set_matches(set: &PredictionSet, model: &GarmentModel) -> Result<()
         }
     }
     Ok(())
-}
-
-/// A warning when some of the set's states did not converge (the estimate
-/// still ranks them, but their shapes are not the garment's).
-pub fn unconverged_warning(set: &PredictionSet) -> Option<String> {
-    let unconverged: Vec<String> = set
-        .states
-        .iter()
-        .filter(|s| !s.diagnostics.converged)
-        .map(|s| s.held.to_string())
-        .collect();
-    match unconverged.len() {
-        0 => None,
-        n => Some(format!(
-            "{n} of {} predicted states did not converge ({}); their shapes may be wrong",
-            set.states.len(),
-            unconverged.join(", ")
-        )),
-    }
 }
 
 /// Two looks whose left cameras see the grip from within this distance
@@ -91,74 +72,97 @@ fn same_view(a: &Observation, b: &Observation) -> bool {
     moved < SAME_VIEW_M && turned < SAME_VIEW_RAD
 }
 
-/// How much smaller the swapped reading's disagreement must be than the
-/// given one's to call the images swapped: half, so that a garment hanging
-/// a little in front of or behind the grip (its disparity 20 % off the
-/// grip's at 1.5 m) never trips it.
-const SWAP_MARGIN: Real = 0.5;
-
 /// The least disparity of the grip, pixels, at which a swap can be told:
 /// below it, the two readings differ by less than the garment's own depth
 /// spread.
 const SWAP_MIN_DISPARITY_PX: Real = 8.0;
 
+/// The fractions of the grip's disparity tried as the images' shift, from
+/// as swapped (−1.5) to as given (1.5). A garment hanging about the grip
+/// shifts by about 1; swapped, by about −1; a far background by about 0.
+const SWAP_SCAN: Real = 1.5;
+
+/// The shift, in fractions of the grip's disparity, beyond which the
+/// images are taken as swapped: halfway from still (0) to swapped (−1), so
+/// that a textured background at infinity (0) never trips it.
+const SWAP_THRESHOLD: Real = -0.5;
+
 /// Refuses left and right images that are swapped. The garment hangs about
-/// the grip, so between the two images its region moves about as the grip's
-/// projection does (the grip's disparity). Swapped, it moves the other way.
+/// the grip, so the right image is about the left one shifted as the
+/// grip's projection is (its disparity, `grip_px[1] − grip_px[0]`).
+/// Swapped, it is shifted the other way. The shift is found by the least
+/// mean grey difference along that direction.
 pub fn check_not_swapped(
+    images: &[RgbImage; 2],
     grip_px: [Option<Point2>; 2],
-    regions: [Option<&Mask>; 2],
 ) -> Result<(), EstimateError> {
-    let ([Some(gl), Some(gr)], [Some(ml), Some(mr)]) = (grip_px, regions) else {
+    let [Some(gl), Some(gr)] = grip_px else {
         return Ok(());
     };
-    let (Some(cl), Some(cr)) = (centroid(ml), centroid(mr)) else {
-        return Ok(());
-    };
-    let expected = gr - gl;
-    if expected.norm() < SWAP_MIN_DISPARITY_PX {
+    let disparity = gr - gl;
+    let length = disparity.norm();
+    if length < SWAP_MIN_DISPARITY_PX {
         return Ok(());
     }
-    let observed = cr - cl;
-    let as_given = (observed - expected).norm();
-    let as_swapped = (observed + expected).norm();
-    if as_swapped < SWAP_MARGIN * as_given {
-        return Err(EstimateError::SwappedViews {
-            observed_px: observed.x,
-            expected_px: expected.x,
-        });
+    let steps = (SWAP_SCAN * length).ceil() as i64;
+    let best = (-steps..=steps)
+        .map(|i| i as Real / length)
+        .map(|t| (t, shifted_difference(images, disparity * t)))
+        .filter_map(|(t, d)| Some((t, d?)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match best {
+        Some((t, _)) if t < SWAP_THRESHOLD => Err(EstimateError::SwappedViews {
+            observed_px: disparity.x * t,
+            expected_px: disparity.x,
+        }),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
-/// The mean pixel of a mask's set pixels.
-fn centroid(mask: &Mask) -> Option<Point2> {
-    let (mut sum_u, mut sum_v, mut n) = (0.0, 0.0, 0usize);
-    for (i, _) in mask.as_slice().iter().enumerate().filter(|(_, b)| **b) {
-        sum_u += (i % mask.width()) as Real;
-        sum_v += (i / mask.width()) as Real;
-        n += 1;
+/// The mean absolute grey difference between the left image and the right
+/// one shifted by `shift` pixels, over every second pixel both cover.
+fn shifted_difference(images: &[RgbImage; 2], shift: drape_geom::Vector2) -> Option<Real> {
+    let [left, right] = images;
+    let grey = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
+    let (du, dv) = (shift.x.round() as i64, shift.y.round() as i64);
+    let (w, h) = (left.width() as i64, left.height() as i64);
+    let (rw, rh) = (right.width() as i64, right.height() as i64);
+    let (mut sum, mut n) = (0i64, 0i64);
+    for v in (0..h).step_by(2) {
+        for u in (0..w).step_by(2) {
+            let (ru, rv) = (u + du, v + dv);
+            if (0..rw).contains(&ru) && (0..rh).contains(&rv) {
+                let a = grey(left.get_pixel(u as u32, v as u32));
+                let b = grey(right.get_pixel(ru as u32, rv as u32));
+                sum += (a - b).abs() as i64;
+                n += 1;
+            }
+        }
     }
-    (n > 0).then(|| Point2::new(sum_u / n as Real, sum_v / n as Real))
+    (n > 0).then(|| sum as Real / n as Real)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn blob(u0: usize) -> Mask {
-        Mask::from_fn(200, 100, |u, v| (u0..u0 + 20).contains(&u) && v < 50)
+    /// A 20-pixel square at column `u0` on black.
+    fn blob(u0: u32) -> RgbImage {
+        RgbImage::from_fn(200, 100, |u, v| {
+            let on = (u0..u0 + 20).contains(&u) && v < 50;
+            image::Rgb(if on { [200, 50, 50] } else { [0, 0, 0] })
+        })
     }
 
     #[test]
-    fn a_region_moving_against_the_grips_disparity_is_swapped() {
+    fn images_shifted_against_the_grips_disparity_are_swapped() {
         let grip = [Some(Point2::new(100.0, 0.0)), Some(Point2::new(60.0, 0.0))];
         let (left, right) = (blob(90), blob(50));
-        assert!(check_not_swapped(grip, [Some(&left), Some(&right)]).is_ok());
-        let e = check_not_swapped(grip, [Some(&right), Some(&left)]).unwrap_err();
+        assert!(check_not_swapped(&[left.clone(), right.clone()], grip).is_ok());
+        let e = check_not_swapped(&[right.clone(), left.clone()], grip).unwrap_err();
         assert!(e.to_string().contains("swapped"), "{e}");
         // A disparity too small to tell passes either way.
         let near = [Some(Point2::new(100.0, 0.0)), Some(Point2::new(96.0, 0.0))];
-        assert!(check_not_swapped(near, [Some(&right), Some(&left)]).is_ok());
+        assert!(check_not_swapped(&[right, left], near).is_ok());
     }
 }

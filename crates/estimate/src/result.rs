@@ -339,6 +339,9 @@ pub enum EstimateError {
         /// The garment's, metres.
         garment: Real,
     },
+    /// The prediction set is unusable.
+    #[error("the prediction set: {0}")]
+    Prediction(String),
     /// A look is taken from where an earlier one was.
     #[error(
         "look {look} is look {of} again (the cameras see the grip from the same place): give a look after the gripper turned the garment, or leave it out"

@@ -24,6 +24,7 @@
 //!            "right": {...}},
 //!  "further_looks": [{"left": {...}, "right": {...}}, ...],
 //!  "timing_s": {"observed_region": 0.001, ...},
+//!  "warnings": ["2 of 59 predicted states did not converge (...)", ...],
 //!  "inputs": {...}}
 //! ```
 //!
@@ -44,7 +45,9 @@
 //! not exist (the grip's pixel in a view that does not see it) is `null`.
 //! `further_looks` holds the views of each look after the first, in the same
 //! form, none chosen (empty for one stereo pair). `timing_s` is seconds per
-//! step ([`drape_estimate::Timings`]).
+//! step ([`drape_estimate::Timings`]). `warnings` lists, a sentence each,
+//! what was doubtful about the inputs though the estimate was made (empty
+//! when nothing was; optional on reading, for files written before it).
 //! `inputs` records what the estimate was run on (file names, the prediction
 //! set's source); its content is free.
 
@@ -58,9 +61,14 @@ pub const FORMAT: &str = "drape.estimate/1";
 
 const VIEWS: [&str; 2] = ["left", "right"];
 
-/// The JSON of an estimate and its timings; `inputs` is stored under
-/// `"inputs"`.
-pub fn estimate_to_value(estimate: &StateEstimate, timings: &Timings, inputs: Value) -> Value {
+/// The JSON of an estimate, its timings and warnings; `inputs` is stored
+/// under `"inputs"`.
+pub fn estimate_to_value(
+    estimate: &StateEstimate,
+    timings: &Timings,
+    warnings: &[String],
+    inputs: Value,
+) -> Value {
     let per_view = |pair: Value| -> Value {
         match pair {
             Value::Array(items) if items.len() == 2 => {
@@ -97,6 +105,7 @@ pub fn estimate_to_value(estimate: &StateEstimate, timings: &Timings, inputs: Va
         "views": views,
         "further_looks": further_looks,
         "timing_s": timing,
+        "warnings": warnings,
         "inputs": inputs,
     })
 }
@@ -106,15 +115,16 @@ pub fn write_estimate(
     path: &str,
     estimate: &StateEstimate,
     timings: &Timings,
+    warnings: &[String],
     inputs: Value,
 ) -> Result<(), FileError> {
-    write_json(path, &estimate_to_value(estimate, timings, inputs))
+    write_json(path, &estimate_to_value(estimate, timings, warnings, inputs))
 }
 
 /// Reads an estimate file and checks the keys scripts rely on: `format`,
 /// `decision.state` (a node number or null), `decision.confidence`,
 /// `decision.reason`, `views.left`, `views.right` (each with a list of
-/// `candidates`) and `timing_s`.
+/// `candidates`), `timing_s`, and `warnings` if present.
 pub fn read_estimate(path: &str) -> Result<Value, FileError> {
     let value = read_json(path)?;
     check_format(path, &value, FORMAT)?;
@@ -162,5 +172,13 @@ pub fn read_estimate(path: &str) -> Result<Value, FileError> {
         }
     }
     object(value.get("timing_s").unwrap_or(&Value::Null), "timing_s")?;
+    let strings = |w: &Value| w.as_array().is_some_and(|a| a.iter().all(Value::is_string));
+    if value.get("warnings").is_some_and(|w| !strings(w)) {
+        return Err(FileError::field(
+            path,
+            "warnings",
+            "not a list of sentences",
+        ));
+    }
     Ok(value)
 }

@@ -181,6 +181,21 @@ pub struct LoadedRig {
 /// competition observation), or two files joined by a comma (an OpenCV
 /// intrinsics/extrinsics pair or a ROS camera_info pair, left first).
 pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFileError> {
+    let loaded = read_rig_as_given(spec, options)?;
+    // Valid numbers can still be no real rig's (a unit slip): refused here,
+    // so that every reader of a rig refuses it alike.
+    loaded
+        .rig
+        .check_plausible()
+        .map_err(|e| RigFileError::Unrecognised {
+            path: spec.to_string(),
+            reason: e.to_string(),
+        })?;
+    Ok(loaded)
+}
+
+/// [`read_rig`] before the plausibility check.
+fn read_rig_as_given(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFileError> {
     if let Some((first, second)) = spec.split_once(',') {
         let docs = [read_doc(first.trim())?, read_doc(second.trim())?];
         if docs.iter().all(crate::ros::is_camera_info) {
@@ -199,7 +214,7 @@ pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFi
         // A `drape scene` folder keeps its rig as rig.json.
         let scene_rig = std::path::Path::new(spec).join("rig.json");
         if scene_rig.is_file() {
-            return read_rig(&scene_rig.display().to_string(), options);
+            return read_rig_as_given(&scene_rig.display().to_string(), options);
         }
         return crate::cloth_competition::read_rig_dir(spec);
     }

@@ -65,6 +65,41 @@ pub fn read_pairs(path: &str) -> Result<Vec<[Option<Point2>; 2]>, RigFileError> 
         .collect()
 }
 
+/// How far outside its image a pixel may lie, pixels: a corner detector's
+/// subpixel result at the border; farther, the pixel was not seen in that
+/// image (another resolution, or the columns swapped with the rows).
+pub const PIXEL_MARGIN_PX: f64 = 1.0;
+
+/// Refuses a pixel of `pairs` (read from `path`) that lies outside its
+/// camera's image by more than [`PIXEL_MARGIN_PX`].
+pub fn check_pairs_in_images(
+    path: &str,
+    pairs: &[[Option<Point2>; 2]],
+    rig: &drape_camera::StereoRig,
+) -> Result<(), RigFileError> {
+    let cameras = [("left", rig.left()), ("right", rig.right())];
+    for (i, pair) in pairs.iter().enumerate() {
+        for ((view, camera), pixel) in cameras.iter().zip(pair) {
+            let Some(p) = pixel else { continue };
+            let (w, h) = camera.image_size();
+            let m = PIXEL_MARGIN_PX + 0.5;
+            let inside = (-m..w as f64 - 1.0 + m).contains(&p.x)
+                && (-m..h as f64 - 1.0 + m).contains(&p.y);
+            if !inside {
+                return Err(RigFileError::Invalid {
+                    path: path.to_string(),
+                    field: format!("pairs[{i}].{view}"),
+                    reason: format!(
+                        "pixel ({}, {}) is outside the {view} camera's {w}x{h} image; give pixels of the images the rig was calibrated for",
+                        p.x, p.y
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The pairs document.
 pub fn pairs_to_value(pairs: &[[Option<Point2>; 2]]) -> Value {
     let px = |p: &Option<Point2>| p.map_or(Value::Null, |p| json!([p.x, p.y]));

@@ -176,11 +176,13 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
         &path,
         &sample_estimate(),
         &sample_timings(),
+        &["a warning".to_string()],
         json!({"left": "left.png"}),
     )
     .unwrap();
     let value = read_estimate(&path).unwrap();
     assert_eq!(value["format"], "drape.estimate/1");
+    assert_eq!(value["warnings"], json!(["a warning"]));
     assert_eq!(value["procedure"], "extended");
     assert_eq!(value["decision"]["state"], 13);
     assert_eq!(value["decision"]["confidence"], 0.8);
@@ -212,12 +214,18 @@ fn estimate_files_without_the_required_keys_are_refused() {
     let dir = temp_dir("estimate-bad");
     let path = s(&dir.join("estimate.json"));
     let mut good =
-        drape_io::estimate::estimate_to_value(&sample_estimate(), &sample_timings(), json!({}));
+        drape_io::estimate::estimate_to_value(
+        &sample_estimate(),
+        &sample_timings(),
+        &[],
+        json!({}),
+    );
     for (field, breaks) in [
         ("format", json!("drape.prediction/1")),
         ("decision.state", json!(0)),
         ("decision.confidence", json!("high")),
         ("views.right.candidates", json!({})),
+        ("warnings", json!("none")),
     ] {
         let mut bad = good.clone();
         let mut slot = &mut bad;

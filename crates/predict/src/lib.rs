@@ -153,9 +153,46 @@ pub struct PredictionSet {
     pub states: Vec<PredictedState>,
 }
 
+impl PredictionSet {
+    /// Whether the set's shapes are the garment's hanging shapes: `Ok(None)`
+    /// when every state converged, a warning naming the holds that did not
+    /// when some did not (their shapes may be wrong, the rest are usable),
+    /// and an error when more than half did not: such a set predicts
+    /// nothing (a garment of absurd sizes or material, usually).
+    pub fn convergence(&self) -> Result<Option<String>, PredictError> {
+        let unconverged: Vec<String> = self
+            .states
+            .iter()
+            .filter(|s| !s.diagnostics.converged)
+            .map(|s| s.held.to_string())
+            .collect();
+        let n = unconverged.len();
+        let of = self.states.len();
+        if 2 * n > of {
+            return Err(PredictError::Unconverged { unconverged: n, of });
+        }
+        Ok((n > 0).then(|| {
+            format!(
+                "{n} of {of} predicted states did not converge ({}); their shapes may be wrong",
+                unconverged.join(", ")
+            )
+        }))
+    }
+}
+
 /// Why a prediction set cannot be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PredictError {
+    /// Most of the states did not converge.
+    #[error(
+        "{unconverged} of {of} predicted states did not converge: the garment's sizes or material are likely wrong; check the garment file"
+    )]
+    Unconverged {
+        /// How many did not.
+        unconverged: usize,
+        /// Of how many.
+        of: usize,
+    },
     /// The garment is invalid.
     #[error(transparent)]
     Garment(#[from] GarmentError),
