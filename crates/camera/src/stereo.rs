@@ -726,15 +726,20 @@ mod tests {
         assert!(rig.check_plausible().is_ok());
         let mut lens = *rig.left().distortion();
         lens.k1 = 1e6;
-        let wild = Camera::new(*rig.left().intrinsics(), lens, *rig.left().world_from_camera())
-            .unwrap();
+        let wild = Camera::new(
+            *rig.left().intrinsics(),
+            lens,
+            *rig.left().world_from_camera(),
+        )
+        .unwrap();
         let bad = StereoRig::from_cameras(wild, rig.right().clone()).unwrap();
         let e = bad.check_plausible().unwrap_err().to_string();
         assert!(e.contains("left camera's distortion"), "{e}");
         let far = Pose::translation(1e308, 0.0, 0.0) * rig.left().world_from_camera();
         let moved = StereoRig::from_cameras(
             rig.left().with_world_from_camera(far),
-            rig.right().with_world_from_camera(far * rig.right_from_left().inverse()),
+            rig.right()
+                .with_world_from_camera(far * rig.right_from_left().inverse()),
         )
         .unwrap();
         let e = moved.check_plausible().unwrap_err().to_string();

@@ -77,7 +77,13 @@ impl Staged {
         let names = |dir: &Path| -> Result<Vec<String>> {
             let mut names = Vec::new();
             for entry in std::fs::read_dir(dir).with_context(context)? {
-                names.push(entry.with_context(context)?.file_name().to_string_lossy().into());
+                names.push(
+                    entry
+                        .with_context(context)?
+                        .file_name()
+                        .to_string_lossy()
+                        .into(),
+                );
             }
             Ok(names)
         };
@@ -179,7 +185,14 @@ mod tests {
             .collect();
         names.sort();
         assert_eq!(names, ["estimate.json", "notes.txt"]);
-        assert_eq!(std::fs::read_to_string(out.join("estimate.json")).unwrap(), "2");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "a stage is left");
+        assert_eq!(
+            std::fs::read_to_string(out.join("estimate.json")).unwrap(),
+            "2"
+        );
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "a stage is left"
+        );
     }
 }

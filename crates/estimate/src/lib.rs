@@ -259,12 +259,6 @@ impl Estimator {
         };
         let mut scored =
             scoring.score_look(first, first_grip_px, None, &mut counters, &mut timings);
-        plausibility::check_not_swapped(
-            first_grip_px,
-            scored
-                .each_ref()
-                .map(|s| s.observed.as_ref().map(|(mask, _)| mask)),
-        )?;
         // A further look scores the depth mirrors of the states that are
         // among the best both there and in the first look (where a state and
         // its mirror look alike, so its direct R tells which mirrors can

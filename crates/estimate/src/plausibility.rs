@@ -5,8 +5,8 @@
 
 use drape_garment::GarmentModel;
 use drape_geom::{Point2, Real};
-use image::RgbImage;
 use drape_predict::PredictionSet;
+use image::RgbImage;
 
 use crate::{EstimateError, Observation};
 

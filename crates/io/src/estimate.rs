@@ -118,7 +118,10 @@ pub fn write_estimate(
     warnings: &[String],
     inputs: Value,
 ) -> Result<(), FileError> {
-    write_json(path, &estimate_to_value(estimate, timings, warnings, inputs))
+    write_json(
+        path,
+        &estimate_to_value(estimate, timings, warnings, inputs),
+    )
 }
 
 /// Reads an estimate file and checks the keys scripts rely on: `format`,

@@ -83,8 +83,8 @@ pub fn check_pairs_in_images(
             let Some(p) = pixel else { continue };
             let (w, h) = camera.image_size();
             let m = PIXEL_MARGIN_PX + 0.5;
-            let inside = (-m..w as f64 - 1.0 + m).contains(&p.x)
-                && (-m..h as f64 - 1.0 + m).contains(&p.y);
+            let inside =
+                (-m..w as f64 - 1.0 + m).contains(&p.x) && (-m..h as f64 - 1.0 + m).contains(&p.y);
             if !inside {
                 return Err(RigFileError::Invalid {
                     path: path.to_string(),

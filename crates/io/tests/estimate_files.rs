@@ -213,8 +213,7 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
 fn estimate_files_without_the_required_keys_are_refused() {
     let dir = temp_dir("estimate-bad");
     let path = s(&dir.join("estimate.json"));
-    let mut good =
-        drape_io::estimate::estimate_to_value(
+    let mut good = drape_io::estimate::estimate_to_value(
         &sample_estimate(),
         &sample_timings(),
         &[],

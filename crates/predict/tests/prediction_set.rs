@@ -81,3 +81,25 @@ fn every_style_can_be_predicted() {
         }
     }
 }
+
+#[test]
+fn a_set_says_which_states_did_not_converge_and_refuses_when_most_did_not() {
+    let spec = drape_garment::GarmentSpec::with_defaults(drape_garment::Style::Towel);
+    let mut set = drape_predict::predict(&spec, drape_predict::Holds::Nodes, false).unwrap();
+    assert_eq!(set.convergence().unwrap(), None);
+    set.states[1].diagnostics.converged = false;
+    let warning = set.convergence().unwrap().unwrap();
+    assert!(
+        warning.starts_with("1 of 12 predicted states did not converge (node:2)"),
+        "{warning}"
+    );
+    for state in &mut set.states[..7] {
+        state.diagnostics.converged = false;
+    }
+    let error = set.convergence().unwrap_err().to_string();
+    assert!(
+        error.contains("7 of 12 predicted states did not converge"),
+        "{error}"
+    );
+    assert!(error.contains("check the garment file"), "{error}");
+}
