@@ -17,6 +17,13 @@ pub fn check_output_folder(flag: &str, dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         bail!("{flag} {}: is a file, not a folder", dir.display());
     }
+    if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+        bail!(
+            "{flag} {}: {} is a file, not a folder: give a path in a folder",
+            dir.display(),
+            file.display()
+        );
+    }
     Ok(())
 }
 
@@ -43,12 +50,9 @@ impl Staged {
         };
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         let cannot = |e: std::io::Error| {
-            anyhow::anyhow!(
-                "{flag} {}: cannot create the folder: {e}; give a folder you can write",
-                target.display()
-            )
+            anyhow::anyhow!("{flag} {}: cannot create the folder: {e}", target.display())
         };
-        std::fs::create_dir_all(&parent).map_err(cannot)?;
+        drape_io::file_error::create_folder(&parent).map_err(cannot)?;
         if staging.exists() {
             // Left by a killed run with the same process id.
             std::fs::remove_dir_all(&staging).map_err(cannot)?;

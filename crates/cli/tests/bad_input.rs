@@ -203,3 +203,47 @@ fn misspelt_keys_and_doubled_poses_are_refused_in_one_line() {
     );
     assert!(start.elapsed() < Duration::from_secs(30), "something ran");
 }
+
+#[test]
+fn a_refused_rerun_leaves_the_previous_outputs_whole_and_no_partial_files() {
+    let dir = temp_dir("rerun");
+    let scene = copy_scene(&dir);
+    let out = dir.join("out");
+    let s = |p: &std::path::Path| p.display().to_string();
+    let run = |left: &str, right: &str| {
+        Command::new(env!("CARGO_BIN_EXE_drape"))
+            .args(["estimate", "--left", &s(&scene.join(left)), "--right"])
+            .arg(scene.join(right))
+            .args(["--rig", &s(&scene.join("rig.json")), "--grip"])
+            .arg(scene.join("grip.json"))
+            .arg("--garment")
+            .arg(scene.join("garment.json"))
+            .arg("--out")
+            .arg(&out)
+            .env("DRAPE_CACHE", dir.join("cache"))
+            .output()
+            .unwrap()
+    };
+    assert!(run("left.png", "right.png").status.success());
+    let listing = || {
+        let mut names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        names
+    };
+    let (before, json) = (listing(), std::fs::read(out.join("estimate.json")).unwrap());
+    // Swapped images are refused: the first run's files stay as they were.
+    let refused = run("right.png", "left.png");
+    assert_eq!(refused.status.code(), Some(2));
+    assert_eq!(listing(), before);
+    assert_eq!(std::fs::read(out.join("estimate.json")).unwrap(), json);
+    // And no staging folder is left beside the output folder.
+    let left_over: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(left_over.is_empty(), "{left_over:?}");
+}

@@ -184,9 +184,11 @@ pub fn write_rig_dir(dir: &str, rig: &StereoRig) -> Result<(), RigFileError> {
                     .into(),
         });
     }
-    std::fs::create_dir_all(dir).map_err(|source| RigFileError::Write {
-        path: dir.to_string(),
-        source,
+    crate::file_error::create_folder(std::path::Path::new(dir)).map_err(|source| {
+        RigFileError::Write {
+            path: dir.to_string(),
+            source,
+        }
     })?;
     let pretty = |v: &Value| serde_json::to_string_pretty(v).unwrap_or_default();
     write_text(

@@ -139,6 +139,18 @@ pub fn read_json(path: &str) -> Result<serde_json::Value, FileError> {
     })
 }
 
+/// Creates the folder `dir` and its parents; a file in their place is
+/// named, with what to do, instead of the system's "File exists".
+pub fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
+    if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+        return Err(std::io::Error::other(format!(
+            "{} is a file, not a folder: give a path in a folder",
+            file.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+}
+
 /// Writes a JSON value, pretty-printed, creating the parent folder.
 pub fn write_json(path: &str, value: &serde_json::Value) -> Result<(), FileError> {
     let io = |source| FileError::Io {
@@ -146,7 +158,7 @@ pub fn write_json(path: &str, value: &serde_json::Value) -> Result<(), FileError
         source,
     };
     if let Some(parent) = std::path::Path::new(path).parent() {
-        std::fs::create_dir_all(parent).map_err(io)?;
+        create_folder(parent).map_err(io)?;
     }
     let mut text = serde_json::to_string_pretty(value).expect("a JSON value serialises");
     text.push('\n');
@@ -178,6 +190,20 @@ pub fn check_format(
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn a_file_where_a_folder_should_be_is_named() {
+        let dir = std::env::temp_dir().join(format!("drape-create-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("taken");
+        std::fs::write(&file, "").unwrap();
+        let e = create_folder(&file.join("sub")).unwrap_err().to_string();
+        assert!(
+            e.ends_with("taken is a file, not a folder: give a path in a folder"),
+            "{e}"
+        );
+        assert!(create_folder(&dir.join("new/sub")).is_ok());
+    }
 
     #[test]
     fn unknown_keys_are_named_with_the_nearest_allowed() {

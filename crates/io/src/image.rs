@@ -92,7 +92,7 @@ pub fn write_png(path: &str, image: &RgbImage) -> Result<(), ImageFileError> {
         reason,
     };
     if let Some(parent) = Path::new(path).parent() {
-        std::fs::create_dir_all(parent).map_err(|e| fail(e.to_string()))?;
+        crate::file_error::create_folder(parent).map_err(|e| fail(e.to_string()))?;
     }
     image
         .save_with_format(path, image::ImageFormat::Png)

@@ -387,8 +387,12 @@ pub fn write_rig(path: &str, rig: &StereoRig, with_world_pose: bool) -> Result<(
 }
 
 pub(crate) fn write_text(path: &str, text: &str) -> Result<(), RigFileError> {
-    std::fs::write(path, text).map_err(|source| RigFileError::Write {
+    let error = |source| RigFileError::Write {
         path: path.to_string(),
         source,
-    })
+    };
+    if let Some(parent) = std::path::Path::new(path).parent() {
+        crate::file_error::create_folder(parent).map_err(error)?;
+    }
+    std::fs::write(path, text).map_err(error)
 }

@@ -49,10 +49,9 @@ pub(crate) fn parse(path: &str, text: &str) -> Result<Doc, RigFileError> {
         })?
     };
     if !value.is_object() && !value.is_array() {
-        return Err(RigFileError::Syntax {
+        return Err(RigFileError::Unrecognised {
             path: path.to_string(),
-            syntax: "a calibration document",
-            reason: "the file is empty or holds a single value".into(),
+            reason: "empty, or a single value, not a calibration: give a drape.rig/1 JSON, an OpenCV YAML, a ROS camera_info pair or a cloth-competition folder".into(),
         });
     }
     Ok(Doc {

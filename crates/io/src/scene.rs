@@ -189,7 +189,7 @@ fn write_look_files(
     dir: &Path,
 ) -> Result<Vec<String>, SceneFileError> {
     let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
-    std::fs::create_dir_all(dir).map_err(|source| SceneFileError::Io {
+    crate::file_error::create_folder(dir).map_err(|source| SceneFileError::Io {
         path: dir.to_string_lossy().into_owned(),
         source,
     })?;

@@ -93,7 +93,7 @@ pub fn write_twins(path: &str, twins: &TwinShapes) -> Result<(), FileError> {
         source,
     };
     if let Some(parent) = std::path::Path::new(path).parent() {
-        std::fs::create_dir_all(parent).map_err(io)?;
+        crate::file_error::create_folder(parent).map_err(io)?;
     }
     std::fs::write(path, twins_to_value(twins).to_string()).map_err(io)
 }

@@ -14,7 +14,7 @@ use drape_io::rig::{RigReadOptions, read_rig};
 use proptest::prelude::*;
 use serde_json::{Value, json};
 
-const CASES: u32 = 48;
+const CASES: u32 = 128;
 
 fn scene_file(name: &str) -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -40,6 +40,7 @@ pub fn estimate_looks(
 }
 
 /// Section IV on one look.
+#[allow(dead_code)]
 pub fn estimate(
     look: &drape_estimate::Observation,
     set: &PredictionSet,
