@@ -48,6 +48,47 @@ pub struct Args {
     /// held-out set).
     #[arg(long)]
     ruffle: Option<u64>,
+    /// Seconds the simulation may take before it is stopped with an error
+    /// (the default pullover takes about 10; a garment near the 3 m limit
+    /// at the default edge, many minutes).
+    #[arg(long, default_value_t = 600.0)]
+    max_seconds: f64,
+}
+
+/// How often a long simulation says it is still running, seconds.
+const PROGRESS_EVERY_S: u64 = 15;
+
+/// [`make_scene`] on a thread of its own, saying every
+/// [`PROGRESS_EVERY_S`] seconds that it is still running (minutes of
+/// silence look like a hang).
+fn make_scene_with_progress(
+    spec: &drape_garment::GarmentSpec,
+    hold: HoldSpec,
+    params: &SceneParams,
+    seed: u64,
+) -> Result<drape_world::scene::Scene> {
+    let start = std::time::Instant::now();
+    std::thread::scope(|scope| {
+        let (done, wait) = std::sync::mpsc::channel();
+        scope.spawn(move || {
+            // The receiver outlives the thread; a failed send cannot happen.
+            let _ = done.send(make_scene(spec, hold, params, seed));
+        });
+        let every = std::time::Duration::from_secs(PROGRESS_EVERY_S);
+        loop {
+            match wait.recv_timeout(every) {
+                Ok(scene) => return Ok(scene?),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => eprintln!(
+                    "drape: scene: still simulating ({:.0} s of at most {:.0} s)",
+                    start.elapsed().as_secs_f64(),
+                    params.world.time_budget_s
+                ),
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                    bail!("scene: the simulation stopped without a result")
+                }
+            }
+        }
+    })
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32)> {
@@ -84,9 +125,23 @@ pub fn run(args: Args) -> Result<String> {
         amplitude_m: RUFFLE_AMPLITUDE_M,
         seed,
     });
+    if !(args.max_seconds.is_finite() && args.max_seconds > 0.0) {
+        bail!(
+            "--max-seconds {}: give a positive number of seconds",
+            args.max_seconds
+        );
+    }
+    params.world.time_budget_s = args.max_seconds;
     crate::output::check_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
-    let scene = make_scene(&spec, args.hold, &params, args.seed)?;
+    let scene = make_scene_with_progress(&spec, args.hold, &params, args.seed)?;
+    if scene.truth.touches_table {
+        // The shape is not a hanging one; said, and recorded in truth.json.
+        eprintln!(
+            "drape: warning: the garment touches the table (its lowest point {:.3} m above it): it is too long to hang free from this hold",
+            scene.truth.lowest_above_table_m.max(0.0)
+        );
+    }
     let seconds = start.elapsed().as_secs_f64();
     // Written whole: looks, an estimate or a grasp of an earlier scene in
     // this folder would be read as this one's, so they go.
@@ -101,7 +156,7 @@ pub fn run(args: Args) -> Result<String> {
     stage.commit(crate::output::scene_file)?;
     let settle = &scene.hold.settle;
     Ok(format!(
-        "scene {} held at {}{} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights) in {seconds:.2} s, {} look(s) -> {}",
+        "scene {} held at {}{} (nearest node {}), {} vertices, settled {} (speed {:.4} m/s, residual {:.2} weights){} in {seconds:.2} s, {} look(s) -> {}",
         spec.style.name(),
         args.hold,
         args.ruffle.map_or(String::new(), |seed| format!(
@@ -112,6 +167,11 @@ pub fn run(args: Args) -> Result<String> {
         settle.settled,
         settle.max_speed_m_s,
         settle.max_residual,
+        if scene.truth.touches_table {
+            ", lying on the table"
+        } else {
+            ""
+        },
         1 + args.turn.len(),
         args.out.display()
     ))

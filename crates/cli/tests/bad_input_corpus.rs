@@ -99,6 +99,11 @@ fn check(case: &Case, cache: &Path) -> Option<String> {
     }
     let output = case.out.join(case.spec["output"].as_str().unwrap());
     let written: Value = serde_json::from_str(&std::fs::read_to_string(output).unwrap()).unwrap();
+    // Recorded as a key of its own, or among the file's warnings.
+    if let Some([key, value]) = case.spec["recorded"].as_array().map(Vec::as_slice) {
+        let key = key.as_str().unwrap();
+        return (&written[key] != value).then(|| format!("{name}: {key} is {}", written[key]));
+    }
     let recorded = written["warnings"].as_array().is_some_and(|w| {
         w.iter()
             .any(|w| w.as_str().is_some_and(|w| w.contains(warning)))

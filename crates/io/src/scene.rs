@@ -102,6 +102,8 @@ pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
             "amplitude_m": r.amplitude_m,
             "seed": r.seed,
         })),
+        "lowest_above_table_m": truth.lowest_above_table_m,
+        "touches_table": truth.touches_table,
     })
 }
 
@@ -314,6 +316,8 @@ mod tests {
                 amplitude_m: 0.02,
                 seed: 4,
             }),
+            lowest_above_table_m: 0.001,
+            touches_table: true,
         };
         let json = truth_json(&truth);
         assert_eq!(json["format"], "drape.truth/1");
@@ -332,6 +336,8 @@ mod tests {
         );
         assert_eq!(json["nodes"], serde_json::json!([[1.0, 2.0, 3.0]]));
         assert_eq!(json["ruffle"]["seed"], 4);
+        assert_eq!(json["touches_table"], true);
+        assert_eq!(json["lowest_above_table_m"], 0.001);
         let flat = truth_json(&SceneTruth {
             ruffle: None,
             ..truth

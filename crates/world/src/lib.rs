@@ -106,6 +106,18 @@ pub enum WorldError {
     /// A parameter of the cell is out of its range.
     #[error("{0}")]
     Params(String),
+    /// [`World::hold`] ran over [`WorldParams::time_budget_s`].
+    #[error(
+        "the hold ran over its time budget of {budget_s} s ({during}, {vertices} vertices): give a coarser mesh edge or a larger budget"
+    )]
+    OverBudget {
+        /// The budget, seconds.
+        budget_s: Real,
+        /// What it was doing.
+        during: String,
+        /// The mesh's vertices.
+        vertices: usize,
+    },
 }
 
 /// Parameters of the cell (plain data; defaults are the default cell).
@@ -190,6 +202,11 @@ pub struct WorldParams {
     /// default), or with seeded smooth bumps ([`Ruffle`]), so that the same
     /// hold can hang in other shapes.
     pub ruffle: Option<Ruffle>,
+    /// Wall-clock seconds [`World::hold`] may take: checked after each lift
+    /// stage and before the final settle, so a garment too large for the
+    /// cell at this mesh edge is refused with a message instead of running
+    /// for many minutes. Default unlimited.
+    pub time_budget_s: Real,
 }
 
 /// The highest [`Ruffle`] the cell lays a garment in: 5 cm, where its
@@ -278,6 +295,7 @@ impl Default for WorldParams {
             move_newton_per_step: 2,
             jaws: actions::Jaws::default(),
             ruffle: None,
+            time_budget_s: Real::INFINITY,
         }
     }
 }
@@ -397,13 +415,14 @@ impl World {
     pub fn hold(&mut self, spec: HoldSpec) -> Result<HoldReport, WorldError> {
         let held_uv = spec.layout_point(&self.garment).map_err(WorldError::Hold)?;
         let p = self.params;
+        let start = std::time::Instant::now();
         let lifted = if p.lift_edge_m > p.edge_m {
             let coarse = WorldParams {
                 edge_m: p.lift_edge_m,
                 ..p
             };
             let mut lifting = World::new(self.garment.clone(), &coarse)?;
-            let lifted = lifting.lift_and_turn(held_uv)?;
+            let lifted = lifting.lift_and_turn(held_uv, start)?;
             self.sim.x = lifting.mesh.carry_over(&lifting.sim.x, &self.mesh.uv);
             self.sim.v.fill(Vector3::zeros());
             let d = self.pinch_direction(&held_uv);
@@ -414,8 +433,9 @@ impl World {
                 ..lifted
             }
         } else {
-            self.lift_and_turn(held_uv)?
+            self.lift_and_turn(held_uv, start)?
         };
+        self.check_budget(start, "before the final settle")?;
         let settle = self.sim.settle(&p.relax)?;
         self.first = Some(Gripper {
             world_from_grip: lifted.world_from_grip,
@@ -447,9 +467,27 @@ impl World {
         }
     }
 
+    /// Refuses to go on past [`WorldParams::time_budget_s`] since `start`.
+    fn check_budget(&self, start: std::time::Instant, during: &str) -> Result<(), WorldError> {
+        let budget_s = self.params.time_budget_s;
+        match start.elapsed().as_secs_f64() > budget_s {
+            true => Err(WorldError::OverBudget {
+                budget_s,
+                during: during.to_string(),
+                vertices: self.sim.x.len(),
+            }),
+            false => Ok(()),
+        }
+    }
+
     /// The lift of [`World::hold`] up to its final settle: pinch the flat
-    /// garment at `held_uv`, lift it clear of the table, turn the jaws upright.
-    fn lift_and_turn(&mut self, held_uv: Point2) -> Result<Lifted, WorldError> {
+    /// garment at `held_uv`, lift it clear of the table, turn the jaws
+    /// upright; within the time budget counted from `start`.
+    fn lift_and_turn(
+        &mut self,
+        held_uv: Point2,
+        start: std::time::Instant,
+    ) -> Result<Lifted, WorldError> {
         let p = self.params;
         // The garment's mass lies toward its layout centroid: the jaws pinch
         // the flat cloth with the fingers pointing that way (+Z_grip = d),
@@ -474,6 +512,7 @@ impl World {
             if lowest > p.table_z_m + p.clearance_m || height > p.max_lift_m {
                 break;
             }
+            self.check_budget(start, &format!("lifting, stage {stages}"))?;
             world_from_grip.translation.vector.z += p.lift_step_m;
             self.sim.move_attachment(&attachment, &world_from_grip);
             self.sim.settle(&stage_params)?;

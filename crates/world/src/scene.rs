@@ -140,7 +140,20 @@ pub struct SceneTruth {
     pub nodes: Vec<Point3>,
     /// How the garment lay on the table before the hold (`None`: flat).
     pub ruffle: Option<crate::Ruffle>,
+    /// How high the cloth's lowest point is above the table, metres; at
+    /// most [`TABLE_CONTACT_M`] when it touches the table.
+    pub lowest_above_table_m: Real,
+    /// Whether the garment touches the table: then it does not hang freely
+    /// from the gripper (one longer than the lift's height, say), and its
+    /// shape is not a hanging one.
+    pub touches_table: bool,
 }
+
+/// The height of the cloth's lowest point above the table, metres, at or
+/// below which the garment touches it: the table's contact is a stiff
+/// spring, so cloth resting on it sinks a little below its surface, and
+/// cloth hanging free clears it by the lift's clearance (10 cm).
+pub const TABLE_CONTACT_M: Real = 0.005;
 
 /// A rendered scene.
 pub struct Scene {
@@ -388,6 +401,8 @@ pub(crate) fn scene_truth(
         },
         nodes: world.mesh.node_vertex.iter().map(|&v| x[v]).collect(),
         ruffle: world.params().ruffle,
+        lowest_above_table_m: x[lowest].z - world.params().table_z_m,
+        touches_table: x[lowest].z - world.params().table_z_m <= TABLE_CONTACT_M,
     }
 }
 
