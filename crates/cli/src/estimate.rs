@@ -187,10 +187,9 @@ pub struct Estimated {
     pub seconds: f64,
 }
 
-/// Reads the inputs of `args` and runs Section IV on them; `stage` names
-/// the default output folder.
-pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
-    let inputs = Inputs::resolve(args, stage)?;
+/// The first look (its images, masks, rig and grip) and the further
+/// looks of `args`, and the further looks' folders.
+fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<PathBuf>)> {
     let images = [
         read_rgb_image(&name(&inputs.left))?,
         read_rgb_image(&name(&inputs.right))?,
@@ -221,13 +220,23 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         })
         .collect::<Result<Vec<_>>>()?;
     let world_from_grip = drape_io::pose::read_pose(&name(&inputs.grip))?;
-    let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
-    let model = GarmentModel::build(&spec)
-        .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
+    let first = Observation {
+        masks,
+        ..Observation::new(images, rig, world_from_grip)
+    };
+    Ok((std::iter::once(first).chain(further).collect(), look_dirs))
+}
+
+/// The prediction set of `spec` for `args`: the file given, or the cache's
+/// (computed when missing).
+fn load_set(
+    args: &Args,
+    spec: &drape_garment::GarmentSpec,
+) -> Result<(drape_predict::PredictionSet, String)> {
     let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
     let cached = cache_dir
         .as_deref()
-        .is_some_and(|dir| cache_path(dir, &spec, args.model).exists());
+        .is_some_and(|dir| cache_path(dir, spec, args.model).exists());
     if args.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
         // Minutes of silence would look like a hang.
         eprintln!(
@@ -235,12 +244,25 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         );
     }
     let (set, source) = load_prediction(
-        &spec,
+        spec,
         args.model,
         args.prediction.as_deref(),
         cache_dir.as_deref(),
         &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
     )?;
+    Ok((set, source.to_string()))
+}
+
+/// Reads the inputs of `args` and runs Section IV on them; `stage` names
+/// the default output folder.
+pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
+    let inputs = Inputs::resolve(args, stage)?;
+    crate::output::check_output_folder("--out", &inputs.out)?;
+    let (looks, look_dirs) = read_looks(args, &inputs)?;
+    let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
+    let model = GarmentModel::build(&spec)
+        .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
+    let (set, source) = load_set(args, &spec)?;
 
     let params = EstimateParams {
         procedure: match args.procedure {
@@ -249,14 +271,8 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         },
         ..EstimateParams::default()
     };
-    let first = Observation {
-        masks,
-        ..Observation::new(images, rig, world_from_grip)
-    };
-    let looks: Vec<Observation> = std::iter::once(first).chain(further).collect();
     let set_states = set.states.len();
     let mut estimator = Estimator::new(set, model, params).context("estimate")?;
-    crate::output::check_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
     let result = estimator.estimate(&looks).map_err(|e| {
         // A further look's trouble names its folder too.
@@ -283,7 +299,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         "mask_left": args.mask_left.as_deref().map(name),
         "mask_right": args.mask_right.as_deref().map(name),
         "further_looks": look_dirs.iter().map(|d| name(d)).collect::<Vec<_>>(),
-        "prediction": source.to_string(),
+        "prediction": source,
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
         "prediction_model": args.model.name(),
@@ -296,7 +312,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         out: inputs.out,
         warnings,
         record,
-        source: source.to_string(),
+        source,
         seconds,
     })
 }
