@@ -250,6 +250,14 @@ impl Estimator {
         let further_grip_px = further_grip_pixels(further)?;
         plausibility::check_distinct_looks(&looks[..1 + further.len()])?;
         plausibility::check_not_swapped(&first.images, first_grip_px)?;
+        for (k, (look, grip_px)) in further.iter().zip(&further_grip_px).enumerate() {
+            plausibility::check_not_swapped(&look.images, *grip_px).map_err(|e| {
+                EstimateError::InLook {
+                    look: k + 2,
+                    error: Box::new(e),
+                }
+            })?;
+        }
         let mut timings = Timings::default();
         let mut counters = self.take_counters(first);
         let scoring = Scoring {

@@ -184,3 +184,29 @@ fn a_bad_further_look_is_named_and_the_paper_procedure_reads_the_first_only() {
     assert!(with.further_looks.is_empty());
     assert_eq!(with.decision, without.decision);
 }
+
+#[test]
+fn swapped_images_are_refused_in_the_first_look_and_in_a_further_one() {
+    let (model, set) = pullover();
+    let params = EstimateParams::default();
+    let first = look(set, 12, &rig_turned(0.0), grip_turned(0.0));
+    let turned = look(set, 12, &rig_turned(0.0), grip_turned(0.5));
+    let swap = |look: &Observation| {
+        let mut swapped = look.clone();
+        swapped.images.swap(0, 1);
+        swapped
+    };
+    assert!(estimate_looks(&first, std::slice::from_ref(&turned), set, model, &params).is_ok());
+    let error = estimate(&swap(&first), set, model, &params).unwrap_err();
+    assert!(
+        matches!(error, EstimateError::SwappedViews { .. }),
+        "{error}"
+    );
+    let error = estimate_looks(&first, &[swap(&turned)], set, model, &params).unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .starts_with("look 2: the left and right images look swapped"),
+        "{error}"
+    );
+}
