@@ -31,8 +31,14 @@ type Score = (Real, Real);
 fn score(look: &Observation, expected: &Expectation) -> Score {
     let verdict = verify(look, expected, &VerifyParams::default()).unwrap();
     let views: Vec<_> = verdict.views.iter().flatten().collect();
-    let r = views.iter().map(|v| v.overlap_ratio).fold(Real::INFINITY, Real::min);
-    let h = views.iter().map(|v| v.height_ratio.ln().abs()).fold(0.0, Real::max);
+    let r = views
+        .iter()
+        .map(|v| v.overlap_ratio)
+        .fold(Real::INFINITY, Real::min);
+    let h = views
+        .iter()
+        .map(|v| v.height_ratio.ln().abs())
+        .fold(0.0, Real::max);
     match views.is_empty() {
         true => (Real::NAN, Real::NAN),
         false => (r, h),
@@ -65,7 +71,10 @@ impl Case<'_> {
                 e.map(|e| score(self.look, &e)).unwrap_or((0.0, 9.0))
             })
             .into_iter()
-            .fold((Real::NEG_INFINITY, 9.0), |a, b| if b.0 > a.0 { b } else { a })
+            .fold(
+                (Real::NEG_INFINITY, 9.0),
+                |a, b| if b.0 > a.0 { b } else { a },
+            )
     }
 }
 
@@ -87,7 +96,12 @@ fn main() {
             let mut cell = Cell::hold(&spec, hold, &scene, seed).unwrap();
             let before = cell.observe().unwrap();
             let truth = cell.truth();
-            let s = &truth.parts.iter().find(|p| p.name == "left_shoulder").unwrap().surface;
+            let s = &truth
+                .parts
+                .iter()
+                .find(|p| p.name == "left_shoulder")
+                .unwrap()
+                .surface;
             let frame = Frame::from_normal_and_approach(&s.normal, &s.into_cloth).unwrap();
             let at = s.world + s.into_cloth * 0.025;
             let grasp = Pose::from_parts(at.coords.into(), frame.rotation());

@@ -173,8 +173,12 @@ pub struct Estimated {
     pub estimator: Estimator,
     /// The estimate.
     pub result: drape_estimate::StateEstimate,
-    /// The output folder (created).
+    /// The output folder (checked, not created: [`crate::output::Staged`]
+    /// writes it).
     pub out: PathBuf,
+    /// What was doubtful about the inputs, each a sentence (printed, and
+    /// written in `estimate.json`).
+    pub warnings: Vec<String>,
     /// What it was made from, for the output files' `inputs`.
     pub record: serde_json::Value,
     /// Where the prediction set came from.
@@ -183,10 +187,9 @@ pub struct Estimated {
     pub seconds: f64,
 }
 
-/// Reads the inputs of `args` and runs Section IV on them; `stage` names
-/// the default output folder.
-pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
-    let inputs = Inputs::resolve(args, stage)?;
+/// The first look (its images, masks, rig and grip) and the further
+/// looks of `args`, and the further looks' folders.
+fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<PathBuf>)> {
     let images = [
         read_rgb_image(&name(&inputs.left))?,
         read_rgb_image(&name(&inputs.right))?,
@@ -217,13 +220,23 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         })
         .collect::<Result<Vec<_>>>()?;
     let world_from_grip = drape_io::pose::read_pose(&name(&inputs.grip))?;
-    let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
-    let model = GarmentModel::build(&spec)
-        .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
+    let first = Observation {
+        masks,
+        ..Observation::new(images, rig, world_from_grip)
+    };
+    Ok((std::iter::once(first).chain(further).collect(), look_dirs))
+}
+
+/// The prediction set of `spec` for `args`: the file given, or the cache's
+/// (computed when missing).
+fn load_set(
+    args: &Args,
+    spec: &drape_garment::GarmentSpec,
+) -> Result<(drape_predict::PredictionSet, String)> {
     let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
     let cached = cache_dir
         .as_deref()
-        .is_some_and(|dir| cache_path(dir, &spec, args.model).exists());
+        .is_some_and(|dir| cache_path(dir, spec, args.model).exists());
     if args.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
         // Minutes of silence would look like a hang.
         eprintln!(
@@ -231,12 +244,25 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         );
     }
     let (set, source) = load_prediction(
-        &spec,
+        spec,
         args.model,
         args.prediction.as_deref(),
         cache_dir.as_deref(),
         &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
     )?;
+    Ok((set, source.to_string()))
+}
+
+/// Reads the inputs of `args` and runs Section IV on them; `stage` names
+/// the default output folder.
+pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
+    let inputs = Inputs::resolve(args, stage)?;
+    crate::output::check_output_folder("--out", &inputs.out)?;
+    let (looks, look_dirs) = read_looks(args, &inputs)?;
+    let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
+    let model = GarmentModel::build(&spec)
+        .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
+    let (set, source) = load_set(args, &spec)?;
 
     let params = EstimateParams {
         procedure: match args.procedure {
@@ -245,14 +271,8 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         },
         ..EstimateParams::default()
     };
-    let first = Observation {
-        masks,
-        ..Observation::new(images, rig, world_from_grip)
-    };
-    let looks: Vec<Observation> = std::iter::once(first).chain(further).collect();
     let set_states = set.states.len();
     let mut estimator = Estimator::new(set, model, params).context("estimate")?;
-    crate::create_output_folder("--out", &inputs.out)?;
     let start = std::time::Instant::now();
     let result = estimator.estimate(&looks).map_err(|e| {
         // A further look's trouble names its folder too.
@@ -266,6 +286,10 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         }
     })?;
     let seconds = start.elapsed().as_secs_f64();
+    let warnings = warnings(&estimator, &looks);
+    for warning in &warnings {
+        eprintln!("drape: warning: {warning}");
+    }
     let record = json!({
         "left": name(&inputs.left),
         "right": name(&inputs.right),
@@ -275,7 +299,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         "mask_left": args.mask_left.as_deref().map(name),
         "mask_right": args.mask_right.as_deref().map(name),
         "further_looks": look_dirs.iter().map(|d| name(d)).collect::<Vec<_>>(),
-        "prediction": source.to_string(),
+        "prediction": source,
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
         "prediction_model": args.model.name(),
@@ -286,20 +310,40 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         estimator,
         result,
         out: inputs.out,
+        warnings,
         record,
-        source: source.to_string(),
+        source,
         seconds,
     })
 }
 
-/// Writes `estimate.json` and the estimate's figures into the output
-/// folder; returns the JSON file's path.
-pub fn write_outputs(estimated: &Estimated) -> Result<String> {
-    let json_path = name(&estimated.out.join("estimate.json"));
+/// The estimator's warnings, then each look's rig's (a lens that folds
+/// inside the image, say).
+fn warnings(estimator: &Estimator, looks: &[Observation]) -> Vec<String> {
+    let mut warnings = estimator.warnings().to_vec();
+    for (k, look) in looks.iter().enumerate() {
+        for warning in look.rig.report().warnings {
+            let warning = match k {
+                0 => format!("the rig: {warning}"),
+                _ => format!("look {}'s rig: {warning}", k + 1),
+            };
+            if !warnings.contains(&warning) {
+                warnings.push(warning);
+            }
+        }
+    }
+    warnings
+}
+
+/// Writes `estimate.json` and the estimate's figures into `dir` (a staging
+/// folder, moved to the output folder once everything is written).
+pub fn write_outputs(estimated: &Estimated, dir: &Path) -> Result<()> {
+    let json_path = name(&dir.join("estimate.json"));
     drape_io::estimate::write_estimate(
         &json_path,
         &estimated.result,
         estimated.estimator.timings(),
+        &estimated.warnings,
         estimated.record.clone(),
     )?;
     let figures = overlay::figures(
@@ -309,16 +353,19 @@ pub fn write_outputs(estimated: &Estimated) -> Result<String> {
         CONTACT_SHEET_CANDIDATES,
     );
     for (file, image) in figures {
-        write_png(&name(&estimated.out.join(file)), &image)?;
+        write_png(&name(&dir.join(file)), &image)?;
     }
-    Ok(json_path)
+    Ok(())
 }
 
 /// Runs Section IV on one stereo pair (and any further looks) and writes the
 /// estimate and figures.
 pub fn run(args: Args) -> Result<String> {
     let estimated = estimate(&args, "estimate")?;
-    let json_path = write_outputs(&estimated)?;
+    let stage = crate::output::Staged::begin("--out", &estimated.out)?;
+    write_outputs(&estimated, stage.path())?;
+    stage.commit(crate::output::estimate_file)?;
+    let json_path = name(&estimated.out.join("estimate.json"));
     let result = &estimated.result;
     let verdict = verdict(result);
     let look_count = match result.further_looks.len() {

@@ -13,6 +13,7 @@ mod episode;
 mod estimate;
 mod garment;
 mod grasp;
+mod output;
 mod predict;
 mod rig;
 mod scene;

@@ -206,10 +206,13 @@ impl<R: Robot> Controller<'_, R> {
         };
         if self.known.is_some() {
             // The hold is known: the selection by length and the contour
-            // consistency tell states apart, and there is none to tell
+            // consistency tell states apart, and there are none to tell
             // apart, only the next point to find.
             params.length_tolerance = Real::INFINITY;
             params.consistency_min_iou = 0.0;
+            // Whether the garment matches the model at all was the first
+            // hold's question; here a poorer fit is the hold's own.
+            params.min_best_r = 0.0;
         }
         let set = self.set_for_round();
         if set.states.is_empty() {

@@ -321,7 +321,10 @@ fn decide(
             VIEWS[*k],
             100.0 * params.height_tolerance
         );
-        return (Decision::Rejected, format!("does not look as expected: {why}"));
+        return (
+            Decision::Rejected,
+            format!("does not look as expected: {why}"),
+        );
     }
     if r < params.reject_overlap {
         (
