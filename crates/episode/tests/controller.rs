@@ -78,7 +78,15 @@ impl ScriptedRobot {
             model: self.model.clone(),
             estimate: EstimateParams::default(),
             grasp: GraspParams::default(),
-            verify: VerifyParams::default(),
+            // The painted looks are the model's own shapes, so the state
+            // acted on is exactly right at R 2 and wrong below: the verdict
+            // is made strict here, to test what the controller does with
+            // it (the cell's thresholds are measured in drape-verify).
+            verify: VerifyParams {
+                confirm_overlap: 1.95,
+                reject_overlap: 1.95,
+                ..VerifyParams::default()
+            },
             hang: HangParams::default(),
         }
     }

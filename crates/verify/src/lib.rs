@@ -19,9 +19,11 @@
 //! the garment region observed under the holding gripper (Section IV's step
 //! 1), per view: the overlap ratio `R = overlap/predicted + overlap/observed`
 //! (0 to 2, as the estimate scores states) and the mean distance between the
-//! two outlines, in pixels. The [`Verdict`] confirms the expectation when
-//! every view that sees the garment agrees well, rejects it when one
-//! disagrees clearly, and is unsure in between ([`VerifyParams`]).
+//! two outlines, in pixels, and how far the garment hangs below the
+//! grippers against the expectation. The [`Verdict`] confirms the
+//! expectation when every view that sees the garment agrees well, rejects
+//! it when one disagrees clearly, and is unsure in between
+//! ([`VerifyParams`], with what its thresholds catch in the cell).
 //!
 //! Nothing here reads the simulated cell: an [`Observation`] is what a
 //! real robot gives.
@@ -149,17 +151,34 @@ impl Expectation {
 }
 
 /// The thresholds of the verdict.
+///
+/// Measured in the cell (`cargo run --release -p drape-bench --example
+/// verify_calibration`): the pullover held at 8 first holds (hem corners,
+/// hem middle, their midpoints, a waist corner, a sleeve and the trunk's
+/// middle) in both materials, its true left shoulder taken at its true
+/// frame and carried to the goal. The true state's expectation scored R
+/// 0.76 to 1.72 there (median 1.29); the 876 expectations of the states not
+/// within half an edge of the truth scored mostly lower, but a tenth to a
+/// half of them, depending on the hold, above the true one. So the spring
+/// model's two-hold shapes tell a right state from a wrong one only
+/// roughly: rejecting below R 0.9 rejected 1 of the 16 right states and
+/// caught 353 of the 876 wrong ones (40 %); below 1.0, 2 and 51 %; below
+/// 1.3, 8 and 84 %. The observed garment hung up to 1.94 times less far
+/// below the grippers than the true state's expectation (the hem corners,
+/// where the cloth wraps round the first gripper when its shoulder is drawn
+/// aside), so the height criterion is kept for gross mismatches only.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct VerifyParams {
     /// The observed region's extraction (the estimate's step 1).
     #[serde(skip)]
     pub region: RegionParams,
-    /// Every view seeing the garment at R at least this confirms.
+    /// Every view seeing the garment at R at least this confirms: 1.3.
     pub confirm_overlap: Real,
-    /// A view at R below this rejects.
+    /// A view at R below this rejects: 0.9.
     pub reject_overlap: Real,
     /// A view whose observed garment hangs further below the grippers, or
-    /// less far, than the expectation by more than this fraction rejects.
+    /// less far, than the expectation by more than this fraction rejects:
+    /// 1.5 (2.5 times).
     pub height_tolerance: Real,
 }
 
@@ -167,9 +186,9 @@ impl Default for VerifyParams {
     fn default() -> Self {
         VerifyParams {
             region: RegionParams::default(),
-            confirm_overlap: 1.5,
-            reject_overlap: 1.3,
-            height_tolerance: 0.15,
+            confirm_overlap: 1.3,
+            reject_overlap: 0.9,
+            height_tolerance: 1.5,
         }
     }
 }
