@@ -456,26 +456,16 @@ fn run_set(
             run.seconds,
             outcome_text(&run)
         );
-        per_episode.push(json!({
-            "seed": seed,
-            "first_hold": setup.hold.to_string(),
-            "success": run.judgement.success,
-            "outcome": run.episode.outcome,
-            "actions": run.episode.actions,
-            "looks": run.episode.looks,
-            "seconds": run.seconds,
-            "cell_seconds": run.cell_seconds,
-            "judgement": run.judgement,
-            "grasps_caught": run.grasps,
-        }));
+        per_episode.push(episode_record(&setup, &run));
         if !run.judgement.success {
             let path = out.join(format!("failures/{name}_{set_name}_{seed}.json"));
             if let Some(parent) = path.parent() {
                 let _ = std::fs::create_dir_all(parent);
             }
+            let record = json!({"setup": episode_record(&setup, &run), "episode": run.episode});
             let _ = std::fs::write(
                 &path,
-                serde_json::to_string_pretty(&run.episode).unwrap_or_default(),
+                serde_json::to_string_pretty(&record).unwrap_or_default(),
             );
         }
         runs.push(run);
@@ -507,6 +497,22 @@ fn run_set(
     });
     let line = format!("{}/{} succeeded", succeeded.len(), runs.len());
     Ok((value, text, line))
+}
+
+/// One episode's line in `bench.json`.
+fn episode_record(setup: &EpisodeSetup, run: &EpisodeRun) -> Value {
+    json!({
+        "seed": setup.seed,
+        "first_hold": setup.hold.to_string(),
+        "success": run.judgement.success,
+        "outcome": run.episode.outcome,
+        "actions": run.episode.actions,
+        "looks": run.episode.looks,
+        "seconds": run.seconds,
+        "cell_seconds": run.cell_seconds,
+        "judgement": run.judgement,
+        "grasps_caught": run.grasps,
+    })
 }
 
 fn outcome_text(run: &EpisodeRun) -> String {

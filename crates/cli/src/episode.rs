@@ -134,13 +134,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
             anyhow::bail!("the episode stopped after {} steps: {e}", steps.len());
         }
     };
-    record["status"] = json!("finished");
-    record["steps"] = serde_json::to_value(&run.episode.steps)?;
-    record["outcome"] = serde_json::to_value(&run.episode.outcome)?;
-    record["actions"] = json!(run.episode.actions);
-    record["looks"] = json!(run.episode.looks);
-    record["wall_time_s"] = json!(run.seconds);
-    record["truth"] = serde_json::to_value(&run.judgement)?;
+    finish_record(&mut record, &run)?;
     write_json(&episode_file, &record)?;
     let report = out.join("report.html");
     std::fs::write(&report, filmstrip(&run.episode.steps, &run.judgement, args))
@@ -159,6 +153,22 @@ pub fn run_written(args: &Args) -> Result<Written> {
             episode_file.display()
         ),
     })
+}
+
+/// `episode.json`'s ending: the whole record, the outcome and the truth's
+/// judgement, with the cell's share of the wall time.
+fn finish_record(record: &mut Value, run: &drape_bench::episodes::EpisodeRun) -> Result<()> {
+    record["status"] = json!("finished");
+    record["steps"] = serde_json::to_value(&run.episode.steps)?;
+    record["outcome"] = serde_json::to_value(&run.episode.outcome)?;
+    record["actions"] = json!(run.episode.actions);
+    record["looks"] = json!(run.episode.looks);
+    record["wall_time_s"] = json!(run.seconds);
+    record["cell_time_s"] = json!(run.cell_seconds);
+    // The cell's truth, which the controller never saw.
+    record["truth"] = serde_json::to_value(&run.judgement)?;
+    record["truth"]["grasps_caught"] = serde_json::to_value(&run.grasps)?;
+    Ok(())
 }
 
 /// Refuses a budget of no actions or an absurd one.

@@ -290,13 +290,7 @@ impl Estimator {
         let posterior = timed(&mut timings.ranking, || {
             rank_every_view(&mut scored, &mut further_looks, &self.set, &self.params)
         });
-        let choosing = Choosing {
-            set: &self.set,
-            triangles: &self.triangles,
-            model: &self.model,
-            targets: &self.targets,
-            params: &self.params,
-        };
+        let choosing = self.choosing();
         for (k, view) in scored.iter_mut().enumerate() {
             choosing.choose_in_view(view, &mut counters[k], &mut timings);
         }
@@ -322,6 +316,17 @@ impl Estimator {
             shape,
             regions,
         })
+    }
+
+    /// Steps 5 and 6 over this estimator's set, model and targets.
+    fn choosing(&self) -> Choosing<'_> {
+        Choosing {
+            set: &self.set,
+            triangles: &self.triangles,
+            model: &self.model,
+            targets: &self.targets,
+            params: &self.params,
+        }
     }
 
     /// The coverage counters for `look`'s image size: the last estimate's
