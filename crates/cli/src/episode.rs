@@ -8,7 +8,8 @@
 //! ([`drape_episode::run_episode`]) looks, estimates, grasps and verifies
 //! until it stops. In DIR, per round `step_NN/`: the look's `left.png`
 //! and `right.png`, `grasp_left.png` (the grasp frame) when a grasp was
-//! planned and `verify_left.png` (the look the verdict compared with); and
+//! planned and `verify_left.png` (the look the verdict compared with, the
+//! outline it expected drawn in red); and
 //! `episode.json` (`drape.episode/1`), rewritten after every round, so an
 //! interrupted episode leaves one that says where it stopped; then
 //! `report.html`, the filmstrip. The cell's truth judges the end in
@@ -228,7 +229,14 @@ fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
         }
     }
     if let Some(look) = data.verify_look {
-        drape_io::image::write_png(&path("verify_left.png"), &look.images[0])?;
+        let mut image = look.images[0].clone();
+        // The expectation's outline over what the cameras saw.
+        if let Some(mask) = data.expected.and_then(|e| e.silhouette(look.rig.left())) {
+            for (u, v) in drape_estimate::region::boundary_pixels(&mask) {
+                image.put_pixel(u as u32, v as u32, image::Rgb([230, 40, 40]));
+            }
+        }
+        drape_io::image::write_png(&path("verify_left.png"), &image)?;
     }
     Ok(())
 }
@@ -302,7 +310,10 @@ pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
             false => String::new(),
         };
         let verdict = step.verdict.as_ref().map_or(String::new(), |v| {
-            format!("<br>Verdict: <b>{:?}</b>, {}", v.decision, v.reason)
+            format!(
+                "<br>Verdict (second image: after the grasp, red the outline expected): <b>{:?}</b>, {}",
+                v.decision, v.reason
+            )
         });
         let _ = writeln!(
             page,

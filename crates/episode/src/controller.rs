@@ -90,6 +90,7 @@ struct Round {
     estimate: Option<StateEstimate>,
     plan: Option<GraspPlan>,
     verify_look: Option<Observation>,
+    expected: Option<Expectation>,
 }
 
 impl<R: Robot> Controller<'_, R> {
@@ -112,6 +113,7 @@ impl<R: Robot> Controller<'_, R> {
             estimate: None,
             plan: None,
             verify_look: None,
+            expected: None,
         };
         let outcome = self.play(&mut round)?;
         let data = StepData {
@@ -119,6 +121,7 @@ impl<R: Robot> Controller<'_, R> {
             estimate: round.estimate.as_ref(),
             plan: round.plan.as_ref(),
             verify_look: round.verify_look.as_ref(),
+            expected: round.expected.as_ref(),
         };
         on_step(&round.step, &data);
         self.steps.push(round.step);
@@ -397,7 +400,7 @@ impl<R: Robot> Controller<'_, R> {
         let first = round.looks[0].world_from_grip;
         let second_at = Point3::from(at.translation.vector);
         let v = &self.vision;
-        let verdict = Expectation::two_holds(
+        let expected = Expectation::two_holds(
             &v.model,
             state,
             plan.mirror.mirrored,
@@ -405,8 +408,12 @@ impl<R: Robot> Controller<'_, R> {
             node.index(),
             &second_at,
             &v.hang,
-        )
-        .and_then(|expected| verify(&look, &expected, &v.verify));
+        );
+        let verdict = expected
+            .as_ref()
+            .map_err(Clone::clone)
+            .and_then(|expected| verify(&look, expected, &v.verify));
+        round.expected = expected.ok();
         round.verify_look = Some(look);
         // A verdict that cannot be formed (an image of the wrong size, the
         // model unable to hold there) rejects nothing: the step says so.

@@ -190,6 +190,8 @@ pub struct StepData<'a> {
     pub plan: Option<&'a GraspPlan>,
     /// The look the verdict compared with.
     pub verify_look: Option<&'a Observation>,
+    /// What the verdict expected to see.
+    pub expected: Option<&'a drape_verify::Expectation>,
 }
 
 /// How an episode ended.
