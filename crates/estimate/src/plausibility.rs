@@ -82,6 +82,9 @@ const SWAP_MIN_DISPARITY_PX: Real = 8.0;
 /// shifts by about 1; swapped, by about −1; a far background by about 0.
 const SWAP_SCAN: Real = 1.5;
 
+/// Shifts tried per disparity: eighths.
+const SWAP_STEPS_PER_DISPARITY: Real = 8.0;
+
 /// The shift, in fractions of the grip's disparity, beyond which the
 /// images are taken as swapped: halfway from still (0) to swapped (−1), so
 /// that a textured background at infinity (0) never trips it.
@@ -104,9 +107,11 @@ pub fn check_not_swapped(
     if length < SWAP_MIN_DISPARITY_PX {
         return Ok(());
     }
-    let steps = (SWAP_SCAN * length).ceil() as i64;
+    // Eighths of the disparity are fine enough to tell a shift along it
+    // from one against it, and a pixel-by-pixel scan cost 20 ms a pair.
+    let steps = (SWAP_SCAN * SWAP_STEPS_PER_DISPARITY).round() as i64;
     let best = (-steps..=steps)
-        .map(|i| i as Real / length)
+        .map(|i| i as Real / SWAP_STEPS_PER_DISPARITY)
         .map(|t| (t, shifted_difference(images, disparity * t)))
         .filter_map(|(t, d)| Some((t, d?)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
