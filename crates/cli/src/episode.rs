@@ -146,7 +146,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
     };
     Ok(Written {
         summary: format!(
-            "episode: {} in {} actions, {} looks, {:.0} s; the truth: {verdict} (wrote {})",
+            "episode: {} after {} actions, {} looks, {:.0} s; the truth: {verdict} (wrote {})",
             outcome_name(&run.episode.outcome),
             run.episode.actions,
             run.episode.looks,
@@ -278,7 +278,7 @@ fn step_line(step: &Step) -> String {
 
 fn outcome_name(outcome: &drape_episode::Outcome) -> &'static str {
     match outcome {
-        drape_episode::Outcome::BothShoulders => "both shoulders held",
+        drape_episode::Outcome::BothShoulders => "the controller believes both shoulders held",
         drape_episode::Outcome::BudgetSpent => "budget spent",
         drape_episode::Outcome::Dropped => "dropped",
     }
