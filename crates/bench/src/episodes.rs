@@ -159,8 +159,8 @@ pub struct JudgedCell {
     pub cell: Cell,
     /// Per close that caught cloth, in order: what it caught.
     pub grasps: Vec<HeldTruth>,
-    /// Seconds spent in the cell's looks and actions (rendering and
-    /// physics), apart from the controller's own.
+    /// Seconds spent in the cell (the first hold, the looks and the
+    /// actions: physics and rendering), apart from the controller's own.
     pub cell_seconds: Real,
 }
 
@@ -258,7 +258,8 @@ pub fn run_one(
     let mut cell = JudgedCell {
         cell,
         grasps: Vec::new(),
-        cell_seconds: 0.0,
+        // The first hold's simulation is the cell's too.
+        cell_seconds: start.elapsed().as_secs_f64(),
     };
     let known = setup
         .spec
