@@ -217,6 +217,13 @@ pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<Vision, Str
     })
 }
 
+/// The spring model's set of the measured garment `known`, nodes and
+/// midpoints: the vision module's set in the benchmark's episodes.
+pub fn spring_set(known: &GarmentSpec) -> Result<PredictionSet, String> {
+    drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true)
+        .map_err(|e| e.to_string())
+}
+
 /// One episode's setup.
 #[derive(Clone, Debug)]
 pub struct EpisodeSetup {
@@ -425,19 +432,13 @@ fn run_set(
             hold: first_hold(model, seed, near_hem),
             seed,
         };
-        let run = run_one(
-            &setup,
-            &EpisodeParams::default(),
-            |known| {
-                drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true)
-                    .map_err(|e| e.to_string())
-            },
-            |_, _| {},
-        )
-        .map_err(|e| BenchError::Stage {
-            stage: format!("episodes/{name}/{set_name}/seed {seed}"),
-            reason: e,
-        })?;
+        let run =
+            run_one(&setup, &EpisodeParams::default(), spring_set, |_, _| {}).map_err(|e| {
+                BenchError::Stage {
+                    stage: format!("episodes/{name}/{set_name}/seed {seed}"),
+                    reason: e,
+                }
+            })?;
         let c = confusion(&run.episode, &setup.hold);
         let g = grasp_confusion(&run.episode, &run.grasps);
         for i in 0..4 {
@@ -538,19 +539,13 @@ pub fn speed_stages() -> Result<Vec<(String, crate::Timing)>, BenchError> {
         hold: HoldSpec::Node(drape_geom::NodeId(10)),
         seed: 1,
     };
-    let run = run_one(
-        &setup,
-        &EpisodeParams::default(),
-        |known| {
-            drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true)
-                .map_err(|e| e.to_string())
-        },
-        |_, _| {},
-    )
-    .map_err(|reason| BenchError::Stage {
-        stage: "episode_default".into(),
-        reason,
-    })?;
+    let run =
+        run_one(&setup, &EpisodeParams::default(), spring_set, |_, _| {}).map_err(|reason| {
+            BenchError::Stage {
+                stage: "episode_default".into(),
+                reason,
+            }
+        })?;
     let one = |s: Real| crate::Timing::from_samples(vec![s]);
     Ok(vec![
         ("episode_default".into(), one(run.seconds)),

@@ -499,11 +499,7 @@ pub fn hang(
         hinges: bending::hinges(&model.triangles, &model.nodes),
         bending_nm: material.bending_stiffness_n_m * params.bending_scale,
     };
-    let proximal_k: Vec<Real> = model
-        .node_mass_kg
-        .iter()
-        .map(|m| m / params.lift_time_step_s.powi(2))
-        .collect();
+    let proximal_k = proximal_stiffness(model, params);
     let mut iterations = 0;
     for step in 1..=params.lift_steps {
         energy.hold_target =
@@ -543,6 +539,16 @@ pub fn hang(
             converged: residual_relative < params.residual_tolerance,
         },
     })
+}
+
+/// The lift's proximal stiffness per node, `m / τ²`: one heavily damped
+/// backward-Euler step of [`HangParams::lift_time_step_s`].
+fn proximal_stiffness(model: &GarmentModel, params: &HangParams) -> Vec<Real> {
+    model
+        .node_mass_kg
+        .iter()
+        .map(|m| m / params.lift_time_step_s.powi(2))
+        .collect()
 }
 
 /// Refuses a hold that names no node of the `n`, or whose weights are not
@@ -623,11 +629,7 @@ pub fn hang_between(
         hinges: bending::hinges(&model.triangles, &model.nodes),
         bending_nm: model.material.bending_stiffness_n_m * params.bending_scale,
     };
-    let proximal_k: Vec<Real> = model
-        .node_mass_kg
-        .iter()
-        .map(|m| m / params.lift_time_step_s.powi(2))
-        .collect();
+    let proximal_k = proximal_stiffness(model, params);
     let mut iterations = 0;
     for step in 1..=params.lift_steps {
         let f = step as Real / params.lift_steps as Real;
