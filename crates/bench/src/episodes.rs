@@ -20,8 +20,10 @@ use drape_estimate::EstimateParams;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point2, Real};
 use drape_grasp::GraspParams;
+use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
 use drape_physics::spring_model::HangParams;
-use drape_predict::PredictionSet;
+use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
+use drape_predict::{PredictionModel, PredictionSet};
 use drape_robot::{Observation, Robot};
 use drape_verify::{Decision, VerifyParams};
 use drape_world::cell::Cell;
@@ -31,6 +33,9 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::{BenchError, Outcome};
+
+/// The tape measure's seed of the benchmark's garments.
+const MEASURE_SEED: u64 = 7000;
 
 /// A shoulder held within this distance of the true one, flat metres, counts.
 pub const SHOULDER_TOLERANCE_M: Real = 0.03;
@@ -217,11 +222,25 @@ pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<Vision, Str
     })
 }
 
-/// The spring model's set of the measured garment `known`, nodes and
-/// midpoints: the vision module's set in the benchmark's episodes.
-pub fn spring_set(known: &GarmentSpec) -> Result<PredictionSet, String> {
-    drape_predict::predict(known, drape_predict::Holds::NodesAndMidpoints, true)
-        .map_err(|e| e.to_string())
+/// The prediction set of the measured garment `known` by `model`, nodes
+/// and midpoints: the vision module's set in an episode. It comes from the
+/// prediction cache (`DRAPE_CACHE`, see `drape_io::prediction_cache`) when
+/// there is one, and is stored there, since the cloth model's takes
+/// minutes.
+pub fn prediction_set(
+    known: &GarmentSpec,
+    model: PredictionModel,
+) -> Result<PredictionSet, String> {
+    let cache = cache_dir_from_env(|k| std::env::var(k).ok());
+    load_prediction(
+        known,
+        model,
+        None,
+        cache.as_deref(),
+        &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
+    )
+    .map(|(set, _)| set)
+    .map_err(|e| e.to_string())
 }
 
 /// One episode's setup.
@@ -231,8 +250,11 @@ pub struct EpisodeSetup {
     pub spec: GarmentSpec,
     /// The first hold.
     pub hold: HoldSpec,
-    /// The cell's seed (measured sizes, sensor noise).
+    /// The cell's seed (its sensor noise).
     pub seed: u64,
+    /// The tape measure's seed: the vision module's garment is the true one
+    /// with its sizes off by up to [`SceneParams::size_error`], drawn from it.
+    pub measure_seed: u64,
 }
 
 /// An episode run and judged.
@@ -270,7 +292,7 @@ pub fn run_one(
     };
     let known = setup
         .spec
-        .perturbed(scene.size_error, setup.seed)
+        .perturbed(scene.size_error, setup.measure_seed)
         .map_err(|e| e.to_string())?;
     let vision = vision_for(&known, predict_set(&known)?)?;
     let episode = drape_episode::run_episode(&mut cell, &vision, params, on_step)
@@ -379,14 +401,20 @@ fn grasp_confusion(episode: &Episode, grasps: &[HeldTruth]) -> [usize; 4] {
 
 /// `drape bench episodes --out D [--holds N]`: `N` seeds per material and
 /// set of first holds (default 50).
-pub fn run(out: &Path, seeds: Option<usize>) -> Result<Outcome, BenchError> {
+pub fn run(
+    out: &Path,
+    seeds: Option<usize>,
+    model: PredictionModel,
+) -> Result<Outcome, BenchError> {
     let seeds = seeds.unwrap_or(50);
     let mut figures = serde_json::Map::new();
-    let mut report = String::from(
-        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the spring model, the default \
+    figures.insert("model".into(), json!(model.name()));
+    let mut report = format!(
+        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the {} model, the default \
          controller; success = both shoulders held within 3 cm, spread.\n\n\
          | material | first holds | episodes | succeeded | actions per success | wall time per episode, median | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
+        model.name()
     );
     let mut summary = Vec::new();
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
@@ -394,12 +422,19 @@ pub fn run(out: &Path, seeds: Option<usize>) -> Result<Outcome, BenchError> {
             material,
             ..GarmentSpec::with_defaults(Style::Pullover)
         };
-        let model = GarmentModel::build(&spec).map_err(|e| BenchError::Stage {
+        let garment = GarmentModel::build(&spec).map_err(|e| BenchError::Stage {
             stage: format!("episodes/{name}"),
             reason: e.to_string(),
         })?;
         for (near_hem, set_name) in [(true, "near_hem"), (false, "anywhere")] {
-            let result = run_set(out, &spec, &model, name, set_name, near_hem, seeds)?;
+            let set = EpisodeSet {
+                material: name,
+                first_holds: set_name,
+                near_hem,
+                seeds,
+                model,
+            };
+            let result = run_set(out, &spec, &garment, &set)?;
             let _ = writeln!(report, "{}", result.1);
             summary.push(format!("{name}/{set_name}: {}", result.2));
             figures.insert(format!("{name}_{set_name}"), result.0);
@@ -412,15 +447,23 @@ pub fn run(out: &Path, seeds: Option<usize>) -> Result<Outcome, BenchError> {
     })
 }
 
+/// One row of the benchmark: a material, a set of first holds, a model.
+struct EpisodeSet<'a> {
+    material: &'a str,
+    first_holds: &'a str,
+    near_hem: bool,
+    seeds: usize,
+    model: PredictionModel,
+}
+
 fn run_set(
     out: &Path,
     spec: &GarmentSpec,
     model: &GarmentModel,
-    name: &str,
-    set_name: &str,
-    near_hem: bool,
-    seeds: usize,
+    set: &EpisodeSet,
 ) -> Result<(Value, String, String), BenchError> {
+    let (name, set_name, near_hem, seeds) =
+        (set.material, set.first_holds, set.near_hem, set.seeds);
     let mut runs = Vec::new();
     let mut per_episode = Vec::new();
     let mut confusion_total = [0usize; 4];
@@ -431,9 +474,13 @@ fn run_set(
             spec: spec.clone(),
             hold: first_hold(model, seed, near_hem),
             seed,
+            // One tape measurement per garment, as a user measures theirs
+            // once: the cloth model's set then takes its minutes once.
+            measure_seed: MEASURE_SEED,
         };
+        let predict_set = |known: &GarmentSpec| prediction_set(known, set.model);
         let run =
-            run_one(&setup, &EpisodeParams::default(), spring_set, |_, _| {}).map_err(|e| {
+            run_one(&setup, &EpisodeParams::default(), predict_set, |_, _| {}).map_err(|e| {
                 BenchError::Stage {
                     stage: format!("episodes/{name}/{set_name}/seed {seed}"),
                     reason: e,
@@ -538,7 +585,9 @@ pub fn speed_stages() -> Result<Vec<(String, crate::Timing)>, BenchError> {
         spec: GarmentSpec::with_defaults(Style::Pullover),
         hold: HoldSpec::Node(drape_geom::NodeId(10)),
         seed: 1,
+        measure_seed: 1,
     };
+    let spring_set = |known: &GarmentSpec| prediction_set(known, PredictionModel::Spring);
     let run =
         run_one(&setup, &EpisodeParams::default(), spring_set, |_, _| {}).map_err(|reason| {
             BenchError::Stage {

@@ -155,6 +155,8 @@ pub struct Options {
     /// `grasp`: only the first this many holds of each material;
     /// `episodes`: this many seeds per material and set of first holds.
     pub holds: Option<usize>,
+    /// `episodes`: the prediction model of the vision module.
+    pub model: drape_predict::PredictionModel,
 }
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
@@ -166,7 +168,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out, options)?,
         Protocol::Grasp => grasp::run(out, options.holds)?,
-        Protocol::Episodes => episodes::run(out, options.holds)?,
+        Protocol::Episodes => episodes::run(out, options.holds, options.model)?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

@@ -7,7 +7,7 @@ use anyhow::Result;
 /// Arguments of `drape bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The protocol: speed, hang, paper or grasp.
+    /// The protocol: speed, hang, paper, grasp or episodes.
     protocol: drape_bench::Protocol,
     /// Folder for bench.json and report.md.
     #[arg(long)]
@@ -29,6 +29,11 @@ pub struct Args {
     /// `episodes`: N seeds per material and set of first holds (default 50).
     #[arg(long)]
     holds: Option<usize>,
+    /// `episodes` only: the vision module's prediction model, spring (the
+    /// paper's) or cloth (minutes to predict each material's garment, once:
+    /// kept in the prediction cache).
+    #[arg(long)]
+    model: Option<drape_predict::PredictionModel>,
 }
 
 /// Runs the protocol and writes its files.
@@ -57,6 +62,12 @@ pub fn run(args: Args) -> Result<String> {
             args.protocol.name()
         );
     }
+    if args.model.is_some() && args.protocol != drape_bench::Protocol::Episodes {
+        anyhow::bail!(
+            "--model is an option of `drape bench episodes`, not of {}",
+            args.protocol.name()
+        );
+    }
     crate::create_output_folder("--out", &args.out)?;
     if let Some(scenes) = &args.scenes {
         crate::create_output_folder("--scenes", scenes)?;
@@ -66,6 +77,7 @@ pub fn run(args: Args) -> Result<String> {
         ceiling: args.ceiling,
         ruffled: args.ruffle,
         holds: args.holds,
+        model: args.model.unwrap_or_default(),
     };
     Ok(drape_bench::run(args.protocol, &args.out, &options)?)
 }

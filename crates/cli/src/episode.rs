@@ -1,10 +1,11 @@
 //! `drape episode [--garment G.json] [--hold SPEC] [--material M] [--seed N]
-//! [--max-actions K] --out DIR`: one closed-loop episode in the simulated
-//! cell, from the first hold to both shoulders held.
+//! [--max-actions K] [--model spring|cloth] --out DIR`: one closed-loop
+//! episode in the simulated cell, from the first hold to both shoulders
+//! held.
 //!
 //! The cell holds the garment at the hold; the vision module gets the
 //! tape-measured garment (its sizes off by up to 3 %, drawn from the seed)
-//! and its spring-model prediction set; the controller
+//! and its prediction set by `--model`; the controller
 //! ([`drape_episode::run_episode`]) looks, estimates, grasps and verifies
 //! until it stops. In DIR, per round `step_NN/`: the look's `left.png`
 //! and `right.png`, `grasp_left.png` (the grasp frame) when a grasp was
@@ -19,12 +20,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
-use drape_bench::episodes::{EpisodeSetup, Judgement, run_one};
+use drape_bench::episodes::{EpisodeSetup, Judgement, prediction_set, run_one};
 use drape_episode::{Action, EpisodeParams, Step, StepData};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
-use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
 use drape_predict::PredictionModel;
-use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
 use serde_json::{Value, json};
 
 /// Arguments of `drape episode`.
@@ -45,6 +44,11 @@ pub struct Args {
     /// Actions before the episode ends unfinished.
     #[arg(long, default_value_t = 8)]
     pub max_actions: usize,
+    /// The vision module's prediction model: spring (the paper's,
+    /// milliseconds) or cloth (a few minutes for the measured garment, once:
+    /// kept in the prediction cache).
+    #[arg(long, default_value = "spring")]
+    pub model: PredictionModel,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
@@ -60,6 +64,7 @@ impl Args {
             material: None,
             seed: 1,
             max_actions: 8,
+            model: PredictionModel::Spring,
             out,
         }
     }
@@ -90,6 +95,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
         spec: spec.clone(),
         hold: args.hold,
         seed: args.seed,
+        measure_seed: args.seed,
     };
     let params = EpisodeParams {
         max_actions: args.max_actions,
@@ -100,6 +106,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
         "garment": drape_io::garment::garment_to_value(&spec),
         "first_hold": args.hold.to_string(),
         "seed": args.seed,
+        "model": args.model.name(),
         "params": params,
         "status": "running",
         "steps": [],
@@ -112,7 +119,13 @@ pub fn run_written(args: &Args) -> Result<Written> {
         "episode: holding the garment at {} in the cell ...",
         args.hold
     );
-    let run = run_one(&setup, &params, prediction_of, |step, data| {
+    if args.model == PredictionModel::Cloth {
+        eprintln!(
+            "episode: the cloth model's prediction set of the measured garment takes a few minutes, once"
+        );
+    }
+    let predict_set = |known: &GarmentSpec| prediction_set(known, args.model);
+    let run = run_one(&setup, &params, predict_set, |step, data| {
         eprintln!("episode: step {}: {}", step.number, step_line(step));
         if let Err(e) = write_step(out, step, data) {
             failure.get_or_insert(e);
@@ -190,20 +203,6 @@ fn garment_of(args: &Args) -> Result<GarmentSpec> {
         spec.material = Material::preset(name).map_err(|e| anyhow!("--material {name}: {e}"))?;
     }
     Ok(spec)
-}
-
-/// The measured garment's spring-model set, from the cache when there is one.
-fn prediction_of(known: &GarmentSpec) -> Result<drape_predict::PredictionSet, String> {
-    let cache = cache_dir_from_env(|k| std::env::var(k).ok());
-    load_prediction(
-        known,
-        PredictionModel::Spring,
-        None,
-        cache.as_deref(),
-        &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
-    )
-    .map(|(set, _)| set)
-    .map_err(|e| e.to_string())
 }
 
 fn write_json(path: &Path, value: &Value) -> Result<()> {

@@ -22,14 +22,15 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
     let out = dir.join("pred").display().to_string();
     let (ok, stdout, stderr) = drape(&["predict", "--garment", &garment, "--out", &out]);
     assert!(ok, "{stderr}");
-    assert!(stdout.contains("20 states"), "{stdout}");
+    assert!(stdout.contains("(20 holds)"), "{stdout}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pred/prediction.json")).unwrap())
             .unwrap();
     assert_eq!(json["format"], "drape.prediction/1");
     assert_eq!(json["garment"]["sizes"]["trunk_width_m"], 0.5);
     let states = json["states"].as_array().unwrap();
-    assert_eq!(states.len(), 20);
+    // A state per node, then the other folds of holds on the middle line.
+    assert!((20..=24).contains(&states.len()), "{}", states.len());
     assert_eq!(states[4]["state"], 5);
     assert_eq!(states[4]["held"], "node:5");
     assert_eq!(states[4]["nodes"].as_array().unwrap().len(), 20);

@@ -60,19 +60,23 @@ fn unconverged_states_are_a_warning_when_few_and_refused_when_most() {
     let look = synthetic_observation(&rig, set, model, grip, 12, false, CLOTH, BACKGROUND).unwrap();
     assert!(estimator.warnings().is_empty(), "before any estimate");
     estimator.estimate(&[look]).unwrap();
+    let of = set.states.len();
     assert_eq!(
         estimator.warnings(),
-        ["1 of 20 predicted states did not converge (node:1); their shapes may be wrong"]
+        [format!(
+            "1 of {of} predicted states did not converge (node:1); their shapes may be wrong"
+        )]
     );
     let mut most = set.clone();
-    for state in &mut most.states[..11] {
+    let half = of / 2 + 1;
+    for state in &mut most.states[..half] {
         state.diagnostics.converged = false;
     }
     let error = Estimator::new(most, model.clone(), params).err().unwrap();
     assert!(
         error
             .to_string()
-            .contains("11 of 20 predicted states did not converge"),
+            .contains(&format!("{half} of {of} predicted states did not converge")),
         "{error}"
     );
 }

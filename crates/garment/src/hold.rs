@@ -156,6 +156,22 @@ impl HoldSpec {
         ))
     }
 
+    /// The hold's left-right mirror on `model` (its [`GarmentModel::mirror`]
+    /// nodes); a hold on the middle line is its own mirror. A midpoint
+    /// names its lower node first, as [`HoldSpec::every_midpoint`] does, and
+    /// a layout point is reflected across the middle line `x = 0`.
+    pub fn mirrored(&self, model: &GarmentModel) -> HoldSpec {
+        let m = |n: NodeId| model.mirror.get(n.index()).copied().unwrap_or(n);
+        match *self {
+            HoldSpec::Node(n) => HoldSpec::Node(m(n)),
+            HoldSpec::Mid(a, b) => {
+                let (a, b) = (m(a), m(b));
+                HoldSpec::Mid(a.min(b), a.max(b))
+            }
+            HoldSpec::Uv(p) => HoldSpec::Uv(Point2::new(-p.x, p.y)),
+        }
+    }
+
     /// Whether two holds are at most half a model edge apart along the
     /// edges: the same hold, or a node and the midpoint of one of its edges.
     /// A state estimated at one is right for a garment held at the other.

@@ -449,10 +449,9 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
         }
     );
     // Every node and midpoint of the towel as described and of each variant.
-    let spring =
-        drape_predict::predict(&spec, drape_predict::Holds::NodesAndMidpoints, false).unwrap();
-    assert_eq!(set.states.len(), spring.states.len() * CLOTH_MODEL_VARIANTS);
     let model = drape_garment::GarmentModel::build(&spec).unwrap();
+    let holds = drape_predict::hold_specs(&model, drape_predict::Holds::NodesAndMidpoints);
+    assert_eq!(set.states.len(), holds.len() * CLOTH_MODEL_VARIANTS);
     assert_eq!(set.states[0].nodes.len(), model.nodes.len());
     assert_eq!(set.states[0].nodes[1].x, model.nodes[1].x);
     assert!(set.states.iter().all(|s| s.surface.is_some()));

@@ -64,10 +64,11 @@ pub const CLOTH_MODEL_VERSION: u32 = 2;
 pub type ClothSimulation<'a> =
     dyn Fn(&GarmentModel, &[HoldSpec]) -> Result<ClothShapes, String> + 'a;
 
-/// Which model predicts the hanging shapes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which model predicts the hanging shapes; the paper's by default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PredictionModel {
     /// The paper's spring model: milliseconds a garment.
+    #[default]
     Spring,
     /// The cell's continuum cloth at [`CLOTH_MODEL_EDGE_M`], lifted from the
     /// table as the cell's gripper lifts it: closer to a hanging garment, a

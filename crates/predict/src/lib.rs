@@ -11,6 +11,11 @@
 //! model, here, and the cloth model ([`cloth_model`]), a simulation of the
 //! garment's cloth the caller hands in.
 //!
+//! The set is closed under the garment's **left-right mirror**: of two
+//! mirror holds one is solved and the other is its reflection
+//! ([`PredictedState::left_right_mirror`]), and a hold on the middle line,
+//! which may fall to either side, has both folds where they differ.
+//!
 //! Each shape has a **depth mirror**: its reflection through the plane that
 //! contains the held point and is perpendicular to the view direction, i.e.
 //! `y → −y` in the grip frame. Under weak perspective both look the same;
@@ -21,7 +26,10 @@
 //! use drape_predict::{Holds, predict};
 //! let spec = GarmentSpec::with_defaults(Style::Towel);
 //! let set = predict(&spec, Holds::Nodes, true).unwrap();
-//! assert_eq!(set.states.len(), 12);
+//! // A state per node, then the other fold of a hold on the middle line
+//! // where its two folds differ.
+//! assert!(set.states.len() >= 12);
+//! assert_eq!(set.states[11].held.to_string(), "node:12");
 //! ```
 
 pub mod cloth_model;
@@ -35,11 +43,12 @@ pub use figure::prediction_svg;
 /// same garment, so that stored prediction sets (the cache) are not reused.
 /// 1: the first release; 2: the grip plane across the pinch, and the
 /// pre-buckling compression scaled by the material's weight per stiffness;
-/// 3: bending hinges.
-pub const MODEL_VERSION: u32 = 3;
+/// 3: bending hinges; 4: closed under the left-right mirror, with both folds
+/// of a hold on the middle line.
+pub const MODEL_VERSION: u32 = 4;
 
 use drape_garment::{GarmentError, GarmentModel, GarmentSpec, HoldSpec};
-use drape_geom::{Point3, Pose};
+use drape_geom::{NodeId, Point3, Pose, Real};
 use drape_physics::spring_model::{HangParams, Hold, SolveDiagnostics, hang};
 use rayon::prelude::*;
 
@@ -87,6 +96,30 @@ impl PredictedState {
             .iter()
             .map(|p| Point3::new(p.x, -p.y, p.z))
             .collect()
+    }
+
+    /// The shape of the garment held at the mirror hold `held`: the garment
+    /// and its lift are left-right symmetric, so that shape is this one
+    /// reflected through the grip frame's X = 0 plane (the plane through the
+    /// grip holding Z, down, and Y, the grip normal, which the reflection
+    /// keeps), with each node taking its mirror's place (`mirror`, the
+    /// model's). A surface is reflected too, its triangles turned back to
+    /// face the same way.
+    pub fn left_right_mirror(&self, held: HoldSpec, mirror: &[NodeId]) -> PredictedState {
+        let reflect = |p: &Point3| Point3::new(-p.x, p.y, p.z);
+        let mut nodes = self.nodes.clone();
+        for (i, p) in self.nodes.iter().enumerate() {
+            nodes[mirror.get(i).map_or(i, |m| m.index())] = reflect(p);
+        }
+        PredictedState {
+            held,
+            nodes,
+            surface: self.surface.as_ref().map(|s| Surface {
+                vertices: s.vertices.iter().map(reflect).collect(),
+                triangles: s.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+            }),
+            diagnostics: self.diagnostics,
+        }
     }
 
     /// Node positions in the world for a gripper at `world_from_grip`,
@@ -149,7 +182,8 @@ pub struct PredictionSet {
     pub garment: GarmentSpec,
     /// The states, nodes first (in node order), then midpoints. A model
     /// that gives several shapes per hold (the cloth model's variants)
-    /// repeats that order for each.
+    /// repeats that order for each. The spring model's set ends with the
+    /// other fold of the holds on the middle line whose two folds differ.
     pub states: Vec<PredictedState>,
 }
 
@@ -236,16 +270,69 @@ pub fn predict_with(
 ) -> Result<PredictionSet, PredictError> {
     let model = GarmentModel::build(spec)?;
     let specs = hold_specs(&model, holds);
-    let solve = |held: &HoldSpec| predict_state(&model, *held, params);
-    let states: Result<Vec<_>, _> = if parallel {
-        specs.par_iter().map(solve).collect()
+    // Of each mirror pair the first in order is solved and the other is its
+    // reflection, so that the set is closed under the garment's symmetry.
+    let source: Vec<usize> = specs
+        .iter()
+        .enumerate()
+        .map(|(i, held)| {
+            let mirror = held.mirrored(&model);
+            specs[..i].iter().position(|h| *h == mirror).unwrap_or(i)
+        })
+        .collect();
+    let solved: Vec<usize> = (0..specs.len()).filter(|&i| source[i] == i).collect();
+    let solve = |&i: &usize| predict_state(&model, specs[i], params);
+    let shapes: Vec<PredictedState> = if parallel {
+        solved.par_iter().map(solve).collect::<Result<_, _>>()?
     } else {
-        specs.iter().map(solve).collect()
+        solved.iter().map(solve).collect::<Result<_, _>>()?
     };
+    let shape_of = |i: usize| &shapes[solved.binary_search(&i).expect("solved")];
+    let mut states: Vec<PredictedState> = specs
+        .iter()
+        .enumerate()
+        .map(|(i, held)| match source[i] == i {
+            true => shape_of(i).clone(),
+            false => shape_of(source[i]).left_right_mirror(*held, &model.mirror),
+        })
+        .collect();
+    let folds = other_folds(&model, &states);
+    states.extend(folds);
     Ok(PredictionSet {
         garment: spec.clone(),
-        states: states?,
+        states,
     })
+}
+
+/// Two folds of a hold closer than this, RMS over the nodes, are one shape,
+/// metres.
+pub const SAME_FOLD_M: Real = 0.01;
+
+/// The other fold of each hold on the middle line (its own mirror): the
+/// shape reflected left-right, where it differs from the shape and from its
+/// depth mirror by more than [`SAME_FOLD_M`]. A garment held on its middle
+/// line may fall to either side, and the solve finds one.
+fn other_folds(model: &GarmentModel, states: &[PredictedState]) -> Vec<PredictedState> {
+    states
+        .iter()
+        .filter(|s| s.held.mirrored(model) == s.held)
+        .map(|s| s.left_right_mirror(s.held, &model.mirror))
+        .filter(|fold| {
+            let own = states
+                .iter()
+                .find(|s| s.held == fold.held)
+                .expect("its own");
+            rms_distance(&fold.nodes, &own.nodes)
+                .min(rms_distance(&fold.nodes, &own.depth_mirror()))
+                > SAME_FOLD_M
+        })
+        .collect()
+}
+
+/// The RMS distance between corresponding points, metres.
+pub fn rms_distance(a: &[Point3], b: &[Point3]) -> Real {
+    let sum: Real = a.iter().zip(b).map(|(p, q)| (p - q).norm_squared()).sum();
+    (sum / a.len().max(1) as Real).sqrt()
 }
 
 /// The hanging shape of `model` held at `held`.

@@ -9,7 +9,12 @@ fn the_pullover_set_has_a_state_per_node_and_per_adjacent_pair() {
     let model = GarmentModel::build(&spec).unwrap();
     let set = predict(&spec, Holds::NodesAndMidpoints, true).unwrap();
     let pairs = model.adjacent_pairs().len();
-    assert_eq!(set.states.len(), 20 + pairs);
+    // Then the other fold of some holds on the middle line.
+    let holds = 20 + pairs;
+    assert!(set.states.len() >= holds);
+    for state in &set.states[holds..] {
+        assert_eq!(state.held.mirrored(&model), state.held);
+    }
     for (i, state) in set.states.iter().take(20).enumerate() {
         assert_eq!(state.held, HoldSpec::Node(NodeId::from_index(i)));
         assert!(
@@ -19,7 +24,7 @@ fn the_pullover_set_has_a_state_per_node_and_per_adjacent_pair() {
             state.diagnostics
         );
     }
-    for state in &set.states[20..] {
+    for state in &set.states[20..holds] {
         assert!(matches!(state.held, HoldSpec::Mid(..)));
         assert!(
             state.diagnostics.converged,
@@ -88,17 +93,21 @@ fn a_set_says_which_states_did_not_converge_and_refuses_when_most_did_not() {
     let mut set = drape_predict::predict(&spec, drape_predict::Holds::Nodes, false).unwrap();
     assert_eq!(set.convergence().unwrap(), None);
     set.states[1].diagnostics.converged = false;
+    let of = set.states.len();
     let warning = set.convergence().unwrap().unwrap();
     assert!(
-        warning.starts_with("1 of 12 predicted states did not converge (node:2)"),
+        warning.starts_with(&format!(
+            "1 of {of} predicted states did not converge (node:2)"
+        )),
         "{warning}"
     );
-    for state in &mut set.states[..7] {
+    let most = of / 2 + 1;
+    for state in &mut set.states[..most] {
         state.diagnostics.converged = false;
     }
     let error = set.convergence().unwrap_err().to_string();
     assert!(
-        error.contains("7 of 12 predicted states did not converge"),
+        error.contains(&format!("{most} of {of} predicted states did not converge")),
         "{error}"
     );
     assert!(error.contains("check the garment file"), "{error}");
