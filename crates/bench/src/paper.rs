@@ -614,16 +614,15 @@ fn run_material(
         let set = predict(&inputs.garment_known, Holds::NodesAndMidpoints, true)
             .map_err(|e| failed(e.to_string()))?;
         let observation = &inputs.observation;
-        let truth_state = set
+        // Of the hold's shapes (a hold on the middle line has two folds),
+        // the nearest.
+        let shape_error_m = set
             .states
             .iter()
-            .find(|s| s.held == *hold)
+            .filter(|s| s.held == *hold)
+            .map(|s| shape_error(s, &observation.world_from_grip, &inputs.truth_nodes))
+            .min_by(f64::total_cmp)
             .ok_or_else(|| failed(format!("{hold}: not among the predicted states")))?;
-        let shape_error_m = shape_error(
-            truth_state,
-            &observation.world_from_grip,
-            &inputs.truth_nodes,
-        );
         let mut line = format!(
             "paper/{name} {:>3}/{} {hold:<10} scene {scene_seconds:.1} s shape error {shape_error_m:.3} m",
             k + 1,

@@ -511,12 +511,18 @@ fn kind_name(kind: &PointKind) -> String {
 
 /// The index in `points` (a placed shape's drawn points, its `nodes` nodes
 /// first) of what is grasped: the target part's node, or the lowest point.
+/// The lowest point is one of the drawn triangles' vertices: the surface's
+/// when the shape has one (its nodes lie on it, but no drawn triangle has
+/// them as corners, so a node there would have no normal).
 fn target_index(kind: &PointKind, points: &[Point3], nodes: usize) -> usize {
     match kind {
         PointKind::TargetPart { node, .. } => (*node as usize - 1).min(nodes - 1),
-        PointKind::LowestPoint => (0..points.len())
-            .min_by(|&a, &b| points[a].z.total_cmp(&points[b].z))
-            .unwrap_or(0),
+        PointKind::LowestPoint => {
+            let drawn = if points.len() > nodes { nodes } else { 0 };
+            (drawn..points.len())
+                .min_by(|&a, &b| points[a].z.total_cmp(&points[b].z))
+                .unwrap_or(0)
+        }
     }
 }
 
@@ -891,5 +897,28 @@ mod tests {
         let (a, b) = (Point3::origin(), Point3::new(1.0, 0.0, 0.0));
         assert!((segment_distance(&Point3::new(0.5, 2.0, 0.0), &a, &b) - 2.0).abs() < 1e-12);
         assert!((segment_distance(&Point3::new(-3.0, 4.0, 0.0), &a, &b) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_lowest_point_of_a_shape_with_a_surface_is_a_surface_vertex_with_a_normal() {
+        // Two nodes, then a surface of three vertices, one where the lower
+        // node is and as low: the tie goes to the surface's vertex, which
+        // has a triangle, and so a frame.
+        let node = Point3::new(0.0, 0.0, 0.5);
+        let points = [
+            Point3::new(0.0, 0.0, 1.0),
+            node,
+            Point3::new(-0.1, 0.0, 0.6),
+            Point3::new(0.1, 0.0, 0.6),
+            node,
+        ];
+        let triangles = [[2, 3, 4]];
+        let lowest = target_index(&PointKind::LowestPoint, &points, 2);
+        assert_eq!(lowest, 4);
+        let towards = Point3::new(0.0, -2.0, 0.6);
+        let frame = frame::lowest_point_frame(&points, &triangles, lowest, &towards).unwrap();
+        assert!((frame.axis(1) - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-9);
+        // Without a surface, the nodes are the drawn points.
+        assert_eq!(target_index(&PointKind::LowestPoint, &points[..2], 2), 1);
     }
 }

@@ -32,6 +32,7 @@
 //! assert_eq!(set.states[11].held.to_string(), "node:12");
 //! ```
 
+pub mod calibration;
 pub mod cloth_model;
 mod figure;
 

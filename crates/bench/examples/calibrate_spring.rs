@@ -1,0 +1,148 @@
+//! The spring model calibrated to the cell's cloth, and what it buys.
+//!
+//! Per material, a calibration pullover whose sizes are not the
+//! benchmark's (`CALIBRATION_SCALE`) is held in the cell at each of its 20
+//! nodes; its nodes in the grip frame are the recorded hangs that
+//! [`drape_predict::calibration::fit_hang_params`] fits the spring model's
+//! knobs to. Then, on the benchmark's own scenes (`SCENES/<material>/<hold>/`,
+//! as `drape bench paper --scenes` keeps them), with the default and the
+//! fitted parameters: the shape error of the true hold's shape against the
+//! cloth (RMS at the nodes, placed at the grip, the nearer depth mirror and
+//! fold), per hold kind, and how many final states the extended estimate on
+//! one look gets right. It reads the truth: a study, not the method.
+//!
+//! `cargo run --release -p drape-bench --example calibrate_spring -- SCENES`
+
+use std::path::Path;
+
+use drape_estimate::{EstimateParams, Estimator};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Sizes, Style};
+use drape_geom::{Point3, Pose, Real};
+use drape_physics::spring_model::HangParams;
+use drape_predict::calibration::{KNOBS, RecordedHang, fit_hang_params};
+use drape_predict::{Holds, PredictedState, predict_with};
+use drape_world::WorldParams;
+
+/// The calibration garment's sizes over the default pullover's.
+const CALIBRATION_SCALE: [(&str, Real); 5] = [
+    ("trunk_width_m", 1.08),
+    ("trunk_length_m", 0.93),
+    ("sleeve_length_m", 1.06),
+    ("sleeve_width_m", 0.95),
+    ("neck_width_m", 1.05),
+];
+
+fn calibration_garment(material: Material) -> GarmentSpec {
+    let defaults = Sizes::defaults(Style::Pullover);
+    let given: Vec<(String, Real)> = CALIBRATION_SCALE
+        .iter()
+        .map(|&(name, scale)| (name.to_string(), defaults.get(name) * scale))
+        .collect();
+    GarmentSpec {
+        style: Style::Pullover,
+        sizes: Sizes::new(Style::Pullover, &given).unwrap(),
+        material,
+    }
+}
+
+fn placed_error(state: &PredictedState, world_from_grip: &Pose, truth: &[Point3]) -> Real {
+    [false, true]
+        .map(|m| drape_predict::rms_distance(&state.place(world_from_grip, m), truth))
+        .into_iter()
+        .fold(Real::INFINITY, Real::min)
+}
+
+fn median(v: &mut [Real]) -> Real {
+    v.sort_by(Real::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(Real::NAN)
+}
+
+fn main() {
+    let scenes = std::env::args().nth(1).expect("SCENES folder");
+    for (name, material) in [("stiff", Material::stiff()), ("soft", Material::soft())] {
+        let spec = calibration_garment(material);
+        let model = GarmentModel::build(&spec).unwrap();
+        let holds: Vec<HoldSpec> = HoldSpec::every_node(&model).collect();
+        let start = std::time::Instant::now();
+        let hung = drape_world::hanging_shapes(&model, &holds, &WorldParams::default()).unwrap();
+        let cell_s = start.elapsed().as_secs_f64();
+        let hangs: Vec<RecordedHang> = holds
+            .iter()
+            .zip(hung.shapes)
+            .map(|(&held, shape)| RecordedHang {
+                held,
+                nodes: shape.nodes,
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        let fit = fit_hang_params(&model, &hangs, &HangParams::default()).unwrap();
+        let knobs: Vec<String> = KNOBS
+            .iter()
+            .map(|(knob, get, _)| format!("{knob} {:.4}", get(&fit.params)))
+            .collect();
+        println!(
+            "{name}: calibration hangs {cell_s:.0} s; fit {:.1} s, {} solves of the {} hangs: {:.1} → {:.1} cm; {}",
+            start.elapsed().as_secs_f64(),
+            fit.evaluations,
+            hangs.len(),
+            100.0 * fit.before_m,
+            100.0 * fit.after_m,
+            knobs.join(", ")
+        );
+        evaluate(&scenes, name, &fit.params);
+    }
+}
+
+/// Shape errors and estimates on the benchmark's scenes of `material`, with
+/// the default and the `fitted` parameters.
+fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
+    let dir = Path::new(scenes).join(material);
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return;
+    };
+    let mut dirs: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    dirs.sort();
+    for (label, params) in [("default", HangParams::default()), ("fitted", *fitted)] {
+        let (mut node_errors, mut mid_errors) = (Vec::new(), Vec::new());
+        let (mut right, mut all) = (0, 0);
+        for scene in &dirs {
+            let Ok(text) = std::fs::read_to_string(scene.join("truth.json")) else {
+                continue;
+            };
+            let truth: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let hold: HoldSpec = truth["held"]["spec"].as_str().unwrap().parse().unwrap();
+            let nodes =
+                drape_io::scene::read_truth_nodes(&scene.join("truth.json").display().to_string())
+                    .unwrap();
+            let look = drape_io::scene::read_look(scene).unwrap();
+            let known =
+                drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())
+                    .unwrap();
+            let set = predict_with(&known, Holds::NodesAndMidpoints, &params, true).unwrap();
+            let error = set
+                .states
+                .iter()
+                .filter(|s| s.held == hold)
+                .map(|s| placed_error(s, &look.world_from_grip, &nodes))
+                .fold(Real::INFINITY, Real::min);
+            match hold {
+                HoldSpec::Node(_) => node_errors.push(error),
+                _ => mid_errors.push(error),
+            }
+            let model = GarmentModel::build(&known).unwrap();
+            let mut estimator = Estimator::new(set, model, EstimateParams::default()).unwrap();
+            all += 1;
+            if let Ok(estimate) = estimator.estimate(std::slice::from_ref(&look))
+                && let Some(chosen) = &estimate.decision.chosen
+                && hold.within_half_edge(&chosen.held)
+            {
+                right += 1;
+            }
+        }
+        println!(
+            "  {material} {label}: shape error median nodes {:.1} cm, midpoints {:.1} cm; final state right {right} of {all}",
+            100.0 * median(&mut node_errors),
+            100.0 * median(&mut mid_errors),
+        );
+    }
+}
