@@ -40,6 +40,8 @@ pub fn run_episode<R: Robot>(
         shoulders: [left, right],
         holder,
         known: None,
+        turns_at_known: 0,
+        matched: false,
         rejected: Vec::new(),
         actions: 0,
         looks: 0,
@@ -76,6 +78,12 @@ struct Controller<'a, R: Robot> {
     holder: Hand,
     /// The hold the controller made and verified.
     known: Option<NodeId>,
+    /// Rounds the known hold has turned for the other shoulder.
+    turns_at_known: usize,
+    /// Whether an estimate has found the garment to match its model: the
+    /// first hold's question, not asked again after a regrasp (a garment
+    /// taken at its lowest point hangs less like the model's lift).
+    matched: bool,
     /// States a verdict rejected at the present hold.
     rejected: Vec<HoldSpec>,
     actions: usize,
@@ -150,12 +158,26 @@ impl<R: Robot> Controller<'_, R> {
         };
         round.step.grasp = Some(summary_of(&plan));
         let shoulder = self.shoulder_of(&plan.target);
-        if self.known.is_some() && shoulder.is_none() && round.looks.len() == 1 {
+        if let Some(node) = self.known
+            && shoulder.is_none()
+            && round.looks.len() == 1
+        {
+            round.estimate = Some(estimate);
+            round.plan = Some(plan);
+            if self.turns_at_known >= self.params.max_turns_at_known {
+                // Seen from three sides, the other shoulder never showed.
+                round.step.why = format!(
+                    "the other shoulder never showed at the known hold {}: estimating the hold again",
+                    HoldSpec::Node(node)
+                );
+                self.known = None;
+                self.turns_at_known = 0;
+                return Ok(None);
+            }
             // Holding a shoulder, the lowest point would give it up: look
             // from another side for the other shoulder first.
             round.step.why = "the other shoulder is not graspable from here".into();
-            round.estimate = Some(estimate);
-            round.plan = Some(plan);
+            self.turns_at_known += 1;
             return self.turn(round).map(|_| None);
         }
         if self.budget_spent() {
@@ -213,6 +235,8 @@ impl<R: Robot> Controller<'_, R> {
             // apart, only the next point to find.
             params.length_tolerance = Real::INFINITY;
             params.consistency_min_iou = 0.0;
+        }
+        if self.matched {
             // Whether the garment matches the model at all was the first
             // hold's question; here a poorer fit is the hold's own.
             params.min_best_r = 0.0;
@@ -237,6 +261,7 @@ impl<R: Robot> Controller<'_, R> {
                 }
             };
             round.step.estimate = Some(self.summary(&estimate, round.looks.len()));
+            self.matched |= estimate.decision.chosen.is_some();
             let unsure = estimate.decision.chosen.is_none()
                 || (self.known.is_none()
                     && estimate.decision.confidence < self.params.unsure_below);
@@ -465,6 +490,7 @@ impl<R: Robot> Controller<'_, R> {
         );
         self.holder = old.other();
         self.known = known;
+        self.turns_at_known = 0;
         self.rejected.clear();
         if let (Some(presentation), Some(now)) =
             (self.presentation, self.robot.gripper_pose(self.holder))

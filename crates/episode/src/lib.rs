@@ -13,10 +13,14 @@
 //!    too. Once the controller has itself put a gripper on a part and
 //!    verified it, the hold is known and only that hold's states are
 //!    matched: the estimate then finds where the next part is, not what is
-//!    held.
+//!    held. Whether the garment matches its model at all
+//!    ([`drape_estimate::EstimateParams::min_best_r`]) is asked until an
+//!    estimate first decides, not after a regrasp.
 //! 2. **Plan.** The next point is a shoulder when one is graspable, else
 //!    the lowest point. With a shoulder already held, the lowest point would
-//!    throw that away, so the controller turns and looks again first.
+//!    throw that away, so the controller turns and looks again first; after
+//!    [`EpisodeParams::max_turns_at_known`] such turns without the other
+//!    shoulder, the known hold is doubted and estimated again.
 //! 3. **Grasp.** The free gripper goes to the pre-grasp pose, the grasp
 //!    pose, closes, and carries its cloth to the goal pose (V.6). An empty
 //!    close is a miss: the holder turns the garment, and the next round
@@ -82,6 +86,11 @@ pub struct EpisodeParams {
     pub turn_rad: Real,
     /// Further looks per round at most: 1.
     pub max_turns_per_round: usize,
+    /// Rounds a known hold may turn for a view of the other shoulder before
+    /// the controller doubts it and estimates the hold again: 2 (three
+    /// sides seen, 90° apart at the ends). A hold believed a shoulder that
+    /// never shows the other one is likely another part.
+    pub max_turns_at_known: usize,
 }
 
 impl Default for EpisodeParams {
@@ -91,6 +100,7 @@ impl Default for EpisodeParams {
             unsure_below: 0.5,
             turn_rad: 45f64.to_radians(),
             max_turns_per_round: 1,
+            max_turns_at_known: 2,
         }
     }
 }
