@@ -17,10 +17,10 @@ use std::path::Path;
 
 use drape_estimate::{EstimateParams, Estimator};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Sizes, Style};
-use drape_geom::{Point3, Pose, Real};
+use drape_geom::Real;
 use drape_physics::spring_model::HangParams;
 use drape_predict::calibration::{KNOBS, RecordedHang, fit_hang_params};
-use drape_predict::{Holds, PredictedState, predict_with};
+use drape_predict::{Holds, predict_with};
 use drape_world::WorldParams;
 
 /// The calibration garment's sizes over the default pullover's.
@@ -43,13 +43,6 @@ fn calibration_garment(material: Material) -> GarmentSpec {
         sizes: Sizes::new(Style::Pullover, &given).unwrap(),
         material,
     }
-}
-
-fn placed_error(state: &PredictedState, world_from_grip: &Pose, truth: &[Point3]) -> Real {
-    [false, true]
-        .map(|m| drape_predict::rms_distance(&state.place(world_from_grip, m), truth))
-        .into_iter()
-        .fold(Real::INFINITY, Real::min)
 }
 
 fn median(v: &mut [Real]) -> Real {
@@ -123,7 +116,7 @@ fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
                 .states
                 .iter()
                 .filter(|s| s.held == hold)
-                .map(|s| placed_error(s, &look.world_from_grip, &nodes))
+                .map(|s| s.placed_distance(&look.world_from_grip, &nodes))
                 .fold(Real::INFINITY, Real::min);
             match hold {
                 HoldSpec::Node(_) => node_errors.push(error),

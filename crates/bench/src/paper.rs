@@ -65,9 +65,7 @@ use drape_io::twins::{self, TwinShape, TwinShapes};
 use drape_predict::cloth_model::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS,
 };
-use drape_predict::{
-    Holds, PredictedState, PredictionModel, PredictionSet, Surface, hold_specs, predict,
-};
+use drape_predict::{Holds, PredictionModel, PredictionSet, Surface, hold_specs, predict};
 use drape_world::render::View;
 use drape_world::scene::{
     LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
@@ -213,23 +211,6 @@ fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
         scene: None,
         dir: Some(dir.to_path_buf()),
     })
-}
-
-/// RMS distance of `state`'s nodes, placed at `world_from_grip`, from
-/// `truth` (world frame), the better of the two depth mirrors.
-fn shape_error(state: &PredictedState, world_from_grip: &Pose, truth: &[Point3]) -> f64 {
-    [false, true]
-        .map(|mirrored| {
-            let placed = state.place(world_from_grip, mirrored);
-            let sum: f64 = placed
-                .iter()
-                .zip(truth)
-                .map(|(p, q)| (p - q).norm_squared())
-                .sum();
-            (sum / placed.len().max(1) as f64).sqrt()
-        })
-        .into_iter()
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Copies the files of scene folder `from` into `to`, and with
@@ -620,7 +601,7 @@ fn run_material(
             .states
             .iter()
             .filter(|s| s.held == *hold)
-            .map(|s| shape_error(s, &observation.world_from_grip, &inputs.truth_nodes))
+            .map(|s| s.placed_distance(&observation.world_from_grip, &inputs.truth_nodes))
             .min_by(f64::total_cmp)
             .ok_or_else(|| failed(format!("{hold}: not among the predicted states")))?;
         let mut line = format!(
@@ -749,7 +730,7 @@ fn run_material(
                 .iter()
                 .find(|s| s.held == *hold)
                 .map_or(f64::NAN, |state| {
-                    shape_error(state, &observation.world_from_grip, truth_nodes)
+                    state.placed_distance(&observation.world_from_grip, truth_nodes)
                 });
             let mut line = format!(
                 "paper/{name} {} {hold:<10} shape error {shape_error_m:.3} m",
@@ -1136,7 +1117,7 @@ mod tests {
             Point3::new(-0.2, -0.1, 0.5),
             Point3::new(0.0, 0.3, 0.9),
         ];
-        let state = PredictedState {
+        let state = drape_predict::PredictedState {
             held: hold("node:1"),
             nodes: nodes.clone(),
             surface: None,
@@ -1152,16 +1133,16 @@ mod tests {
             drape_geom::Rotation::from_euler_angles(0.3, -0.2, 1.1),
         );
         let exact = state.place(&grip, false);
-        assert!(shape_error(&state, &grip, &exact) < 1e-12);
+        assert!(state.placed_distance(&grip, &exact) < 1e-12);
         // The depth mirror is as good as the shape itself.
         let mirrored = state.place(&grip, true);
-        assert!(shape_error(&state, &grip, &mirrored) < 1e-12);
+        assert!(state.placed_distance(&grip, &mirrored) < 1e-12);
         // Every node 3 cm off: 3 cm.
         let off: Vec<Point3> = exact
             .iter()
             .map(|p| p + drape_geom::Vector3::new(0.0, 0.03, 0.0))
             .collect();
-        assert!((shape_error(&state, &grip, &off) - 0.03).abs() < 1e-12);
+        assert!((state.placed_distance(&grip, &off) - 0.03).abs() < 1e-12);
     }
 
     #[test]

@@ -10,11 +10,11 @@
 //! recorded ones.
 
 use drape_garment::{GarmentModel, HoldSpec};
-use drape_geom::{Point3, Real};
+use drape_geom::{Point3, Pose, Real};
 use drape_physics::spring_model::HangParams;
 use rayon::prelude::*;
 
-use crate::{PredictError, predict_state, rms_distance};
+use crate::{PredictError, predict_state};
 
 /// One recorded hang: where the garment was held, and its nodes in the grip
 /// frame (node k at index k − 1), metres.
@@ -77,8 +77,7 @@ pub fn shape_distance(
         .par_iter()
         .map(|hang| {
             let state = predict_state(model, hang.held, params)?;
-            Ok(rms_distance(&state.nodes, &hang.nodes)
-                .min(rms_distance(&state.depth_mirror(), &hang.nodes)))
+            Ok(state.placed_distance(&Pose::identity(), &hang.nodes))
         })
         .collect::<Result<_, PredictError>>()?;
     Ok(distances.iter().sum::<Real>() / distances.len().max(1) as Real)

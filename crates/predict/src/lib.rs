@@ -123,6 +123,16 @@ impl PredictedState {
         }
     }
 
+    /// The RMS distance of the nodes, placed at `world_from_grip`, from
+    /// `points` (the same nodes, world frame), the nearer of the two depth
+    /// mirrors, metres: how far the shape is from a measured one.
+    pub fn placed_distance(&self, world_from_grip: &Pose, points: &[Point3]) -> Real {
+        [false, true]
+            .map(|mirrored| rms_distance(&self.place(world_from_grip, mirrored), points))
+            .into_iter()
+            .fold(Real::INFINITY, Real::min)
+    }
+
     /// Node positions in the world for a gripper at `world_from_grip`,
     /// optionally the depth mirror.
     pub fn place(&self, world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
@@ -316,16 +326,10 @@ pub const SAME_FOLD_M: Real = 0.01;
 fn other_folds(model: &GarmentModel, states: &[PredictedState]) -> Vec<PredictedState> {
     states
         .iter()
-        .filter(|s| s.held.mirrored(model) == s.held)
-        .map(|s| s.left_right_mirror(s.held, &model.mirror))
-        .filter(|fold| {
-            let own = states
-                .iter()
-                .find(|s| s.held == fold.held)
-                .expect("its own");
-            rms_distance(&fold.nodes, &own.nodes)
-                .min(rms_distance(&fold.nodes, &own.depth_mirror()))
-                > SAME_FOLD_M
+        .filter(|own| own.held.mirrored(model) == own.held)
+        .filter_map(|own| {
+            let fold = own.left_right_mirror(own.held, &model.mirror);
+            (own.placed_distance(&Pose::identity(), &fold.nodes) > SAME_FOLD_M).then_some(fold)
         })
         .collect()
 }
