@@ -23,7 +23,7 @@ use drape_grasp::GraspParams;
 use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
 use drape_physics::spring_model::HangParams;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
-use drape_predict::{PredictionModel, PredictionSet};
+use drape_predict::{PredictionSet, Predictor};
 use drape_robot::{Observation, Robot};
 use drape_verify::{Decision, VerifyParams};
 use drape_world::cell::Cell;
@@ -222,19 +222,16 @@ pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<Vision, Str
     })
 }
 
-/// The prediction set of the measured garment `known` by `model`, nodes
+/// The prediction set of the measured garment `known` by `predictor`, nodes
 /// and midpoints: the vision module's set in an episode. It comes from the
 /// prediction cache (`DRAPE_CACHE`, see `drape_io::prediction_cache`) when
 /// there is one, and is stored there, since the cloth model's takes
 /// minutes.
-pub fn prediction_set(
-    known: &GarmentSpec,
-    model: PredictionModel,
-) -> Result<PredictionSet, String> {
+pub fn prediction_set(known: &GarmentSpec, predictor: Predictor) -> Result<PredictionSet, String> {
     let cache = cache_dir_from_env(|k| std::env::var(k).ok());
     load_prediction(
         known,
-        model,
+        predictor,
         None,
         cache.as_deref(),
         &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
@@ -401,20 +398,18 @@ fn grasp_confusion(episode: &Episode, grasps: &[HeldTruth]) -> [usize; 4] {
 
 /// `drape bench episodes --out D [--holds N]`: `N` seeds per material and
 /// set of first holds (default 50).
-pub fn run(
-    out: &Path,
-    seeds: Option<usize>,
-    model: PredictionModel,
-) -> Result<Outcome, BenchError> {
+pub fn run(out: &Path, seeds: Option<usize>, predictor: Predictor) -> Result<Outcome, BenchError> {
     let seeds = seeds.unwrap_or(50);
     let mut figures = serde_json::Map::new();
-    figures.insert("model".into(), json!(model.name()));
+    figures.insert("model".into(), json!(predictor.model.name()));
+    figures.insert("shapes".into(), json!(predictor.shapes));
     let mut report = format!(
-        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the {} model, the default \
-         controller; success = both shoulders held within 3 cm, spread.\n\n\
+        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the {} model ({} shapes per \
+         hold), the default controller; success = both shoulders held within 3 cm, spread.\n\n\
          | material | first holds | episodes | succeeded | actions per success | wall time per episode, median | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
-        model.name()
+        predictor.model.name(),
+        predictor.shapes
     );
     let mut summary = Vec::new();
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
@@ -432,7 +427,7 @@ pub fn run(
                 first_holds: set_name,
                 near_hem,
                 seeds,
-                model,
+                predictor,
             };
             let result = run_set(out, &spec, &garment, &set)?;
             let _ = writeln!(report, "{}", result.1);
@@ -453,7 +448,7 @@ struct EpisodeSet<'a> {
     first_holds: &'a str,
     near_hem: bool,
     seeds: usize,
-    model: PredictionModel,
+    predictor: Predictor,
 }
 
 fn run_set(
@@ -478,7 +473,7 @@ fn run_set(
             // once: the cloth model's set then takes its minutes once.
             measure_seed: MEASURE_SEED,
         };
-        let predict_set = |known: &GarmentSpec| prediction_set(known, set.model);
+        let predict_set = |known: &GarmentSpec| prediction_set(known, set.predictor);
         let run =
             run_one(&setup, &EpisodeParams::default(), predict_set, |_, _| {}).map_err(|e| {
                 BenchError::Stage {
@@ -587,7 +582,7 @@ pub fn speed_stages() -> Result<Vec<(String, crate::Timing)>, BenchError> {
         seed: 1,
         measure_seed: 1,
     };
-    let spring_set = |known: &GarmentSpec| prediction_set(known, PredictionModel::Spring);
+    let spring_set = |known: &GarmentSpec| prediction_set(known, Predictor::default());
     let run =
         run_one(&setup, &EpisodeParams::default(), spring_set, |_, _| {}).map_err(|reason| {
             BenchError::Stage {

@@ -155,8 +155,9 @@ pub struct Options {
     /// `grasp`: only the first this many holds of each material;
     /// `episodes`: this many seeds per material and set of first holds.
     pub holds: Option<usize>,
-    /// `episodes`: the prediction model of the vision module.
-    pub model: drape_predict::PredictionModel,
+    /// `episodes`: the prediction model of the vision module; `paper` and
+    /// `episodes`: its shapes per hold.
+    pub predictor: drape_predict::Predictor,
 }
 
 /// Runs `protocol` and writes `out/bench.json` and `out/report.md`.
@@ -168,7 +169,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out, options)?,
         Protocol::Grasp => grasp::run(out, options.holds)?,
-        Protocol::Episodes => episodes::run(out, options.holds, options.model)?,
+        Protocol::Episodes => episodes::run(out, options.holds, options.predictor)?,
     };
     let machine = machine_description();
     let mut bench = Map::new();

@@ -65,7 +65,7 @@ use drape_io::twins::{self, TwinShape, TwinShapes};
 use drape_predict::cloth_model::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS,
 };
-use drape_predict::{Holds, PredictionModel, PredictionSet, Surface, hold_specs, predict};
+use drape_predict::{Holds, PredictionModel, PredictionSet, Predictor, Surface, hold_specs};
 use drape_world::render::View;
 use drape_world::scene::{
     LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
@@ -413,16 +413,18 @@ fn cloth_model_set(
 ) -> Result<PredictionSet, String> {
     if let Some(path) = cache.filter(|p| p.exists()) {
         let path = path.display().to_string();
-        // The garment's, and of as many variants as the model now hangs.
+        // The garment's, and with a share per state (an older file's
+        // states count 1 each).
+        let shares = |set: &PredictionSet| set.states.iter().map(|s| s.share).sum::<f64>();
         if let Ok(set) = drape_io::prediction::read_prediction(&path)
             && set.garment == *garment
-            && set.states.len() == holds * CLOTH_MODEL_VARIANTS
+            && (shares(&set) - holds as f64).abs() < 1e-6
         {
             return Ok(set);
         }
     }
     let cloth = drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M);
-    let set = PredictionModel::Cloth
+    let set = Predictor::from(PredictionModel::Cloth)
         .predict(garment, Holds::NodesAndMidpoints, &cloth)
         .map_err(|e| e.to_string())?;
     if let Some(path) = cache {
@@ -536,6 +538,10 @@ fn run_material(
     let mut results: Vec<Vec<SceneResult>> = RUNS.iter().map(|_| Vec::new()).collect();
     // For the ceiling: each scene's observation, known model and prediction set.
     let mut kept = Vec::new();
+    // The spring model's sets do not hang cloth.
+    let cloth = |_: &GarmentModel, _: &[drape_garment::HoldSpec]| -> Result<_, String> {
+        Err("the paper benchmark's prediction model is the spring model".into())
+    };
     for (k, hold) in holds.iter().enumerate() {
         let seed = 1000 + k as u64;
         let mut lay = scene_params;
@@ -592,7 +598,8 @@ fn run_material(
         // The vision module's own garment: the tape-measured sizes.
         let known =
             GarmentModel::build(&inputs.garment_known).map_err(|e| failed(e.to_string()))?;
-        let set = predict(&inputs.garment_known, Holds::NodesAndMidpoints, true)
+        let set = (options.predictor)
+            .predict(&inputs.garment_known, Holds::NodesAndMidpoints, &cloth)
             .map_err(|e| failed(e.to_string()))?;
         let observation = &inputs.observation;
         // Of the hold's shapes (a hold on the middle line has two folds),
@@ -1121,6 +1128,7 @@ mod tests {
             held: hold("node:1"),
             nodes: nodes.clone(),
             surface: None,
+            share: 1.0,
             diagnostics: drape_physics::spring_model::SolveDiagnostics {
                 iterations: 0,
                 final_iterations: 0,

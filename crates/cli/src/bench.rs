@@ -34,6 +34,10 @@ pub struct Args {
     /// kept in the prediction cache).
     #[arg(long)]
     model: Option<drape_predict::PredictionModel>,
+    /// `paper` and `episodes`: shapes tried at every hold (see `drape
+    /// predict --shapes`).
+    #[arg(long)]
+    shapes: Option<usize>,
 }
 
 /// Runs the protocol and writes its files.
@@ -68,6 +72,19 @@ pub fn run(args: Args) -> Result<String> {
             args.protocol.name()
         );
     }
+    if args.shapes.is_some()
+        && !matches!(
+            args.protocol,
+            drape_bench::Protocol::Paper | drape_bench::Protocol::Episodes
+        )
+    {
+        anyhow::bail!(
+            "--shapes is an option of `drape bench paper` and `episodes`, not of {}",
+            args.protocol.name()
+        );
+    }
+    let predictor = drape_predict::Predictor::new(args.model.unwrap_or_default(), args.shapes)
+        .map_err(anyhow::Error::msg)?;
     crate::create_output_folder("--out", &args.out)?;
     if let Some(scenes) = &args.scenes {
         crate::create_output_folder("--scenes", scenes)?;
@@ -77,7 +94,7 @@ pub fn run(args: Args) -> Result<String> {
         ceiling: args.ceiling,
         ruffled: args.ruffle,
         holds: args.holds,
-        model: args.model.unwrap_or_default(),
+        predictor,
     };
     Ok(drape_bench::run(args.protocol, &args.out, &options)?)
 }

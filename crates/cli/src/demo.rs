@@ -21,7 +21,7 @@ use anyhow::{Context, Result, anyhow};
 use drape_estimate::{EstimateParams, Estimator, overlay};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
-use drape_predict::PredictionModel;
+use drape_predict::Predictor;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
 use drape_world::scene::{SceneParams, make_scene};
 
@@ -119,7 +119,7 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
     let cache = cache_dir_from_env(|k| std::env::var(k).ok());
     let (set, source) = load_prediction(
         &measured,
-        PredictionModel::Spring,
+        Predictor::default(),
         None,
         cache.as_deref(),
         &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),

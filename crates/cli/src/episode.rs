@@ -44,11 +44,9 @@ pub struct Args {
     /// Actions before the episode ends unfinished.
     #[arg(long, default_value_t = 8)]
     pub max_actions: usize,
-    /// The vision module's prediction model: spring (the paper's,
-    /// milliseconds) or cloth (a few minutes for the measured garment, once:
-    /// kept in the prediction cache).
-    #[arg(long, default_value = "spring")]
-    pub model: PredictionModel,
+    /// The vision module's prediction model.
+    #[command(flatten)]
+    pub predictor: crate::predict::PredictorArgs,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
@@ -64,7 +62,7 @@ impl Args {
             material: None,
             seed: 1,
             max_actions: 8,
-            model: PredictionModel::Spring,
+            predictor: crate::predict::PredictorArgs::DEFAULT,
             out,
         }
     }
@@ -89,6 +87,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
         .weights(&model)
         .map_err(|e| anyhow!("--hold {}: {e}", args.hold))?;
     check_budget(args.max_actions)?;
+    let predictor = args.predictor.predictor()?;
     let out = &args.out;
     crate::create_output_folder("--out", out)?;
     let setup = EpisodeSetup {
@@ -106,7 +105,8 @@ pub fn run_written(args: &Args) -> Result<Written> {
         "garment": drape_io::garment::garment_to_value(&spec),
         "first_hold": args.hold.to_string(),
         "seed": args.seed,
-        "model": args.model.name(),
+        "model": predictor.model.name(),
+        "shapes": predictor.shapes,
         "params": params,
         "status": "running",
         "steps": [],
@@ -119,12 +119,12 @@ pub fn run_written(args: &Args) -> Result<Written> {
         "episode: holding the garment at {} in the cell ...",
         args.hold
     );
-    if args.model == PredictionModel::Cloth {
+    if predictor.model == PredictionModel::Cloth {
         eprintln!(
             "episode: the cloth model's prediction set of the measured garment takes a few minutes, once"
         );
     }
-    let predict_set = |known: &GarmentSpec| prediction_set(known, args.model);
+    let predict_set = |known: &GarmentSpec| prediction_set(known, predictor);
     let run = run_one(&setup, &params, predict_set, |step, data| {
         eprintln!("episode: step {}: {}", step.number, step_line(step));
         if let Err(e) = write_step(out, step, data) {
@@ -310,8 +310,12 @@ pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
         };
         let verdict = step.verdict.as_ref().map_or(String::new(), |v| {
             format!(
-                "<br>Verdict (second image: after the grasp, red the outline expected): <b>{:?}</b>, {}",
-                v.decision, v.reason
+                "<br>Verdict (second image: after the grasp, red the outline expected): <b>{:?}</b>, {}{}",
+                v.decision,
+                v.reason,
+                v.instead
+                    .as_ref()
+                    .map_or(String::new(), |i| format!("; it looks instead {i}"))
             )
         });
         let _ = writeln!(

@@ -79,12 +79,9 @@ pub struct Args {
     /// ($DRAPE_CACHE, $XDG_CACHE_HOME/drape or ~/.cache/drape).
     #[arg(long)]
     prediction: Option<PathBuf>,
-    /// The model that predicts the hanging shapes, when no --prediction is
-    /// given: spring (the paper's) or cloth (the cell's continuum cloth at
-    /// a 5 cm mesh, the garment and seven variants of its sizes; about three
-    /// minutes on two cores the first time for a pullover, then cached).
-    #[arg(long, default_value = "spring")]
-    model: PredictionModel,
+    /// The prediction model, when no --prediction is given.
+    #[command(flatten)]
+    predictor: crate::predict::PredictorArgs,
     /// A further look at the same hold, after the first gripper turned the
     /// garment: a folder of left.png, right.png, rig.json and grip.json
     /// (`drape scene --turn` writes them). Repeatable. The extended
@@ -233,11 +230,12 @@ fn load_set(
     args: &Args,
     spec: &drape_garment::GarmentSpec,
 ) -> Result<(drape_predict::PredictionSet, String)> {
+    let predictor = args.predictor.predictor()?;
     let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
     let cached = cache_dir
         .as_deref()
-        .is_some_and(|dir| cache_path(dir, spec, args.model).exists());
-    if args.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
+        .is_some_and(|dir| cache_path(dir, spec, predictor).exists());
+    if predictor.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
         // Minutes of silence would look like a hang.
         eprintln!(
             "drape: computing the cloth model's prediction set for this garment (a few minutes, once)"
@@ -245,7 +243,7 @@ fn load_set(
     }
     let (set, source) = load_prediction(
         spec,
-        args.model,
+        predictor,
         args.prediction.as_deref(),
         cache_dir.as_deref(),
         &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
@@ -302,7 +300,8 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         "prediction": source,
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
-        "prediction_model": args.model.name(),
+        "prediction_model": args.predictor.model.name(),
+        "prediction_shapes": args.predictor.predictor()?.shapes,
         "prediction_states": set_states,
     });
     Ok(Estimated {

@@ -1,11 +1,12 @@
-//! `drape predict --garment G.json --out DIR [--holds nodes|nodes+midpoints] [--model spring|cloth]`.
+//! `drape predict --garment G.json --out DIR [--holds nodes|nodes+midpoints] [--model spring|cloth]
+//! [--shapes N]`.
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use drape_garment::GarmentModel;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
-use drape_predict::{Holds, PredictionModel, prediction_svg};
+use drape_predict::{Holds, PredictionModel, Predictor, prediction_svg};
 
 /// Arguments of `drape predict`.
 #[derive(clap::Args)]
@@ -19,12 +20,38 @@ pub struct Args {
     /// Which holds: nodes, or nodes+midpoints.
     #[arg(long, default_value = "nodes")]
     holds: Holds,
-    /// Which model: spring (the paper's, milliseconds) or cloth (the cell's
-    /// continuum cloth at a 5 cm mesh, eight garments of slightly different
-    /// sizes: about a minute for a pullover's nodes, three with its
-    /// midpoints).
+    #[command(flatten)]
+    predictor: PredictorArgs,
+}
+
+/// The options of the commands that predict the hanging shapes.
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct PredictorArgs {
+    /// The model that predicts the hanging shapes: spring (the paper's,
+    /// milliseconds) or cloth (the cell's continuum cloth at a 5 cm mesh:
+    /// about a minute for a pullover's nodes, three with its midpoints,
+    /// then cached).
     #[arg(long, default_value = "spring")]
-    model: PredictionModel,
+    pub model: PredictionModel,
+    /// Shapes tried at every hold: the spring model's lifts (the first
+    /// straight up, the others perturbed; default 1), the cloth model's
+    /// garments of slightly different sizes (default 8). Tries that come to
+    /// the same shape are one state.
+    #[arg(long)]
+    pub shapes: Option<usize>,
+}
+
+impl PredictorArgs {
+    /// The spring model with its default shapes.
+    pub const DEFAULT: PredictorArgs = PredictorArgs {
+        model: PredictionModel::Spring,
+        shapes: None,
+    };
+
+    /// The predictor asked for, or why it cannot be.
+    pub fn predictor(self) -> Result<Predictor> {
+        Predictor::new(self.model, self.shapes).map_err(anyhow::Error::msg)
+    }
 }
 
 /// Computes the prediction set, writes it and its figure.
@@ -32,13 +59,14 @@ pub fn run(args: Args) -> Result<String> {
     let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
     crate::output::check_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
-    if args.model == PredictionModel::Cloth {
+    let predictor = args.predictor.predictor()?;
+    if predictor.model == PredictionModel::Cloth {
         eprintln!(
             "drape: hanging the garment and its size variants in the cloth model at every hold (a few minutes)"
         );
     }
     let cloth = drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M);
-    let set = args.model.predict(&spec, args.holds, &cloth)?;
+    let set = predictor.predict(&spec, args.holds, &cloth)?;
     // Refused before anything is written; some unconverged states are
     // written (each state's `converged` says which) and said.
     let warning = set.convergence()?;

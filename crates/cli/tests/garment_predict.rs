@@ -55,17 +55,26 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
         "cloth",
     ]);
     assert!(ok, "{stderr}");
-    // Every hold of the towel as described and as variants of its sizes.
-    let states = 12 * drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
-    assert!(
-        stdout.contains(&format!("{states} states (12 holds)")) && stdout.contains("0 unconverged"),
-        "{stdout}"
-    );
+    // Every hold of the towel as described and as variants of its sizes,
+    // those that hang alike one state.
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pred/prediction.json")).unwrap())
             .unwrap();
-    for (k, state) in json["states"].as_array().unwrap().iter().enumerate() {
-        let k = k % 12;
+    let states = json["states"].as_array().unwrap();
+    let n = states.len();
+    assert!(
+        (12..=12 * drape_predict::cloth_model::CLOTH_MODEL_VARIANTS).contains(&n)
+            && stdout.contains(&format!("{n} states (12 holds)"))
+            && stdout.contains("0 unconverged"),
+        "{stdout}"
+    );
+    for (k, state) in states.iter().enumerate() {
+        let held = state["held"].as_str().unwrap();
+        assert!(
+            k >= 12 || held == format!("node:{}", k + 1),
+            "{held} at {k}"
+        );
+        let k = held.trim_start_matches("node:").parse::<usize>().unwrap() - 1;
         assert!(
             state["surface"]["triangles"]
                 .as_array()

@@ -6,7 +6,7 @@ use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_grasp::{GraspPlan, plan_grasp};
 use drape_predict::PredictionSet;
 use drape_robot::{Hand, Robot};
-use drape_verify::{Decision, Expectation, Verdict, verify};
+use drape_verify::{Decision, Expectation, Verdict, verify, what_instead};
 
 use crate::{
     Action, Episode, EpisodeError, EpisodeParams, EstimateSummary, GraspSummary, Outcome, Step,
@@ -14,6 +14,11 @@ use crate::{
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
+
+/// How many of the estimate's other states a rejected verdict tries, to
+/// name what the look shows instead: each costs a two-hold solve and a
+/// verification (tens of milliseconds).
+const ALTERNATIVES: usize = 3;
 
 /// Runs one episode on `robot`, whose garment hangs from one gripper, until
 /// both shoulders are held, the garment is dropped, or the budget is
@@ -434,10 +439,16 @@ impl<R: Robot> Controller<'_, R> {
             &second_at,
             &v.hang,
         );
-        let verdict = expected
+        let mut verdict = expected
             .as_ref()
             .map_err(Clone::clone)
             .and_then(|expected| verify(&look, expected, &v.verify));
+        if let Ok(rejected) = verdict.as_mut()
+            && rejected.decision == Decision::Rejected
+        {
+            let alternatives = self.alternatives(estimate, set, &first, &second_at);
+            rejected.instead = what_instead(&look, &alternatives, &self.vision.verify);
+        }
         round.expected = expected.ok();
         round.verify_look = Some(look);
         // A verdict that cannot be formed (an image of the wrong size, the
@@ -449,6 +460,44 @@ impl<R: Robot> Controller<'_, R> {
                 None
             }
         })
+    }
+
+    /// What else the look after a grasp may show: each of the estimate's
+    /// next [`ALTERNATIVES`] states in the first view's ranking (other
+    /// holds, not dropped), held also at its node nearest the grasping
+    /// gripper `second_at`.
+    fn alternatives(
+        &self,
+        estimate: &StateEstimate,
+        set: &PredictionSet,
+        first: &Pose,
+        second_at: &Point3,
+    ) -> Vec<Expectation> {
+        let chosen = estimate.decision.chosen.as_ref().map(|c| c.held);
+        let mut holds = Vec::new();
+        let candidates = (estimate.views[0].candidates.iter())
+            .filter(|c| c.dropped.is_none() && Some(c.held) != chosen)
+            .filter(|c| {
+                let new = !holds.contains(&c.held);
+                holds.push(c.held);
+                new
+            })
+            .take(ALTERNATIVES);
+        let v = &self.vision;
+        candidates
+            .filter_map(|c| {
+                let state = &set.states[c.index];
+                let placed = state.place(first, c.mirrored);
+                let nearest = (0..placed.len()).min_by(|&a, &b| {
+                    let d = |i: usize| (placed[i] - second_at).norm();
+                    d(a).total_cmp(&d(b))
+                })?;
+                Expectation::two_holds(
+                    &v.model, state, c.mirrored, first, nearest, second_at, &v.hang,
+                )
+                .ok()
+            })
+            .collect()
     }
 
     /// Opens the grasping gripper after a rejected verdict and strikes the

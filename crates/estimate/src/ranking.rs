@@ -96,9 +96,10 @@ pub(crate) fn summed_r(
 /// For each state of the set, the probability that the garment is held
 /// within half an edge of its hold (where deciding it is right): the softmax
 /// weights, at the confidence's temperature, of the summed R of the states
-/// not dropped, less their edge depth penalty (see `summed_r`), are a
-/// posterior over where the garment is held, summed over the states held
-/// within half an edge. All 0 when no state is left.
+/// not dropped, less their edge depth penalty (see `summed_r`), each times
+/// the state's prior share of its hold ([`drape_predict::PredictedState::share`]),
+/// are a posterior over where the garment is held, summed over the states
+/// held within half an edge. All 0 when no state is left.
 pub fn hold_posterior(
     views: [&ViewEstimate; 2],
     further_looks: &[[ViewEstimate; 2]],
@@ -110,7 +111,10 @@ pub fn hold_posterior(
     let top = by_state.values().map(|s| s.0).fold(Real::MIN, Real::max);
     let weights: Vec<(&HoldSpec, Real)> = by_state
         .iter()
-        .map(|(&index, &(r, _))| (&set.states[index].held, ((r - top) / temperature).exp()))
+        .map(|(&index, &(r, _))| {
+            let state = &set.states[index];
+            (&state.held, state.share * ((r - top) / temperature).exp())
+        })
         .collect();
     let total: Real = weights.iter().map(|(_, w)| w).sum();
     set.states

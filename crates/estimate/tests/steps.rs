@@ -532,6 +532,10 @@ fn three_holds() -> PredictionSet {
     set.states[0].held = HoldSpec::Node(NodeId(3));
     set.states[1].held = HoldSpec::Mid(NodeId(3), NodeId(6));
     set.states[2].held = HoldSpec::Node(NodeId(10));
+    // Each the one shape of its hold.
+    for state in &mut set.states {
+        state.share = 1.0;
+    }
     set
 }
 

@@ -128,6 +128,7 @@ fn inputs(
             held: HoldSpec::Node(NodeId(HELD as u32)),
             nodes,
             surface: None,
+            share: 1.0,
             diagnostics: SolveDiagnostics {
                 iterations: 1,
                 final_iterations: 1,

@@ -4,14 +4,16 @@
 //! ```json
 //! {"format": "drape.prediction/1", "garment": {garment file},
 //!  "states": [{"state": 1, "held": "node:1", "nodes": [[x, y, z], ...],
-//!              "mirror_nodes": [...], "diagnostics": {...},
+//!              "mirror_nodes": [...], "share": 1.0, "diagnostics": {...},
 //!              "surface": {"vertices": [[x, y, z], ...], "triangles": [[a, b, c], ...]}},
 //!             ...]}
 //! ```
 //!
 //! Nodes are in the first gripper's frame, metres, node k at index k − 1.
 //! A hold may have several states: shapes the garment may take there (the
-//! cloth model's variants), which the estimate matches each on its own.
+//! spring model's lifts, the cloth model's variants), which the estimate
+//! matches each on its own; `share` is the share of the hold's tries that
+//! came to the state, a prior over the hold's shapes (1 when absent).
 //! `surface` is there when the prediction model has a finer surface than
 //! the nodes (the cloth model's mesh): vertices in the same frame, triangles
 //! as 0-based vertex indices.
@@ -51,6 +53,7 @@ pub fn prediction_to_value(set: &PredictionSet) -> Value {
                 "held": s.held.to_string(),
                 "nodes": points(&s.nodes),
                 "mirror_nodes": points(&s.depth_mirror()),
+                "share": s.share,
                 "diagnostics": {
                     "iterations": s.diagnostics.iterations,
                     "final_iterations": s.diagnostics.final_iterations,
@@ -78,11 +81,12 @@ pub fn write_prediction(path: &str, set: &PredictionSet) -> Result<(), FileError
 /// The top-level keys of a prediction file.
 const KEYS: [&str; 3] = ["format", "garment", "states"];
 /// The keys of a state.
-const STATE_KEYS: [&str; 6] = [
+const STATE_KEYS: [&str; 7] = [
     "state",
     "held",
     "nodes",
     "mirror_nodes",
+    "share",
     "diagnostics",
     "surface",
 ];
@@ -178,10 +182,20 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
                 .and_then(Value::as_bool)
                 .unwrap_or(false),
         };
+        let share = match s.get("share") {
+            None => 1.0,
+            Some(v) => v
+                .as_f64()
+                .filter(|w| *w > 0.0 && *w <= 1.0)
+                .ok_or_else(|| {
+                    FileError::field(path, &field("share"), "must be a number above 0, at most 1")
+                })?,
+        };
         out.push(PredictedState {
             held,
             nodes,
             surface,
+            share,
             diagnostics,
         });
     }

@@ -27,7 +27,9 @@
 //! cell's, `drape_world::hanging_shapes_at`). A missing set is computed by
 //! the model asked for, in `drape_predict`; this module only finds, reads and
 //! writes the files. The cloth model's sets are keyed apart (its name,
-//! [`CLOTH_MODEL_VARIANTS`] and [`CLOTH_MODEL_VERSION`] join the key).
+//! [`CLOTH_MODEL_VARIANTS`] and [`CLOTH_MODEL_VERSION`] join the key), and
+//! the number of shapes tried per hold ([`Predictor::shapes`]) joins every
+//! key.
 
 use std::path::{Path, PathBuf};
 
@@ -35,7 +37,7 @@ use drape_estimate::EstimateError;
 use drape_garment::GarmentSpec;
 use drape_predict::cloth_model::{CLOTH_MODEL_VARIANTS, CLOTH_MODEL_VERSION};
 use drape_predict::{
-    ClothSimulation, Holds, MODEL_VERSION, PredictError, PredictionModel, PredictionSet,
+    ClothSimulation, Holds, MODEL_VERSION, PredictError, PredictionModel, PredictionSet, Predictor,
 };
 use serde_json::Value;
 
@@ -168,14 +170,15 @@ fn fnv1a_64(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The cache key of a garment's set by `model`: 16 hexadecimal digits.
-pub fn garment_key(spec: &GarmentSpec, model: PredictionModel) -> String {
-    match model {
-        PredictionModel::Spring => key_for(spec, MODEL_VERSION, ""),
+/// The cache key of a garment's set by `predictor`: 16 hexadecimal digits.
+pub fn garment_key(spec: &GarmentSpec, predictor: Predictor) -> String {
+    let shapes = format!(" shapes {}", predictor.shapes);
+    match predictor.model {
+        PredictionModel::Spring => key_for(spec, MODEL_VERSION, &shapes),
         PredictionModel::Cloth => key_for(
             spec,
             CLOTH_MODEL_VERSION,
-            &format!(" cloth x{CLOTH_MODEL_VARIANTS}"),
+            &format!(" cloth x{CLOTH_MODEL_VARIANTS}{shapes}"),
         ),
     }
 }
@@ -188,19 +191,19 @@ fn key_for(spec: &GarmentSpec, model_version: u32, model_name: &str) -> String {
     format!("{:016x}", fnv1a_64(keyed.as_bytes()))
 }
 
-/// The cache file of a garment's set by `model` in `cache_dir`.
-pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec, model: PredictionModel) -> PathBuf {
-    cache_dir.join(format!("prediction-{}.json", garment_key(spec, model)))
+/// The cache file of a garment's set by `predictor` in `cache_dir`.
+pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec, predictor: Predictor) -> PathBuf {
+    cache_dir.join(format!("prediction-{}.json", garment_key(spec, predictor)))
 }
 
 /// The prediction set for `spec`: from `explicit` when given (refused if it
 /// is for another style), else from the cache in `cache_dir`, else computed
-/// by `model` (all nodes and midpoints, on every core; the cloth model with
-/// the simulation `cloth`, which the spring model does not use) and stored
-/// there.
+/// by `predictor` (all nodes and midpoints, on every core; the cloth model
+/// with the simulation `cloth`, which the spring model does not use) and
+/// stored there.
 pub fn load_prediction(
     spec: &GarmentSpec,
-    model: PredictionModel,
+    predictor: Predictor,
     explicit: Option<&Path>,
     cache_dir: Option<&Path>,
     cloth: &ClothSimulation<'_>,
@@ -227,7 +230,7 @@ pub fn load_prediction(
         ));
     }
     let Some(dir) = cache_dir else {
-        let set = model.predict(spec, Holds::NodesAndMidpoints, cloth)?;
+        let set = predictor.predict(spec, Holds::NodesAndMidpoints, cloth)?;
         let note = Some("no cache folder: set DRAPE_CACHE, XDG_CACHE_HOME or HOME".into());
         return Ok((
             set,
@@ -237,7 +240,7 @@ pub fn load_prediction(
             },
         ));
     };
-    let path = cache_path(dir, spec, model);
+    let path = cache_path(dir, spec, predictor);
     let name = path.display().to_string();
     let mut note = None;
     if path.exists() {
@@ -247,10 +250,10 @@ pub fn load_prediction(
             Err(e) => note = Some(format!("unreadable cache file replaced: {e}")),
         }
     }
-    let set = model.predict(spec, Holds::NodesAndMidpoints, cloth)?;
+    let set = predictor.predict(spec, Holds::NodesAndMidpoints, cloth)?;
     let temporary = dir.join(format!(
         "prediction-{}.json.tmp-{}",
-        garment_key(spec, model),
+        garment_key(spec, predictor),
         std::process::id()
     ));
     let stored = write_prediction(&temporary.display().to_string(), &set)
@@ -276,13 +279,23 @@ pub fn load_prediction(
 mod tests {
     use super::*;
     use drape_garment::Style;
+    use drape_predict::cloth_model::SPRING_MODEL_LIFTS;
 
     #[test]
-    fn another_model_or_model_version_is_another_key() {
+    fn another_model_model_version_or_number_of_shapes_is_another_key() {
         let spec = GarmentSpec::with_defaults(Style::Towel);
-        let spring = garment_key(&spec, PredictionModel::Spring);
-        assert_eq!(spring, key_for(&spec, MODEL_VERSION, ""));
-        assert_ne!(spring, key_for(&spec, MODEL_VERSION + 1, ""));
-        assert_ne!(spring, garment_key(&spec, PredictionModel::Cloth));
+        let spring = garment_key(&spec, Predictor::from(PredictionModel::Spring));
+        let shapes = format!(" shapes {SPRING_MODEL_LIFTS}");
+        assert_eq!(spring, key_for(&spec, MODEL_VERSION, &shapes));
+        assert_ne!(spring, key_for(&spec, MODEL_VERSION + 1, &shapes));
+        let cloth = Predictor::from(PredictionModel::Cloth);
+        assert_ne!(spring, garment_key(&spec, cloth));
+        let keys: std::collections::BTreeSet<String> = (1..=4)
+            .flat_map(|shapes| {
+                [PredictionModel::Spring, PredictionModel::Cloth]
+                    .map(|model| garment_key(&spec, Predictor { model, shapes }))
+            })
+            .collect();
+        assert_eq!(keys.len(), 8);
     }
 }

@@ -16,8 +16,8 @@ use drape_io::prediction_cache::{
     garment_key, load_prediction,
 };
 use drape_physics::cloth::{ClothShape, ClothShapes, SettleReport};
-use drape_predict::PredictionModel;
 use drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
+use drape_predict::{PredictionModel, Predictor};
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
@@ -294,25 +294,40 @@ fn the_cache_key_is_the_hash_of_the_canonical_garment() {
     // Keys sorted at every level.
     assert!(canonical.starts_with("{\"format\":"), "{canonical}");
     assert!(canonical.find("\"material\"") < canonical.find("\"sizes\""));
-    let key = garment_key(&a, PredictionModel::Spring);
+    let key = garment_key(&a, Predictor::from(PredictionModel::Spring));
     assert_eq!(key.len(), 16);
     assert!(key.chars().all(|c| c.is_ascii_hexdigit()));
-    assert_eq!(key, garment_key(&towel(0.5), PredictionModel::Spring));
-    assert_ne!(key, garment_key(&towel(0.51), PredictionModel::Spring));
+    assert_eq!(
+        key,
+        garment_key(&towel(0.5), Predictor::from(PredictionModel::Spring))
+    );
+    assert_ne!(
+        key,
+        garment_key(&towel(0.51), Predictor::from(PredictionModel::Spring))
+    );
     let soft = GarmentSpec {
         material: drape_garment::Material::soft(),
         ..towel(0.5)
     };
-    assert_ne!(key, garment_key(&soft, PredictionModel::Spring));
+    assert_ne!(
+        key,
+        garment_key(&soft, Predictor::from(PredictionModel::Spring))
+    );
 }
 
 #[test]
 fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     let dir = temp_dir("cache");
     let spec = towel(0.5);
-    let (first, source) =
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth).unwrap();
-    let file = cache_path(&dir, &spec, PredictionModel::Spring);
+    let (first, source) = load_prediction(
+        &spec,
+        Predictor::from(PredictionModel::Spring),
+        None,
+        Some(&dir),
+        &no_cloth,
+    )
+    .unwrap();
+    let file = cache_path(&dir, &spec, Predictor::from(PredictionModel::Spring));
     assert_eq!(
         source,
         PredictionSource::Computed {
@@ -322,8 +337,14 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     );
     // Nodes and midpoints, for both procedures.
     assert!(first.states.len() > 12);
-    let (second, source) =
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth).unwrap();
+    let (second, source) = load_prediction(
+        &spec,
+        Predictor::from(PredictionModel::Spring),
+        None,
+        Some(&dir),
+        &no_cloth,
+    )
+    .unwrap();
     assert_eq!(source, PredictionSource::Cached(file.clone()));
     assert_eq!(second, first, "the cache reloads bit-exactly");
     // No temporary files are left behind.
@@ -331,8 +352,14 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 
     // A corrupt cache file is replaced, and says so.
     std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
-    let (third, source) =
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth).unwrap();
+    let (third, source) = load_prediction(
+        &spec,
+        Predictor::from(PredictionModel::Spring),
+        None,
+        Some(&dir),
+        &no_cloth,
+    )
+    .unwrap();
     assert_eq!(third, first);
     match source {
         PredictionSource::Computed {
@@ -342,9 +369,15 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        load_prediction(&spec, PredictionModel::Spring, None, Some(&dir), &no_cloth)
-            .unwrap()
-            .1,
+        load_prediction(
+            &spec,
+            Predictor::from(PredictionModel::Spring),
+            None,
+            Some(&dir),
+            &no_cloth
+        )
+        .unwrap()
+        .1,
         PredictionSource::Cached(_)
     ));
 }
@@ -354,17 +387,17 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let dir = temp_dir("explicit");
     let (set, _) = load_prediction(
         &towel(0.5),
-        PredictionModel::Spring,
+        Predictor::from(PredictionModel::Spring),
         None,
         Some(&dir),
         &no_cloth,
     )
     .unwrap();
-    let file = cache_path(&dir, &towel(0.5), PredictionModel::Spring);
+    let file = cache_path(&dir, &towel(0.5), Predictor::from(PredictionModel::Spring));
     // Other sizes of the same style: used, and flagged.
     let (other, source) = load_prediction(
         &towel(0.6),
-        PredictionModel::Spring,
+        Predictor::from(PredictionModel::Spring),
         Some(&file),
         None,
         &no_cloth,
@@ -382,7 +415,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let pullover = GarmentSpec::with_defaults(Style::Pullover);
     let err = load_prediction(
         &pullover,
-        PredictionModel::Spring,
+        Predictor::from(PredictionModel::Spring),
         Some(&file),
         None,
         &no_cloth,
@@ -437,10 +470,19 @@ fn flat_cloth(
 fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
     let dir = temp_dir("cloth");
     let spec = towel(0.5);
-    let (set, source) =
-        load_prediction(&spec, PredictionModel::Cloth, None, Some(&dir), &flat_cloth).unwrap();
-    let file = cache_path(&dir, &spec, PredictionModel::Cloth);
-    assert_ne!(file, cache_path(&dir, &spec, PredictionModel::Spring));
+    let (set, source) = load_prediction(
+        &spec,
+        Predictor::from(PredictionModel::Cloth),
+        None,
+        Some(&dir),
+        &flat_cloth,
+    )
+    .unwrap();
+    let file = cache_path(&dir, &spec, Predictor::from(PredictionModel::Cloth));
+    assert_ne!(
+        file,
+        cache_path(&dir, &spec, Predictor::from(PredictionModel::Spring))
+    );
     assert_eq!(
         source,
         PredictionSource::Computed {
@@ -448,10 +490,16 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
             note: None
         }
     );
-    // Every node and midpoint of the towel as described and of each variant.
+    // Every node and midpoint of the towel as described and of each variant,
+    // those that hang alike one state with their share.
     let model = drape_garment::GarmentModel::build(&spec).unwrap();
     let holds = drape_predict::hold_specs(&model, drape_predict::Holds::NodesAndMidpoints);
-    assert_eq!(set.states.len(), holds.len() * CLOTH_MODEL_VARIANTS);
+    assert!((holds.len()..=holds.len() * CLOTH_MODEL_VARIANTS).contains(&set.states.len()));
+    for held in &holds {
+        let shapes = set.states.iter().filter(|s| s.held == *held);
+        let share: f64 = shapes.map(|s| s.share).sum();
+        assert!((share - 1.0).abs() < 1e-9, "{held}: {share}");
+    }
     assert_eq!(set.states[0].nodes.len(), model.nodes.len());
     assert_eq!(set.states[0].nodes[1].x, model.nodes[1].x);
     assert!(set.states.iter().all(|s| s.surface.is_some()));
@@ -459,14 +507,20 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
     let failing = |_: &drape_garment::GarmentModel,
                    _: &[HoldSpec]|
      -> Result<ClothShapes, String> { Err("simulated again".into()) };
-    let (again, source) =
-        load_prediction(&spec, PredictionModel::Cloth, None, Some(&dir), &failing).unwrap();
+    let (again, source) = load_prediction(
+        &spec,
+        Predictor::from(PredictionModel::Cloth),
+        None,
+        Some(&dir),
+        &failing,
+    )
+    .unwrap();
     assert_eq!(source, PredictionSource::Cached(file));
     assert_eq!(again, set);
     // A simulation that fails says so, in one line.
     let err = load_prediction(
         &towel(0.6),
-        PredictionModel::Cloth,
+        Predictor::from(PredictionModel::Cloth),
         None,
         Some(&dir),
         &failing,

@@ -222,6 +222,9 @@ pub enum PhysicsError {
     /// The hold names no node or has bad weights.
     #[error("invalid hold: {0}")]
     BadHold(String),
+    /// The lift's start displaces another number of nodes than the model has.
+    #[error("invalid lift: {0}")]
+    BadLift(String),
 }
 
 /// The energy of the model in a given situation.
@@ -461,21 +464,58 @@ fn saddle_free_step(h: &DMatrix<Real>, g: &DVector<Real>) -> DVector<Real> {
     q * coefficients
 }
 
-/// Simulates the garment lifted from the table at `hold` until it hangs, and
-/// returns its static equilibrium in the grip frame.
+/// How the garment is lifted from the table: the lift [`hang`] makes is
+/// straight up from a garment laid flat ([`Lift::default`]). A hanging
+/// garment has several rest shapes, and which one it comes to depends on
+/// the lift; varying it samples them (`drape_predict`'s several shapes per
+/// hold).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Lift {
+    /// Each node's displacement from the flat layout before the lift,
+    /// metres (node k at index k − 1; empty: none): the garment not laid
+    /// quite flat. A node is never put below the table.
+    pub start_offsets: Vec<Vector3>,
+    /// The lift's sway off the vertical, metres (its z is ignored): at
+    /// fraction `s` of the lift the held point is `sway · sin(π s)` aside,
+    /// so the lift ends straight above where it began.
+    pub sway: Vector3,
+}
+
+/// Simulates the garment lifted straight up from the table at `hold` until
+/// it hangs, and returns its static equilibrium in the grip frame.
 pub fn hang(
     model: &GarmentModel,
     hold: &Hold,
     params: &HangParams,
 ) -> Result<HangingShape, PhysicsError> {
+    hang_lifted(model, hold, params, &Lift::default())
+}
+
+/// [`hang`] with the lift given.
+pub fn hang_lifted(
+    model: &GarmentModel,
+    hold: &Hold,
+    params: &HangParams,
+    lift: &Lift,
+) -> Result<HangingShape, PhysicsError> {
     let n = model.nodes.len();
     check_hold(hold, n)?;
+    if !lift.start_offsets.is_empty() && lift.start_offsets.len() != n {
+        return Err(PhysicsError::BadLift(format!(
+            "its start displaces {} nodes; the model has {n}",
+            lift.start_offsets.len()
+        )));
+    }
     let node_weight_n = model.mass_kg() * GRAVITY_M_S2 / n as Real;
     let total_weight_n = model.mass_kg() * GRAVITY_M_S2;
     let mut x: Vec<Point3> = model
         .nodes
         .iter()
-        .map(|p| Point3::new(p.x, p.y, 0.0))
+        .enumerate()
+        .map(|(i, p)| {
+            let d = lift.start_offsets.get(i).copied().unwrap_or_default();
+            Point3::new(p.x + d.x, p.y + d.y, d.z.max(0.0))
+        })
         .collect();
     let start = hold.point(&x);
     let lift_height = longest_spring_path(model, hold) * 1.1 + 0.05;
@@ -502,8 +542,9 @@ pub fn hang(
     let proximal_k = proximal_stiffness(model, params);
     let mut iterations = 0;
     for step in 1..=params.lift_steps {
-        energy.hold_target =
-            start + Vector3::z() * (lift_height * step as Real / params.lift_steps as Real);
+        let s = step as Real / params.lift_steps as Real;
+        let sway = Vector3::new(lift.sway.x, lift.sway.y, 0.0) * (std::f64::consts::PI * s).sin();
+        energy.hold_target = start + Vector3::z() * (lift_height * s) + sway;
         energy.proximal = Some((x.clone(), proximal_k.clone()));
         iterations += minimise(&energy, &mut x, 1e-3 * node_weight_n, params.max_iterations).0;
     }

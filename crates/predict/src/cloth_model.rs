@@ -14,9 +14,12 @@
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec};
 use drape_physics::cloth::ClothShapes;
-use drape_physics::spring_model::SolveDiagnostics;
+use drape_physics::spring_model::{HangParams, SolveDiagnostics};
 
-use crate::{Holds, PredictError, PredictedState, PredictionSet, Surface, hold_specs, predict};
+use crate::{
+    Holds, PredictError, PredictedState, PredictionSet, Surface, firsts_then_the_rest, hold_specs,
+    merge_shapes, predict_shapes,
+};
 
 /// Mesh edge of the cloth prediction model, metres: the edge the caller's
 /// [`ClothSimulation`] runs at. 5 cm: the pullover's
@@ -54,8 +57,9 @@ pub const CLOTH_MODEL_SIZE_SPREAD: f64 = 0.03;
 
 /// The version of the cloth model's shapes (see [`crate::MODEL_VERSION`]).
 /// 1: the first release; 2: each state keeps its mesh as its surface, and
-/// the set holds [`CLOTH_MODEL_VARIANTS`] shapes per hold.
-pub const CLOTH_MODEL_VERSION: u32 = 2;
+/// the set holds [`CLOTH_MODEL_VARIANTS`] shapes per hold; 3: the variants
+/// of a hold that hang alike are one state, with their share.
+pub const CLOTH_MODEL_VERSION: u32 = 3;
 
 /// A simulation of a garment description held at each of `holds`: per hold
 /// its coarse nodes and its dense mesh in the grip frame, in the order of
@@ -97,6 +101,59 @@ impl PredictionModel {
         }
     }
 
+    /// How many shapes the model tries per hold unless told: the spring
+    /// model's [`SPRING_MODEL_LIFTS`] lifts, the cloth model's
+    /// [`CLOTH_MODEL_VARIANTS`] garments.
+    pub fn default_shapes(self) -> usize {
+        match self {
+            PredictionModel::Spring => SPRING_MODEL_LIFTS,
+            PredictionModel::Cloth => CLOTH_MODEL_VARIANTS,
+        }
+    }
+}
+
+/// How many lifts the spring model tries per hold by default
+/// ([`crate::predict_shapes`]).
+pub const SPRING_MODEL_LIFTS: usize = 1;
+
+/// What predicts a garment's set: a model, and how many shapes it tries at
+/// every hold (`--shapes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Predictor {
+    /// The model.
+    pub model: PredictionModel,
+    /// Tries per hold, at least 1: the spring model's lifts
+    /// ([`crate::predict_shapes`]), the cloth model's garments
+    /// ([`predict_cloth`]). The tries that come to one shape are one state.
+    pub shapes: usize,
+}
+
+impl Default for Predictor {
+    fn default() -> Self {
+        Predictor::from(PredictionModel::default())
+    }
+}
+
+impl From<PredictionModel> for Predictor {
+    /// The model with its [`PredictionModel::default_shapes`].
+    fn from(model: PredictionModel) -> Self {
+        Predictor {
+            model,
+            shapes: model.default_shapes(),
+        }
+    }
+}
+
+impl Predictor {
+    /// `model` with `shapes` tries per hold, or its default; refuses 0.
+    pub fn new(model: PredictionModel, shapes: Option<usize>) -> Result<Predictor, String> {
+        match shapes {
+            Some(0) => Err("--shapes 0: a hold needs at least one shape".into()),
+            Some(shapes) => Ok(Predictor { model, shapes }),
+            None => Ok(Predictor::from(model)),
+        }
+    }
+
     /// Computes the prediction set of `spec` at `holds`, on every core; the
     /// cloth model hangs its garments with `cloth`, which the spring model
     /// does not use.
@@ -106,24 +163,27 @@ impl PredictionModel {
         holds: Holds,
         cloth: &ClothSimulation<'_>,
     ) -> Result<PredictionSet, PredictError> {
-        match self {
-            PredictionModel::Spring => predict(spec, holds, true),
-            PredictionModel::Cloth => predict_cloth(spec, holds, CLOTH_MODEL_VARIANTS, cloth),
+        match self.model {
+            PredictionModel::Spring => {
+                predict_shapes(spec, holds, &HangParams::default(), self.shapes, true)
+            }
+            PredictionModel::Cloth => predict_cloth(spec, holds, self.shapes, cloth),
         }
     }
 }
 
 /// The cloth model's prediction set with `variants` garments per hold (see
-/// [`CLOTH_MODEL_VARIANTS`]), each hung by `simulate`: the states of the
-/// garment as described, then those of each variant, every one in the same
-/// hold order.
+/// [`CLOTH_MODEL_VARIANTS`]), each hung by `simulate`. At each hold the
+/// variants that hang alike are one state ([`merge_shapes`], its share the
+/// share of the variants), the garment as described first: the states are
+/// the first shape of every hold in hold order, then the further ones.
 pub fn predict_cloth(
     spec: &GarmentSpec,
     holds: Holds,
     variants: usize,
     simulate: &ClothSimulation<'_>,
 ) -> Result<PredictionSet, PredictError> {
-    let mut states = Vec::new();
+    let mut shapes: Vec<Vec<PredictedState>> = Vec::new();
     for variant in 0..variants {
         let garment = match variant {
             0 => spec.clone(),
@@ -139,32 +199,31 @@ pub fn predict_cloth(
                 specs.len()
             )));
         }
-        states.extend(
-            specs
-                .into_iter()
-                .zip(hung.shapes)
-                .map(|(held, shape)| PredictedState {
-                    held,
-                    nodes: shape.nodes,
-                    surface: Some(Surface {
-                        vertices: shape.vertices,
-                        triangles: hung.triangles.clone(),
-                    }),
-                    // The cloth's settle in the spring solve's terms: its
-                    // time steps, and its largest vertex residual over the
-                    // vertex's weight.
-                    diagnostics: SolveDiagnostics {
-                        iterations: shape.lift_stages + shape.settle.steps,
-                        final_iterations: shape.settle.steps,
-                        residual_relative: shape.settle.max_residual,
-                        converged: shape.settle.settled,
-                    },
+        shapes.resize_with(specs.len(), Vec::new);
+        for (k, (held, shape)) in specs.into_iter().zip(hung.shapes).enumerate() {
+            shapes[k].push(PredictedState {
+                held,
+                nodes: shape.nodes,
+                surface: Some(Surface {
+                    vertices: shape.vertices,
+                    triangles: hung.triangles.clone(),
                 }),
-        );
+                share: 1.0,
+                // The cloth's settle in the spring solve's terms: its time
+                // steps, and its largest vertex residual over the vertex's
+                // weight.
+                diagnostics: SolveDiagnostics {
+                    iterations: shape.lift_stages + shape.settle.steps,
+                    final_iterations: shape.settle.steps,
+                    residual_relative: shape.settle.max_residual,
+                    converged: shape.settle.settled,
+                },
+            });
+        }
     }
     Ok(PredictionSet {
         garment: spec.clone(),
-        states,
+        states: firsts_then_the_rest(shapes.into_iter().map(merge_shapes).collect()),
     })
 }
 
@@ -208,10 +267,24 @@ mod tests {
         })
     }
 
+    /// [`flat_layout`] stretched tenfold, so that garments a few percent
+    /// apart in size hang apart.
+    fn stretched(garment: &GarmentModel, holds: &[HoldSpec]) -> Result<ClothShapes, String> {
+        let mut hung = flat_layout(garment, holds)?;
+        for shape in &mut hung.shapes {
+            shape.nodes = stretch(&shape.nodes);
+        }
+        Ok(hung)
+    }
+
+    fn stretch(points: &[drape_geom::Point3]) -> Vec<drape_geom::Point3> {
+        points.iter().map(|p| p * 10.0).collect()
+    }
+
     #[test]
     fn the_cloth_model_is_the_simulation_of_the_garment_then_of_each_variant() {
         let spec = GarmentSpec::with_defaults(Style::Towel);
-        let set = predict_cloth(&spec, Holds::Nodes, 3, &flat_layout).unwrap();
+        let set = predict_cloth(&spec, Holds::Nodes, 3, &stretched).unwrap();
         assert_eq!(set.garment, spec);
         assert_eq!(set.states.len(), 36);
         let described = GarmentModel::build(&spec).unwrap();
@@ -225,7 +298,8 @@ mod tests {
         {
             for (state, held) in part.iter().zip(HoldSpec::every_node(&model)) {
                 assert_eq!(state.held, held);
-                assert_eq!(state.nodes, layout(&model));
+                assert_eq!(state.nodes, stretch(&layout(&model)));
+                assert!((state.share - 1.0 / 3.0).abs() < 1e-12);
                 let surface = state.surface.as_ref().unwrap();
                 assert_eq!(surface.triangles, [[0, 1, 2]]);
                 assert_eq!(surface.vertices, layout(&model)[..3]);
@@ -238,15 +312,33 @@ mod tests {
                 assert_eq!(state.diagnostics, expected);
             }
         }
-        // Other sizes, another shape.
-        assert_ne!(set.states[0].nodes, set.states[12].nodes);
+    }
+
+    #[test]
+    fn variants_that_hang_alike_are_one_state_of_the_garment_as_described() {
+        // A stand-in that hangs every variant as it hangs the garment.
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        let described = layout(&GarmentModel::build(&spec).unwrap());
+        let alike = |garment: &GarmentModel, holds: &[HoldSpec]| {
+            let mut hung = flat_layout(garment, holds)?;
+            for shape in &mut hung.shapes {
+                shape.nodes = described.clone();
+            }
+            Ok(hung)
+        };
+        let set = predict_cloth(&spec, Holds::Nodes, 3, &alike).unwrap();
+        assert_eq!(set.states.len(), 12);
+        for state in &set.states {
+            assert_eq!(state.nodes, described);
+            assert!((state.share - 1.0).abs() < 1e-12);
+        }
     }
 
     #[test]
     fn a_failed_or_short_simulation_is_an_error() {
         let spec = GarmentSpec::with_defaults(Style::Towel);
         let failing = |_: &GarmentModel, _: &[HoldSpec]| Err("diverged".to_string());
-        let e = PredictionModel::Cloth
+        let e = Predictor::from(PredictionModel::Cloth)
             .predict(&spec, Holds::Nodes, &failing)
             .unwrap_err();
         assert!(e.to_string().contains("diverged"), "{e}");
@@ -254,7 +346,7 @@ mod tests {
         let e = predict_cloth(&spec, Holds::Nodes, 1, &short).unwrap_err();
         assert!(e.to_string().contains("11 shapes for 12 holds"), "{e}");
         // The spring model hangs nothing in it.
-        let set = PredictionModel::Spring
+        let set = Predictor::from(PredictionModel::Spring)
             .predict(&spec, Holds::Nodes, &failing)
             .unwrap();
         assert!(set.states.iter().all(|s| s.surface.is_none()));

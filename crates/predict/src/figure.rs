@@ -1,6 +1,8 @@
 //! The figure of a prediction set: every state in the front view (the grip
-//! frame's X right, Z down), numbered by its hold, beside the rest layout,
-//! like the paper's Fig. 3c. Plain SVG, no dependencies.
+//! frame's X right, Z down), one panel per hold, beside the rest layout,
+//! like the paper's Fig. 3c. A hold's further shapes are drawn over its
+//! first, in outline, and the title gives each shape's share. Plain SVG,
+//! no dependencies.
 
 use std::fmt::Write;
 
@@ -12,27 +14,38 @@ use crate::PredictionSet;
 /// Pixels per metre in the figure.
 const SCALE: f64 = 120.0;
 
-/// An SVG of the rest layout followed by every hold of `set`, each drawn
-/// from its first state (a hold's other states are other shapes of it).
+/// An SVG of the rest layout followed by every hold of `set`, each panel
+/// drawing all of the hold's shapes, its first filled.
 pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
-    // Each panel: the 2D points of one drawing, in figure units (y down).
-    let mut panels: Vec<(String, Vec<Point2>)> = vec![(
+    // Each panel: a title and the 2D points of its shapes, in figure units
+    // (y down).
+    let mut panels: Vec<(String, Vec<Vec<Point2>>)> = vec![(
         "rest layout".into(),
-        model.nodes.iter().map(|p| Point2::new(p.x, -p.y)).collect(),
+        vec![model.nodes.iter().map(|p| Point2::new(p.x, -p.y)).collect()],
     )];
-    let mut drawn = Vec::new();
+    let mut holds = Vec::new();
     for state in &set.states {
-        if drawn.contains(&state.held) {
-            continue;
+        if !holds.contains(&state.held) {
+            holds.push(state.held);
         }
-        drawn.push(state.held);
-        panels.push((
-            state.held.to_string(),
-            state.nodes.iter().map(|p| Point2::new(p.x, p.z)).collect(),
-        ));
     }
-    let cell = panels.iter().fold((0.0f64, 0.0f64), |(w, h), (_, pts)| {
-        let (lo, hi) = span(pts);
+    for held in holds {
+        let shapes: Vec<&crate::PredictedState> =
+            set.states.iter().filter(|s| s.held == held).collect();
+        let mut title = format!("state {held}");
+        if shapes.len() > 1 {
+            let shares: Vec<String> = (shapes.iter())
+                .map(|s| format!("{:.0}", s.share * 100.0))
+                .collect();
+            let _ = write!(title, " ({} %)", shares.join("/"));
+        }
+        let drawn = (shapes.iter())
+            .map(|s| s.nodes.iter().map(|p| Point2::new(p.x, p.z)).collect())
+            .collect();
+        panels.push((title, drawn));
+    }
+    let cell = panels.iter().fold((0.0f64, 0.0f64), |(w, h), (_, shapes)| {
+        let (lo, hi) = span(shapes.concat().as_slice());
         (w.max(hi.x - lo.x), h.max(hi.y - lo.y))
     });
     let (cell_w, cell_h) = (cell.0 * SCALE + 30.0, cell.1 * SCALE + 40.0);
@@ -46,8 +59,8 @@ pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
         cell_h * rows as f64
     );
     let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    for (k, (title, pts)) in panels.iter().enumerate() {
-        let (lo, hi) = span(pts);
+    for (k, (title, shapes)) in panels.iter().enumerate() {
+        let (lo, hi) = span(shapes.concat().as_slice());
         let ox =
             (k % columns) as f64 * cell_w + 15.0 + 0.5 * (cell_w - 30.0 - (hi.x - lo.x) * SCALE);
         let oy = (k / columns) as f64 * cell_h + 25.0;
@@ -57,13 +70,13 @@ pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
             r#"<text x="{:.1}" y="{:.1}" font-weight="bold">{}</text>"#,
             (k % columns) as f64 * cell_w + 8.0,
             oy - 10.0,
-            if k == 0 {
-                title.clone()
-            } else {
-                format!("state {title}")
-            }
+            title
         );
-        draw_shape(&mut svg, model, pts, at);
+        // The further shapes in outline under the first.
+        for pts in shapes.iter().skip(1) {
+            draw_outline(&mut svg, model, pts, at);
+        }
+        draw_shape(&mut svg, model, &shapes[0], at);
     }
     svg.push_str("</svg>\n");
     svg
@@ -82,6 +95,42 @@ fn span(pts: &[Point2]) -> (Point2, Point2) {
     (lo, hi)
 }
 
+/// A further shape of a hold: its triangles' edges only, dashed, its points
+/// placed by `at`.
+fn draw_outline(
+    svg: &mut String,
+    model: &GarmentModel,
+    pts: &[Point2],
+    at: impl Fn(Point2) -> (f64, f64),
+) {
+    for corners in triangle_corners(model, pts, &at) {
+        let _ = writeln!(
+            svg,
+            r##"<polygon points="{corners}" fill="none" stroke="#d07020" stroke-width="0.6" stroke-dasharray="3 2"/>"##,
+        );
+    }
+}
+
+/// Each of the model's triangles as an SVG `points` list, its corners
+/// `pts` placed by `at`.
+fn triangle_corners(
+    model: &GarmentModel,
+    pts: &[Point2],
+    at: impl Fn(Point2) -> (f64, f64),
+) -> Vec<String> {
+    (model.triangles.iter())
+        .map(|corners| {
+            let placed: Vec<String> = (corners.iter())
+                .map(|&i| {
+                    let (x, y) = at(pts[i]);
+                    format!("{x:.1},{y:.1}")
+                })
+                .collect();
+            placed.join(" ")
+        })
+        .collect()
+}
+
 /// One shape's triangles and numbered nodes, its points placed by `at`.
 fn draw_shape(
     svg: &mut String,
@@ -89,18 +138,10 @@ fn draw_shape(
     pts: &[Point2],
     at: impl Fn(Point2) -> (f64, f64),
 ) {
-    for &[a, b, c] in &model.triangles {
-        let corners: Vec<String> = [a, b, c]
-            .iter()
-            .map(|&i| {
-                let (x, y) = at(pts[i]);
-                format!("{x:.1},{y:.1}")
-            })
-            .collect();
+    for corners in triangle_corners(model, pts, &at) {
         let _ = writeln!(
             svg,
-            r##"<polygon points="{}" fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8"/>"##,
-            corners.join(" ")
+            r##"<polygon points="{corners}" fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8"/>"##,
         );
     }
     for (i, &p) in pts.iter().enumerate() {

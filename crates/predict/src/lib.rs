@@ -36,7 +36,7 @@ pub mod calibration;
 pub mod cloth_model;
 mod figure;
 
-pub use cloth_model::{ClothSimulation, PredictionModel};
+pub use cloth_model::{ClothSimulation, PredictionModel, Predictor};
 pub use figure::prediction_svg;
 
 /// The version of the predicted shapes: bump it whenever a change to the
@@ -45,12 +45,13 @@ pub use figure::prediction_svg;
 /// 1: the first release; 2: the grip plane across the pinch, and the
 /// pre-buckling compression scaled by the material's weight per stiffness;
 /// 3: bending hinges; 4: closed under the left-right mirror, with both folds
-/// of a hold on the middle line.
-pub const MODEL_VERSION: u32 = 4;
+/// of a hold on the middle line; 5: several rest shapes per hold, each with
+/// its share of the lifts.
+pub const MODEL_VERSION: u32 = 5;
 
 use drape_garment::{GarmentError, GarmentModel, GarmentSpec, HoldSpec};
 use drape_geom::{NodeId, Point3, Pose, Real};
-use drape_physics::spring_model::{HangParams, Hold, SolveDiagnostics, hang};
+use drape_physics::spring_model::{HangParams, Hold, Lift, SolveDiagnostics, hang_lifted};
 use rayon::prelude::*;
 
 /// Which held points to predict.
@@ -86,6 +87,10 @@ pub struct PredictedState {
     /// (the cloth model's mesh): the appearance is then drawn from it
     /// instead of the nodes' triangles.
     pub surface: Option<Surface>,
+    /// The share of the hold's tries (lifts, or the cloth model's garments)
+    /// that came to this shape: a prior over the hold's shapes, which sums
+    /// to 1 over them (1 for a hold with one shape).
+    pub share: Real,
     /// How the solve went.
     pub diagnostics: SolveDiagnostics,
 }
@@ -119,6 +124,7 @@ impl PredictedState {
                 vertices: s.vertices.iter().map(reflect).collect(),
                 triangles: s.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect(),
             }),
+            share: self.share,
             diagnostics: self.diagnostics,
         }
     }
@@ -279,10 +285,31 @@ pub fn predict_with(
     params: &HangParams,
     parallel: bool,
 ) -> Result<PredictionSet, PredictError> {
+    predict_shapes(spec, holds, params, 1, parallel)
+}
+
+/// The prediction set with `lifts` lifts tried at every hold ([`lift`]): the
+/// first straight up, as [`predict`] lifts, the others perturbed. Of the
+/// rest shapes they come to, those that coincide (within
+/// [`SAME_SHAPE_M`]) are one state, whose [`PredictedState::share`] is the
+/// share of the lifts that came to it. The states are the first shape of
+/// every hold in hold order, then the further shapes, again in hold order.
+///
+/// Of each mirror pair of holds the first in order is lifted and the other
+/// takes its shapes reflected ([`PredictedState::left_right_mirror`]), so
+/// the set is closed under the garment's symmetry. A hold on the middle line
+/// (its own mirror) may fall to either side, so each of its shapes counts
+/// its reflection as a lift too: with one lift it has both folds where they
+/// differ.
+pub fn predict_shapes(
+    spec: &GarmentSpec,
+    holds: Holds,
+    params: &HangParams,
+    lifts: usize,
+    parallel: bool,
+) -> Result<PredictionSet, PredictError> {
     let model = GarmentModel::build(spec)?;
     let specs = hold_specs(&model, holds);
-    // Of each mirror pair the first in order is solved and the other is its
-    // reflection, so that the set is closed under the garment's symmetry.
     let source: Vec<usize> = specs
         .iter()
         .enumerate()
@@ -291,47 +318,124 @@ pub fn predict_with(
             specs[..i].iter().position(|h| *h == mirror).unwrap_or(i)
         })
         .collect();
-    let solved: Vec<usize> = (0..specs.len()).filter(|&i| source[i] == i).collect();
-    let solve = |&i: &usize| predict_state(&model, specs[i], params);
-    let shapes: Vec<PredictedState> = if parallel {
-        solved.par_iter().map(solve).collect::<Result<_, _>>()?
-    } else {
-        solved.iter().map(solve).collect::<Result<_, _>>()?
-    };
-    let shape_of = |i: usize| &shapes[solved.binary_search(&i).expect("solved")];
-    let mut states: Vec<PredictedState> = specs
-        .iter()
-        .enumerate()
-        .map(|(i, held)| match source[i] == i {
-            true => shape_of(i).clone(),
-            false => shape_of(source[i]).left_right_mirror(*held, &model.mirror),
-        })
+    let solves: Vec<(usize, usize)> = (0..specs.len())
+        .filter(|&i| source[i] == i)
+        .flat_map(|i| (0..lifts.max(1)).map(move |k| (i, k)))
         .collect();
-    let folds = other_folds(&model, &states);
-    states.extend(folds);
+    let solve = |&(i, k): &(usize, usize)| {
+        let (lift, params) = lift(&model, params, k);
+        predict_lifted(&model, specs[i], &params, &lift)
+    };
+    let lifted: Vec<PredictedState> = if parallel {
+        solves.par_iter().map(solve).collect::<Result<_, _>>()?
+    } else {
+        solves.iter().map(solve).collect::<Result<_, _>>()?
+    };
+    let mut shapes: Vec<Vec<PredictedState>> = vec![Vec::new(); specs.len()];
+    for ((i, _), state) in solves.iter().zip(lifted) {
+        shapes[*i].push(state);
+    }
+    for i in 0..specs.len() {
+        shapes[i] = if source[i] != i {
+            (shapes[source[i]].iter())
+                .map(|s| s.left_right_mirror(specs[i], &model.mirror))
+                .collect()
+        } else if specs[i].mirrored(&model) == specs[i] {
+            let both_folds = (shapes[i].iter())
+                .flat_map(|s| [s.clone(), s.left_right_mirror(s.held, &model.mirror)])
+                .collect();
+            merge_shapes(both_folds)
+        } else {
+            merge_shapes(std::mem::take(&mut shapes[i]))
+        };
+    }
     Ok(PredictionSet {
         garment: spec.clone(),
-        states,
+        states: firsts_then_the_rest(shapes),
     })
 }
 
-/// Two folds of a hold closer than this, RMS over the nodes, are one shape,
-/// metres.
-pub const SAME_FOLD_M: Real = 0.01;
-
-/// The other fold of each hold on the middle line (its own mirror): the
-/// shape reflected left-right, where it differs from the shape and from its
-/// depth mirror by more than [`SAME_FOLD_M`]. A garment held on its middle
-/// line may fall to either side, and the solve finds one.
-fn other_folds(model: &GarmentModel, states: &[PredictedState]) -> Vec<PredictedState> {
-    states
-        .iter()
-        .filter(|own| own.held.mirrored(model) == own.held)
-        .filter_map(|own| {
-            let fold = own.left_right_mirror(own.held, &model.mirror);
-            (own.placed_distance(&Pose::identity(), &fold.nodes) > SAME_FOLD_M).then_some(fold)
+/// The states of every hold's shapes, `shapes` in hold order: the first
+/// shape of every hold, then the second of those that have one, and so on.
+pub(crate) fn firsts_then_the_rest(shapes: Vec<Vec<PredictedState>>) -> Vec<PredictedState> {
+    let most = shapes.iter().map(Vec::len).max().unwrap_or(0);
+    let mut by_hold: Vec<std::vec::IntoIter<PredictedState>> =
+        shapes.into_iter().map(Vec::into_iter).collect();
+    (0..most)
+        .flat_map(|_| {
+            by_hold
+                .iter_mut()
+                .filter_map(Iterator::next)
+                .collect::<Vec<_>>()
         })
         .collect()
+}
+
+/// Two shapes of a hold closer than this, RMS over the nodes and the nearer
+/// of their depth mirrors, are one rest shape, metres.
+pub const SAME_SHAPE_M: Real = 0.01;
+
+/// How far from the flat layout [`lift`] displaces a node at most before
+/// its lift, metres: up to this high, and half of it sideways.
+pub const LIFT_RUFFLE_M: Real = 0.03;
+
+/// How far aside [`lift`] sways a lift at most, metres.
+pub const LIFT_SWAY_M: Real = 0.15;
+
+/// Lift `k` of a hold, and the solve's parameters for it: lift 0 is
+/// straight up from the flat garment in `params`' steps
+/// ([`drape_physics::spring_model::hang`]'s); lift
+/// `k > 0` is drawn from seed `k` alone, the same at every hold: each node
+/// displaced up to [`LIFT_RUFFLE_M`] up and half that sideways, a sway of
+/// up to [`LIFT_SWAY_M`] in a random direction, and 4 to 12 lift steps.
+pub fn lift(model: &GarmentModel, params: &HangParams, k: usize) -> (Lift, HangParams) {
+    use rand::{RngExt, SeedableRng};
+    if k == 0 {
+        return (Lift::default(), *params);
+    }
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(0x11f7_0000_0000_0000 ^ k as u64);
+    let side = LIFT_RUFFLE_M / 2.0;
+    let start_offsets = (model.nodes.iter())
+        .map(|_| {
+            drape_geom::Vector3::new(
+                rng.random_range(-side..=side),
+                rng.random_range(-side..=side),
+                rng.random_range(0.0..=LIFT_RUFFLE_M),
+            )
+        })
+        .collect();
+    let angle = rng.random_range(0.0..std::f64::consts::TAU);
+    let sway = rng.random_range(0.0..=LIFT_SWAY_M);
+    let lift = Lift {
+        start_offsets,
+        sway: drape_geom::Vector3::new(angle.cos(), angle.sin(), 0.0) * sway,
+    };
+    let steps = rng.random_range(4..=12);
+    (
+        lift,
+        HangParams {
+            lift_steps: steps,
+            ..*params
+        },
+    )
+}
+
+/// `states` (the shapes of one hold) with those that coincide merged: each
+/// shape within [`SAME_SHAPE_M`] of an earlier one adds its share to it. The
+/// first of each is kept, and the shares sum to 1.
+pub fn merge_shapes(states: Vec<PredictedState>) -> Vec<PredictedState> {
+    let of = states.len() as Real;
+    let mut kept: Vec<PredictedState> = Vec::new();
+    for state in states {
+        let share = 1.0 / of;
+        match (kept.iter_mut())
+            .find(|k| k.placed_distance(&Pose::identity(), &state.nodes) < SAME_SHAPE_M)
+        {
+            Some(same) => same.share += share,
+            None => kept.push(PredictedState { share, ..state }),
+        }
+    }
+    kept
 }
 
 /// The RMS distance between corresponding points, metres.
@@ -340,18 +444,29 @@ pub fn rms_distance(a: &[Point3], b: &[Point3]) -> Real {
     (sum / a.len().max(1) as Real).sqrt()
 }
 
-/// The hanging shape of `model` held at `held`.
+/// The hanging shape of `model` held at `held`, lifted straight up.
 pub fn predict_state(
     model: &GarmentModel,
     held: HoldSpec,
     params: &HangParams,
 ) -> Result<PredictedState, PredictError> {
+    predict_lifted(model, held, params, &Lift::default())
+}
+
+/// The hanging shape of `model` held at `held` after `lift`.
+pub fn predict_lifted(
+    model: &GarmentModel,
+    held: HoldSpec,
+    params: &HangParams,
+    lift: &Lift,
+) -> Result<PredictedState, PredictError> {
     let weights = held.weights(model).map_err(PredictError::Hold)?;
-    let shape = hang(model, &Hold { weights }, params)?;
+    let shape = hang_lifted(model, &Hold { weights }, params, lift)?;
     Ok(PredictedState {
         held,
         nodes: shape.nodes_in_grip,
         surface: None,
+        share: 1.0,
         diagnostics: shape.diagnostics,
     })
 }

@@ -82,7 +82,7 @@ fn a_hold_on_the_middle_line_offers_both_folds_when_they_differ() {
             assert!(rms_distance(&mirrored.nodes, &a.nodes) < 1e-12);
             let apart =
                 rms_distance(&a.nodes, &b.nodes).min(rms_distance(&a.depth_mirror(), &b.nodes));
-            assert!(apart > drape_predict::SAME_FOLD_M, "{held}: {apart}");
+            assert!(apart > drape_predict::SAME_SHAPE_M, "{held}: {apart}");
         }
     }
     eprintln!("{two} of {} middle-line nodes have two folds", centre.len());

@@ -236,6 +236,9 @@ pub struct Verdict {
     pub decision: Decision,
     /// Why, in words.
     pub reason: String,
+    /// For a rejected verdict, what the look shows instead when one of the
+    /// other expectations tried agrees with it ([`what_instead`]).
+    pub instead: Option<String>,
 }
 
 /// Compares `expected` with the garment in `look`, whose region is grown
@@ -280,7 +283,32 @@ pub fn verify(
         views,
         decision,
         reason,
+        instead: None,
     })
+}
+
+/// Of `alternatives` (what else the look might show: the estimate's other
+/// states, held where the gripper now holds), the one `look` confirms
+/// with the highest overlap ratio in its worse view, named with that ratio;
+/// `None` when none is confirmed. A rejected verdict's
+/// [`Verdict::instead`].
+pub fn what_instead(
+    look: &Observation,
+    alternatives: &[Expectation],
+    params: &VerifyParams,
+) -> Option<String> {
+    let worse_view = |v: &Verdict| {
+        (v.views.iter().flatten())
+            .map(|a| a.overlap_ratio)
+            .fold(Real::INFINITY, Real::min)
+    };
+    alternatives
+        .iter()
+        .filter_map(|expected| verify(look, expected, params).ok())
+        .filter(|v| v.decision == Decision::Confirmed)
+        .map(|v| (worse_view(&v), v.expected))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(r, what)| format!("{what} (R {r:.2})"))
 }
 
 /// The garment region in one view, grown under the first of `seeds` that

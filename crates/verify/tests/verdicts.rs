@@ -8,7 +8,9 @@ use drape_geom::{Matrix3, Point3, Pose, Rotation, Vector3};
 use drape_physics::spring_model::HangParams;
 use drape_predict::{PredictedState, predict_state};
 use drape_robot::Observation;
-use drape_verify::{Decision, Expectation, VerifyParams, agreement, contour_distance, verify};
+use drape_verify::{
+    Decision, Expectation, VerifyParams, agreement, contour_distance, verify, what_instead,
+};
 use image::{Rgb, RgbImage};
 
 fn rig() -> StereoRig {
@@ -101,6 +103,23 @@ fn a_grasp_at_the_wrong_point_is_rejected() {
     let verdict = verify(&look_at(&happened), &believed, &VerifyParams::default()).unwrap();
     assert_eq!(verdict.decision, Decision::Rejected, "{verdict:?}");
     assert!(verdict.reason.contains("does not look as expected"));
+}
+
+#[test]
+fn what_a_rejected_look_shows_instead_is_the_alternative_it_confirms() {
+    let setup = held_at_hem();
+    let happened = setup.expect("right_cuff");
+    let look = look_at(&happened);
+    let alternatives = [
+        setup.expect("neck"),
+        happened.clone(),
+        setup.expect("left_cuff"),
+    ];
+    let instead = what_instead(&look, &alternatives, &VerifyParams::default()).unwrap();
+    assert!(instead.starts_with(&happened.what), "{instead}");
+    // None of them: nothing is named.
+    let others = [setup.expect("neck"), setup.expect("left_shoulder")];
+    assert_eq!(what_instead(&look, &others, &VerifyParams::default()), None);
 }
 
 #[test]
