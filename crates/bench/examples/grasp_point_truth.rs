@@ -242,6 +242,20 @@ fn main() {
                         .map_or(Real::NAN, |c| (c - true_px).norm())
                 })
                 .collect();
+            // How far the next point snapped from the model's part to the
+            // outline, per view.
+            let snap_px: Vec<Real> = (0..2)
+                .map(|k| {
+                    estimate
+                        .shape
+                        .as_ref()
+                        .and_then(|s| s.adjusted[k].as_ref())
+                        .map_or(Real::NAN, |a| {
+                            (Point2::new(plan.pixels[k][0], plan.pixels[k][1]) - a.nodes_px[index])
+                                .norm()
+                        })
+                })
+                .collect();
             let grasp = Point3::from(plan.point_in_world);
             let e = &mut errors[usize::from(!visible)];
             e.placed_px.push(placed_px);
@@ -251,7 +265,7 @@ fn main() {
             e.model_m.push((model_part - true_part).norm());
             e.grasp_m.push((grasp - true_part).norm());
             println!(
-                "{name} {hold:<10} as {:<10} {part:<15} {}: px placed {placed_px:5.1} adjusted {adjusted_px:5.1} next {next_px:5.1} corners {corner_px:.0?}; model {:4.1} cm, grasp {:4.1} cm",
+                "{name} {hold:<10} as {:<10} {part:<15} {}: px placed {placed_px:5.1} adjusted {adjusted_px:5.1} next {next_px:5.1} snap {snap_px:.0?} corners {corner_px:.0?}; model {:4.1} cm, grasp {:4.1} cm",
                 chosen.held.to_string(),
                 if visible { "seen  " } else { "hidden" },
                 100.0 * (model_part - true_part).norm(),

@@ -29,12 +29,14 @@
 //! writes the files. The cloth model's sets are keyed apart (its name,
 //! [`CLOTH_MODEL_VARIANTS`] and [`CLOTH_MODEL_VERSION`] join the key), and
 //! the number of shapes tried per hold ([`Predictor::shapes`]) joins every
-//! key.
+//! key, and the spring model's knobs ([`Predictor::hang`]) join its key when
+//! they are not the defaults (fitted to the garment, say).
 
 use std::path::{Path, PathBuf};
 
 use drape_estimate::EstimateError;
 use drape_garment::GarmentSpec;
+use drape_physics::spring_model::HangParams;
 use drape_predict::cloth_model::{CLOTH_MODEL_VARIANTS, CLOTH_MODEL_VERSION};
 use drape_predict::{
     ClothSimulation, Holds, MODEL_VERSION, PredictError, PredictionModel, PredictionSet, Predictor,
@@ -174,6 +176,11 @@ fn fnv1a_64(bytes: &[u8]) -> u64 {
 pub fn garment_key(spec: &GarmentSpec, predictor: Predictor) -> String {
     let shapes = format!(" shapes {}", predictor.shapes);
     match predictor.model {
+        PredictionModel::Spring if predictor.hang != HangParams::default() => key_for(
+            spec,
+            MODEL_VERSION,
+            &format!("{shapes} {:?}", predictor.hang),
+        ),
         PredictionModel::Spring => key_for(spec, MODEL_VERSION, &shapes),
         PredictionModel::Cloth => key_for(
             spec,
@@ -292,10 +299,33 @@ mod tests {
         assert_ne!(spring, garment_key(&spec, cloth));
         let keys: std::collections::BTreeSet<String> = (1..=4)
             .flat_map(|shapes| {
-                [PredictionModel::Spring, PredictionModel::Cloth]
-                    .map(|model| garment_key(&spec, Predictor { model, shapes }))
+                [PredictionModel::Spring, PredictionModel::Cloth].map(|model| {
+                    let predictor = Predictor::new(model, Some(shapes)).unwrap();
+                    garment_key(&spec, predictor)
+                })
             })
             .collect();
         assert_eq!(keys.len(), 8);
+    }
+
+    #[test]
+    fn fitted_knobs_are_another_key_of_the_spring_model_only() {
+        let spec = GarmentSpec::with_defaults(Style::Towel);
+        let fitted = |model| Predictor {
+            hang: HangParams {
+                bending_scale: 1.5,
+                ..HangParams::default()
+            },
+            ..Predictor::from(model)
+        };
+        for model in [PredictionModel::Spring, PredictionModel::Cloth] {
+            let default = garment_key(&spec, Predictor::from(model));
+            let other = garment_key(&spec, fitted(model));
+            assert_eq!(
+                default == other,
+                model == PredictionModel::Cloth,
+                "{model:?}"
+            );
+        }
     }
 }

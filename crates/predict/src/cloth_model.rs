@@ -116,9 +116,10 @@ impl PredictionModel {
 /// ([`crate::predict_shapes`]).
 pub const SPRING_MODEL_LIFTS: usize = 1;
 
-/// What predicts a garment's set: a model, and how many shapes it tries at
-/// every hold (`--shapes`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// What predicts a garment's set: a model, how many shapes it tries at
+/// every hold (`--shapes`), and the spring model's knobs (fitted to the
+/// garment, [`crate::calibration::fit_hang_params`], or the defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Predictor {
     /// The model.
     pub model: PredictionModel,
@@ -126,6 +127,8 @@ pub struct Predictor {
     /// ([`crate::predict_shapes`]), the cloth model's garments
     /// ([`predict_cloth`]). The tries that come to one shape are one state.
     pub shapes: usize,
+    /// The spring model's hanging solve; the cloth model does not use it.
+    pub hang: HangParams,
 }
 
 impl Default for Predictor {
@@ -140,6 +143,7 @@ impl From<PredictionModel> for Predictor {
         Predictor {
             model,
             shapes: model.default_shapes(),
+            hang: HangParams::default(),
         }
     }
 }
@@ -149,7 +153,10 @@ impl Predictor {
     pub fn new(model: PredictionModel, shapes: Option<usize>) -> Result<Predictor, String> {
         match shapes {
             Some(0) => Err("--shapes 0: a hold needs at least one shape".into()),
-            Some(shapes) => Ok(Predictor { model, shapes }),
+            Some(shapes) => Ok(Predictor {
+                shapes,
+                ..Predictor::from(model)
+            }),
             None => Ok(Predictor::from(model)),
         }
     }
@@ -164,9 +171,7 @@ impl Predictor {
         cloth: &ClothSimulation<'_>,
     ) -> Result<PredictionSet, PredictError> {
         match self.model {
-            PredictionModel::Spring => {
-                predict_shapes(spec, holds, &HangParams::default(), self.shapes, true)
-            }
+            PredictionModel::Spring => predict_shapes(spec, holds, &self.hang, self.shapes, true),
             PredictionModel::Cloth => predict_cloth(spec, holds, self.shapes, cloth),
         }
     }
