@@ -56,10 +56,10 @@ impl PredictorArgs {
 
 /// Computes the prediction set, writes it and its figure.
 pub fn run(args: Args) -> Result<String> {
+    let predictor = args.predictor.predictor()?;
     let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
     crate::output::check_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
-    let predictor = args.predictor.predictor()?;
     if predictor.model == PredictionModel::Cloth {
         eprintln!(
             "drape: hanging the garment and its size variants in the cloth model at every hold (a few minutes)"

@@ -36,6 +36,38 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
     assert_eq!(states[4]["nodes"].as_array().unwrap().len(), 20);
     let svg = std::fs::read_to_string(dir.join("pred/prediction.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("state node:20"));
+
+    // Three lifts per hold: more states, each hold's shares summing to 1,
+    // and the figure titles a hold's shapes with their shares.
+    let out = dir.join("pred3").display().to_string();
+    let (ok, _, stderr) = drape(&[
+        "predict",
+        "--garment",
+        &garment,
+        "--out",
+        &out,
+        "--shapes",
+        "3",
+    ]);
+    assert!(ok, "{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pred3/prediction.json")).unwrap())
+            .unwrap();
+    let several = json["states"].as_array().unwrap();
+    assert!(several.len() > states.len(), "{}", several.len());
+    for node in 1..=20 {
+        let held = format!("node:{node}");
+        let share: f64 = (several.iter())
+            .filter(|s| s["held"] == held.as_str())
+            .map(|s| s["share"].as_f64().unwrap())
+            .sum();
+        assert!((share - 1.0).abs() < 1e-9, "{held}: {share}");
+    }
+    let svg = std::fs::read_to_string(dir.join("pred3/prediction.svg")).unwrap();
+    assert!(
+        svg.contains(" %)</text>"),
+        "no hold with several shapes titled"
+    );
 }
 
 #[test]
@@ -166,6 +198,18 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
                 &garment,
             ],
             "/nonexistent/g.json",
+        ),
+        (
+            vec![
+                "predict",
+                "--garment",
+                &garment,
+                "--out",
+                &garment,
+                "--shapes",
+                "0",
+            ],
+            "--shapes 0",
         ),
     ];
     for (args, needle) in cases {
