@@ -265,11 +265,12 @@ fn main() {
             e.model_m.push((model_part - true_part).norm());
             e.grasp_m.push((grasp - true_part).norm());
             println!(
-                "{name} {hold:<10} as {:<10} {part:<15} {}: px placed {placed_px:5.1} adjusted {adjusted_px:5.1} next {next_px:5.1} snap {snap_px:.0?} corners {corner_px:.0?}; model {:4.1} cm, grasp {:4.1} cm",
+                "{name} {hold:<10} as {:<10} {part:<15} {}: px placed {placed_px:5.1} adjusted {adjusted_px:5.1} next {next_px:5.1} snap {snap_px:.0?} corners {corner_px:.0?}; model {:4.1} cm, grasp {:4.1} cm, grasp from model {:4.1} cm",
                 chosen.held.to_string(),
                 if visible { "seen  " } else { "hidden" },
                 100.0 * (model_part - true_part).norm(),
                 100.0 * (grasp - true_part).norm(),
+                100.0 * (grasp - model_part).norm(),
             );
         }
         for (k, label) in ["seen", "hidden"].iter().enumerate() {

@@ -7,8 +7,9 @@
 //! runs).
 //!
 //! The observation is synthetic, so no world is needed: the default
-//! pullover's prediction set (nodes and midpoints, the `extended`
-//! procedure's 59 states and their depth mirrors) held at its hem corner
+//! pullover's prediction set by the default predictor (nodes and
+//! midpoints, every rest shape its lifts reach, each with its depth mirror)
+//! held at its hem corner
 //! (node 10, where handling starts) 1.4 m up on the cell's vertical, painted
 //! in one colour on a different background in both cameras of the default
 //! cell rig at each resolution. Every run does the work of a real pair: the
@@ -34,7 +35,7 @@ use drape_estimate::overlay::synthetic_observation;
 use drape_estimate::{EstimateParams, Estimator};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{NodeId, Pose, Real, Rotation, Vector3};
-use drape_predict::{Holds, PredictionSet, predict};
+use drape_predict::{Holds, PredictionSet, Predictor, no_cloth_simulation};
 use image::Rgb;
 
 use crate::{BenchError, Timing, time_runs};
@@ -48,7 +49,9 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
     };
     let spec = GarmentSpec::with_defaults(Style::Pullover);
     let model = GarmentModel::build(&spec).map_err(|e| failed("estimate", e.to_string()))?;
-    let set = predict(&spec, Holds::NodesAndMidpoints, true)
+    // The default predictor's set, as `drape estimate` has it.
+    let set = (Predictor::default())
+        .predict(&spec, Holds::NodesAndMidpoints, &no_cloth_simulation)
         .map_err(|e| failed("estimate", e.to_string()))?;
     let held = HoldSpec::Node(NodeId(10));
     let index_in = |set: &PredictionSet| {

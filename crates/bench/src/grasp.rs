@@ -32,7 +32,7 @@ use drape_estimate::{EstimateParams, Estimator, PointKind};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material};
 use drape_geom::{Point3, Real};
 use drape_grasp::{CorrectionSource, Frame, GraspParams, GraspPlan, plan_grasp};
-use drape_predict::{Holds, predict};
+use drape_predict::{Holds, Predictor, no_cloth_simulation};
 use drape_world::Hand;
 use drape_world::cell::Cell;
 use drape_world::scene::{SceneParams, SceneTruth, SurfaceTruth};
@@ -125,7 +125,9 @@ fn run_scene(
         .perturbed(params.size_error, seed)
         .map_err(|e| e.to_string())?;
     let model = GarmentModel::build(&known).map_err(|e| e.to_string())?;
-    let set = predict(&known, Holds::NodesAndMidpoints, true).map_err(|e| e.to_string())?;
+    let set = (Predictor::default())
+        .predict(&known, Holds::NodesAndMidpoints, &no_cloth_simulation)
+        .map_err(|e| e.to_string())?;
     let mut estimator =
         Estimator::new(set, model, EstimateParams::default()).map_err(|e| e.to_string())?;
     let estimate = estimator

@@ -538,10 +538,6 @@ fn run_material(
     let mut results: Vec<Vec<SceneResult>> = RUNS.iter().map(|_| Vec::new()).collect();
     // For the ceiling: each scene's observation, known model and prediction set.
     let mut kept = Vec::new();
-    // The spring model's sets do not hang cloth.
-    let cloth = |_: &GarmentModel, _: &[drape_garment::HoldSpec]| -> Result<_, String> {
-        Err("the paper benchmark's prediction model is the spring model".into())
-    };
     for (k, hold) in holds.iter().enumerate() {
         let seed = 1000 + k as u64;
         let mut lay = scene_params;
@@ -599,7 +595,11 @@ fn run_material(
         let known =
             GarmentModel::build(&inputs.garment_known).map_err(|e| failed(e.to_string()))?;
         let set = (options.predictor)
-            .predict(&inputs.garment_known, Holds::NodesAndMidpoints, &cloth)
+            .predict(
+                &inputs.garment_known,
+                Holds::NodesAndMidpoints,
+                &drape_predict::no_cloth_simulation,
+            )
             .map_err(|e| failed(e.to_string()))?;
         let observation = &inputs.observation;
         // Of the hold's shapes (a hold on the middle line has two folds),

@@ -137,11 +137,25 @@ fn finds_the_rendered_state_and_caches_the_prediction_set() {
     let estimate =
         drape_io::estimate::read_estimate(&out.join("estimate.json").display().to_string())
             .unwrap();
-    assert_eq!(estimate["decision"]["state"], 10, "{estimate:#}");
+    // Right: within half an edge of the hold painted (a neighbouring
+    // midpoint's shapes may outweigh the painted shape's share).
+    let decided: HoldSpec = estimate["decision"]["held"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        decided.within_half_edge(&HoldSpec::Node(drape_geom::NodeId(10))),
+        "{estimate:#}"
+    );
     for view in ["left", "right"] {
-        let top = &estimate["views"][view]["candidates"][0];
-        assert_eq!(top["held"], "node:10", "{view}: {top:#}");
-        assert!(top["r"].as_f64().unwrap() > 1.9, "{view}: {top:#}");
+        // The painted shape itself matches all but perfectly.
+        let candidates = estimate["views"][view]["candidates"].as_array().unwrap();
+        let painted = (candidates.iter())
+            .filter(|c| c["held"] == "node:10")
+            .filter_map(|c| c["r"].as_f64())
+            .fold(0.0, f64::max);
+        assert!(painted > 1.9, "{view}: node:10 at R {painted}");
         for figure in ["overlay", "candidates"] {
             let png = out.join(format!("{figure}_{view}.png"));
             let image = image::open(&png).unwrap();

@@ -20,7 +20,15 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
     assert!(ok, "{stderr}");
     assert!(stdout.contains("20 nodes"), "{stdout}");
     let out = dir.join("pred").display().to_string();
-    let (ok, stdout, stderr) = drape(&["predict", "--garment", &garment, "--out", &out]);
+    let (ok, stdout, stderr) = drape(&[
+        "predict",
+        "--garment",
+        &garment,
+        "--out",
+        &out,
+        "--shapes",
+        "1",
+    ]);
     assert!(ok, "{stderr}");
     assert!(stdout.contains("(20 holds)"), "{stdout}");
     let json: serde_json::Value =
@@ -37,18 +45,10 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
     let svg = std::fs::read_to_string(dir.join("pred/prediction.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("state node:20"));
 
-    // Three lifts per hold: more states, each hold's shares summing to 1,
-    // and the figure titles a hold's shapes with their shares.
+    // By default several lifts per hold: more states, each hold's shares
+    // summing to 1, and the figure titles a hold's shapes with their shares.
     let out = dir.join("pred3").display().to_string();
-    let (ok, _, stderr) = drape(&[
-        "predict",
-        "--garment",
-        &garment,
-        "--out",
-        &out,
-        "--shapes",
-        "3",
-    ]);
+    let (ok, _, stderr) = drape(&["predict", "--garment", &garment, "--out", &out]);
     assert!(ok, "{stderr}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pred3/prediction.json")).unwrap())

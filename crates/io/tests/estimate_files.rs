@@ -17,7 +17,7 @@ use drape_io::prediction_cache::{
 };
 use drape_physics::cloth::{ClothShape, ClothShapes, SettleReport};
 use drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
-use drape_predict::{PredictionModel, Predictor};
+use drape_predict::{PredictionModel, Predictor, no_cloth_simulation};
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
@@ -324,7 +324,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         Predictor::from(PredictionModel::Spring),
         None,
         Some(&dir),
-        &no_cloth,
+        &no_cloth_simulation,
     )
     .unwrap();
     let file = cache_path(&dir, &spec, Predictor::from(PredictionModel::Spring));
@@ -342,7 +342,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         Predictor::from(PredictionModel::Spring),
         None,
         Some(&dir),
-        &no_cloth,
+        &no_cloth_simulation,
     )
     .unwrap();
     assert_eq!(source, PredictionSource::Cached(file.clone()));
@@ -357,7 +357,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         Predictor::from(PredictionModel::Spring),
         None,
         Some(&dir),
-        &no_cloth,
+        &no_cloth_simulation,
     )
     .unwrap();
     assert_eq!(third, first);
@@ -374,7 +374,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
             Predictor::from(PredictionModel::Spring),
             None,
             Some(&dir),
-            &no_cloth
+            &no_cloth_simulation
         )
         .unwrap()
         .1,
@@ -390,7 +390,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
         Predictor::from(PredictionModel::Spring),
         None,
         Some(&dir),
-        &no_cloth,
+        &no_cloth_simulation,
     )
     .unwrap();
     let file = cache_path(&dir, &towel(0.5), Predictor::from(PredictionModel::Spring));
@@ -400,7 +400,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
         Predictor::from(PredictionModel::Spring),
         Some(&file),
         None,
-        &no_cloth,
+        &no_cloth_simulation,
     )
     .unwrap();
     assert_eq!(other, set);
@@ -418,7 +418,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
         Predictor::from(PredictionModel::Spring),
         Some(&file),
         None,
-        &no_cloth,
+        &no_cloth_simulation,
     )
     .unwrap_err();
     assert!(matches!(err, PredictionCacheError::Style { .. }), "{err:?}");
@@ -428,11 +428,6 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
             && message.contains("for a towel, but the garment is a pullover"),
         "{message}"
     );
-}
-
-/// The cloth simulation a spring-model test hands the cache: never called.
-fn no_cloth(_: &drape_garment::GarmentModel, _: &[HoldSpec]) -> Result<ClothShapes, String> {
-    Err("the spring model hangs no cloth".into())
 }
 
 /// A stand-in for the cell's cloth: the garment in its flat layout at

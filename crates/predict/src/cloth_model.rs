@@ -68,6 +68,12 @@ pub const CLOTH_MODEL_VERSION: u32 = 3;
 pub type ClothSimulation<'a> =
     dyn Fn(&GarmentModel, &[HoldSpec]) -> Result<ClothShapes, String> + 'a;
 
+/// The cloth simulation of a caller that predicts with the spring model
+/// only: it hangs nothing, and says so.
+pub fn no_cloth_simulation(_: &GarmentModel, _: &[HoldSpec]) -> Result<ClothShapes, String> {
+    Err("no cloth simulation was handed in: only the spring model can predict here".into())
+}
+
 /// Which model predicts the hanging shapes; the paper's by default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PredictionModel {
@@ -113,8 +119,14 @@ impl PredictionModel {
 }
 
 /// How many lifts the spring model tries per hold by default
-/// ([`crate::predict_shapes`]).
-pub const SPRING_MODEL_LIFTS: usize = 1;
+/// ([`crate::predict_shapes`]). 8: on the benchmark's 118 scenes (`drape
+/// bench paper --scenes`) and on 118 held-out ruffled ones (`--ruffle`), the
+/// final state was right, 1 lift → 8, stiff and soft: one look 21 → 20 and
+/// 24 → 23, held out 21 → 22 and 23 → 25; two looks 18 → 21 and 18 → 24,
+/// held out 21 → 20 and 16 → 22. 16 lifts gave no more (one look 18 and
+/// 23, two looks 21 and 24). The set is about ten times the one-lift set's
+/// cost, computed once per garment and cached.
+pub const SPRING_MODEL_LIFTS: usize = 8;
 
 /// What predicts a garment's set: a model, how many shapes it tries at
 /// every hold (`--shapes`), and the spring model's knobs (fitted to the

@@ -36,7 +36,7 @@ pub mod calibration;
 pub mod cloth_model;
 mod figure;
 
-pub use cloth_model::{ClothSimulation, PredictionModel, Predictor};
+pub use cloth_model::{ClothSimulation, PredictionModel, Predictor, no_cloth_simulation};
 pub use figure::prediction_svg;
 
 /// The version of the predicted shapes: bump it whenever a change to the
