@@ -17,8 +17,8 @@ use drape_physics::cloth::ClothShapes;
 use drape_physics::spring_model::{HangParams, SolveDiagnostics};
 
 use crate::{
-    Holds, PredictError, PredictedState, PredictionSet, Surface, firsts_then_the_rest, hold_specs,
-    merge_shapes, predict_shapes,
+    Holds, PredictError, PredictedState, PredictionSet, Surface, closed_under_mirror,
+    firsts_then_the_rest, hold_specs, merge_shapes, mirror_sources, predict_shapes,
 };
 
 /// Mesh edge of the cloth prediction model, metres: the edge the caller's
@@ -58,7 +58,8 @@ pub const CLOTH_MODEL_SIZE_SPREAD: f64 = 0.03;
 /// The version of the cloth model's shapes (see [`crate::MODEL_VERSION`]).
 /// 1: the first release; 2: each state keeps its mesh as its surface, and
 /// the set holds [`CLOTH_MODEL_VARIANTS`] shapes per hold; 3: the variants
-/// of a hold that hang alike are one state, with their share.
+/// of a hold that hang alike are one state, with their share, and of each
+/// mirror pair of holds one is hung and the other reflected.
 pub const CLOTH_MODEL_VERSION: u32 = 3;
 
 /// A simulation of a garment description held at each of `holds`: per hold
@@ -190,10 +191,13 @@ impl Predictor {
 }
 
 /// The cloth model's prediction set with `variants` garments per hold (see
-/// [`CLOTH_MODEL_VARIANTS`]), each hung by `simulate`. At each hold the
-/// variants that hang alike are one state ([`merge_shapes`], its share the
-/// share of the variants), the garment as described first: the states are
-/// the first shape of every hold in hold order, then the further ones.
+/// [`CLOTH_MODEL_VARIANTS`]), each hung by `simulate`: of each mirror pair
+/// of holds only the first, the other taking its shape reflected, as the
+/// spring model's set does (a hold on the middle line counts its
+/// reflection as a second try). At each hold the variants that hang alike
+/// are one state ([`merge_shapes`], its share the share of the tries), the
+/// garment as described first: the states are the first shape of every hold
+/// in hold order, then the further ones.
 pub fn predict_cloth(
     spec: &GarmentSpec,
     holds: Holds,
@@ -208,18 +212,25 @@ pub fn predict_cloth(
         };
         let model = GarmentModel::build(&garment)?;
         let specs = hold_specs(&model, holds);
-        let hung = simulate(&model, &specs).map_err(PredictError::Cloth)?;
-        if hung.shapes.len() != specs.len() {
+        // Of each mirror pair one hold is hung and the other reflected.
+        let source = mirror_sources(&model, &specs);
+        let solved: Vec<HoldSpec> = (specs.iter().enumerate())
+            .filter(|&(i, _)| source[i] == i)
+            .map(|(_, held)| *held)
+            .collect();
+        let hung = simulate(&model, &solved).map_err(PredictError::Cloth)?;
+        if hung.shapes.len() != solved.len() {
             return Err(PredictError::Cloth(format!(
                 "{} shapes for {} holds",
                 hung.shapes.len(),
-                specs.len()
+                solved.len()
             )));
         }
-        shapes.resize_with(specs.len(), Vec::new);
-        for (k, (held, shape)) in specs.into_iter().zip(hung.shapes).enumerate() {
-            shapes[k].push(PredictedState {
-                held,
+        let mut tries: Vec<Vec<PredictedState>> = vec![Vec::new(); specs.len()];
+        let own = (0..specs.len()).filter(|&i| source[i] == i);
+        for (i, shape) in own.zip(hung.shapes) {
+            tries[i].push(PredictedState {
+                held: specs[i],
                 nodes: shape.nodes,
                 surface: Some(Surface {
                     vertices: shape.vertices,
@@ -236,6 +247,11 @@ pub fn predict_cloth(
                     converged: shape.settle.settled,
                 },
             });
+        }
+        let merged = closed_under_mirror(&model, &specs, &source, tries);
+        shapes.resize_with(specs.len(), Vec::new);
+        for (all, hold) in shapes.iter_mut().zip(merged) {
+            all.extend(hold);
         }
     }
     Ok(PredictionSet {
@@ -299,12 +315,23 @@ mod tests {
     }
 
     #[test]
-    fn the_cloth_model_is_the_simulation_of_the_garment_then_of_each_variant() {
+    fn the_cloth_model_hangs_one_hold_of_each_mirror_pair_of_the_garment_then_of_each_variant() {
         let spec = GarmentSpec::with_defaults(Style::Towel);
-        let set = predict_cloth(&spec, Holds::Nodes, 3, &stretched).unwrap();
+        let asked = std::cell::RefCell::new(Vec::new());
+        let recorded = |garment: &GarmentModel, holds: &[HoldSpec]| {
+            asked.borrow_mut().push(holds.len());
+            stretched(garment, holds)
+        };
+        let set = predict_cloth(&spec, Holds::Nodes, 3, &recorded).unwrap();
         assert_eq!(set.garment, spec);
-        assert_eq!(set.states.len(), 36);
         let described = GarmentModel::build(&spec).unwrap();
+        // Of the towel's 12 corner and edge nodes, 8 are hung: the other 4
+        // are their mirrors.
+        let pairs = HoldSpec::every_node(&described)
+            .filter(|h| h.mirrored(&described).state() < h.state())
+            .count();
+        assert_eq!(*asked.borrow(), vec![12 - pairs; 3]);
+        assert_eq!(set.states.len(), 36);
         let variant = |v: u64| {
             GarmentModel::build(&spec.perturbed(CLOTH_MODEL_SIZE_SPREAD, v).unwrap()).unwrap()
         };
@@ -313,16 +340,24 @@ mod tests {
             .chunks(12)
             .zip([described, variant(1), variant(2)])
         {
+            let hung = stretch(&layout(&model));
             for (state, held) in part.iter().zip(HoldSpec::every_node(&model)) {
                 assert_eq!(state.held, held);
-                assert_eq!(state.nodes, stretch(&layout(&model)));
+                let reflected = held.mirrored(&model).state() < held.state();
+                let mut expected = hung.clone();
+                if reflected {
+                    for (i, p) in hung.iter().enumerate() {
+                        expected[model.mirror[i].index()] = drape_geom::Point3::new(-p.x, p.y, p.z);
+                    }
+                }
+                assert_eq!(state.nodes, expected, "{held}");
                 assert!((state.share - 1.0 / 3.0).abs() < 1e-12);
                 let surface = state.surface.as_ref().unwrap();
-                assert_eq!(surface.triangles, [[0, 1, 2]]);
-                assert_eq!(surface.vertices, layout(&model)[..3]);
+                let triangle = if reflected { [0, 2, 1] } else { [0, 1, 2] };
+                assert_eq!(surface.triangles, [triangle]);
                 let expected = SolveDiagnostics {
-                    iterations: 5 + 12,
-                    final_iterations: 12,
+                    iterations: 5 + 12 - pairs,
+                    final_iterations: 12 - pairs,
                     residual_relative: 1e-4,
                     converged: true,
                 };
@@ -361,7 +396,7 @@ mod tests {
         assert!(e.to_string().contains("diverged"), "{e}");
         let short = |g: &GarmentModel, h: &[HoldSpec]| flat_layout(g, &h[1..]);
         let e = predict_cloth(&spec, Holds::Nodes, 1, &short).unwrap_err();
-        assert!(e.to_string().contains("11 shapes for 12 holds"), "{e}");
+        assert!(e.to_string().contains("7 shapes for 8 holds"), "{e}");
         // The spring model hangs nothing in it.
         let set = Predictor::from(PredictionModel::Spring)
             .predict(&spec, Holds::Nodes, &failing)

@@ -310,14 +310,7 @@ pub fn predict_shapes(
 ) -> Result<PredictionSet, PredictError> {
     let model = GarmentModel::build(spec)?;
     let specs = hold_specs(&model, holds);
-    let source: Vec<usize> = specs
-        .iter()
-        .enumerate()
-        .map(|(i, held)| {
-            let mirror = held.mirrored(&model);
-            specs[..i].iter().position(|h| *h == mirror).unwrap_or(i)
-        })
-        .collect();
+    let source = mirror_sources(&model, &specs);
     let solves: Vec<(usize, usize)> = (0..specs.len())
         .filter(|&i| source[i] == i)
         .flat_map(|i| (0..lifts.max(1)).map(move |k| (i, k)))
@@ -335,24 +328,49 @@ pub fn predict_shapes(
     for ((i, _), state) in solves.iter().zip(lifted) {
         shapes[*i].push(state);
     }
+    Ok(PredictionSet {
+        garment: spec.clone(),
+        states: firsts_then_the_rest(closed_under_mirror(&model, &specs, &source, shapes)),
+    })
+}
+
+/// For each hold of `specs`, the index of the hold whose shapes it takes:
+/// its own, or its mirror's where that comes first. Only the holds that are
+/// their own source are solved.
+pub(crate) fn mirror_sources(model: &GarmentModel, specs: &[HoldSpec]) -> Vec<usize> {
+    (specs.iter().enumerate())
+        .map(|(i, held)| {
+            let mirror = held.mirrored(model);
+            specs[..i].iter().position(|h| *h == mirror).unwrap_or(i)
+        })
+        .collect()
+}
+
+/// Every hold's merged shapes, from `tries`, the shapes solved at each
+/// hold that is its own `source` (empty elsewhere): a mirror hold takes its
+/// source's shapes reflected, and a hold on the middle line counts each
+/// shape's reflection as a try too.
+pub(crate) fn closed_under_mirror(
+    model: &GarmentModel,
+    specs: &[HoldSpec],
+    source: &[usize],
+    mut tries: Vec<Vec<PredictedState>>,
+) -> Vec<Vec<PredictedState>> {
     for i in 0..specs.len() {
-        shapes[i] = if source[i] != i {
-            (shapes[source[i]].iter())
+        tries[i] = if source[i] != i {
+            (tries[source[i]].iter())
                 .map(|s| s.left_right_mirror(specs[i], &model.mirror))
                 .collect()
-        } else if specs[i].mirrored(&model) == specs[i] {
-            let both_folds = (shapes[i].iter())
+        } else if specs[i].mirrored(model) == specs[i] {
+            let both_folds = (tries[i].iter())
                 .flat_map(|s| [s.clone(), s.left_right_mirror(s.held, &model.mirror)])
                 .collect();
             merge_shapes(both_folds)
         } else {
-            merge_shapes(std::mem::take(&mut shapes[i]))
+            merge_shapes(std::mem::take(&mut tries[i]))
         };
     }
-    Ok(PredictionSet {
-        garment: spec.clone(),
-        states: firsts_then_the_rest(shapes),
-    })
+    tries
 }
 
 /// The states of every hold's shapes, `shapes` in hold order: the first
@@ -422,12 +440,13 @@ pub fn lift(model: &GarmentModel, params: &HangParams, k: usize) -> (Lift, HangP
 
 /// `states` (the shapes of one hold) with those that coincide merged: each
 /// shape within [`SAME_SHAPE_M`] of an earlier one adds its share to it. The
-/// first of each is kept, and the shares sum to 1.
+/// first of each is kept, and the shares are scaled to sum to 1 (tries of
+/// share 1 each count alike).
 pub fn merge_shapes(states: Vec<PredictedState>) -> Vec<PredictedState> {
-    let of = states.len() as Real;
+    let of: Real = states.iter().map(|s| s.share).sum();
     let mut kept: Vec<PredictedState> = Vec::new();
     for state in states {
-        let share = 1.0 / of;
+        let share = state.share / of;
         match (kept.iter_mut())
             .find(|k| k.placed_distance(&Pose::identity(), &state.nodes) < SAME_SHAPE_M)
         {
