@@ -88,14 +88,15 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
     ]);
     assert!(ok, "{stderr}");
     // Every hold of the towel as described and as variants of its sizes,
-    // those that hang alike one state.
+    // those that hang alike one state (a hold on the middle line may hang
+    // to either side: up to two shapes a garment).
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pred/prediction.json")).unwrap())
             .unwrap();
     let states = json["states"].as_array().unwrap();
     let n = states.len();
     assert!(
-        (12..=12 * drape_predict::cloth_model::CLOTH_MODEL_VARIANTS).contains(&n)
+        (12..=2 * 12 * drape_predict::cloth_model::CLOTH_MODEL_VARIANTS).contains(&n)
             && stdout.contains(&format!("{n} states (12 holds)"))
             && stdout.contains("0 unconverged"),
         "{stdout}"
