@@ -16,6 +16,14 @@
 //! ([`PredictedState::left_right_mirror`]), and a hold on the middle line,
 //! which may fall to either side, has both folds where they differ.
 //!
+//! A hold has **several rest shapes**: [`predict`] lifts each hold straight
+//! up once, [`predict_shapes`] tries several lifts ([`lift`]) and keeps each
+//! rest shape they reach with its share of the tries
+//! ([`PredictedState::share`]), the prior the estimate weighs it by. A
+//! [`Predictor`] names the model and the tries per hold; its default, the
+//! vision module's, is the spring model with
+//! [`cloth_model::SPRING_MODEL_LIFTS`] lifts.
+//!
 //! Each shape has a **depth mirror**: its reflection through the plane that
 //! contains the held point and is perpendicular to the view direction, i.e.
 //! `y → −y` in the grip frame. Under weak perspective both look the same;
