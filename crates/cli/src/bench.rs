@@ -42,44 +42,23 @@ pub struct Args {
 
 /// Runs the protocol and writes its files.
 pub fn run(args: Args) -> Result<String> {
-    let paper_only = [
-        ("--scenes", args.scenes.is_some()),
-        ("--ceiling", args.ceiling),
-        ("--ruffle", args.ruffle),
+    use drape_bench::Protocol::{Episodes, Grasp, Paper};
+    // Each protocol-specific option and the protocols it belongs to.
+    let specific: [(&str, bool, &[drape_bench::Protocol]); 6] = [
+        ("--scenes", args.scenes.is_some(), &[Paper]),
+        ("--ceiling", args.ceiling, &[Paper]),
+        ("--ruffle", args.ruffle, &[Paper]),
+        ("--holds", args.holds.is_some(), &[Grasp, Episodes]),
+        ("--model", args.model.is_some(), &[Episodes]),
+        ("--shapes", args.shapes.is_some(), &[Paper, Episodes]),
     ];
-    if let Some((flag, _)) = paper_only.iter().find(|(_, given)| *given)
-        && args.protocol != drape_bench::Protocol::Paper
+    if let Some((flag, _, of)) =
+        (specific.iter()).find(|(_, given, of)| *given && !of.contains(&args.protocol))
     {
+        let names: Vec<&str> = of.iter().map(|p| p.name()).collect();
         anyhow::bail!(
-            "{flag} is an option of `drape bench paper`, not of {}",
-            args.protocol.name()
-        );
-    }
-    if args.holds.is_some()
-        && !matches!(
-            args.protocol,
-            drape_bench::Protocol::Grasp | drape_bench::Protocol::Episodes
-        )
-    {
-        anyhow::bail!(
-            "--holds is an option of `drape bench grasp` and `episodes`, not of {}",
-            args.protocol.name()
-        );
-    }
-    if args.model.is_some() && args.protocol != drape_bench::Protocol::Episodes {
-        anyhow::bail!(
-            "--model is an option of `drape bench episodes`, not of {}",
-            args.protocol.name()
-        );
-    }
-    if args.shapes.is_some()
-        && !matches!(
-            args.protocol,
-            drape_bench::Protocol::Paper | drape_bench::Protocol::Episodes
-        )
-    {
-        anyhow::bail!(
-            "--shapes is an option of `drape bench paper` and `episodes`, not of {}",
+            "{flag} is an option of `drape bench {}`, not of {}",
+            names.join("` and `"),
             args.protocol.name()
         );
     }

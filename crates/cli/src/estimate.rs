@@ -225,12 +225,12 @@ fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<Pat
 }
 
 /// The prediction set of `spec` for `args`: the file given, or the cache's
-/// (computed when missing).
+/// (computed by `predictor` when missing).
 fn load_set(
     args: &Args,
+    predictor: drape_predict::Predictor,
     spec: &drape_garment::GarmentSpec,
 ) -> Result<(drape_predict::PredictionSet, String)> {
-    let predictor = args.predictor.predictor()?;
     let cache_dir = cache_dir_from_env(|k| std::env::var(k).ok());
     let cached = cache_dir
         .as_deref()
@@ -260,7 +260,8 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
     let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
     let model = GarmentModel::build(&spec)
         .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
-    let (set, source) = load_set(args, &spec)?;
+    let predictor = args.predictor.predictor()?;
+    let (set, source) = load_set(args, predictor, &spec)?;
 
     let params = EstimateParams {
         procedure: match args.procedure {
@@ -300,8 +301,8 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         "prediction": source,
         // The model named is the one that computed the set unless a file
         // was given (`prediction` says which).
-        "prediction_model": args.predictor.model.name(),
-        "prediction_shapes": args.predictor.predictor()?.shapes,
+        "prediction_model": predictor.model.name(),
+        "prediction_shapes": predictor.shapes,
         "prediction_states": set_states,
     });
     Ok(Estimated {

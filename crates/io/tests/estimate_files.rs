@@ -294,25 +294,16 @@ fn the_cache_key_is_the_hash_of_the_canonical_garment() {
     // Keys sorted at every level.
     assert!(canonical.starts_with("{\"format\":"), "{canonical}");
     assert!(canonical.find("\"material\"") < canonical.find("\"sizes\""));
-    let key = garment_key(&a, Predictor::from(PredictionModel::Spring));
+    let key = garment_key(&a, Predictor::default());
     assert_eq!(key.len(), 16);
     assert!(key.chars().all(|c| c.is_ascii_hexdigit()));
-    assert_eq!(
-        key,
-        garment_key(&towel(0.5), Predictor::from(PredictionModel::Spring))
-    );
-    assert_ne!(
-        key,
-        garment_key(&towel(0.51), Predictor::from(PredictionModel::Spring))
-    );
+    assert_eq!(key, garment_key(&towel(0.5), Predictor::default()));
+    assert_ne!(key, garment_key(&towel(0.51), Predictor::default()));
     let soft = GarmentSpec {
         material: drape_garment::Material::soft(),
         ..towel(0.5)
     };
-    assert_ne!(
-        key,
-        garment_key(&soft, Predictor::from(PredictionModel::Spring))
-    );
+    assert_ne!(key, garment_key(&soft, Predictor::default()));
 }
 
 #[test]
@@ -321,13 +312,13 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     let spec = towel(0.5);
     let (first, source) = load_prediction(
         &spec,
-        Predictor::from(PredictionModel::Spring),
+        Predictor::default(),
         None,
         Some(&dir),
         &no_cloth_simulation,
     )
     .unwrap();
-    let file = cache_path(&dir, &spec, Predictor::from(PredictionModel::Spring));
+    let file = cache_path(&dir, &spec, Predictor::default());
     assert_eq!(
         source,
         PredictionSource::Computed {
@@ -339,7 +330,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     assert!(first.states.len() > 12);
     let (second, source) = load_prediction(
         &spec,
-        Predictor::from(PredictionModel::Spring),
+        Predictor::default(),
         None,
         Some(&dir),
         &no_cloth_simulation,
@@ -354,7 +345,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
     let (third, source) = load_prediction(
         &spec,
-        Predictor::from(PredictionModel::Spring),
+        Predictor::default(),
         None,
         Some(&dir),
         &no_cloth_simulation,
@@ -371,7 +362,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     assert!(matches!(
         load_prediction(
             &spec,
-            Predictor::from(PredictionModel::Spring),
+            Predictor::default(),
             None,
             Some(&dir),
             &no_cloth_simulation
@@ -387,17 +378,17 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let dir = temp_dir("explicit");
     let (set, _) = load_prediction(
         &towel(0.5),
-        Predictor::from(PredictionModel::Spring),
+        Predictor::default(),
         None,
         Some(&dir),
         &no_cloth_simulation,
     )
     .unwrap();
-    let file = cache_path(&dir, &towel(0.5), Predictor::from(PredictionModel::Spring));
+    let file = cache_path(&dir, &towel(0.5), Predictor::default());
     // Other sizes of the same style: used, and flagged.
     let (other, source) = load_prediction(
         &towel(0.6),
-        Predictor::from(PredictionModel::Spring),
+        Predictor::default(),
         Some(&file),
         None,
         &no_cloth_simulation,
@@ -415,7 +406,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let pullover = GarmentSpec::with_defaults(Style::Pullover);
     let err = load_prediction(
         &pullover,
-        Predictor::from(PredictionModel::Spring),
+        Predictor::default(),
         Some(&file),
         None,
         &no_cloth_simulation,
@@ -474,10 +465,7 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
     )
     .unwrap();
     let file = cache_path(&dir, &spec, Predictor::from(PredictionModel::Cloth));
-    assert_ne!(
-        file,
-        cache_path(&dir, &spec, Predictor::from(PredictionModel::Spring))
-    );
+    assert_ne!(file, cache_path(&dir, &spec, Predictor::default()));
     assert_eq!(
         source,
         PredictionSource::Computed {

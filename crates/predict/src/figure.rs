@@ -74,7 +74,7 @@ pub fn prediction_svg(model: &GarmentModel, set: &PredictionSet) -> String {
         );
         // The further shapes in outline under the first.
         for pts in shapes.iter().skip(1) {
-            draw_outline(&mut svg, model, pts, at);
+            draw_triangles(&mut svg, model, pts, at, OUTLINE_STYLE);
         }
         draw_shape(&mut svg, model, &shapes[0], at);
     }
@@ -95,19 +95,24 @@ fn span(pts: &[Point2]) -> (Point2, Point2) {
     (lo, hi)
 }
 
-/// A further shape of a hold: its triangles' edges only, dashed, its points
-/// placed by `at`.
-fn draw_outline(
+/// A further shape of a hold: its triangles' edges only, dashed.
+const OUTLINE_STYLE: &str =
+    r##"fill="none" stroke="#d07020" stroke-width="0.6" stroke-dasharray="3 2""##;
+
+/// The first shape of a hold: its triangles filled.
+const SHAPE_STYLE: &str =
+    r##"fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8""##;
+
+/// The model's triangles over `pts`, placed by `at`, as polygons of `style`.
+fn draw_triangles(
     svg: &mut String,
     model: &GarmentModel,
     pts: &[Point2],
     at: impl Fn(Point2) -> (f64, f64),
+    style: &str,
 ) {
     for corners in triangle_corners(model, pts, &at) {
-        let _ = writeln!(
-            svg,
-            r##"<polygon points="{corners}" fill="none" stroke="#d07020" stroke-width="0.6" stroke-dasharray="3 2"/>"##,
-        );
+        let _ = writeln!(svg, r#"<polygon points="{corners}" {style}/>"#);
     }
 }
 
@@ -138,12 +143,7 @@ fn draw_shape(
     pts: &[Point2],
     at: impl Fn(Point2) -> (f64, f64),
 ) {
-    for corners in triangle_corners(model, pts, &at) {
-        let _ = writeln!(
-            svg,
-            r##"<polygon points="{corners}" fill="#5a7fb0" fill-opacity="0.25" stroke="#2a4f80" stroke-width="0.8"/>"##,
-        );
-    }
+    draw_triangles(svg, model, pts, &at, SHAPE_STYLE);
     for (i, &p) in pts.iter().enumerate() {
         let (x, y) = at(p);
         let _ = writeln!(
