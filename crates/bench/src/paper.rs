@@ -1098,6 +1098,15 @@ mod tests {
         s.parse().unwrap()
     }
 
+    /// A fresh scratch folder named after `name`, removed with everything
+    /// in it when the value returned is dropped.
+    fn temp_dir(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("drape-bench-{name}-"))
+            .tempdir()
+            .unwrap()
+    }
+
     /// A towel in a cell with a 5 cm mesh: quick to simulate.
     fn coarse_towel_cell() -> (GarmentSpec, SceneParams) {
         let params = SceneParams {
@@ -1182,8 +1191,8 @@ mod tests {
 
     #[test]
     fn a_truth_file_without_nodes_says_so_in_one_line() {
-        let dir = std::env::temp_dir().join(format!("drape-bench-truth-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = temp_dir("truth");
+        let dir = tmp.path();
         let path = |name: &str| dir.join(name).display().to_string();
         std::fs::write(
             path("old.json"),
@@ -1199,14 +1208,14 @@ mod tests {
             drape_io::scene::read_truth_nodes(&path("good.json")).unwrap(),
             vec![Point3::new(0.0, 1.0, 2.5)]
         );
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn a_twin_hangs_from_its_held_node_and_its_cache_reads_back() {
         let (spec, params) = coarse_towel_cell();
         let holds = [hold("node:1"), hold("node:3")];
-        let dir = std::env::temp_dir().join(format!("drape-bench-twin-{}", std::process::id()));
+        let tmp = temp_dir("twin");
+        let dir = tmp.path();
         let file = dir.join("twins.json");
         let shapes =
             twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();
@@ -1224,14 +1233,14 @@ mod tests {
         let cached =
             twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();
         assert_eq!(cached, shapes);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn a_saved_scene_reads_back_as_the_same_inputs() {
         let (spec, params) = coarse_towel_cell();
         let scene = make_scene(&spec, hold("node:1"), &params, 7).unwrap();
-        let dir = std::env::temp_dir().join(format!("drape-bench-scene-{}", std::process::id()));
+        let tmp = temp_dir("scene");
+        let dir = tmp.path();
         drape_io::scene::write_scene(&scene, &dir.join("saved")).unwrap();
         let read = read_scene_inputs(&dir.join("saved")).unwrap();
         assert_eq!(read.truth_nodes, scene.truth.nodes);
@@ -1292,6 +1301,5 @@ mod tests {
         assert_eq!(files(&saved), names(&dir.join("one")));
         assert_eq!(names(&saved), names(&dir.join("two")));
         assert_eq!(names(&saved.join("look_2")), names(&dir.join("two/look_2")));
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

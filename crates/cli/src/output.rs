@@ -158,21 +158,18 @@ pub fn prediction_file(name: &str) -> bool {
 mod tests {
     use super::*;
 
-    fn temp(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("drape-output-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
     #[test]
     fn a_dropped_stage_leaves_nothing_and_a_commit_replaces_only_our_files() {
-        let dir = temp("stage");
+        let tmp = tempfile::Builder::new()
+            .prefix("drape-output-stage-")
+            .tempdir()
+            .unwrap();
+        let dir = tmp.path();
         let out = dir.join("out");
         let stage = Staged::begin("--out", &out).unwrap();
         std::fs::write(stage.path().join("estimate.json"), "1").unwrap();
         drop(stage);
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        assert_eq!(std::fs::read_dir(dir).unwrap().count(), 0);
 
         let stage = Staged::begin("--out", &out).unwrap();
         std::fs::write(stage.path().join("estimate.json"), "1").unwrap();
@@ -194,7 +191,7 @@ mod tests {
             "2"
         );
         assert_eq!(
-            std::fs::read_dir(&dir).unwrap().count(),
+            std::fs::read_dir(dir).unwrap().count(),
             1,
             "a stage is left"
         );

@@ -5,6 +5,10 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::temp_dir;
+
 fn drape(args: &[&str]) -> (Option<i32>, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(args)
@@ -14,12 +18,6 @@ fn drape(args: &[&str]) -> (Option<i32>, String) {
         out.status.code(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn assert_refused(args: &[&str], needle: &str) {
@@ -75,7 +73,8 @@ fn command_line_mistakes_give_one_line() {
         "invalid value '-1' for '--seed",
     );
     // The demo's hold is checked before any of its steps runs.
-    let dir = temp_dir("demo-hold");
+    let tmp = temp_dir("demo-hold");
+    let dir = tmp.path();
     let out = dir.join("demo").display().to_string();
     assert_refused(&["demo", "--hold", "node:0", "--out", &out], "node:0");
     assert_refused(
@@ -93,7 +92,8 @@ fn a_cause_is_not_repeated() {
 
 #[test]
 fn an_output_folder_that_is_a_file_is_refused_before_the_run() {
-    let dir = temp_dir("out-file");
+    let tmp = temp_dir("out-file");
+    let dir = tmp.path();
     let file = dir.join("taken");
     std::fs::write(&file, "").unwrap();
     let file = file.display().to_string();
@@ -150,8 +150,9 @@ fn rename_key(text: &str, from: &str, to: &str) -> String {
 
 #[test]
 fn misspelt_keys_and_doubled_poses_are_refused_in_one_line() {
-    let dir = temp_dir("typo-keys");
-    let scene = copy_scene(&dir);
+    let tmp = temp_dir("typo-keys");
+    let dir = tmp.path();
+    let scene = copy_scene(dir);
     let read = |name: &str| std::fs::read_to_string(scene.join(name)).unwrap();
     let out = dir.join("out").display().to_string();
 
@@ -206,8 +207,9 @@ fn misspelt_keys_and_doubled_poses_are_refused_in_one_line() {
 
 #[test]
 fn a_refused_rerun_leaves_the_previous_outputs_whole_and_no_partial_files() {
-    let dir = temp_dir("rerun");
-    let scene = copy_scene(&dir);
+    let tmp = temp_dir("rerun");
+    let dir = tmp.path();
+    let scene = copy_scene(dir);
     let out = dir.join("out");
     let s = |p: &std::path::Path| p.display().to_string();
     let run = |left: &str, right: &str| {
@@ -240,7 +242,7 @@ fn a_refused_rerun_leaves_the_previous_outputs_whole_and_no_partial_files() {
     assert_eq!(listing(), before);
     assert_eq!(std::fs::read(out.join("estimate.json")).unwrap(), json);
     // And no staging folder is left beside the output folder.
-    let left_over: Vec<_> = std::fs::read_dir(&dir)
+    let left_over: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .filter(|n| n.contains("partial"))
@@ -250,7 +252,8 @@ fn a_refused_rerun_leaves_the_previous_outputs_whole_and_no_partial_files() {
 
 #[test]
 fn an_episode_refuses_bad_input_before_it_simulates() {
-    let dir = temp_dir("episode");
+    let tmp = temp_dir("episode");
+    let dir = tmp.path();
     let out = dir.join("episode").display().to_string();
     assert_refused(&["episode", "--hold", "node:99", "--out", &out], "node:99");
     assert_refused(

@@ -9,17 +9,13 @@ use std::process::Command;
 
 use serde_json::Value;
 
+mod common;
+
+use common::temp_dir;
+
 /// `tests/data`.
 fn data() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data")
-}
-
-/// A fresh scratch folder for this test.
-fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-corpus-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// One case: its arguments with `{case}`, `{data}` and `{out}` filled in.
@@ -113,9 +109,10 @@ fn check(case: &Case, cache: &Path) -> Option<String> {
 
 #[test]
 fn every_case_of_the_corpus_is_refused_or_warned_as_it_says() {
-    let scratch = scratch();
+    let tmp = temp_dir("corpus");
+    let scratch = tmp.path();
     let cache = scratch.join("cache");
-    let cases = cases(&scratch);
+    let cases = cases(scratch);
     assert!(cases.len() >= 15, "{} cases", cases.len());
     let failures: Vec<String> = cases.iter().filter_map(|c| check(c, &cache)).collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -2,9 +2,14 @@
 
 use std::process::Command;
 
+mod common;
+
+use common::temp_dir;
+
 #[test]
 fn the_paper_protocols_options_are_refused_by_the_others() {
-    let out = std::env::temp_dir().join(format!("drape-cli-bench-{}", std::process::id()));
+    let tmp = temp_dir("bench");
+    let out = tmp.path().join("out");
     for (protocol, flag) in [
         ("speed", "--ceiling"),
         ("hang", "--ceiling"),

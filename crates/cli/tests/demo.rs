@@ -2,9 +2,14 @@
 
 use std::process::Command;
 
+mod common;
+
+use common::temp_dir;
+
 #[test]
 fn the_demo_writes_every_step_and_its_report() {
-    let dir = std::env::temp_dir().join(format!("drape-demo-{}", std::process::id()));
+    let tmp = temp_dir("demo");
+    let dir = tmp.path().join("demo");
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
         // One action keeps the episode short here; the loop itself is
         // tested in drape-episode.
@@ -60,5 +65,4 @@ fn the_demo_writes_every_step_and_its_report() {
     assert!(report.contains("episode/report.html"));
     assert!(report.contains("scene/estimate/overlay_left.png"));
     assert!(report.contains("scene/grasp/grasp_left.png"));
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,15 +1,12 @@
 //! A scene by seed and an estimate are the same bytes on every run and at
 //! every thread count (rayon's `RAYON_NUM_THREADS`).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-determinism-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+
+use common::temp_dir;
 
 /// Runs `drape args` on `threads` threads; panics unless it succeeds.
 fn drape(args: &[&str], threads: usize, cache: &Path) {
@@ -54,7 +51,8 @@ fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn a_scene_and_its_estimate_are_the_same_bytes_on_one_thread_and_on_two() {
-    let dir = scratch("scene");
+    let tmp = temp_dir("determinism-scene");
+    let dir = tmp.path();
     // Each run in the same paths from nothing (the estimate records its
     // input paths and whether the cache held the set).
     let cache = dir.join("cache");

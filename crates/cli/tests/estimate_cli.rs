@@ -6,7 +6,7 @@
 //! camera of the default cell rig and painted in one colour on a different
 //! background. The estimate must then find that state.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
@@ -16,6 +16,11 @@ use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{Pose, Rotation, Vector3};
 use drape_predict::{Holds, PredictionSet, predict};
 use image::Rgb;
+use tempfile::TempDir;
+
+mod common;
+
+use common::temp_dir;
 
 const GARMENT: Rgb<u8> = Rgb([200, 60, 50]);
 const BACKGROUND: Rgb<u8> = Rgb([90, 110, 95]);
@@ -24,21 +29,12 @@ fn drape() -> Command {
     Command::new(env!("CARGO_BIN_EXE_drape"))
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("drape-estimate-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// The default pullover, its model, and its prediction set (nodes and
-/// midpoints), written once to a shared prediction file.
+/// midpoints), made once.
 struct Shared {
     spec: GarmentSpec,
     model: GarmentModel,
     set: PredictionSet,
-    prediction_file: PathBuf,
 }
 
 fn shared() -> &'static Shared {
@@ -47,15 +43,7 @@ fn shared() -> &'static Shared {
         let spec = GarmentSpec::with_defaults(Style::Pullover);
         let model = GarmentModel::build(&spec).unwrap();
         let set = predict(&spec, Holds::NodesAndMidpoints, true).unwrap();
-        let prediction_file = temp_dir("shared").join("prediction.json");
-        drape_io::prediction::write_prediction(&prediction_file.display().to_string(), &set)
-            .unwrap();
-        Shared {
-            spec,
-            model,
-            set,
-            prediction_file,
-        }
+        Shared { spec, model, set }
     })
 }
 
@@ -123,7 +111,8 @@ fn stdout(out: &Output) -> String {
 
 #[test]
 fn finds_the_rendered_state_and_caches_the_prediction_set() {
-    let dir = temp_dir("e2e");
+    let tmp = temp_dir("estimate-e2e");
+    let dir = tmp.path();
     let scene = dir.join("scene");
     std::fs::create_dir_all(&scene).unwrap();
     write_scene(&scene, HoldSpec::Node(drape_geom::NodeId(10)), 640, 480);
@@ -176,18 +165,23 @@ fn finds_the_rendered_state_and_caches_the_prediction_set() {
     );
 }
 
-/// A fresh scene of node 1 at 640×480, for the bad-input tests.
-fn scene(name: &str) -> PathBuf {
-    let dir = temp_dir(name);
-    write_scene(&dir, HoldSpec::Node(drape_geom::NodeId(1)), 640, 480);
+/// A fresh scene of node 1 at 640×480, for the bad-input tests, in a
+/// scratch folder of its own.
+fn scene(name: &str) -> TempDir {
+    let dir = temp_dir(&format!("estimate-{name}"));
+    write_scene(dir.path(), HoldSpec::Node(drape_geom::NodeId(1)), 640, 480);
     dir
 }
 
 /// Runs `drape estimate` on `scene` with `extra` arguments and the shared
-/// prediction file.
+/// prediction set, written to a prediction file outside the scene.
 fn estimate_in(scene: &Path, extra: &[&str]) -> Output {
     let scene_arg = scene.display().to_string();
-    let prediction = shared().prediction_file.display().to_string();
+    let prediction_dir = temp_dir("estimate-prediction");
+    let prediction_file = prediction_dir.path().join("prediction.json");
+    drape_io::prediction::write_prediction(&prediction_file.display().to_string(), &shared().set)
+        .unwrap();
+    let prediction = prediction_file.display().to_string();
     let mut args = vec![
         "estimate",
         "--scene",
@@ -210,7 +204,8 @@ fn assert_refused(out: &Output, needle: &str) {
 
 #[test]
 fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
-    let dir = scene("turned");
+    let tmp = scene("turned");
+    let dir = tmp.path();
     // The garment turned 45° clockwise by the first gripper.
     let turn = Rotation::from_axis_angle(&Vector3::z_axis(), -std::f64::consts::FRAC_PI_4);
     let grip = world_from_grip();
@@ -227,7 +222,7 @@ fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
         drape_io::estimate::read_estimate(&dir.join("estimate/estimate.json").display().to_string())
             .unwrap()
     };
-    let out = estimate_in(&dir, &[]);
+    let out = estimate_in(dir, &[]);
     let both = read(&out);
     assert!(stdout(&out).contains(", 2 looks"), "{}", stdout(&out));
     // Node 1, or a hold within half an edge of it.
@@ -251,7 +246,7 @@ fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
     for figure in ["look2_overlay_left.png", "look2_candidates_right.png"] {
         assert!(dir.join("estimate").join(figure).is_file(), "{figure}");
     }
-    let out = estimate_in(&dir, &["--single-look"]);
+    let out = estimate_in(dir, &["--single-look"]);
     let one = read(&out);
     assert_eq!(one["further_looks"], serde_json::json!([]));
     assert!(!stdout(&out).contains(" looks,"), "{}", stdout(&out));
@@ -267,9 +262,10 @@ fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
 
 #[test]
 fn a_missing_or_corrupt_further_look_is_refused() {
-    let dir = scene("bad-look");
+    let tmp = scene("bad-look");
+    let dir = tmp.path();
     let missing = dir.join("nowhere").display().to_string();
-    assert_refused(&estimate_in(&dir, &["--look", &missing]), "look 2 (");
+    assert_refused(&estimate_in(dir, &["--look", &missing]), "look 2 (");
     let look = dir.join("look_2");
     write_look(
         &look,
@@ -279,7 +275,7 @@ fn a_missing_or_corrupt_further_look_is_refused() {
         world_from_grip(),
     );
     std::fs::write(look.join("left.png"), b"not a png").unwrap();
-    assert_refused(&estimate_in(&dir, &[]), "look 2 (");
+    assert_refused(&estimate_in(dir, &[]), "look 2 (");
     // A look whose images are of another size than its rig.
     write_look(
         &look,
@@ -294,21 +290,22 @@ fn a_missing_or_corrupt_further_look_is_refused() {
         true,
     )
     .unwrap();
-    assert_refused(&estimate_in(&dir, &[]), "look 2: the left image is 320x240");
+    assert_refused(&estimate_in(dir, &[]), "look 2: the left image is 320x240");
     // The error names the look's folder, and one look with more is refused.
-    assert_refused(&estimate_in(&dir, &[]), "look_2)");
+    assert_refused(&estimate_in(dir, &[]), "look_2)");
     let look = look.display().to_string();
     assert_refused(
-        &estimate_in(&dir, &["--look", &look, "--single-look"]),
+        &estimate_in(dir, &["--look", &look, "--single-look"]),
         "cannot be used with",
     );
 }
 
 #[test]
 fn the_shared_scene_is_estimated_with_an_explicit_prediction_file() {
-    let dir = scene("explicit");
+    let tmp = scene("explicit");
+    let dir = tmp.path();
     let out = estimate_in(
-        &dir,
+        dir,
         &["--out", &dir.join("elsewhere").display().to_string()],
     );
     assert!(out.status.success(), "{}", stderr(&out));
@@ -322,64 +319,72 @@ fn the_shared_scene_is_estimated_with_an_explicit_prediction_file() {
 
 #[test]
 fn missing_inputs_are_refused() {
-    let out = run(&["estimate", "--left", "l.png"], &temp_dir("none"));
+    let none = temp_dir("estimate-none");
+    let out = run(&["estimate", "--left", "l.png"], none.path());
     assert_refused(&out, "give --scene DIR");
-    let dir = scene("missing");
+    let tmp = scene("missing");
+    let dir = tmp.path();
     std::fs::remove_file(dir.join("right.png")).unwrap();
-    assert_refused(&estimate_in(&dir, &[]), "right.png");
+    assert_refused(&estimate_in(dir, &[]), "right.png");
 }
 
 #[test]
 fn corrupt_images_and_masks_are_refused() {
-    let dir = scene("corrupt");
+    let tmp = scene("corrupt");
+    let dir = tmp.path();
     std::fs::write(dir.join("left.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
     assert_refused(
-        &estimate_in(&dir, &[]),
+        &estimate_in(dir, &[]),
         "left.png: not a readable PNG or JPEG image",
     );
-    let dir = scene("corrupt-mask");
+    let tmp = scene("corrupt-mask");
+    let dir = tmp.path();
     let mask = dir.join("mask.png");
     std::fs::write(&mask, b"GIF89a").unwrap();
-    let out = estimate_in(&dir, &["--mask-left", &mask.display().to_string()]);
+    let out = estimate_in(dir, &["--mask-left", &mask.display().to_string()]);
     assert_refused(&out, "mask.png");
 }
 
 #[test]
 fn images_of_another_size_than_the_rig_are_refused() {
-    let dir = scene("size");
+    let tmp = scene("size");
+    let dir = tmp.path();
     let rig = StereoRig::default_cell(1280, 960).unwrap();
     drape_io::rig::write_rig(&dir.join("rig.json").display().to_string(), &rig, true).unwrap();
     assert_refused(
-        &estimate_in(&dir, &[]),
+        &estimate_in(dir, &[]),
         "the left image is 640x480 but the rig's left camera is 1280x960",
     );
     // A mask of another size than its image.
-    let dir = scene("mask-size");
+    let tmp = scene("mask-size");
+    let dir = tmp.path();
     let mask = dir.join("mask.png");
     drape_io::image::write_png(&mask.display().to_string(), &image::RgbImage::new(32, 24)).unwrap();
-    let out = estimate_in(&dir, &["--mask-right", &mask.display().to_string()]);
+    let out = estimate_in(dir, &["--mask-right", &mask.display().to_string()]);
     assert_refused(&out, "the right mask's size differs from its image");
 }
 
 #[test]
 fn a_grip_outside_both_images_is_refused() {
-    let dir = scene("grip");
+    let tmp = scene("grip");
+    let dir = tmp.path();
     let far = Pose::from_parts(
         Vector3::new(4.0, 0.0, 1.4).into(),
         world_from_grip().rotation,
     );
     drape_io::pose::write_pose(&dir.join("grip.json").display().to_string(), &far).unwrap();
-    assert_refused(&estimate_in(&dir, &[]), "outside both images");
+    assert_refused(&estimate_in(dir, &[]), "outside both images");
 }
 
 #[test]
 fn a_garment_of_another_style_than_the_prediction_file_is_refused() {
-    let dir = scene("style");
+    let tmp = scene("style");
+    let dir = tmp.path();
     let towel = GarmentSpec::with_defaults(Style::Towel);
     drape_io::garment::write_garment(&dir.join("garment.json").display().to_string(), &towel)
         .unwrap();
     assert_refused(
-        &estimate_in(&dir, &[]),
+        &estimate_in(dir, &[]),
         "the prediction set is for a pullover, but the garment is a towel",
     );
 }

@@ -6,7 +6,8 @@ use common::{drape, temp_dir};
 
 #[test]
 fn garment_then_predict_writes_the_set_and_its_figure() {
-    let dir = temp_dir("predict");
+    let tmp = temp_dir("predict");
+    let dir = tmp.path();
     let garment = dir.join("g.json").display().to_string();
     let (ok, stdout, stderr) = drape(&[
         "garment",
@@ -72,7 +73,8 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
 
 #[test]
 fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
-    let dir = temp_dir("predict-cloth");
+    let tmp = temp_dir("predict-cloth");
+    let dir = tmp.path();
     let garment = dir.join("g.json").display().to_string();
     let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
     assert!(ok, "{stderr}");
@@ -123,7 +125,8 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
 
 #[test]
 fn bad_input_gives_one_line_and_a_nonzero_exit() {
-    let dir = temp_dir("bad");
+    let tmp = temp_dir("bad");
+    let dir = tmp.path();
     let garment = dir.join("g.json").display().to_string();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (

@@ -4,6 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
+use common::temp_dir;
+
 fn drape(args: &[&str], cache: &Path) -> (Option<i32>, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(args)
@@ -13,13 +17,6 @@ fn drape(args: &[&str], cache: &Path) -> (Option<i32>, String) {
     let text =
         String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     (out.status.code(), text)
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-grasp-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn scene() -> PathBuf {
@@ -32,12 +29,13 @@ fn read_json(path: &Path) -> serde_json::Value {
 
 #[test]
 fn a_grasp_writes_its_plan_the_competitions_pose_and_figures() {
-    let dir = temp_dir("plan");
+    let tmp = temp_dir("grasp-plan");
+    let dir = tmp.path();
     let out = dir.join("grasp");
     let scene = scene().display().to_string();
     let (code, text) = drape(
         &["grasp", "--scene", &scene, "--out", out.to_str().unwrap()],
-        &dir,
+        dir,
     );
     assert_eq!(code, Some(0), "{text}");
     assert!(text.starts_with("grasp: "), "{text}");
@@ -67,7 +65,8 @@ fn a_grasp_writes_its_plan_the_competitions_pose_and_figures() {
 
 #[test]
 fn an_impossible_jaw_depth_is_refused_in_one_line() {
-    let dir = temp_dir("jaw");
+    let tmp = temp_dir("grasp-jaw");
+    let dir = tmp.path();
     let scene = scene().display().to_string();
     let out = dir.join("grasp");
     let (code, text) = drape(
@@ -80,7 +79,7 @@ fn an_impossible_jaw_depth_is_refused_in_one_line() {
             "--out",
             out.to_str().unwrap(),
         ],
-        &dir,
+        dir,
     );
     assert_eq!(code, Some(2), "{text}");
     assert_eq!(text.trim_end().lines().count(), 1, "{text}");
@@ -95,7 +94,7 @@ fn an_impossible_jaw_depth_is_refused_in_one_line() {
             "--holds",
             "3",
         ],
-        &dir,
+        dir,
     );
     assert_eq!(code, Some(2), "{text}");
     assert!(

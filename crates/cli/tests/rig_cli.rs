@@ -1,10 +1,14 @@
 //! `drape rig ...` run as a user would, on OpenCV's calibration of its
 //! sample stereo chessboard (`tests/data/opencv_stereo_chessboard`).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use serde_json::{Value, json};
+
+mod common;
+
+use common::temp_dir;
 
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -13,13 +17,6 @@ const REFERENCE: &str = concat!(
 
 fn reference() -> Value {
     serde_json::from_str(&std::fs::read_to_string(REFERENCE).unwrap()).unwrap()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-cli-rig-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn flat(v: &Value) -> Vec<f64> {
@@ -68,8 +65,9 @@ fn drape(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn check_reports_the_rig_and_flags_the_unit() {
-    let dir = scratch("check");
-    let yml = write_opencv_yaml(&dir);
+    let tmp = temp_dir("rig-check");
+    let dir = tmp.path();
+    let yml = write_opencv_yaml(dir);
     // No image size in the file and none given: refused, naming the key.
     let (code, _, err) = drape(&["rig", "check", &yml]);
     assert_eq!(code, 2);
@@ -119,8 +117,9 @@ fn check_reports_the_rig_and_flags_the_unit() {
 
 #[test]
 fn convert_triangulate_and_project_on_real_corners() {
-    let dir = scratch("pipeline");
-    let yml = write_opencv_yaml(&dir);
+    let tmp = temp_dir("rig-pipeline");
+    let dir = tmp.path();
+    let yml = write_opencv_yaml(dir);
     let rig_json = dir.join("rig.json");
     let (code, out, err) = drape(&[
         "rig",
@@ -212,8 +211,9 @@ fn convert_triangulate_and_project_on_real_corners() {
 
 #[test]
 fn points_nobody_sees_project_to_null() {
-    let dir = scratch("null");
-    let yml = write_opencv_yaml(&dir);
+    let tmp = temp_dir("rig-null");
+    let dir = tmp.path();
+    let yml = write_opencv_yaml(dir);
     let points = dir.join("p.json");
     std::fs::write(
         &points,
@@ -242,8 +242,9 @@ fn points_nobody_sees_project_to_null() {
 
 #[test]
 fn bad_input_exits_2_with_one_line() {
-    let dir = scratch("bad");
-    let yml = write_opencv_yaml(&dir);
+    let tmp = temp_dir("rig-bad");
+    let dir = tmp.path();
+    let yml = write_opencv_yaml(dir);
     let broken = dir.join("broken.yml");
     std::fs::write(
         &broken,

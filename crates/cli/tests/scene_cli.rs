@@ -37,9 +37,10 @@ fn towel_scenes(dir: &std::path::Path) -> impl Fn(&str, &[&str]) -> String {
 
 #[test]
 fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
-    let dir = temp_dir("turn");
+    let tmp = temp_dir("turn");
+    let dir = tmp.path();
     let out = dir.join("scene");
-    let scenes = towel_scenes(&dir);
+    let scenes = towel_scenes(dir);
     let scene = |extra: &[&str]| scenes("scene", extra);
     let stdout = scene(&["--turn", "-45", "--turn", "90"]);
     assert!(stdout.contains("3 look(s)"), "{stdout}");
@@ -77,8 +78,9 @@ fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
 
 #[test]
 fn a_ruffled_scene_records_its_ruffle_in_the_truth() {
-    let dir = temp_dir("ruffle");
-    let scene = towel_scenes(&dir);
+    let tmp = temp_dir("ruffle");
+    let dir = tmp.path();
+    let scene = towel_scenes(dir);
     let truth = |name: &str, extra: &[&str]| {
         let stdout = scene(name, extra);
         let text = std::fs::read_to_string(dir.join(name).join("truth.json")).unwrap();

@@ -193,8 +193,11 @@ mod tests {
 
     #[test]
     fn a_file_where_a_folder_should_be_is_named() {
-        let dir = std::env::temp_dir().join(format!("drape-create-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::Builder::new()
+            .prefix("drape-create-")
+            .tempdir()
+            .unwrap();
+        let dir = tmp.path();
         let file = dir.join("taken");
         std::fs::write(&file, "").unwrap();
         let e = create_folder(&file.join("sub")).unwrap_err().to_string();

@@ -198,9 +198,17 @@ mod tests {
     use super::*;
     use drape_garment::NodeId;
 
-    fn temp_file(name: &str) -> String {
-        let dir = std::env::temp_dir().join(format!("drape-io-twins-{}", std::process::id()));
-        dir.join(name).display().to_string()
+    /// A fresh scratch folder, removed when the value returned is dropped.
+    fn temp_dir() -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix("drape-io-twins-")
+            .tempdir()
+            .unwrap()
+    }
+
+    /// The path of a file `name` in the scratch folder `dir`.
+    fn temp_file(dir: &tempfile::TempDir, name: &str) -> String {
+        dir.path().join(name).display().to_string()
     }
 
     fn twins() -> TwinShapes {
@@ -225,7 +233,8 @@ mod tests {
 
     #[test]
     fn a_twin_file_reads_back_bit_exactly_as_one_line() {
-        let path = temp_file("back.json");
+        let dir = temp_dir();
+        let path = temp_file(&dir, "back.json");
         write_twins(&path, &twins()).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(!text.contains('\n') && !text.contains(' '), "{text}");
@@ -242,9 +251,9 @@ mod tests {
     #[test]
     fn a_bad_twin_file_is_refused_in_one_line_naming_the_file_and_field() {
         let value = twins_to_value(&twins());
+        let dir = temp_dir();
         let refused_text = |name: &str, text: &str| {
-            let path = temp_file(name);
-            std::fs::create_dir_all(std::path::Path::new(&path).parent().unwrap()).unwrap();
+            let path = temp_file(&dir, name);
             std::fs::write(&path, text).unwrap();
             let e = read_twins(&path).unwrap_err();
             let message = e.to_string();
@@ -296,7 +305,7 @@ mod tests {
         let (e, _) = refused_text("truncated.json", r#"{"format": "drape.twins/2", "#);
         assert!(is_other_version(&e));
         assert!(is_other_version(
-            &read_twins(&temp_file("absent.json")).unwrap_err()
+            &read_twins(&temp_file(&dir, "absent.json")).unwrap_err()
         ));
     }
 }

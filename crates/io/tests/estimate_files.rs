@@ -21,12 +21,9 @@ use drape_predict::{PredictionModel, Predictor, no_cloth_simulation};
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-io-estimate-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+
+use common::temp_dir;
 
 fn s(path: &std::path::Path) -> String {
     path.display().to_string()
@@ -34,7 +31,8 @@ fn s(path: &std::path::Path) -> String {
 
 #[test]
 fn png_and_jpeg_images_read_back_as_rgb() {
-    let dir = temp_dir("images");
+    let tmp = temp_dir("estimate-images");
+    let dir = tmp.path();
     let image = RgbImage::from_fn(8, 6, |u, v| Rgb([u as u8 * 30, v as u8 * 40, 7]));
     let png = dir.join("sub").join("a.png");
     write_png(&s(&png), &image).unwrap();
@@ -52,7 +50,8 @@ fn png_and_jpeg_images_read_back_as_rgb() {
 
 #[test]
 fn a_mask_is_every_non_black_pixel() {
-    let dir = temp_dir("mask");
+    let tmp = temp_dir("estimate-mask");
+    let dir = tmp.path();
     let image = RgbImage::from_fn(5, 4, |u, v| match (u, v) {
         (0, 0) => Rgb([0, 0, 1]),
         (4, 3) => Rgb([255, 255, 255]),
@@ -68,7 +67,8 @@ fn a_mask_is_every_non_black_pixel() {
 
 #[test]
 fn missing_and_corrupt_images_name_the_file() {
-    let dir = temp_dir("bad-images");
+    let tmp = temp_dir("estimate-bad-images");
+    let dir = tmp.path();
     let missing = dir.join("missing.png");
     let err = read_rgb_image(&s(&missing)).unwrap_err();
     assert!(matches!(err, ImageFileError::Io { .. }), "{err:?}");
@@ -170,7 +170,8 @@ fn sample_timings() -> Timings {
 
 #[test]
 fn estimate_files_carry_the_keys_scripts_rely_on() {
-    let dir = temp_dir("estimate");
+    let tmp = temp_dir("estimate-estimate");
+    let dir = tmp.path();
     let path = s(&dir.join("out").join("estimate.json"));
     write_estimate(
         &path,
@@ -211,7 +212,8 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
 
 #[test]
 fn estimate_files_without_the_required_keys_are_refused() {
-    let dir = temp_dir("estimate-bad");
+    let tmp = temp_dir("estimate-estimate-bad");
+    let dir = tmp.path();
     let path = s(&dir.join("estimate.json"));
     let mut good = drape_io::estimate::estimate_to_value(
         &sample_estimate(),
@@ -308,17 +310,18 @@ fn the_cache_key_is_the_hash_of_the_canonical_garment() {
 
 #[test]
 fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
-    let dir = temp_dir("cache");
+    let tmp = temp_dir("estimate-cache");
+    let dir = tmp.path();
     let spec = towel(0.5);
     let (first, source) = load_prediction(
         &spec,
         Predictor::default(),
         None,
-        Some(&dir),
+        Some(dir),
         &no_cloth_simulation,
     )
     .unwrap();
-    let file = cache_path(&dir, &spec, Predictor::default());
+    let file = cache_path(dir, &spec, Predictor::default());
     assert_eq!(
         source,
         PredictionSource::Computed {
@@ -332,14 +335,14 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         &spec,
         Predictor::default(),
         None,
-        Some(&dir),
+        Some(dir),
         &no_cloth_simulation,
     )
     .unwrap();
     assert_eq!(source, PredictionSource::Cached(file.clone()));
     assert_eq!(second, first, "the cache reloads bit-exactly");
     // No temporary files are left behind.
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+    assert_eq!(std::fs::read_dir(dir).unwrap().count(), 1);
 
     // A corrupt cache file is replaced, and says so.
     std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
@@ -347,7 +350,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         &spec,
         Predictor::default(),
         None,
-        Some(&dir),
+        Some(dir),
         &no_cloth_simulation,
     )
     .unwrap();
@@ -364,7 +367,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
             &spec,
             Predictor::default(),
             None,
-            Some(&dir),
+            Some(dir),
             &no_cloth_simulation
         )
         .unwrap()
@@ -375,16 +378,17 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 
 #[test]
 fn an_explicit_prediction_file_must_be_of_the_garment_style() {
-    let dir = temp_dir("explicit");
+    let tmp = temp_dir("estimate-explicit");
+    let dir = tmp.path();
     let (set, _) = load_prediction(
         &towel(0.5),
         Predictor::default(),
         None,
-        Some(&dir),
+        Some(dir),
         &no_cloth_simulation,
     )
     .unwrap();
-    let file = cache_path(&dir, &towel(0.5), Predictor::default());
+    let file = cache_path(dir, &towel(0.5), Predictor::default());
     // Other sizes of the same style: used, and flagged.
     let (other, source) = load_prediction(
         &towel(0.6),
@@ -454,18 +458,19 @@ fn flat_cloth(
 
 #[test]
 fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
-    let dir = temp_dir("cloth");
+    let tmp = temp_dir("estimate-cloth");
+    let dir = tmp.path();
     let spec = towel(0.5);
     let (set, source) = load_prediction(
         &spec,
         Predictor::from(PredictionModel::Cloth),
         None,
-        Some(&dir),
+        Some(dir),
         &flat_cloth,
     )
     .unwrap();
-    let file = cache_path(&dir, &spec, Predictor::from(PredictionModel::Cloth));
-    assert_ne!(file, cache_path(&dir, &spec, Predictor::default()));
+    let file = cache_path(dir, &spec, Predictor::from(PredictionModel::Cloth));
+    assert_ne!(file, cache_path(dir, &spec, Predictor::default()));
     assert_eq!(
         source,
         PredictionSource::Computed {
@@ -494,7 +499,7 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
         &spec,
         Predictor::from(PredictionModel::Cloth),
         None,
-        Some(&dir),
+        Some(dir),
         &failing,
     )
     .unwrap();
@@ -505,7 +510,7 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
         &towel(0.6),
         Predictor::from(PredictionModel::Cloth),
         None,
-        Some(&dir),
+        Some(dir),
         &failing,
     )
     .unwrap_err();

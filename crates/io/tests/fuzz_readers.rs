@@ -6,13 +6,18 @@
 //! object), or is random text. A bounded number of cases per reader keeps
 //! the suite to seconds.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use drape_camera::StereoRig;
 use drape_io::rig::{RigReadOptions, read_rig};
 use proptest::prelude::*;
 use serde_json::{Value, json};
+use tempfile::TempDir;
+
+mod common;
+
+use common::temp_dir;
 
 const CASES: u32 = 128;
 
@@ -23,21 +28,10 @@ fn scene_file(name: &str) -> String {
     std::fs::read_to_string(path).unwrap()
 }
 
-fn scratch() -> &'static PathBuf {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("drape-fuzz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    })
-}
-
-/// Writes `text` to a scratch file of its own (tests run in parallel).
-fn file(name: &str, text: &str) -> String {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let n = N.fetch_add(1, Ordering::Relaxed);
-    let path = scratch().join(format!("{n}-{name}"));
+/// Writes `text` to the file `name` of `dir`, a case's own scratch folder
+/// (tests run in parallel).
+fn file(dir: &TempDir, name: &str, text: &str) -> String {
+    let path = dir.path().join(name);
     std::fs::write(&path, text).unwrap();
     path.display().to_string()
 }
@@ -196,7 +190,8 @@ proptest! {
 
     #[test]
     fn garment_files(m in mutation()) {
-        let path = file("garment.json", &mutate(&scene_file("garment.json"), &m, true));
+        let dir = temp_dir("fuzz-garment-files");
+        let path = file(&dir, "garment.json", &mutate(&scene_file("garment.json"), &m, true));
         if let Ok(spec) = drape_io::garment::read_garment(&path) {
             // A garment read is one that builds.
             prop_assert!(drape_garment::GarmentModel::build(&spec).is_ok());
@@ -205,7 +200,8 @@ proptest! {
 
     #[test]
     fn grip_files(m in mutation()) {
-        let path = file("grip.json", &mutate(&scene_file("grip.json"), &m, true));
+        let dir = temp_dir("fuzz-grip-files");
+        let path = file(&dir, "grip.json", &mutate(&scene_file("grip.json"), &m, true));
         if let Ok(pose) = drape_io::pose::read_pose(&path) {
             prop_assert!(pose.translation.vector.iter().all(|v| v.is_finite()));
         }
@@ -213,7 +209,8 @@ proptest! {
 
     #[test]
     fn rig_files(m in mutation()) {
-        let path = file("rig.json", &mutate(&scene_file("rig.json"), &m, true));
+        let dir = temp_dir("fuzz-rig-files");
+        let path = file(&dir, "rig.json", &mutate(&scene_file("rig.json"), &m, true));
         if let Ok(loaded) = read_rig(&path, &RigReadOptions::default()) {
             prop_assert!(loaded.rig.check_plausible().is_ok());
         }
@@ -221,36 +218,40 @@ proptest! {
 
     #[test]
     fn opencv_rig_files(m in mutation()) {
+        let dir = temp_dir("fuzz-opencv-rig-files");
         let yaml = drape_io::opencv::opencv_yaml(&rig(), 1.0);
-        let path = file("stereo.yml", &mutate(&yaml, &m, false));
+        let path = file(&dir, "stereo.yml", &mutate(&yaml, &m, false));
         let options = RigReadOptions { image_size: Some((640, 480)), ..RigReadOptions::default() };
         let _ = read_rig(&path, &options);
     }
 
     #[test]
     fn ros_camera_info_pairs(m in mutation(), right in any::<bool>()) {
+        let dir = temp_dir("fuzz-ros-camera-info-pairs");
         let [left_yaml, right_yaml] = drape_io::ros::camera_info_yaml(&rig()).unwrap();
         let (l, r) = match right {
             true => (left_yaml, mutate(&right_yaml, &m, false)),
             false => (mutate(&left_yaml, &m, false), right_yaml),
         };
-        let spec = format!("{},{}", file("left.yaml", &l), file("right.yaml", &r));
+        let spec = format!("{},{}", file(&dir, "left.yaml", &l), file(&dir, "right.yaml", &r));
         let _ = read_rig(&spec, &RigReadOptions::default());
     }
 
     #[test]
     fn pairs_and_points_files(m in mutation()) {
-        let pairs = file("pairs.json", &mutate(PAIRS, &m, true));
+        let dir = temp_dir("fuzz-pairs-and-points-files");
+        let pairs = file(&dir, "pairs.json", &mutate(PAIRS, &m, true));
         if let Ok(pairs) = drape_io::rig_points::read_pairs(&pairs) {
             let _ = drape_io::rig_points::check_pairs_in_images("pairs.json", &pairs, &rig());
         }
-        let points = file("points.json", &mutate(POINTS, &m, true));
+        let points = file(&dir, "points.json", &mutate(POINTS, &m, true));
         let _ = drape_io::rig_points::read_points(&points);
     }
 
     #[test]
     fn prediction_files(m in mutation()) {
-        let path = file("prediction.json", &mutate(prediction_text(), &m, true));
+        let dir = temp_dir("fuzz-prediction-files");
+        let path = file(&dir, "prediction.json", &mutate(prediction_text(), &m, true));
         if let Ok(set) = drape_io::prediction::read_prediction(&path) {
             // A set read is one an estimator can be made of, or refused.
             if let Ok(model) = drape_garment::GarmentModel::build(&set.garment) {
@@ -261,14 +262,16 @@ proptest! {
 
     #[test]
     fn estimate_files(m in mutation()) {
-        let path = file("estimate.json", &mutate(ESTIMATE, &m, true));
+        let dir = temp_dir("fuzz-estimate-files");
+        let path = file(&dir, "estimate.json", &mutate(ESTIMATE, &m, true));
         let _ = drape_io::estimate::read_estimate(&path);
     }
 }
 
 #[test]
 fn the_unmutated_documents_are_read() {
-    let read = |name: &str, text: &str| file(name, text);
+    let dir = temp_dir("fuzz-unmutated");
+    let read = |name: &str, text: &str| file(&dir, name, text);
     assert!(drape_io::garment::read_garment(&read("g.json", &scene_file("garment.json"))).is_ok());
     assert!(drape_io::pose::read_pose(&read("p.json", &scene_file("grip.json"))).is_ok());
     assert!(drape_io::prediction::read_prediction(&read("s.json", prediction_text())).is_ok());

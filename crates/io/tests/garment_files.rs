@@ -7,13 +7,15 @@ use drape_io::garment::{garment_from_value, read_garment, write_garment};
 use drape_io::prediction::{read_prediction, write_prediction};
 use drape_predict::{Holds, Surface, predict};
 use serde_json::json;
+use tempfile::TempDir;
 
 mod common;
 
-fn temp(name: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("drape-io-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name).display().to_string()
+use common::temp_dir;
+
+/// The path of a file `name` in the scratch folder `dir`.
+fn temp(dir: &TempDir, name: &str) -> String {
+    dir.path().join(name).display().to_string()
 }
 
 #[test]
@@ -22,6 +24,7 @@ fn garment_files_round_trip() {
     soft_trousers.material = Material::soft();
     let mut custom = GarmentSpec::with_defaults(Style::Pullover);
     custom.material.bending_stiffness_n_m = 1e-5;
+    let dir = temp_dir("garment-round-trip");
     for (k, spec) in [
         GarmentSpec::with_defaults(Style::Pullover),
         soft_trousers,
@@ -30,7 +33,7 @@ fn garment_files_round_trip() {
     .iter()
     .enumerate()
     {
-        let path = temp(&format!("garment{k}.json"));
+        let path = temp(&dir, &format!("garment{k}.json"));
         write_garment(&path, spec).unwrap();
         assert_eq!(&read_garment(&path).unwrap(), spec);
     }
@@ -121,7 +124,8 @@ fn unreadable_garment_files_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(missing.contains("/nonexistent/garment.json"), "{missing}");
-    let path = temp("truncated.json");
+    let dir = temp_dir("garment-unreadable");
+    let path = temp(&dir, "truncated.json");
     std::fs::write(&path, r#"{"format": "drape.garment/1", "style": "pull"#).unwrap();
     let truncated = read_garment(&path).unwrap_err().to_string();
     assert!(truncated.contains("not valid JSON"), "{truncated}");
@@ -135,7 +139,8 @@ fn prediction_files_round_trip_and_check_their_garment() {
         true,
     )
     .unwrap();
-    let path = temp("prediction.json");
+    let dir = temp_dir("prediction-round-trip");
+    let path = temp(&dir, "prediction.json");
     write_prediction(&path, &set).unwrap();
     let back = read_prediction(&path).unwrap();
     assert_eq!(back.garment, set.garment);
@@ -264,11 +269,12 @@ fn misspelt_garment_keys_are_refused_with_the_key_meant() {
 
 #[test]
 fn every_garment_drape_writes_reads_back() {
+    let dir = temp_dir("garment-written");
     for style in Style::ALL {
         for material in [Material::stiff(), Material::soft()] {
             let mut spec = GarmentSpec::with_defaults(style);
             spec.material = material;
-            let path = temp(&format!("written-{}.json", style.name()));
+            let path = temp(&dir, &format!("written-{}.json", style.name()));
             write_garment(&path, &spec).unwrap();
             assert_eq!(read_garment(&path).unwrap(), spec);
         }

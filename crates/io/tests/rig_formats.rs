@@ -14,6 +14,8 @@ use proptest::prelude::*;
 
 mod common;
 
+use common::temp_dir;
+
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../tests/data/opencv_stereo_chessboard/reference_opencv.json"
@@ -57,14 +59,6 @@ fn ros_info(name: &str, k: &str, d: &str, r: &str, p: &str) -> String {
          distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [{d}]\n\
          rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [{r}]\nprojection_matrix:\n  rows: 3\n  cols: 4\n  data: [{p}]\n"
     )
-}
-
-/// A fresh scratch folder for this test.
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-io-rig-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn put(dir: &std::path::Path, file: &str, text: &str) -> String {
@@ -120,8 +114,9 @@ fn expect_error(result: Result<drape_io::rig::LoadedRig, RigFileError>, needles:
 
 #[test]
 fn opencv_single_file_reproduces_opencvs_epipolar_geometry() {
-    let dir = scratch("opencv-single");
-    let path = put(&dir, "stereo.yml", &opencv_single(true));
+    let tmp = temp_dir("rig-opencv-single");
+    let dir = tmp.path();
+    let path = put(dir, "stereo.yml", &opencv_single(true));
     let loaded = read_rig(&path, &RigReadOptions::default()).unwrap();
     assert_eq!(loaded.format, RigFormat::OpenCv);
     assert!(!loaded.world_pose_given);
@@ -139,8 +134,9 @@ fn opencv_single_file_reproduces_opencvs_epipolar_geometry() {
 
 #[test]
 fn opencv_image_size_may_come_from_the_images_and_t_may_be_millimetres() {
-    let dir = scratch("opencv-size");
-    let path = put(&dir, "stereo.yml", &opencv_single(false));
+    let tmp = temp_dir("rig-opencv-size");
+    let dir = tmp.path();
+    let path = put(dir, "stereo.yml", &opencv_single(false));
     expect_error(
         read_rig(&path, &RigReadOptions::default()),
         &["imageSize", "stereo.yml"],
@@ -155,7 +151,7 @@ fn opencv_image_size_may_come_from_the_images_and_t_may_be_millimetres() {
     assert!((loaded.rig.baseline_m() - 3.3448e-3).abs() < 1e-6);
     assert!(loaded.notes.iter().any(|n| n.contains("image size")));
     // A file whose size disagrees with the images is refused.
-    let path = put(&dir, "sized.yml", &opencv_single(true));
+    let path = put(dir, "sized.yml", &opencv_single(true));
     let other = RigReadOptions {
         image_size: Some((1280, 960)),
         ..Default::default()
@@ -168,7 +164,8 @@ fn opencv_image_size_may_come_from_the_images_and_t_may_be_millimetres() {
 
 #[test]
 fn opencv_intrinsics_extrinsics_pair_with_other_names() {
-    let dir = scratch("opencv-pair");
+    let tmp = temp_dir("rig-opencv-pair");
+    let dir = tmp.path();
     // The stereo_calib sample's pair; intrinsics with cameraMatrix1-style
     // names in flow style, extrinsics with the rectification it also writes.
     let intrinsics = format!(
@@ -187,13 +184,13 @@ fn opencv_intrinsics_extrinsics_pair_with_other_names() {
     );
     let spec = format!(
         "{},{}",
-        put(&dir, "intrinsics.yml", &intrinsics),
-        put(&dir, "extrinsics.yml", &extrinsics)
+        put(dir, "intrinsics.yml", &intrinsics),
+        put(dir, "extrinsics.yml", &extrinsics)
     );
     let pair = read_rig(&spec, &RigReadOptions::default()).unwrap();
     assert_eq!(pair.format, RigFormat::OpenCvPair);
     let single = read_rig(
-        &put(&dir, "single.yml", &opencv_single(true)),
+        &put(dir, "single.yml", &opencv_single(true)),
         &RigReadOptions::default(),
     )
     .unwrap();
@@ -207,9 +204,10 @@ fn opencv_intrinsics_extrinsics_pair_with_other_names() {
 
 #[test]
 fn opencv_round_trip() {
-    let dir = scratch("opencv-round-trip");
+    let tmp = temp_dir("rig-opencv-round-trip");
+    let dir = tmp.path();
     let single = read_rig(
-        &put(&dir, "a.yml", &opencv_single(true)),
+        &put(dir, "a.yml", &opencv_single(true)),
         &RigReadOptions::default(),
     )
     .unwrap();
@@ -223,21 +221,22 @@ fn opencv_round_trip() {
 fn ros_camera_info_pair_recovers_opencvs_stereo_extrinsics() {
     // stereoRectify's R1 P1 / R2 P2 are what a ROS stereo calibration
     // stores; combining the two files must give back stereoCalibrate's R, T.
-    let dir = scratch("ros");
+    let tmp = temp_dir("rig-ros");
+    let dir = tmp.path();
     let left = put(
-        &dir,
+        dir,
         "left.yaml",
         &ros_info("narrow_stereo/left", M1, D1, R1, P1),
     );
     let right = put(
-        &dir,
+        dir,
         "right.yaml",
         &ros_info("narrow_stereo/right", M2, D2, R2, P2),
     );
     let loaded = read_rig(&format!("{left},{right}"), &RigReadOptions::default()).unwrap();
     assert_eq!(loaded.format, RigFormat::RosCameraInfoPair);
     let opencv = read_rig(
-        &put(&dir, "opencv.yml", &opencv_single(true)),
+        &put(dir, "opencv.yml", &opencv_single(true)),
         &RigReadOptions::default(),
     )
     .unwrap();
@@ -261,7 +260,8 @@ fn ros_camera_info_pair_recovers_opencvs_stereo_extrinsics() {
 
 #[test]
 fn ros_message_form_and_misspelled_key() {
-    let dir = scratch("ros-message");
+    let tmp = temp_dir("rig-ros-message");
+    let dir = tmp.path();
     let message = |p: &str| {
         format!(
             "header:\n  frame_id: cam\nheight: 480\nwidth: 640\ndistortion_model: plumb_bob\n\
@@ -270,17 +270,18 @@ fn ros_message_form_and_misspelled_key() {
     };
     let p_left = "536.0, 0, 342.0, 0, 0, 536.0, 235.0, 0, 0, 0, 1, 0";
     let p_right = "536.0, 0, 342.0, -64.32, 0, 536.0, 235.0, 0, 0, 0, 1, 0";
-    let left = put(&dir, "l.yaml", &message(p_left));
+    let left = put(dir, "l.yaml", &message(p_left));
     let misspelled = ros_info("right", M1, D1, "1, 0, 0, 0, 1, 0, 0, 0, 1", p_right)
         .replace("distortion_coefficients", "distortion_coefficents");
-    let right = put(&dir, "r.yaml", &misspelled);
+    let right = put(dir, "r.yaml", &misspelled);
     let loaded = read_rig(&format!("{left},{right}"), &RigReadOptions::default()).unwrap();
     assert!((loaded.rig.baseline_m() - 0.12).abs() < 1e-12);
 }
 
 #[test]
 fn ros_round_trip_of_a_rectified_rig() {
-    let dir = scratch("ros-round-trip");
+    let tmp = temp_dir("rig-ros-round-trip");
+    let dir = tmp.path();
     let rig = StereoRig::default_cell(1280, 960).unwrap();
     let (l, r) = (
         dir.join("l.yaml").display().to_string(),
@@ -292,7 +293,7 @@ fn ros_round_trip_of_a_rectified_rig() {
     assert_same_rig(&rig.placed_at(Pose::identity()), &back.rig, 1e-12);
     // An unrectified rig cannot be written without a rectification.
     let opencv = read_rig(
-        &put(&dir, "o.yml", &opencv_single(true)),
+        &put(dir, "o.yml", &opencv_single(true)),
         &RigReadOptions::default(),
     )
     .unwrap();
@@ -301,23 +302,24 @@ fn ros_round_trip_of_a_rectified_rig() {
 
 #[test]
 fn cloth_competition_folder() {
-    let dir = scratch("cloth");
+    let tmp = temp_dir("rig-cloth");
+    let dir = tmp.path();
     // As the competition's cloth-tools writes them (ZED2i numbers).
     put(
-        &dir,
+        dir,
         cloth_competition::INTRINSICS_FILE,
         r#"{"image_resolution": {"width": 2208, "height": 1242},
             "focal_lengths_in_pixels": {"fx": 1056.0, "fy": 1056.0},
             "principal_point_in_pixels": {"cx": 1104.0, "cy": 621.0}}"#,
     );
     put(
-        &dir,
+        dir,
         cloth_competition::CAMERA_POSE_FILE,
         r#"{"position_in_meters": {"x": 1.2, "y": 0.1, "z": 0.9},
             "rotation_euler_xyz_in_radians": {"roll": -1.5707963267948966, "pitch": 0.0, "yaw": 1.5707963267948966}}"#,
     );
     put(
-        &dir,
+        dir,
         cloth_competition::RIGHT_IN_LEFT_FILE,
         r#"{"position_in_meters": {"x": 0.12, "y": 0.0, "z": 0.0},
             "rotation_euler_xyz_in_radians": {"roll": 0.0, "pitch": 0.0, "yaw": 0.0}}"#,
@@ -349,7 +351,8 @@ fn cloth_competition_folder() {
 
 #[test]
 fn drape_rig_round_trip_with_and_without_world_pose() {
-    let dir = scratch("drape");
+    let tmp = temp_dir("rig-drape");
+    let dir = tmp.path();
     let dist = drape_camera::Distortion {
         k1: -0.05,
         k2: 0.02,
@@ -382,7 +385,8 @@ fn drape_rig_round_trip_with_and_without_world_pose() {
 
 #[test]
 fn pose_file_round_trip() {
-    let dir = scratch("pose");
+    let tmp = temp_dir("rig-pose");
+    let dir = tmp.path();
     let pose = Pose::new(Vector3::new(0.1, 0.2, 1.4), Vector3::new(-0.3, 0.2, 2.5));
     let path = dir.join("grip.json").display().to_string();
     pose::write_pose(&path, &pose).unwrap();
@@ -407,55 +411,56 @@ fn read_drape(
 
 #[test]
 fn bad_drape_rigs_are_refused_naming_the_field() {
-    let dir = scratch("bad-drape");
+    let tmp = temp_dir("rig-bad-drape");
+    let dir = tmp.path();
     let good = good_drape_rig();
     let mut v = good.clone();
     v["left"]["fx"] = serde_json::json!(0.0);
-    expect_error(read_drape(&dir, "fx.json", &v.to_string()), &["left", "fx"]);
+    expect_error(read_drape(dir, "fx.json", &v.to_string()), &["left", "fx"]);
     let mut v = good.clone();
     v["right_from_left"]["orientation_xyzw"] = serde_json::json!([0.0, 0.0, 0.5, 0.5]);
     expect_error(
-        read_drape(&dir, "rot.json", &v.to_string()),
+        read_drape(dir, "rot.json", &v.to_string()),
         &["right_from_left.orientation_xyzw"],
     );
     let mut v = good.clone();
     v["right_from_left"]["position"] = serde_json::json!([0.0, 0.0, 0.0]);
     expect_error(
-        read_drape(&dir, "base.json", &v.to_string()),
+        read_drape(dir, "base.json", &v.to_string()),
         &["right_from_left", "baseline"],
     );
     let mut v = good.clone();
     v["world_from_left"] = serde_json::json!([[1, 0, 0], [0, 1, 0], [0, 0, 1]]);
     expect_error(
-        read_drape(&dir, "shape.json", &v.to_string()),
+        read_drape(dir, "shape.json", &v.to_string()),
         &["world_from_left", "4×4"],
     );
     let mut v = good.clone();
     v["left"]["cy"] = serde_json::Value::Null; // what a NaN becomes in JSON
     expect_error(
-        read_drape(&dir, "nan.json", &v.to_string()),
+        read_drape(dir, "nan.json", &v.to_string()),
         &["left.cy", "NaN"],
     );
     let text = good
         .to_string()
         .replace("NaN", "")
         .replacen("\"fy\":", "\"fy\": NaN, \"_\":", 1);
-    expect_error(read_drape(&dir, "nan2.json", &text), &["nan2.json", "JSON"]);
+    expect_error(read_drape(dir, "nan2.json", &text), &["nan2.json", "JSON"]);
     let mut v = good.clone();
     v["right"].as_object_mut().unwrap().remove("height_px");
     expect_error(
-        read_drape(&dir, "missing.json", &v.to_string()),
+        read_drape(dir, "missing.json", &v.to_string()),
         &["right.height_px"],
     );
     let text = good.to_string();
     expect_error(
-        read_drape(&dir, "cut.json", &text[..text.len() / 2]),
+        read_drape(dir, "cut.json", &text[..text.len() / 2]),
         &["cut.json", "JSON"],
     );
     let mut v = good.clone();
     v["format"] = serde_json::json!("drape.rig/9");
-    expect_error(read_drape(&dir, "fmt.json", &v.to_string()), &["format"]);
-    expect_error(read_drape(&dir, "empty.json", ""), &["empty.json"]);
+    expect_error(read_drape(dir, "fmt.json", &v.to_string()), &["format"]);
+    expect_error(read_drape(dir, "empty.json", ""), &["empty.json"]);
     expect_error(
         read_rig(
             &dir.join("absent.json").display().to_string(),
@@ -467,7 +472,8 @@ fn bad_drape_rigs_are_refused_naming_the_field() {
 
 #[test]
 fn bad_opencv_files_are_refused_naming_the_field() {
-    let dir = scratch("bad-opencv");
+    let tmp = temp_dir("rig-bad-opencv");
+    let dir = tmp.path();
     let good = opencv_single(true);
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
         (
@@ -521,7 +527,7 @@ fn bad_opencv_files_are_refused_naming_the_field() {
     ];
     for (name, text, needles) in cases {
         let result = read_rig(
-            &put(&dir, &format!("{name}.yml"), &text),
+            &put(dir, &format!("{name}.yml"), &text),
             &RigReadOptions::default(),
         );
         expect_error(result, &needles);
@@ -530,7 +536,8 @@ fn bad_opencv_files_are_refused_naming_the_field() {
 
 #[test]
 fn bad_ros_files_are_refused_naming_the_field() {
-    let dir = scratch("bad-ros");
+    let tmp = temp_dir("rig-bad-ros");
+    let dir = tmp.path();
     let left = ros_info("l", M1, D1, R1, P1);
     let right = ros_info("r", M2, D2, R2, P2);
     let cases: Vec<(&str, String, String, Vec<&str>)> = vec![
@@ -587,14 +594,14 @@ fn bad_ros_files_are_refused_naming_the_field() {
     for (name, l, r, needles) in cases {
         let spec = format!(
             "{},{}",
-            put(&dir, &format!("l-{name}.yaml"), &l),
-            put(&dir, &format!("r-{name}.yaml"), &r)
+            put(dir, &format!("l-{name}.yaml"), &l),
+            put(dir, &format!("r-{name}.yaml"), &r)
         );
         expect_error(read_rig(&spec, &RigReadOptions::default()), &needles);
     }
     // One camera_info alone is not a rig.
     expect_error(
-        read_rig(&put(&dir, "alone.yaml", &left), &RigReadOptions::default()),
+        read_rig(&put(dir, "alone.yaml", &left), &RigReadOptions::default()),
         &["left.yaml,right.yaml"],
     );
 }
@@ -649,14 +656,15 @@ fn bad_cloth_competition_files_are_refused_naming_the_field() {
         ),
     ];
     for (name, intrinsics, right_pose, needles) in cases {
-        let dir = scratch(&format!("bad-cloth-{name}"));
-        put(&dir, cloth_competition::INTRINSICS_FILE, &intrinsics);
+        let tmp = temp_dir(&format!("rig-bad-cloth-{name}"));
+        let dir = tmp.path();
+        put(dir, cloth_competition::INTRINSICS_FILE, &intrinsics);
         put(
-            &dir,
+            dir,
             cloth_competition::CAMERA_POSE_FILE,
             &pose("1.0", "0.0"),
         );
-        put(&dir, cloth_competition::RIGHT_IN_LEFT_FILE, &right_pose);
+        put(dir, cloth_competition::RIGHT_IN_LEFT_FILE, &right_pose);
         expect_error(
             read_rig(&dir.display().to_string(), &RigReadOptions::default()),
             &needles,
@@ -667,41 +675,37 @@ fn bad_cloth_competition_files_are_refused_naming_the_field() {
 #[test]
 fn pairs_and_points_files() {
     use drape_io::rig_points::{pairs_to_value, points_to_value, read_pairs, read_points};
-    let dir = scratch("points");
+    let tmp = temp_dir("rig-points");
+    let dir = tmp.path();
     let rig = StereoRig::default_cell(640, 480).unwrap();
     let p = drape_geom::Point3::new(0.05, 0.1, 1.1);
     let [l, r] = rig.project_in_images(&p);
     let pairs = vec![[l, r], [l, None]];
-    let back = read_pairs(&put(
-        &dir,
-        "pairs.json",
-        &pairs_to_value(&pairs).to_string(),
-    ))
-    .unwrap();
+    let back = read_pairs(&put(dir, "pairs.json", &pairs_to_value(&pairs).to_string())).unwrap();
     assert_eq!(back, pairs);
     let t = vec![rig.triangulate(&l.unwrap(), &r.unwrap()), None];
     let text = points_to_value(&t, false).to_string();
-    let points = read_points(&put(&dir, "points.json", &text)).unwrap();
+    let points = read_points(&put(dir, "points.json", &text)).unwrap();
     assert!((points[0].unwrap() - p).norm() < 1e-9 && points[1].is_none());
     // Bad entries are named by index.
     let bad = r#"{"pairs": [{"left": [1, 2], "right": [3, 4]}, {"left": [1], "right": [3, 4]}]}"#;
-    let e = read_pairs(&put(&dir, "bad.json", bad))
+    let e = read_pairs(&put(dir, "bad.json", bad))
         .unwrap_err()
         .to_string();
     assert!(e.contains("pairs[1].left"), "{e}");
     let e = read_points(&put(
-        &dir,
+        dir,
         "bad2.json",
         r#"{"points": [{"xyz": [0, "a", 1]}]}"#,
     ));
     assert!(e.unwrap_err().to_string().contains("points[0].xyz[1]"));
-    let e = read_points(&put(&dir, "bad3.json", r#"{"pts": []}"#))
+    let e = read_points(&put(dir, "bad3.json", r#"{"pts": []}"#))
         .unwrap_err()
         .to_string();
     assert!(e.contains("points"), "{e}");
     // `null` is a point a camera does not see; a misspelt key is an error.
     let e = read_pairs(&put(
-        &dir,
+        dir,
         "bad4.json",
         r#"{"pairs": [{"left": [1, 2], "rigth": [3, 4]}]}"#,
     ))
@@ -712,7 +716,7 @@ fn pairs_and_points_files() {
         "{e}"
     );
     let e = read_points(&put(
-        &dir,
+        dir,
         "bad5.json",
         r#"{"points": [{"xzy": [0, 0, 1]}]}"#,
     ))
@@ -752,7 +756,8 @@ proptest! {
 
 #[test]
 fn misspelt_drape_rig_keys_are_refused_with_the_key_meant() {
-    let dir = scratch("typo-rig");
+    let tmp = temp_dir("rig-typo-rig");
+    let dir = tmp.path();
     let rename = |pointer: &str, from: &str, to: &str| {
         common::with_key_renamed(&good_drape_rig(), pointer, from, to).to_string()
     };
@@ -776,14 +781,14 @@ fn misspelt_drape_rig_keys_are_refused_with_the_key_meant() {
     ];
     for (k, (text, needle)) in cases.iter().enumerate() {
         let name = format!("typo{k}.json");
-        let e = read_drape(&dir, &name, text).unwrap_err().to_string();
+        let e = read_drape(dir, &name, text).unwrap_err().to_string();
         assert!(e.contains(needle) && e.contains(&name), "{e}");
         assert_eq!(e.lines().count(), 1, "{e}");
     }
     // A pose in a rig given in both forms is refused.
     let mut v = good_drape_rig();
     v["world_from_left"]["matrix_4x4"] = serde_json::json!(pose::pose_to_matrix(&Pose::identity()));
-    let e = read_drape(&dir, "twice.json", &v.to_string())
+    let e = read_drape(dir, "twice.json", &v.to_string())
         .unwrap_err()
         .to_string();
     assert!(

@@ -1,9 +1,11 @@
 //! Helpers of the tests that run `drape` as a user runs it.
 
-use std::path::PathBuf;
 use std::process::Command;
 
+use tempfile::TempDir;
+
 /// Runs `drape` with `args`: whether it succeeded, its stdout and stderr.
+#[allow(dead_code)]
 pub fn drape(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(args)
@@ -16,10 +18,11 @@ pub fn drape(args: &[&str]) -> (bool, String, String) {
     )
 }
 
-/// A fresh scratch folder named after `name` and this process.
-pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("drape-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh scratch folder named after `name`, removed with everything in it
+/// when the value returned is dropped: keep it bound while the test uses it.
+pub fn temp_dir(name: &str) -> TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("drape-cli-{name}-"))
+        .tempdir()
+        .unwrap()
 }
