@@ -6,10 +6,12 @@
 //! [`drape_predict::calibration::fit_hang_params`] fits the spring model's
 //! knobs to. Then, on the benchmark's own scenes (`SCENES/<material>/<hold>/`,
 //! as `drape bench paper --scenes` keeps them), with the default and the
-//! fitted parameters: the shape error of the true hold's shape against the
-//! cloth (RMS at the nodes, placed at the grip, the nearer depth mirror and
-//! fold), per hold kind, and how many final states the extended estimate on
-//! one look gets right. It reads the truth: a study, not the method.
+//! fitted parameters, each with one lift per hold and with the default
+//! predictor's [`SPRING_MODEL_LIFTS`]: the shape error of the true hold's
+//! nearest shape against the cloth (RMS at the nodes, placed at the grip,
+//! the nearer depth mirror and fold), per hold kind, and how many final
+//! states the extended estimate on one look gets right. It reads the truth:
+//! a study, not the method.
 //!
 //! `cargo run --release -p drape-bench --example calibrate_spring -- SCENES`
 
@@ -20,7 +22,8 @@ use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Sizes, Style}
 use drape_geom::Real;
 use drape_physics::spring_model::HangParams;
 use drape_predict::calibration::{KNOBS, RecordedHang, fit_hang_params};
-use drape_predict::{Holds, predict_with};
+use drape_predict::cloth_model::SPRING_MODEL_LIFTS;
+use drape_predict::{Holds, predict_shapes};
 use drape_world::WorldParams;
 
 /// The calibration garment's sizes over the default pullover's.
@@ -87,7 +90,7 @@ fn main() {
 }
 
 /// Shape errors and estimates on the benchmark's scenes of `material`, with
-/// the default and the `fitted` parameters.
+/// the default and the `fitted` parameters, one lift and the default lifts.
 fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
     let dir = Path::new(scenes).join(material);
     let Ok(entries) = std::fs::read_dir(&dir) else {
@@ -95,7 +98,13 @@ fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
     };
     let mut dirs: Vec<_> = entries.flatten().map(|e| e.path()).collect();
     dirs.sort();
-    for (label, params) in [("default", HangParams::default()), ("fitted", *fitted)] {
+    let runs = [
+        ("default, 1 lift", HangParams::default(), 1),
+        ("fitted, 1 lift", *fitted, 1),
+        ("default lifts", HangParams::default(), SPRING_MODEL_LIFTS),
+        ("fitted with the default lifts", *fitted, SPRING_MODEL_LIFTS),
+    ];
+    for (label, params, lifts) in runs {
         let (mut node_errors, mut mid_errors) = (Vec::new(), Vec::new());
         let (mut right, mut all) = (0, 0);
         for scene in &dirs {
@@ -111,7 +120,8 @@ fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
             let known =
                 drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())
                     .unwrap();
-            let set = predict_with(&known, Holds::NodesAndMidpoints, &params, true).unwrap();
+            let set =
+                predict_shapes(&known, Holds::NodesAndMidpoints, &params, lifts, true).unwrap();
             let error = set
                 .states
                 .iter()
