@@ -27,7 +27,7 @@ pub struct Args {
     ruffle: bool,
     /// `grasp`: the first N holds of each material (all 59 by default);
     /// `episodes`: N seeds per material and set of first holds (default 50).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     holds: Option<usize>,
     /// `episodes` only: the vision module's prediction model, spring (the
     /// paper's) or cloth (minutes to predict each material's garment, once:
@@ -36,7 +36,7 @@ pub struct Args {
     model: Option<drape_predict::PredictionModel>,
     /// `paper` and `episodes`: shapes tried at every hold (see `drape
     /// predict --shapes`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     shapes: Option<usize>,
 }
 
@@ -61,6 +61,9 @@ pub fn run(args: Args) -> Result<String> {
             names.join("` and `"),
             args.protocol.name()
         );
+    }
+    if args.holds == Some(0) {
+        anyhow::bail!("--holds 0: a benchmark of nothing; give at least 1");
     }
     let predictor = drape_predict::Predictor::new(args.model.unwrap_or_default(), args.shapes)
         .map_err(anyhow::Error::msg)?;

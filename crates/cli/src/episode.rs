@@ -39,10 +39,10 @@ pub struct Args {
     #[arg(long)]
     material: Option<String>,
     /// Seed of the cell (measured sizes, sensor noise).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Actions before the episode ends unfinished.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub max_actions: usize,
     /// The vision module's prediction model.
     #[command(flatten)]

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use drape_garment::{GarmentModel, GarmentSpec, Material, Sizes, Style};
 
 /// Sizes per style, for `--help`.
@@ -46,6 +46,13 @@ pub fn run(args: Args) -> Result<String> {
             Ok((name.trim().to_string(), metres))
         })
         .collect::<Result<Vec<_>>>()?;
+    // The later of two values would win silently: a size meant for another
+    // name, or an edit that added a value instead of changing it.
+    for (k, (name, metres)) in given.iter().enumerate() {
+        if let Some((_, first)) = given[..k].iter().find(|(n, _)| n == name) {
+            bail!("--size {name} is given twice ({first} and {metres}); give each size once");
+        }
+    }
     let spec = GarmentSpec {
         style,
         sizes: Sizes::new(style, &given)?,

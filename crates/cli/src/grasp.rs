@@ -20,7 +20,7 @@ pub struct GraspArgs {
     estimate: estimate::Args,
     /// How far inside the cloth along the approach the grip origin lies,
     /// metres [default: 0.025, half the cell's jaw pads].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     jaw_depth: Option<f64>,
 }
 

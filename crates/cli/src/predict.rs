@@ -37,7 +37,7 @@ pub struct PredictorArgs {
     /// straight up, the others perturbed; default 1), the cloth model's
     /// garments of slightly different sizes (default 8). Tries that come to
     /// the same shape are one state.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub shapes: Option<usize>,
 }
 

@@ -249,9 +249,13 @@ fn convert(spec: &str, source: &SourceArgs, out: &str, to: Target) -> Result<Str
         Target::Drape => write_rig(out, rig, loaded.world_pose_given)?,
         Target::Opencv => drape_io::opencv::write_opencv_yaml(out, rig, 1.0)?,
         Target::Ros => {
-            let Some((l, r)) = out.split_once(',') else {
-                bail!("--to ros writes two files: give --out left.yaml,right.yaml");
+            let (l, r) = match out.split(',').collect::<Vec<_>>()[..] {
+                [l, r] if !l.is_empty() && !r.is_empty() => (l, r),
+                _ => bail!("--to ros writes two files: give --out left.yaml,right.yaml"),
             };
+            if std::path::Path::new(l) == std::path::Path::new(r) {
+                bail!("--out {out}: the left and right camera_info files must differ");
+            }
             drape_io::ros::write_camera_infos(l, r, rig)?;
         }
         Target::ClothCompetition => drape_io::cloth_competition::write_rig_dir(out, rig)?,
@@ -303,7 +307,8 @@ fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Res
 
 fn project(spec: &str, source: &SourceArgs, points: &Path, out: &Path) -> Result<String> {
     let loaded = source.load(spec)?;
-    let points = rig_points::read_points(&points.display().to_string())?;
+    let points =
+        rig_points::read_points_for_rig(&points.display().to_string(), loaded.world_pose_given)?;
     let pairs: Vec<[Option<Point2>; 2]> = points
         .iter()
         .map(|p| p.map_or([None, None], |p| loaded.rig.project_in_images(&p)))

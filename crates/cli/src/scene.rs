@@ -46,12 +46,12 @@ pub struct Args {
     /// from SEED, instead of flat, before the hold: the same hold then
     /// hangs in another shape, as a garment picked up twice does (for a
     /// held-out set).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     ruffle: Option<u64>,
     /// Seconds the simulation may take before it is stopped with an error
     /// (the default pullover takes about 10; a garment near the 3 m limit
     /// at the default edge, many minutes).
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
     max_seconds: f64,
 }
 

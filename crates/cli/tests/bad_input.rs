@@ -271,3 +271,118 @@ fn an_episode_refuses_bad_input_before_it_simulates() {
     let file = file.display().to_string();
     assert_refused(&["episode", "--out", &file], "is a file");
 }
+
+#[test]
+fn a_value_given_twice_is_refused_not_overwritten() {
+    let tmp = temp_dir("given-twice");
+    let dir = tmp.path();
+    let garment = dir.join("g.json").display().to_string();
+    // The later --size would win silently (a size meant for another name).
+    assert_refused(
+        &[
+            "garment",
+            "--style",
+            "pullover",
+            "--size",
+            "trunk_width_m=0.5",
+            "--size",
+            "trunk_width_m=0.6",
+            "--out",
+            &garment,
+        ],
+        "--size trunk_width_m is given twice (0.5 and 0.6)",
+    );
+    assert!(!dir.join("g.json").exists());
+    // Both camera_info files to one path: the right one overwrote the left.
+    let scene = copy_scene(dir);
+    let rig = scene.join("rig.json").display().to_string();
+    let same = format!("{0},{0}", dir.join("cam.yaml").display());
+    assert_refused(
+        &["rig", "convert", &rig, "--to", "ros", "--out", &same],
+        "the left and right camera_info files must differ",
+    );
+    let three = format!("{0}/a.yaml,{0}/b.yaml,{0}/c.yaml", dir.display());
+    assert_refused(
+        &["rig", "convert", &rig, "--to", "ros", "--out", &three],
+        "--to ros writes two files",
+    );
+    assert!(!dir.join("cam.yaml").exists() && !dir.join("a.yaml").exists());
+}
+
+#[test]
+fn points_in_a_world_the_rig_has_not_are_refused() {
+    // Points triangulated with a rig in a world, projected with one whose
+    // world is its left camera's frame, came out in the wrong place.
+    let tmp = temp_dir("points-world");
+    let dir = tmp.path();
+    let scene = copy_scene(dir);
+    let yaml = dir.join("stereo.yml").display().to_string();
+    let rig = scene.join("rig.json").display().to_string();
+    let (code, stderr) = drape(&["rig", "convert", &rig, "--to", "opencv", "--out", &yaml]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let points = dir.join("points.json");
+    std::fs::write(
+        &points,
+        r#"{"format": "drape.points/1", "frame": "world", "world_is_left_camera": false,
+            "points": [{"xyz": [-1.02, -1.09, 0.56]}]}"#,
+    )
+    .unwrap();
+    let points = points.display().to_string();
+    let out = dir.join("pairs.json").display().to_string();
+    assert_refused(
+        &[
+            "rig", "project", "--rig", &yaml, "--points", &points, "--out", &out,
+        ],
+        "the points are in a world, but this rig has no world pose",
+    );
+    // With the rig of their world they project.
+    let (code, stderr) = drape(&[
+        "rig", "project", "--rig", &rig, "--points", &points, "--out", &out,
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+#[test]
+fn a_negative_number_names_its_option() {
+    // Was "unexpected argument '-0' found": the value read as a flag.
+    assert_refused(
+        &["grasp", "--scene", ".", "--jaw-depth", "-0.1"],
+        "--jaw-depth -0.1: give a depth from 0 to 0.2 m",
+    );
+    assert_refused(
+        &["estimate", "--scene", ".", "--shapes", "-1"],
+        "invalid value '-1' for '--shapes",
+    );
+    let garment = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/scene_pullover_node10/garment.json"
+    );
+    assert_refused(
+        &[
+            "scene",
+            "--garment",
+            garment,
+            "--hold",
+            "node:1",
+            "--out",
+            "s",
+            "--max-seconds",
+            "-1",
+        ],
+        "--max-seconds -1: give a positive number of seconds",
+    );
+}
+
+#[test]
+fn a_benchmark_of_nothing_is_refused() {
+    // Was a bench.json and report.md of "0/0 caught", exit 0.
+    let tmp = temp_dir("bench-nothing");
+    let out = tmp.path().join("bench").display().to_string();
+    for protocol in ["grasp", "episodes"] {
+        assert_refused(
+            &["bench", protocol, "--holds", "0", "--out", &out],
+            "--holds 0: a benchmark of nothing; give at least 1",
+        );
+    }
+    assert!(!tmp.path().join("bench").exists());
+}

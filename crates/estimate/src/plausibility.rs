@@ -90,7 +90,9 @@ const SWAP_STEPS_PER_DISPARITY: Real = 8.0;
 /// that a textured background at infinity (0) never trips it.
 const SWAP_THRESHOLD: Real = -0.5;
 
-/// Refuses left and right images that are swapped. The garment hangs about
+/// Refuses left and right images that are one image (the same file given
+/// twice, say: with no disparity at all the garment would pass for one at
+/// infinity), or swapped. The garment hangs about
 /// the grip, so the right image is about the left one shifted as the
 /// grip's projection is (its disparity, `grip_px[1] − grip_px[0]`).
 /// Swapped, it is shifted the other way. The shift is found by the least
@@ -99,6 +101,9 @@ pub fn check_not_swapped(
     images: &[RgbImage; 2],
     grip_px: [Option<Point2>; 2],
 ) -> Result<(), EstimateError> {
+    if images[0] == images[1] {
+        return Err(EstimateError::SameImage);
+    }
     let [Some(gl), Some(gr)] = grip_px else {
         return Ok(());
     };
@@ -168,6 +173,9 @@ mod tests {
         assert!(e.to_string().contains("swapped"), "{e}");
         // A disparity too small to tell passes either way.
         let near = [Some(Point2::new(100.0, 0.0)), Some(Point2::new(96.0, 0.0))];
-        assert!(check_not_swapped(&[right, left], near).is_ok());
+        assert!(check_not_swapped(&[right.clone(), left], near).is_ok());
+        // One image given as both views is refused at any disparity.
+        let e = check_not_swapped(&[right.clone(), right], near).unwrap_err();
+        assert_eq!(e, EstimateError::SameImage);
     }
 }

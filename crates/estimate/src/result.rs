@@ -362,6 +362,12 @@ pub enum EstimateError {
         /// The grip's.
         expected_px: Real,
     },
+    /// The left and right images are one image, pixel for pixel: two
+    /// cameras a baseline apart never see the same picture.
+    #[error(
+        "the left and right images are the same image, pixel for pixel: give the right camera's image as the right one"
+    )]
+    SameImage,
     /// A target part does not exist.
     #[error("the {style} has no part {part:?}")]
     UnknownPart {

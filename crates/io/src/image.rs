@@ -13,7 +13,7 @@
 use std::path::Path;
 
 use drape_imaging::Mask;
-use image::{ImageReader, RgbImage};
+use image::{DynamicImage, ImageReader, RgbImage};
 
 /// An image file that cannot be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -47,6 +47,11 @@ pub enum ImageFileError {
 /// Reads a colour image (PNG or JPEG, recognised by its bytes, not its
 /// name) as 8-bit RGB.
 pub fn read_rgb_image(path: &str) -> Result<RgbImage, ImageFileError> {
+    Ok(read_image(path)?.to_rgb8())
+}
+
+/// Reads an image (PNG or JPEG, recognised by its bytes) as stored.
+fn read_image(path: &str) -> Result<DynamicImage, ImageFileError> {
     let decode = |reason: String| ImageFileError::Decode {
         path: path.into(),
         reason,
@@ -61,13 +66,19 @@ pub fn read_rgb_image(path: &str) -> Result<RgbImage, ImageFileError> {
     if reader.format().is_none() {
         return Err(decode("unrecognised image format".into()));
     }
-    let image = reader.decode().map_err(|e| decode(e.to_string()))?;
-    Ok(image.to_rgb8())
+    reader.decode().map_err(|e| decode(e.to_string()))
 }
 
-/// Reads a mask: a pixel is set when any colour channel is non-zero.
+/// Reads a mask: a pixel is set when any colour channel is non-zero, at
+/// the file's own bit depth (a 16-bit label image's garment at 1 would be 0
+/// in 8 bits).
 pub fn read_mask(path: &str) -> Result<Mask, ImageFileError> {
-    Ok(mask_from_image(&read_rgb_image(path)?))
+    let image = read_image(path)?.to_rgb16();
+    Ok(Mask::from_fn(
+        image.width() as usize,
+        image.height() as usize,
+        |u, v| image.get_pixel(u as u32, v as u32).0 != [0, 0, 0],
+    ))
 }
 
 /// The mask of an image's non-black pixels.

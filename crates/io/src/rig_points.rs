@@ -7,7 +7,8 @@
 //! ```
 //! Points (only `xyz` is read, but `frame`, `world_is_left_camera` and
 //! `reprojection_error_px`, which `drape rig triangulate` writes, are
-//! allowed; `null` where no point could be made):
+//! allowed, and `world_is_left_camera` must agree with the rig the points
+//! are projected with; `null` where no point could be made):
 //! ```json
 //! {"format": "drape.points/1", "frame": "world", "world_is_left_camera": false,
 //!  "points": [{"xyz": [x, y, z], "reprojection_error_px": [left, right]}, ...]}
@@ -130,6 +131,32 @@ pub fn read_points(path: &str) -> Result<Vec<Option<Point3>>, RigFileError> {
             Ok(optional::<3>(&doc, p, "xyz", &format!("points[{i}].xyz"))?.map(Point3::from))
         })
         .collect()
+}
+
+/// Reads a points file to project with a rig ([`read_points`]), refusing
+/// one whose `world_is_left_camera` says its points are in another frame
+/// than the rig's world: `world_pose_given` is whether the rig places its
+/// cameras in a world. Without the key, the points are in the rig's world.
+pub fn read_points_for_rig(
+    path: &str,
+    world_pose_given: bool,
+) -> Result<Vec<Option<Point3>>, RigFileError> {
+    let points = read_points(path)?;
+    let doc = read_doc(path)?;
+    let field = "world_is_left_camera";
+    match doc.value.get(field) {
+        None => Ok(points),
+        Some(Value::Bool(left)) if *left != world_pose_given => Ok(points),
+        Some(Value::Bool(true)) => Err(doc.invalid(
+            field,
+            "the points are in the left camera's frame, but this rig places its cameras in a world: project them with the rig they were triangulated with",
+        )),
+        Some(Value::Bool(false)) => Err(doc.invalid(
+            field,
+            "the points are in a world, but this rig has no world pose (its world is the left camera's frame): give the rig with its world_from_left",
+        )),
+        Some(v) => Err(doc.invalid(field, format!("expected true or false, got {v}"))),
+    }
 }
 
 /// The points document of triangulations (`None` → `null`).

@@ -24,7 +24,7 @@ pub(crate) fn read_text(path: &str) -> Result<String, RigFileError> {
 pub(crate) fn parse(path: &str, text: &str) -> Result<Doc, RigFileError> {
     let trimmed = text.trim_start();
     let value = if trimmed.starts_with('{') || trimmed.starts_with('[') {
-        serde_json::from_str(text).map_err(|e| RigFileError::Syntax {
+        crate::file_error::parse_json(text).map_err(|e| RigFileError::Syntax {
             path: path.to_string(),
             syntax: "JSON",
             reason: e.to_string(),

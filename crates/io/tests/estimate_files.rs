@@ -66,6 +66,21 @@ fn a_mask_is_every_non_black_pixel() {
 }
 
 #[test]
+fn a_16_bit_mask_is_read_at_its_own_depth() {
+    // A 16-bit label image marks the garment 1: in 8 bits that is 0, and
+    // the mask was read as empty ("the region under the grip has only 0
+    // pixels").
+    let tmp = temp_dir("estimate-mask-16");
+    let path = tmp.path().join("labels.png");
+    image::ImageBuffer::from_fn(5, 4, |u, v| image::Luma([u16::from((u, v) == (2, 1))]))
+        .save_with_format(&path, image::ImageFormat::Png)
+        .unwrap();
+    let mask = read_mask(&s(&path)).unwrap();
+    assert!(mask.get(2, 1));
+    assert_eq!(mask.count(), 1);
+}
+
+#[test]
 fn missing_and_corrupt_images_name_the_file() {
     let tmp = temp_dir("estimate-bad-images");
     let dir = tmp.path();
