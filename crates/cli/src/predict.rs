@@ -33,10 +33,10 @@ pub struct PredictorArgs {
     /// then cached).
     #[arg(long, default_value = "spring")]
     pub model: PredictionModel,
-    /// Shapes tried at every hold: the spring model's lifts (the first
-    /// straight up, the others perturbed; default 1), the cloth model's
-    /// garments of slightly different sizes (default 8). Tries that come to
-    /// the same shape are one state.
+    /// Shapes tried at every hold, 1 to 64: the spring model's lifts (the
+    /// first straight up, the others perturbed; default 8), the cloth
+    /// model's garments of slightly different sizes (default 8). Tries that
+    /// come to the same shape are one state.
     #[arg(long, allow_negative_numbers = true)]
     pub shapes: Option<usize>,
 }

@@ -215,6 +215,18 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
             ],
             "--shapes 0",
         ),
+        (
+            vec![
+                "predict",
+                "--garment",
+                &garment,
+                "--out",
+                &garment,
+                "--shapes",
+                "1000000",
+            ],
+            "at most 64 shapes per hold",
+        ),
     ];
     for (args, needle) in cases {
         let (ok, _, stderr) = drape(&args);

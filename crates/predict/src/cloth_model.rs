@@ -161,11 +161,20 @@ impl From<PredictionModel> for Predictor {
     }
 }
 
+/// The most tries per hold [`Predictor::new`] takes. 16 lifts gave no more
+/// than 8 (see [`SPRING_MODEL_LIFTS`]); 64 hang the cloth model's set for
+/// most of an hour, and a mistyped count of thousands would run for days.
+pub const MAX_SHAPES: usize = 64;
+
 impl Predictor {
-    /// `model` with `shapes` tries per hold, or its default; refuses 0.
+    /// `model` with `shapes` tries per hold, or its default; refuses 0 and
+    /// more than [`MAX_SHAPES`].
     pub fn new(model: PredictionModel, shapes: Option<usize>) -> Result<Predictor, String> {
         match shapes {
             Some(0) => Err("--shapes 0: a hold needs at least one shape".into()),
+            Some(shapes) if shapes > MAX_SHAPES => Err(format!(
+                "--shapes {shapes}: at most {MAX_SHAPES} shapes per hold (16 gave no more than 8)"
+            )),
             Some(shapes) => Ok(Predictor {
                 shapes,
                 ..Predictor::from(model)
