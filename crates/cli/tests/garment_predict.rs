@@ -203,31 +203,22 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
             ],
             "/nonexistent/g.json",
         ),
-        (
-            vec![
-                "predict",
-                "--garment",
-                &garment,
-                "--out",
-                &garment,
-                "--shapes",
-                "0",
-            ],
-            "--shapes 0",
-        ),
-        (
-            vec![
-                "predict",
-                "--garment",
-                &garment,
-                "--out",
-                &garment,
-                "--shapes",
-                "1000000",
-            ],
-            "at most 64 shapes per hold",
-        ),
     ];
+    let shapes = |n| {
+        vec![
+            "predict",
+            "--garment",
+            &garment,
+            "--out",
+            &garment,
+            "--shapes",
+            n,
+        ]
+    };
+    let cases = cases.into_iter().chain([
+        (shapes("0"), "--shapes 0"),
+        (shapes("1000000"), "at most 64 shapes per hold"),
+    ]);
     for (args, needle) in cases {
         let (ok, _, stderr) = drape(&args);
         assert!(!ok, "{args:?} succeeded");

@@ -73,18 +73,17 @@ fn read_image(path: &str) -> Result<DynamicImage, ImageFileError> {
 /// the file's own bit depth (a 16-bit label image's garment at 1 would be 0
 /// in 8 bits).
 pub fn read_mask(path: &str) -> Result<Mask, ImageFileError> {
-    let image = read_image(path)?.to_rgb16();
-    Ok(Mask::from_fn(
-        image.width() as usize,
-        image.height() as usize,
-        |u, v| image.get_pixel(u as u32, v as u32).0 != [0, 0, 0],
-    ))
+    Ok(mask_from_image(&read_image(path)?.to_rgb16()))
 }
 
-/// The mask of an image's non-black pixels.
-pub fn mask_from_image(image: &RgbImage) -> Mask {
+/// The mask of an image's non-black pixels, at its own bit depth.
+pub fn mask_from_image<P>(image: &image::ImageBuffer<image::Rgb<P>, Vec<P>>) -> Mask
+where
+    P: image::Primitive,
+    image::Rgb<P>: image::Pixel<Subpixel = P>,
+{
     Mask::from_fn(image.width() as usize, image.height() as usize, |u, v| {
-        image.get_pixel(u as u32, v as u32).0 != [0, 0, 0]
+        image.get_pixel(u as u32, v as u32).0 != [P::DEFAULT_MIN_VALUE; 3]
     })
 }
 

@@ -113,13 +113,17 @@ pub fn pairs_to_value(pairs: &[[Option<Point2>; 2]]) -> Value {
 
 /// Reads a points file: the `xyz` of each point.
 pub fn read_points(path: &str) -> Result<Vec<Option<Point3>>, RigFileError> {
-    let doc = read_doc(path)?;
+    points_of(&read_doc(path)?)
+}
+
+/// The `xyz` of each point of a points document.
+fn points_of(doc: &Doc) -> Result<Vec<Option<Point3>>, RigFileError> {
     doc.check_keys(
         &doc.value,
         "",
         &["format", "frame", "world_is_left_camera", "points"],
     )?;
-    list(&doc, "points")?
+    list(doc, "points")?
         .iter()
         .enumerate()
         .map(|(i, p)| {
@@ -128,7 +132,7 @@ pub fn read_points(path: &str) -> Result<Vec<Option<Point3>>, RigFileError> {
                 &format!("points[{i}]"),
                 &["xyz", "reprojection_error_px"],
             )?;
-            Ok(optional::<3>(&doc, p, "xyz", &format!("points[{i}].xyz"))?.map(Point3::from))
+            Ok(optional::<3>(doc, p, "xyz", &format!("points[{i}].xyz"))?.map(Point3::from))
         })
         .collect()
 }
@@ -141,8 +145,8 @@ pub fn read_points_for_rig(
     path: &str,
     world_pose_given: bool,
 ) -> Result<Vec<Option<Point3>>, RigFileError> {
-    let points = read_points(path)?;
     let doc = read_doc(path)?;
+    let points = points_of(&doc)?;
     let field = "world_is_left_camera";
     match doc.value.get(field) {
         None => Ok(points),
