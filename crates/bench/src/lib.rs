@@ -17,6 +17,7 @@ mod estimate;
 mod grasp;
 mod hang;
 mod paper;
+pub use paper::{ceiling_set, pullover_holds};
 mod prediction;
 mod speed;
 mod world;

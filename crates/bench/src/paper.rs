@@ -62,10 +62,13 @@ use drape_estimate::{EstimateParams, Estimator, Observation, Procedure, StateEst
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
 use drape_io::twins::{self, TwinShape, TwinShapes};
+use drape_physics::spring_model::SolveDiagnostics;
 use drape_predict::cloth_model::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS,
 };
-use drape_predict::{Holds, PredictionModel, PredictionSet, Predictor, Surface, hold_specs};
+use drape_predict::{
+    Holds, PredictedState, PredictionModel, PredictionSet, Predictor, Surface, hold_specs,
+};
 use drape_world::render::View;
 use drape_world::scene::{
     LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
@@ -448,7 +451,7 @@ struct MaterialResults {
 /// seeded by [`TWIN_SEED`]) held at each of `holds` in a cell of `world`:
 /// per hold its coarse nodes and its dense surface in its grip frame. Cached
 /// in the file `cache` when given (`drape_io::twins`); a file of another
-/// (older) format, or none, is recomputed.
+/// (older) format or of another twin's sizes, or none, is recomputed.
 fn twin_shapes(
     spec: &GarmentSpec,
     holds: &[HoldSpec],
@@ -457,20 +460,24 @@ fn twin_shapes(
     cache: Option<&Path>,
 ) -> Result<Vec<(Vec<Point3>, Surface)>, String> {
     let name = cache.map(|path| path.display().to_string());
+    let twin = twin_of(spec, size_error)?;
+    let sizes: BTreeMap<String, f64> = (twin.sizes.iter())
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
     let cached = match name.as_deref().map(twins::read_twins) {
         Some(Err(e)) if !twins::is_other_version(&e) => return Err(e.to_string()),
         Some(read) => read.ok(),
         None => None,
     };
-    let twins = match cached {
+    // A file of another twin (the garment's defaults changed) is made again.
+    let twins = match cached.filter(|twins| twins.sizes == sizes) {
         Some(twins) => twins,
         None => {
-            let twin = twin_of(spec, size_error)?;
             let model = GarmentModel::build(&twin).map_err(|e| e.to_string())?;
             let hung = drape_world::hanging_shapes(&model, holds, world)
                 .map_err(|e| format!("twin: {e}"))?;
             let twins = TwinShapes {
-                sizes: twin.sizes.iter().map(|(k, v)| (k.to_string(), v)).collect(),
+                sizes,
                 triangles: hung.triangles,
                 shapes: holds
                     .iter()
@@ -508,11 +515,39 @@ fn twin_shapes(
         .collect()
 }
 
-/// Runs every hold of one material through both procedures, and the
-/// ceiling when asked.
+/// The ceiling's prediction set for the measured garment `garment`: one
+/// state per hold, the twin's shape there (its coarse nodes, and its dense
+/// surface when given), with the whole of its hold's prior. Nothing of the
+/// spring model's set is in it: a spring model's further shapes of a hold
+/// (its other lifts, a middle-line hold's other fold) would compete with
+/// the twin's, and their shares would lower the twin's prior.
+pub fn ceiling_set(
+    garment: &GarmentSpec,
+    twins: impl IntoIterator<Item = (HoldSpec, Vec<Point3>, Option<Surface>)>,
+) -> PredictionSet {
+    PredictionSet {
+        garment: garment.clone(),
+        states: (twins.into_iter())
+            .map(|(held, nodes, surface)| PredictedState {
+                held,
+                nodes,
+                surface,
+                share: 1.0,
+                // The cell settled it; the twins keep no solve record.
+                diagnostics: SolveDiagnostics {
+                    iterations: 0,
+                    final_iterations: 0,
+                    residual_relative: 0.0,
+                    converged: true,
+                },
+            })
+            .collect(),
+    }
+}
+
 /// The default pullover in `material`, and its holds: every node, then
 /// every adjacent-node midpoint.
-pub(crate) fn pullover_holds(material: Material) -> Result<(GarmentSpec, Vec<HoldSpec>), String> {
+pub fn pullover_holds(material: Material) -> Result<(GarmentSpec, Vec<HoldSpec>), String> {
     let spec = GarmentSpec {
         material,
         ..GarmentSpec::with_defaults(Style::Pullover)
@@ -719,17 +754,18 @@ fn run_material(
         };
         let mut per_procedure: Vec<Vec<SceneResult>> = RUNS.iter().map(|_| Vec::new()).collect();
         for (hold, observation, further, truth_nodes, known, set) in &kept {
-            let ceiling_set;
+            let ceiling;
             let twin_set = match &cloth_set {
                 Some(set) => set,
                 None => {
-                    let mut twin_set = set.clone();
-                    for (state, (nodes, surface)) in twin_set.states.iter_mut().zip(&twins) {
-                        state.nodes.clone_from(nodes);
-                        state.surface = Some(surface.clone());
-                    }
-                    ceiling_set = twin_set;
-                    &ceiling_set
+                    let shapes = holds.iter().zip(&twins);
+                    ceiling = ceiling_set(
+                        &set.garment,
+                        shapes.map(|(h, (nodes, surface))| {
+                            (*h, nodes.clone(), Some(surface.clone()))
+                        }),
+                    );
+                    &ceiling
                 }
             };
             let shape_error_m = twin_set
@@ -1233,6 +1269,46 @@ mod tests {
         let cached =
             twin_shapes(&spec, &holds, &params.world, params.size_error, Some(&file)).unwrap();
         assert_eq!(cached, shapes);
+    }
+
+    #[test]
+    fn the_ceiling_set_is_the_twins_alone_one_state_per_hold_with_its_whole_prior() {
+        let (spec, holds) = pullover_holds(Material::stiff()).unwrap();
+        // The spring model's set has further shapes at some holds (lifts,
+        // a middle-line hold's other fold), so it has more states than holds.
+        let spring = Predictor::default()
+            .predict(
+                &spec,
+                Holds::NodesAndMidpoints,
+                &drape_predict::no_cloth_simulation,
+            )
+            .unwrap();
+        assert!(spring.states.len() > holds.len());
+        let twins: Vec<(Vec<Point3>, Surface)> = (0..holds.len())
+            .map(|k| {
+                let nodes = vec![Point3::new(k as f64, 0.0, 0.0); 20];
+                let surface = Surface {
+                    vertices: nodes.clone(),
+                    triangles: Vec::new(),
+                };
+                (nodes, surface)
+            })
+            .collect();
+        let set = ceiling_set(
+            &spring.garment,
+            holds
+                .iter()
+                .zip(&twins)
+                .map(|(h, (n, s))| (*h, n.clone(), Some(s.clone()))),
+        );
+        assert_eq!(set.garment, spring.garment);
+        assert_eq!(set.states.len(), holds.len());
+        for ((state, held), (nodes, surface)) in set.states.iter().zip(&holds).zip(&twins) {
+            assert_eq!(state.held, *held);
+            assert_eq!(&state.nodes, nodes);
+            assert_eq!(state.surface.as_ref(), Some(surface));
+            assert_eq!(state.share, 1.0);
+        }
     }
 
     #[test]
