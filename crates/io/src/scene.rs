@@ -163,14 +163,23 @@ pub fn remove_looks(scene_dir: &Path) -> Result<(), SceneFileError> {
     Ok(())
 }
 
-/// Reads the look in `dir` (`left.png`, `right.png`, `rig.json` in any rig
-/// format, sized by the left image when it says no size, and `grip.json`)
-/// as the vision module sees it.
+/// Reads the look in `dir` (`left.png`, `right.png`, or `left.jpg`,
+/// `right.jpg` where there is no PNG, as camera drivers save them;
+/// `rig.json` in any rig format, sized by the left image when it says no
+/// size; and `grip.json`) as the vision module sees it.
 pub fn read_look(dir: &Path) -> Result<Observation, SceneFileError> {
     let path = |name: &str| dir.join(name).display().to_string();
     let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
-    let image = |name: &str| crate::image::read_rgb_image(&path(name)).map_err(|e| file(&e));
-    let images = [image("left.png")?, image("right.png")?];
+    let image = |side: &str| {
+        let png = format!("{side}.png");
+        let jpg = format!("{side}.jpg");
+        let name = match !dir.join(&png).exists() && dir.join(&jpg).exists() {
+            true => jpg,
+            false => png,
+        };
+        crate::image::read_rgb_image(&path(&name)).map_err(|e| file(&e))
+    };
+    let images = [image("left")?, image("right")?];
     let options = crate::rig::RigReadOptions {
         image_size: Some((images[0].width(), images[0].height())),
         ..Default::default()

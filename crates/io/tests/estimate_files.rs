@@ -30,6 +30,35 @@ fn s(path: &std::path::Path) -> String {
 }
 
 #[test]
+fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() {
+    let scene =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10");
+    let tmp = temp_dir("jpeg-look");
+    let dir = tmp.path();
+    for name in ["rig.json", "grip.json"] {
+        std::fs::copy(scene.join(name), dir.join(name)).unwrap();
+    }
+    let pngs = ["left", "right"]
+        .map(|side| read_rgb_image(&s(&scene.join(format!("{side}.png")))).unwrap());
+    // A second, plainly different pair, as JPEG.
+    for side in ["left", "right"] {
+        let grey = RgbImage::from_pixel(pngs[0].width(), pngs[0].height(), Rgb([90, 90, 90]));
+        grey.save(dir.join(format!("{side}.jpg"))).unwrap();
+    }
+    let look = drape_io::scene::read_look(dir).unwrap();
+    assert!(
+        look.images
+            .iter()
+            .all(|i| i.get_pixel(5, 5).0.iter().all(|&c| c.abs_diff(90) <= 2))
+    );
+    for (side, png) in ["left", "right"].iter().zip(&pngs) {
+        write_png(&s(&dir.join(format!("{side}.png"))), png).unwrap();
+    }
+    let look = drape_io::scene::read_look(dir).unwrap();
+    assert_eq!(look.images, pngs);
+}
+
+#[test]
 fn png_and_jpeg_images_read_back_as_rgb() {
     let tmp = temp_dir("estimate-images");
     let dir = tmp.path();
