@@ -1,7 +1,11 @@
 //! `drape estimate --scene DIR | --left L --right R --rig RIG --grip GRIP
 //! --garment G [--out OUT] [--mask-left M] [--mask-right M]
-//! [--procedure paper|extended] [--prediction P.json] [--look DIR ...]
-//! [--single-look]`.
+//! [--depth-left D] [--depth-right D] [--procedure paper|extended]
+//! [--prediction P.json] [--look DIR ...] [--single-look]`.
+//!
+//! Depth maps are read and checked (size, type, units) and recorded in
+//! `estimate.json`'s `inputs.depth`, but no stage uses them yet: with or
+//! without them the estimate is the same.
 //!
 //! Writes `estimate.json` (`drape.estimate/1`), `overlay_left.png`,
 //! `overlay_right.png` (the paper's Fig. 5) and `candidates_left.png`,
@@ -72,6 +76,15 @@ pub struct Args {
     /// A garment mask for the right view.
     #[arg(long)]
     mask_right: Option<PathBuf>,
+    /// The left camera's depth map, aligned with the left image: a 16-bit
+    /// PNG in millimetres (0 = no reading) or a 32-bit float TIFF in metres
+    /// (NaN or 0 = none) [default: the scene's depth_left.png or .tiff, if
+    /// any]. Checked and recorded; no stage uses depth yet.
+    #[arg(long)]
+    depth_left: Option<PathBuf>,
+    /// The right camera's depth map, as --depth-left.
+    #[arg(long)]
+    depth_right: Option<PathBuf>,
     /// The procedure.
     #[arg(long, value_enum, default_value = "extended")]
     procedure: ProcedureArg,
@@ -103,6 +116,8 @@ struct Inputs {
     rig: String,
     grip: PathBuf,
     garment: PathBuf,
+    /// Each camera's depth map, when one is given or the scene has one.
+    depth: [Option<PathBuf>; 2],
     out: PathBuf,
 }
 
@@ -150,6 +165,13 @@ impl Inputs {
             rig,
             grip: pick(&args.grip, "grip.json"),
             garment: pick(&args.garment, "garment.json"),
+            depth: [(&args.depth_left, "left"), (&args.depth_right, "right")].map(
+                |(given, side)| {
+                    given
+                        .clone()
+                        .or_else(|| scene.and_then(|dir| drape_io::scene::depth_file(dir, side)))
+                },
+            ),
             out: args.out.clone().unwrap_or_else(|| match scene {
                 Some(dir) => dir.join(stage),
                 None => PathBuf::from(stage),
@@ -217,8 +239,17 @@ fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<Pat
         })
         .collect::<Result<Vec<_>>>()?;
     let world_from_grip = drape_io::pose::read_pose(&name(&inputs.grip))?;
+    let depth = [0, 1].map(|k| {
+        let size = images[k].dimensions();
+        inputs.depth[k]
+            .as_deref()
+            .map(|p| drape_io::depth::read_depth(&name(p), size))
+            .transpose()
+    });
+    let [depth_left, depth_right] = depth;
     let first = Observation {
         masks,
+        depth: [depth_left?, depth_right?],
         ..Observation::new(images, rig, world_from_grip)
     };
     Ok((std::iter::once(first).chain(further).collect(), look_dirs))
@@ -297,6 +328,13 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         "garment": name(&inputs.garment),
         "mask_left": args.mask_left.as_deref().map(name),
         "mask_right": args.mask_right.as_deref().map(name),
+        // Which views of the first look came with depth, and from where.
+        "depth": {
+            "left": looks[0].depth[0].is_some(),
+            "right": looks[0].depth[1].is_some(),
+        },
+        "depth_left": inputs.depth[0].as_deref().map(name),
+        "depth_right": inputs.depth[1].as_deref().map(name),
         "further_looks": look_dirs.iter().map(|d| name(d)).collect::<Vec<_>>(),
         "prediction": source,
         // The model named is the one that computed the set unless a file

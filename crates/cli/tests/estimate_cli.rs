@@ -388,3 +388,54 @@ fn a_garment_of_another_style_than_the_prediction_file_is_refused() {
         "the prediction set is for a pullover, but the garment is a towel",
     );
 }
+
+/// `estimate.json` of a run of `drape estimate` that succeeded.
+fn estimate_json(dir: &Path, out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    let text = std::fs::read_to_string(dir.join("estimate.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn depth_maps_are_read_from_the_scene_or_the_options_recorded_and_change_nothing() {
+    let tmp = scene("depth");
+    let dir = tmp.path();
+    let out_of = |name: &str| dir.join(name).display().to_string();
+    // Without depth: every stage as before, and the inputs say so.
+    let plain = estimate_json(
+        &dir.join("plain"),
+        &estimate_in(dir, &["--out", &out_of("plain")]),
+    );
+    assert_eq!(
+        plain["inputs"]["depth"],
+        serde_json::json!({"left": false, "right": false})
+    );
+    // A right depth map in the scene folder (a plane at 2 m, in millimetres)
+    // and a left one given as a float TIFF.
+    let plane = drape_robot::DepthImage::from_pixel(640, 480, image::Luma([2.0]));
+    drape_io::depth::write_depth_png(&out_of("depth_right.png"), &plane).unwrap();
+    drape_io::depth::write_depth_tiff(&out_of("left_depth.tiff"), &plane).unwrap();
+    let with = estimate_json(
+        &dir.join("with"),
+        &estimate_in(
+            dir,
+            &["--out", &out_of("with"), "--depth-left", &out_of("left_depth.tiff")],
+        ),
+    );
+    let inputs = &with["inputs"];
+    assert_eq!(
+        inputs["depth"],
+        serde_json::json!({"left": true, "right": true})
+    );
+    assert_eq!(inputs["depth_left"], out_of("left_depth.tiff"));
+    assert_eq!(inputs["depth_right"], out_of("depth_right.png"));
+    // No stage reads depth yet: the same decision and candidates.
+    for key in ["decision", "views"] {
+        assert_eq!(with[key], plain[key], "{key}");
+    }
+    // A depth map of the other camera's size is refused in one line.
+    let small = drape_robot::DepthImage::from_pixel(320, 240, image::Luma([2.0]));
+    drape_io::depth::write_depth_png(&out_of("small.png"), &small).unwrap();
+    let out = estimate_in(dir, &["--depth-left", &out_of("small.png")]);
+    assert_refused(&out, "320×240");
+}

@@ -3,6 +3,7 @@
 //! user input.
 
 pub mod cloth_competition;
+pub mod depth;
 pub mod estimate;
 pub mod file_error;
 pub mod garment;

@@ -1,10 +1,21 @@
 //! Scene folders, as `drape scene` writes them: `left.png`, `right.png`,
-//! `rig.json` (`drape.rig/1`), `grip.json` (`drape.pose/1`), `garment.json`
-//! (`drape.garment/1`, the sizes as measured), `truth.json`
-//! (`drape.truth/1`, for benchmarks only), and for tests `mask_*.png` and
-//! `depth_*.png`. A further look ([`drape_world::scene::turned_look`]) is a
+//! `depth_left.png`, `depth_right.png` (each camera's sensor depth, as a
+//! depth camera's driver saves it: 16-bit, millimetres along the optical
+//! axis, 0 = no reading; see [`crate::depth`]), `rig.json` (`drape.rig/1`),
+//! `grip.json` (`drape.pose/1`), `garment.json` (`drape.garment/1`, the
+//! sizes as measured), and the truth, for benchmarks and tests only:
+//! `truth.json` (`drape.truth/1`), `truth_mask_*.png` (the renderer's exact
+//! garment masks) and `truth_depth_*.png` (its exact depth, in the depth
+//! maps' layout). A further look ([`drape_world::scene::turned_look`]) is a
 //! folder `look_2`, `look_3`, … inside the scene's, holding its own
-//! `left.png`, `right.png`, `rig.json` and `grip.json` (and the test files).
+//! `left.png`, `right.png`, depth maps, `rig.json` and `grip.json` (and the
+//! truth's images).
+//!
+//! Before the sensor depth, drape wrote the exact depth and masks as
+//! `depth_*.png` and `mask_*.png`. A folder in that layout (a `mask_left.png`
+//! or `mask_right.png`, and no `truth_depth_*.png`) is read as a look
+//! without depth: its `depth_*.png` is the renderer's truth, which no camera
+//! gives ([`is_old_layout`]).
 
 use std::path::{Path, PathBuf};
 
@@ -38,11 +49,13 @@ pub enum SceneFileError {
     File(String),
 }
 
-/// Writes the scene folder: `left.png`, `right.png`, `rig.json`,
-/// `grip.json`, `garment.json` (the perturbed sizes), `truth.json`, and
-/// for tests `mask_left.png`, `mask_right.png` (white = garment) and
-/// `depth_left.png`, `depth_right.png` (16-bit, millimetres along the
-/// optical axis, 0 = nothing). Returns the paths written.
+/// Writes the scene folder: `left.png`, `right.png`, the sensor depth
+/// `depth_left.png`, `depth_right.png` (when the views have it),
+/// `rig.json`, `grip.json`, `garment.json` (the perturbed sizes),
+/// `truth.json`, and the truth's `truth_mask_left.png`,
+/// `truth_mask_right.png` (white = garment) and `truth_depth_left.png`,
+/// `truth_depth_right.png` (16-bit, millimetres along the optical axis,
+/// 0 = nothing). Returns the paths written.
 pub fn write_scene(scene: &Scene, dir: &Path) -> Result<Vec<String>, SceneFileError> {
     let mut written = write_look_files(&scene.views, &scene.rig, &scene.world_from_grip, dir)?;
     let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
@@ -166,7 +179,8 @@ pub fn remove_looks(scene_dir: &Path) -> Result<(), SceneFileError> {
 /// Reads the look in `dir` (`left.png`, `right.png`, or `left.jpg`,
 /// `right.jpg` where there is no PNG, as camera drivers save them;
 /// `rig.json` in any rig format, sized by the left image when it says no
-/// size; and `grip.json`) as the vision module sees it.
+/// size; `grip.json`; and each camera's depth map when there is one,
+/// [`depth_file`]) as the vision module sees it.
 pub fn read_look(dir: &Path) -> Result<Observation, SceneFileError> {
     let path = |name: &str| dir.join(name).display().to_string();
     let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
@@ -188,11 +202,44 @@ pub fn read_look(dir: &Path) -> Result<Observation, SceneFileError> {
         .map_err(|e| file(&e))?
         .rig;
     let world_from_grip = crate::pose::read_pose(&path("grip.json")).map_err(|e| file(&e))?;
-    Ok(Observation::new(images, rig, world_from_grip))
+    let mut look = Observation::new(images, rig, world_from_grip);
+    for (k, side) in ["left", "right"].into_iter().enumerate() {
+        let size = look.images[k].dimensions();
+        look.depth[k] = depth_file(dir, side)
+            .map(|p| crate::depth::read_depth(&p.display().to_string(), size))
+            .transpose()
+            .map_err(|e| file(&e))?;
+    }
+    Ok(look)
 }
 
-/// The files every look has: the views (and their test files), the rig and
-/// the grip.
+/// The sensor depth map of camera `side` (`"left"`, `"right"`) in the look
+/// folder `dir`: `depth_<side>.png`, else `depth_<side>.tiff` or `.tif`;
+/// `None` when there is none, or when the folder is of the old layout
+/// ([`is_old_layout`]), whose `depth_*.png` is the truth.
+pub fn depth_file(dir: &Path, side: &str) -> Option<PathBuf> {
+    if is_old_layout(dir) {
+        return None;
+    }
+    ["png", "tiff", "tif"]
+        .iter()
+        .map(|ext| dir.join(format!("depth_{side}.{ext}")))
+        .find(|p| p.is_file())
+}
+
+/// Whether the look folder `dir` was written by a drape from before the
+/// sensor depth, which named the renderer's exact masks and depth
+/// `mask_*.png` and `depth_*.png`: it holds a `mask_left.png` or
+/// `mask_right.png` and no `truth_depth_left.png`. No camera driver writes
+/// masks beside its images, and drape now writes the truth as
+/// `truth_*.png`.
+pub fn is_old_layout(dir: &Path) -> bool {
+    let has = |name: &str| dir.join(name).is_file();
+    (has("mask_left.png") || has("mask_right.png")) && !has("truth_depth_left.png")
+}
+
+/// The files every look has: the views (their images, sensor depth and
+/// truth), the rig and the grip.
 fn write_look_files(
     views: &[View; 2],
     rig: &StereoRig,
@@ -204,6 +251,7 @@ fn write_look_files(
         path: dir.to_string_lossy().into_owned(),
         source,
     })?;
+    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
     let mut written = Vec::new();
     for (view, side) in views.iter().zip(["left", "right"]) {
         let (w, h) = (view.width as u32, view.height as u32);
@@ -230,14 +278,24 @@ fn write_look_files(
         let p = path_of(&format!("{side}.png"));
         save(p.clone(), rgb.save(&p))?;
         written.push(p);
-        let p = path_of(&format!("mask_{side}.png"));
+        // A scene written over an older one leaves none of its depth maps,
+        // nor the old layout's truth masks, to be taken for this one's.
+        for stale in ["png", "tiff", "tif"].map(|ext| format!("depth_{side}.{ext}")) {
+            remove_if_there(&dir.join(stale))?;
+        }
+        remove_if_there(&dir.join(format!("mask_{side}.png")))?;
+        if let Some(sensor) = &view.sensor_depth {
+            let p = path_of(&format!("depth_{side}.png"));
+            crate::depth::write_depth_png(&p, &sensor.depth).map_err(|e| file(&e))?;
+            written.push(p);
+        }
+        let p = path_of(&format!("truth_mask_{side}.png"));
         save(p.clone(), mask.save(&p))?;
         written.push(p);
-        let p = path_of(&format!("depth_{side}.png"));
+        let p = path_of(&format!("truth_depth_{side}.png"));
         save(p.clone(), depth.save(&p))?;
         written.push(p);
     }
-    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
     let p = path_of("rig.json");
     crate::rig::write_rig(&p, rig, true).map_err(|e| file(&e))?;
     written.push(p);
@@ -245,6 +303,16 @@ fn write_look_files(
     crate::pose::write_pose(&p, world_from_grip).map_err(|e| file(&e))?;
     written.push(p);
     Ok(written)
+}
+
+fn remove_if_there(path: &Path) -> Result<(), SceneFileError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(SceneFileError::Io {
+            path: path.display().to_string(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// The coarse nodes' world positions a `truth.json` records (node 1 first),

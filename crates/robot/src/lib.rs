@@ -95,8 +95,22 @@ pub trait Robot {
 use drape_imaging::Mask;
 use image::{ImageBuffer, Luma, RgbImage};
 
-/// A depth image: metres along the camera's optical axis per pixel, NaN
-/// where the sensor measured nothing.
+/// A depth image, the conventions every producer and reader of depth in
+/// drape keeps:
+///
+/// - each pixel holds `Z`, the depth in **metres along its camera's optical
+///   axis** (the camera frame's +Z, OpenCV's convention), not the length of
+///   the ray through the pixel: a plane facing the camera squarely reads
+///   the same `Z` at every pixel;
+/// - it is **aligned with its camera's image pixel for pixel**: the same
+///   size, and pixel `(u, v)` of the depth is the point seen at pixel
+///   `(u, v)` of the colour image (a depth camera's "aligned to colour"
+///   output; the rig's intrinsics of that camera apply to both);
+/// - **NaN where the sensor measured nothing** (a driver's 0 is read as
+///   NaN), and never a placeholder such as 0 or +∞.
+///
+/// Files hold it as drivers write it (`drape_io::depth`): a 16-bit PNG in
+/// millimetres, 0 for none, or a 32-bit float TIFF in metres.
 pub type DepthImage = ImageBuffer<Luma<f32>, Vec<f32>>;
 
 /// One look at the hanging garment: what a real robot gives the vision
@@ -109,7 +123,10 @@ pub struct Observation {
     /// has); when given, they replace the colour region of Section IV's
     /// step 1.
     pub masks: [Option<Mask>; 2],
-    /// Optional depth per view, from a sensor that measures it.
+    /// Optional depth per view, from a sensor that measures it (a stereo or
+    /// time-of-flight depth camera aligned with that view's camera; see
+    /// [`DepthImage`] for the conventions). Either view, both or neither
+    /// may have one; the vision module works without (it reads none yet).
     pub depth: [Option<DepthImage>; 2],
     /// The calibrated rig, in the world.
     pub rig: StereoRig,

@@ -21,9 +21,11 @@
 //! byte.
 //!
 //! An [`Observation`] holds what a real robot would give the vision module:
-//! the two images, the calibrated rig and the first gripper's pose. The
-//! renderer's exact garment masks and depth are for the benchmarks and the
-//! truth only; [`Cell::observe_views`] returns them, never the observation.
+//! the two images, each camera's sensor depth ([`crate::depth`], when the
+//! render parameters ask for it, as they do by default), the calibrated rig
+//! and the first gripper's pose. The renderer's exact garment masks and
+//! depth are for the benchmarks and the truth only; [`Cell::observe_views`]
+//! returns them, never the observation.
 //!
 //! The actions delegate to the world's ([`World::grasp`],
 //! [`World::move_gripper`], [`World::release`]), plus
@@ -159,17 +161,21 @@ impl Cell {
         render_world(&self.world, &self.rig, &self.render, seed)
     }
 
-    /// One look as a robot's cameras and arm give it: both images, the rig,
-    /// and the pose of the gripper the garment hangs from (the first when
-    /// both hold it); no masks, no depth. Fails, taking no look, when no
-    /// gripper holds the garment.
+    /// One look as a robot's cameras and arm give it: both images, both
+    /// cameras' sensor depth (when [`RenderParams::depth`] is given), the
+    /// rig, and the pose of the gripper the garment hangs from (the first
+    /// when both hold it); no masks, and never the exact depth. Fails,
+    /// taking no look, when no gripper holds the garment.
     pub fn observe(&mut self) -> Result<Observation, WorldError> {
         let world_from_grip = self
             .world_from_grip(Hand::First)
             .or_else(|| self.world_from_grip(Hand::Second))
             .ok_or(WorldError::NothingHeld)?;
-        let images = self.observe_views().map(|view| view.rgb_image());
-        Ok(Observation::new(images, self.rig.clone(), world_from_grip))
+        let views = self.observe_views();
+        let images = views.each_ref().map(View::rgb_image);
+        let mut look = Observation::new(images, self.rig.clone(), world_from_grip);
+        look.depth = views.map(|view| view.sensor_depth.map(|sensor| sensor.depth));
+        Ok(look)
     }
 
     /// The truth now, with each part's visibility judged in `views` (a look
@@ -181,7 +187,12 @@ impl Cell {
     /// The truth now (see [`crate::scene`]), its visibility judged in views
     /// rendered for the purpose; no observation is taken.
     pub fn truth(&self) -> SceneTruth {
-        let views = render_world(&self.world, &self.rig, &self.render, self.seed);
+        // Visibility is judged on the exact depth; no sensor depth needed.
+        let render = RenderParams {
+            depth: None,
+            ..self.render
+        };
+        let views = render_world(&self.world, &self.rig, &render, self.seed);
         self.truth_in(&views)
     }
 

@@ -20,10 +20,10 @@
 //!
 //! A [`Cell`] is the cell as a robot program sees it: set up around the
 //! first hold, with its stereo rig mounted once and fixed from then on, it
-//! gives an observation (both images, the rig, the first gripper's pose)
-//! whenever asked, the truth at any moment, and the actions. Here a towel,
-//! meshed coarsely to keep the example fast, hangs from a corner and is
-//! seen twice, the second time turned by 45°:
+//! gives an observation (both images, each camera's sensor depth, the rig,
+//! the first gripper's pose) whenever asked, the truth at any moment, and
+//! the actions. Here a towel, meshed coarsely to keep the example fast,
+//! hangs from a corner and is seen twice, the second time turned by 45°:
 //!
 //! ```
 //! use drape_garment::{GarmentSpec, HoldSpec, NodeId, Style};
@@ -38,6 +38,7 @@
 //! let look = cell.observe()?;
 //! assert_eq!(look.images[0].dimensions(), look.rig.left().image_size());
 //! assert!(look.masks.iter().all(Option::is_none), "a robot has no perfect mask");
+//! assert!(look.depth.iter().all(Option::is_some), "a depth camera's, with its holes");
 //! cell.turn_first_gripper(-45_f64.to_radians())?;
 //! let turned = cell.observe()?;
 //! assert_eq!(turned.rig, look.rig, "the rig does not move");
@@ -61,6 +62,7 @@
 
 pub mod actions;
 pub mod cell;
+pub mod depth;
 pub mod mesh;
 pub mod render;
 pub mod scene;

@@ -15,7 +15,10 @@
 //! `rand_pcg::Pcg64` seeded by the caller, so the same seed gives the same
 //! bytes. Besides the RGB image, every view keeps the exact garment mask
 //! (pixels whose nearest surface is cloth) and the camera-frame depth of
-//! the nearest surface, for tests and benchmarks.
+//! the nearest surface, the truth for tests and benchmarks, and, when
+//! [`RenderParams::depth`] asks for it, what a depth camera makes of that
+//! depth ([`crate::depth`], drawn from a generator of its own after the
+//! image, so the image is the same with or without it).
 //!
 //! Image layout: row-major RGB bytes, pixel `(u, v)` at `3 (v · width + u)`,
 //! `u` right and `v` down with the top-left pixel's centre at (0, 0), as in
@@ -27,6 +30,8 @@ use drape_imaging::{Mask, NO_TRIANGLE, Raster, rasterize_into};
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
+
+use crate::depth::{DepthSensorParams, SensorDepth};
 
 /// What lies behind the garment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -74,6 +79,10 @@ pub struct RenderParams {
     /// Standard deviation of the sensor noise, in 8-bit grey levels.
     /// Default 3 (a decent industrial camera in lab light).
     pub noise_sigma: Real,
+    /// The depth camera beside each colour camera (aligned with it pixel
+    /// for pixel); `None` renders no sensor depth. Default the ZED 2i /
+    /// RealSense class of [`DepthSensorParams::default`].
+    pub depth: Option<DepthSensorParams>,
 }
 
 impl Default for RenderParams {
@@ -86,6 +95,7 @@ impl Default for RenderParams {
             light_in_world: Vector3::new(0.4, 0.8, 1.0),
             ambient: 0.35,
             noise_sigma: 3.0,
+            depth: Some(DepthSensorParams::default()),
         }
     }
 }
@@ -111,8 +121,11 @@ pub struct View {
     /// Pixels whose nearest surface is the garment.
     pub garment_mask: Mask,
     /// Camera-frame depth (metres along the optical axis) of the nearest
-    /// surface per pixel, `+∞` where only background is seen.
+    /// surface per pixel, `+∞` where only background is seen: the truth.
     pub depth_m: Vec<Real>,
+    /// What the depth camera beside this one measured ([`crate::depth`]),
+    /// when the rendering asked for it.
+    pub sensor_depth: Option<SensorDepth>,
 }
 
 impl View {
@@ -189,7 +202,9 @@ pub fn gripper_surface(world_from_grip: &Pose) -> Surface {
 }
 
 /// Renders the garment (`cloth`) and the grippers through `camera`, with
-/// sensor noise and background drawn from `seed`.
+/// sensor noise and background drawn from `seed`; no sensor depth (a rig's
+/// views get theirs from [`crate::scene::render_world`], which knows the
+/// baseline).
 pub fn render_view(
     camera: &Camera,
     cloth: &Surface,
@@ -266,6 +281,7 @@ pub fn render_view(
         rgb: bytes,
         garment_mask,
         depth_m: raster.depth,
+        sensor_depth: None,
     }
 }
 

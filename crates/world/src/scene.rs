@@ -45,6 +45,7 @@ use drape_garment::{GarmentSpec, HoldSpec};
 use drape_geom::{Point3, Pose, Real, Vector3};
 
 use crate::cell::{Cell, turn_about_grip};
+use crate::depth::{depth_seed, sensor_depth};
 use crate::render::{RenderParams, Surface, View, gripper_surface, render_view, vertex_normals};
 use crate::{Hand, World, WorldError, WorldParams};
 
@@ -306,7 +307,9 @@ fn holding_grippers(world: &World, moved: &Pose) -> Vec<Surface> {
         .collect()
 }
 
-/// Renders a cloth and grippers in both cameras of `rig`.
+/// Renders a cloth and grippers in both cameras of `rig`, and when
+/// `params.depth` asks for it each camera's sensor depth, from the rig's
+/// baseline and a generator of its own ([`depth_seed`] of the camera's).
 fn render_surfaces(
     cloth: &Surface,
     grippers: &[Surface],
@@ -318,7 +321,17 @@ fn render_surfaces(
         let camera_seed = seed
             .wrapping_mul(2)
             .wrapping_add(u64::from(camera == rig.right()));
-        render_view(camera, cloth, grippers, params, camera_seed)
+        let mut view = render_view(camera, cloth, grippers, params, camera_seed);
+        view.sensor_depth = params.depth.map(|depth| {
+            sensor_depth(
+                &view.depth_m,
+                camera.intrinsics(),
+                rig.baseline_m(),
+                &depth,
+                depth_seed(camera_seed),
+            )
+        });
+        view
     })
 }
 
