@@ -419,7 +419,12 @@ fn depth_maps_are_read_from_the_scene_or_the_options_recorded_and_change_nothing
         &dir.join("with"),
         &estimate_in(
             dir,
-            &["--out", &out_of("with"), "--depth-left", &out_of("left_depth.tiff")],
+            &[
+                "--out",
+                &out_of("with"),
+                "--depth-left",
+                &out_of("left_depth.tiff"),
+            ],
         ),
     );
     let inputs = &with["inputs"];

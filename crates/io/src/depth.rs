@@ -166,10 +166,18 @@ fn decode_tiff(path: &str) -> Result<DepthImage, DepthFileError> {
     let samples = w as usize * h as usize;
     let image = match decoder.read_image().map_err(decode)? {
         tiff::decoder::DecodingResult::F32(metres) if metres.len() == samples => {
-            DepthImage::from_raw(w, h, metres.iter().map(|&z| if z == 0.0 { f32::NAN } else { z }).collect())
+            DepthImage::from_raw(
+                w,
+                h,
+                metres
+                    .iter()
+                    .map(|&z| if z == 0.0 { f32::NAN } else { z })
+                    .collect(),
+            )
         }
         tiff::decoder::DecodingResult::U16(mm) if mm.len() == samples => {
-            image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_raw(w, h, mm).map(|mm| from_millimetres(&mm))
+            image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_raw(w, h, mm)
+                .map(|mm| from_millimetres(&mm))
         }
         other => return Err(wrong(format!("a TIFF of {}", sample_kind(&other)))),
     };
@@ -210,7 +218,11 @@ fn describe(image: &DynamicImage) -> &'static str {
 fn from_millimetres(mm: &image::ImageBuffer<Luma<u16>, Vec<u16>>) -> DepthImage {
     DepthImage::from_fn(mm.width(), mm.height(), |u, v| {
         let d = mm.get_pixel(u, v).0[0];
-        Luma([if d == 0 { f32::NAN } else { f32::from(d) * 1e-3 }])
+        Luma([if d == 0 {
+            f32::NAN
+        } else {
+            f32::from(d) * 1e-3
+        }])
     })
 }
 
@@ -254,14 +266,18 @@ fn check_plausible(path: &str, mut depth: DepthImage) -> Result<DepthImage, Dept
 /// Writes a depth map as a 16-bit greyscale PNG in millimetres (rounded,
 /// 1 to 65535), 0 where there is no reading (NaN, or not above 0).
 pub fn write_depth_png(path: &str, depth: &DepthImage) -> Result<(), DepthFileError> {
-    let mm = image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_fn(depth.width(), depth.height(), |u, v| {
-        let z = f64::from(depth.get_pixel(u, v).0[0]);
-        Luma([if z.is_finite() && z > 0.0 {
-            (z * 1000.0).round().clamp(1.0, 65535.0) as u16
-        } else {
-            0
-        }])
-    });
+    let mm = image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_fn(
+        depth.width(),
+        depth.height(),
+        |u, v| {
+            let z = f64::from(depth.get_pixel(u, v).0[0]);
+            Luma([if z.is_finite() && z > 0.0 {
+                (z * 1000.0).round().clamp(1.0, 65535.0) as u16
+            } else {
+                0
+            }])
+        },
+    );
     mm.save_with_format(path, ImageFormat::Png)
         .map_err(|e| DepthFileError::Write {
             path: path.into(),

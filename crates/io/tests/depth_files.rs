@@ -43,7 +43,12 @@ fn a_png_in_millimetres_round_trips_within_half_a_millimetre() {
     assert!(same_holes(&depth, &back));
     for (p, q) in depth.pixels().zip(back.pixels()) {
         if p.0[0].is_finite() {
-            assert!((p.0[0] - q.0[0]).abs() <= 0.0005 + 1e-6, "{} vs {}", p.0[0], q.0[0]);
+            assert!(
+                (p.0[0] - q.0[0]).abs() <= 0.0005 + 1e-6,
+                "{} vs {}",
+                p.0[0],
+                q.0[0]
+            );
         }
     }
     // As a driver writes it: 16-bit, millimetres, 0 for no reading.
@@ -115,7 +120,10 @@ fn millimetres_read_as_metres_and_metres_as_millimetres_are_refused_with_the_gue
     write_depth_tiff(&tiff, &mm).unwrap();
     let line = read_depth(&tiff, (64, 48)).unwrap_err().to_string();
     assert!(line.contains("millimetres read as metres?"), "{line}");
-    assert!(line.contains("100 %") && line.contains("median 2000 m"), "{line}");
+    assert!(
+        line.contains("100 %") && line.contains("median 2000 m"),
+        "{line}"
+    );
     // A 16-bit PNG whose numbers are metres (2): 2 "millimetres".
     let png = dir.path().join("d.png").display().to_string();
     image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_pixel(64, 48, Luma([2]))
@@ -127,7 +135,10 @@ fn millimetres_read_as_metres_and_metres_as_millimetres_are_refused_with_the_gue
     let mut some_far = ramp();
     some_far.put_pixel(5, 5, Luma([12.0]));
     write_depth_tiff(&tiff, &some_far).unwrap();
-    assert_eq!(read_depth(&tiff, (64, 48)).unwrap().get_pixel(5, 5).0[0], 12.0);
+    assert_eq!(
+        read_depth(&tiff, (64, 48)).unwrap().get_pixel(5, 5).0[0],
+        12.0
+    );
 }
 
 #[test]

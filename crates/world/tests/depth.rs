@@ -55,13 +55,20 @@ fn noise_at_two_metres_is_intels_rms_error() {
     let params = DepthSensorParams::default();
     let sensor = sensor_depth(&flat, &lens, BASELINE_M, &params, 11);
     assert_eq!(sensor.count(DepthReading::Measured), 640 * 480);
-    let errors: Vec<f64> = sensor.depth.pixels().map(|p| f64::from(p.0[0]) - 2.0).collect();
+    let errors: Vec<f64> = sensor
+        .depth
+        .pixels()
+        .map(|p| f64::from(p.0[0]) - 2.0)
+        .collect();
     let n = errors.len() as f64;
     let mean = errors.iter().sum::<f64>() / n;
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
     // Over 307 200 pixels the sample RMS is within 0.3 % of σ (its standard
     // error is σ / √(2n) = 0.13 %), the mean within 4 standard errors of 0.
-    assert!((rms / expected_m - 1.0).abs() < 0.003, "{rms} vs {expected_m}");
+    assert!(
+        (rms / expected_m - 1.0).abs() < 0.003,
+        "{rms} vs {expected_m}"
+    );
     assert!(mean.abs() < 4.0 * expected_m / n.sqrt(), "{mean}");
     // At 4 m, four times as much.
     let far = sensor_depth(&vec![4.0; 640 * 480], &lens, BASELINE_M, &params, 11);
@@ -159,7 +166,10 @@ fn a_silhouette_pixel_reads_a_depth_between_the_two_surfaces() {
         })
         .collect();
     // (1.8 m as an f32 is 1.79999995 m.)
-    assert!(mixed.iter().all(|&d| (1.8 - 1e-6..2.2).contains(&d)), "{mixed:?}");
+    assert!(
+        mixed.iter().all(|&d| (1.8 - 1e-6..2.2).contains(&d)),
+        "{mixed:?}"
+    );
     // α is drawn per pixel: the 20 readings spread over the gap.
     let (lo, hi) = mixed
         .iter()
