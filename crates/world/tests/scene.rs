@@ -325,7 +325,12 @@ fn observations_are_deterministic_per_seed_and_each_has_its_own_noise() {
         assert_eq!(first.images[k].as_raw(), &expected[k].rgb);
         assert_eq!(second.images[k].as_raw(), &further[k].rgb);
         assert_ne!(first.images[k], second.images[k]);
-        assert!(first.masks[k].is_none() && first.depth[k].is_none());
+        // No masks (a camera has none), and each camera's sensor depth,
+        // with its own noise each look.
+        assert!(first.masks[k].is_none());
+        let depth = first.depth[k].as_ref().unwrap();
+        assert_eq!(depth.dimensions(), first.images[k].dimensions());
+        assert_ne!(depth_bits(&first.depth[k]), depth_bits(&second.depth[k]));
     }
     assert_eq!(first.rig, rig);
     assert_eq!(
@@ -334,7 +339,11 @@ fn observations_are_deterministic_per_seed_and_each_has_its_own_noise() {
     );
     // Another cell with the same seed sees the same; with another, other noise.
     let mut again = towel_cell(1, 7);
-    assert_eq!(again.observe().unwrap().images, first.images);
+    let repeated = again.observe().unwrap();
+    assert_eq!(repeated.images, first.images);
+    for k in 0..2 {
+        assert_eq!(depth_bits(&repeated.depth[k]), depth_bits(&first.depth[k]));
+    }
     let mut other = towel_cell(1, 8);
     assert_ne!(other.observe().unwrap().images, first.images);
     // make_scene is the first look of the same cell.
@@ -442,4 +451,10 @@ fn the_cell_is_driven_through_the_robot_trait() {
     hand_over(&mut cell, &air, &at);
     // The cloth hangs from the second gripper alone now.
     assert!(cell.world().first.is_none() && cell.world().second.is_some());
+}
+
+/// A look's depth image as bits, so that two with holes (NaN) compare.
+fn depth_bits(depth: &Option<drape_robot::DepthImage>) -> Vec<u32> {
+    let depth = depth.as_ref().expect("the cell's looks have depth");
+    depth.as_raw().iter().map(|z| z.to_bits()).collect()
 }
