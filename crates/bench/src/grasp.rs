@@ -61,7 +61,39 @@ struct GraspResult {
     corrected: bool,
     caught: bool,
     caught_distance_m: Option<Real>,
+    /// Whether the grasp was carried out in the cell.
+    executed: bool,
     plan_seconds: Real,
+}
+
+/// Which of the plan's paths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Path_ {
+    /// The look with each camera's depth: the decided shape registered.
+    Depth,
+    /// The same look without depth: Section V on the outline.
+    Outline,
+}
+
+impl Path_ {
+    fn name(self) -> &'static str {
+        match self {
+            Path_::Depth => "depth",
+            Path_::Outline => "outline",
+        }
+    }
+}
+
+/// One path's attempt at a scene.
+enum Attempt {
+    /// A plan, measured.
+    Planned(GraspResult),
+    /// No plan; `hidden` when the plan named its target hidden.
+    Refused {
+        hidden: bool,
+        state_right: bool,
+        target_visible: bool,
+    },
 }
 
 /// The truth of what the plan grasps.
@@ -107,7 +139,7 @@ fn run_scene(
     seed: u64,
     out: &Path,
     name: &str,
-) -> Result<Option<GraspResult>, String> {
+) -> Result<Vec<Attempt>, String> {
     let params = SceneParams::default();
     let mut cell = Cell::hold(spec, hold, &params, seed).map_err(|e| e.to_string())?;
     let views = cell.observe_views();
@@ -115,11 +147,14 @@ fn run_scene(
     let grip = cell
         .world_from_grip(Hand::First)
         .ok_or("the first gripper holds nothing")?;
-    let look = drape_robot::Observation::new(
+    let mut look = drape_robot::Observation::new(
         views.each_ref().map(|v| v.rgb_image()),
         cell.rig().clone(),
         grip,
     );
+    look.depth = views
+        .each_ref()
+        .map(|v| v.sensor_depth.as_ref().map(|s| s.depth.clone()));
     // The vision module's garment: the tape-measured sizes, as in `paper`.
     let known = spec
         .perturbed(params.size_error, seed)
@@ -138,22 +173,77 @@ fn run_scene(
         .chosen
         .as_ref()
         .is_some_and(|c| c.held.within_half_edge(&hold));
-    let start = std::time::Instant::now();
-    let plan = match plan_grasp(
-        &look,
-        &estimate,
-        estimator.set(),
-        estimator.model(),
-        &GraspParams::default(),
-    ) {
-        Ok(plan) => plan,
-        Err(e) => {
-            eprintln!("grasp/{name} {hold:<10} no grasp: {e}");
-            return Ok(None);
-        }
+    let sought_visible = |kind: &PointKind| {
+        target_truth(&truth, kind).is_some_and(|t| t.visible.iter().all(|&v| v))
     };
-    let plan_seconds = start.elapsed().as_secs_f64();
-    let true_target = target_truth(&truth, &plan.target).ok_or("the target is not in the truth")?;
+    let decided_kind = estimate
+        .decision
+        .chosen
+        .as_ref()
+        .and_then(|c| c.next.as_ref())
+        .and_then(|n| match n {
+            drape_estimate::NextTarget::Agreed(seen) => Some(seen.kind.clone()),
+            drape_estimate::NextTarget::Disagree { .. } => None,
+        });
+    let target_visible = decided_kind.as_ref().is_some_and(sought_visible);
+    // The outline-only path: the same look without its depth, planned and
+    // measured, not executed (the cell is taken by the depth path's grasp).
+    let mut outline_look = look.clone();
+    outline_look.depth = [None, None];
+    let mut attempts = Vec::new();
+    for (path, look) in [(Path_::Depth, &look), (Path_::Outline, &outline_look)] {
+        let start = std::time::Instant::now();
+        let planned = plan_grasp(
+            look,
+            &estimate,
+            estimator.set(),
+            estimator.model(),
+            &GraspParams::default(),
+        );
+        let plan_seconds = start.elapsed().as_secs_f64();
+        let plan = match planned {
+            Ok(plan) => plan,
+            Err(e) => {
+                eprintln!("grasp/{name} {hold:<10} {} no grasp: {e}", path.name());
+                attempts.push(Attempt::Refused {
+                    hidden: matches!(e, drape_grasp::GraspError::TargetHidden { .. }),
+                    state_right,
+                    target_visible,
+                });
+                continue;
+            }
+        };
+        let execute = path == Path_::Depth;
+        attempts.push(Attempt::Planned(measure(
+            &mut cell,
+            &truth,
+            &plan,
+            look,
+            hold,
+            state_right,
+            plan_seconds,
+            execute,
+            out,
+            &format!("{name}/{}", path.name()),
+        )?));
+    }
+    Ok(attempts)
+}
+
+/// The plan against the truth; executed in the cell when `execute`.
+fn measure(
+    cell: &mut Cell,
+    truth: &SceneTruth,
+    plan: &GraspPlan,
+    look: &drape_robot::Observation,
+    hold: HoldSpec,
+    state_right: bool,
+    plan_seconds: Real,
+    execute: bool,
+    out: &Path,
+    name: &str,
+) -> Result<GraspResult, String> {
+    let true_target = target_truth(truth, &plan.target).ok_or("the target is not in the truth")?;
     let point = Point3::from(plan.point_in_world);
     let point_error_m = (point - true_target.world).norm();
     let surface_error_m = cell
@@ -165,11 +255,16 @@ fn run_scene(
         .fold(Real::INFINITY, Real::min);
     let (model_approach, model_normal) = frame_errors(&plan.model_frame, true_target);
     let (approach, normal) = frame_errors(&plan.corrected_frame, true_target);
-    let sought = target_uv(&cell, &plan.target);
-    let report = cell
-        .grasp(&plan.world_from_grasp)
-        .map_err(|e| e.to_string())?;
-    let caught_distance_m = report.caught_uv.map(|uv| (uv - sought).norm());
+    let sought = target_uv(cell, &plan.target);
+    let caught_distance_m = match execute {
+        true => {
+            let report = cell
+                .grasp(&plan.world_from_grasp)
+                .map_err(|e| e.to_string())?;
+            report.caught_uv.map(|uv| (uv - sought).norm())
+        }
+        false => None,
+    };
     let caught = caught_distance_m.is_some_and(|d| d <= CATCH_TOLERANCE_M);
     let result = GraspResult {
         hold,
@@ -183,16 +278,17 @@ fn run_scene(
         corrected: !matches!(plan.correction.source, CorrectionSource::None { .. }),
         caught,
         caught_distance_m,
+        executed: execute,
         plan_seconds,
     };
-    if !caught || (state_right && point_error_m > CATCH_TOLERANCE_M) {
+    if (execute && !caught) || (state_right && point_error_m > CATCH_TOLERANCE_M) {
         let dir = out.join(format!(
             "failures/grasp/{name}/{}",
             hold.to_string().replace(':', "_")
         ));
-        write_failure(&dir, &look, &plan)?;
+        write_failure(&dir, look, plan)?;
     }
-    Ok(Some(result))
+    Ok(result)
 }
 
 fn target_name(target: &PointKind) -> String {
@@ -270,18 +366,48 @@ fn figures_of(results: &[&GraspResult]) -> (Value, String) {
     (value, text)
 }
 
+/// A share's 95 % interval (Wilson's), percent.
+fn wilson(k: usize, n: usize) -> [Real; 2] {
+    if n == 0 {
+        return [Real::NAN; 2];
+    }
+    let (z, n_f, p) = (1.96, n as Real, k as Real / n as Real);
+    let centre = (p + z * z / (2.0 * n_f)) / (1.0 + z * z / n_f);
+    let half = z * (p * (1.0 - p) / n_f + z * z / (4.0 * n_f * n_f)).sqrt() / (1.0 + z * z / n_f);
+    [100.0 * (centre - half).max(0.0), 100.0 * (centre + half).min(1.0)]
+}
+
+/// The median's 95 % interval from the order statistics (the binomial's
+/// normal approximation), in `scale` units.
+fn median_interval(values: &[Real], scale: Real) -> [Real; 2] {
+    let n = values.len();
+    if n == 0 {
+        return [Real::NAN; 2];
+    }
+    let mut v = values.to_vec();
+    v.sort_by(Real::total_cmp);
+    let half = 0.98 * (n as Real).sqrt();
+    let lo = ((n as Real / 2.0 - half).floor().max(0.0)) as usize;
+    let hi = ((n as Real / 2.0 + half).ceil() as usize).min(n - 1);
+    [v[lo] * scale, v[hi] * scale]
+}
+
 /// Runs the protocol.
 pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError> {
+    use rayon::prelude::*;
     let mut figures = serde_json::Map::new();
     let mut report = String::from(
         "The grasp half of `paper` (BENCHMARKS.md): per scene, the grasp of the extended estimate's \
-         decision (spring model, one look) against the truth of the target it names; the grasp \
-         executed in the cell.\n\n\
-         | material | scenes | state | n | point error median / p95 | off the cloth | within 2 cm | approach, model frame, median / p95 | approach, corrected | normal, corrected | caught (3 cm) | corrected |\n\
+         decision (spring model, one look) against the truth of the target it names. Two paths on \
+         the same look: `depth`, with each camera's sensor depth (the decided shape registered to \
+         the look, the target on the measured cloth), executed in the cell; `outline`, the same \
+         look without depth (Section V on the outline), measured, not executed.\n\n\
+         | material | path | state | n | point error median / p95 | off the cloth | within 2 cm | approach, model frame, median / p95 | approach, corrected | normal, corrected | caught (3 cm) | corrected |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
     let mut plan_seconds = Vec::new();
+    let mut pooled: [Vec<Attempt>; 2] = [Vec::new(), Vec::new()];
     for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
         let failed = |reason: String| BenchError::Stage {
             stage: format!("grasp/{name}"),
@@ -289,78 +415,198 @@ pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError
         };
         let (spec, holds) = crate::paper::pullover_holds(material).map_err(failed)?;
         let take = holds_limit.unwrap_or(holds.len()).min(holds.len());
-        let mut results = Vec::new();
-        let mut no_grasp = 0;
-        for (k, hold) in holds.iter().take(take).enumerate() {
-            let start = std::time::Instant::now();
-            match run_scene(&spec, *hold, 1000 + k as u64, out, name)
-                .map_err(|e| failed(format!("{hold}: {e}")))?
-            {
-                Some(r) => {
-                    eprintln!(
-                        "grasp/{name} {:>3}/{take} {hold:<10} {} state {} point {:.1} cm (cloth {:.1} cm) approach {:.0}° → {:.0}° normal {:.0}° {} ({:.1} s)",
-                        k + 1,
-                        r.target,
-                        if r.state_right { "right" } else { "wrong" },
-                        r.point_error_m * 100.0,
-                        r.surface_error_m * 100.0,
-                        r.approach_deg[0],
-                        r.approach_deg[1],
-                        r.normal_deg[1],
-                        if r.caught { "caught" } else { "missed" },
-                        start.elapsed().as_secs_f64()
-                    );
-                    plan_seconds.push(r.plan_seconds);
-                    results.push(r);
+        // One scene per core: each is its own cell, seeded by its index.
+        let scenes: Vec<Result<Vec<Attempt>, String>> = (0..take)
+            .into_par_iter()
+            .map(|k| {
+                let start = std::time::Instant::now();
+                let hold = holds[k];
+                let attempts = run_scene(&spec, hold, 1000 + k as u64, out, name)
+                    .map_err(|e| format!("{hold}: {e}"))?;
+                for (a, path) in attempts.iter().zip(["depth", "outline"]) {
+                    if let Attempt::Planned(r) = a {
+                        eprintln!(
+                            "grasp/{name} {:>3}/{take} {hold:<10} {path:<7} {} state {} point {:.1} cm (cloth {:.1} cm) approach {:.0}° → {:.0}° normal {:.0}° {} ({:.1} s)",
+                            k + 1,
+                            r.target,
+                            if r.state_right { "right" } else { "wrong" },
+                            r.point_error_m * 100.0,
+                            r.surface_error_m * 100.0,
+                            r.approach_deg[0],
+                            r.approach_deg[1],
+                            r.normal_deg[1],
+                            match (r.executed, r.caught) {
+                                (false, _) => "not executed",
+                                (true, true) => "caught",
+                                (true, false) => "missed",
+                            },
+                            start.elapsed().as_secs_f64()
+                        );
+                    }
                 }
-                None => no_grasp += 1,
+                Ok(attempts)
+            })
+            .collect();
+        let mut by_path: [Vec<Attempt>; 2] = [Vec::new(), Vec::new()];
+        for scene in scenes {
+            for (k, a) in scene.map_err(failed)?.into_iter().enumerate() {
+                by_path[k.min(1)].push(a);
             }
         }
-        let all: Vec<&GraspResult> = results.iter().collect();
-        let right: Vec<&GraspResult> = results.iter().filter(|r| r.state_right).collect();
-        let seen: Vec<&GraspResult> = right.iter().copied().filter(|r| r.target_visible).collect();
-        let (all_value, all_text) = figures_of(&all);
-        let (right_value, right_text) = figures_of(&right);
-        let (seen_value, seen_text) = figures_of(&seen);
-        let _ = writeln!(report, "| {name} | {take} | any | {all_text} |");
-        let _ = writeln!(report, "| {name} | {take} | right | {right_text} |");
-        let _ = writeln!(
-            report,
-            "| {name} | {take} | right, target seen | {seen_text} |"
-        );
-        summary.push(format!(
-            "{name}: {}/{} caught, {} of {} right states",
-            all.iter().filter(|r| r.caught).count(),
-            take,
-            right.iter().filter(|r| r.caught).count(),
-            right.len()
-        ));
-        figures.insert(
-            name.into(),
-            json!({"scenes": take, "no_grasp": no_grasp, "all": all_value, "state_right": right_value, "state_right_target_seen": seen_value,
-                   "per_scene": results.iter().map(|r| json!({
-                       "hold": r.hold.to_string(), "state_right": r.state_right, "target": r.target,
-                       "grasp_error_m": r.point_error_m, "surface_error_m": r.surface_error_m,
-                       "target_visible": r.target_visible,
-                       "approach_error_deg": {"model": r.approach_deg[0], "corrected": r.approach_deg[1]},
-                       "normal_error_deg": {"model": r.normal_deg[0], "corrected": r.normal_deg[1]},
-                       "caught": r.caught, "caught_distance_m": r.caught_distance_m,
-                   })).collect::<Vec<_>>()}),
-        );
+        for (k, path) in ["depth", "outline"].into_iter().enumerate() {
+            let (value, rows, line) = path_figures(&by_path[k], name, path, take);
+            report.push_str(&rows);
+            summary.push(line);
+            figures.insert(format!("{name}_{path}"), value);
+        }
+        for a in by_path[0].iter() {
+            if let Attempt::Planned(r) = a {
+                plan_seconds.push(r.plan_seconds);
+            }
+        }
+        for (k, attempts) in by_path.into_iter().enumerate() {
+            pooled[k].extend(attempts);
+        }
+    }
+    for (k, path) in ["depth", "outline"].into_iter().enumerate() {
+        let (value, rows, _) = path_figures(&pooled[k], "both", path, 0);
+        report.push_str(&rows);
+        figures.insert(format!("both_{path}"), value);
     }
     let (plan_value, plan_text) = spread(&plan_seconds, 1e6, "µs");
     figures.insert("plan_us".into(), plan_value);
+    let _ = writeln!(report, "\n{}", hidden_table(&pooled));
     let _ = writeln!(
         report,
         "\nThe paper: approach 40° off before correction and under 5° after (stiff); 20° (soft), the \
-         grasp still succeeded. Plan time per scene, median / p95: {plan_text}.\n\n\
-         `off the cloth` is the grasp point's distance from the nearest point of the true cloth: the \
-         triangulation's own error, whatever point the estimate named. The cell's grasp catches the \
-         cloth between the pads at the pose; it has no collision on the way in and no slip."
+         grasp still succeeded. Plan time per scene with depth (registration included), median / p95: \
+         {plan_text}.\n\n\
+         `off the cloth` is the grasp point's distance from the nearest point of the true cloth. The \
+         cell's grasp catches the cloth between the pads at the pose; it has no collision on the way \
+         in and no slip. Intervals are 95 %: Wilson's for shares, the order statistics' for medians."
     );
     Ok(Outcome {
         figures: Value::Object(figures),
         report_md: report,
         summary: summary.join("; "),
     })
+}
+
+/// One path's figures over `attempts`: JSON, the Markdown rows, a summary.
+fn path_figures(attempts: &[Attempt], name: &str, path: &str, take: usize) -> (Value, String, String) {
+    let results: Vec<&GraspResult> = attempts
+        .iter()
+        .filter_map(|a| match a {
+            Attempt::Planned(r) => Some(r),
+            Attempt::Refused { .. } => None,
+        })
+        .collect();
+    let right: Vec<&GraspResult> = results.iter().copied().filter(|r| r.state_right).collect();
+    let seen: Vec<&GraspResult> = right.iter().copied().filter(|r| r.target_visible).collect();
+    let mut rows = String::new();
+    let mut value = serde_json::Map::new();
+    for (group, set) in [("any", &results), ("right", &right), ("right, target seen", &seen)] {
+        let (v, text) = figures_of(set);
+        let _ = writeln!(rows, "| {name} | {path} | {group} | {text} |");
+        value.insert(group.replace(", ", "_").replace(' ', "_"), v);
+    }
+    let errors: Vec<Real> = seen.iter().map(|r| r.point_error_m).collect();
+    let approach: Vec<Real> = seen.iter().map(|r| r.approach_deg[1]).collect();
+    let caught = seen.iter().filter(|r| r.caught).count();
+    value.insert(
+        "right_target_seen_intervals".into(),
+        json!({
+            "grasp_error_median_cm": median_interval(&errors, 100.0),
+            "approach_median_deg": median_interval(&approach, 1.0),
+            "caught_pct": wilson(caught, seen.iter().filter(|r| r.executed).count()),
+        }),
+    );
+    let hidden = hidden_counts(attempts);
+    value.insert("hidden".into(), json!(hidden));
+    value.insert("scenes".into(), json!(take));
+    value.insert(
+        "per_scene".into(),
+        results
+            .iter()
+            .map(|r| json!({
+                "hold": r.hold.to_string(), "state_right": r.state_right, "target": r.target,
+                "grasp_error_m": r.point_error_m, "surface_error_m": r.surface_error_m,
+                "target_visible": r.target_visible,
+                "approach_error_deg": {"model": r.approach_deg[0], "corrected": r.approach_deg[1]},
+                "normal_error_deg": {"model": r.normal_deg[0], "corrected": r.normal_deg[1]},
+                "executed": r.executed, "caught": r.caught, "caught_distance_m": r.caught_distance_m,
+            }))
+            .collect(),
+    );
+    let line = format!(
+        "{name} {path}: right states with the target seen {} (median {:.1} cm), caught {}/{}; hidden targets named hidden {}/{}",
+        seen.len(),
+        quantile(&errors, 0.5) * 100.0,
+        caught,
+        seen.iter().filter(|r| r.executed).count(),
+        hidden.named,
+        hidden.hidden,
+    );
+    (Value::Object(value), rows, line)
+}
+
+/// Of the right states, those whose target the cameras do not both see
+/// (`hidden`) and how many of them the plan named hidden; and of those
+/// whose target both see, how many it named hidden all the same.
+#[derive(serde::Serialize)]
+struct HiddenCounts {
+    hidden: usize,
+    named: usize,
+    seen: usize,
+    named_wrongly: usize,
+}
+
+fn hidden_counts(attempts: &[Attempt]) -> HiddenCounts {
+    let mut c = HiddenCounts {
+        hidden: 0,
+        named: 0,
+        seen: 0,
+        named_wrongly: 0,
+    };
+    for a in attempts {
+        let (right, visible, named) = match a {
+            Attempt::Planned(r) => (r.state_right, r.target_visible, false),
+            Attempt::Refused {
+                hidden,
+                state_right,
+                target_visible,
+            } => (*state_right, *target_visible, *hidden),
+        };
+        if !right {
+            continue;
+        }
+        match visible {
+            false => {
+                c.hidden += 1;
+                c.named += usize::from(named);
+            }
+            true => {
+                c.seen += 1;
+                c.named_wrongly += usize::from(named);
+            }
+        }
+    }
+    c
+}
+
+/// The hidden targets' table, both materials pooled.
+fn hidden_table(pooled: &[Vec<Attempt>; 2]) -> String {
+    let mut text = String::from(
+        "| path | right states, target hidden | named hidden | 95 % | target seen | named hidden wrongly |\n|---|---|---|---|---|---|\n",
+    );
+    for (k, path) in ["depth", "outline"].into_iter().enumerate() {
+        let c = hidden_counts(&pooled[k]);
+        let [lo, hi] = wilson(c.named, c.hidden);
+        let _ = writeln!(
+            text,
+            "| {path} | {} | {} | {lo:.0}–{hi:.0} % | {} | {} |",
+            c.hidden, c.named, c.seen, c.named_wrongly
+        );
+    }
+    text
 }

@@ -77,6 +77,10 @@ pub fn summary(plan: &drape_grasp::GraspPlan) -> String {
     let p = plan.point_in_world;
     let depth = match &plan.depth {
         DepthSource::Stereo { .. } => "triangulated".to_string(),
+        DepthSource::Registered { moved_m, .. } => format!(
+            "on the measured cloth (the registered shape moved it {:.1} cm)",
+            moved_m * 100.0
+        ),
         DepthSource::Model { why } => format!("model depth ({why})"),
     };
     let correction = match &plan.correction.source {

@@ -128,6 +128,21 @@ pub fn corrected(model: &Frame, edge: &Vector3) -> Option<Frame> {
     Frame::from_normal_and_approach(&y, &z)
 }
 
+/// The frame turned by the least rotation that makes its normal Y the
+/// measured cloth's `normal` (either sign, the frame's side kept): Z, the
+/// approach, made perpendicular to it. `None` when the approach is along
+/// the normal.
+pub fn with_normal(frame: &Frame, normal: &Vector3) -> Option<Frame> {
+    let y0 = frame.axis(1);
+    let y = match normal.dot(&y0) < 0.0 {
+        true => -normal,
+        false => *normal,
+    };
+    let z0 = frame.axis(2);
+    let z = (z0 - y * y.dot(&z0)).try_normalize(1e-6)?;
+    Frame::from_normal_and_approach(&y, &z)
+}
+
 /// A fitted image line: a point on it and its unit direction, in ideal
 /// normalised coordinates of its camera.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -49,6 +49,10 @@ use drape_geom::{NodeId, Point2, Point3, Pose, Real, Vector2, Vector3};
 use drape_imaging::Mask;
 use drape_predict::PredictionSet;
 use drape_robot::Observation;
+use drape_register::{
+    Anchor, RegisterError, RegisterParams, Registration, Visibility, observed_plane,
+    observed_points, register,
+};
 use serde::Serialize;
 
 pub use frame::Frame;
@@ -87,6 +91,15 @@ pub struct GraspParams {
     /// The jaw pads' half width along X and half length along Z, metres:
     /// the cloth between them sets the opening. Default 2.5 cm each.
     pub jaw_half_extent_m: [Real; 2],
+    /// The registration of the decided shape to the look, where the look
+    /// has depth.
+    pub register: RegisterParams,
+    /// The registered target is moved onto the measured cloth's plane
+    /// fitted to the points within this distance of it, metres.
+    pub snap_radius_m: Real,
+    /// And along that plane onto the left outline where an outline pixel
+    /// lies within this distance of its image, pixels (a part at an edge).
+    pub snap_outline_px: Real,
 }
 
 impl Default for GraspParams {
@@ -102,6 +115,9 @@ impl Default for GraspParams {
             pixel_sigma_px: 0.5,
             first_gripper_clearance_m: 0.06,
             jaw_half_extent_m: [0.025, 0.025],
+            register: RegisterParams::default(),
+            snap_radius_m: 0.04,
+            snap_outline_px: 12.0,
         }
     }
 }
@@ -155,6 +171,23 @@ pub enum GraspError {
         /// The set's size.
         states: usize,
     },
+    /// The registered shape has the target hidden from the left camera:
+    /// it is not grasped blind.
+    #[error(
+        "the {part} is {visibility:?} in the left view by the registered shape (believed at ({:.3}, {:.3}, {:.3}) m): not grasped blind; turn the garment or take another part",
+        believed_at[0], believed_at[1], believed_at[2]
+    )]
+    TargetHidden {
+        /// The part.
+        part: String,
+        /// What the left camera sees of it.
+        visibility: Visibility,
+        /// Where the registered shape has it, world metres.
+        believed_at: [Real; 3],
+    },
+    /// The registration failed.
+    #[error("registering the decided shape to the look: {0}")]
+    Register(#[from] RegisterError),
     /// The target part has no edge to be grasped across.
     #[error("node {0} lies inside the garment's outline: no edge to grasp it across")]
     NoGraspEdge(u32),
@@ -179,6 +212,19 @@ pub enum DepthSource {
         /// Distance from the right view's own next point, pixels, when it
         /// has one.
         from_right_next_px: Option<Real>,
+    },
+    /// The registered shape's target moved onto the measured cloth: the
+    /// plane of the depth points about it, and along it onto the left
+    /// outline where the part is at an edge.
+    Registered {
+        /// How far registering moved the target from the decided shape's,
+        /// metres.
+        moved_m: Real,
+        /// The measured points' RMS distance from their plane, metres.
+        plane_rms_m: Real,
+        /// The left outline pixel's distance from the target's image,
+        /// pixels, when it was moved onto the outline.
+        outline_px: Option<Real>,
     },
     /// The model's target depth on the left pixel's ray.
     Model {
@@ -296,6 +342,8 @@ pub struct GraspPlan {
     pub uncertainty: Uncertainty,
     /// Checks of the approach.
     pub checks: Checks,
+    /// The decided shape registered to the look, when the look has depth.
+    pub registration: Option<Registration>,
     /// What the figure draws.
     #[serde(skip)]
     pub seen: Seen,
@@ -340,21 +388,62 @@ pub fn plan_grasp(
     let triangles = state.drawn_triangles(&model.triangles);
     let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
     let targets = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
-    let stereo = grasp_point(
-        look,
-        regions,
-        left_px,
-        seen.pixels[1],
-        &targets,
-        usize::from(chosen.mirrored),
-        params,
-    )?;
+    let chosen_mirror = usize::from(chosen.mirrored);
+    let registration = match look.depth.iter().any(Option::is_some) {
+        true => Some(register_decided(
+            look,
+            regions,
+            model,
+            &state.held,
+            &shapes[chosen_mirror][..state.nodes.len()],
+            params,
+        )?),
+        false => None,
+    };
+    let registered_target = match (&registration, &seen.kind) {
+        (Some(r), PointKind::TargetPart { node, part }) => {
+            let i = (*node as usize - 1).min(state.nodes.len() - 1);
+            if r.visibility[i][0] != Visibility::Seen {
+                return Err(GraspError::TargetHidden {
+                    part: part.clone(),
+                    visibility: r.visibility[i][0],
+                    believed_at: r.nodes[i],
+                });
+            }
+            Some(r.node(i))
+        }
+        _ => None,
+    };
+    let stereo = match registered_target {
+        Some(target) => on_observed_cloth(look, regions, &target, &targets[chosen_mirror], params)?,
+        None => grasp_point(
+            look,
+            regions,
+            left_px,
+            seen.pixels[1],
+            &targets,
+            chosen_mirror,
+            params,
+        )?,
+    };
     let point = stereo.point;
     let mirror = choose_mirror(&targets, &point, chosen.mirrored);
-    let shape = &shapes[usize::from(mirror.mirrored)];
     let towards = look.rig.left().centre_in_world();
     let nodes = state.nodes.len();
-    let model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
+    // The frame is the registered shape's where there is one, turned to the
+    // measured cloth's normal.
+    let registered_shape: Option<Vec<Point3>> = registration
+        .as_ref()
+        .filter(|_| registered_target.is_some())
+        .map(|r| (0..nodes).map(|i| r.node(i)).collect());
+    let shape = match &registered_shape {
+        Some(nodes) => nodes,
+        None => &shapes[usize::from(mirror.mirrored)],
+    };
+    let mut model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
+    if let Some(normal) = stereo.normal {
+        model_frame = frame::with_normal(&model_frame, &normal).unwrap_or(model_frame);
+    }
     let observed = observed_edge(look, regions, &stereo, &model_frame, params);
     let corrected_frame = observed.frame.unwrap_or(model_frame);
     let correction = Correction {
@@ -388,6 +477,7 @@ pub fn plan_grasp(
         world_from_goal: goal_pose(look, &point),
         uncertainty,
         checks,
+        registration,
         seen: Seen {
             epipolar_curve: stereo.curve,
             edge_pixels: observed.pixels,
@@ -535,6 +625,8 @@ struct StereoPoint {
     /// The epipolar curve's direction at the match, right pixels.
     along: Vector2,
     curve: Vec<Point2>,
+    /// The measured cloth's normal at the point, when depth placed it.
+    normal: Option<Vector3>,
 }
 
 /// V.1: the left next point on the outline, matched along its epipolar
@@ -589,6 +681,7 @@ fn grasp_point(
             },
             along: c.direction,
             curve,
+            normal: None,
         });
     }
     // No match: the model's depth on the left pixel's ray.
@@ -604,6 +697,87 @@ fn grasp_point(
         source: DepthSource::Model { why },
         along: Vector2::x(),
         curve,
+        normal: None,
+    })
+}
+
+/// The decided shape (`initial`, placed, held at `held`) registered to the
+/// look, the held point fixed where the model has it at the gripper.
+fn register_decided(
+    look: &Observation,
+    regions: [&Mask; 2],
+    model: &GarmentModel,
+    held: &drape_garment::HoldSpec,
+    initial: &[Point3],
+    params: &GraspParams,
+) -> Result<Registration, GraspError> {
+    let weights = held.weights(model).unwrap_or_default();
+    let at = Point3::from(
+        weights
+            .iter()
+            .map(|&(i, w)| initial[i].coords * w)
+            .sum::<Vector3>(),
+    );
+    let anchors = [Anchor { weights, at }];
+    Ok(register(
+        look,
+        regions,
+        model,
+        initial,
+        &anchors,
+        &params.register,
+    )?)
+}
+
+/// The registered `target` on the measured cloth: onto the plane of the
+/// depth points about it, then, where the left outline passes near its
+/// image, along that plane onto the outline pixel (a part at an edge is
+/// grasped at the edge). Its right pixel is its projection.
+fn on_observed_cloth(
+    look: &Observation,
+    regions: [&Mask; 2],
+    target: &Point3,
+    predicted: &Point3,
+    params: &GraspParams,
+) -> Result<StereoPoint, GraspError> {
+    let cameras = [look.rig.left(), look.rig.right()];
+    let points = observed_points(look, regions, params.register.points_per_view * 2);
+    let towards = cameras[0].centre_in_world();
+    let plane = observed_plane(&points, target, params.snap_radius_m, &towards);
+    let (mut point, normal, plane_rms_m) = match plane {
+        Some((onto, normal, rms)) => (onto, Some(normal), rms),
+        None => (*target, None, Real::NAN),
+    };
+    let mut outline_px = None;
+    if let (Some(n), Some(pixel)) = (normal, cameras[0].project(&point)) {
+        let nearest = point::nearest_outline_pixel(regions[0], &pixel, params.snap_outline_px);
+        if let Some((edge, distance)) = nearest
+            && let Some(ray) = cameras[0].ray(&edge)
+        {
+            let along = ray.direction.vector().dot(&n);
+            if along.abs() > 1e-3 {
+                let t = (point - ray.origin).dot(&n) / along;
+                if t > 0.0 {
+                    point = ray.at(t);
+                    outline_px = Some(distance);
+                }
+            }
+        }
+    }
+    let left = cameras[0].project(&point).ok_or(GraspError::NoRay)?;
+    let right = cameras[1].project(&point).unwrap_or(left);
+    Ok(StereoPoint {
+        point,
+        left,
+        right,
+        source: DepthSource::Registered {
+            moved_m: (target - predicted).norm(),
+            plane_rms_m,
+            outline_px,
+        },
+        along: Vector2::x(),
+        curve: Vec::new(),
+        normal,
     })
 }
 

@@ -15,10 +15,11 @@
 //!   space (outside the region: it is pulled to the region's nearest pixel
 //!   at its own depth), nor in front of the cloth a camera measured (it is
 //!   pushed back onto the measured depth along its ray). A point behind the
-//!   measured cloth is free: it may be hidden;
-//! - **prior**: the model's own springs (its bending springs pulling in
-//!   tension only: cloth folds freely), with their stiffness, and the
-//!   nodes' weight, so what no camera sees hangs as the model hangs; the held points fixed at the
+//!   measured cloth may be hidden, but not farther behind it than a hanging
+//!   garment's layers lie ([`RegisterParams::behind_limit_m`]);
+//! - **prior**: the model's own springs, pulling in tension only (cloth
+//!   buckles and folds freely), with their stiffness, and the nodes'
+//!   weight, so what no camera sees hangs as the model hangs; the held points fixed at the
 //!   grippers ([`Anchor`], one per holding gripper).
 //!
 //! It is non-rigid ICP in the local-global form of projective dynamics
@@ -86,6 +87,9 @@ pub struct RegisterParams {
     /// A model point this much nearer than the measured depth is in front
     /// of the cloth; one this much farther is behind it, metres.
     pub depth_tolerance_m: Real,
+    /// A model point may lie this far behind the measured cloth, metres,
+    /// hidden by it; one farther is pulled up to this.
+    pub behind_limit_m: Real,
     /// A node is classified from the depth readings within this many
     /// pixels of its image.
     pub window_px: usize,
@@ -101,10 +105,11 @@ impl Default for RegisterParams {
             data_n_m: 2000.0,
             outline_n_m: 1000.0,
             prior_share: 0.03,
-            visibility_n_m: 50.0,
+            visibility_n_m: 10.0,
             anchor_n_m: 1.0e5,
             step_n_m: 1.0,
             depth_tolerance_m: 0.025,
+            behind_limit_m: 0.15,
             window_px: 3,
         }
     }
@@ -178,7 +183,7 @@ impl Registration {
 }
 
 /// Why a registration cannot be made.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum RegisterError {
     /// The shape does not match the model.
     #[error("the shape has {shape} nodes, the garment model {model}")]
@@ -343,10 +348,11 @@ fn fixed_terms(
 }
 
 /// Each spring as projective dynamics projects it: the difference of its
-/// ends towards its rest length along their present direction. The edges
-/// and the quads' diagonals keep their length both ways (a coarse edge
-/// shortened is a fold the data would show); a bending spring only pulls,
-/// at a tenth of its stiffness, since cloth folds at no cost.
+/// ends towards its rest length along their present direction, in tension
+/// only. A hanging garment is crumpled and folded far more than the model,
+/// and a spring that resisted compression would rather keep the model
+/// spread and move it away from the cameras, where it looks as small as
+/// the cloth. Bending springs count a tenth.
 fn spring_terms(
     model: &GarmentModel,
     x: &[Point3],
@@ -361,9 +367,10 @@ fn spring_terms(
             if length < 1e-9 {
                 return None;
             }
-            let (rest, weight) = match s.kind {
-                SpringKind::Bending => (s.rest_length_m.min(length), 0.1 * s.stiffness_n_m),
-                _ => (s.rest_length_m, s.stiffness_n_m),
+            let rest = s.rest_length_m.min(length);
+            let weight = match s.kind {
+                SpringKind::Bending => 0.1 * s.stiffness_n_m,
+                _ => s.stiffness_n_m,
             };
             Some((vec![(s.a, 1.0), (s.b, -1.0)], d * (rest / length), weight * share))
         })
@@ -483,11 +490,14 @@ fn visibility_terms(
             {
                 terms.push((s.weights.clone(), target.coords, weight));
             }
-        } else if let Some(d) = view.depth_at(u, v)
-            && z < d - params.depth_tolerance_m
-        {
+        } else if let Some(d) = view.depth_at(u, v) {
+            let to = match z {
+                z if z < d - params.depth_tolerance_m => d,
+                z if z > d + params.behind_limit_m => d + params.behind_limit_m,
+                _ => continue,
+            };
             let p_cam = view.camera.camera_from_world() * p;
-            let onto = view.camera.world_from_camera() * Point3::from(p_cam.coords * (d / z));
+            let onto = view.camera.world_from_camera() * Point3::from(p_cam.coords * (to / z));
             terms.push((s.weights.clone(), onto.coords, weight));
         }
     }

@@ -36,6 +36,7 @@ impl<'a> ObservedView<'a> {
         let area = region.count().max(1);
         let stride = ((area as Real / max_points.max(1) as Real).sqrt().ceil() as usize).max(1);
         let mut points = Vec::new();
+        let mut depths = Vec::new();
         if let Some(depth) = depth {
             for v in (stride / 2..region.height()).step_by(stride) {
                 for u in (stride / 2..region.width()).step_by(stride) {
@@ -43,12 +44,29 @@ impl<'a> ObservedView<'a> {
                         continue;
                     }
                     let pixel = Point2::new(u as Real, v as Real);
-                    if let Some(p) = depth_at(depth, u, v).and_then(|z| at_depth(camera, &pixel, z))
+                    if let Some(z) = depth_at(depth, u, v)
+                        && let Some(p) = at_depth(camera, &pixel, z)
                     {
                         points.push(p);
+                        depths.push(z);
                     }
                 }
             }
+        }
+        // A colour region spills onto the background here and there, and
+        // its readings there are the wall's: a hanging garment spans less
+        // than a metre in depth, so readings that far from the median are
+        // not the garment's.
+        if !depths.is_empty() {
+            let mut sorted = depths.clone();
+            sorted.sort_by(Real::total_cmp);
+            let median = sorted[sorted.len() / 2];
+            points = points
+                .into_iter()
+                .zip(&depths)
+                .filter(|(_, z)| (*z - median).abs() <= GARMENT_DEPTH_SPAN_M / 2.0)
+                .map(|(p, _)| p)
+                .collect();
         }
         let outline = outline_pixels(region, stride.div_ceil(2).max(1));
         ObservedView {
@@ -72,6 +90,10 @@ impl<'a> ObservedView<'a> {
         self.nearest.nearest(pixel)
     }
 }
+
+/// How deep a hanging garment is at most, metres: readings of a view
+/// farther than half this from its median are dropped.
+pub const GARMENT_DEPTH_SPAN_M: Real = 1.0;
 
 /// The nearest-pixel map is kept on cells of this many pixels a side: the
 /// pull it gives a point outside the region needs to point the right way,
