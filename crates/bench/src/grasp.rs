@@ -173,9 +173,8 @@ fn run_scene(
         .chosen
         .as_ref()
         .is_some_and(|c| c.held.within_half_edge(&hold));
-    let sought_visible = |kind: &PointKind| {
-        target_truth(&truth, kind).is_some_and(|t| t.visible.iter().all(|&v| v))
-    };
+    let sought_visible =
+        |kind: &PointKind| target_truth(&truth, kind).is_some_and(|t| t.visible.iter().all(|&v| v));
     let decided_kind = estimate
         .decision
         .chosen
@@ -374,7 +373,10 @@ fn wilson(k: usize, n: usize) -> [Real; 2] {
     let (z, n_f, p) = (1.96, n as Real, k as Real / n as Real);
     let centre = (p + z * z / (2.0 * n_f)) / (1.0 + z * z / n_f);
     let half = z * (p * (1.0 - p) / n_f + z * z / (4.0 * n_f * n_f)).sqrt() / (1.0 + z * z / n_f);
-    [100.0 * (centre - half).max(0.0), 100.0 * (centre + half).min(1.0)]
+    [
+        100.0 * (centre - half).max(0.0),
+        100.0 * (centre + half).min(1.0),
+    ]
 }
 
 /// The median's 95 % interval from the order statistics (the binomial's
@@ -493,7 +495,12 @@ pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError
 }
 
 /// One path's figures over `attempts`: JSON, the Markdown rows, a summary.
-fn path_figures(attempts: &[Attempt], name: &str, path: &str, take: usize) -> (Value, String, String) {
+fn path_figures(
+    attempts: &[Attempt],
+    name: &str,
+    path: &str,
+    take: usize,
+) -> (Value, String, String) {
     let results: Vec<&GraspResult> = attempts
         .iter()
         .filter_map(|a| match a {
@@ -505,7 +512,11 @@ fn path_figures(attempts: &[Attempt], name: &str, path: &str, take: usize) -> (V
     let seen: Vec<&GraspResult> = right.iter().copied().filter(|r| r.target_visible).collect();
     let mut rows = String::new();
     let mut value = serde_json::Map::new();
-    for (group, set) in [("any", &results), ("right", &right), ("right, target seen", &seen)] {
+    for (group, set) in [
+        ("any", &results),
+        ("right", &right),
+        ("right, target seen", &seen),
+    ] {
         let (v, text) = figures_of(set);
         let _ = writeln!(rows, "| {name} | {path} | {group} | {text} |");
         value.insert(group.replace(", ", "_").replace(' ', "_"), v);

@@ -48,11 +48,11 @@ use drape_garment::GarmentModel;
 use drape_geom::{NodeId, Point2, Point3, Pose, Real, Vector2, Vector3};
 use drape_imaging::Mask;
 use drape_predict::PredictionSet;
-use drape_robot::Observation;
 use drape_register::{
     Anchor, RegisterError, RegisterParams, Registration, Visibility, observed_plane,
     observed_points, register,
 };
+use drape_robot::Observation;
 use serde::Serialize;
 
 pub use frame::Frame;

@@ -177,15 +177,19 @@ pub fn at_depth(camera: &drape_camera::Camera, pixel: &Point2, depth_m: Real) ->
 /// The outline pixel of `mask` (a set pixel with an unset one among its
 /// four neighbours, or at the image's border) nearest `pixel` within
 /// `radius_px`, and its distance; `None` where none lies that near.
-pub fn nearest_outline_pixel(mask: &Mask, pixel: &Point2, radius_px: Real) -> Option<(Point2, Real)> {
+pub fn nearest_outline_pixel(
+    mask: &Mask,
+    pixel: &Point2,
+    radius_px: Real,
+) -> Option<(Point2, Real)> {
     let r = radius_px.max(0.0).ceil() as i64;
     let (u0, v0) = (pixel.x.round() as i64, pixel.y.round() as i64);
     let set = |u: i64, v: i64| u >= 0 && v >= 0 && mask.get(u as usize, v as usize);
     let mut best: Option<(Point2, Real)> = None;
     for v in v0 - r..=v0 + r {
         for u in u0 - r..=u0 + r {
-            let edge = set(u, v)
-                && (!set(u - 1, v) || !set(u + 1, v) || !set(u, v - 1) || !set(u, v + 1));
+            let edge =
+                set(u, v) && (!set(u - 1, v) || !set(u + 1, v) || !set(u, v - 1) || !set(u, v + 1));
             if !edge {
                 continue;
             }

@@ -17,9 +17,9 @@
 //!   pushed back onto the measured depth along its ray). A point behind the
 //!   measured cloth may be hidden, but not farther behind it than a hanging
 //!   garment's layers lie ([`RegisterParams::behind_limit_m`]);
-//! - **prior**: the model's own springs, pulling in tension only (cloth
-//!   buckles and folds freely), with their stiffness, and the nodes'
-//!   weight, so what no camera sees hangs as the model hangs; the held points fixed at the
+//! - **prior**: the model's own springs with their stiffness, weaker in
+//!   compression (cloth buckles and folds), and the nodes' weight, so what
+//!   no camera sees hangs as the model hangs; the held points fixed at the
 //!   grippers ([`Anchor`], one per holding gripper).
 //!
 //! It is non-rigid ICP in the local-global form of projective dynamics
@@ -41,9 +41,9 @@ pub mod observed;
 pub mod surface;
 
 use drape_garment::{GarmentModel, SpringKind};
-use drape_physics::ambient::GRAVITY_M_S2;
 use drape_geom::{Point2, Point3, Real, Vector3};
 use drape_imaging::Mask;
+use drape_physics::ambient::GRAVITY_M_S2;
 use drape_robot::Observation;
 use nalgebra::{DMatrix, Vector3 as V3};
 use serde::Serialize;
@@ -54,6 +54,9 @@ use surface::{SurfacePoint, boundary, closest_on_triangle, samples};
 /// The registration's knobs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RegisterParams {
+    /// A spring shorter than its rest length pushes back with this share
+    /// of its stiffness (see [`RegisterParams::prior_share`]).
+    pub compression_share: Real,
     /// Rounds of correspondence and solve.
     pub rounds: usize,
     /// Of them, the first rounds that only turn the shape about its held
@@ -98,6 +101,7 @@ pub struct RegisterParams {
 impl Default for RegisterParams {
     fn default() -> Self {
         RegisterParams {
+            compression_share: 0.35,
             rounds: 60,
             turning_rounds: 8,
             reach_m: [0.25, 0.05],
@@ -275,7 +279,7 @@ pub fn register(
             turn_to_fit(&mut x, &anchor.at, &owned);
             continue;
         }
-        let springs = spring_terms(model, &x, params.prior_share);
+        let springs = spring_terms(model, &x, params.prior_share, params.compression_share);
         let step: Vec<[(usize, Real); 1]> = (0..n).map(|i| [(i, 1.0)]).collect();
         let mut terms: Vec<Term> = Vec::new();
         terms.extend(owned.iter().map(|(c, t, w)| Term {
@@ -348,15 +352,18 @@ fn fixed_terms(
 }
 
 /// Each spring as projective dynamics projects it: the difference of its
-/// ends towards its rest length along their present direction, in tension
-/// only. A hanging garment is crumpled and folded far more than the model,
-/// and a spring that resisted compression would rather keep the model
-/// spread and move it away from the cameras, where it looks as small as
-/// the cloth. Bending springs count a tenth.
+/// ends towards its rest length along their present direction. In
+/// compression it counts `compression_share`: a hanging garment is
+/// crumpled and folded far more than the model, and springs that resisted
+/// compression fully would rather keep the model spread and move it away
+/// from the cameras, where it looks as small as the cloth; but a little
+/// resistance keeps the nodes of a smooth stretch of cloth spread over it.
+/// Bending springs only pull, at a tenth.
 fn spring_terms(
     model: &GarmentModel,
     x: &[Point3],
     share: Real,
+    compression_share: Real,
 ) -> Vec<(Vec<(usize, Real)>, Vector3, Real)> {
     model
         .springs
@@ -367,12 +374,20 @@ fn spring_terms(
             if length < 1e-9 {
                 return None;
             }
-            let rest = s.rest_length_m.min(length);
-            let weight = match s.kind {
-                SpringKind::Bending => 0.1 * s.stiffness_n_m,
-                _ => s.stiffness_n_m,
+            let compressed = length < s.rest_length_m;
+            let (rest, weight) = match (s.kind, compressed) {
+                (SpringKind::Bending, true) => (length, 0.0),
+                (SpringKind::Bending, false) => (s.rest_length_m, 0.1 * s.stiffness_n_m),
+                (_, true) => (s.rest_length_m, compression_share * s.stiffness_n_m),
+                (_, false) => (s.rest_length_m, s.stiffness_n_m),
             };
-            Some((vec![(s.a, 1.0), (s.b, -1.0)], d * (rest / length), weight * share))
+            (weight > 0.0).then(|| {
+                (
+                    vec![(s.a, 1.0), (s.b, -1.0)],
+                    d * (rest / length),
+                    weight * share,
+                )
+            })
         })
         .collect()
 }
@@ -423,7 +438,8 @@ fn data_terms(
 
 /// The outline's terms of one view: each outline pixel pulls the point of
 /// the garment's boundary (`edge`) whose image is nearest it, across its
-/// ray (at the point's own depth). Depth alone leaves the shape free to slide along the cloth's
+/// ray (at the point's own depth), of the boundary's points not behind the
+/// measured cloth. Depth alone leaves the shape free to slide along the cloth's
 /// surface; the outline pins where its edges are.
 fn outline_terms(
     view: &ObservedView,
@@ -436,11 +452,19 @@ fn outline_terms(
     if view.outline.is_empty() {
         return;
     }
+    // A point of the boundary behind measured cloth makes no outline: the
+    // cloth in front of it does.
     let placed: Vec<(Point3, Option<Point2>)> = edge
         .iter()
         .map(|s| {
             let p = s.at(x);
-            (p, view.camera.project(&p))
+            let pixel = view.camera.project(&p).filter(|q| {
+                let z = (view.camera.camera_from_world() * p).z;
+                let (u, v) = (q.x.round().max(0.0) as usize, q.y.round().max(0.0) as usize);
+                view.depth_at(u, v)
+                    .is_none_or(|d| d >= z - params.depth_tolerance_m)
+            });
+            (p, pixel)
         })
         .collect();
     let weight = params.outline_n_m / view.outline.len() as Real;
@@ -609,7 +633,11 @@ fn classify(
     let (w, h) = view.camera.image_size();
     let pixels: Vec<Point2> = x
         .iter()
-        .map(|q| view.camera.project(q).unwrap_or(Point2::new(Real::NAN, Real::NAN)))
+        .map(|q| {
+            view.camera
+                .project(q)
+                .unwrap_or(Point2::new(Real::NAN, Real::NAN))
+        })
         .collect();
     let depths: Vec<Real> = x
         .iter()
@@ -637,7 +665,11 @@ fn fit_of(
         let sum: Real = view
             .points
             .iter()
-            .map(|p| nearest_on_surface(p, x, model).map_or(cap, |(_, d)| d.min(cap)).powi(2))
+            .map(|p| {
+                nearest_on_surface(p, x, model)
+                    .map_or(cap, |(_, d)| d.min(cap))
+                    .powi(2)
+            })
             .sum();
         (sum / view.points.len() as Real).sqrt()
     });
@@ -712,6 +744,8 @@ pub fn observed_plane(
 pub fn observed_points(look: &Observation, regions: [&Mask; 2], per_view: usize) -> Vec<Point3> {
     let cameras = [look.rig.left(), look.rig.right()];
     (0..2)
-        .flat_map(|k| ObservedView::new(cameras[k], regions[k], look.depth[k].as_ref(), per_view).points)
+        .flat_map(|k| {
+            ObservedView::new(cameras[k], regions[k], look.depth[k].as_ref(), per_view).points
+        })
         .collect()
 }

@@ -159,9 +159,7 @@ impl NearestPixel {
             for c in 0..columns {
                 let inside = (0..cell * cell).find_map(|k| {
                     let (u, v) = (c * cell + k % cell, r * cell + k / cell);
-                    region
-                        .get(u, v)
-                        .then(|| Point2::new(u as Real, v as Real))
+                    region.get(u, v).then(|| Point2::new(u as Real, v as Real))
                 });
                 if inside.is_some() {
                     source[r * columns + c] = inside;
@@ -171,8 +169,16 @@ impl NearestPixel {
         }
         while let Some((c, r)) = queue.pop_front() {
             let from = source[r * columns + c];
-            for (dc, dr) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)]
-            {
+            for (dc, dr) in [
+                (-1i64, 0i64),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, 1),
+                (-1, 1),
+                (1, -1),
+            ] {
                 let (nc, nr) = (c as i64 + dc, r as i64 + dr);
                 if nc < 0 || nr < 0 || nc >= columns as i64 || nr >= rows as i64 {
                     continue;
@@ -208,7 +214,9 @@ mod tests {
 
     #[test]
     fn the_nearest_region_pixel_of_a_point_outside_lies_on_the_region_near_it() {
-        let region = Mask::from_fn(100, 80, |u, v| (40..60).contains(&u) && (20..50).contains(&v));
+        let region = Mask::from_fn(100, 80, |u, v| {
+            (40..60).contains(&u) && (20..50).contains(&v)
+        });
         let nearest = NearestPixel::new(&region, 4);
         let p = nearest.nearest(&Point2::new(5.0, 30.0)).unwrap();
         assert!(region.get(p.x as usize, p.y as usize));

@@ -49,7 +49,8 @@ fn look_at(model: &GarmentModel, shape: &[Point3]) -> (Observation, [Mask; 2]) {
             .iter()
             .map(|p| (camera.camera_from_world() * p).z)
             .collect();
-        let raster = drape_imaging::rasterize(w as usize, h as usize, &pixels, &z, &model.triangles);
+        let raster =
+            drape_imaging::rasterize(w as usize, h as usize, &pixels, &z, &model.triangles);
         let depth = DepthImage::from_fn(w, h, |u, v| {
             image::Luma([raster
                 .depth_at(u as usize, v as usize)
@@ -124,28 +125,34 @@ fn a_bent_and_swung_shape_is_registered_back_from_noiseless_depth_within_a_centi
     )
     .unwrap();
     let worst = worst_node_error(&fit.nodes, &truth);
-    assert!(worst < 0.01, "registered {worst} m off at worst: {:?}", fit.views);
+    assert!(
+        worst < 0.01,
+        "registered {worst} m off at worst: {:?}",
+        fit.views
+    );
     assert!(fit.used_depth);
     for view in &fit.views {
         assert!(view.depth_rms_m.unwrap() < 0.005, "{view:?}");
     }
     // A flat sheet facing the cameras: every node is seen by both.
-    assert!((0..truth.len()).all(|i| fit.seen_by_both(i)), "{:?}", fit.visibility);
+    assert!(
+        (0..truth.len()).all(|i| fit.seen_by_both(i)),
+        "{:?}",
+        fit.visibility
+    );
 }
 
 #[test]
 fn a_node_behind_a_fold_is_hidden_and_one_outside_the_image_out_of_view() {
     let model = model();
-    // The lower 40 % of the garment folded up in front of the rest, 4 cm
-    // nearer the cameras.
-    let bottom = 1.5 - model.nodes.iter().map(|p| p.y).fold(Real::MIN, Real::max)
-        + model.nodes.iter().map(|p| p.y).fold(Real::MAX, Real::min);
-    let height = 1.5 - bottom;
-    let crease = bottom + 0.4 * height;
-    let truth = standing(&model, |p| match p.z < crease {
-        true => Point3::new(p.x, -0.04, 2.0 * crease - p.z),
+    // Everything below the armpits' row (nodes 4 to 6) folded up about it,
+    // 6 cm nearer the cameras: a flap over the shoulders and the neck.
+    let crease = 1.5 - (0.66 - 0.44);
+    let truth = standing(&model, |p| match p.z < crease - 1e-9 {
+        true => Point3::new(p.x, -0.06, 2.0 * crease - p.z),
         false => *p,
     });
+    let top = truth.iter().map(|p| p.z).fold(Real::MIN, Real::max);
     let (look, regions) = look_at(&model, &truth);
     let fit = register(
         &look,
@@ -156,32 +163,34 @@ fn a_node_behind_a_fold_is_hidden_and_one_outside_the_image_out_of_view() {
         &RegisterParams::default(),
     )
     .unwrap();
-    // A node of the upper part behind the flap, and not on the flap's edge.
+    // The nodes of the upper part behind the flap, clear of its edges.
     let behind: Vec<usize> = (0..truth.len())
         .filter(|&i| {
             let p = truth[i];
-            // Inside the flap's outline, not at its edges.
-            p.y > -0.01
-                && p.x.abs() < 0.2
-                && p.z > crease + 0.03
-                && p.z < 2.0 * crease - bottom - 0.03
-                && truth
-                    .iter()
-                    .filter(|q| q.y < -0.02)
-                    .any(|q| (q.x - p.x).abs() < 0.02)
+            p.y > -0.01 && p.x.abs() < 0.2 && p.z > crease + 0.03 && p.z < top - 0.03
         })
         .collect();
     assert!(!behind.is_empty(), "the fold hides no node of this model");
     for &i in &behind {
-        assert_eq!(fit.visibility[i], [Visibility::Hidden; 2], "node {} at {:?}, registered at {:?}", i + 1, truth[i], fit.nodes[i]);
+        assert_eq!(
+            fit.visibility[i],
+            [Visibility::Hidden; 2],
+            "node {} at {:?}, registered at {:?}",
+            i + 1,
+            truth[i],
+            fit.nodes[i]
+        );
     }
-    // The hem, folded up to the flap's top, faces the cameras.
+    // The hem, folded up to the flap's top edge, faces the cameras.
     for i in 9..12 {
         assert_eq!(fit.visibility[i][0], Visibility::Seen, "node {}", i + 1);
     }
 
     // Turned away, the garment is out of both views.
-    let away: Vec<Point3> = truth.iter().map(|p| p + Vector3::new(5.0, 0.0, 0.0)).collect();
+    let away: Vec<Point3> = truth
+        .iter()
+        .map(|p| p + Vector3::new(5.0, 0.0, 0.0))
+        .collect();
     let fit = register(
         &look,
         [&regions[0], &regions[1]],
@@ -191,7 +200,11 @@ fn a_node_behind_a_fold_is_hidden_and_one_outside_the_image_out_of_view() {
         &RegisterParams::default(),
     )
     .unwrap();
-    assert!(fit.visibility.iter().all(|v| *v == [Visibility::OutOfView; 2]));
+    assert!(
+        fit.visibility
+            .iter()
+            .all(|v| *v == [Visibility::OutOfView; 2])
+    );
 }
 
 #[test]
@@ -208,5 +221,8 @@ fn a_shape_of_another_model_is_refused() {
         &RegisterParams::default(),
     )
     .unwrap_err();
-    assert_eq!(error.to_string(), format!("the shape has 5 nodes, the garment model {}", truth.len()));
+    assert_eq!(
+        error.to_string(),
+        format!("the shape has 5 nodes, the garment model {}", truth.len())
+    );
 }
