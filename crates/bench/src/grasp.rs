@@ -63,6 +63,9 @@ struct GraspResult {
     caught_distance_m: Option<Real>,
     /// Whether the grasp was carried out in the cell.
     executed: bool,
+    /// With depth: the decided shape's target and the registered one, each
+    /// from the true target, metres.
+    registration_m: Option<[Real; 2]>,
     plan_seconds: Real,
 }
 
@@ -278,6 +281,16 @@ fn measure(
         caught,
         caught_distance_m,
         executed: execute,
+        registration_m: match &plan.depth {
+            drape_grasp::DepthSource::Registered {
+                predicted,
+                registered,
+                ..
+            } => {
+                Some([predicted, registered].map(|p| (Point3::from(*p) - true_target.world).norm()))
+            }
+            _ => None,
+        },
         plan_seconds,
     };
     if (execute && !caught) || (state_right && point_error_m > CATCH_TOLERANCE_M) {
@@ -427,8 +440,11 @@ pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError
                     .map_err(|e| format!("{hold}: {e}"))?;
                 for (a, path) in attempts.iter().zip(["depth", "outline"]) {
                     if let Attempt::Planned(r) = a {
+                        let registered = r.registration_m.map_or(String::new(), |[p, g]| {
+                            format!(" target {:.1} → {:.1} cm registered", p * 100.0, g * 100.0)
+                        });
                         eprintln!(
-                            "grasp/{name} {:>3}/{take} {hold:<10} {path:<7} {} state {} point {:.1} cm (cloth {:.1} cm) approach {:.0}° → {:.0}° normal {:.0}° {} ({:.1} s)",
+                            "grasp/{name} {:>3}/{take} {hold:<10} {path:<7} {} state {} point {:.1} cm (cloth {:.1} cm){registered} approach {:.0}° → {:.0}° normal {:.0}° {} ({:.1} s)",
                             k + 1,
                             r.target,
                             if r.state_right { "right" } else { "wrong" },
@@ -532,6 +548,24 @@ fn path_figures(
             "caught_pct": wilson(caught, seen.iter().filter(|r| r.executed).count()),
         }),
     );
+    // Where registering took the target, on the right states.
+    let moved: Vec<[Real; 2]> = right.iter().filter_map(|r| r.registration_m).collect();
+    let from_truth =
+        |k: usize| quantile(&moved.iter().map(|m| m[k]).collect::<Vec<_>>(), 0.5) * 100.0;
+    let closer = moved.iter().filter(|m| m[1] < m[0]).count();
+    value.insert(
+        "right_target_from_truth_cm".into(),
+        json!({"n": moved.len(), "decided_shape_median": from_truth(0), "registered_median": from_truth(1), "registered_closer": closer}),
+    );
+    if !moved.is_empty() {
+        let _ = writeln!(
+            rows,
+            "| {name} | {path} | right: the target from the truth | {} | decided shape {:.1} cm, registered {:.1} cm (median); registered nearer in {closer} | | | | | | | |",
+            moved.len(),
+            from_truth(0),
+            from_truth(1)
+        );
+    }
     let hidden = hidden_counts(attempts);
     value.insert("hidden".into(), json!(hidden));
     value.insert("scenes".into(), json!(take));
@@ -546,6 +580,7 @@ fn path_figures(
                 "approach_error_deg": {"model": r.approach_deg[0], "corrected": r.approach_deg[1]},
                 "normal_error_deg": {"model": r.normal_deg[0], "corrected": r.normal_deg[1]},
                 "executed": r.executed, "caught": r.caught, "caught_distance_m": r.caught_distance_m,
+                "target_from_truth_m": r.registration_m.map(|[p, g]| json!({"decided_shape": p, "registered": g})),
             }))
             .collect(),
     );

@@ -220,6 +220,10 @@ pub enum DepthSource {
         /// How far registering moved the target from the decided shape's,
         /// metres.
         moved_m: Real,
+        /// The decided shape's target, placed at the gripper, world metres.
+        predicted: [Real; 3],
+        /// The registered shape's target, world metres.
+        registered: [Real; 3],
         /// The measured points' RMS distance from their plane, metres.
         plane_rms_m: Real,
         /// The left outline pixel's distance from the target's image,
@@ -772,6 +776,8 @@ fn on_observed_cloth(
         right,
         source: DepthSource::Registered {
             moved_m: (target - predicted).norm(),
+            predicted: predicted.coords.into(),
+            registered: target.coords.into(),
             plane_rms_m,
             outline_px,
         },

@@ -212,11 +212,13 @@ pub enum RegisterError {
     Singular,
 }
 
-/// One quadratic term of a round: `weight · |Σ coef·x − target|²`.
-struct Term<'w> {
-    coefficients: &'w [(usize, Real)],
-    target: Vector3,
-    weight: Real,
+/// One quadratic term of a round: a point of the model (`at`, weights over
+/// the nodes) pulled towards `to` with `stiffness`, the energy
+/// `stiffness / 2 · |Σ w x − to|²` (a spring's `at` is its two ends' difference).
+struct Pull {
+    at: Vec<(usize, Real)>,
+    to: Vector3,
+    stiffness: Real,
 }
 
 /// Registers `initial` (the chosen state's nodes placed in the world, the
@@ -261,48 +263,36 @@ pub fn register(
     let used_depth = views.iter().any(|v| !v.points.is_empty());
     let surface = samples(n, &model.triangles);
     let edge = boundary(model, 6);
-    let fixed_terms = fixed_terms(model, anchors, params);
     let mut x = initial.to_vec();
     for round in 0..params.rounds {
         // The reach holds for the first half, so a part far off is drawn
         // in before the near points alone fit the shape.
         let t = (2.0 * round as Real / (params.rounds.max(2) - 1) as Real - 1.0).max(0.0);
         let reach = params.reach_m[0] + (params.reach_m[1] - params.reach_m[0]) * t;
-        let mut owned: Vec<(Vec<(usize, Real)>, Vector3, Real)> = Vec::new();
+        let mut pulls: Vec<Pull> = Vec::new();
         for view in &views {
-            data_terms(view, &x, model, &edge, reach, params, &mut owned);
-            visibility_terms(view, &x, &surface, params, &mut owned);
+            data_terms(view, &x, model, &edge, reach, params, &mut pulls);
+            visibility_terms(view, &x, &surface, params, &mut pulls);
         }
         if round < params.turning_rounds
             && let [anchor] = anchors
         {
-            turn_to_fit(&mut x, &anchor.at, &owned);
+            turn_to_fit(&mut x, &anchor.at, &pulls);
             continue;
         }
-        let springs = spring_terms(model, &x, params.prior_share, params.compression_share);
-        let step: Vec<[(usize, Real); 1]> = (0..n).map(|i| [(i, 1.0)]).collect();
-        let mut terms: Vec<Term> = Vec::new();
-        terms.extend(owned.iter().map(|(c, t, w)| Term {
-            coefficients: c,
-            target: *t,
-            weight: *w,
+        pulls.extend(spring_terms(
+            model,
+            &x,
+            params.prior_share,
+            params.compression_share,
+        ));
+        pulls.extend(fixed_terms(model, anchors, params));
+        pulls.extend(x.iter().enumerate().map(|(i, p)| Pull {
+            at: vec![(i, 1.0)],
+            to: p.coords,
+            stiffness: params.step_n_m,
         }));
-        terms.extend(springs.iter().map(|(c, t, w)| Term {
-            coefficients: c,
-            target: *t,
-            weight: *w,
-        }));
-        terms.extend(fixed_terms.iter().map(|(c, t, w)| Term {
-            coefficients: c,
-            target: *t,
-            weight: *w,
-        }));
-        terms.extend(step.iter().zip(&x).map(|(c, p)| Term {
-            coefficients: c,
-            target: p.coords,
-            weight: params.step_n_m,
-        }));
-        x = solve(n, &terms, &gravity_force(model, params.prior_share))?;
+        x = solve(n, &pulls, &gravity_force(model, params.prior_share))?;
     }
     let visibility = (0..n)
         .map(|i| [0, 1].map(|k| classify(&views[k], &x, model, i, params)))
@@ -336,17 +326,17 @@ fn gravity_force(model: &GarmentModel, share: Real) -> Vec<Vector3> {
 }
 
 /// The anchors' terms, the same every round.
-fn fixed_terms(
-    model: &GarmentModel,
-    anchors: &[Anchor],
-    params: &RegisterParams,
-) -> Vec<(Vec<(usize, Real)>, Vector3, Real)> {
+fn fixed_terms(model: &GarmentModel, anchors: &[Anchor], params: &RegisterParams) -> Vec<Pull> {
     let n = model.nodes.len();
     anchors
         .iter()
         .map(|a| {
             let weights = a.weights.iter().copied().filter(|w| w.0 < n).collect();
-            (weights, a.at.coords, params.anchor_n_m)
+            Pull {
+                at: weights,
+                to: a.at.coords,
+                stiffness: params.anchor_n_m,
+            }
         })
         .collect()
 }
@@ -364,7 +354,7 @@ fn spring_terms(
     x: &[Point3],
     share: Real,
     compression_share: Real,
-) -> Vec<(Vec<(usize, Real)>, Vector3, Real)> {
+) -> Vec<Pull> {
     model
         .springs
         .iter()
@@ -381,12 +371,10 @@ fn spring_terms(
                 (_, true) => (s.rest_length_m, compression_share * s.stiffness_n_m),
                 (_, false) => (s.rest_length_m, s.stiffness_n_m),
             };
-            (weight > 0.0).then(|| {
-                (
-                    vec![(s.a, 1.0), (s.b, -1.0)],
-                    d * (rest / length),
-                    weight * share,
-                )
+            (weight > 0.0).then(|| Pull {
+                at: vec![(s.a, 1.0), (s.b, -1.0)],
+                to: d * (rest / length),
+                stiffness: weight * share,
             })
         })
         .collect()
@@ -421,7 +409,7 @@ fn data_terms(
     edge: &[SurfacePoint],
     reach: Real,
     params: &RegisterParams,
-    terms: &mut Vec<(Vec<(usize, Real)>, Vector3, Real)>,
+    terms: &mut Vec<Pull>,
 ) {
     if !view.points.is_empty() {
         let weight = params.data_n_m / view.points.len() as Real;
@@ -429,7 +417,11 @@ fn data_terms(
             if let Some((weights, d)) = nearest_on_surface(p, x, model)
                 && d <= reach
             {
-                terms.push((weights, p.coords, weight));
+                terms.push(Pull {
+                    at: weights,
+                    to: p.coords,
+                    stiffness: weight,
+                });
             }
         }
     }
@@ -447,7 +439,7 @@ fn outline_terms(
     edge: &[SurfacePoint],
     reach: Real,
     params: &RegisterParams,
-    terms: &mut Vec<(Vec<(usize, Real)>, Vector3, Real)>,
+    terms: &mut Vec<Pull>,
 ) {
     if view.outline.is_empty() {
         return;
@@ -479,7 +471,11 @@ fn outline_terms(
         if let Some(target) = observed::at_depth(view.camera, pixel, z)
             && (target - placed[i].0).norm() <= reach
         {
-            terms.push((edge[i].weights.clone(), target.coords, weight));
+            terms.push(Pull {
+                at: edge[i].weights.clone(),
+                to: target.coords,
+                stiffness: weight,
+            });
         }
     }
 }
@@ -492,7 +488,7 @@ fn visibility_terms(
     x: &[Point3],
     surface: &[SurfacePoint],
     params: &RegisterParams,
-    terms: &mut Vec<(Vec<(usize, Real)>, Vector3, Real)>,
+    terms: &mut Vec<Pull>,
 ) {
     let weight = params.visibility_n_m;
     for s in surface {
@@ -512,7 +508,11 @@ fn visibility_terms(
                 .nearest_in_region(&pixel)
                 .and_then(|q| observed::at_depth(view.camera, &q, z))
             {
-                terms.push((s.weights.clone(), target.coords, weight));
+                terms.push(Pull {
+                    at: s.weights.clone(),
+                    to: target.coords,
+                    stiffness: weight,
+                });
             }
         } else if let Some(d) = view.depth_at(u, v) {
             let to = match z {
@@ -522,7 +522,11 @@ fn visibility_terms(
             };
             let p_cam = view.camera.camera_from_world() * p;
             let onto = view.camera.world_from_camera() * Point3::from(p_cam.coords * (to / z));
-            terms.push((s.weights.clone(), onto.coords, weight));
+            terms.push(Pull {
+                at: s.weights.clone(),
+                to: onto.coords,
+                stiffness: weight,
+            });
         }
     }
 }
@@ -538,11 +542,11 @@ fn near_region(region: &Mask, u: usize, v: usize, slack: usize) -> bool {
 
 /// Turns `x` about `pivot` by the rotation that best takes the terms'
 /// points onto their targets (weighted Kabsch, the pivot fixed).
-fn turn_to_fit(x: &mut [Point3], pivot: &Point3, terms: &[(Vec<(usize, Real)>, Vector3, Real)]) {
+fn turn_to_fit(x: &mut [Point3], pivot: &Point3, terms: &[Pull]) {
     let mut h = nalgebra::Matrix3::<Real>::zeros();
-    for (weights, target, w) in terms {
-        let q: Vector3 = weights.iter().map(|&(i, c)| x[i].coords * c).sum();
-        h += (q - pivot.coords) * (target - pivot.coords).transpose() * *w;
+    for pull in terms {
+        let q: Vector3 = pull.at.iter().map(|&(i, c)| x[i].coords * c).sum();
+        h += (q - pivot.coords) * (pull.to - pivot.coords).transpose() * pull.stiffness;
     }
     let svd = h.svd(true, true);
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
@@ -563,7 +567,7 @@ fn turn_to_fit(x: &mut [Point3], pivot: &Point3, terms: &[(Vec<(usize, Real)>, V
 
 /// The round's shape: the minimiser of the terms' sum less the work of
 /// `force` (gravity), one `nodes × nodes` Cholesky solve for x, y and z.
-fn solve(nodes: usize, terms: &[Term], force: &[Vector3]) -> Result<Vec<Point3>, RegisterError> {
+fn solve(nodes: usize, terms: &[Pull], force: &[Vector3]) -> Result<Vec<Point3>, RegisterError> {
     let mut a = DMatrix::<Real>::zeros(nodes, nodes);
     let mut b = DMatrix::<Real>::zeros(nodes, 3);
     for (i, f) in force.iter().enumerate() {
@@ -571,13 +575,13 @@ fn solve(nodes: usize, terms: &[Term], force: &[Vector3]) -> Result<Vec<Point3>,
             b[(i, c)] += f[c];
         }
     }
-    for term in terms {
-        for &(i, ci) in term.coefficients {
-            for &(j, cj) in term.coefficients {
-                a[(i, j)] += term.weight * ci * cj;
+    for pull in terms {
+        for &(i, ci) in &pull.at {
+            for &(j, cj) in &pull.at {
+                a[(i, j)] += pull.stiffness * ci * cj;
             }
             for c in 0..3 {
-                b[(i, c)] += term.weight * ci * term.target[c];
+                b[(i, c)] += pull.stiffness * ci * pull.to[c];
             }
         }
     }
