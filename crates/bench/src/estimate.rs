@@ -27,6 +27,11 @@
 //! held also at the grasped part at the plan's goal, projected into both
 //! views and compared with the garment region of a pair at 640×480 (the
 //! same pair: the timing is the same work whatever the verdict).
+//! `register_640x480` registers the decided shape to the same pair given
+//! each camera's depth (the painted shape's exact depth);
+//! `grasp_640x480_depth` is the plan with that depth (registration, the
+//! target on the measured cloth), and `look_640x480_depth` the whole look:
+//! estimate, registration and plan.
 
 use std::collections::BTreeMap;
 
@@ -132,12 +137,94 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
             let verify = verify_stage(&views[0], &check, estimator.set(), &model, &planned)
                 .map_err(|e| failed("verify_640x480", e))?;
             out.push(("verify_640x480".into(), time_runs(runs, verify)));
+            // The same pair with each camera's depth (the painted shape's
+            // exact depth): the registration alone, the plan with it, and
+            // the whole look (estimate, registration, plan).
+            let mut deep = views[0].clone();
+            deep.depth = painted_depth(&deep, &set.states[index], &model);
+            let regions = [0, 1].map(|k| check.regions[k].clone());
+            let (Some(left), Some(right)) = (&regions[0], &regions[1]) else {
+                return Err(failed("register_640x480", "no region".into()));
+            };
+            let chosen = check.decision.chosen.as_ref().is_some_and(|c| c.mirrored);
+            let state = &set.states[index];
+            let initial = state.place(&deep.world_from_grip, chosen);
+            let anchors = [drape_register::Anchor {
+                weights: state.held.weights(&model).unwrap_or_default(),
+                at: deep.world_from_grip.translation.vector.into(),
+            }];
+            let register = || {
+                drape_register::register(
+                    &deep,
+                    [left, right],
+                    &model,
+                    &initial,
+                    &anchors,
+                    &params.register,
+                )
+            };
+            register().map_err(|e| failed("register_640x480", e.to_string()))?;
+            out.push(("register_640x480".into(), time_runs(runs, register)));
+            let deep_plan = || {
+                let (set, model) = (estimator.set(), estimator.model());
+                drape_grasp::plan_grasp(&deep, &check, set, model, &params)
+            };
+            out.push(("grasp_640x480_depth".into(), time_runs(runs, deep_plan)));
+            let deep_views = [deep.clone()];
+            let mut whole_estimator =
+                Estimator::new(set.clone(), model.clone(), EstimateParams::default())
+                    .map_err(|e| failed("look_640x480_depth", e.to_string()))?;
+            let whole = || -> Result<(), String> {
+                let estimate = whole_estimator
+                    .estimate(&deep_views)
+                    .map_err(|e| e.to_string())?;
+                let (set, model) = (whole_estimator.set(), whole_estimator.model());
+                drape_grasp::plan_grasp(&deep_views[0], &estimate, set, model, &params)
+                    .map(|_| ())
+                    .or_else(|e| match e {
+                        drape_grasp::GraspError::TargetHidden { .. } => Ok(()),
+                        e => Err(e.to_string()),
+                    })
+            };
+            out.push(("look_640x480_depth".into(), time_runs(runs, whole)));
         }
         for (step, seconds) in steps {
             out.push((format!("{stage}.{step}"), Timing::from_samples(seconds)));
         }
     }
     Ok(out)
+}
+
+/// Each camera's exact depth of `state`'s shape placed at the look's
+/// gripper: what a depth camera would give of the painted garment.
+fn painted_depth(
+    look: &drape_estimate::Observation,
+    state: &drape_predict::PredictedState,
+    model: &GarmentModel,
+) -> [Option<drape_robot::DepthImage>; 2] {
+    let points = state.place_drawn(&look.world_from_grip, false);
+    let triangles = state.drawn_triangles(&model.triangles);
+    [look.rig.left(), look.rig.right()].map(|camera| {
+        let (w, h) = camera.image_size();
+        let pixels: Vec<drape_geom::Point2> = points
+            .iter()
+            .map(|p| {
+                camera
+                    .project(p)
+                    .unwrap_or(drape_geom::Point2::new(Real::NAN, Real::NAN))
+            })
+            .collect();
+        let z: Vec<Real> = points
+            .iter()
+            .map(|p| (camera.camera_from_world() * p).z)
+            .collect();
+        let raster = drape_imaging::rasterize(w as usize, h as usize, &pixels, &z, &triangles);
+        Some(drape_robot::DepthImage::from_fn(w, h, |u, v| {
+            image::Luma([raster
+                .depth_at(u as usize, v as usize)
+                .map_or(f32::NAN, |d| d as f32)])
+        }))
+    })
 }
 
 /// Section VI's work after `plan`: the two-hold expectation and its

@@ -734,7 +734,8 @@ fn register_decided(
 }
 
 /// The registered `target` on the measured cloth: onto the plane of the
-/// depth points about it, then, where the left outline passes near its
+/// depth points about it (about the measured point nearest it, where it
+/// lies off the cloth), then, where the left outline passes near its
 /// image, along that plane onto the outline pixel (a part at an edge is
 /// grasped at the edge). Its right pixel is its projection.
 fn on_observed_cloth(
@@ -747,7 +748,15 @@ fn on_observed_cloth(
     let cameras = [look.rig.left(), look.rig.right()];
     let points = observed_points(look, regions, params.register.points_per_view * 2);
     let towards = cameras[0].centre_in_world();
-    let plane = observed_plane(&points, target, params.snap_radius_m, &towards);
+    // Where the registered shape left the target off the measured cloth,
+    // the nearest measured point stands for it.
+    let nearest = points
+        .iter()
+        .min_by(|a, b| (*a - target).norm().total_cmp(&(*b - target).norm()))
+        .copied();
+    let plane = observed_plane(&points, target, params.snap_radius_m, &towards).or_else(|| {
+        nearest.and_then(|p| observed_plane(&points, &p, params.snap_radius_m, &towards))
+    });
     let (mut point, normal, plane_rms_m) = match plane {
         Some((onto, normal, rms)) => (onto, Some(normal), rms),
         None => (*target, None, Real::NAN),
