@@ -4,8 +4,8 @@
 //! [--prediction P.json] [--look DIR ...] [--single-look]`.
 //!
 //! Depth maps are read and checked (size, type, units) and recorded in
-//! `estimate.json`'s `inputs.depth`, but no stage uses them yet: with or
-//! without them the estimate is the same.
+//! `estimate.json`'s `inputs.depth`. The estimate is the same with or
+//! without them; `drape grasp` registers the decided shape to them.
 //!
 //! Writes `estimate.json` (`drape.estimate/1`), `overlay_left.png`,
 //! `overlay_right.png` (the paper's Fig. 5) and `candidates_left.png`,

@@ -126,7 +126,9 @@ pub struct Observation {
     /// Optional depth per view, from a sensor that measures it (a stereo or
     /// time-of-flight depth camera aligned with that view's camera; see
     /// [`DepthImage`] for the conventions). Either view, both or neither
-    /// may have one; the vision module works without (it reads none yet).
+    /// may have one. The grasp registers the decided shape to it where a
+    /// view has one (`drape-register`); without, every stage works on the
+    /// images alone.
     pub depth: [Option<DepthImage>; 2],
     /// The calibrated rig, in the world.
     pub rig: StereoRig,
