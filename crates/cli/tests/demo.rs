@@ -37,15 +37,23 @@ fn the_demo_writes_every_step_and_its_report() {
         "scene/truth.json",
         "scene/estimate/estimate.json",
         "scene/estimate/overlay_left.png",
-        "scene/grasp/grasp.json",
-        "scene/grasp/grasp_pose.json",
-        "scene/grasp/grasp_left.png",
         "episode/episode.json",
         "episode/report.html",
         "episode/step_01/left.png",
         "report.html",
     ] {
         assert!(dir.join(file).is_file(), "{file} missing");
+    }
+    // The grasp, or the report says why there is none (a target the
+    // registered shape has hidden is not grasped blind).
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    if !report.contains("no grasp: ") {
+        for file in ["grasp.json", "grasp_pose.json", "grasp_left.png"] {
+            assert!(
+                dir.join("scene/grasp").join(file).is_file(),
+                "{file} missing"
+            );
+        }
     }
     let estimate: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("scene/estimate/estimate.json")).unwrap(),

@@ -1,7 +1,7 @@
 //! End to end in the simulated cell (a dev-dependency only: the plan itself
 //! never sees the world): a pullover held at a sleeve, estimated, its grasp
-//! planned from the look alone, then checked against the cell's truth and
-//! executed there.
+//! planned from the look alone (with the cameras' depth and without), then
+//! checked against the cell's truth and executed there.
 
 use drape_estimate::{EstimateParams, Estimator};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
@@ -24,30 +24,46 @@ fn a_planned_grasp_lands_on_the_cloth_and_catches_it() {
     let model = GarmentModel::build(&known).unwrap();
     let mut estimator = Estimator::new(set, model, EstimateParams::default()).unwrap();
     let estimate = estimator.estimate(std::slice::from_ref(&look)).unwrap();
-    let plan = plan_grasp(
-        &look,
-        &estimate,
-        estimator.set(),
-        estimator.model(),
-        &GraspParams::default(),
-    )
-    .unwrap();
+    let plan_of = |look: &drape_robot::Observation| {
+        plan_grasp(
+            look,
+            &estimate,
+            estimator.set(),
+            estimator.model(),
+            &GraspParams::default(),
+        )
+        .unwrap()
+    };
+    // The cell's look has each camera's depth: the decided shape is
+    // registered to it and the target put on the measured cloth. Without
+    // the depth, the point is triangulated on the outline.
+    let plan = plan_of(&look);
     assert!(
-        matches!(plan.depth, DepthSource::Stereo { .. }),
+        matches!(plan.depth, DepthSource::Registered { .. }),
         "{:?}",
         plan.depth
     );
-    // The triangulated point lies on the cloth the cameras see: within a
-    // pixel's depth (2 cm here) of a vertex of the true cloth.
-    let point = Point3::from(plan.point_in_world);
-    let off = cell
-        .world()
-        .sim
-        .x
-        .iter()
-        .map(|p| (p - point).norm())
-        .fold(f64::INFINITY, f64::min);
-    assert!(off < 0.03, "the grasp point is {off} m off the cloth");
+    let mut outline_only = look.clone();
+    outline_only.depth = [None, None];
+    let triangulated = plan_of(&outline_only);
+    assert!(
+        matches!(triangulated.depth, DepthSource::Stereo { .. }),
+        "{:?}",
+        triangulated.depth
+    );
+    // Either point lies on the cloth the cameras see: within 3 cm of a
+    // vertex of the true cloth (its mesh is 1.6 cm).
+    for plan in [&plan, &triangulated] {
+        let point = Point3::from(plan.point_in_world);
+        let off = cell
+            .world()
+            .sim
+            .x
+            .iter()
+            .map(|p| (p - point).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(off < 0.03, "the grasp point is {off} m off the cloth");
+    }
     // The pose the plan gives catches that cloth.
     Robot::move_gripper(&mut cell, Hand::Second, &plan.world_from_grasp).unwrap();
     assert!(
