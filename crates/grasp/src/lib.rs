@@ -237,7 +237,9 @@ pub enum DepthSource {
     },
 }
 
-/// Step V.2: which of the state's two depth mirrors was kept.
+/// Step V.2: which of the state's two depth mirrors was kept: with depth,
+/// the one whose registration fits the measured cloth better; without,
+/// the one whose target lies nearer the triangulated point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MirrorChoice {
     /// Whether the kept shape is the depth mirror.
@@ -346,7 +348,9 @@ pub struct GraspPlan {
     pub uncertainty: Uncertainty,
     /// Checks of the approach.
     pub checks: Checks,
-    /// The decided shape registered to the look, when the look has depth.
+    /// The decided shape registered to the look, when the look has depth:
+    /// of the state and its depth mirror, the one that fits the measured
+    /// cloth better (`mirror` says which).
     pub registration: Option<Registration>,
     /// What the figure draws.
     #[serde(skip)]
@@ -392,16 +396,27 @@ pub fn plan_grasp(
     let triangles = state.drawn_triangles(&model.triangles);
     let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
     let targets = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
-    let chosen_mirror = usize::from(chosen.mirrored);
+    // With depth, both depth mirrors are registered and the one that fits
+    // the measured cloth better is kept: a shape seen from behind puts each
+    // shoulder where the other one is.
+    let mut chosen_mirror = usize::from(chosen.mirrored);
     let registration = match look.depth.iter().any(Option::is_some) {
-        true => Some(register_decided(
-            look,
-            regions,
-            model,
-            &state.held,
-            &shapes[chosen_mirror][..state.nodes.len()],
-            params,
-        )?),
+        true => {
+            let [a, b] = [0, 1].map(|m| {
+                register_decided(
+                    look,
+                    regions,
+                    model,
+                    &state.held,
+                    &shapes[m][..state.nodes.len()],
+                    params,
+                )
+            });
+            let (a, b) = (a?, b?);
+            let fit = |r: &Registration| r.depth_residual_m().unwrap_or(Real::INFINITY);
+            chosen_mirror = usize::from(fit(&b) < fit(&a));
+            Some(if chosen_mirror == 1 { b } else { a })
+        }
         false => None,
     };
     let registered_target = match (&registration, &seen.kind) {
@@ -431,7 +446,16 @@ pub fn plan_grasp(
         )?,
     };
     let point = stereo.point;
-    let mirror = choose_mirror(&targets, &point, chosen.mirrored);
+    let mirror = match registered_target {
+        // The registration chose the mirror: the one that fits the cloth.
+        Some(_) => MirrorChoice {
+            mirrored: chosen_mirror == 1,
+            changed: (chosen_mirror == 1) != chosen.mirrored,
+            distance_m: (targets[chosen_mirror] - point).norm(),
+            other_distance_m: (targets[1 - chosen_mirror] - point).norm(),
+        },
+        None => choose_mirror(&targets, &point, chosen.mirrored),
+    };
     let towards = look.rig.left().centre_in_world();
     let nodes = state.nodes.len();
     // The frame is the registered shape's where there is one, turned to the

@@ -180,6 +180,14 @@ impl Registration {
         Point3::from(self.nodes[index])
     }
 
+    /// The measured points' RMS distance from the registered surface,
+    /// averaged over the views with depth: how well the shape fits the
+    /// cloth. `None` without depth.
+    pub fn depth_residual_m(&self) -> Option<Real> {
+        let rms: Vec<Real> = self.views.iter().filter_map(|v| v.depth_rms_m).collect();
+        (!rms.is_empty()).then(|| rms.iter().sum::<Real>() / rms.len() as Real)
+    }
+
     /// Whether both cameras see node `index`.
     pub fn seen_by_both(&self, index: usize) -> bool {
         self.visibility[index] == [Visibility::Seen; 2]
