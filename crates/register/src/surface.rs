@@ -77,45 +77,15 @@ pub fn boundary(model: &GarmentModel, per_edge: usize) -> Vec<SurfacePoint> {
 }
 
 /// The point of triangle `(a, b, c)` nearest `p`, as barycentric weights
-/// of `a`, `b` and `c` (Ericson, "Real-Time Collision Detection", 5.1.5).
+/// of `a`, `b` and `c`: the cloth's contact search's
+/// (`drape_physics::cloth::contact::closest_point_weights`), with a
+/// collapsed triangle answered by its first corner.
 pub fn closest_on_triangle(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> [Real; 3] {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return [1.0, 0.0, 0.0];
+    let w = drape_physics::cloth::contact::closest_point_weights(p, a, b, c);
+    match w.iter().all(|x| x.is_finite()) {
+        true => w,
+        false => [1.0, 0.0, 0.0],
     }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return [0.0, 1.0, 0.0];
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return [1.0 - v, v, 0.0];
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return [0.0, 0.0, 1.0];
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return [1.0 - w, 0.0, w];
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return [0.0, 1.0 - w, w];
-    }
-    let denom = va + vb + vc;
-    if denom.abs() < Real::EPSILON {
-        // A collapsed triangle: its first corner will do.
-        return [1.0, 0.0, 0.0];
-    }
-    let (v, w) = (vb / denom, vc / denom);
-    [1.0 - v - w, v, w]
 }
 
 #[cfg(test)]
