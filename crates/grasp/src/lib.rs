@@ -791,11 +791,15 @@ fn on_observed_cloth(
         if let Some((edge, distance)) = nearest
             && let Some(ray) = cameras[0].ray(&edge)
         {
+            // The outline pixel's ray onto the plane; a ray that grazes it
+            // would carry the point off the cloth, so the move is kept only
+            // within the plane's own reach.
             let along = ray.direction.vector().dot(&n);
             if along.abs() > 1e-3 {
                 let t = (point - ray.origin).dot(&n) / along;
-                if t > 0.0 {
-                    point = ray.at(t);
+                let onto = ray.at(t);
+                if t > 0.0 && (onto - point).norm() <= params.snap_radius_m {
+                    point = onto;
                     outline_px = Some(distance);
                 }
             }
