@@ -16,6 +16,8 @@
 //!
 //! `cargo run --release -p drape-bench --example rank_by_fit -- SCENES [K]`
 
+mod common;
+
 use std::path::Path;
 
 use drape_estimate::{EstimateParams, Estimator};
@@ -23,7 +25,6 @@ use drape_garment::{GarmentModel, HoldSpec};
 use drape_geom::{Point3, Real, Vector3};
 use drape_predict::{Holds, predict};
 use drape_register::{Anchor, RegisterParams, register};
-use drape_world::depth::{DepthSensorParams, sensor_depth};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -31,56 +32,20 @@ fn main() {
     let k: usize = args.next().map_or(3, |k| k.parse().expect("K is a count"));
     let params = RegisterParams::default();
     for name in ["stiff", "soft"] {
-        let Ok(entries) = std::fs::read_dir(Path::new(&scenes).join(name)) else {
-            continue;
-        };
-        let mut dirs: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-        dirs.sort();
         let (mut scenes_done, mut by_estimate, mut by_fit, mut truth_in_top) = (0, 0, 0, 0);
-        for (seed, scene) in dirs.iter().enumerate() {
-            let Ok(truth) = std::fs::read_to_string(scene.join("truth.json")) else {
+        for (seed, dir) in common::scene_dirs(Path::new(&scenes), name)
+            .iter()
+            .enumerate()
+        {
+            let Ok(common::SavedScene {
+                hold,
+                look,
+                garment: known,
+                ..
+            }) = common::read_scene(dir, seed as u64)
+            else {
                 continue;
             };
-            let truth: serde_json::Value = serde_json::from_str(&truth).unwrap();
-            let hold: HoldSpec = truth["held"]["spec"].as_str().unwrap().parse().unwrap();
-            let mut look = drape_io::scene::read_look(scene).unwrap();
-            for (c, side) in ["left", "right"].into_iter().enumerate() {
-                let exact = ["truth_depth", "depth"]
-                    .iter()
-                    .map(|stem| scene.join(format!("{stem}_{side}.png")))
-                    .find(|p| p.is_file())
-                    .expect("the scene has its exact depth");
-                let size = look.images[c].dimensions();
-                let exact =
-                    drape_io::depth::read_depth(&exact.display().to_string(), size).unwrap();
-                // The renderer's background is no surface: the depth
-                // camera's wall stands there.
-                let exact: Vec<Real> = exact
-                    .as_raw()
-                    .iter()
-                    .map(|&z| {
-                        if z.is_finite() {
-                            Real::from(z)
-                        } else {
-                            Real::INFINITY
-                        }
-                    })
-                    .collect();
-                let camera = [look.rig.left(), look.rig.right()][c];
-                look.depth[c] = Some(
-                    sensor_depth(
-                        &exact,
-                        camera.intrinsics(),
-                        look.rig.baseline_m(),
-                        &DepthSensorParams::default(),
-                        (seed * 2 + c) as u64,
-                    )
-                    .depth,
-                );
-            }
-            let known =
-                drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())
-                    .unwrap();
             let set = predict(&known, Holds::NodesAndMidpoints, true).unwrap();
             let model = GarmentModel::build(&known).unwrap();
             let mut estimator =

@@ -282,9 +282,9 @@ fn measure(
         caught_distance_m,
         executed: execute,
         registration_m: match &plan.depth {
-            drape_grasp::DepthSource::Registered {
-                predicted,
-                registered,
+            drape_grasp::DepthSource::Measured {
+                predicted: Some(predicted),
+                registered: Some(registered),
                 ..
             } => {
                 Some([predicted, registered].map(|p| (Point3::from(*p) - true_target.world).norm()))

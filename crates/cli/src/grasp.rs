@@ -77,9 +77,12 @@ pub fn summary(plan: &drape_grasp::GraspPlan) -> String {
     let p = plan.point_in_world;
     let depth = match &plan.depth {
         DepthSource::Stereo { .. } => "triangulated".to_string(),
-        DepthSource::Registered { moved_m, .. } => format!(
-            "on the measured cloth (the registered shape moved it {:.1} cm)",
-            moved_m * 100.0
+        DepthSource::Measured {
+            from_triangulated_m,
+            ..
+        } => format!(
+            "on the measured cloth ({:.1} cm from the triangulated point)",
+            from_triangulated_m * 100.0
         ),
         DepthSource::Model { why } => format!("model depth ({why})"),
     };

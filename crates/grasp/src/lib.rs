@@ -94,12 +94,15 @@ pub struct GraspParams {
     /// The registration of the decided shape to the look, where the look
     /// has depth.
     pub register: RegisterParams,
-    /// The registered target is moved onto the measured cloth's plane
-    /// fitted to the points within this distance of it, metres.
-    pub snap_radius_m: Real,
-    /// And along that plane onto the left outline where an outline pixel
-    /// lies within this distance of its image, pixels (a part at an edge).
-    pub snap_outline_px: Real,
+    /// With depth, the measured points within this distance of the left
+    /// pixel's ray are the cloth it meets, metres.
+    pub ray_reach_m: Real,
+    /// Of them, those within this depth of the nearest are its front
+    /// layer (the cloth the camera sees there), metres.
+    pub front_layer_m: Real,
+    /// The measured cloth's plane is fitted to the points within this
+    /// distance of the point, metres.
+    pub plane_radius_m: Real,
 }
 
 impl Default for GraspParams {
@@ -116,8 +119,9 @@ impl Default for GraspParams {
             first_gripper_clearance_m: 0.06,
             jaw_half_extent_m: [0.025, 0.025],
             register: RegisterParams::default(),
-            snap_radius_m: 0.04,
-            snap_outline_px: 12.0,
+            ray_reach_m: 0.015,
+            front_layer_m: 0.05,
+            plane_radius_m: 0.04,
         }
     }
 }
@@ -213,22 +217,22 @@ pub enum DepthSource {
         /// has one.
         from_right_next_px: Option<Real>,
     },
-    /// The registered shape's target moved onto the measured cloth: the
-    /// plane of the depth points about it, and along it onto the left
-    /// outline where the part is at an edge.
-    Registered {
-        /// How far registering moved the target from the decided shape's,
+    /// Read off the measured depth: the front layer of the measured cloth
+    /// that the left pixel's ray meets, onto the plane of the measured
+    /// points about it.
+    Measured {
+        /// How far it moved the triangulated point (or the model's depth),
         /// metres.
-        moved_m: Real,
-        /// The decided shape's target, placed at the gripper, world metres.
-        predicted: [Real; 3],
-        /// The registered shape's target, world metres.
-        registered: [Real; 3],
+        from_triangulated_m: Real,
+        /// The measured points near the ray that made its front layer.
+        ray_points: usize,
         /// The measured points' RMS distance from their plane, metres.
         plane_rms_m: Real,
-        /// The left outline pixel's distance from the target's image,
-        /// pixels, when it was moved onto the outline.
-        outline_px: Option<Real>,
+        /// At a part, the decided shape's target, world metres.
+        predicted: Option<[Real; 3]>,
+        /// At a part, the registered shape's target (the one whose
+        /// visibility was checked), world metres.
+        registered: Option<[Real; 3]>,
     },
     /// The model's target depth on the left pixel's ray.
     Model {
@@ -237,9 +241,8 @@ pub enum DepthSource {
     },
 }
 
-/// Step V.2: which of the state's two depth mirrors was kept: with depth,
-/// the one whose registration fits the measured cloth better; without,
-/// the one whose target lies nearer the triangulated point.
+/// Step V.2: which of the state's two depth mirrors was kept: the one
+/// whose target lies nearer the grasp point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MirrorChoice {
     /// Whether the kept shape is the depth mirror.
@@ -350,7 +353,8 @@ pub struct GraspPlan {
     pub checks: Checks,
     /// The decided shape registered to the look, when the look has depth:
     /// of the state and its depth mirror, the one that fits the measured
-    /// cloth better (`mirror` says which).
+    /// cloth better. Its visibility of the target decides whether the
+    /// target is hidden; it does not place the point.
     pub registration: Option<Registration>,
     /// What the figure draws.
     #[serde(skip)]
@@ -419,6 +423,7 @@ pub fn plan_grasp(
         }
         false => None,
     };
+    // A target the registered shape hides is not grasped blind.
     let registered_target = match (&registration, &seen.kind) {
         (Some(r), PointKind::TargetPart { node, part }) => {
             let i = (*node as usize - 1).min(state.nodes.len() - 1);
@@ -433,41 +438,31 @@ pub fn plan_grasp(
         }
         _ => None,
     };
-    let stereo = match registered_target {
-        Some(target) => on_observed_cloth(look, regions, &target, &targets[chosen_mirror], params)?,
-        None => grasp_point(
-            look,
-            regions,
-            left_px,
-            seen.pixels[1],
-            &targets,
-            chosen_mirror,
-            params,
-        )?,
-    };
+    // The point is Section V's: the outline pixel the estimate named,
+    // matched and triangulated. The registered shape does not move it: it
+    // fits the measured cloth as well from starts whose targets lie 3 to
+    // 35 cm apart (docs/figures.md), so it cannot say where the part is.
+    // With depth, the pixel's depth is read off the measured cloth.
+    let mut stereo = grasp_point(
+        look,
+        regions,
+        left_px,
+        seen.pixels[1],
+        &targets,
+        chosen_mirror,
+        params,
+    )?;
+    if registration.is_some() {
+        let predicted = registered_target.map(|_| targets[chosen_mirror]);
+        stereo = on_measured_cloth(look, regions, stereo, predicted, registered_target, params);
+    }
     let point = stereo.point;
-    let mirror = match registered_target {
-        // The registration chose the mirror: the one that fits the cloth.
-        Some(_) => MirrorChoice {
-            mirrored: chosen_mirror == 1,
-            changed: (chosen_mirror == 1) != chosen.mirrored,
-            distance_m: (targets[chosen_mirror] - point).norm(),
-            other_distance_m: (targets[1 - chosen_mirror] - point).norm(),
-        },
-        None => choose_mirror(&targets, &point, chosen.mirrored),
-    };
+    let mirror = choose_mirror(&targets, &point, chosen.mirrored);
     let towards = look.rig.left().centre_in_world();
     let nodes = state.nodes.len();
-    // The frame is the registered shape's where there is one, turned to the
-    // measured cloth's normal.
-    let registered_shape: Option<Vec<Point3>> = registration
-        .as_ref()
-        .filter(|_| registered_target.is_some())
-        .map(|r| (0..nodes).map(|i| r.node(i)).collect());
-    let shape = match &registered_shape {
-        Some(nodes) => nodes,
-        None => &shapes[usize::from(mirror.mirrored)],
-    };
+    // The frame is the model's, turned to the measured cloth's normal where
+    // there is depth.
+    let shape = &shapes[usize::from(mirror.mirrored)];
     let mut model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
     if let Some(normal) = stereo.normal {
         model_frame = frame::with_normal(&model_frame, &normal).unwrap_or(model_frame);
@@ -757,71 +752,74 @@ fn register_decided(
     )?)
 }
 
-/// The registered `target` on the measured cloth: onto the plane of the
-/// depth points about it (about the measured point nearest it, where it
-/// lies off the cloth), then, where the left outline passes near its
-/// image, along that plane onto the outline pixel (a part at an edge is
-/// grasped at the edge). Its right pixel is its projection.
-fn on_observed_cloth(
+/// The stereo point's depth read off the measured cloth: the measured
+/// points within [`GraspParams::ray_reach_m`] of the left pixel's ray, the
+/// front layer of them (the cloth the camera sees along it), and the ray
+/// onto the plane of the points about their median. Unchanged where the
+/// ray meets no measured cloth. `predicted` and `registered` are the
+/// decided and registered shapes' targets, reported.
+fn on_measured_cloth(
     look: &Observation,
     regions: [&Mask; 2],
-    target: &Point3,
-    predicted: &Point3,
+    stereo: StereoPoint,
+    predicted: Option<Point3>,
+    registered: Option<Point3>,
     params: &GraspParams,
-) -> Result<StereoPoint, GraspError> {
+) -> StereoPoint {
     let cameras = [look.rig.left(), look.rig.right()];
-    let points = observed_points(look, regions, params.register.points_per_view * 2);
-    let towards = cameras[0].centre_in_world();
-    // Where the registered shape left the target off the measured cloth,
-    // the nearest measured point stands for it.
-    let nearest = points
-        .iter()
-        .min_by(|a, b| (*a - target).norm().total_cmp(&(*b - target).norm()))
-        .copied();
-    let plane = observed_plane(&points, target, params.snap_radius_m, &towards).or_else(|| {
-        nearest.and_then(|p| observed_plane(&points, &p, params.snap_radius_m, &towards))
-    });
-    let (mut point, normal, plane_rms_m) = match plane {
-        Some((onto, normal, rms)) => (onto, Some(normal), rms),
-        None => (*target, None, Real::NAN),
+    let Some(ray) = cameras[0].ray(&stereo.left) else {
+        return stereo;
     };
-    let mut outline_px = None;
-    if let (Some(n), Some(pixel)) = (normal, cameras[0].project(&point)) {
-        let nearest = point::nearest_outline_pixel(regions[0], &pixel, params.snap_outline_px);
-        if let Some((edge, distance)) = nearest
-            && let Some(ray) = cameras[0].ray(&edge)
-        {
-            // The outline pixel's ray onto the plane; a ray that grazes it
-            // would carry the point off the cloth, so the move is kept only
-            // within the plane's own reach.
-            let along = ray.direction.vector().dot(&n);
-            if along.abs() > 1e-3 {
-                let t = (point - ray.origin).dot(&n) / along;
-                let onto = ray.at(t);
-                if t > 0.0 && (onto - point).norm() <= params.snap_radius_m {
-                    point = onto;
-                    outline_px = Some(distance);
+    let points = observed_points(look, regions, params.register.points_per_view * 4);
+    let direction = ray.direction.vector();
+    let mut along: Vec<Real> = points
+        .iter()
+        .filter_map(|q| {
+            let t = (q - ray.origin).dot(&direction);
+            let off = ((q - ray.origin) - direction * t).norm();
+            (t > 0.0 && off <= params.ray_reach_m).then_some(t)
+        })
+        .collect();
+    along.sort_by(Real::total_cmp);
+    let Some(&front) = along.first() else {
+        return stereo;
+    };
+    let layer: Vec<Real> = along
+        .into_iter()
+        .take_while(|&t| t <= front + params.front_layer_m)
+        .collect();
+    let on_ray = ray.at(layer[layer.len() / 2]);
+    let towards = cameras[0].centre_in_world();
+    let (point, normal, plane_rms_m) =
+        match observed_plane(&points, &on_ray, params.plane_radius_m, &towards) {
+            Some((onto, normal, rms)) => {
+                // The ray onto the plane; a ray grazing it would carry the
+                // point off the cloth, so the plane's point is kept only
+                // within the plane's own reach.
+                let across = direction.dot(&normal);
+                let t = (onto - ray.origin).dot(&normal) / across;
+                let hit = ray.at(t);
+                match across.abs() > 1e-3 && (hit - on_ray).norm() <= params.plane_radius_m {
+                    true => (hit, Some(normal), rms),
+                    false => (on_ray, Some(normal), rms),
                 }
             }
-        }
-    }
-    let left = cameras[0].project(&point).ok_or(GraspError::NoRay)?;
-    let right = cameras[1].project(&point).unwrap_or(left);
-    Ok(StereoPoint {
-        point,
-        left,
-        right,
-        source: DepthSource::Registered {
-            moved_m: (target - predicted).norm(),
-            predicted: predicted.coords.into(),
-            registered: target.coords.into(),
+            None => (on_ray, None, Real::NAN),
+        };
+    StereoPoint {
+        left: cameras[0].project(&point).unwrap_or(stereo.left),
+        right: cameras[1].project(&point).unwrap_or(stereo.right),
+        source: DepthSource::Measured {
+            from_triangulated_m: (point - stereo.point).norm(),
+            ray_points: layer.len(),
             plane_rms_m,
-            outline_px,
+            predicted: predicted.map(|p| p.coords.into()),
+            registered: registered.map(|p| p.coords.into()),
         },
-        along: Vector2::x(),
-        curve: Vec::new(),
+        point,
         normal,
-    })
+        ..stereo
+    }
 }
 
 /// V.4's result.

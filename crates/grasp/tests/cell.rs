@@ -34,12 +34,12 @@ fn a_planned_grasp_lands_on_the_cloth_and_catches_it() {
         )
         .unwrap()
     };
-    // The cell's look has each camera's depth: the decided shape is
-    // registered to it and the target put on the measured cloth. Without
-    // the depth, the point is triangulated on the outline.
+    // The cell's look has each camera's depth: the named outline point's
+    // depth is read off the measured cloth. Without the depth, the point
+    // is triangulated on the outline.
     let plan = plan_of(&look);
     assert!(
-        matches!(plan.depth, DepthSource::Registered { .. }),
+        matches!(plan.depth, DepthSource::Measured { .. }),
         "{:?}",
         plan.depth
     );
