@@ -37,6 +37,11 @@ struct Row {
     /// Per start (mirror, turn about the vertical): target error, depth
     /// residual, outline residual.
     starts: Vec<(Real, Real, Real)>,
+    /// The target seen in the left view, by: the plan (not refused as
+    /// hidden); the placed shape's own surface, estimate's mirror; the
+    /// same, the mirror whose placed shape fits the depth better; the
+    /// registered shape's by the depth readings, each mirror.
+    seen_by: Option<[bool; 5]>,
 }
 
 fn study(dir: &Path, seed: u64) -> Option<Row> {
@@ -139,6 +144,64 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
     };
     let mut outline_look = scene.look.clone();
     outline_look.depth = [None, None];
+    let seen_by = match (&kind, &estimate.regions) {
+        (PointKind::TargetPart { node, .. }, [Some(l), Some(r)]) => {
+            let chosen = estimate.decision.chosen.as_ref()?;
+            let state = &estimator.set().states[chosen.index];
+            let model = estimator.model();
+            let n = state.nodes.len();
+            let weights = chosen.held.weights(model).ok()?;
+            let i = *node as usize - 1;
+            let mut own = [false; 2];
+            let mut fit = [0.0; 2];
+            let mut registered = [false; 2];
+            for (k, m) in [chosen.mirrored, !chosen.mirrored].into_iter().enumerate() {
+                let placed = state.place(&scene.look.world_from_grip, m);
+                let at = Point3::from(
+                    weights
+                        .iter()
+                        .map(|&(i, w)| placed[i].coords * w)
+                        .sum::<drape_geom::Vector3>(),
+                );
+                let anchors = [Anchor {
+                    weights: weights.clone(),
+                    at,
+                }];
+                let still = RegisterParams {
+                    rounds: 0,
+                    ..RegisterParams::default()
+                };
+                let z =
+                    register(&outline_look, [l, r], model, &placed[..n], &anchors, &still).ok()?;
+                own[k] = z.visibility[i][0] == drape_register::Visibility::Seen;
+                let d =
+                    register(&scene.look, [l, r], model, &placed[..n], &anchors, &still).ok()?;
+                fit[k] = d
+                    .initial_views
+                    .iter()
+                    .filter_map(|v| v.depth_rms_m)
+                    .sum::<Real>();
+                let g = register(
+                    &scene.look,
+                    [l, r],
+                    model,
+                    &placed[..n],
+                    &anchors,
+                    &RegisterParams::default(),
+                )
+                .ok()?;
+                registered[k] = g.visibility[i][0] == drape_register::Visibility::Seen;
+            }
+            Some([
+                !matches!(depth, Err(true)),
+                own[0],
+                own[usize::from(fit[1] < fit[0])],
+                registered[0],
+                registered[1],
+            ])
+        }
+        _ => None,
+    };
     let outline_plan = plan(&outline_look).ok();
     let outline = outline_plan.as_ref().map(|p| error(p.point_in_world));
     // The outline path's left pixel, its point read off the measured depth.
@@ -218,6 +281,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         outline,
         on_depth,
         starts,
+        seen_by,
     })
 }
 
@@ -338,6 +402,29 @@ fn main() {
             quantile(errors.clone(), 0.9) * 100.0,
             within(&errors, 0.03),
             errors.len()
+        );
+    }
+    for (c, name) in [
+        "the plan",
+        "placed shape, estimate's mirror",
+        "placed shape, mirror fitting depth",
+        "registered, estimate's mirror",
+        "registered, other mirror",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let judged: Vec<(bool, bool)> = rows
+            .iter()
+            .filter_map(|r| r.seen_by.map(|s| (r.right_seen, s[c])))
+            .collect();
+        let count = |t: bool, s: bool| judged.iter().filter(|&&j| j == (t, s)).count();
+        println!(
+            "  seen by {name:<36}: seen targets called seen {}/{}, hidden called hidden {}/{}",
+            count(true, true),
+            count(true, true) + count(true, false),
+            count(false, false),
+            count(false, false) + count(false, true)
         );
     }
     let hidden: Vec<&Row> = rows.iter().filter(|r| r.right_hidden).collect();

@@ -48,6 +48,7 @@ pub fn run_episode<R: Robot>(
         turns_at_known: 0,
         matched: false,
         rejected: Vec::new(),
+        unsure: Vec::new(),
         actions: 0,
         looks: 0,
         steps: Vec::new(),
@@ -91,6 +92,8 @@ struct Controller<'a, R: Robot> {
     matched: bool,
     /// States a verdict rejected at the present hold.
     rejected: Vec<HoldSpec>,
+    /// States a verdict was unsure of at the present hold.
+    unsure: Vec<HoldSpec>,
     actions: usize,
     looks: usize,
     steps: Vec<Step>,
@@ -250,6 +253,7 @@ impl<R: Robot> Controller<'_, R> {
         if set.states.is_empty() {
             // Every state was rejected here: start afresh.
             self.rejected.clear();
+            self.unsure.clear();
             round.step.why = "every state was rejected at this hold; starting afresh".into();
             return Ok(None);
         }
@@ -379,9 +383,23 @@ impl<R: Robot> Controller<'_, R> {
         let verdict = self.verify(round, estimate, set, plan, node)?;
         let decision = verdict.as_ref().map(|v| v.decision);
         round.step.verdict = verdict;
-        if decision == Some(Decision::Rejected) {
-            self.undo(round, estimate)?;
-            return Ok(None);
+        match decision {
+            Some(Decision::Confirmed) => {}
+            Some(Decision::Rejected) => {
+                self.undo(round, estimate, true)?;
+                return Ok(None);
+            }
+            // Unsure is not yes, nor is a verdict that could not be formed:
+            // letting go on it would make an unverified hold the known one.
+            // Undone, and looked at from another side; a state left unsure
+            // twice at this hold is struck out as a rejected one is.
+            Some(Decision::Unsure) | None => {
+                let state = estimate.decision.chosen.as_ref().map(|c| c.held);
+                let again = state.is_some_and(|s| self.unsure.contains(&s));
+                self.unsure.extend(state);
+                self.undo(round, estimate, again)?;
+                return self.turn(round).map(|_| None);
+            }
         }
         if self.known.is_some() {
             round.step.why = "the second shoulder is held: done".into();
@@ -500,9 +518,15 @@ impl<R: Robot> Controller<'_, R> {
             .collect()
     }
 
-    /// Opens the grasping gripper after a rejected verdict and strikes the
-    /// state out.
-    fn undo(&mut self, round: &mut Round, estimate: &StateEstimate) -> Result<(), EpisodeError> {
+    /// Opens the grasping gripper after a verdict that did not confirm the
+    /// grasp, and strikes the state out when `strike` (a rejection, or a
+    /// second unsure verdict).
+    fn undo(
+        &mut self,
+        round: &mut Round,
+        estimate: &StateEstimate,
+        strike: bool,
+    ) -> Result<(), EpisodeError> {
         let free = self.holder.other();
         self.robot.open(free).map_err(robot_error)?;
         self.act(
@@ -511,17 +535,40 @@ impl<R: Robot> Controller<'_, R> {
                 hand: hand_name(free),
             },
         );
-        if let Some(chosen) = &estimate.decision.chosen {
+        let rejected = round
+            .step
+            .verdict
+            .as_ref()
+            .is_some_and(|v| v.decision == Decision::Rejected);
+        if strike && let Some(chosen) = &estimate.decision.chosen {
             self.rejected.push(chosen.held);
         }
-        round.step.why = match self.known.take() {
+        round.step.why = match (rejected, self.known) {
             // The hold the controller believed it had made is what the
             // verdict doubts: from here the hold is estimated again.
-            Some(node) => format!(
-                "the verdict rejected the known hold {}: undone; estimating the hold again",
-                HoldSpec::Node(node)
-            ),
-            None => "the verdict rejected the state: undone, and struck out".into(),
+            (true, Some(node)) => {
+                self.known = None;
+                format!(
+                    "the verdict rejected the known hold {}: undone; estimating the hold again",
+                    HoldSpec::Node(node)
+                )
+            }
+            (true, None) => "the verdict rejected the state: undone, and struck out".into(),
+            (false, _) => match (&round.step.verdict, strike) {
+                (Some(_), false) => {
+                    "the verdict is unsure: undone, not let go on; looking from another side".into()
+                }
+                (Some(_), true) => {
+                    "the verdict is unsure again for this state: undone, and struck out".into()
+                }
+                (None, _) => format!(
+                    "{}; undone, not let go on",
+                    match round.step.why.is_empty() {
+                        true => "no verdict",
+                        false => round.step.why.as_str(),
+                    }
+                ),
+            },
         };
         Ok(())
     }
@@ -541,6 +588,7 @@ impl<R: Robot> Controller<'_, R> {
         self.known = known;
         self.turns_at_known = 0;
         self.rejected.clear();
+        self.unsure.clear();
         if let (Some(presentation), Some(now)) =
             (self.presentation, self.robot.gripper_pose(self.holder))
         {

@@ -30,12 +30,16 @@
 //!    compared with the new look ([`drape_verify`]). A rejected verdict is
 //!    never acted on: the free gripper opens (the garment hangs as before),
 //!    the state is struck out, and the next round estimates again; a
-//!    rejection while the hold was known makes it unknown again. A grasp
-//!    of the lowest point has nothing to verify.
-//! 5. **Release.** Otherwise the old holder lets go and the new one brings
-//!    the garment back where the cameras saw it first. With the second
-//!    shoulder confirmed instead, the episode is done: both shoulders held,
-//!    the grippers apart by the shoulders' distance.
+//!    rejection while the hold was known makes it unknown again. Unsure is
+//!    not yes, nor is a verdict that could not be formed: the grasp is
+//!    undone too and the holder turns for another view; a state left
+//!    unsure twice at a hold is struck out. A grasp of the lowest point has
+//!    nothing to verify (the hold is unknown from there).
+//! 5. **Release.** Only on a confirmed verdict the old holder lets go and
+//!    the new one brings the garment back where the cameras saw it first,
+//!    so a known hold is always a verified one. With the second shoulder
+//!    confirmed instead, the episode is done: both shoulders held, the
+//!    grippers apart by the shoulders' distance.
 //!
 //! An action is a turn, a grasp (approach, close and carry), an undo or a
 //! release. No round begins, and no turn starts, once

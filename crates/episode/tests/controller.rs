@@ -289,3 +289,71 @@ fn the_budget_ends_an_episode_cleanly() {
     }
     assert!(robot.holds[0]);
 }
+
+#[test]
+fn an_unsure_verdict_is_undone_and_never_released_on() {
+    // A verdict that can neither confirm nor reject: the painted look is
+    // the model's own, but the thresholds leave every R in between.
+    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let shoulder = model.part("left_shoulder").unwrap().index();
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(shoulder), true);
+    let vision = Vision {
+        verify: VerifyParams {
+            confirm_overlap: 2.01,
+            reject_overlap: 0.0,
+            ..VerifyParams::default()
+        },
+        ..robot.vision()
+    };
+    let params = EpisodeParams {
+        max_actions: 8,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    let unsure: Vec<_> = episode
+        .steps
+        .iter()
+        .filter(|s| s.verdict.is_some())
+        .collect();
+    assert!(
+        unsure.len() >= 2,
+        "fewer than two grasps verified: {:#?}",
+        episode.steps
+    );
+    for step in &unsure {
+        assert_eq!(
+            step.verdict.as_ref().unwrap().decision,
+            Decision::Unsure,
+            "{step:?}"
+        );
+        assert!(
+            !step
+                .actions
+                .iter()
+                .any(|a| matches!(a, Action::Release { .. })),
+            "released on an unsure verdict: {step:?}"
+        );
+        assert!(
+            step.actions
+                .iter()
+                .any(|a| matches!(a, Action::Undo { .. })),
+            "an unsure grasp kept: {step:?}"
+        );
+        assert!(step.known_hold.is_none(), "{step:?}");
+    }
+    // A state unsure twice at this hold is struck out: none is acted on a
+    // third time.
+    let states: Vec<_> = unsure
+        .iter()
+        .filter_map(|s| s.estimate.as_ref()?.state.clone())
+        .collect();
+    for state in &states {
+        let times = states.iter().filter(|s| *s == state).count();
+        assert!(times <= 2, "{state} acted on {times} times: {states:?}");
+    }
+    assert_ne!(episode.outcome, Outcome::BothShoulders);
+    assert!(
+        robot.holds[0] && !robot.holds[1],
+        "the first gripper keeps the garment"
+    );
+}
