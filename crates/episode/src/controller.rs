@@ -3,7 +3,7 @@
 use drape_estimate::{Estimator, Observation, PointKind, StateEstimate};
 use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
-use drape_grasp::{GraspPlan, plan_grasp};
+use drape_grasp::{GraspError, GraspPlan, plan_grasp};
 use drape_predict::PredictionSet;
 use drape_robot::{Hand, Robot};
 use drape_verify::{Decision, Expectation, Verdict, verify, what_instead};
@@ -49,6 +49,8 @@ pub fn run_episode<R: Robot>(
         matched: false,
         rejected: Vec::new(),
         unsure: Vec::new(),
+        hidden_turns: 0,
+        given_up: Vec::new(),
         actions: 0,
         looks: 0,
         steps: Vec::new(),
@@ -94,6 +96,10 @@ struct Controller<'a, R: Robot> {
     rejected: Vec<HoldSpec>,
     /// States a verdict was unsure of at the present hold.
     unsure: Vec<HoldSpec>,
+    /// Turns at this hold for the target the plan found hidden.
+    hidden_turns: usize,
+    /// Targets given up at this hold: they stayed hidden.
+    given_up: Vec<String>,
     actions: usize,
     looks: usize,
     steps: Vec<Step>,
@@ -158,9 +164,38 @@ impl<R: Robot> Controller<'_, R> {
             &self.vision.grasp,
         ) {
             Ok(plan) => plan,
+            Err(GraspError::TargetHidden { part, .. }) if self.known.is_none() => {
+                // Sought from other sides, up to a bound; then the other
+                // shoulder or the lowest point instead.
+                round.estimate = Some(estimate);
+                self.hidden_turns += 1;
+                if self.hidden_turns > self.params.max_hidden_turns {
+                    self.hidden_turns = 0;
+                    self.given_up.push(part.clone());
+                    let instead = match self.targets().first() {
+                        Some(other) => format!("the {other} or the lowest point"),
+                        None => "the lowest point".into(),
+                    };
+                    round.step.why = format!(
+                        "the {part} stayed hidden through {} turns: taking {instead} instead",
+                        self.params.max_hidden_turns
+                    );
+                    return Ok(None);
+                }
+                round.step.why = format!(
+                    "the {part} is hidden: turning to show it ({} of {} turns)",
+                    self.hidden_turns, self.params.max_hidden_turns
+                );
+                return self.turn(round).map(|_| None);
+            }
             Err(e) => {
                 round.step.why = format!("no grasp: {e}");
                 round.estimate = Some(estimate);
+                if let (Some(node), GraspError::TargetHidden { .. }) = (self.known, &e) {
+                    // Holding a shoulder, the other one hidden: the turns
+                    // of a known hold, doubted after as many.
+                    return self.turn_at_known(round, node);
+                }
                 return self.turn(round).map(|_| None);
             }
         };
@@ -172,21 +207,10 @@ impl<R: Robot> Controller<'_, R> {
         {
             round.estimate = Some(estimate);
             round.plan = Some(plan);
-            if self.turns_at_known >= self.params.max_turns_at_known {
-                // Seen from three sides, the other shoulder never showed.
-                round.step.why = format!(
-                    "the other shoulder never showed at the known hold {}: estimating the hold again",
-                    HoldSpec::Node(node)
-                );
-                self.known = None;
-                self.turns_at_known = 0;
-                return Ok(None);
-            }
             // Holding a shoulder, the lowest point would give it up: look
             // from another side for the other shoulder first.
             round.step.why = "the other shoulder is not graspable from here".into();
-            self.turns_at_known += 1;
-            return self.turn(round).map(|_| None);
+            return self.turn_at_known(round, node);
         }
         if self.budget_spent() {
             round.step.why = "the budget was spent before the grasp".into();
@@ -198,6 +222,28 @@ impl<R: Robot> Controller<'_, R> {
         round.estimate = Some(estimate);
         round.plan = Some(plan);
         Ok(outcome)
+    }
+
+    /// A turn at the known hold `node` for a view of the other shoulder,
+    /// or, after [`EpisodeParams::max_turns_at_known`] of them, the hold
+    /// doubted and estimated again.
+    fn turn_at_known(
+        &mut self,
+        round: &mut Round,
+        node: NodeId,
+    ) -> Result<Option<Outcome>, EpisodeError> {
+        if self.turns_at_known >= self.params.max_turns_at_known {
+            // Seen from three sides, the other shoulder never showed.
+            round.step.why = format!(
+                "the other shoulder never showed at the known hold {}: estimating the hold again",
+                HoldSpec::Node(node)
+            );
+            self.known = None;
+            self.turns_at_known = 0;
+            return Ok(None);
+        }
+        self.turns_at_known += 1;
+        self.turn(round).map(|_| None)
     }
 
     /// The prediction set this round matches: the known hold's states, or
@@ -219,12 +265,14 @@ impl<R: Robot> Controller<'_, R> {
         }
     }
 
-    /// The shoulders still to take: the other one when one is held.
+    /// The shoulders still to take: the other one when one is held, less
+    /// those that stayed hidden at this hold (none left: the lowest point).
     fn targets(&self) -> Vec<String> {
         let names = SHOULDERS.iter().zip(self.shoulders);
         names
             .filter(|&(_, node)| Some(node) != self.known)
             .map(|(name, _)| name.to_string())
+            .filter(|name| !self.given_up.contains(name))
             .collect()
     }
 
@@ -234,7 +282,7 @@ impl<R: Robot> Controller<'_, R> {
         round: &mut Round,
     ) -> Result<Option<StateEstimate>, EpisodeError> {
         let mut params = drape_estimate::EstimateParams {
-            targets: self.targets(),
+            targets: Some(self.targets()),
             ..self.vision.estimate.clone()
         };
         if self.known.is_some() {
@@ -589,6 +637,8 @@ impl<R: Robot> Controller<'_, R> {
         self.turns_at_known = 0;
         self.rejected.clear();
         self.unsure.clear();
+        self.hidden_turns = 0;
+        self.given_up.clear();
         if let (Some(presentation), Some(now)) =
             (self.presentation, self.robot.gripper_pose(self.holder))
         {

@@ -17,7 +17,10 @@
 //!    ([`drape_estimate::EstimateParams::min_best_r`]) is asked until an
 //!    estimate first decides, not after a regrasp.
 //! 2. **Plan.** The next point is a shoulder when one is graspable, else
-//!    the lowest point. With a shoulder already held, the lowest point would
+//!    the lowest point. A shoulder the plan finds hidden behind cloth is
+//!    not grasped blind: the holder turns to show it, and after
+//!    [`EpisodeParams::max_hidden_turns`] turns the controller takes the
+//!    other shoulder or the lowest point instead; the step says which. With a shoulder already held, the lowest point would
 //!    throw that away, so the controller turns and looks again first; after
 //!    [`EpisodeParams::max_turns_at_known`] such turns without the other
 //!    shoulder, the known hold is doubted and estimated again.
@@ -95,6 +98,10 @@ pub struct EpisodeParams {
     /// sides seen, 90° apart at the ends). A hold believed a shoulder that
     /// never shows the other one is likely another part.
     pub max_turns_at_known: usize,
+    /// Turns at a hold for a target the plan found hidden before the
+    /// controller takes the other shoulder or the lowest point instead: 2
+    /// (three sides seen).
+    pub max_hidden_turns: usize,
 }
 
 impl Default for EpisodeParams {
@@ -105,6 +112,7 @@ impl Default for EpisodeParams {
             turn_rad: 45f64.to_radians(),
             max_turns_per_round: 1,
             max_turns_at_known: 2,
+            max_hidden_turns: 2,
         }
     }
 }

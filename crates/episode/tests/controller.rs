@@ -7,11 +7,12 @@ use drape_camera::{StereoRig, StereoRigSpec};
 use drape_episode::{Action, EpisodeParams, Outcome, Vision, run_episode};
 use drape_estimate::{EstimateParams, Observation};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
-use drape_geom::{Matrix3, Point3, Pose, Rotation, Vector3};
+use drape_geom::{Matrix3, Point2, Point3, Pose, Rotation, Vector3};
 use drape_grasp::GraspParams;
+use drape_imaging::rasterize;
 use drape_physics::spring_model::HangParams;
 use drape_predict::{Holds, PredictionSet, predict};
-use drape_robot::{Hand, Robot};
+use drape_robot::{DepthImage, Hand, Robot};
 use drape_verify::{Decision, Expectation, VerifyParams};
 use image::{Rgb, RgbImage};
 
@@ -48,6 +49,9 @@ struct ScriptedRobot {
     hanging: usize,
     after: AfterGrasp,
     catches: bool,
+    /// Whether the looks have depth, and with it a flap of cloth this far
+    /// in front of each shoulder, metres.
+    flap_m: Option<f32>,
     holds: [bool; 2],
     poses: [Option<Pose>; 2],
     actions: Vec<String>,
@@ -66,6 +70,7 @@ impl ScriptedRobot {
             hanging,
             after,
             catches,
+            flap_m: None,
             holds: [true, false],
             poses: [Some(first_grip()), None],
             actions: Vec::new(),
@@ -136,7 +141,37 @@ impl Robot for ScriptedRobot {
                 false => Rgb([128, 128, 128]),
             })
         });
-        Ok(Observation::new(images, rig, self.poses[0].unwrap()))
+        let mut look = Observation::new(images, rig.clone(), self.poses[0].unwrap());
+        if let Some(flap) = self.flap_m {
+            look.depth = [rig.left(), rig.right()].map(|camera| {
+                let (w, h) = camera.image_size();
+                let from_world = camera.camera_from_world();
+                let in_camera: Vec<Point3> = shape
+                    .points_in_world
+                    .iter()
+                    .map(|p| from_world * p)
+                    .collect();
+                let pixels: Vec<Point2> = in_camera
+                    .iter()
+                    .map(|q| camera.project_from_camera_frame(q).unwrap())
+                    .collect();
+                let depths: Vec<f64> = in_camera.iter().map(|q| q.z).collect();
+                let raster = rasterize(w as usize, h as usize, &pixels, &depths, &shape.triangles);
+                let shoulders = ["left_shoulder", "right_shoulder"]
+                    .map(|part| pixels[self.model.part(part).unwrap().index()]);
+                Some(DepthImage::from_fn(w, h, |u, v| {
+                    let Some(z) = raster.depth_at(u as usize, v as usize) else {
+                        return image::Luma([0.0]);
+                    };
+                    let at = Point2::new(u as f64, v as f64);
+                    image::Luma([match shoulders.iter().any(|s| (s - at).norm() < 60.0) {
+                        true => z as f32 - flap,
+                        false => z as f32,
+                    }])
+                }))
+            });
+        }
+        Ok(look)
     }
 
     fn gripper_pose(&self, hand: Hand) -> Option<Pose> {
@@ -356,4 +391,51 @@ fn an_unsure_verdict_is_undone_and_never_released_on() {
         robot.holds[0] && !robot.holds[1],
         "the first gripper keeps the garment"
     );
+}
+
+#[test]
+fn a_hidden_shoulder_is_sought_by_turning_then_given_up() {
+    // Cloth lies in front of both shoulders in every look: the plan
+    // refuses each as hidden; the holder turns for it a bounded number of
+    // times, then takes the other shoulder, and last the lowest point.
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
+    robot.flap_m = Some(0.12);
+    let mut vision = robot.vision();
+    // The painted shape is the model's own, so the registration need not
+    // reach far; so the flap, a disc of readings in the air, is not taken
+    // for the shoulders' cloth.
+    vision.grasp.register.reach_m = [0.05, 0.05];
+    let params = EpisodeParams {
+        max_actions: 8,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    let whys: Vec<&str> = episode.steps.iter().map(|s| s.why.as_str()).collect();
+    let hidden = whys
+        .iter()
+        .filter(|w| w.contains("is hidden: turning"))
+        .count();
+    let given_up: Vec<&&str> = whys
+        .iter()
+        .filter(|w| w.contains("stayed hidden"))
+        .collect();
+    assert!(hidden >= 2, "{whys:#?}");
+    assert!(!given_up.is_empty(), "{whys:#?}");
+    // Each give-up follows max_hidden_turns turns for that part.
+    let first = whys
+        .iter()
+        .position(|w| w.contains("stayed hidden"))
+        .unwrap();
+    assert_eq!(first, params.max_hidden_turns, "{whys:#?}");
+    // A part given up is not aimed at again at this hold.
+    let part = given_up[0]
+        .strip_prefix("the ")
+        .and_then(|w| w.split(' ').next())
+        .unwrap();
+    for step in &episode.steps[first + 1..] {
+        if let Some(grasp) = &step.grasp {
+            assert_ne!(grasp.target, part, "{whys:#?}");
+        }
+    }
+    assert!(robot.holds[0]);
 }

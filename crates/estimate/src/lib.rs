@@ -173,10 +173,7 @@ impl Estimator {
             .map_err(|e| EstimateError::Prediction(e.to_string()))?
             .into_iter()
             .collect();
-        let names = match params.targets.is_empty() {
-            true => default_targets(model.style),
-            false => params.targets.clone(),
-        };
+        let names = (params.targets.clone()).unwrap_or_else(|| default_targets(model.style));
         let targets = names
             .into_iter()
             .map(|name| match model.part(&name) {

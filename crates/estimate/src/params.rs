@@ -45,8 +45,9 @@ pub struct EstimateParams {
     /// How many ranked candidates the consistency check may try: 3, as in the
     /// paper (the true state was always within the first three).
     pub consistency_tries: usize,
-    /// Parts to hold next, by name (the style's default if empty).
-    pub targets: Vec<String>,
+    /// Parts to hold next, by name: the style's default when `None`; with
+    /// none named, the next point is the lowest point.
+    pub targets: Option<Vec<String>>,
     /// Softmax temperature of the posterior over the holds, in units of R
     /// summed over the views: it is the decision's confidence, and the
     /// extended procedure's ranking. 0.25, the maximum-likelihood fit (when
@@ -96,7 +97,7 @@ impl Default for EstimateParams {
             consistency_radius: 0.06,
             consistency_min_iou: 0.5,
             consistency_tries: 3,
-            targets: Vec::new(),
+            targets: None,
             confidence_temperature: 0.25,
             edge_depth_weight: 10.0,
             min_best_r: 1.35,

@@ -690,7 +690,7 @@ fn the_extended_procedure_waives_the_check_at_the_lowest_point_of_a_surface_only
     let strict = |procedure| EstimateParams {
         consistency_min_iou: 1.01,
         procedure,
-        targets: vec!["left_shoulder".into()],
+        targets: Some(vec!["left_shoulder".into()]),
         ..Default::default()
     };
     let mut waived = 0;
