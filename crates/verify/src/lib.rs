@@ -28,6 +28,10 @@
 //! Nothing here reads the simulated cell: an [`Observation`] is what a
 //! real robot gives.
 
+pub mod held;
+
+pub use held::{HeldJudgement, HeldScore, what_is_held};
+
 use drape_camera::Camera;
 use drape_estimate::region::{boundary_pixels, view_region};
 use drape_estimate::{Observation, RegionParams};
@@ -180,6 +184,10 @@ pub struct VerifyParams {
     /// less far, than the expectation by more than this fraction rejects:
     /// 1.5 (2.5 times).
     pub height_tolerance: Real,
+    /// What is held ([`held::what_is_held`]): the target must beat every
+    /// rival's R by this much to be confirmed, and a rival beating it by
+    /// this much rejects it.
+    pub held_margin: Real,
 }
 
 impl Default for VerifyParams {
@@ -189,6 +197,7 @@ impl Default for VerifyParams {
             confirm_overlap: 1.3,
             reject_overlap: 0.9,
             height_tolerance: 1.5,
+            held_margin: 0.05,
         }
     }
 }

@@ -164,3 +164,63 @@ fn contour_distance_of_a_shifted_square_is_the_shift() {
     let empty = drape_imaging::Mask::new(100, 100);
     assert!(contour_distance(&square(20), &empty).is_infinite());
 }
+
+/// What is held, judged among every node the second gripper could hold.
+fn judge_held(setup: &Setup, look: &Observation, target: &str) -> drape_verify::HeldJudgement {
+    let model = &setup.model;
+    let target = model.part(target).unwrap().index();
+    let weights = setup.state.held.weights(model).unwrap();
+    let rivals = drape_verify::held::rivals(model, target, &weights);
+    assert!(!rivals.contains(&target));
+    assert!(
+        !rivals.contains(&model.part("left_hem_corner").unwrap().index()),
+        "the first gripper's node is no rival"
+    );
+    let at = first_grip() * Point3::origin() + Vector3::x() * 0.4;
+    drape_verify::what_is_held(
+        look,
+        model,
+        &setup.state,
+        false,
+        &first_grip(),
+        &at,
+        target,
+        &rivals,
+        &HangParams::default(),
+        &VerifyParams::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_grasp_of_the_target_wins_over_its_rivals() {
+    let setup = held_at_hem();
+    let look = look_at(&setup.expect("right_shoulder"));
+    let judged = judge_held(&setup, &look, "right_shoulder");
+    // The look is the target's own expectation: R 2, and every rival's
+    // shape differs from it.
+    assert!(judged.target.r > 1.99, "{judged:#?}");
+    assert!(
+        judged.margin >= VerifyParams::default().held_margin,
+        "{judged:#?}"
+    );
+    assert_eq!(judged.decision, Decision::Confirmed, "{}", judged.reason);
+    assert_eq!(judged.believed.part.as_deref(), Some("right_shoulder"));
+    // Best first.
+    assert!(judged.rivals.windows(2).all(|w| w[0].r >= w[1].r));
+}
+
+#[test]
+fn a_grasp_of_another_part_is_named_for_what_it_holds() {
+    // Aimed at the right shoulder, the gripper holds the right cuff.
+    let setup = held_at_hem();
+    let look = look_at(&setup.expect("right_cuff"));
+    let judged = judge_held(&setup, &look, "right_shoulder");
+    assert_eq!(judged.decision, Decision::Rejected, "{}", judged.reason);
+    assert_eq!(
+        judged.believed.part.as_deref(),
+        Some("right_cuff"),
+        "{judged:#?}"
+    );
+    assert!(judged.margin < 0.0);
+}
