@@ -9,6 +9,11 @@
 //! one-hold shapes are, so a grasp 10 cm or 60 cm off may look no worse.
 //! Rivals share that error: the question becomes which of them the look
 //! resembles most, not whether one of them resembles it enough.
+//!
+//! Measured in the cell (`cargo run --release -p drape-bench --example
+//! held_study`, docs/figures.md), silhouettes alone do not answer it yet:
+//! grasps of the right shoulder lost to a rival by 0.3 to 0.5 in R, so the
+//! controller does not act on this judgement.
 
 use drape_estimate::Observation;
 use drape_garment::GarmentModel;
