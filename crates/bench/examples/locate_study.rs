@@ -23,6 +23,10 @@ use drape_predict::{Holds, predict};
 use drape_register::{Anchor, RegisterParams, observed_plane, observed_points, register};
 use rayon::prelude::*;
 
+/// One registration start's target error (m), depth residual (m) and
+/// outline residual (px).
+type Start = (Real, Real, Real);
+
 /// One scene's two plans, against the truth.
 struct Row {
     line: String,
@@ -36,7 +40,7 @@ struct Row {
     on_depth: Option<(Real, Real)>,
     /// Per start (mirror, turn about the vertical): target error, depth
     /// residual, outline residual.
-    starts: Vec<(Real, Real, Real)>,
+    starts: Vec<Start>,
     /// The target seen in the left view, by: the plan (not refused as
     /// hidden); the placed shape's own surface, estimate's mirror; the
     /// same, the mirror whose placed shape fits the depth better; the
@@ -368,15 +372,14 @@ fn main() {
         reg.iter().filter(|r| r[1] < r[0]).count(),
         reg.len()
     );
-    let starts: Vec<&Vec<(Real, Real, Real)>> = seen
+    let starts: Vec<&Vec<Start>> = seen
         .iter()
         .map(|r| &r.starts)
         .filter(|s| s.len() == 8)
         .collect();
-    let pick = |f: &dyn Fn(&[(Real, Real, Real)]) -> Real| -> Vec<Real> {
-        starts.iter().map(|s| f(s)).collect()
-    };
-    let best_by = |s: &[(Real, Real, Real)], key: &dyn Fn(&(Real, Real, Real)) -> Real| {
+    let pick =
+        |f: &dyn Fn(&[Start]) -> Real| -> Vec<Real> { starts.iter().map(|s| f(s)).collect() };
+    let best_by = |s: &[Start], key: &dyn Fn(&Start) -> Real| {
         s.iter()
             .min_by(|a, b| key(a).total_cmp(&key(b)))
             .map_or(Real::NAN, |b| b.0)
