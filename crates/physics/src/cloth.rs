@@ -343,8 +343,14 @@ pub struct RelaxParams {
     pub min_step_s: Real,
     /// Step growth factor after a full (unbacktracked) step. Default 1.6.
     pub growth: Real,
-    /// Newton iterations per time step. Default 3.
+    /// Newton iterations per time step, at most. Default 3.
     pub newton_per_step: usize,
+    /// A time step's Newton iterations stop once every free vertex's
+    /// gradient of the incremental potential is below this fraction of the
+    /// mean vertex weight: the step's equations are then solved well within
+    /// what the settle criterion ([`RelaxParams::residual_tol`]) can see.
+    /// Default 0.002, a tenth of it. 0 takes every iteration.
+    pub newton_tol: Real,
     /// Settled when every free vertex is slower than this, m/s. Default
     /// 0.01 (the peers' criterion).
     pub speed_tol_m_s: Real,
@@ -364,6 +370,7 @@ impl Default for RelaxParams {
             min_step_s: 1e-4,
             growth: 1.6,
             newton_per_step: 3,
+            newton_tol: 0.002,
             speed_tol_m_s: 0.01,
             residual_tol: 0.02,
             max_steps: 400,
@@ -892,7 +899,11 @@ impl ClothSim {
         self.x = x;
         let mut line_search = 1.0;
         let mut contact_limited = false;
-        for _ in 0..params.newton_per_step.max(1) {
+        let weight = self.mean_vertex_weight();
+        for iteration in 0..params.newton_per_step.max(1) {
+            if iteration > 0 && self.step_converged(inertia, h, params.newton_tol * weight) {
+                break;
+            }
             let x = std::mem::take(&mut self.x);
             self.assemble(&x, inertia, h, MembraneHessian::Exact)?;
             self.factorizations += 1;
@@ -986,8 +997,6 @@ impl ClothSim {
         self.find_contacts(&x);
         self.energy_gradient_into_workspace(&x);
         self.x = x;
-        let weight =
-            self.cloth.total_mass_kg() / n as Real * self.surroundings.gravity_m_s2.max(1e-9);
         let max_residual = (0..n)
             .filter(|&i| self.pins[i].is_none())
             .map(|i| self.residual_of(i, weight))
@@ -1000,6 +1009,26 @@ impl ClothSim {
             contact_pairs: self.ws.pairs.len(),
             contact_limited,
         })
+    }
+
+    /// The mean vertex weight, N: the scale of the force tolerances.
+    fn mean_vertex_weight(&self) -> Real {
+        self.cloth.total_mass_kg() / self.cloth.n_vertices().max(1) as Real
+            * self.surroundings.gravity_m_s2.max(1e-9)
+    }
+
+    /// Whether every free vertex's gradient of the step's incremental
+    /// potential at the current positions is below `tolerance_n` (newtons):
+    /// the step's equations are solved and a further Newton iteration would
+    /// only refine them. Fills the workspace gradient with ∇E at `self.x`.
+    fn step_converged(&mut self, inertia: Real, h: Real, tolerance_n: Real) -> bool {
+        if tolerance_n <= 0.0 {
+            return false;
+        }
+        let x = std::mem::take(&mut self.x);
+        self.energy_gradient_into_workspace(&x);
+        self.x = x;
+        (0..self.x.len()).all(|i| self.incremental_gradient(i, inertia, h).norm() < tolerance_n)
     }
 
     /// Solves the Newton system `A dx = rhs` (`self.ws.rhs`).
