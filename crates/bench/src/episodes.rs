@@ -32,7 +32,7 @@ use drape_world::{Hand, World, WorldError};
 use serde::Serialize;
 use serde_json::{Value, json};
 
-use crate::{BenchError, Outcome};
+use crate::{BenchError, Outcome, wilson};
 
 /// The tape measure's seed of the benchmark's garments.
 const MEASURE_SEED: u64 = 7000;
@@ -208,6 +208,10 @@ impl Robot for JudgedCell {
     fn open(&mut self, hand: Hand) -> Result<(), WorldError> {
         self.timed(|cell| Robot::open(cell, hand))
     }
+
+    fn clock_s(&self) -> Real {
+        self.cell.clock_s()
+    }
 }
 
 /// The vision module for the measured garment `known` and its set.
@@ -252,6 +256,8 @@ pub struct EpisodeSetup {
     /// The tape measure's seed: the vision module's garment is the true one
     /// with its sizes off by up to [`SceneParams::size_error`], drawn from it.
     pub measure_seed: u64,
+    /// The cell (the default cell unless a test asks for a coarser one).
+    pub scene: SceneParams,
 }
 
 /// An episode run and judged.
@@ -278,7 +284,7 @@ pub fn run_one(
     on_step: impl FnMut(&Step, &StepData),
 ) -> Result<EpisodeRun, String> {
     let start = std::time::Instant::now();
-    let scene = SceneParams::default();
+    let scene = setup.scene;
     let cell =
         Cell::hold(&setup.spec, setup.hold, &scene, setup.seed).map_err(|e| e.to_string())?;
     let mut cell = JudgedCell {
@@ -351,7 +357,7 @@ fn confusion(episode: &Episode, first: &HoldSpec) -> [usize; 4] {
         if step
             .actions
             .iter()
-            .any(|a| matches!(a, Action::Release { .. }))
+            .any(|a| matches!(a.action, Action::Release { .. }))
         {
             break;
         }
@@ -366,12 +372,12 @@ fn grasp_confusion(episode: &Episode, grasps: &[HeldTruth]) -> [usize; 4] {
     let mut counts = [0; 4];
     let mut caught = grasps.iter();
     for step in &episode.steps {
-        for action in &step.actions {
+        for timed in &step.actions {
             let Action::Grasp {
                 target,
                 caught: true,
                 ..
-            } = action
+            } = &timed.action
             else {
                 continue;
             };
@@ -396,43 +402,120 @@ fn grasp_confusion(episode: &Episode, grasps: &[HeldTruth]) -> [usize; 4] {
     counts
 }
 
-/// `drape bench episodes --out D [--holds N]`: `N` seeds per material and
-/// set of first holds (default 50).
-pub fn run(out: &Path, seeds: Option<usize>, predictor: Predictor) -> Result<Outcome, BenchError> {
-    let seeds = seeds.unwrap_or(50);
-    let mut figures = serde_json::Map::new();
-    figures.insert("model".into(), json!(predictor.model.name()));
-    figures.insert("shapes".into(), json!(predictor.shapes));
-    let mut report = format!(
-        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the {} model ({} shapes per \
-         hold), the default controller; success = both shoulders held within 3 cm, spread.\n\n\
-         | material | first holds | episodes | succeeded | actions per success | wall time per episode, median | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
-        predictor.model.name(),
-        predictor.shapes
-    );
-    let mut summary = Vec::new();
-    for (material, name) in [(Material::stiff(), "stiff"), (Material::soft(), "soft")] {
+/// How `drape bench episodes` runs: its size, the vision module's
+/// predictor, the threads, and the cell and controller of every episode.
+#[derive(Clone, Debug)]
+pub struct EpisodesConfig {
+    /// Seeds per material and per set of first holds. Default 50 (200
+    /// episodes, BENCHMARKS.md).
+    pub seeds: usize,
+    /// The vision module's prediction model and shapes.
+    pub predictor: Predictor,
+    /// Episodes run at once, one a thread. Default one per core. The
+    /// figures do not depend on it (each episode is its own cell, seeded).
+    pub threads: usize,
+    /// The cell of every episode. Default the default cell.
+    pub scene: SceneParams,
+    /// The controller's budget and choices. Default the default controller.
+    pub episode: EpisodeParams,
+}
+
+impl Default for EpisodesConfig {
+    fn default() -> Self {
+        EpisodesConfig {
+            seeds: 50,
+            predictor: Predictor::default(),
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            scene: SceneParams::default(),
+            episode: EpisodeParams::default(),
+        }
+    }
+}
+
+/// The sets of first holds: near the hem, and anywhere.
+const FIRST_HOLDS: [(bool, &str); 2] = [(true, "near_hem"), (false, "anywhere")];
+/// The materials.
+const MATERIALS: [&str; 2] = ["stiff", "soft"];
+
+/// One episode of the benchmark, before it runs.
+struct Planned {
+    material: usize,
+    set: usize,
+    setup: EpisodeSetup,
+}
+
+/// `drape bench episodes --out D [--seeds N]`: `config.seeds` seeds per
+/// material and set of first holds, `config.threads` episodes at a time,
+/// with a progress line and the time left on stderr.
+pub fn run(out: &Path, config: &EpisodesConfig) -> Result<Outcome, BenchError> {
+    let stage = |what: String| {
+        move |reason: String| BenchError::Stage {
+            stage: format!("episodes/{what}"),
+            reason,
+        }
+    };
+    let mut specs = Vec::new();
+    let mut sets = Vec::new();
+    let mut planned = Vec::new();
+    for (m, name) in MATERIALS.iter().enumerate() {
         let spec = GarmentSpec {
-            material,
+            material: Material::preset(name).map_err(|e| stage(name.to_string())(e.to_string()))?,
             ..GarmentSpec::with_defaults(Style::Pullover)
         };
-        let garment = GarmentModel::build(&spec).map_err(|e| BenchError::Stage {
-            stage: format!("episodes/{name}"),
-            reason: e.to_string(),
-        })?;
-        for (near_hem, set_name) in [(true, "near_hem"), (false, "anywhere")] {
-            let set = EpisodeSet {
-                material: name,
-                first_holds: set_name,
-                near_hem,
-                seeds,
-                predictor,
-            };
-            let result = run_set(out, &spec, &garment, &set)?;
-            let _ = writeln!(report, "{}", result.1);
-            summary.push(format!("{name}/{set_name}: {}", result.2));
-            figures.insert(format!("{name}_{set_name}"), result.0);
+        let model =
+            GarmentModel::build(&spec).map_err(|e| stage(name.to_string())(e.to_string()))?;
+        // One tape measurement per garment, as a user measures theirs once:
+        // every episode of a material has the same measured garment, and
+        // its set is made once, before the episodes run.
+        let known = spec
+            .perturbed(config.scene.size_error, MEASURE_SEED)
+            .map_err(|e| stage(name.to_string())(e.to_string()))?;
+        sets.push(prediction_set(&known, config.predictor).map_err(stage(name.to_string()))?);
+        for (s, &(near_hem, _)) in FIRST_HOLDS.iter().enumerate() {
+            for k in 0..config.seeds {
+                let seed = 7000 + k as u64 + if near_hem { 0 } else { 500 };
+                planned.push(Planned {
+                    material: m,
+                    set: s,
+                    setup: EpisodeSetup {
+                        spec: spec.clone(),
+                        hold: first_hold(&model, seed, near_hem),
+                        seed,
+                        measure_seed: MEASURE_SEED,
+                        scene: config.scene,
+                    },
+                });
+            }
+        }
+        specs.push(spec);
+    }
+    let runs = run_parallel(out, &planned, &sets, config)?;
+    let mut figures = serde_json::Map::new();
+    figures.insert("model".into(), json!(config.predictor.model.name()));
+    figures.insert("shapes".into(), json!(config.predictor.shapes));
+    let mut report = format!(
+        "The closed loop in the cell (BENCHMARKS.md, `episodes`): the {} model ({} shapes per \
+         hold), the default controller; success = both shoulders held within 3 cm, spread. \
+         Intervals are 95 % (Wilson's). Robot time: what a real robot would take (the cell's \
+         clock: motions at 30 cm/s and 1 rad/s, 0.5 s to close or open the jaws, the cloth's \
+         settles); compute: this machine's wall time per episode.\n\n\
+         | material | first holds | episodes | succeeded | 95 % interval | actions per success | robot time, median / p90 | compute, median / p90 | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        config.predictor.model.name(),
+        config.predictor.shapes
+    );
+    let mut summary = Vec::new();
+    for (m, name) in MATERIALS.iter().enumerate() {
+        for (s, &(_, set_name)) in FIRST_HOLDS.iter().enumerate() {
+            let of_set: Vec<(&Planned, &EpisodeRun)> = planned
+                .iter()
+                .zip(&runs)
+                .filter(|(p, _)| p.material == m && p.set == s)
+                .collect();
+            let (value, row, line) = set_figures(name, set_name, &of_set);
+            let _ = writeln!(report, "{row}");
+            summary.push(format!("{name}/{set_name}: {line}"));
+            figures.insert(format!("{name}_{set_name}"), value);
         }
     }
     Ok(Outcome {
@@ -442,105 +525,132 @@ pub fn run(out: &Path, seeds: Option<usize>, predictor: Predictor) -> Result<Out
     })
 }
 
-/// One row of the benchmark: a material, a set of first holds, a model.
-struct EpisodeSet<'a> {
-    material: &'a str,
-    first_holds: &'a str,
-    near_hem: bool,
-    seeds: usize,
-    predictor: Predictor,
+/// Runs every planned episode, `config.threads` at a time, in a pool of
+/// its own; the runs come back in the planned order whatever the threads.
+/// A failed episode's record goes to `failures/<material>_<set>_<seed>.json`.
+fn run_parallel(
+    out: &Path,
+    planned: &[Planned],
+    sets: &[PredictionSet],
+    config: &EpisodesConfig,
+) -> Result<Vec<EpisodeRun>, BenchError> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads.max(1))
+        .build()
+        .map_err(|e| BenchError::Stage {
+            stage: "episodes".into(),
+            reason: format!("cannot start {} threads: {e}", config.threads),
+        })?;
+    let start = std::time::Instant::now();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = planned.len();
+    pool.install(|| {
+        planned
+            .par_iter()
+            .map(|p| {
+                let (name, set_name) = (MATERIALS[p.material], FIRST_HOLDS[p.set].1);
+                let seed = p.setup.seed;
+                let set = &sets[p.material];
+                let run = run_one(&p.setup, &config.episode, |_| Ok(set.clone()), |_, _| {})
+                    .map_err(|reason| BenchError::Stage {
+                        stage: format!("episodes/{name}/{set_name}/seed {seed}"),
+                        reason,
+                    })?;
+                let finished = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                let elapsed = start.elapsed().as_secs_f64();
+                let left = elapsed / finished as Real * (total - finished) as Real;
+                eprintln!(
+                    "episodes {finished:>3}/{total} ({:.0} min, about {:.0} min left): {name}/{set_name} seed {seed} {:<10} {} in {} actions, {:.0} s computing, {:.0} s robot: {}",
+                    elapsed / 60.0,
+                    left / 60.0,
+                    p.setup.hold.to_string(),
+                    if run.judgement.success { "succeeded" } else { "failed" },
+                    run.episode.actions,
+                    run.seconds,
+                    run.episode.robot_s,
+                    outcome_text(&run)
+                );
+                if !run.judgement.success {
+                    let path = out.join(format!("failures/{name}_{set_name}_{seed}.json"));
+                    if let Some(parent) = path.parent() {
+                        let _ = std::fs::create_dir_all(parent);
+                    }
+                    let record = json!({"setup": episode_record(&p.setup, &run), "episode": run.episode});
+                    let _ = std::fs::write(
+                        &path,
+                        serde_json::to_string_pretty(&record).unwrap_or_default(),
+                    );
+                }
+                Ok(run)
+            })
+            .collect()
+    })
 }
 
-fn run_set(
-    out: &Path,
-    spec: &GarmentSpec,
-    model: &GarmentModel,
-    set: &EpisodeSet,
-) -> Result<(Value, String, String), BenchError> {
-    let (name, set_name, near_hem, seeds) =
-        (set.material, set.first_holds, set.near_hem, set.seeds);
-    let mut runs = Vec::new();
-    let mut per_episode = Vec::new();
+/// The median and the 90th percentile (nearest rank) of `values`.
+fn median_p90(mut values: Vec<Real>) -> [Real; 2] {
+    if values.is_empty() {
+        return [Real::NAN; 2];
+    }
+    values.sort_by(Real::total_cmp);
+    let rank =
+        |q: Real| values[((q * values.len() as Real).ceil() as usize).clamp(1, values.len()) - 1];
+    [values[values.len() / 2], rank(0.9)]
+}
+
+/// One row of the benchmark (a material, a set of first holds): its
+/// figures, its report row and its summary.
+fn set_figures(
+    name: &str,
+    set_name: &str,
+    runs: &[(&Planned, &EpisodeRun)],
+) -> (Value, String, String) {
     let mut confusion_total = [0usize; 4];
     let mut grasp_total = [0usize; 4];
-    for k in 0..seeds {
-        let seed = 7000 + k as u64 + if near_hem { 0 } else { 500 };
-        let setup = EpisodeSetup {
-            spec: spec.clone(),
-            hold: first_hold(model, seed, near_hem),
-            seed,
-            // One tape measurement per garment, as a user measures theirs
-            // once: the cloth model's set then takes its minutes once.
-            measure_seed: MEASURE_SEED,
-        };
-        let predict_set = |known: &GarmentSpec| prediction_set(known, set.predictor);
-        let run =
-            run_one(&setup, &EpisodeParams::default(), predict_set, |_, _| {}).map_err(|e| {
-                BenchError::Stage {
-                    stage: format!("episodes/{name}/{set_name}/seed {seed}"),
-                    reason: e,
-                }
-            })?;
-        let c = confusion(&run.episode, &setup.hold);
+    for (p, run) in runs {
+        let c = confusion(&run.episode, &p.setup.hold);
         let g = grasp_confusion(&run.episode, &run.grasps);
         for i in 0..4 {
             confusion_total[i] += c[i];
             grasp_total[i] += g[i];
         }
-        eprintln!(
-            "episodes/{name}/{set_name} {:>3}/{seeds} {:<10} {} in {} actions, {:.0} s: {}",
-            k + 1,
-            setup.hold.to_string(),
-            if run.judgement.success {
-                "succeeded"
-            } else {
-                "failed"
-            },
-            run.episode.actions,
-            run.seconds,
-            outcome_text(&run)
-        );
-        per_episode.push(episode_record(&setup, &run));
-        if !run.judgement.success {
-            let path = out.join(format!("failures/{name}_{set_name}_{seed}.json"));
-            if let Some(parent) = path.parent() {
-                let _ = std::fs::create_dir_all(parent);
-            }
-            let record = json!({"setup": episode_record(&setup, &run), "episode": run.episode});
-            let _ = std::fs::write(
-                &path,
-                serde_json::to_string_pretty(&record).unwrap_or_default(),
-            );
-        }
-        runs.push(run);
     }
-    let succeeded: Vec<&EpisodeRun> = runs.iter().filter(|r| r.judgement.success).collect();
-    let actions_per_success = match succeeded.len() {
+    let succeeded = runs.iter().filter(|(_, r)| r.judgement.success).count();
+    let actions_per_success = match succeeded {
         0 => None,
-        n => Some(succeeded.iter().map(|r| r.episode.actions).sum::<usize>() as Real / n as Real),
+        n => Some(
+            runs.iter()
+                .filter(|(_, r)| r.judgement.success)
+                .map(|(_, r)| r.episode.actions)
+                .sum::<usize>() as Real
+                / n as Real,
+        ),
     };
-    let mut seconds: Vec<Real> = runs.iter().map(|r| r.seconds).collect();
-    seconds.sort_by(Real::total_cmp);
-    let median_s = seconds.get(seconds.len() / 2).copied().unwrap_or(0.0);
+    let [robot_median, robot_p90] =
+        median_p90(runs.iter().map(|(_, r)| r.episode.robot_s).collect());
+    let [compute_median, compute_p90] = median_p90(runs.iter().map(|(_, r)| r.seconds).collect());
+    let [lo, hi] = wilson(succeeded, runs.len());
     let [caught, wrong, rejected_right, right] = confusion_total;
     let [g_caught, g_wrong, g_rejected, g_right] = grasp_total;
     let text = format!(
-        "| {name} | {set_name} | {} | {} | {} | {median_s:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
+        "| {name} | {set_name} | {} | {succeeded} | {lo:.0}–{hi:.0} % | {} | {robot_median:.0} / {robot_p90:.0} s | {compute_median:.0} / {compute_p90:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
         runs.len(),
-        succeeded.len(),
         actions_per_success.map_or("–".into(), |a| format!("{a:.1}"))
     );
     let value = json!({
         "runs": runs.len(),
-        "succeeded": succeeded.len(),
+        "succeeded": succeeded,
+        "success_interval_95_pct": [lo, hi],
         "actions_per_success": actions_per_success,
-        "wall_time_per_episode_s": median_s,
+        "robot_time_s": {"median": robot_median, "p90": robot_p90},
+        "compute_time_s": {"median": compute_median, "p90": compute_p90},
         "verification_by_state": {"wrong_caught": caught, "wrong_acted_on": wrong, "right_rejected": rejected_right, "right_verified": right},
         "verification_by_grasp": {"wrong_caught": g_caught, "wrong_acted_on": g_wrong, "right_rejected": g_rejected, "right_verified": g_right},
-        "episodes": per_episode,
+        "episodes": runs.iter().map(|(p, r)| episode_record(&p.setup, r)).collect::<Vec<_>>(),
     });
-    let line = format!("{}/{} succeeded", succeeded.len(), runs.len());
-    Ok((value, text, line))
+    let line = format!("{succeeded}/{} succeeded", runs.len());
+    (value, text, line)
 }
 
 /// One episode's line in `bench.json`.
@@ -552,6 +662,7 @@ fn episode_record(setup: &EpisodeSetup, run: &EpisodeRun) -> Value {
         "outcome": run.episode.outcome,
         "actions": run.episode.actions,
         "looks": run.episode.looks,
+        "robot_s": run.episode.robot_s,
         "seconds": run.seconds,
         "cell_seconds": run.cell_seconds,
         "judgement": run.judgement,
@@ -581,6 +692,7 @@ pub fn speed_stages() -> Result<Vec<(String, crate::Timing)>, BenchError> {
         hold: HoldSpec::Node(drape_geom::NodeId(10)),
         seed: 1,
         measure_seed: 1,
+        scene: SceneParams::default(),
     };
     let spring_set = |known: &GarmentSpec| prediction_set(known, Predictor::default());
     let run =

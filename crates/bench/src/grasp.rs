@@ -38,7 +38,7 @@ use drape_world::cell::Cell;
 use drape_world::scene::{SceneParams, SceneTruth, SurfaceTruth};
 use serde_json::{Value, json};
 
-use crate::{BenchError, Outcome};
+use crate::{BenchError, Outcome, wilson};
 
 /// Caught within this distance of the true target, flat metres, counts.
 const CATCH_TOLERANCE_M: Real = 0.03;
@@ -376,20 +376,6 @@ fn figures_of(results: &[&GraspResult]) -> (Value, String) {
         pct(caught)
     );
     (value, text)
-}
-
-/// A share's 95 % interval (Wilson's), percent.
-fn wilson(k: usize, n: usize) -> [Real; 2] {
-    if n == 0 {
-        return [Real::NAN; 2];
-    }
-    let (z, n_f, p) = (1.96, n as Real, k as Real / n as Real);
-    let centre = (p + z * z / (2.0 * n_f)) / (1.0 + z * z / n_f);
-    let half = z * (p * (1.0 - p) / n_f + z * z / (4.0 * n_f * n_f)).sqrt() / (1.0 + z * z / n_f);
-    [
-        100.0 * (centre - half).max(0.0),
-        100.0 * (centre + half).min(1.0),
-    ]
 }
 
 /// The median's 95 % interval from the order statistics (the binomial's

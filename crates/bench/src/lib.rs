@@ -8,6 +8,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use drape_geom::Real;
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
@@ -114,6 +115,20 @@ impl Timing {
     }
 }
 
+/// A share's 95 % interval (Wilson's), percent.
+pub(crate) fn wilson(k: usize, n: usize) -> [Real; 2] {
+    if n == 0 {
+        return [Real::NAN; 2];
+    }
+    let (z, n_f, p) = (1.96, n as Real, k as Real / n as Real);
+    let centre = (p + z * z / (2.0 * n_f)) / (1.0 + z * z / n_f);
+    let half = z * (p * (1.0 - p) / n_f + z * z / (4.0 * n_f * n_f)).sqrt() / (1.0 + z * z / n_f);
+    [
+        100.0 * (centre - half).max(0.0),
+        100.0 * (centre + half).min(1.0),
+    ]
+}
+
 /// Runs `f` `runs` times (after one warm-up) and returns the statistics.
 pub fn time_runs<T>(runs: usize, mut f: impl FnMut() -> T) -> Timing {
     std::hint::black_box(f());
@@ -154,8 +169,11 @@ pub struct Options {
     /// garment hangs in shapes no parameter was tuned on: a held-out run.
     pub ruffled: bool,
     /// `grasp`: only the first this many holds of each material;
-    /// `episodes`: this many seeds per material and set of first holds.
+    /// `episodes`: this many seeds per material and set of first holds
+    /// (default 50).
     pub holds: Option<usize>,
+    /// `episodes`: episodes run at once (default one per core).
+    pub threads: Option<usize>,
     /// `episodes`: the prediction model of the vision module; `paper` and
     /// `episodes`: its shapes per hold.
     pub predictor: drape_predict::Predictor,
@@ -170,7 +188,16 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out, options)?,
         Protocol::Grasp => grasp::run(out, options.holds)?,
-        Protocol::Episodes => episodes::run(out, options.holds, options.predictor)?,
+        Protocol::Episodes => {
+            let defaults = episodes::EpisodesConfig::default();
+            let config = episodes::EpisodesConfig {
+                seeds: options.holds.unwrap_or(defaults.seeds),
+                predictor: options.predictor,
+                threads: options.threads.unwrap_or(defaults.threads),
+                ..defaults
+            };
+            episodes::run(out, &config)?
+        }
     };
     let machine = machine_description();
     let mut bench = Map::new();

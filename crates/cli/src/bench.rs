@@ -26,9 +26,17 @@ pub struct Args {
     #[arg(long)]
     ruffle: bool,
     /// `grasp`: the first N holds of each material (all 59 by default);
-    /// `episodes`: N seeds per material and set of first holds (default 50).
+    /// `episodes`: its older name of `--seeds`.
     #[arg(long, allow_negative_numbers = true)]
     holds: Option<usize>,
+    /// `episodes` only: N seeds per material and set of first holds
+    /// (default 50: 200 episodes).
+    #[arg(long, allow_negative_numbers = true)]
+    seeds: Option<usize>,
+    /// `episodes` only: episodes run at once (default one per core; the
+    /// figures are the same for any number).
+    #[arg(long, allow_negative_numbers = true)]
+    threads: Option<usize>,
     /// `episodes` only: the vision module's prediction model, spring (the
     /// paper's) or cloth (minutes to predict each material's garment, once:
     /// kept in the prediction cache).
@@ -44,11 +52,13 @@ pub struct Args {
 pub fn run(args: Args) -> Result<String> {
     use drape_bench::Protocol::{Episodes, Grasp, Paper};
     // Each protocol-specific option and the protocols it belongs to.
-    let specific: [(&str, bool, &[drape_bench::Protocol]); 6] = [
+    let specific: [(&str, bool, &[drape_bench::Protocol]); 8] = [
         ("--scenes", args.scenes.is_some(), &[Paper]),
         ("--ceiling", args.ceiling, &[Paper]),
         ("--ruffle", args.ruffle, &[Paper]),
         ("--holds", args.holds.is_some(), &[Grasp, Episodes]),
+        ("--seeds", args.seeds.is_some(), &[Episodes]),
+        ("--threads", args.threads.is_some(), &[Episodes]),
         ("--model", args.model.is_some(), &[Episodes]),
         ("--shapes", args.shapes.is_some(), &[Paper, Episodes]),
     ];
@@ -62,8 +72,17 @@ pub fn run(args: Args) -> Result<String> {
             args.protocol.name()
         );
     }
-    if args.holds == Some(0) {
-        anyhow::bail!("--holds 0: a benchmark of nothing; give at least 1");
+    for (flag, value) in [
+        ("--holds", args.holds),
+        ("--seeds", args.seeds),
+        ("--threads", args.threads),
+    ] {
+        if value == Some(0) {
+            anyhow::bail!("{flag} 0: a benchmark of nothing; give at least 1");
+        }
+    }
+    if args.holds.is_some() && args.seeds.is_some() {
+        anyhow::bail!("--holds is the older name of --seeds: give one of them");
     }
     let predictor = drape_predict::Predictor::new(args.model.unwrap_or_default(), args.shapes)
         .map_err(anyhow::Error::msg)?;
@@ -75,7 +94,8 @@ pub fn run(args: Args) -> Result<String> {
         scenes: args.scenes,
         ceiling: args.ceiling,
         ruffled: args.ruffle,
-        holds: args.holds,
+        holds: args.seeds.or(args.holds),
+        threads: args.threads,
         predictor,
     };
     Ok(drape_bench::run(args.protocol, &args.out, &options)?)

@@ -95,6 +95,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
         hold: args.hold,
         seed: args.seed,
         measure_seed: args.seed,
+        scene: drape_world::scene::SceneParams::default(),
     };
     let params = EpisodeParams {
         max_actions: args.max_actions,
@@ -125,13 +126,19 @@ pub fn run_written(args: &Args) -> Result<Written> {
         );
     }
     let predict_set = |known: &GarmentSpec| prediction_set(known, predictor);
+    // Each round's wall seconds (the vision module's and the cell's
+    // computing), beside the robot's seconds its actions record.
+    let mut round_started = std::time::Instant::now();
+    let mut compute_s: Vec<f64> = Vec::new();
     let run = run_one(&setup, &params, predict_set, |step, data| {
+        compute_s.push(round_started.elapsed().as_secs_f64());
+        round_started = std::time::Instant::now();
         eprintln!("episode: step {}: {}", step.number, step_line(step));
         if let Err(e) = write_step(out, step, data) {
             failure.get_or_insert(e);
         }
         steps.push(step.clone());
-        record["steps"] = serde_json::to_value(&steps).unwrap_or(Value::Null);
+        record["steps"] = steps_value(&steps, &compute_s);
         if let Err(e) = write_json(&episode_file, &record) {
             failure.get_or_insert(e);
         }
@@ -148,7 +155,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
             anyhow::bail!("the episode stopped after {} steps: {e}", steps.len());
         }
     };
-    finish_record(&mut record, &run)?;
+    finish_record(&mut record, &run, &compute_s)?;
     write_json(&episode_file, &record)?;
     let report = out.join("report.html");
     std::fs::write(&report, filmstrip(&run.episode.steps, &run.judgement, args))
@@ -159,21 +166,39 @@ pub fn run_written(args: &Args) -> Result<Written> {
     };
     Ok(Written {
         summary: format!(
-            "episode: {} after {} actions, {} looks, {:.0} s; the truth: {verdict} (wrote {})",
+            "episode: {} after {} actions, {} looks, {:.0} s computing, {:.0} s of the robot's; the truth: {verdict} (wrote {})",
             outcome_name(&run.episode.outcome),
             run.episode.actions,
             run.episode.looks,
             run.seconds,
+            run.episode.robot_s,
             episode_file.display()
         ),
     })
 }
 
+/// The rounds as `episode.json` keeps them: each with its wall seconds
+/// (`compute_s`, the computer's) beside its actions' `robot_s` (the robot's).
+fn steps_value(steps: &[Step], compute_s: &[f64]) -> Value {
+    let mut value = serde_json::to_value(steps).unwrap_or(Value::Null);
+    if let Some(rounds) = value.as_array_mut() {
+        for (round, seconds) in rounds.iter_mut().zip(compute_s) {
+            round["compute_s"] = json!(seconds);
+        }
+    }
+    value
+}
+
 /// `episode.json`'s ending: the whole record, the outcome and the truth's
-/// judgement, with the cell's share of the wall time.
-fn finish_record(record: &mut Value, run: &drape_bench::episodes::EpisodeRun) -> Result<()> {
+/// judgement, with the cell's share of the wall time and the robot's time.
+fn finish_record(
+    record: &mut Value,
+    run: &drape_bench::episodes::EpisodeRun,
+    compute_s: &[f64],
+) -> Result<()> {
     record["status"] = json!("finished");
-    record["steps"] = serde_json::to_value(&run.episode.steps)?;
+    record["steps"] = steps_value(&run.episode.steps, compute_s);
+    record["robot_time_s"] = json!(run.episode.robot_s);
     record["outcome"] = serde_json::to_value(&run.episode.outcome)?;
     record["actions"] = json!(run.episode.actions);
     record["looks"] = json!(run.episode.looks);
@@ -271,7 +296,11 @@ fn step_line(step: &Step) -> String {
     let verdict = step.verdict.as_ref().map_or(String::new(), |v| {
         format!("; verdict {:?}", v.decision).to_lowercase()
     });
-    let actions: Vec<String> = step.actions.iter().map(action_text).collect();
+    let actions: Vec<String> = step
+        .actions
+        .iter()
+        .map(|a| format!("{} ({:.1} s)", action_text(&a.action), a.robot_s))
+        .collect();
     format!("{estimate}; {}{verdict}; {}", actions.join(", "), step.why)
 }
 

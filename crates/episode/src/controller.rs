@@ -10,7 +10,7 @@ use drape_verify::{Decision, Expectation, Verdict, verify, what_instead};
 
 use crate::{
     Action, Episode, EpisodeError, EpisodeParams, EstimateSummary, GraspSummary, Outcome, Step,
-    StepData, Vision, hand_name,
+    StepData, TimedAction, Vision, hand_name,
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
@@ -63,11 +63,18 @@ pub fn run_episode<R: Robot>(
             break outcome;
         }
     };
+    let robot_s = controller
+        .steps
+        .iter()
+        .flat_map(|s| &s.actions)
+        .map(|a| a.robot_s)
+        .sum();
     Ok(Episode {
         steps: controller.steps,
         outcome,
         actions: controller.actions,
         looks: controller.looks,
+        robot_s,
         holder: hand_name(controller.holder),
     })
 }
@@ -307,9 +314,11 @@ impl<R: Robot> Controller<'_, R> {
         self.actions >= self.params.max_actions
     }
 
-    fn act(&mut self, round: &mut Round, action: Action) {
+    /// Records `action`, begun when the robot's clock read `started_s`.
+    fn act(&mut self, round: &mut Round, action: Action, started_s: Real) {
         self.actions += 1;
-        round.step.actions.push(action);
+        let robot_s = self.robot.clock_s() - started_s;
+        round.step.actions.push(TimedAction { action, robot_s });
     }
 
     /// Turns the holder about the vertical through its grip point.
@@ -323,6 +332,7 @@ impl<R: Robot> Controller<'_, R> {
         let angle = self.params.turn_rad;
         let turn = Rotation::from_axis_angle(&Vector3::z_axis(), angle);
         let turned = Pose::from_parts(pose.translation, turn * pose.rotation);
+        let started_s = self.robot.clock_s();
         self.robot
             .move_gripper(self.holder, &turned)
             .map_err(robot_error)?;
@@ -332,6 +342,7 @@ impl<R: Robot> Controller<'_, R> {
                 hand: hand_name(self.holder),
                 angle_deg: angle.to_degrees(),
             },
+            started_s,
         );
         Ok(())
     }
@@ -357,6 +368,7 @@ impl<R: Robot> Controller<'_, R> {
         shoulder: Option<NodeId>,
     ) -> Result<Option<Outcome>, EpisodeError> {
         let free = self.holder.other();
+        let started_s = self.robot.clock_s();
         let caught = self.grasp(free, plan)?;
         self.act(
             round,
@@ -365,6 +377,7 @@ impl<R: Robot> Controller<'_, R> {
                 target: target_name(&plan.target),
                 caught,
             },
+            started_s,
         );
         if !caught {
             // The same look would plan the same grasp: look from elsewhere.
@@ -504,12 +517,14 @@ impl<R: Robot> Controller<'_, R> {
     /// state out.
     fn undo(&mut self, round: &mut Round, estimate: &StateEstimate) -> Result<(), EpisodeError> {
         let free = self.holder.other();
+        let started_s = self.robot.clock_s();
         self.robot.open(free).map_err(robot_error)?;
         self.act(
             round,
             Action::Undo {
                 hand: hand_name(free),
             },
+            started_s,
         );
         if let Some(chosen) = &estimate.decision.chosen {
             self.rejected.push(chosen.held);
@@ -530,13 +545,8 @@ impl<R: Robot> Controller<'_, R> {
     /// a part), brings the garment back before the cameras.
     fn release(&mut self, round: &mut Round, known: Option<NodeId>) -> Result<(), EpisodeError> {
         let old = self.holder;
+        let started_s = self.robot.clock_s();
         self.robot.open(old).map_err(robot_error)?;
-        self.act(
-            round,
-            Action::Release {
-                hand: hand_name(old),
-            },
-        );
         self.holder = old.other();
         self.known = known;
         self.turns_at_known = 0;
@@ -551,6 +561,13 @@ impl<R: Robot> Controller<'_, R> {
                 .move_gripper(self.holder, &back)
                 .map_err(robot_error)?;
         }
+        self.act(
+            round,
+            Action::Release {
+                hand: hand_name(old),
+            },
+            started_s,
+        );
         Ok(())
     }
 }

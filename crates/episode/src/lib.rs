@@ -138,6 +138,17 @@ pub enum Action {
     },
 }
 
+/// An action and what it took on the robot's clock ([`drape_robot::Robot::clock_s`]):
+/// the arm's motions, the jaws, the waits for the cloth to come to rest.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimedAction {
+    /// The action.
+    #[serde(flatten)]
+    pub action: Action,
+    /// The robot's seconds for it.
+    pub robot_s: Real,
+}
+
 /// What an estimate decided, in short.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EstimateSummary {
@@ -183,8 +194,8 @@ pub struct Step {
     pub grasp: Option<GraspSummary>,
     /// The verdict after the grasp, if any.
     pub verdict: Option<Verdict>,
-    /// The actions taken, in order.
-    pub actions: Vec<Action>,
+    /// The actions taken, in order, each with the robot's time for it.
+    pub actions: Vec<TimedAction>,
     /// Why the round went as it did.
     pub why: String,
 }
@@ -228,6 +239,9 @@ pub struct Episode {
     pub actions: usize,
     /// Looks taken.
     pub looks: usize,
+    /// The robot's seconds over the episode ([`drape_robot::Robot::clock_s`]): the sum
+    /// of its actions' (looks take none).
+    pub robot_s: Real,
     /// The gripper holding the first shoulder at the end, when done.
     pub holder: &'static str,
 }

@@ -46,8 +46,8 @@ fn a_short_episode_in_the_cell_acts_within_its_budget_and_says_how_it_ended() {
     ));
     // What the steps say was done is what the cell shows.
     let mut holds = std::collections::BTreeMap::from([("first", true), ("second", false)]);
-    for action in episode.steps.iter().flat_map(|s| &s.actions) {
-        match action {
+    for timed in episode.steps.iter().flat_map(|s| &s.actions) {
+        match &timed.action {
             Action::Grasp { hand, caught, .. } => *holds.get_mut(hand).unwrap() |= caught,
             Action::Undo { hand } | Action::Release { hand } => {
                 holds.insert(hand, false).map(drop).unwrap_or(())

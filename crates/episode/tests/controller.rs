@@ -51,7 +51,16 @@ struct ScriptedRobot {
     holds: [bool; 2],
     poses: [Option<Pose>; 2],
     actions: Vec<String>,
+    /// The script's clock: each primitive takes its `*_S` seconds.
+    clock_s: f64,
 }
+
+/// The scripted robot's seconds per primitive: binary fractions, so that
+/// the sums the test expects are exact.
+const MOVE_S: f64 = 1.5;
+const TURN_S: f64 = 2.25;
+const CLOSE_S: f64 = 0.5;
+const OPEN_S: f64 = 0.75;
 
 impl ScriptedRobot {
     fn new(after: AfterGrasp, catches: bool) -> ScriptedRobot {
@@ -69,6 +78,7 @@ impl ScriptedRobot {
             holds: [true, false],
             poses: [Some(first_grip()), None],
             actions: Vec::new(),
+            clock_s: 0.0,
         }
     }
 
@@ -152,23 +162,31 @@ impl Robot for ScriptedRobot {
             // A turn: this script's garment does not turn; refuse rather
             // than show a look the controller did not ask for.
             self.actions.push("turn".into());
+            self.clock_s += TURN_S;
             return Ok(());
         }
         self.poses[hand as usize] = Some(*to);
         self.actions.push(format!("move {hand}"));
+        self.clock_s += MOVE_S;
         Ok(())
     }
 
     fn close(&mut self, hand: Hand) -> Result<bool, ScriptError> {
         self.actions.push(format!("close {hand}"));
+        self.clock_s += CLOSE_S;
         self.holds[hand as usize] = self.catches;
         Ok(self.catches)
     }
 
     fn open(&mut self, hand: Hand) -> Result<(), ScriptError> {
         self.actions.push(format!("open {hand}"));
+        self.clock_s += OPEN_S;
         self.holds[hand as usize] = false;
         Ok(())
+    }
+
+    fn clock_s(&self) -> f64 {
+        self.clock_s
     }
 }
 
@@ -199,12 +217,15 @@ fn a_rejected_verdict_is_undone_and_never_released_on() {
         let released = step
             .actions
             .iter()
-            .any(|a| matches!(a, Action::Release { .. }));
+            .any(|a| matches!(a.action, Action::Release { .. }));
         if let Some(verdict) = &step.verdict {
             assert_eq!(verdict.decision, Decision::Rejected, "{verdict:?}");
             assert!(!released, "released on a rejected verdict: {step:?}");
             assert!(
-                matches!(step.actions.last(), Some(Action::Undo { .. })),
+                matches!(
+                    step.actions.last().map(|a| &a.action),
+                    Some(Action::Undo { .. })
+                ),
                 "{step:?}"
             );
         }
@@ -283,9 +304,46 @@ fn the_budget_ends_an_episode_cleanly() {
     assert_eq!(episode.actions, 2);
     // Every grasp missed: the holder turned after each for another view.
     for step in &episode.steps {
-        if let Some(Action::Grasp { caught, .. }) = step.actions.first() {
+        if let Some(Action::Grasp { caught, .. }) = step.actions.first().map(|a| &a.action) {
             assert!(!caught);
         }
     }
     assert!(robot.holds[0]);
+}
+
+#[test]
+fn the_robot_clock_adds_up_each_action_of_a_scripted_episode_exactly() {
+    // Grasps that catch the cuff instead of the shoulder: each round grasps
+    // (two approach moves, the close, the carry to the goal) and undoes
+    // (an open); an unsure estimate turns first.
+    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let cuff = model.part("right_cuff").unwrap().index();
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(cuff), true);
+    let vision = robot.vision();
+    let params = EpisodeParams {
+        max_actions: 4,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    let actions: Vec<_> = episode.steps.iter().flat_map(|s| &s.actions).collect();
+    assert!(
+        actions
+            .iter()
+            .any(|a| matches!(a.action, Action::Grasp { caught: true, .. })),
+        "{actions:?}"
+    );
+    for timed in &actions {
+        let expected = match timed.action {
+            Action::Grasp { caught: true, .. } => 3.0 * MOVE_S + CLOSE_S,
+            Action::Grasp { caught: false, .. } => 2.0 * MOVE_S + CLOSE_S,
+            Action::Undo { .. } => OPEN_S,
+            Action::Turn { .. } => TURN_S,
+            Action::Release { .. } => OPEN_S + MOVE_S,
+        };
+        assert_eq!(timed.robot_s, expected, "{timed:?}");
+    }
+    // The episode's total is the robot's clock: looks take none of it.
+    assert_eq!(episode.robot_s, robot.clock_s);
+    let sum: f64 = actions.iter().map(|a| a.robot_s).sum();
+    assert_eq!(sum, robot.clock_s);
 }

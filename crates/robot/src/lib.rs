@@ -28,7 +28,7 @@
 //! ```
 
 use drape_camera::StereoRig;
-use drape_geom::Pose;
+use drape_geom::{Pose, Real};
 
 /// Which gripper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -91,6 +91,13 @@ pub trait Robot {
 
     /// Opens a gripper, letting go of what it holds; the garment settles.
     fn open(&mut self, hand: Hand) -> Result<(), Self::Error>;
+
+    /// The robot's own clock, seconds since the cell was set up: what its
+    /// arm motions, gripper closing and opening, and waits for the cloth to
+    /// come to rest took, as the robot would take them, never the time a
+    /// computer took to simulate or plan them. The cell keeps it; a
+    /// controller only reads it to record what each action cost.
+    fn clock_s(&self) -> Real;
 }
 use drape_imaging::Mask;
 use image::{ImageBuffer, Luma, RgbImage};

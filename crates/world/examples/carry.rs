@@ -49,12 +49,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     print_stage(&world, "carry", start, &[carried]);
 
     let start = std::time::Instant::now();
-    let (v, _) = world
-        .sim
-        .x
-        .iter()
-        .enumerate()
-        .fold((0, f64::MAX), |a, (i, p)| if p.z < a.1 { (i, p.z) } else { a });
+    let (v, _) =
+        world.sim.x.iter().enumerate().fold(
+            (0, f64::MAX),
+            |a, (i, p)| if p.z < a.1 { (i, p.z) } else { a },
+        );
     let normals = drape_world::render::vertex_normals(&world.sim.x, &world.mesh.triangles);
     let y = normals[v];
     let z = -Vector3::z().cross(&y).cross(&y).normalize();

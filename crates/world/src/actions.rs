@@ -34,6 +34,12 @@ pub struct Jaws {
     pub half_length_m: Real,
     /// Opening of the jaws along grip Y before closing, metres. Default 2 cm.
     pub gap_m: Real,
+    /// Seconds the jaws take to close, on the robot's clock. Default 0.5 s
+    /// (a parallel gripper's stroke of a few centimetres at its usual
+    /// speed, with the grip force built up).
+    pub close_s: Real,
+    /// Seconds the jaws take to open. Default 0.5 s.
+    pub open_s: Real,
 }
 
 impl Default for Jaws {
@@ -42,6 +48,8 @@ impl Default for Jaws {
             half_width_m: 0.025,
             half_length_m: 0.025,
             gap_m: 0.02,
+            close_s: 0.5,
+            open_s: 0.5,
         }
     }
 }
@@ -69,6 +77,8 @@ pub struct GraspReport {
     /// World distance from the caught centre to each named part, metres,
     /// in the garment's part order (empty on failure).
     pub distance_to_parts_m: Vec<(String, Real)>,
+    /// The garment's settle once caught (`None` on failure).
+    pub settle: Option<SettleReport>,
 }
 
 impl World {
@@ -107,6 +117,7 @@ impl World {
                 caught_uv: None,
                 caught_world: None,
                 distance_to_parts_m: Vec::new(),
+                settle: None,
             });
         }
         let n = caught.len() as Real;
@@ -130,7 +141,7 @@ impl World {
             })
             .collect();
         let attachment = self.sim.attach(&caught, world_from_grasp);
-        self.sim.settle(&self.params.relax)?;
+        let settle = self.sim.settle(&self.params.relax)?;
         let gripper = Some(Gripper {
             world_from_grip: *world_from_grasp,
             attachment,
@@ -145,6 +156,7 @@ impl World {
             caught_uv: Some(uv),
             caught_world: Some(world),
             distance_to_parts_m,
+            settle: Some(settle),
         })
     }
 
@@ -204,6 +216,27 @@ impl World {
         }
     }
 
+    /// The time steps of a gripper's move from `from` to `to`: as many as
+    /// keep each within [`crate::WorldParams::move_step_m`] and
+    /// [`crate::WorldParams::move_step_rad`], at least one.
+    pub fn motion_steps(&self, from: &Pose, to: &Pose) -> usize {
+        let p = &self.params;
+        let distance = (to.translation.vector - from.translation.vector).norm();
+        let angle = from.rotation.angle_to(&to.rotation);
+        ((distance / p.move_step_m)
+            .max(angle / p.move_step_rad)
+            .ceil() as usize)
+            .max(1)
+    }
+
+    /// Seconds an arm takes to move a gripper from `from` to `to`, holding
+    /// or not: its [`World::motion_steps`] of
+    /// [`crate::WorldParams::move_step_s`] each, which is moving at 30 cm/s
+    /// and turning at 1 rad/s by default, whichever takes longer.
+    pub fn motion_s(&self, from: &Pose, to: &Pose) -> Real {
+        self.motion_steps(from, to) as Real * self.params.move_step_s
+    }
+
     /// The gripper `hand`, when it holds the garment.
     pub fn gripper(&self, hand: Hand) -> Option<&Gripper> {
         match hand {
@@ -234,12 +267,7 @@ impl World {
         mut stop: impl FnMut(&[Point3]) -> bool,
     ) -> Result<(Pose, usize), WorldError> {
         let p = self.params;
-        let distance = (to.translation.vector - from.translation.vector).norm();
-        let angle = from.rotation.angle_to(&to.rotation);
-        let n_steps = ((distance / p.move_step_m)
-            .max(angle / p.move_step_rad)
-            .ceil() as usize)
-            .max(1);
+        let n_steps = self.motion_steps(&from, &to);
         let relax = RelaxParams {
             newton_per_step: p.move_newton_per_step,
             ..p.relax

@@ -31,6 +31,24 @@
 //! [`World::move_gripper`], [`World::release`]), plus
 //! [`Cell::turn_first_gripper`], the turn of the further looks. The truth
 //! ([`Cell::truth`]) is available at any moment.
+//!
+//! # The robot's clock
+//!
+//! The cell keeps the time a real robot would take for what it was asked
+//! ([`Cell::clock_s`], [`Robot::clock_s`]), from zero once the garment
+//! hangs from the first hold:
+//! - a gripper's move, holding or not: [`World::motion_s`], at 30 cm/s
+//!   and 1 rad/s (the carry's speed, [`crate::WorldParams::move_step_m`]
+//!   per [`crate::WorldParams::move_step_s`]);
+//! - closing and opening the jaws: [`crate::Jaws::close_s`] and
+//!   [`crate::Jaws::open_s`] (an empty close opens again);
+//! - waiting for the cloth to come to rest after each action that moves it:
+//!   the settle's simulated seconds ([`SettleReport::simulated_s`]), until
+//!   the settle criterion holds.
+//!
+//! Looks cost nothing on it (an exposure of the fixed cameras), nor does
+//! the computer's time: the clock does not depend on how fast the cell's
+//! physics runs.
 
 use drape_camera::StereoRig;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec};
@@ -77,6 +95,10 @@ pub struct Cell {
     /// Where each open gripper is (first, second): placed by
     /// [`Robot::move_gripper`], `None` before that.
     open_at: [Option<Pose>; 2],
+    /// The robot's clock (see the module docs), seconds.
+    clock_s: Real,
+    /// The first gripper's pose once the garment hung from the first hold.
+    presented_at: Pose,
 }
 
 impl Cell {
@@ -109,7 +131,16 @@ impl Cell {
             hold,
             report,
             open_at: [None, None],
+            clock_s: 0.0,
+            presented_at: world_from_grip,
         })
+    }
+
+    /// The robot's clock (see the module docs): seconds a real robot would
+    /// have taken for every action since the garment hung from the first
+    /// hold.
+    pub fn clock_s(&self) -> Real {
+        self.clock_s
     }
 
     /// The world as it is now.
@@ -207,14 +238,30 @@ impl Cell {
         let world_from_grip = self
             .world_from_grip(Hand::First)
             .ok_or(WorldError::NotHolding("first"))?;
-        self.world
-            .move_rigidly(&turn_about_grip(&world_from_grip, angle_rad));
+        let turned = turn_about_grip(&world_from_grip, angle_rad);
+        self.clock_s += self
+            .world
+            .motion_s(&world_from_grip, &(turned * world_from_grip));
+        self.world.move_rigidly(&turned);
         Ok(())
     }
 
     /// Closes the second gripper at `world_from_grasp` ([`World::grasp`]).
     pub fn grasp(&mut self, world_from_grasp: &Pose) -> Result<GraspReport, WorldError> {
-        self.world.grasp(world_from_grasp)
+        self.close_at(Hand::Second, world_from_grasp)
+    }
+
+    /// Closes the open gripper `hand` at `world_from_grasp`
+    /// ([`World::grasp_with`]), on the clock: the jaws closing and the
+    /// cloth's settle, or closing on air and opening again.
+    fn close_at(&mut self, hand: Hand, world_from_grasp: &Pose) -> Result<GraspReport, WorldError> {
+        let report = self.world.grasp_with(hand, world_from_grasp)?;
+        let jaws = self.world.params().jaws;
+        self.clock_s += match &report.settle {
+            Some(settle) => jaws.close_s + settle.simulated_s,
+            None => jaws.close_s + jaws.open_s,
+        };
+        Ok(report)
     }
 
     /// Moves a holding gripper gradually to `world_from_grip` and settles
@@ -224,12 +271,19 @@ impl Cell {
         hand: Hand,
         world_from_grip: &Pose,
     ) -> Result<SettleReport, WorldError> {
-        self.world.move_gripper(hand, world_from_grip)
+        let from = self
+            .world_from_grip(hand)
+            .ok_or(WorldError::NotHolding(hand.name()))?;
+        let settle = self.world.move_gripper(hand, world_from_grip)?;
+        self.clock_s += self.world.motion_s(&from, world_from_grip) + settle.simulated_s;
+        Ok(settle)
     }
 
     /// Opens a gripper and settles ([`World::release`]).
     pub fn release(&mut self, hand: Hand) -> Result<SettleReport, WorldError> {
-        self.world.release(hand)
+        let settle = self.world.release(hand)?;
+        self.clock_s += self.world.params().jaws.open_s + settle.simulated_s;
+        Ok(settle)
     }
 
     /// The world, the rig and the first hold's report, the cell taken apart.
@@ -268,6 +322,10 @@ impl Robot for Cell {
         match self.holds(hand) {
             true => Cell::move_gripper(self, hand, world_from_grip).map(|_| ()),
             false => {
+                // An arm never placed starts where the first hold was made,
+                // over the garment.
+                let from = self.open_at[slot(hand)].unwrap_or(self.presented_at);
+                self.clock_s += self.world.motion_s(&from, world_from_grip);
                 self.open_at[slot(hand)] = Some(*world_from_grip);
                 Ok(())
             }
@@ -279,7 +337,7 @@ impl Robot for Cell {
             return Ok(true);
         }
         let at = self.open_at[slot(hand)].ok_or(WorldError::NotPlaced(hand.name()))?;
-        Ok(self.world.grasp_with(hand, &at)?.succeeded)
+        Ok(self.close_at(hand, &at)?.succeeded)
     }
 
     fn open(&mut self, hand: Hand) -> Result<(), WorldError> {
@@ -288,5 +346,9 @@ impl Robot for Cell {
             self.open_at[slot(hand)] = Some(at);
         }
         Ok(())
+    }
+
+    fn clock_s(&self) -> Real {
+        self.clock_s
     }
 }
