@@ -21,7 +21,7 @@ mod paper;
 pub use paper::{ceiling_set, pullover_holds};
 mod prediction;
 mod speed;
-mod world;
+pub mod world;
 
 /// Errors of a benchmark run.
 #[derive(Debug, thiserror::Error)]

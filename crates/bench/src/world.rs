@@ -11,12 +11,18 @@
 //!   lift and turn leave the cloth (for the two finer meshes, lifted at
 //!   `WorldParams::lift_edge_m` and carried over) and runs the default
 //!   relaxation to its settle criterion or its step limit.
+//! - `carry_0.7m` and `release_settle`: the cell's costly motions on the
+//!   same hold ([`carry_and_hand_over`]): the first gripper carries the
+//!   hanging garment 0.7 m and it settles; then the second gripper closes on
+//!   the lowest vertex and lifts it 0.5 m, and the first lets go and the
+//!   garment settles (timed from the opening). One run each: a release takes
+//!   tens of seconds.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
-use drape_geom::Vector3;
+use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_physics::cloth::RelaxParams;
 use drape_world::scene::{SceneParams, make_scene};
-use drape_world::{World, WorldParams};
+use drape_world::{Hand, World, WorldError, WorldParams};
 
 use crate::{BenchError, Timing, time_runs};
 
@@ -72,5 +78,104 @@ pub fn stages(runs: usize) -> Result<Vec<(String, Timing)>, BenchError> {
         }
         stages.push((name.to_string(), Timing::from_samples(seconds)));
     }
+    let motions = carry_and_hand_over(&garment, hold, &WorldParams::default())
+        .map_err(|e| fail("carry", e))?;
+    for stage in &motions[1..] {
+        stages.push((stage.name.into(), Timing::from_samples(vec![stage.wall_s])));
+    }
     Ok(stages)
+}
+
+/// One stage of [`carry_and_hand_over`]: its name, its wall seconds, and
+/// where the garment's nodes are after it (world frame, metres).
+pub struct MotionStage {
+    /// `hold`, `carry_0.7m` or `release_settle`.
+    pub name: &'static str,
+    /// Wall seconds.
+    pub wall_s: Real,
+    /// The settles' simulated seconds (the robot's wait for rest).
+    pub settled_s: Real,
+    /// The garment's nodes after the stage.
+    pub nodes: Vec<Point3>,
+}
+
+/// The cell's costly motions on `hold` of `garment`, in the cell of `params`:
+/// 1. `hold`: the first gripper lifts the garment at `hold` and it settles;
+/// 2. `carry_0.7m`: that gripper carries it 0.7 m along world +X, and it
+///    settles;
+/// 3. `release_settle`: the second gripper closes on the lowest vertex (the
+///    jaws along its normal) and lifts it 0.5 m; then the first lets go and
+///    the garment settles, hanging from the second (timed from the opening).
+///
+/// The `speed` rows time them; the drift study of `docs/figures.md` sets the
+/// nodes after each against another build's.
+pub fn carry_and_hand_over(
+    garment: &GarmentModel,
+    hold: HoldSpec,
+    params: &WorldParams,
+) -> Result<Vec<MotionStage>, WorldError> {
+    let mut world = World::new(garment.clone(), params)?;
+    let nodes = |world: &World| {
+        (0..garment.nodes.len())
+            .map(|k| world.node_position(k))
+            .collect()
+    };
+    let start = std::time::Instant::now();
+    let held = world.hold(hold)?;
+    let mut stages = vec![MotionStage {
+        name: "hold",
+        wall_s: start.elapsed().as_secs_f64(),
+        settled_s: held.settle.simulated_s,
+        nodes: nodes(&world),
+    }];
+    let grip = world
+        .gripper(Hand::First)
+        .ok_or(WorldError::NotHolding("first"))?
+        .world_from_grip;
+    let to = Pose::from_parts(
+        (grip.translation.vector + Vector3::new(0.7, 0.0, 0.0)).into(),
+        grip.rotation,
+    );
+    let start = std::time::Instant::now();
+    let carried = world.move_gripper(Hand::First, &to)?;
+    stages.push(MotionStage {
+        name: "carry_0.7m",
+        wall_s: start.elapsed().as_secs_f64(),
+        settled_s: carried.simulated_s,
+        nodes: nodes(&world),
+    });
+    let at = grasp_at_the_lowest_vertex(&world);
+    if !world.grasp_with(Hand::Second, &at)?.succeeded {
+        return Err(WorldError::NotHolding("second"));
+    }
+    let up = Pose::from_parts(
+        (at.translation.vector + Vector3::new(0.0, 0.0, 0.5)).into(),
+        at.rotation,
+    );
+    world.move_gripper(Hand::Second, &up)?;
+    let start = std::time::Instant::now();
+    let released = world.release(Hand::First)?;
+    stages.push(MotionStage {
+        name: "release_settle",
+        wall_s: start.elapsed().as_secs_f64(),
+        settled_s: released.simulated_s,
+        nodes: nodes(&world),
+    });
+    Ok(stages)
+}
+
+/// A grasp at the garment's lowest vertex, the jaws closing along its
+/// normal and the fingers pointing as near straight down as the normal
+/// allows.
+fn grasp_at_the_lowest_vertex(world: &World) -> Pose {
+    let lowest = (0..world.sim.x.len())
+        .min_by(|&a, &b| world.sim.x[a].z.total_cmp(&world.sim.x[b].z))
+        .unwrap_or(0);
+    let normals = drape_world::render::vertex_normals(&world.sim.x, &world.mesh.triangles);
+    let y = normals[lowest];
+    let z = -Vector3::z().cross(&y).cross(&y).normalize();
+    Pose::from_parts(
+        world.sim.x[lowest].coords.into(),
+        Rotation::from_basis_unchecked(&[y.cross(&z), y, z]),
+    )
 }

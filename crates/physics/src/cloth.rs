@@ -50,6 +50,12 @@
 //! it (see `System`). A pair outside it gets a diagonal bound in the
 //! factorisation, and a few preconditioned conjugate-gradient iterations,
 //! with the factorisation as the preconditioner, restore its exact block.
+//! A step's Newton iterations (at most `newton_per_step`) stop early once
+//! every free vertex's gradient of Φ is below `newton_tol` (0.2 %) of the
+//! mean vertex weight, a tenth of the settle's force tolerance: a further
+//! iteration would refine the step below anything the settle criterion sees.
+//! Near rest and while a gripper carries the cloth, one iteration often
+//! does; the default pullover's 0.7 m carry took 7 s instead of 16.
 //! Steps start small and grow
 //! geometrically while the line search takes full steps (to `max_step_s`),
 //! and shrink when it backtracks: large backward Euler steps are heavily
@@ -63,9 +69,11 @@
 //!
 //! # Settling
 //!
-//! [`ClothSim::settle`] steps until every free vertex moves slower than
+//! [`ClothSim::settle`] steps until the cloth is at rest
+//! ([`RelaxParams::at_rest`]): every free vertex moves slower than
 //! `speed_tol_m_s` **and** the static force residual of every free vertex is
-//! below `residual_tol` times its weight (on the table, the tangential
+//! below `residual_tol` times its weight (speed alone would stop a swing at
+//! its turning point) (on the table, the tangential
 //! residual counts only beyond what friction `μ N` can hold). Both are
 //! reported with the number of steps, factorisations and the wall time.
 
@@ -375,6 +383,18 @@ impl Default for RelaxParams {
             residual_tol: 0.02,
             max_steps: 400,
         }
+    }
+}
+
+impl RelaxParams {
+    /// The settle criterion: the cloth is at rest after a step when every
+    /// free vertex is slower than [`RelaxParams::speed_tol_m_s`] **and**
+    /// every free vertex's static force residual is below
+    /// [`RelaxParams::residual_tol`] of its weight. Speed alone would stop
+    /// a swing at its turning point, where the cloth stands still for an
+    /// instant far from equilibrium; the residual there is the pull back.
+    pub fn at_rest(&self, step: &StepReport) -> bool {
+        step.max_speed_m_s < self.speed_tol_m_s && step.max_residual < self.residual_tol
     }
 }
 
@@ -1286,8 +1306,7 @@ impl ClothSim {
             last = self.step(h, params)?;
             steps += 1;
             simulated += h;
-            if last.max_speed_m_s < params.speed_tol_m_s && last.max_residual < params.residual_tol
-            {
+            if params.at_rest(&last) {
                 settled = true;
                 break;
             }

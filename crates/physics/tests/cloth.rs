@@ -184,3 +184,79 @@ fn a_fold_laid_on_the_table_does_not_pass_through_itself() {
     let folded_x = (0..ny).map(|j| sim.x[j * nx + nx - 1].x).sum::<Real>() / ny as Real;
     assert!(folded_x < 0.5 * w, "the edge came back: x = {folded_x}");
 }
+
+/// A 10 cm square sheet in a vertical plane, pinned at one corner, started
+/// with an edge hanging from it, 45° from its rest (the diagonal hanging
+/// down): stiff in its plane, it swings there as a rigid pendulum.
+fn pendulum() -> ClothSim {
+    let cloth = sheet(5, 5, 0.1, 0.1);
+    let x0: Vec<Point3> = cloth
+        .rest_uv
+        .iter()
+        .map(|p| Point3::new(p.x, 0.0, 1.0 - p.y))
+        .collect();
+    let mut sim = ClothSim::new(cloth, x0.clone(), Surroundings::default()).unwrap();
+    sim.pin(0, x0[0]);
+    sim
+}
+
+fn farthest_from(x: &[Point3], rest: &[Point3]) -> Real {
+    x.iter()
+        .zip(rest)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, Real::max)
+}
+
+#[test]
+fn the_settle_criterion_stops_a_swinging_hang_at_rest_and_not_at_a_turning_point() {
+    let params = RelaxParams::default();
+    let tight = RelaxParams {
+        speed_tol_m_s: 1e-7,
+        residual_tol: 1e-7,
+        newton_tol: 0.0,
+        max_steps: 4000,
+        ..params
+    };
+    let mut reference = pendulum();
+    assert!(reference.settle(&tight).unwrap().settled);
+    let rest = reference.x.clone();
+    // Its rest: the diagonal from the pinned corner hangs straight down.
+    let far = rest[24] - rest[0];
+    assert!(far.x.abs() < 1e-4 && far.z < -0.14, "{far:?}");
+
+    // Short steps follow the swing. At its first turning point the sheet
+    // stands still for an instant, far from rest: a criterion of speed
+    // alone stops there, the settle criterion does not.
+    let mut swinging = pendulum();
+    let mut turning_point = None;
+    let mut stopped = None;
+    for k in 0..8000 {
+        let step = swinging.step(1e-3, &params).unwrap();
+        let off = farthest_from(&swinging.x, &rest);
+        if turning_point.is_none() && step.max_speed_m_s < params.speed_tol_m_s {
+            turning_point = Some((k, off, params.at_rest(&step)));
+        }
+        if params.at_rest(&step) {
+            stopped = Some((k, off));
+            break;
+        }
+    }
+    let (k_turn, off_turn, at_rest_there) = turning_point.expect("the swing turns");
+    assert!(off_turn > 0.05, "turned {off_turn} m from rest");
+    assert!(
+        !at_rest_there,
+        "stopped at the turning point, step {k_turn}"
+    );
+    let (k_stop, off_stop) = stopped.expect("the swing comes to rest");
+    assert!(k_stop > k_turn);
+    assert!(off_stop < 5e-3, "stopped {off_stop} m from rest");
+
+    // The settle's own steps stop within the same tolerance.
+    let mut settling = pendulum();
+    let report = settling.settle(&params).unwrap();
+    assert!(report.settled, "{report:?}");
+    assert!(
+        report.max_speed_m_s < params.speed_tol_m_s && report.max_residual < params.residual_tol
+    );
+    assert!(farthest_from(&settling.x, &rest) < 5e-3);
+}
