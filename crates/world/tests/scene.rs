@@ -458,3 +458,36 @@ fn depth_bits(depth: &Option<drape_robot::DepthImage>) -> Vec<u32> {
     let depth = depth.as_ref().expect("the cell's looks have depth");
     depth.as_raw().iter().map(|z| z.to_bits()).collect()
 }
+
+#[test]
+fn the_cells_clock_adds_up_its_motions_jaws_and_waits() {
+    let mut cell = towel_cell(1, 3);
+    assert_eq!(
+        cell.clock_s(),
+        0.0,
+        "the clock starts once the garment hangs"
+    );
+    let first = cell.world_from_grip(Hand::First).unwrap();
+    let (_, at) = grasp_at_the_lowest_vertex(cell.world());
+    let jaws = cell.world().params().jaws;
+    // The second arm, never placed, starts over the first hold.
+    drape_robot::Robot::move_gripper(&mut cell, Hand::Second, &at).unwrap();
+    let mut expected = cell.world().motion_s(&first, &at);
+    assert_eq!(cell.clock_s(), expected);
+    let caught = cell.grasp(&at).unwrap();
+    expected += jaws.close_s + caught.settle.unwrap().simulated_s;
+    assert_eq!(cell.clock_s(), expected);
+    let up = Pose::from_parts(
+        (at.translation.vector + Vector3::new(0.0, 0.0, 0.2)).into(),
+        at.rotation,
+    );
+    let carried = cell.move_gripper(Hand::Second, &up).unwrap();
+    expected += cell.world().motion_s(&at, &up) + carried.simulated_s;
+    assert_eq!(cell.clock_s(), expected);
+    // 20 cm at 30 cm/s: 7 steps of 0.1 s (3 cm each at most).
+    assert!((cell.world().motion_s(&at, &up) - 0.7).abs() < 1e-12);
+    let released = cell.release(Hand::First).unwrap();
+    expected += jaws.open_s + released.simulated_s;
+    assert_eq!(cell.clock_s(), expected);
+    assert_eq!(drape_robot::Robot::clock_s(&cell), expected);
+}
