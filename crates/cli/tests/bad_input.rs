@@ -384,5 +384,21 @@ fn a_benchmark_of_nothing_is_refused() {
             "--holds 0: a benchmark of nothing; give at least 1",
         );
     }
+    for flag in ["--seeds", "--threads"] {
+        assert_refused(
+            &["bench", "episodes", flag, "0", "--out", &out],
+            &format!("{flag} 0: a benchmark of nothing; give at least 1"),
+        );
+        assert_refused(
+            &["bench", "grasp", flag, "2", "--out", &out],
+            &format!("{flag} is an option of `drape bench episodes`, not of grasp"),
+        );
+    }
+    assert_refused(
+        &[
+            "bench", "episodes", "--holds", "2", "--seeds", "2", "--out", &out,
+        ],
+        "--holds is the older name of --seeds: give one of them",
+    );
     assert!(!tmp.path().join("bench").exists());
 }
