@@ -55,7 +55,8 @@
 //! mean vertex weight, a tenth of the settle's force tolerance: a further
 //! iteration would refine the step below anything the settle criterion sees.
 //! Near rest and while a gripper carries the cloth, one iteration often
-//! does; the default pullover's 0.7 m carry took 7 s instead of 16.
+//! does; the default pullover's 0.7 m carry (`node:10`, stiff) took 12 s instead of
+//! 16, to the same shape (docs/figures.md).
 //! Steps start small and grow
 //! geometrically while the line search takes full steps (to `max_step_s`),
 //! and shrink when it backtracks: large backward Euler steps are heavily
