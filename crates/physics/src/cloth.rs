@@ -50,6 +50,13 @@
 //! it (see `System`). A pair outside it gets a diagonal bound in the
 //! factorisation, and a few preconditioned conjugate-gradient iterations,
 //! with the factorisation as the preconditioner, restore its exact block.
+//! A step's Newton iterations (at most `newton_per_step`) stop early once
+//! every free vertex's gradient of Φ is below `newton_tol` (0.2 %) of the
+//! mean vertex weight, a tenth of the settle's force tolerance: a further
+//! iteration would refine the step below anything the settle criterion sees.
+//! Near rest and while a gripper carries the cloth, one iteration often
+//! does; the default pullover's 0.7 m carry (`node:10`, stiff) took 12 s instead of
+//! 16, to the same shape (docs/figures.md).
 //! Steps start small and grow
 //! geometrically while the line search takes full steps (to `max_step_s`),
 //! and shrink when it backtracks: large backward Euler steps are heavily
@@ -63,9 +70,11 @@
 //!
 //! # Settling
 //!
-//! [`ClothSim::settle`] steps until every free vertex moves slower than
+//! [`ClothSim::settle`] steps until the cloth is at rest
+//! ([`RelaxParams::at_rest`]): every free vertex moves slower than
 //! `speed_tol_m_s` **and** the static force residual of every free vertex is
-//! below `residual_tol` times its weight (on the table, the tangential
+//! below `residual_tol` times its weight (speed alone would stop a swing at
+//! its turning point) (on the table, the tangential
 //! residual counts only beyond what friction `μ N` can hold). Both are
 //! reported with the number of steps, factorisations and the wall time.
 
@@ -343,8 +352,14 @@ pub struct RelaxParams {
     pub min_step_s: Real,
     /// Step growth factor after a full (unbacktracked) step. Default 1.6.
     pub growth: Real,
-    /// Newton iterations per time step. Default 3.
+    /// Newton iterations per time step, at most. Default 3.
     pub newton_per_step: usize,
+    /// A time step's Newton iterations stop once every free vertex's
+    /// gradient of the incremental potential is below this fraction of the
+    /// mean vertex weight: the step's equations are then solved well within
+    /// what the settle criterion ([`RelaxParams::residual_tol`]) can see.
+    /// Default 0.002, a tenth of it. 0 takes every iteration.
+    pub newton_tol: Real,
     /// Settled when every free vertex is slower than this, m/s. Default
     /// 0.01 (the peers' criterion).
     pub speed_tol_m_s: Real,
@@ -364,10 +379,23 @@ impl Default for RelaxParams {
             min_step_s: 1e-4,
             growth: 1.6,
             newton_per_step: 3,
+            newton_tol: 0.002,
             speed_tol_m_s: 0.01,
             residual_tol: 0.02,
             max_steps: 400,
         }
+    }
+}
+
+impl RelaxParams {
+    /// The settle criterion: the cloth is at rest after a step when every
+    /// free vertex is slower than [`RelaxParams::speed_tol_m_s`] **and**
+    /// every free vertex's static force residual is below
+    /// [`RelaxParams::residual_tol`] of its weight. Speed alone would stop
+    /// a swing at its turning point, where the cloth stands still for an
+    /// instant far from equilibrium; the residual there is the pull back.
+    pub fn at_rest(&self, step: &StepReport) -> bool {
+        step.max_speed_m_s < self.speed_tol_m_s && step.max_residual < self.residual_tol
     }
 }
 
@@ -892,7 +920,11 @@ impl ClothSim {
         self.x = x;
         let mut line_search = 1.0;
         let mut contact_limited = false;
-        for _ in 0..params.newton_per_step.max(1) {
+        let weight = self.mean_vertex_weight();
+        for iteration in 0..params.newton_per_step.max(1) {
+            if iteration > 0 && self.step_converged(inertia, h, params.newton_tol * weight) {
+                break;
+            }
             let x = std::mem::take(&mut self.x);
             self.assemble(&x, inertia, h, MembraneHessian::Exact)?;
             self.factorizations += 1;
@@ -986,8 +1018,6 @@ impl ClothSim {
         self.find_contacts(&x);
         self.energy_gradient_into_workspace(&x);
         self.x = x;
-        let weight =
-            self.cloth.total_mass_kg() / n as Real * self.surroundings.gravity_m_s2.max(1e-9);
         let max_residual = (0..n)
             .filter(|&i| self.pins[i].is_none())
             .map(|i| self.residual_of(i, weight))
@@ -1000,6 +1030,26 @@ impl ClothSim {
             contact_pairs: self.ws.pairs.len(),
             contact_limited,
         })
+    }
+
+    /// The mean vertex weight, N: the scale of the force tolerances.
+    fn mean_vertex_weight(&self) -> Real {
+        self.cloth.total_mass_kg() / self.cloth.n_vertices().max(1) as Real
+            * self.surroundings.gravity_m_s2.max(1e-9)
+    }
+
+    /// Whether every free vertex's gradient of the step's incremental
+    /// potential at the current positions is below `tolerance_n` (newtons):
+    /// the step's equations are solved and a further Newton iteration would
+    /// only refine them. Fills the workspace gradient with ∇E at `self.x`.
+    fn step_converged(&mut self, inertia: Real, h: Real, tolerance_n: Real) -> bool {
+        if tolerance_n <= 0.0 {
+            return false;
+        }
+        let x = std::mem::take(&mut self.x);
+        self.energy_gradient_into_workspace(&x);
+        self.x = x;
+        (0..self.x.len()).all(|i| self.incremental_gradient(i, inertia, h).norm() < tolerance_n)
     }
 
     /// Solves the Newton system `A dx = rhs` (`self.ws.rhs`).
@@ -1257,8 +1307,7 @@ impl ClothSim {
             last = self.step(h, params)?;
             steps += 1;
             simulated += h;
-            if last.max_speed_m_s < params.speed_tol_m_s && last.max_residual < params.residual_tol
-            {
+            if params.at_rest(&last) {
                 settled = true;
                 break;
             }
