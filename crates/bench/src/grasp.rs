@@ -400,8 +400,8 @@ pub fn run(out: &Path, holds_limit: Option<usize>) -> Result<Outcome, BenchError
     let mut report = String::from(
         "The grasp half of `paper` (BENCHMARKS.md): per scene, the grasp of the extended estimate's \
          decision (spring model, one look) against the truth of the target it names. Two paths on \
-         the same look: `depth`, with each camera's sensor depth (the decided shape registered to \
-         the look, the target on the measured cloth), executed in the cell; `outline`, the same \
+         the same look: `depth`, with each camera's sensor depth (a target the registered shape \
+         hides refused, Section V's point read off the measured cloth), executed in the cell; `outline`, the same \
          look without depth (Section V on the outline), measured, not executed.\n\n\
          | material | path | state | n | point error median / p95 | off the cloth | within 2 cm | approach, model frame, median / p95 | approach, corrected | normal, corrected | caught (3 cm) | corrected |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
