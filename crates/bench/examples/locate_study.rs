@@ -108,12 +108,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let mut starts = Vec::new();
             for m in [chosen.mirrored, !chosen.mirrored] {
                 let placed = state.place(&scene.look.world_from_grip, m);
-                let at = Point3::from(
-                    weights
-                        .iter()
-                        .map(|&(i, w)| placed[i].coords * w)
-                        .sum::<drape_geom::Vector3>(),
-                );
+                let at = held_point(&weights, &placed);
                 for quarter in 0..4 {
                     let turn = drape_geom::Rotation::from_axis_angle(
                         &drape_geom::Vector3::z_axis(),
@@ -161,12 +156,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let mut registered = [false; 2];
             for (k, m) in [chosen.mirrored, !chosen.mirrored].into_iter().enumerate() {
                 let placed = state.place(&scene.look.world_from_grip, m);
-                let at = Point3::from(
-                    weights
-                        .iter()
-                        .map(|&(i, w)| placed[i].coords * w)
-                        .sum::<drape_geom::Vector3>(),
-                );
+                let at = held_point(&weights, &placed);
                 let anchors = [Anchor {
                     weights: weights.clone(),
                     at,
@@ -287,6 +277,16 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         starts,
         seen_by,
     })
+}
+
+/// Where `shape` is held: its nodes weighted by the hold's `weights`.
+fn held_point(weights: &[(usize, Real)], shape: &[Point3]) -> Point3 {
+    Point3::from(
+        weights
+            .iter()
+            .map(|&(i, w)| shape[i].coords * w)
+            .sum::<drape_geom::Vector3>(),
+    )
 }
 
 fn median(mut v: Vec<Real>) -> Real {
