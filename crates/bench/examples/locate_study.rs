@@ -36,6 +36,9 @@ struct Row {
     depth: Result<Real, bool>,
     /// Decided and registered target errors, m.
     registration: Option<[Real; 2]>,
+    /// Depth path: the approach's angle from the true into-cloth direction,
+    /// model frame and corrected, degrees.
+    approach: Option<[Real; 3]>,
     outline: Option<Real>,
     on_depth: Option<(Real, Real)>,
     /// Per start (mirror, turn about the vertical): target error, depth
@@ -82,9 +85,18 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         plan_grasp(look, &estimate, estimator.set(), estimator.model(), &params)
     };
     let error = |p: [Real; 3]| (Point3::from(p) - true_at).norm();
+    let into_cloth = at(&truth["into_cloth"]).map(|p| p.coords);
+    let mut approach = None;
     let (depth, registration) = match plan(&scene.look) {
         Ok(plan) => (
-            Ok(error(plan.point_in_world)),
+            {
+                approach = into_cloth.map(|z| {
+                    let [m, c] = [&plan.model_frame, &plan.corrected_frame]
+                        .map(|f| f.axis(2).angle(&z).to_degrees());
+                    [m, c, plan.correction.turned_deg]
+                });
+                Ok(error(plan.point_in_world))
+            },
             match plan.depth {
                 DepthSource::Measured {
                     predicted: Some(predicted),
@@ -260,7 +272,9 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         registration.map_or("  -  ".into(), |r| cm(r[0])),
         registration.map_or("  -  ".into(), |r| cm(r[1])),
         outline.map_or("  -  ".into(), cm),
-    ) + &on_depth.map_or(" on depth -".into(), |(a, b)| {
+    ) + &approach.map_or(String::new(), |[m, c, t]| {
+        format!(" approach {m:.0}°->{c:.0}° (turned {t:.0}°)")
+    }) + &on_depth.map_or(" on depth -".into(), |(a, b)| {
         format!(" on depth {} plane {}", cm(a), cm(b))
     }) + &starts
         .iter()
@@ -272,6 +286,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         right_hidden: !seen,
         depth,
         registration,
+        approach,
         outline,
         on_depth,
         starts,
@@ -364,6 +379,19 @@ fn main() {
             errors.len()
         );
     }
+    let approach: Vec<[Real; 3]> = seen.iter().filter_map(|r| r.approach).collect();
+    println!(
+        "  depth path's approach from the true into-cloth: model frame median {:.0}°, corrected {:.0}° p90 {:.0}° ({})",
+        median(approach.iter().map(|a| a[0]).collect()),
+        median(approach.iter().map(|a| a[1]).collect()),
+        quantile(approach.iter().map(|a| a[1]).collect(), 0.9),
+        approach.len()
+    );
+    println!(
+        "    the correction turned it nearer in {}/{}",
+        approach.iter().filter(|a| a[1] < a[0]).count(),
+        approach.len()
+    );
     let reg: Vec<[Real; 2]> = seen.iter().filter_map(|r| r.registration).collect();
     println!(
         "  registration: decided {:.1} cm -> registered {:.1} cm median, nearer in {}/{}",

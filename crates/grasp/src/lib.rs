@@ -24,7 +24,10 @@
 //!    plane meets the model's cloth plane instead), and the frame is turned
 //!    by the least rotation that puts its X along that edge, so the approach
 //!    is perpendicular to the observed edge. Without a usable outline the
-//!    model frame is kept, and the plan says why;
+//!    model frame is kept, and the plan says why. With depth it is kept
+//!    too, turned to the measured cloth's normal: there the outline's edge
+//!    turned the approach further from the truth than the model's
+//!    (docs/figures.md);
 //! 5. **origin and goal** (V.5, V.6): the grip origin `jaw_depth_m` inside
 //!    the cloth along Z, a pre-grasp pose backed off along −Z, and the goal
 //!    pose: parallel to the first gripper, displaced horizontally and
@@ -467,7 +470,17 @@ pub fn plan_grasp(
     if let Some(normal) = stereo.normal {
         model_frame = frame::with_normal(&model_frame, &normal).unwrap_or(model_frame);
     }
-    let observed = observed_edge(look, regions, &stereo, &model_frame, params);
+    let mut observed = observed_edge(look, regions, &stereo, &model_frame, params);
+    if stereo.normal.is_some() {
+        // With the measured normal, V.4's outline edge turns the approach
+        // further from the true into-cloth direction than the model's own
+        // (41° against 25° median on saved scenes, docs/figures.md): the
+        // outline beside a point on it is often another edge of the corner.
+        observed.frame = None;
+        observed.source = CorrectionSource::None {
+            why: "with depth, the model frame turned to the measured cloth's normal is kept".into(),
+        };
+    }
     let corrected_frame = observed.frame.unwrap_or(model_frame);
     let correction = Correction {
         source: observed.source,
