@@ -482,6 +482,7 @@ const MAX_UNCOUPLED_SHARE: Real = 0.05;
 /// there and their coupling from `ClothSim::solve_coupled`. Contact pairs
 /// come and go, so the pattern is analysed anew (about a factorisation's
 /// cost: 10 ms at 2625 vertices) only when too many fall outside it.
+#[derive(Clone)]
 struct System {
     matrix: BlockSpd,
     membrane_slots: Vec<[Slot; 6]>,
@@ -577,6 +578,7 @@ impl System {
 }
 
 /// Reusable buffers and the factorised system.
+#[derive(Clone)]
 struct Workspace {
     system: System,
     gradient: Vec<Vector3>,
@@ -602,6 +604,8 @@ struct Workspace {
 }
 
 /// A cloth in motion: positions, velocities, pins and the solver state.
+/// A clone goes on from the same state (a test rig's branch point).
+#[derive(Clone)]
 pub struct ClothSim {
     /// The cloth.
     pub cloth: Cloth,

@@ -260,3 +260,28 @@ fn the_settle_criterion_stops_a_swinging_hang_at_rest_and_not_at_a_turning_point
     );
     assert!(farthest_from(&settling.x, &rest) < 5e-3);
 }
+
+/// A clone of a cloth in motion (its velocities, pins and factorised
+/// system with it) goes on exactly as the original does: a test rig may
+/// branch several actions off one hold.
+#[test]
+fn a_clone_of_a_swinging_cloth_goes_on_exactly_as_the_original() {
+    let params = RelaxParams::default();
+    let mut original = pendulum();
+    for _ in 0..20 {
+        original.step(5e-3, &params).unwrap();
+    }
+    let mut branch = original.clone();
+    for _ in 0..20 {
+        original.step(5e-3, &params).unwrap();
+        branch.step(5e-3, &params).unwrap();
+    }
+    assert_eq!(original.x, branch.x);
+    assert_eq!(original.v, branch.v);
+    // And it is a branch: moving its pin leaves the original where it was.
+    let before = original.x.clone();
+    branch.pin(0, branch.x[0] + Vector3::new(0.05, 0.0, 0.0));
+    branch.step(5e-3, &params).unwrap();
+    assert_eq!(original.x, before);
+    assert_ne!(branch.x, before);
+}

@@ -83,7 +83,9 @@ pub fn turn_about_grip(world_from_grip: &Pose, angle_rad: Real) -> Pose {
 }
 
 /// The simulated robot cell: the world, the stereo rig fixed in it, the
-/// renderer and its seed (see the module docs).
+/// renderer and its seed (see the module docs). A clone goes on from the
+/// same state: a test rig tries several actions from one hold.
+#[derive(Clone)]
 pub struct Cell {
     world: World,
     rig: StereoRig,

@@ -336,6 +336,7 @@ pub struct HoldReport {
 }
 
 /// The simulated cell.
+#[derive(Clone)]
 pub struct World {
     /// The vision module's model of the same garment (sizes, nodes, parts).
     pub garment: GarmentModel,

@@ -471,6 +471,70 @@ fn grasp_directions(
     (tangent, into)
 }
 
+/// A point of the garment's outline on the cloth, for a test rig that
+/// places a gripper a known distance from a part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutlinePoint {
+    /// The dense mesh's boundary vertex.
+    pub vertex: usize,
+    /// How far along the flat outline from the start it lies, metres.
+    pub along_m: Real,
+    /// Where it is and how a gripper takes it (across the outline there).
+    pub world: Point3,
+    /// Unit cloth normal (front-face side), world frame.
+    pub normal: Vector3,
+    /// Unit direction into the cloth, perpendicular to the outline and the
+    /// normal, world frame.
+    pub into_cloth: Vector3,
+}
+
+/// The boundary vertex at least `along_m` along the flat garment's outline
+/// from `node`'s vertex (counter-clockwise for positive, clockwise for
+/// negative), as the cloth of `world` has it now. `None` when the node is
+/// not on the outline or the outline is shorter.
+pub fn outline_point(
+    world: &World,
+    node: drape_geom::NodeId,
+    along_m: Real,
+) -> Option<OutlinePoint> {
+    let (x, uv) = (&world.sim.x, &world.mesh.uv);
+    let boundary = boundary_neighbours(&world.mesh.triangles, x.len());
+    let start = *world.mesh.node_vertex.get(node.index())?;
+    let mut v = start;
+    let mut walked = 0.0;
+    while walked < along_m.abs() {
+        let (prev, next) = boundary[v]?;
+        let w = if along_m >= 0.0 { next } else { prev };
+        walked += (uv[w] - uv[v]).norm();
+        v = w;
+        if v == start {
+            return None;
+        }
+    }
+    let (prev, next) = boundary[v]?;
+    let normal = vertex_normals(x, &world.mesh.triangles)[v];
+    let tangent = (x[next] - x[prev]).try_normalize(1e-12)?;
+    let mut into = normal.cross(&tangent).try_normalize(1e-12)?;
+    // The cloth's side: the outline runs counter-clockwise in the layout,
+    // so the cloth lies to its left there.
+    let along = uv[next] - uv[prev];
+    let inside =
+        uv[v] + drape_geom::Vector2::new(-along.y, along.x).normalize() * EDGE_TANGENT_REACH_M;
+    let w = (0..uv.len())
+        .min_by(|&a, &b| (uv[a] - inside).norm().total_cmp(&(uv[b] - inside).norm()))
+        .unwrap_or(v);
+    if into.dot(&(x[w] - x[v])) < 0.0 {
+        into = -into;
+    }
+    Some(OutlinePoint {
+        vertex: v,
+        along_m: walked,
+        world: x[v],
+        normal,
+        into_cloth: into,
+    })
+}
+
 /// For each boundary vertex, its previous and next boundary neighbours
 /// along the counter-clockwise outline (a boundary edge `a → b` is a
 /// triangle edge in counter-clockwise order that no other triangle shares).

@@ -6,7 +6,9 @@ use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
 use drape_physics::cloth::contact::self_intersections;
 use drape_world::render::{RenderParams, Surface, render_view};
-use drape_world::scene::{SceneParams, look_seed, make_scene, render_world, turned_look};
+use drape_world::scene::{
+    SceneParams, look_seed, make_scene, outline_point, render_world, turned_look,
+};
 use drape_world::{Cell, Hand, World, WorldError, WorldParams};
 
 fn coarse_towel_params() -> SceneParams {
@@ -490,4 +492,52 @@ fn the_cells_clock_adds_up_its_motions_jaws_and_waits() {
     expected += jaws.open_s + released.simulated_s;
     assert_eq!(cell.clock_s(), expected);
     assert_eq!(drape_robot::Robot::clock_s(&cell), expected);
+}
+
+/// The test rig's outline walk on a towel lying flat: from a corner, a
+/// point the asked distance along each of the two sides, with its
+/// into-cloth direction across the side and into the towel.
+#[test]
+fn an_outline_point_lies_the_asked_distance_along_the_side_with_the_cloth_inside() {
+    let garment = GarmentModel::build(&towel()).unwrap();
+    let edge = 0.05;
+    let world = World::new(
+        garment,
+        &WorldParams {
+            edge_m: edge,
+            ..WorldParams::default()
+        },
+    )
+    .unwrap();
+    let corner = world.node_position(0);
+    let (lo, hi) = world.sim.x.iter().fold(
+        (Point3::new(1e9, 1e9, 0.0), Point3::new(-1e9, -1e9, 0.0)),
+        |(lo, hi), p| {
+            (
+                Point3::new(lo.x.min(p.x), lo.y.min(p.y), 0.0),
+                Point3::new(hi.x.max(p.x), hi.y.max(p.y), 0.0),
+            )
+        },
+    );
+    let inside = |p: &Point3| p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y;
+    let sides = [0.1, -0.1].map(|d| outline_point(&world, NodeId(1), d).unwrap());
+    for p in &sides {
+        assert!(p.along_m >= 0.1 && p.along_m < 0.1 + 1.5 * edge, "{p:?}");
+        // Along a straight side, as far in the world as along the outline.
+        assert!(
+            ((p.world - corner).norm() - p.along_m).abs() < 1e-6,
+            "{p:?}"
+        );
+        assert!(p.into_cloth.z.abs() < 1e-6 && p.into_cloth.dot(&(p.world - corner)).abs() < 1e-6);
+        assert!(inside(&(p.world + p.into_cloth * 0.02)));
+        assert!(!inside(&(p.world - p.into_cloth * 0.02)));
+    }
+    // The two ways round go along the two sides of the corner.
+    assert!(
+        (sides[0].world - corner)
+            .dot(&(sides[1].world - corner))
+            .abs()
+            < 1e-6
+    );
+    assert!(outline_point(&world, NodeId(1), 100.0).is_none());
 }

@@ -141,7 +141,7 @@ pub fn closest_point_weights(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> 
 /// listing its points (a counting sort), rebuilt without allocating once
 /// warmed up. A box query visits its cells row by row, and a row of cells is
 /// one contiguous run of points: no hash and no search per cell.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct SpatialGrid {
     cell_m: Real,
     origin: Point3,

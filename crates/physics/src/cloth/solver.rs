@@ -87,6 +87,57 @@ pub struct BlockSpd {
     factored: bool,
 }
 
+/// The symbolic Cholesky analysis of a block pattern (lower triangle), and
+/// scratch for its factorisation and solves.
+fn analyse(
+    pattern: &SymbolicSparseColMat<usize>,
+) -> Result<(SymbolicCholesky<usize>, MemBuffer), SolverError> {
+    // In the identity order faer analyses the pattern as the upper
+    // triangle, whatever the side: give it the transpose.
+    let symbolic = factorize_symbolic_cholesky(
+        transpose(pattern).as_ref(),
+        Side::Upper,
+        SymmetricOrdering::Identity,
+        // faer picks the simplicial factorisation for a small cloth
+        // (~500 vertices), which took twice as long as the supernodal
+        // one there: a lift at a 3.5 cm edge, 3.4 s against 1.8 s.
+        CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
+    let req = symbolic
+        .factorize_numeric_llt_scratch::<Real>(Par::Seq, Default::default())
+        .or(symbolic.solve_in_place_scratch::<Real>(1, Par::Seq));
+    let scratch = MemBuffer::try_new(req).map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
+    Ok((symbolic, scratch))
+}
+
+/// faer's analysis is not `Clone`: a clone analyses the same pattern again
+/// (deterministic, so the factor's layout is the same) and copies the values.
+impl Clone for BlockSpd {
+    fn clone(&self) -> Self {
+        let (symbolic, scratch) =
+            analyse(&self.pattern).expect("a pattern analysed once analyses again");
+        BlockSpd {
+            n_blocks: self.n_blocks,
+            position: self.position.clone(),
+            external: self.external.clone(),
+            pattern: self.pattern.clone(),
+            keys: self.keys.clone(),
+            column_start: self.column_start.clone(),
+            slots: self.slots.clone(),
+            values: self.values.clone(),
+            symbolic,
+            factor: self.factor.clone(),
+            scratch,
+            permuted: self.permuted.clone(),
+            factored: self.factored,
+        }
+    }
+}
+
 impl BlockSpd {
     /// The pattern with every diagonal block and the given off-diagonal block
     /// pairs (either order, duplicates allowed), ordered to reduce fill.
@@ -134,26 +185,7 @@ impl BlockSpd {
         }
         column_start.push(start);
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        // In the identity order faer analyses the pattern as the upper
-        // triangle, whatever the side: give it the transpose.
-        let symbolic = factorize_symbolic_cholesky(
-            transpose(&pattern).as_ref(),
-            Side::Upper,
-            SymmetricOrdering::Identity,
-            // faer picks the simplicial factorisation for a small cloth
-            // (~500 vertices), which took twice as long as the supernodal
-            // one there: a lift at a 3.5 cm edge, 3.4 s against 1.8 s.
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-                ..Default::default()
-            },
-        )
-        .map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
-        let req = symbolic
-            .factorize_numeric_llt_scratch::<Real>(Par::Seq, Default::default())
-            .or(symbolic.solve_in_place_scratch::<Real>(1, Par::Seq));
-        let scratch =
-            MemBuffer::try_new(req).map_err(|e| SolverError::Analysis(format!("{e:?}")))?;
+        let (symbolic, scratch) = analyse(&pattern)?;
         let mut external = vec![0; n];
         for (vertex, &p) in at.iter().enumerate() {
             for k in 0..3 {
