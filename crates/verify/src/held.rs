@@ -17,9 +17,10 @@
 
 use drape_estimate::Observation;
 use drape_garment::GarmentModel;
+use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real};
 use drape_physics::spring_model::HangParams;
-use drape_predict::PredictedState;
+use drape_predict::{PredictedState, PredictionSet};
 use serde::Serialize;
 
 use crate::{Decision, Expectation, Verdict, VerifyError, VerifyParams, verify};
@@ -92,9 +93,7 @@ pub fn what_is_held(
             hang,
         )?;
         let verdict = verify(look, &expected, params)?;
-        let r = (verdict.views.iter().flatten())
-            .map(|v| v.overlap_ratio)
-            .fold(Real::INFINITY, Real::min);
+        let r = worse_view_r(&verdict);
         Ok(HeldScore {
             node: node as u32 + 1,
             part: model
@@ -102,7 +101,7 @@ pub fn what_is_held(
                 .iter()
                 .find(|p| p.node.index() == node)
                 .map(|p| p.name.clone()),
-            r: if r.is_finite() { r } else { 0.0 },
+            r,
             verdict,
         })
     };
@@ -165,4 +164,164 @@ pub fn what_is_held(
         believed,
         reason,
     })
+}
+
+/// Two parts held, by name: the first gripper's, then the second's.
+pub type Spread = (String, String);
+
+/// The spreads a user would confuse with both shoulders held, each as the
+/// first gripper's part and the second's (both orders are scored): upside
+/// down (the hem corners), twisted (a shoulder and the other side's
+/// armpit), a shoulder and the neck, the cuffs, the armpits.
+pub const CONFUSIONS: [(&str, &str); 5] = [
+    ("left_hem_corner", "right_hem_corner"),
+    ("left_shoulder", "right_armpit"),
+    ("left_shoulder", "neck"),
+    ("left_cuff", "right_cuff"),
+    ("left_armpit", "right_armpit"),
+];
+
+/// One spread's two-hold expectation, scored against the look (the better
+/// of its depth mirrors).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpreadScore {
+    /// The first gripper's part and the second's.
+    pub parts: Spread,
+    /// The worse view's overlap ratio R.
+    pub r: Real,
+    /// The verdict on its expectation.
+    pub verdict: Verdict,
+}
+
+/// Whether the spread held is the goal, as far as the look tells.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpreadJudgement {
+    /// The goal's score (the better of its two orders).
+    pub goal: SpreadScore,
+    /// The confusions', best first.
+    pub rivals: Vec<SpreadScore>,
+    /// The goal's R less the best confusion's.
+    pub margin: Real,
+    /// Confirmed when the goal's verdict confirms and it beats every
+    /// confusion by [`VerifyParams::held_margin`]; rejected when its verdict
+    /// rejects or a confusion beats it by that margin; unsure otherwise.
+    pub decision: Decision,
+    /// The spread believed held: the best scoring of all.
+    pub believed: Spread,
+    /// In words.
+    pub reason: String,
+}
+
+/// The goal check: the garment spread between the first gripper (at
+/// `world_from_first`, holding the hold the set's state hangs from) and
+/// the second (at `second_at`), scored as the `goal` spread and as each of
+/// `confusions`, each in both orders and both depth mirrors, the spring
+/// model solved anew for each.
+#[allow(clippy::too_many_arguments)]
+pub fn what_spread(
+    look: &Observation,
+    model: &GarmentModel,
+    set: &PredictionSet,
+    world_from_first: &Pose,
+    second_at: &Point3,
+    goal: (&str, &str),
+    confusions: &[(&str, &str)],
+    hang: &HangParams,
+    params: &VerifyParams,
+) -> Result<SpreadJudgement, VerifyError> {
+    let node = |part: &str| -> Result<NodeId, VerifyError> {
+        model
+            .part(part)
+            .ok_or_else(|| VerifyError::BadHold(format!("the garment has no part {part}")))
+    };
+    let score = |(a, b): (&str, &str)| -> Result<SpreadScore, VerifyError> {
+        let mut best: Option<SpreadScore> = None;
+        for (first, second) in [(a, b), (b, a)] {
+            let held = HoldSpec::Node(node(first)?);
+            let Some(state) = set.states.iter().find(|s| s.held == held) else {
+                continue;
+            };
+            for mirrored in [false, true] {
+                let expected = Expectation::two_holds(
+                    model,
+                    state,
+                    mirrored,
+                    world_from_first,
+                    node(second)?.index(),
+                    second_at,
+                    hang,
+                )?;
+                let verdict = verify(look, &expected, params)?;
+                let r = worse_view_r(&verdict);
+                if best.as_ref().is_none_or(|b| r > b.r) {
+                    best = Some(SpreadScore {
+                        parts: (first.to_string(), second.to_string()),
+                        r,
+                        verdict,
+                    });
+                }
+            }
+        }
+        best.ok_or_else(|| VerifyError::BadHold(format!("no state holds {a} or {b}")))
+    };
+    let goal = score(goal)?;
+    let mut rivals: Vec<SpreadScore> = confusions.iter().filter_map(|&c| score(c).ok()).collect();
+    rivals.sort_by(|a, b| b.r.total_cmp(&a.r));
+    let margin = goal.r - rivals.first().map_or(0.0, |r| r.r);
+    let name = |s: &SpreadScore| format!("{} and {}", s.parts.0, s.parts.1);
+    let (decision, reason) = match (goal.verdict.decision, rivals.first()) {
+        (Decision::Rejected, _) => (Decision::Rejected, goal.verdict.reason.clone()),
+        (_, Some(rival)) if -margin >= params.held_margin => (
+            Decision::Rejected,
+            format!(
+                "held at {} rather: R {:.2} against {:.2}",
+                name(rival),
+                rival.r,
+                goal.r
+            ),
+        ),
+        (Decision::Confirmed, _) if margin >= params.held_margin => (
+            Decision::Confirmed,
+            format!(
+                "{} win: R {:.2}, {margin:.2} above the best confusion",
+                name(&goal),
+                goal.r
+            ),
+        ),
+        (_, rival) => (
+            Decision::Unsure,
+            format!(
+                "{} at R {:.2} ({:?}) do not win by {:.2}{}",
+                name(&goal),
+                goal.r,
+                goal.verdict.decision,
+                params.held_margin,
+                rival.map_or(String::new(), |r| format!(
+                    "; best confusion {} at R {:.2}",
+                    name(r),
+                    r.r
+                ))
+            ),
+        ),
+    };
+    let believed = match rivals.first() {
+        Some(rival) if rival.r > goal.r => rival.parts.clone(),
+        _ => goal.parts.clone(),
+    };
+    Ok(SpreadJudgement {
+        goal,
+        rivals,
+        margin,
+        decision,
+        believed,
+        reason,
+    })
+}
+
+/// A verdict's worse view's overlap ratio R (0 where no view compares).
+fn worse_view_r(verdict: &Verdict) -> Real {
+    let r = (verdict.views.iter().flatten())
+        .map(|v| v.overlap_ratio)
+        .fold(Real::INFINITY, Real::min);
+    if r.is_finite() { r } else { 0.0 }
 }

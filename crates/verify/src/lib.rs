@@ -30,7 +30,7 @@
 
 pub mod held;
 
-pub use held::{HeldJudgement, HeldScore, what_is_held};
+pub use held::{HeldJudgement, HeldScore, SpreadJudgement, SpreadScore, what_is_held, what_spread};
 
 use drape_camera::Camera;
 use drape_estimate::region::{boundary_pixels, view_region};

@@ -224,3 +224,91 @@ fn a_grasp_of_another_part_is_named_for_what_it_holds() {
     );
     assert!(judged.margin < 0.0);
 }
+
+/// The goal check on painted spreads: the pullover held by the first
+/// gripper at `first` and by the second 40 cm along X at `second`, judged
+/// as both shoulders against the confusions, from a set of the states
+/// those holds hang in.
+fn judge_spread(first: &str, second: &str) -> drape_verify::SpreadJudgement {
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let model = GarmentModel::build(&spec).unwrap();
+    let mut parts = vec!["left_shoulder", "right_shoulder"];
+    for (a, b) in drape_verify::held::CONFUSIONS {
+        parts.extend([a, b]);
+    }
+    parts.sort();
+    parts.dedup();
+    let states: Vec<PredictedState> = parts
+        .iter()
+        .map(|p| {
+            let hold = HoldSpec::Node(model.part(p).unwrap());
+            predict_state(&model, hold, &HangParams::default()).unwrap()
+        })
+        .collect();
+    let set = drape_predict::PredictionSet {
+        garment: spec,
+        states,
+    };
+    let held = set
+        .states
+        .iter()
+        .find(|s| s.held == HoldSpec::Node(model.part(first).unwrap()))
+        .unwrap()
+        .clone();
+    let setup = Setup { model, state: held };
+    let look = look_at(&setup.expect(second));
+    let at = first_grip() * Point3::origin() + Vector3::x() * 0.4;
+    drape_verify::what_spread(
+        &look,
+        &setup.model,
+        &set,
+        &first_grip(),
+        &at,
+        ("left_shoulder", "right_shoulder"),
+        &drape_verify::held::CONFUSIONS,
+        &HangParams::default(),
+        &VerifyParams::default(),
+    )
+    .unwrap()
+}
+
+fn unordered(spread: &(String, String)) -> [String; 2] {
+    let mut parts = [spread.0.clone(), spread.1.clone()];
+    parts.sort();
+    parts
+}
+
+#[test]
+fn both_shoulders_held_pass_the_goal_check() {
+    let judged = judge_spread("left_shoulder", "right_shoulder");
+    assert!(judged.goal.r > 1.99, "{judged:#?}");
+    assert_eq!(judged.decision, Decision::Confirmed, "{}", judged.reason);
+    assert_eq!(
+        unordered(&judged.believed),
+        ["left_shoulder", "right_shoulder"]
+    );
+    assert!(judged.rivals.windows(2).all(|w| w[0].r >= w[1].r));
+}
+
+#[test]
+fn an_upside_down_spread_fails_the_goal_check_and_is_named() {
+    let judged = judge_spread("left_hem_corner", "right_hem_corner");
+    assert_eq!(judged.decision, Decision::Rejected, "{}", judged.reason);
+    assert_eq!(
+        unordered(&judged.believed),
+        ["left_hem_corner", "right_hem_corner"],
+        "{judged:#?}"
+    );
+    assert!(judged.margin < 0.0);
+}
+
+#[test]
+fn a_twisted_spread_fails_the_goal_check_and_is_named() {
+    let judged = judge_spread("left_shoulder", "right_armpit");
+    assert_eq!(judged.decision, Decision::Rejected, "{}", judged.reason);
+    assert_eq!(
+        unordered(&judged.believed),
+        ["left_shoulder", "right_armpit"],
+        "{judged:#?}"
+    );
+}
