@@ -676,7 +676,9 @@ fn outcome_text(run: &EpisodeRun) -> String {
         (EpisodeOutcome::BothShoulders, false) => {
             format!("believed done, but {}", run.judgement.why)
         }
-        (EpisodeOutcome::BudgetSpent, _) => format!("budget spent; {}", run.judgement.why),
+        (EpisodeOutcome::BudgetSpent { budget }, _) => {
+            format!("the {} budget spent; {}", budget.name(), run.judgement.why)
+        }
         (EpisodeOutcome::Dropped, _) => "dropped".into(),
     }
 }

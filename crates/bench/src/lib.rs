@@ -21,6 +21,7 @@ mod paper;
 pub use paper::{ceiling_set, pullover_holds};
 mod prediction;
 mod speed;
+mod verify;
 pub mod world;
 
 /// Errors of a benchmark run.
@@ -57,6 +58,8 @@ pub enum Protocol {
     Grasp,
     /// The closed loop to both shoulders (`episodes`).
     Episodes,
+    /// The verdicts on grasps and spreads the cell places (`verify`).
+    Verify,
 }
 
 impl std::str::FromStr for Protocol {
@@ -68,8 +71,9 @@ impl std::str::FromStr for Protocol {
             "paper" => Ok(Protocol::Paper),
             "grasp" => Ok(Protocol::Grasp),
             "episodes" => Ok(Protocol::Episodes),
+            "verify" => Ok(Protocol::Verify),
             other => Err(format!(
-                "unknown protocol {other:?}; expected one of: speed, hang, paper, grasp, episodes"
+                "unknown protocol {other:?}; expected one of: speed, hang, paper, grasp, episodes, verify"
             )),
         }
     }
@@ -84,6 +88,7 @@ impl Protocol {
             Protocol::Paper => "paper",
             Protocol::Grasp => "grasp",
             Protocol::Episodes => "episodes",
+            Protocol::Verify => "verify",
         }
     }
 }
@@ -168,7 +173,8 @@ pub struct Options {
     /// (`drape scene --ruffle`, seeded by the scene's seed), so that the
     /// garment hangs in shapes no parameter was tuned on: a held-out run.
     pub ruffled: bool,
-    /// `grasp`: only the first this many holds of each material;
+    /// `grasp`: only the first this many holds of each material; `verify`:
+    /// of its first holds;
     /// `episodes`: this many seeds per material and set of first holds
     /// (default 50).
     pub holds: Option<usize>,
@@ -188,6 +194,7 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         Protocol::Hang => hang::run(out)?,
         Protocol::Paper => paper::run(out, options)?,
         Protocol::Grasp => grasp::run(out, options.holds)?,
+        Protocol::Verify => verify::run(options.holds)?,
         Protocol::Episodes => {
             let defaults = episodes::EpisodesConfig::default();
             let config = episodes::EpisodesConfig {

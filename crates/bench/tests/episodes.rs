@@ -37,7 +37,8 @@ fn the_episodes_benchmark_is_the_same_on_one_thread_and_on_two() {
             ..SceneParams::default()
         },
         episode: EpisodeParams {
-            max_actions: 1,
+            max_grasps: 1,
+            max_robot_s: 1.0,
             ..EpisodeParams::default()
         },
         ..EpisodesConfig::default()

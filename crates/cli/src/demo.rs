@@ -37,9 +37,12 @@ pub struct Args {
     /// Seed of the scene (sizes as measured, sensor noise).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     seed: u64,
-    /// The episode's budget of actions.
+    /// The episode's budget of grasps.
     #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
-    max_actions: usize,
+    max_grasps: usize,
+    /// The episode's budget of the robot's seconds.
+    #[arg(long, default_value_t = 1800.0, allow_negative_numbers = true)]
+    max_robot_s: f64,
 }
 
 /// One step of the demo: its name, the command that does the same, and
@@ -57,7 +60,7 @@ pub fn run(args: Args) -> Result<String> {
     // A hold the default pullover does not have is refused before any step runs.
     let pullover = GarmentModel::build(&garment)?;
     args.hold.weights(&pullover).map_err(|e| anyhow!(e))?;
-    crate::episode::check_budget(args.max_actions)?;
+    crate::episode::check_budget(args.max_grasps, args.max_robot_s)?;
     let out = &args.out;
     crate::create_output_folder("--out", out)?;
     let garment_file = out.join("garment.json");
@@ -183,7 +186,8 @@ fn episode_step(args: &Args, out: &Path) -> Result<Step> {
     let mut episode = crate::episode::Args::default_in(out.join("episode"));
     episode.hold = args.hold;
     episode.seed = args.seed;
-    episode.max_actions = args.max_actions;
+    episode.max_grasps = args.max_grasps;
+    episode.max_robot_s = args.max_robot_s;
     let written = crate::episode::run_written(&episode)?;
     eprintln!("demo: {}", written.summary);
     Ok(Step {

@@ -41,9 +41,13 @@ pub struct Args {
     /// Seed of the cell (measured sizes, sensor noise).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
-    /// Actions before the episode ends unfinished.
+    /// Grasps before the episode ends unfinished.
     #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
-    pub max_actions: usize,
+    pub max_grasps: usize,
+    /// The robot's seconds (motions, jaws, waits for the cloth) before the
+    /// episode ends unfinished: they bound the turns and releases.
+    #[arg(long, default_value_t = 1800.0, allow_negative_numbers = true)]
+    pub max_robot_s: f64,
     /// The vision module's prediction model.
     #[command(flatten)]
     pub predictor: crate::predict::PredictorArgs,
@@ -53,7 +57,7 @@ pub struct Args {
 }
 
 impl Args {
-    /// The default episode (the default pullover, stiff, 8 actions),
+    /// The default episode (the default pullover, stiff, 8 grasps),
     /// written to `out`.
     pub fn default_in(out: PathBuf) -> Args {
         Args {
@@ -61,7 +65,8 @@ impl Args {
             hold: "node:10".parse().expect("a hold"),
             material: None,
             seed: 1,
-            max_actions: 8,
+            max_grasps: 8,
+            max_robot_s: 1800.0,
             predictor: crate::predict::PredictorArgs::DEFAULT,
             out,
         }
@@ -86,7 +91,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
     args.hold
         .weights(&model)
         .map_err(|e| anyhow!("--hold {}: {e}", args.hold))?;
-    check_budget(args.max_actions)?;
+    check_budget(args.max_grasps, args.max_robot_s)?;
     let predictor = args.predictor.predictor()?;
     let out = &args.out;
     crate::create_output_folder("--out", out)?;
@@ -98,7 +103,8 @@ pub fn run_written(args: &Args) -> Result<Written> {
         scene: drape_world::scene::SceneParams::default(),
     };
     let params = EpisodeParams {
-        max_actions: args.max_actions,
+        max_grasps: args.max_grasps,
+        max_robot_s: args.max_robot_s,
         ..EpisodeParams::default()
     };
     let mut record = json!({
@@ -210,11 +216,15 @@ fn finish_record(
     Ok(())
 }
 
-/// Refuses a budget of no actions or an absurd one.
-pub fn check_budget(max_actions: usize) -> Result<()> {
+/// Refuses a budget of no grasps or no time, or an absurd one.
+pub fn check_budget(max_grasps: usize, max_robot_s: f64) -> Result<()> {
     anyhow::ensure!(
-        (1..=100).contains(&max_actions),
-        "--max-actions {max_actions}: give 1 to 100"
+        (1..=100).contains(&max_grasps),
+        "--max-grasps {max_grasps}: give 1 to 100"
+    );
+    anyhow::ensure!(
+        max_robot_s > 0.0 && max_robot_s <= 86_400.0,
+        "--max-robot-s {max_robot_s}: give more than 0 and at most a day (86400)"
     );
     Ok(())
 }
@@ -307,7 +317,12 @@ fn step_line(step: &Step) -> String {
 fn outcome_name(outcome: &drape_episode::Outcome) -> &'static str {
     match outcome {
         drape_episode::Outcome::BothShoulders => "the controller believes both shoulders held",
-        drape_episode::Outcome::BudgetSpent => "budget spent",
+        drape_episode::Outcome::BudgetSpent {
+            budget: drape_episode::Budget::Grasps,
+        } => "the grasp budget spent",
+        drape_episode::Outcome::BudgetSpent {
+            budget: drape_episode::Budget::RobotTime,
+        } => "the robot time budget spent",
         drape_episode::Outcome::Dropped => "dropped",
     }
 }

@@ -261,8 +261,8 @@ fn an_episode_refuses_bad_input_before_it_simulates() {
         "rubber",
     );
     assert_refused(
-        &["episode", "--max-actions", "0", "--out", &out],
-        "--max-actions 0",
+        &["episode", "--max-grasps", "0", "--out", &out],
+        "--max-grasps 0",
     );
     assert!(!dir.join("episode").exists(), "an episode began");
     // An output folder that cannot be made: a file stands in its place.

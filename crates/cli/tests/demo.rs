@@ -13,7 +13,15 @@ fn the_demo_writes_every_step_and_its_report() {
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
         // One action keeps the episode short here; the loop itself is
         // tested in drape-episode.
-        .args(["demo", "--max-actions", "1", "--out", dir.to_str().unwrap()])
+        .args([
+            "demo",
+            "--max-grasps",
+            "1",
+            "--max-robot-s",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
         .env("DRAPE_CACHE", dir.join("cache"))
         .output()
         .unwrap();

@@ -9,8 +9,8 @@ use drape_robot::{Hand, Robot};
 use drape_verify::{Decision, Expectation, Verdict, verify, what_instead};
 
 use crate::{
-    Action, Episode, EpisodeError, EpisodeParams, EstimateSummary, GraspSummary, Outcome, Step,
-    StepData, TimedAction, Vision, hand_name,
+    Action, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary, GraspSummary, Outcome,
+    Step, StepData, TimedAction, Vision, hand_name,
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
@@ -37,6 +37,7 @@ pub fn run_episode<R: Robot>(
         .into_iter()
         .find(|&h| robot.holds(h))
         .unwrap_or(Hand::First);
+    let robot_clock = robot.clock_s();
     let mut controller = Controller {
         presentation: robot.gripper_pose(holder),
         robot,
@@ -52,6 +53,8 @@ pub fn run_episode<R: Robot>(
         hidden_turns: 0,
         given_up: Vec::new(),
         actions: 0,
+        grasps: 0,
+        started_s: robot_clock,
         looks: 0,
         steps: Vec::new(),
     };
@@ -59,8 +62,8 @@ pub fn run_episode<R: Robot>(
         if !controller.robot.holds(controller.holder) {
             break Outcome::Dropped;
         }
-        if controller.actions >= params.max_actions {
-            break Outcome::BudgetSpent;
+        if let Some(budget) = controller.budget_spent() {
+            break Outcome::BudgetSpent { budget };
         }
         if let Some(outcome) = controller.round(&mut on_step)? {
             break outcome;
@@ -108,6 +111,9 @@ struct Controller<'a, R: Robot> {
     /// Targets given up at this hold: they stayed hidden.
     given_up: Vec<String>,
     actions: usize,
+    grasps: usize,
+    /// The robot's clock when the episode began.
+    started_s: Real,
     looks: usize,
     steps: Vec<Step>,
 }
@@ -219,7 +225,7 @@ impl<R: Robot> Controller<'_, R> {
             round.step.why = "the other shoulder is not graspable from here".into();
             return self.turn_at_known(round, node);
         }
-        if self.budget_spent() {
+        if self.budget_spent().is_some() {
             round.step.why = "the budget was spent before the grasp".into();
             round.estimate = Some(estimate);
             round.plan = Some(plan);
@@ -332,7 +338,7 @@ impl<R: Robot> Controller<'_, R> {
             if !unsure {
                 return Ok(Some(estimate));
             }
-            if turns >= self.params.max_turns_per_round || self.budget_spent() {
+            if turns >= self.params.max_turns_per_round || self.budget_spent().is_some() {
                 if estimate.decision.chosen.is_none() {
                     round.step.why = format!("no decision: {}", estimate.decision.reason);
                     round.estimate = Some(estimate);
@@ -362,20 +368,28 @@ impl<R: Robot> Controller<'_, R> {
         self.robot.observe().map_err(robot_error)
     }
 
-    fn budget_spent(&self) -> bool {
-        self.actions >= self.params.max_actions
+    /// The budget that is spent, if one is.
+    fn budget_spent(&self) -> Option<Budget> {
+        if self.grasps >= self.params.max_grasps {
+            Some(Budget::Grasps)
+        } else if self.robot.clock_s() - self.started_s >= self.params.max_robot_s {
+            Some(Budget::RobotTime)
+        } else {
+            None
+        }
     }
 
     /// Records `action`, begun when the robot's clock read `started_s`.
     fn act(&mut self, round: &mut Round, action: Action, started_s: Real) {
         self.actions += 1;
+        self.grasps += usize::from(matches!(action, Action::Grasp { .. }));
         let robot_s = self.robot.clock_s() - started_s;
         round.step.actions.push(TimedAction { action, robot_s });
     }
 
     /// Turns the holder about the vertical through its grip point.
     fn turn(&mut self, round: &mut Round) -> Result<(), EpisodeError> {
-        if self.budget_spent() {
+        if self.budget_spent().is_some() {
             return Ok(());
         }
         let Some(pose) = self.robot.gripper_pose(self.holder) else {

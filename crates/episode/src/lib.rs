@@ -45,9 +45,12 @@
 //!    grippers apart by the shoulders' distance.
 //!
 //! An action is a turn, a grasp (approach, close and carry), an undo or a
-//! release. No round begins, and no turn starts, once
-//! [`EpisodeParams::max_actions`] are spent; the undo or release that
-//! completes a round's grasp may still follow it. Looks are not counted. The controller never reads the cell's truth: it sees
+//! release. The budget is of grasps ([`EpisodeParams::max_grasps`]) and of
+//! the robot's time ([`EpisodeParams::max_robot_s`], which bounds the
+//! turns and releases): no round begins, no grasp and no turn starts, once
+//! one is spent; the undo or release that completes a round's grasp may
+//! still follow it, and the episode says which budget ended it. Looks are
+//! not counted. The controller never reads the cell's truth: it sees
 //! observations and gripper poses, as [`Robot`] gives them.
 
 mod controller;
@@ -84,8 +87,13 @@ pub struct Vision {
 /// The controller's budget and choices.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct EpisodeParams {
-    /// Actions before the episode ends unfinished: 8.
-    pub max_actions: usize,
+    /// Grasps before the episode ends unfinished: 8. Turns, undos and
+    /// releases are not counted here: the robot's time bounds them.
+    pub max_grasps: usize,
+    /// The robot's seconds ([`Robot::clock_s`]) before the episode ends
+    /// unfinished: 1800. The cell's default episode takes about 420 s, most
+    /// of it waiting for the cloth to come to rest after each motion.
+    pub max_robot_s: Real,
     /// An estimate less confident than this takes a further look: 0.5.
     pub unsure_below: Real,
     /// The turn for a further look, radians: 45°, the further look of the
@@ -107,7 +115,8 @@ pub struct EpisodeParams {
 impl Default for EpisodeParams {
     fn default() -> Self {
         EpisodeParams {
-            max_actions: 8,
+            max_grasps: 8,
+            max_robot_s: 1800.0,
             unsure_below: 0.5,
             turn_rad: 45f64.to_radians(),
             max_turns_per_round: 1,
@@ -234,10 +243,33 @@ pub enum Outcome {
     /// Both shoulders held, each grasp confirmed (the controller's belief;
     /// a benchmark checks it against the truth).
     BothShoulders,
-    /// The action budget ran out first.
-    BudgetSpent,
+    /// A budget ran out first.
+    BudgetSpent {
+        /// Which one.
+        budget: Budget,
+    },
     /// No gripper holds the garment any more.
     Dropped,
+}
+
+/// The budgets of [`EpisodeParams`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Budget {
+    /// [`EpisodeParams::max_grasps`].
+    Grasps,
+    /// [`EpisodeParams::max_robot_s`].
+    RobotTime,
+}
+
+impl Budget {
+    /// In words.
+    pub fn name(self) -> &'static str {
+        match self {
+            Budget::Grasps => "grasps",
+            Budget::RobotTime => "robot time",
+        }
+    }
 }
 
 /// A whole episode.

@@ -28,7 +28,8 @@ fn a_short_episode_in_the_cell_acts_within_its_budget_and_says_how_it_ended() {
         hang: HangParams::default(),
     };
     let params = EpisodeParams {
-        max_actions: 3,
+        max_grasps: 1,
+        max_robot_s: 1.0,
         ..EpisodeParams::default()
     };
     let mut seen = 0;
@@ -42,7 +43,7 @@ fn a_short_episode_in_the_cell_acts_within_its_budget_and_says_how_it_ended() {
     assert!(episode.looks >= episode.steps.len());
     assert!(matches!(
         episode.outcome,
-        Outcome::BudgetSpent | Outcome::BothShoulders
+        Outcome::BudgetSpent { .. } | Outcome::BothShoulders
     ));
     // What the steps say was done is what the cell shows.
     let mut holds = std::collections::BTreeMap::from([("first", true), ("second", false)]);

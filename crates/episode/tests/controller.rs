@@ -4,7 +4,7 @@
 //! either as the controller's model expects it or held elsewhere.
 
 use drape_camera::{StereoRig, StereoRigSpec};
-use drape_episode::{Action, EpisodeParams, Outcome, Vision, run_episode};
+use drape_episode::{Action, Budget, EpisodeParams, Outcome, Vision, run_episode};
 use drape_estimate::{EstimateParams, Observation};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{Matrix3, Point2, Point3, Pose, Rotation, Vector3};
@@ -234,7 +234,7 @@ fn a_rejected_verdict_is_undone_and_never_released_on() {
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(cuff), true);
     let vision = robot.vision();
     let params = EpisodeParams {
-        max_actions: 4,
+        max_grasps: 2,
         ..EpisodeParams::default()
     };
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
@@ -265,8 +265,13 @@ fn a_rejected_verdict_is_undone_and_never_released_on() {
             );
         }
     }
-    assert_eq!(episode.outcome, Outcome::BudgetSpent);
-    assert!(episode.actions <= 4);
+    assert_eq!(
+        episode.outcome,
+        Outcome::BudgetSpent {
+            budget: Budget::Grasps
+        }
+    );
+    assert_eq!(grasps(&episode), 2);
     assert!(
         robot.holds[0] && !robot.holds[1],
         "the first gripper keeps the garment"
@@ -291,7 +296,7 @@ fn a_confirmed_grasp_of_a_shoulder_is_released_on() {
     let mut dry = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
     let vision = dry.vision();
     let one = EpisodeParams {
-        max_actions: 1,
+        max_grasps: 1,
         ..EpisodeParams::default()
     };
     let episode = run_episode(&mut dry, &vision, &one, |_, _| {}).unwrap();
@@ -326,23 +331,72 @@ fn a_confirmed_grasp_of_a_shoulder_is_released_on() {
     );
 }
 
+/// Grasps in an episode.
+fn grasps(episode: &drape_episode::Episode) -> usize {
+    (episode.steps.iter().flat_map(|s| &s.actions))
+        .filter(|a| matches!(a.action, Action::Grasp { .. }))
+        .count()
+}
+
 #[test]
-fn the_budget_ends_an_episode_cleanly() {
+fn the_grasp_budget_counts_grasps_and_not_the_turns_between_them() {
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
     let vision = robot.vision();
     let params = EpisodeParams {
-        max_actions: 2,
+        max_grasps: 2,
         ..EpisodeParams::default()
     };
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
-    assert_eq!(episode.outcome, Outcome::BudgetSpent);
-    assert_eq!(episode.actions, 2);
-    // Every grasp missed: the holder turned after each for another view.
-    for step in &episode.steps {
-        if let Some(Action::Grasp { caught, .. }) = step.actions.first().map(|a| &a.action) {
+    assert_eq!(
+        episode.outcome,
+        Outcome::BudgetSpent {
+            budget: Budget::Grasps
+        }
+    );
+    assert_eq!(grasps(&episode), 2);
+    // Every grasp missed, and the holder turned after each for another
+    // view: turns are not grasps.
+    let actions: Vec<&Action> = (episode.steps.iter().flat_map(|s| &s.actions))
+        .map(|a| &a.action)
+        .collect();
+    assert!(
+        actions.iter().any(|a| matches!(a, Action::Turn { .. })),
+        "{actions:?}"
+    );
+    for action in &actions {
+        if let Action::Grasp { caught, .. } = action {
             assert!(!caught);
         }
     }
+    assert!(robot.holds[0]);
+}
+
+#[test]
+fn the_robot_time_budget_ends_an_episode_after_the_action_that_spends_it() {
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
+    let vision = robot.vision();
+    // A missed grasp takes 3.5 s and a turn 2.25 s of the script's clock:
+    // 10 s are spent within a few actions, well before 8 grasps.
+    let params = EpisodeParams {
+        max_robot_s: 10.0,
+        ..EpisodeParams::default()
+    };
+    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    assert_eq!(
+        episode.outcome,
+        Outcome::BudgetSpent {
+            budget: Budget::RobotTime
+        }
+    );
+    assert!(grasps(&episode) < 8);
+    // No action began once the time was spent.
+    let timed: Vec<_> = episode.steps.iter().flat_map(|s| &s.actions).collect();
+    let (last, before) = timed.split_last().unwrap();
+    let started: f64 = before.iter().map(|a| a.robot_s).sum();
+    assert!(
+        started < 10.0 && started + last.robot_s >= 10.0,
+        "{timed:?}"
+    );
     assert!(robot.holds[0]);
 }
 
@@ -362,7 +416,7 @@ fn an_unsure_verdict_is_undone_and_never_released_on() {
         ..robot.vision()
     };
     let params = EpisodeParams {
-        max_actions: 8,
+        max_grasps: 4,
         ..EpisodeParams::default()
     };
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
@@ -427,7 +481,7 @@ fn a_hidden_shoulder_is_sought_by_turning_then_given_up() {
     // for the shoulders' cloth.
     vision.grasp.register.reach_m = [0.05, 0.05];
     let params = EpisodeParams {
-        max_actions: 8,
+        max_grasps: 8,
         ..EpisodeParams::default()
     };
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
@@ -471,7 +525,7 @@ fn the_robot_clock_adds_up_each_action_of_a_scripted_episode_exactly() {
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(cuff), true);
     let vision = robot.vision();
     let params = EpisodeParams {
-        max_actions: 4,
+        max_grasps: 2,
         ..EpisodeParams::default()
     };
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
