@@ -8,7 +8,7 @@
 //!   holds the default pullover once, and a clone of it per placement takes
 //!   the cloth with the second gripper, across the outline there: at the
 //!   target ([`TARGET`]), at 5, 10 and 20 cm along the flat outline from it
-//!   (each way round), and at [`OTHER_PARTS`]; then carries it to the
+//!   (alternately each way round), and at [`OTHER_PARTS`]; then carries it to the
 //!   paper's goal. On the look there, two verdicts, both given the true
 //!   first hold as the estimate's state (so that only the verdict is
 //!   measured): the paper's (VI: the target's two-hold expectation, the
@@ -38,6 +38,7 @@ use drape_verify::held::{self, CONFUSIONS};
 use drape_verify::{Decision, Expectation, VerifyParams, verify, what_is_held, what_spread};
 use drape_world::cell::Cell;
 use drape_world::scene::{SceneParams, outline_point};
+use rayon::prelude::*;
 use serde_json::{Value, json};
 
 use crate::{BenchError, Outcome, wilson};
@@ -181,72 +182,74 @@ fn grasps(
     let weights = hold.weights(&setup.model)?;
     let rivals = held::rivals(&setup.model, target.index(), &weights);
     let mut placements: Vec<(String, NodeId, Real, Real)> = vec![(TARGET.into(), target, 0.0, 0.0)];
-    for d in ALONG_M {
-        for sign in [1.0, -1.0] {
-            placements.push((
-                format!("{TARGET} {:+.0} cm", sign * d * 100.0),
-                target,
-                sign * d,
-                d,
-            ));
-        }
+    // Each distance one way round, alternately.
+    for (k, d) in ALONG_M.into_iter().enumerate() {
+        let along = if k % 2 == 0 { d } else { -d };
+        placements.push((
+            format!("{TARGET} {:+.0} cm", along * 100.0),
+            target,
+            along,
+            d,
+        ));
     }
     for part in OTHER_PARTS {
         placements.push((part.into(), setup.node(part)?, 0.0, Real::INFINITY));
     }
-    let mut judged = Vec::new();
-    for (placed, node, along, off_m) in placements {
-        let point = outline_point(cell.world(), node, along).ok_or("no outline point")?;
-        // The first gripper's own cloth is no place for the second.
-        if (point.world.coords - held_at).norm() < 0.05 {
-            continue;
-        }
-        let Some((look, second_at)) = place_and_carry(&cell, &before, node, along)? else {
-            eprintln!(
-                "verify/{} {hold} {placed}: the jaws caught nothing",
-                material.0
-            );
-            continue;
-        };
-        let paper = paper_verdict(&look, &setup, state, target, &second_at);
-        let held = [false, true]
-            .into_iter()
-            .filter_map(|m| {
-                what_is_held(
-                    &look,
-                    &setup.model,
-                    state,
-                    m,
-                    &look.world_from_grip,
-                    &second_at,
-                    target.index(),
-                    &rivals,
-                    &HangParams::default(),
-                    &VerifyParams::default(),
-                )
-                .ok()
-            })
-            .max_by(|a, b| a.target.r.total_cmp(&b.target.r))
-            .map(|j| {
-                let believed = j
-                    .believed
-                    .part
-                    .clone()
-                    .unwrap_or(format!("node {}", j.believed.node));
-                (j.decision, j.margin, believed)
-            });
-        let row = Judged {
-            material: material.0,
-            case: hold.to_string(),
-            placed,
-            off_m,
-            paper,
-            held,
-        };
-        eprintln!("verify/{} {}", row.material, line(&row));
-        judged.push(row);
-    }
-    Ok(judged)
+    // The placements branch off one hold, one a thread.
+    let judged: Vec<Option<Judged>> = placements
+        .into_par_iter()
+        .map(
+            |(placed, node, along, off_m)| -> Result<Option<Judged>, String> {
+                let point = outline_point(cell.world(), node, along).ok_or("no outline point")?;
+                // The first gripper's own cloth is no place for the second.
+                if (point.world.coords - held_at).norm() < 0.05 {
+                    return Ok(None);
+                }
+                let Some((look, second_at)) = place_and_carry(&cell, &before, node, along)? else {
+                    eprintln!(
+                        "verify/{} {hold} {placed}: the jaws caught nothing",
+                        material.0
+                    );
+                    return Ok(None);
+                };
+                let paper = paper_verdict(&look, &setup, state, target, &second_at);
+                let held = [false, true]
+                    .into_iter()
+                    .filter_map(|m| {
+                        what_is_held(
+                            &look,
+                            &setup.model,
+                            state,
+                            m,
+                            &look.world_from_grip,
+                            &second_at,
+                            target.index(),
+                            &rivals,
+                            &HangParams::default(),
+                            &VerifyParams::default(),
+                        )
+                        .ok()
+                    })
+                    .max_by(|a, b| a.target.r.total_cmp(&b.target.r))
+                    .map(|j| {
+                        let believed = (j.believed.part.clone())
+                            .unwrap_or(format!("node {}", j.believed.node));
+                        (j.decision, j.margin, believed)
+                    });
+                let row = Judged {
+                    material: material.0,
+                    case: hold.to_string(),
+                    placed,
+                    off_m,
+                    paper,
+                    held,
+                };
+                eprintln!("verify/{} {}", row.material, line(&row));
+                Ok(Some(row))
+            },
+        )
+        .collect::<Result<_, String>>()?;
+    Ok(judged.into_iter().flatten().collect())
 }
 
 /// The spread half: the first gripper holds `first`, the second takes
@@ -336,7 +339,6 @@ fn refused(rows: &[&Judged], verdict: usize, grasps: bool) -> [usize; 2] {
 
 /// Runs the protocol; `holds_limit` takes the first holds of [`GRASP_HOLDS`].
 pub fn run(holds_limit: Option<usize>) -> Result<Outcome, BenchError> {
-    use rayon::prelude::*;
     let materials = [("stiff", Material::stiff()), ("soft", Material::soft())];
     let holds: Vec<HoldSpec> = GRASP_HOLDS
         .iter()
