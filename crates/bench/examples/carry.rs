@@ -1,12 +1,16 @@
 //! The cell's costly motions on one hold, timed, with the garment's 20
 //! nodes after each ([`drape_bench::world::carry_and_hand_over`]), for the
 //! drift study of `docs/figures.md`:
-//! `cargo run --release -p drape-bench --example carry -- HOLD [stiff|soft] [shift_mm] [every-newton]`.
+//! `cargo run --release -p drape-bench --example carry -- HOLD [stiff|soft] [shift_mm] [OPTION…]`.
 //!
 //! `shift_mm` moves the hold point by that much along the layout's u axis:
 //! the path's own spread when its start is moved (the cell's chaos).
-//! `every-newton` sets `RelaxParams::newton_tol` to 0: every time step
-//! takes all its Newton iterations, the cell before the early stop. One
+//! Options: `every-newton` sets `RelaxParams::newton_tol` to 0: every time
+//! step takes all its Newton iterations, the cell before the early stop;
+//! `equilibrium` makes the robot's waits settle to static equilibrium
+//! (`Rest::Equilibrium`), the cell before the stated wait; `cap=S` keeps
+//! the wait for stillness but caps it at S simulated seconds (`inf`: no
+//! cap). One
 //! JSON line per stage on stdout: the stage, its wall seconds, the settles'
 //! simulated seconds, and the nodes `[x, y, z]` in metres.
 
@@ -27,8 +31,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     let mut params = drape_world::WorldParams::default();
-    if args.get(3).map(String::as_str) == Some("every-newton") {
-        params.relax.newton_tol = 0.0;
+    for option in args.iter().skip(3) {
+        match option.as_str() {
+            "every-newton" => params.relax.newton_tol = 0.0,
+            "equilibrium" => params.wait = drape_world::Rest::Equilibrium,
+            cap => {
+                let cap_s: f64 = cap
+                    .strip_prefix("cap=")
+                    .ok_or_else(|| format!("unknown option {cap}"))?
+                    .parse()?;
+                if let drape_world::Rest::Still { window_s, .. } = params.wait {
+                    params.wait = drape_world::Rest::Still { window_s, cap_s };
+                }
+            }
+        }
     }
     for stage in drape_bench::world::carry_and_hand_over(&garment, hold, &params)? {
         let nodes: Vec<String> = stage

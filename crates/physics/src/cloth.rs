@@ -77,6 +77,20 @@
 //! its turning point) (on the table, the tangential
 //! residual counts only beyond what friction `μ N` can hold). Both are
 //! reported with the number of steps, factorisations and the wall time.
+//!
+//! That is static equilibrium ([`Rest::Equilibrium`], the default): the
+//! scenes' hanging shapes and `drape bench hang`. A robot waiting for the
+//! cloth after an action does not wait for it: [`Rest::Still`] ends the
+//! settle once every free vertex has stayed within `speed_tol_m_s ×
+//! window_s` of where it was for a window of simulated time (5 mm over
+//! 0.5 s in the cell, a mean speed under 1 cm/s) and the last step was
+//! slower than 1 cm/s, or at a cap of simulated seconds (10 s in the
+//! cell, `drape_world::WorldParams::wait`). Waiting for equilibrium, a
+//! release in the default episode took 153 s of simulated time, most of
+//! it a creep at 0.4 mm/s with a 5 % force residual; the default
+//! pullover's hand-over at `node:10` (stiff) came to stillness after 27 s
+//! instead of 213 s, and ends at the 10 s cap 9.9 cm RMS at the 20 nodes
+//! from the equilibrium shape (docs/figures.md).
 
 pub mod bending;
 pub mod contact;
@@ -368,6 +382,80 @@ pub struct RelaxParams {
     pub residual_tol: Real,
     /// Give up after this many steps. Default 400.
     pub max_steps: usize,
+    /// When a settle ends: at static equilibrium (the default,
+    /// [`RelaxParams::at_rest`]) or, a robot's wait, once the cloth looks
+    /// still ([`Rest::Still`]).
+    pub rest: Rest,
+}
+
+/// When [`ClothSim::settle`] ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rest {
+    /// At static equilibrium: [`RelaxParams::at_rest`], slow **and** every
+    /// force residual small. The hanging shapes of the scenes and of
+    /// `drape bench hang` are these.
+    Equilibrium,
+    /// Still to the eye, or waited long enough: how long a robot waits for
+    /// the cloth after an action. The cloth is still once the last step
+    /// was slower than [`RelaxParams::speed_tol_m_s`] everywhere **and**
+    /// every free vertex has stayed within `speed_tol_m_s × window_s` of
+    /// where it was for `window_s` simulated seconds (a mean speed under
+    /// the tolerance over the window: 5 mm in 0.5 s at 1 cm/s). A swing's
+    /// turning point is not still, since the cloth does not stay near it
+    /// for a window comparable with the swing; a creep at 0.4 mm/s towards
+    /// equilibrium with a 5 % force residual is, as a camera or a person
+    /// watching would judge, where [`Rest::Equilibrium`] waits it out for
+    /// minutes of simulated time. Static equilibrium counts as still. The
+    /// wait ends at `cap_s` simulated seconds in any case (the report then
+    /// says not settled): a robot proceeds after a bounded wait.
+    Still {
+        /// The window over which the cloth must stay put, s.
+        window_s: Real,
+        /// The longest wait, simulated seconds.
+        cap_s: Real,
+    },
+}
+
+/// The stillness test of [`Rest::Still`] over a settle's steps: the
+/// positions the free vertices must stay near and since when.
+#[derive(Clone, Debug)]
+pub struct Stillness {
+    anchor: Vec<Point3>,
+    anchor_s: Real,
+}
+
+impl Stillness {
+    /// Starts the window at positions `x` at simulated time 0.
+    pub fn new(x: &[Point3]) -> Stillness {
+        Stillness {
+            anchor: x.to_vec(),
+            anchor_s: 0.0,
+        }
+    }
+
+    /// After a step ending at simulated time `t_s` at positions `x`
+    /// (`free[i]` when vertex `i` is free), with the step's largest speed
+    /// `speed_m_s`: whether the cloth is still (see [`Rest::Still`]). A free
+    /// vertex farther than `speed_tol_m_s × window_s` from the anchor
+    /// restarts the window here.
+    pub fn still(
+        &mut self,
+        x: &[Point3],
+        free: impl Fn(usize) -> bool,
+        t_s: Real,
+        speed_m_s: Real,
+        speed_tol_m_s: Real,
+        window_s: Real,
+    ) -> bool {
+        let reach = speed_tol_m_s * window_s;
+        let moved = (0..x.len()).any(|i| free(i) && (x[i] - self.anchor[i]).norm() > reach);
+        if moved {
+            self.anchor.copy_from_slice(x);
+            self.anchor_s = t_s;
+            return false;
+        }
+        speed_m_s < speed_tol_m_s && t_s - self.anchor_s >= window_s - 1e-12
+    }
 }
 
 impl Default for RelaxParams {
@@ -383,6 +471,7 @@ impl Default for RelaxParams {
             speed_tol_m_s: 0.01,
             residual_tol: 0.02,
             max_steps: 400,
+            rest: Rest::Equilibrium,
         }
     }
 }
@@ -434,7 +523,8 @@ pub struct StepReport {
 /// Diagnostics of a settle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SettleReport {
-    /// Whether both criteria were met.
+    /// Whether the settle's criterion ([`RelaxParams::rest`]) was met: not
+    /// at the step limit nor at a wait's cap.
     pub settled: bool,
     /// Time steps taken.
     pub steps: usize,
@@ -1303,12 +1393,35 @@ impl ClothSim {
         };
         let mut steps = 0;
         let mut settled = false;
+        let mut still = Stillness::new(&self.x);
         while steps < params.max_steps {
-            last = self.step(h, params)?;
+            // A wait's last step ends at its cap.
+            let step_s = match params.rest {
+                Rest::Equilibrium => h,
+                Rest::Still { cap_s, .. } => h.min(cap_s - simulated),
+            };
+            last = self.step(step_s, params)?;
             steps += 1;
-            simulated += h;
-            if params.at_rest(&last) {
+            simulated += step_s;
+            let rest = params.at_rest(&last)
+                || match params.rest {
+                    Rest::Equilibrium => false,
+                    Rest::Still { window_s, .. } => still.still(
+                        &self.x,
+                        |i| self.pins[i].is_none(),
+                        simulated,
+                        last.max_speed_m_s,
+                        params.speed_tol_m_s,
+                        window_s,
+                    ),
+                };
+            if rest {
                 settled = true;
+                break;
+            }
+            if let Rest::Still { cap_s, .. } = params.rest
+                && simulated >= cap_s - 1e-12
+            {
                 break;
             }
             h = if last.line_search >= 0.999 {

@@ -5,7 +5,9 @@
 use drape_geom::{Point3, Pose, Real, Vector3};
 use drape_physics::ambient::Table;
 use drape_physics::cloth::contact::{SelfContact, self_intersections};
-use drape_physics::cloth::{Cloth, ClothMaterial, ClothSim, RelaxParams, Surroundings, grid_mesh};
+use drape_physics::cloth::{
+    Cloth, ClothMaterial, ClothSim, RelaxParams, Rest, Stillness, Surroundings, grid_mesh,
+};
 
 fn cotton() -> ClothMaterial {
     ClothMaterial {
@@ -259,4 +261,124 @@ fn the_settle_criterion_stops_a_swinging_hang_at_rest_and_not_at_a_turning_point
         report.max_speed_m_s < params.speed_tol_m_s && report.max_residual < params.residual_tol
     );
     assert!(farthest_from(&settling.x, &rest) < 5e-3);
+}
+
+/// The stillness test of a robot's wait on scripted motions: a vertex
+/// creeping at 0.4 mm/s is still once the window has passed, not before; one
+/// moving at 2 cm/s never is; pinned vertices do not count.
+#[test]
+fn stillness_is_staying_within_the_tolerance_for_the_window() {
+    let (tol, window, dt) = (0.01, 0.5, 0.1);
+    let at = |speed: Real, t: Real| {
+        vec![
+            Point3::new(speed * t, 0.0, 0.0),
+            Point3::new(0.0, 0.0, 9.0 * t),
+        ]
+    };
+    let free = |i: usize| i == 0;
+    // Creeping: still from the step that completes the window.
+    let mut creep = Stillness::new(&at(4e-4, 0.0));
+    let still: Vec<bool> = (1..=8)
+        .map(|k| {
+            let t = k as Real * dt;
+            creep.still(&at(4e-4, t), free, t, 4e-4, tol, window)
+        })
+        .collect();
+    assert_eq!(still, [false, false, false, false, true, true, true, true]);
+    // Moving at 2 cm/s (below nothing): the 5 mm reach is left every
+    // quarter second, restarting the window.
+    let mut moving = Stillness::new(&at(0.02, 0.0));
+    assert!((1..=50).all(|k| {
+        let t = k as Real * dt;
+        !moving.still(&at(0.02, t), free, t, 0.02, tol, window)
+    }));
+    // Slow on average but too fast at the last step: not still.
+    let mut jerk = Stillness::new(&at(0.0, 0.0));
+    assert!(!jerk.still(&at(0.0, 1.0), free, 1.0, 0.02, tol, window));
+    // A reach of exactly 5 mm over the window keeps it; 5.1 mm restarts it.
+    let mut edge = Stillness::new(&at(0.0, 0.0));
+    assert!(edge.still(&at(0.005, 1.0), free, 0.5, 0.0, tol, window));
+    let mut past = Stillness::new(&at(0.0, 0.0));
+    assert!(!past.still(&at(0.0051, 1.0), free, 0.5, 0.0, tol, window));
+    assert!(!past.still(&at(0.0051, 1.0), free, 0.9, 0.0, tol, window));
+    assert!(past.still(&at(0.0051, 1.0), free, 1.0, 0.0, tol, window));
+}
+
+#[test]
+fn a_wait_for_stillness_stops_a_swing_near_rest_and_not_at_a_turning_point() {
+    let params = RelaxParams::default();
+    let (window, tol) = (0.5, params.speed_tol_m_s);
+    let mut reference = pendulum();
+    let tight = RelaxParams {
+        speed_tol_m_s: 1e-7,
+        residual_tol: 1e-7,
+        newton_tol: 0.0,
+        max_steps: 4000,
+        ..params
+    };
+    assert!(reference.settle(&tight).unwrap().settled);
+    let rest = reference.x.clone();
+    // Short steps follow the swing; the stillness test sees each.
+    let mut swinging = pendulum();
+    let mut stillness = Stillness::new(&swinging.x);
+    let mut turning_point = None;
+    let mut stopped = None;
+    let h = 1e-3;
+    for k in 1..=8000 {
+        let step = swinging.step(h, &params).unwrap();
+        let off = farthest_from(&swinging.x, &rest);
+        let still = stillness.still(
+            &swinging.x,
+            |i| i != 0,
+            k as Real * h,
+            step.max_speed_m_s,
+            tol,
+            window,
+        );
+        if turning_point.is_none() && step.max_speed_m_s < tol {
+            turning_point = Some((k, off, still));
+        }
+        if still {
+            stopped = Some((k, off));
+            break;
+        }
+    }
+    let (k_turn, off_turn, still_there) = turning_point.expect("the swing turns");
+    assert!(off_turn > 0.05, "turned {off_turn} m from rest");
+    assert!(!still_there, "still at the turning point, step {k_turn}");
+    let (k_stop, off_stop) = stopped.expect("the swing comes to rest");
+    assert!(k_stop > k_turn);
+    // Within the window's reach of rest (5 mm), and short of equilibrium's
+    // wait: the criterion of a robot that sees the cloth hang still.
+    assert!(off_stop < tol * window, "stopped {off_stop} m from rest");
+}
+
+#[test]
+fn a_wait_ends_at_its_cap_or_once_still() {
+    let params = RelaxParams::default();
+    let still = |cap_s: Real| RelaxParams {
+        rest: Rest::Still {
+            window_s: 0.5,
+            cap_s,
+        },
+        ..params
+    };
+    // Capped at 0.3 s: the swing is not still by then; the last step ends
+    // at the cap exactly.
+    let mut capped = pendulum();
+    let report = capped.settle(&still(0.3)).unwrap();
+    assert!(!report.settled, "{report:?}");
+    assert!((report.simulated_s - 0.3).abs() < 1e-12, "{report:?}");
+    // Uncapped: still within 5 mm of rest, sooner than at equilibrium.
+    let mut waiting = pendulum();
+    let wait = waiting.settle(&still(Real::INFINITY)).unwrap();
+    assert!(wait.settled, "{wait:?}");
+    let mut settling = pendulum();
+    let settle = settling.settle(&params).unwrap();
+    assert!(settle.settled);
+    assert!(
+        wait.simulated_s <= settle.simulated_s,
+        "{wait:?} {settle:?}"
+    );
+    assert!(farthest_from(&waiting.x, &settling.x) < 5e-3);
 }

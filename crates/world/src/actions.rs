@@ -141,7 +141,7 @@ impl World {
             })
             .collect();
         let attachment = self.sim.attach(&caught, world_from_grasp);
-        let settle = self.sim.settle(&self.params.relax)?;
+        let settle = self.sim.settle(&self.wait_params())?;
         let gripper = Some(Gripper {
             world_from_grip: *world_from_grasp,
             attachment,
@@ -179,7 +179,7 @@ impl World {
         if let Some(g) = self.gripper_mut(hand) {
             g.world_from_grip = reached;
         }
-        Ok(self.sim.settle(&self.params.relax)?)
+        Ok(self.sim.settle(&self.wait_params())?)
     }
 
     /// Opens a gripper: its vertices are freed and the garment settles.
@@ -190,7 +190,7 @@ impl World {
         }
         .ok_or(WorldError::NotHolding(hand.name()))?;
         self.sim.detach(&gripper.attachment);
-        Ok(self.sim.settle(&self.params.relax)?)
+        Ok(self.sim.settle(&self.wait_params())?)
     }
 
     /// Moves the garment and every holding gripper rigidly by `moved` (a
@@ -213,6 +213,15 @@ impl World {
             gripper.world_from_grip = moved * gripper.world_from_grip;
             self.sim
                 .move_attachment(&gripper.attachment, &gripper.world_from_grip);
+        }
+    }
+
+    /// The relaxation of the robot's waits after an action:
+    /// [`crate::WorldParams::relax`] until [`crate::WorldParams::wait`].
+    fn wait_params(&self) -> RelaxParams {
+        RelaxParams {
+            rest: self.params.wait,
+            ..self.params.relax
         }
     }
 

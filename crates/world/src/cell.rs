@@ -44,7 +44,7 @@
 //!   [`crate::Jaws::open_s`] (an empty close opens again);
 //! - waiting for the cloth to come to rest after each action that moves it:
 //!   the settle's simulated seconds ([`SettleReport::simulated_s`]), until
-//!   the settle criterion holds.
+//!   the cloth looks still or 10 s at most ([`crate::WorldParams::wait`]).
 //!
 //! Looks cost nothing on it (an exposure of the fixed cameras), nor does
 //! the computer's time: the clock does not depend on how fast the cell's

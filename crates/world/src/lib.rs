@@ -75,7 +75,7 @@ use drape_physics::cloth::{
     Cloth, ClothError, ClothMaterial, ClothSim, GripAttachment, RelaxParams, SettleReport,
     Surroundings,
 };
-pub use drape_physics::cloth::{ClothShape, ClothShapes};
+pub use drape_physics::cloth::{ClothShape, ClothShapes, Rest};
 
 pub use actions::{GraspReport, Hand, Jaws};
 pub use cell::Cell;
@@ -172,6 +172,17 @@ pub struct WorldParams {
     /// 7.5 cm RMS (at the model's nodes) from its settled shape.
     /// `SettleReport::settled` says which.
     pub relax: RelaxParams,
+    /// How long the robot waits for the cloth after an action (a grasp, a
+    /// move, a release; [`WorldParams::relax`] otherwise): until it looks
+    /// still, every free vertex within 5 mm of where it was half a second
+    /// before and slower than 1 cm/s, or 10 s at most
+    /// ([`Rest::Still`]). A real robot does not wait out the creep to
+    /// static equilibrium that [`Rest::Equilibrium`] does: in the default
+    /// episode that took a 45° turn 17–65 s of waiting after 0.8 s of
+    /// motion, a release 153 s, mostly at 0.4 mm/s with a 5 % force
+    /// residual. The first hold ([`World::hold`]) still settles to
+    /// equilibrium: the scenes' hanging shapes are unchanged.
+    pub wait: Rest,
     /// Height gained per lift stage, metres. Default 4 cm. With 8 cm and few
     /// steps a hold near the trunk's middle (nodes 5, 8), where the cloth
     /// converges on the jaws from every side, jams against self-contact and
@@ -287,6 +298,10 @@ impl Default for WorldParams {
             relax: RelaxParams {
                 max_steps: 400,
                 ..RelaxParams::default()
+            },
+            wait: Rest::Still {
+                window_s: 0.5,
+                cap_s: 10.0,
             },
             lift_step_m: 0.04,
             steps_per_stage: 10,
