@@ -12,7 +12,7 @@
 //! the wait for stillness but caps it at S simulated seconds (`inf`: no
 //! cap). One
 //! JSON line per stage on stdout: the stage, its wall seconds, the settles'
-//! simulated seconds, and the nodes `[x, y, z]` in metres.
+//! simulated seconds, its factorisations, and the nodes `[x, y, z]` in metres.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 
@@ -53,10 +53,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|p| format!("[{:.6},{:.6},{:.6}]", p.x, p.y, p.z))
             .collect();
         println!(
-            "{{\"stage\":\"{}\",\"wall_s\":{:.3},\"settled_s\":{:.3},\"nodes\":[{}]}}",
+            "{{\"stage\":\"{}\",\"wall_s\":{:.3},\"settled_s\":{:.3},\"factorizations\":{},\"nodes\":[{}]}}",
             stage.name,
             stage.wall_s,
             stage.settled_s,
+            stage.factorizations,
             nodes.join(",")
         );
     }

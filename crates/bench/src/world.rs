@@ -95,6 +95,10 @@ pub struct MotionStage {
     pub wall_s: Real,
     /// The settles' simulated seconds (the robot's wait for rest).
     pub settled_s: Real,
+    /// Numeric factorisations of the Newton matrix on the garment's mesh
+    /// during the stage (the hold's: its final settle, since the lift runs
+    /// on a coarser mesh).
+    pub factorizations: usize,
     /// The garment's nodes after the stage.
     pub nodes: Vec<Point3>,
 }
@@ -120,12 +124,14 @@ pub fn carry_and_hand_over(
             .map(|k| world.node_position(k))
             .collect()
     };
+    let factorizations = |world: &World| world.sim.solver_counts().0;
     let start = std::time::Instant::now();
     let held = world.hold(hold)?;
     let mut stages = vec![MotionStage {
         name: "hold",
         wall_s: start.elapsed().as_secs_f64(),
         settled_s: held.settle.simulated_s,
+        factorizations: factorizations(&world),
         nodes: nodes(&world),
     }];
     let grip = world
@@ -137,11 +143,13 @@ pub fn carry_and_hand_over(
         grip.rotation,
     );
     let start = std::time::Instant::now();
+    let before = factorizations(&world);
     let carried = world.move_gripper(Hand::First, &to)?;
     stages.push(MotionStage {
         name: "carry_0.7m",
         wall_s: start.elapsed().as_secs_f64(),
         settled_s: carried.simulated_s,
+        factorizations: factorizations(&world) - before,
         nodes: nodes(&world),
     });
     let at = grasp_at_the_lowest_vertex(&world);
@@ -154,11 +162,13 @@ pub fn carry_and_hand_over(
     );
     world.move_gripper(Hand::Second, &up)?;
     let start = std::time::Instant::now();
+    let before = factorizations(&world);
     let released = world.release(Hand::First)?;
     stages.push(MotionStage {
         name: "release_settle",
         wall_s: start.elapsed().as_secs_f64(),
         settled_s: released.simulated_s,
+        factorizations: factorizations(&world) - before,
         nodes: nodes(&world),
     });
     Ok(stages)

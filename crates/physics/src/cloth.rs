@@ -708,6 +708,9 @@ pub struct ClothSim {
     contact_exempt: Vec<bool>,
     step_s: Real,
     factorizations: usize,
+    /// Symbolic analyses of the pattern since the cloth was built (after
+    /// the first, at [`ClothSim::new`]).
+    analyses: usize,
     ws: Workspace,
 }
 
@@ -763,6 +766,7 @@ impl ClothSim {
             contact_exempt: vec![false; n],
             step_s: RelaxParams::default().first_step_s,
             factorizations: 0,
+            analyses: 0,
         })
     }
 
@@ -1011,18 +1015,21 @@ impl ClothSim {
         let mut line_search = 1.0;
         let mut contact_limited = false;
         let weight = self.mean_vertex_weight();
+        let mut membrane = MembraneHessian::Exact;
         for iteration in 0..params.newton_per_step.max(1) {
             if iteration > 0 && self.step_converged(inertia, h, params.newton_tol * weight) {
                 break;
             }
             let x = std::mem::take(&mut self.x);
-            self.assemble(&x, inertia, h, MembraneHessian::Exact)?;
+            self.assemble(&x, inertia, h, membrane)?;
             self.factorizations += 1;
             if self.ws.system.matrix.factorize().is_err() {
                 // Compressed cloth about to buckle, with too little bending
-                // and inertia to hold it: this iteration takes the
-                // projected Hessian, positive definite by construction.
-                self.assemble(&x, inertia, h, MembraneHessian::Projected)?;
+                // and inertia to hold it: this iteration, and the step's
+                // further ones (a step does not undo the compression), take
+                // the projected Hessian, positive definite by construction.
+                membrane = MembraneHessian::Projected;
+                self.assemble(&x, inertia, h, membrane)?;
                 self.factorizations += 1;
                 self.ws.system.matrix.factorize()?;
             }
@@ -1366,6 +1373,7 @@ impl ClothSim {
         // factor grow by 60 % with the contact blocks of a hanging pullover
         // (15 % in its own order).
         self.ws.system = System::new(&self.cloth, needed)?;
+        self.analyses += 1;
         Ok(())
     }
 
@@ -1447,6 +1455,14 @@ impl ClothSim {
     /// The time step the last settle ended with, s.
     pub fn last_step_s(&self) -> Real {
         self.step_s
+    }
+
+    /// Numeric Cholesky factorisations and symbolic analyses of the Newton
+    /// matrix since the cloth was built (the analysis at
+    /// [`ClothSim::new`] not counted): a factorisation reuses the last
+    /// analysis unless the contact pairs outgrew its pattern.
+    pub fn solver_counts(&self) -> (usize, usize) {
+        (self.factorizations, self.analyses)
     }
 }
 
@@ -1541,6 +1557,40 @@ mod tests {
         assert_eq!(step_at(1.1), (1, true));
         // Squeezed, it is refused and the projected one serves.
         assert_eq!(step_at(0.7), (2, true));
+    }
+
+    #[test]
+    fn once_the_exact_hessian_is_refused_the_step_keeps_the_projected_one() {
+        // The squeezed sheet of the test above, three Newton iterations a
+        // step, each taken in full: the exact Hessian is tried at the first
+        // only, so 2 + 1 + 1 factorisations instead of 2 + 2 + 2.
+        let (uv, triangles) = grid_mesh(6, 6, 0.1, 0.1).unwrap();
+        let material = ClothMaterial {
+            areal_density_kg_m2: 0.25,
+            stretch_n_m: 500.0,
+            poisson: 0.3,
+            shear_n_m: 60.0,
+            bending_n_m: 1e-7,
+        };
+        let cloth = Cloth::new(uv, triangles, material).unwrap();
+        let params = RelaxParams {
+            newton_per_step: 3,
+            newton_tol: 0.0,
+            ..RelaxParams::default()
+        };
+        let x: Vec<Point3> = cloth
+            .rest_uv
+            .iter()
+            .map(|p| Point3::new(0.7 * p.x, p.y, 1e-4 * (31.0 * p.x + 17.0 * p.y).sin()))
+            .collect();
+        let surroundings = Surroundings {
+            gravity_m_s2: 0.0,
+            ..Surroundings::default()
+        };
+        let mut sim = ClothSim::new(cloth, x, surroundings).unwrap();
+        let report = sim.step(1.0, &params).unwrap();
+        assert!(report.line_search > 0.0, "{report:?}");
+        assert_eq!(sim.solver_counts(), (4, 0));
     }
 
     /// Assembles and factorises the first Newton system of a unit step at

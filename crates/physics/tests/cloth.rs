@@ -110,6 +110,9 @@ fn sheet_hanging_from_a_corner_settles_to_equilibrium() {
     assert!(
         report.max_speed_m_s < params.speed_tol_m_s && report.max_residual < params.residual_tol
     );
+    // Without contact the pattern never changes: every factorisation
+    // reuses the analysis made when the cloth was built.
+    assert_eq!(sim.solver_counts(), (report.factorizations, 0));
     // Equilibrium: another settle from here barely moves anything.
     let before = sim.x.clone();
     let again = sim.settle(&params).unwrap();
@@ -177,6 +180,13 @@ fn a_fold_laid_on_the_table_does_not_pass_through_itself() {
     }
     sim.detach(&attachment);
     sim.settle(&params).unwrap();
+    // Contact pairs come and go, but the pattern is analysed anew only when
+    // they outgrow it: 8 analyses for 240 factorisations here.
+    let (factorizations, analyses) = sim.solver_counts();
+    assert!(
+        analyses >= 1 && 20 * analyses <= factorizations,
+        "{analyses} analyses for {factorizations} factorisations"
+    );
     assert_eq!(self_intersections(&sim.x, &sim.cloth.triangles), 0);
     // The folded edge lies on top of the far edge, at least a thickness up.
     let top = (0..ny)
