@@ -36,7 +36,9 @@
 //! ([`solver`], `faer`) finds the matrix indefinite and the iteration takes
 //! the Hessian projected to be positive semi-definite element by element
 //! instead (membrane: compressive stress clamped; bending: constant and
-//! PSD). Contact always contributes the Gauss–Newton block
+//! PSD), and so do the step's further iterations (a step does not undo the
+//! compression; trying the exact one again cost a second factorisation
+//! each time). Contact always contributes the Gauss–Newton block
 //! `E″ (c cᵀ ⊗ n nᵀ)`, and the mass term makes the projected system
 //! positive definite, so a step never fails on finite input. With the
 //! projected Hessian alone, a hanging garment crept to rest, its force
@@ -44,7 +46,9 @@
 //! `node:15` took 121 steps to settle after its lift, at `node:19` with a
 //! 1.5 cm edge 205 (23 s); trying the exact one first, 1 and 42 (4.6 s).
 //! The symbolic analysis is done when the cloth is built; every step
-//! refactors numerically into the same buffers. Contact pairs come and go:
+//! refactors numerically into the same buffers
+//! ([`ClothSim::solver_counts`]: none anew without contact, 8 analyses for
+//! 240 factorisations in the fold test). Contact pairs come and go:
 //! the pattern couples the pairs in contact when it was last analysed, and
 //! is analysed anew when more than a few of the pairs in contact fall outside
 //! it (see `System`). A pair outside it gets a diagonal bound in the
@@ -57,6 +61,11 @@
 //! Near rest and while a gripper carries the cloth, one iteration often
 //! does; the default pullover's 0.7 m carry (`node:10`, stiff) took 12 s instead of
 //! 16, to the same shape (docs/figures.md).
+//! The iterations start where the step starts (the pins at their
+//! targets). Starting them from the motion continued, `x + h v`, was tried:
+//! it saved 9 % of the factorisations of the drift study's `node:10` run
+//! and moved the carried garment by 10 cm RMS at the nodes, since a move's
+//! two iterations from rest damp a swing that the warm start keeps.
 //! Steps start small and grow
 //! geometrically while the line search takes full steps (to `max_step_s`),
 //! and shrink when it backtracks: large backward Euler steps are heavily
@@ -89,8 +98,9 @@
 //! release in the default episode took 153 s of simulated time, most of
 //! it a creep at 0.4 mm/s with a 5 % force residual; the default
 //! pullover's hand-over at `node:10` (stiff) came to stillness after 27 s
-//! instead of 213 s, and ends at the 10 s cap 9.9 cm RMS at the 20 nodes
-//! from the equilibrium shape (docs/figures.md).
+//! instead of 213 s, and ends at the 10 s cap 9.4 cm RMS at the 20 nodes
+//! from the equilibrium shape, where moving the hold by 1 mm moves that
+//! shape by 6.8 cm (docs/figures.md).
 
 pub mod bending;
 pub mod contact;

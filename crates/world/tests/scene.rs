@@ -490,4 +490,15 @@ fn the_cells_clock_adds_up_its_motions_jaws_and_waits() {
     expected += jaws.open_s + released.simulated_s;
     assert_eq!(cell.clock_s(), expected);
     assert_eq!(drape_robot::Robot::clock_s(&cell), expected);
+    // Each wait ends when the cloth looks still, or at the wait's cap.
+    let drape_world::Rest::Still { cap_s, .. } = cell.world().params().wait else {
+        panic!("the cell's waits are for stillness");
+    };
+    for wait in [caught.settle.unwrap(), carried, released] {
+        assert!(
+            wait.settled || (wait.simulated_s - cap_s).abs() < 1e-9,
+            "{wait:?}"
+        );
+        assert!(wait.simulated_s <= cap_s + 1e-9, "{wait:?}");
+    }
 }
