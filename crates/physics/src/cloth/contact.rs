@@ -454,7 +454,15 @@ pub fn find_edge_pairs(
 ) {
     pairs.clear();
     let radius = params.thickness_m + params.slack_m;
-    let mut candidates: Vec<[[usize; 2]; 2]> = Vec::new();
+    // Each candidate as one integer whose order is the lexicographic order
+    // of its four vertex indices (each below 2³²): sorting these is several
+    // times cheaper than sorting the index arrays, in the same order.
+    let key = |[[a, b], [c, d]]: [[usize; 2]; 2]| {
+        (a as u128) << 96 | (b as u128) << 64 | (c as u128) << 32 | d as u128
+    };
+    let index = |k: u128, shift: u32| ((k >> shift) & 0xffff_ffff) as usize;
+    debug_assert!(x.len() as u128 <= 1 << 32);
+    let mut candidates: Vec<u128> = Vec::new();
     for pair in vertex_pairs {
         let tri = triangles[pair.triangle];
         for &u in &vertex_edges[pair.vertex] {
@@ -465,18 +473,19 @@ pub fn find_edge_pairs(
                 if first.iter().any(|v| second.contains(v)) {
                     continue;
                 }
-                candidates.push(if first < second {
+                candidates.push(key(if first < second {
                     [first, second]
                 } else {
                     [second, first]
-                });
+                }));
             }
         }
     }
     candidates.sort_unstable();
     candidates.dedup();
     let lift = |q: &Point2| Point3::new(q.x, q.y, 0.0);
-    for edges in candidates {
+    for k in candidates {
+        let edges = [[index(k, 96), index(k, 64)], [index(k, 32), index(k, 0)]];
         let [[a, b], [c, d]] = edges;
         let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
         let gap = x[a] + (x[b] - x[a]) * s - (x[c] + (x[d] - x[c]) * t);
