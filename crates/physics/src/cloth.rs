@@ -36,7 +36,9 @@
 //! ([`solver`], `faer`) finds the matrix indefinite and the iteration takes
 //! the Hessian projected to be positive semi-definite element by element
 //! instead (membrane: compressive stress clamped; bending: constant and
-//! PSD). Contact always contributes the Gauss–Newton block
+//! PSD), and so do the step's further iterations (a step does not undo the
+//! compression; trying the exact one again cost a second factorisation
+//! each time). Contact always contributes the Gauss–Newton block
 //! `E″ (c cᵀ ⊗ n nᵀ)`, and the mass term makes the projected system
 //! positive definite, so a step never fails on finite input. With the
 //! projected Hessian alone, a hanging garment crept to rest, its force
@@ -44,7 +46,9 @@
 //! `node:15` took 121 steps to settle after its lift, at `node:19` with a
 //! 1.5 cm edge 205 (23 s); trying the exact one first, 1 and 42 (4.6 s).
 //! The symbolic analysis is done when the cloth is built; every step
-//! refactors numerically into the same buffers. Contact pairs come and go:
+//! refactors numerically into the same buffers
+//! ([`ClothSim::solver_counts`]: none anew without contact, 8 analyses for
+//! 240 factorisations in the fold test). Contact pairs come and go:
 //! the pattern couples the pairs in contact when it was last analysed, and
 //! is analysed anew when more than a few of the pairs in contact fall outside
 //! it (see `System`). A pair outside it gets a diagonal bound in the
@@ -57,6 +61,11 @@
 //! Near rest and while a gripper carries the cloth, one iteration often
 //! does; the default pullover's 0.7 m carry (`node:10`, stiff) took 12 s instead of
 //! 16, to the same shape (docs/figures.md).
+//! The iterations start where the step starts (the pins at their
+//! targets). Starting them from the motion continued, `x + h v`, was tried:
+//! it saved 9 % of the factorisations of the drift study's `node:10` run
+//! and moved the carried garment by 10 cm RMS at the nodes, since a move's
+//! two iterations from rest damp a swing that the warm start keeps.
 //! Steps start small and grow
 //! geometrically while the line search takes full steps (to `max_step_s`),
 //! and shrink when it backtracks: large backward Euler steps are heavily
@@ -77,6 +86,21 @@
 //! its turning point) (on the table, the tangential
 //! residual counts only beyond what friction `μ N` can hold). Both are
 //! reported with the number of steps, factorisations and the wall time.
+//!
+//! That is static equilibrium ([`Rest::Equilibrium`], the default): the
+//! scenes' hanging shapes and `drape bench hang`. A robot waiting for the
+//! cloth after an action does not wait for it: [`Rest::Still`] ends the
+//! settle once every free vertex has stayed within `speed_tol_m_s ×
+//! window_s` of where it was for a window of simulated time (5 mm over
+//! 0.5 s in the cell, a mean speed under 1 cm/s) and the last step was
+//! slower than 1 cm/s, or at a cap of simulated seconds (10 s in the
+//! cell, `drape_world::WorldParams::wait`). Waiting for equilibrium, a
+//! release in the default episode took 153 s of simulated time, most of
+//! it a creep at 0.4 mm/s with a 5 % force residual; the default
+//! pullover's hand-over at `node:10` (stiff) came to stillness after 27 s
+//! instead of 213 s, and ends at the 10 s cap 9.4 cm RMS at the 20 nodes
+//! from the equilibrium shape, where moving the hold by 1 mm moves that
+//! shape by 6.8 cm (docs/figures.md).
 
 pub mod bending;
 pub mod contact;
@@ -368,6 +392,80 @@ pub struct RelaxParams {
     pub residual_tol: Real,
     /// Give up after this many steps. Default 400.
     pub max_steps: usize,
+    /// When a settle ends: at static equilibrium (the default,
+    /// [`RelaxParams::at_rest`]) or, a robot's wait, once the cloth looks
+    /// still ([`Rest::Still`]).
+    pub rest: Rest,
+}
+
+/// When [`ClothSim::settle`] ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rest {
+    /// At static equilibrium: [`RelaxParams::at_rest`], slow **and** every
+    /// force residual small. The hanging shapes of the scenes and of
+    /// `drape bench hang` are these.
+    Equilibrium,
+    /// Still to the eye, or waited long enough: how long a robot waits for
+    /// the cloth after an action. The cloth is still once the last step
+    /// was slower than [`RelaxParams::speed_tol_m_s`] everywhere **and**
+    /// every free vertex has stayed within `speed_tol_m_s × window_s` of
+    /// where it was for `window_s` simulated seconds (a mean speed under
+    /// the tolerance over the window: 5 mm in 0.5 s at 1 cm/s). A swing's
+    /// turning point is not still, since the cloth does not stay near it
+    /// for a window comparable with the swing; a creep at 0.4 mm/s towards
+    /// equilibrium with a 5 % force residual is, as a camera or a person
+    /// watching would judge, where [`Rest::Equilibrium`] waits it out for
+    /// minutes of simulated time. Static equilibrium counts as still. The
+    /// wait ends at `cap_s` simulated seconds in any case (the report then
+    /// says not settled): a robot proceeds after a bounded wait.
+    Still {
+        /// The window over which the cloth must stay put, s.
+        window_s: Real,
+        /// The longest wait, simulated seconds.
+        cap_s: Real,
+    },
+}
+
+/// The stillness test of [`Rest::Still`] over a settle's steps: the
+/// positions the free vertices must stay near and since when.
+#[derive(Clone, Debug)]
+pub struct Stillness {
+    anchor: Vec<Point3>,
+    anchor_s: Real,
+}
+
+impl Stillness {
+    /// Starts the window at positions `x` at simulated time 0.
+    pub fn new(x: &[Point3]) -> Stillness {
+        Stillness {
+            anchor: x.to_vec(),
+            anchor_s: 0.0,
+        }
+    }
+
+    /// After a step ending at simulated time `t_s` at positions `x`
+    /// (`free[i]` when vertex `i` is free), with the step's largest speed
+    /// `speed_m_s`: whether the cloth is still (see [`Rest::Still`]). A free
+    /// vertex farther than `speed_tol_m_s × window_s` from the anchor
+    /// restarts the window here.
+    pub fn still(
+        &mut self,
+        x: &[Point3],
+        free: impl Fn(usize) -> bool,
+        t_s: Real,
+        speed_m_s: Real,
+        speed_tol_m_s: Real,
+        window_s: Real,
+    ) -> bool {
+        let reach = speed_tol_m_s * window_s;
+        let moved = (0..x.len()).any(|i| free(i) && (x[i] - self.anchor[i]).norm() > reach);
+        if moved {
+            self.anchor.copy_from_slice(x);
+            self.anchor_s = t_s;
+            return false;
+        }
+        speed_m_s < speed_tol_m_s && t_s - self.anchor_s >= window_s - 1e-12
+    }
 }
 
 impl Default for RelaxParams {
@@ -383,6 +481,7 @@ impl Default for RelaxParams {
             speed_tol_m_s: 0.01,
             residual_tol: 0.02,
             max_steps: 400,
+            rest: Rest::Equilibrium,
         }
     }
 }
@@ -434,7 +533,8 @@ pub struct StepReport {
 /// Diagnostics of a settle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SettleReport {
-    /// Whether both criteria were met.
+    /// Whether the settle's criterion ([`RelaxParams::rest`]) was met: not
+    /// at the step limit nor at a wait's cap.
     pub settled: bool,
     /// Time steps taken.
     pub steps: usize,
@@ -622,6 +722,9 @@ pub struct ClothSim {
     contact_exempt: Vec<bool>,
     step_s: Real,
     factorizations: usize,
+    /// Symbolic analyses of the pattern since the cloth was built (after
+    /// the first, at [`ClothSim::new`]).
+    analyses: usize,
     ws: Workspace,
 }
 
@@ -677,6 +780,7 @@ impl ClothSim {
             contact_exempt: vec![false; n],
             step_s: RelaxParams::default().first_step_s,
             factorizations: 0,
+            analyses: 0,
         })
     }
 
@@ -925,18 +1029,21 @@ impl ClothSim {
         let mut line_search = 1.0;
         let mut contact_limited = false;
         let weight = self.mean_vertex_weight();
+        let mut membrane = MembraneHessian::Exact;
         for iteration in 0..params.newton_per_step.max(1) {
             if iteration > 0 && self.step_converged(inertia, h, params.newton_tol * weight) {
                 break;
             }
             let x = std::mem::take(&mut self.x);
-            self.assemble(&x, inertia, h, MembraneHessian::Exact)?;
+            self.assemble(&x, inertia, h, membrane)?;
             self.factorizations += 1;
             if self.ws.system.matrix.factorize().is_err() {
                 // Compressed cloth about to buckle, with too little bending
-                // and inertia to hold it: this iteration takes the
-                // projected Hessian, positive definite by construction.
-                self.assemble(&x, inertia, h, MembraneHessian::Projected)?;
+                // and inertia to hold it: this iteration, and the step's
+                // further ones (a step does not undo the compression), take
+                // the projected Hessian, positive definite by construction.
+                membrane = MembraneHessian::Projected;
+                self.assemble(&x, inertia, h, membrane)?;
                 self.factorizations += 1;
                 self.ws.system.matrix.factorize()?;
             }
@@ -1280,6 +1387,7 @@ impl ClothSim {
         // factor grow by 60 % with the contact blocks of a hanging pullover
         // (15 % in its own order).
         self.ws.system = System::new(&self.cloth, needed)?;
+        self.analyses += 1;
         Ok(())
     }
 
@@ -1307,12 +1415,35 @@ impl ClothSim {
         };
         let mut steps = 0;
         let mut settled = false;
+        let mut still = Stillness::new(&self.x);
         while steps < params.max_steps {
-            last = self.step(h, params)?;
+            // A wait's last step ends at its cap.
+            let step_s = match params.rest {
+                Rest::Equilibrium => h,
+                Rest::Still { cap_s, .. } => h.min(cap_s - simulated),
+            };
+            last = self.step(step_s, params)?;
             steps += 1;
-            simulated += h;
-            if params.at_rest(&last) {
+            simulated += step_s;
+            let rest = params.at_rest(&last)
+                || match params.rest {
+                    Rest::Equilibrium => false,
+                    Rest::Still { window_s, .. } => still.still(
+                        &self.x,
+                        |i| self.pins[i].is_none(),
+                        simulated,
+                        last.max_speed_m_s,
+                        params.speed_tol_m_s,
+                        window_s,
+                    ),
+                };
+            if rest {
                 settled = true;
+                break;
+            }
+            if let Rest::Still { cap_s, .. } = params.rest
+                && simulated >= cap_s - 1e-12
+            {
                 break;
             }
             h = if last.line_search >= 0.999 {
@@ -1338,6 +1469,14 @@ impl ClothSim {
     /// The time step the last settle ended with, s.
     pub fn last_step_s(&self) -> Real {
         self.step_s
+    }
+
+    /// Numeric Cholesky factorisations and symbolic analyses of the Newton
+    /// matrix since the cloth was built (the analysis at
+    /// [`ClothSim::new`] not counted): a factorisation reuses the last
+    /// analysis unless the contact pairs outgrew its pattern.
+    pub fn solver_counts(&self) -> (usize, usize) {
+        (self.factorizations, self.analyses)
     }
 }
 
@@ -1432,6 +1571,40 @@ mod tests {
         assert_eq!(step_at(1.1), (1, true));
         // Squeezed, it is refused and the projected one serves.
         assert_eq!(step_at(0.7), (2, true));
+    }
+
+    #[test]
+    fn once_the_exact_hessian_is_refused_the_step_keeps_the_projected_one() {
+        // The squeezed sheet of the test above, three Newton iterations a
+        // step, each taken in full: the exact Hessian is tried at the first
+        // only, so 2 + 1 + 1 factorisations instead of 2 + 2 + 2.
+        let (uv, triangles) = grid_mesh(6, 6, 0.1, 0.1).unwrap();
+        let material = ClothMaterial {
+            areal_density_kg_m2: 0.25,
+            stretch_n_m: 500.0,
+            poisson: 0.3,
+            shear_n_m: 60.0,
+            bending_n_m: 1e-7,
+        };
+        let cloth = Cloth::new(uv, triangles, material).unwrap();
+        let params = RelaxParams {
+            newton_per_step: 3,
+            newton_tol: 0.0,
+            ..RelaxParams::default()
+        };
+        let x: Vec<Point3> = cloth
+            .rest_uv
+            .iter()
+            .map(|p| Point3::new(0.7 * p.x, p.y, 1e-4 * (31.0 * p.x + 17.0 * p.y).sin()))
+            .collect();
+        let surroundings = Surroundings {
+            gravity_m_s2: 0.0,
+            ..Surroundings::default()
+        };
+        let mut sim = ClothSim::new(cloth, x, surroundings).unwrap();
+        let report = sim.step(1.0, &params).unwrap();
+        assert!(report.line_search > 0.0, "{report:?}");
+        assert_eq!(sim.solver_counts(), (4, 0));
     }
 
     /// Assembles and factorises the first Newton system of a unit step at
