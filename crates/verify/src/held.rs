@@ -10,10 +10,14 @@
 //! Rivals share that error: the question becomes which of them the look
 //! resembles most, not whether one of them resembles it enough.
 //!
-//! Measured in the cell (`cargo run --release -p drape-bench --example
-//! held_study`, docs/figures.md), silhouettes alone do not answer it yet:
-//! grasps of the right shoulder lost to a rival by 0.3 to 0.5 in R, so the
-//! controller does not act on this judgement.
+//! [`what_spread`] asks the same of the whole spread: both shoulders against
+//! the spreads a user would confuse with them ([`CONFUSIONS`]).
+//!
+//! Measured in the cell (`drape bench verify --holds 1`, docs/figures.md),
+//! silhouettes alone do not answer it yet: the part held is named right in
+//! 7 of 8 grasps at another part and 9 of 12 spreads, but a grasp at the
+//! target loses to a neighbour (an armpit, an elbow) by 0.1 to 0.3 in R, and
+//! both shoulders to both armpits, so the controller acts on neither.
 
 use drape_estimate::Observation;
 use drape_garment::GarmentModel;
