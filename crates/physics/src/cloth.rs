@@ -1530,11 +1530,9 @@ mod tests {
         ClothSim::new(cloth, x, surroundings).unwrap()
     }
 
-    #[test]
-    fn a_step_on_cloth_about_to_buckle_falls_back_to_the_projected_hessian() {
-        // A flat sheet squeezed to 70 % of its width: the exact membrane
-        // Hessian has negative curvature out of the plane, far beyond what
-        // the faint bending and a one-second step's mass term hold.
+    /// A 10 cm sheet that stretches hard and hardly bends: squeezed, it
+    /// buckles.
+    fn faint_bending_sheet() -> Cloth {
         let (uv, triangles) = grid_mesh(6, 6, 0.1, 0.1).unwrap();
         let material = ClothMaterial {
             areal_density_kg_m2: 0.25,
@@ -1543,7 +1541,15 @@ mod tests {
             shear_n_m: 60.0,
             bending_n_m: 1e-7,
         };
-        let cloth = Cloth::new(uv, triangles, material).unwrap();
+        Cloth::new(uv, triangles, material).unwrap()
+    }
+
+    #[test]
+    fn a_step_on_cloth_about_to_buckle_falls_back_to_the_projected_hessian() {
+        // A flat sheet squeezed to 70 % of its width: the exact membrane
+        // Hessian has negative curvature out of the plane, far beyond what
+        // the faint bending and a one-second step's mass term hold.
+        let cloth = faint_bending_sheet();
         let params = RelaxParams {
             newton_per_step: 1,
             ..RelaxParams::default()
@@ -1578,15 +1584,7 @@ mod tests {
         // The squeezed sheet of the test above, three Newton iterations a
         // step, each taken in full: the exact Hessian is tried at the first
         // only, so 2 + 1 + 1 factorisations instead of 2 + 2 + 2.
-        let (uv, triangles) = grid_mesh(6, 6, 0.1, 0.1).unwrap();
-        let material = ClothMaterial {
-            areal_density_kg_m2: 0.25,
-            stretch_n_m: 500.0,
-            poisson: 0.3,
-            shear_n_m: 60.0,
-            bending_n_m: 1e-7,
-        };
-        let cloth = Cloth::new(uv, triangles, material).unwrap();
+        let cloth = faint_bending_sheet();
         let params = RelaxParams {
             newton_per_step: 3,
             newton_tol: 0.0,
