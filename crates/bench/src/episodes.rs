@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use drape_episode::{
-    Action, Episode, EpisodeParams, Outcome as EpisodeOutcome, Step, StepData, Vision,
+    Action, BelievedHold, Episode, EpisodeParams, Outcome as EpisodeOutcome, Step, StepData, Vision,
 };
 use drape_estimate::EstimateParams;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
@@ -155,6 +155,21 @@ pub fn judge(cell: &Cell) -> Judgement {
         grippers_apart_m,
         why,
     }
+}
+
+/// Whether what the controller believes each gripper holds at the end
+/// ([`Episode::believed`]) is what the truth says: each believed part the
+/// named part nearest the cloth its gripper holds. `None` when it believes
+/// nothing held.
+pub fn belief_right(episode: &Episode, judgement: &Judgement) -> Option<bool> {
+    (!episode.believed.is_empty())
+        .then(|| (episode.believed.iter()).all(|b| hold_believed_right(b, judgement)))
+}
+
+/// Whether the gripper of `believed` holds cloth whose nearest named part
+/// is the part believed.
+pub fn hold_believed_right(believed: &BelievedHold, judgement: &Judgement) -> bool {
+    (judgement.held.iter()).any(|h| h.hand == believed.hand && h.nearest_part == believed.part)
 }
 
 /// The cell as the controller drives it, with the truth of what each
@@ -496,11 +511,14 @@ pub fn run(out: &Path, config: &EpisodesConfig) -> Result<Outcome, BenchError> {
     let mut report = format!(
         "The closed loop in the cell (BENCHMARKS.md, `episodes`): the {} model ({} shapes per \
          hold), the default controller; success = both shoulders held within 3 cm, spread. \
+         Believed done, wrongly: episodes that ended believing both shoulders held when the \
+         truth says otherwise; end belief: what the controller believed each gripper held at \
+         the end, against the part nearest the held cloth. \
          Intervals are 95 % (Wilson's). Robot time: what a real robot would take (the cell's \
          clock: motions at 30 cm/s and 1 rad/s, 0.5 s to close or open the jaws, the cloth's \
          settles); compute: this machine's wall time per episode.\n\n\
-         | material | first holds | episodes | succeeded | 95 % interval | actions per success | robot time, median / p90 | compute, median / p90 | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | material | first holds | episodes | succeeded | 95 % interval | believed done, wrongly | end belief right | actions per success | robot time, median / p90 | compute, median / p90 | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         config.predictor.model.name(),
         config.predictor.shapes
     );
@@ -617,6 +635,13 @@ fn set_figures(
         }
     }
     let succeeded = runs.iter().filter(|(_, r)| r.judgement.success).count();
+    let believed_done_wrongly = (runs.iter())
+        .filter(|(_, r)| r.episode.outcome == EpisodeOutcome::BothShoulders && !r.judgement.success)
+        .count();
+    let beliefs: Vec<bool> = (runs.iter())
+        .filter_map(|(_, r)| belief_right(&r.episode, &r.judgement))
+        .collect();
+    let beliefs_right = beliefs.iter().filter(|&&b| b).count();
     let actions_per_success = match succeeded {
         0 => None,
         n => Some(
@@ -634,14 +659,17 @@ fn set_figures(
     let [caught, wrong, rejected_right, right] = confusion_total;
     let [g_caught, g_wrong, g_rejected, g_right] = grasp_total;
     let text = format!(
-        "| {name} | {set_name} | {} | {succeeded} | {lo:.0}–{hi:.0} % | {} | {robot_median:.0} / {robot_p90:.0} s | {compute_median:.0} / {compute_p90:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
+        "| {name} | {set_name} | {} | {succeeded} | {lo:.0}–{hi:.0} % | {believed_done_wrongly} | {beliefs_right} of {} | {} | {robot_median:.0} / {robot_p90:.0} s | {compute_median:.0} / {compute_p90:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
         runs.len(),
+        beliefs.len(),
         actions_per_success.map_or("–".into(), |a| format!("{a:.1}"))
     );
     let value = json!({
         "runs": runs.len(),
         "succeeded": succeeded,
         "success_interval_95_pct": [lo, hi],
+        "believed_done_wrongly": believed_done_wrongly,
+        "end_belief": {"right": beliefs_right, "of": beliefs.len()},
         "actions_per_success": actions_per_success,
         "robot_time_s": {"median": robot_median, "p90": robot_p90},
         "compute_time_s": {"median": compute_median, "p90": compute_p90},
@@ -678,6 +706,12 @@ fn outcome_text(run: &EpisodeRun) -> String {
         }
         (EpisodeOutcome::BudgetSpent { budget }, _) => {
             format!("the {} budget spent; {}", budget.name(), run.judgement.why)
+        }
+        (EpisodeOutcome::SpreadUnconfirmed { reason }, _) => {
+            format!(
+                "stopped spread, unconfirmed ({reason}); {}",
+                run.judgement.why
+            )
         }
         (EpisodeOutcome::Dropped, _) => "dropped".into(),
     }

@@ -20,8 +20,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
-use drape_bench::episodes::{EpisodeSetup, Judgement, prediction_set, run_one};
-use drape_episode::{Action, EpisodeParams, Step, StepData};
+use drape_bench::episodes::{
+    EpisodeSetup, Judgement, hold_believed_right, prediction_set, run_one,
+};
+use drape_episode::{Action, Episode, EpisodeParams, Step, StepData};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_predict::PredictionModel;
 use serde_json::{Value, json};
@@ -164,16 +166,23 @@ pub fn run_written(args: &Args) -> Result<Written> {
     finish_record(&mut record, &run, &compute_s)?;
     write_json(&episode_file, &record)?;
     let report = out.join("report.html");
-    std::fs::write(&report, filmstrip(&run.episode.steps, &run.judgement, args))
+    std::fs::write(&report, filmstrip(&run.episode, &run.judgement, args))
         .with_context(|| format!("cannot write {}", report.display()))?;
     let verdict = match run.judgement.success {
         true => "both shoulders held, spread".to_string(),
         false => format!("not done: {}", run.judgement.why),
     };
+    let believed: Vec<String> = (run.episode.believed.iter())
+        .map(|b| format!("{} gripper: {}", b.hand, b.part))
+        .collect();
+    let believed = match believed.is_empty() {
+        true => "no known hold".to_string(),
+        false => believed.join(", "),
+    };
     Ok(Written {
         summary: format!(
-            "episode: {} after {} actions, {} looks, {:.0} s computing, {:.0} s of the robot's; the truth: {verdict} (wrote {})",
-            outcome_name(&run.episode.outcome),
+            "episode: {} ({believed}, as the controller believes) after {} actions, {} looks, {:.0} s computing, {:.0} s of the robot's; the truth: {verdict} (wrote {})",
+            run.episode.outcome.name(),
             run.episode.actions,
             run.episode.looks,
             run.seconds,
@@ -314,27 +323,17 @@ fn step_line(step: &Step) -> String {
     format!("{estimate}; {}{verdict}; {}", actions.join(", "), step.why)
 }
 
-fn outcome_name(outcome: &drape_episode::Outcome) -> &'static str {
-    match outcome {
-        drape_episode::Outcome::BothShoulders => "the controller believes both shoulders held",
-        drape_episode::Outcome::BudgetSpent {
-            budget: drape_episode::Budget::Grasps,
-        } => "the grasp budget spent",
-        drape_episode::Outcome::BudgetSpent {
-            budget: drape_episode::Budget::RobotTime,
-        } => "the robot time budget spent",
-        drape_episode::Outcome::Dropped => "dropped",
-    }
-}
-
-/// `report.html`: per round the left image (with the grasp frame when one
-/// was planned), the verdict's look, and what was decided and why.
-pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
+/// `report.html`: first the end, the controller's belief beside the cell's
+/// truth; then per round the left image (with the grasp frame when one was
+/// planned), the verdict's look, and what was decided and why.
+pub fn filmstrip(episode: &Episode, judgement: &Judgement, args: &Args) -> String {
     let mut page = String::from(
         "<!doctype html><meta charset=utf-8><title>drape episode</title>\n\
          <style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}\
          .step{display:flex;gap:12px;border-top:1px solid #ccc;padding:8px 0}\
-         img{width:320px}code{background:#eee;padding:2px 4px}</style>\n",
+         table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px}\
+         .right{background:#dfd}.wrong{background:#fdd}\
+         img{width:400px}code{background:#eee;padding:2px 4px}</style>\n",
     );
     let _ = writeln!(
         page,
@@ -342,7 +341,8 @@ pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
          <code>drape episode --hold {} --seed {} --out DIR</code></p>",
         args.hold, args.seed, args.hold, args.seed
     );
-    for step in steps {
+    let _ = writeln!(page, "{}", the_end(episode, judgement));
+    for step in &episode.steps {
         let dir = format!("step_{:02}", step.number);
         let image = match step.grasp.is_some() {
             true => "grasp_left.png",
@@ -362,10 +362,22 @@ pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
                     .map_or(String::new(), |i| format!("; it looks instead {i}"))
             )
         });
+        let goal = step.goal_check.as_ref().map_or(String::new(), |g| {
+            let scores: Vec<String> = std::iter::once(&g.goal)
+                .chain(&g.rivals)
+                .map(|s| format!("{} and {}: R {:.2}", s.parts.0, s.parts.1, s.r))
+                .collect();
+            format!(
+                "<br>Goal check: <b>{:?}</b>, {} (weighed: {})",
+                g.decision,
+                g.reason,
+                scores.join("; ")
+            )
+        });
         let _ = writeln!(
             page,
             "<div class=step><img src=\"{dir}/{image}\" alt=\"step {}\">{verify}<p><b>Step {}</b>, \
-             the garment hanging from the {} gripper{}.<br>{}{verdict}</p></div>",
+             the garment hanging from the {} gripper{}.<br>{}{verdict}{goal}</p></div>",
             step.number,
             step.number,
             step.holder,
@@ -375,14 +387,49 @@ pub fn filmstrip(steps: &[Step], judgement: &Judgement, args: &Args) -> String {
             step_line(step)
         );
     }
-    let end = match judgement.success {
+    let _ = writeln!(
+        page,
+        "<p>In full: <a href=\"episode.json\">episode.json</a>.</p>"
+    );
+    page
+}
+
+/// The end as a table: per gripper, what the controller believes it holds
+/// beside what the cell's truth says (never read by the controller), and
+/// whether they agree.
+fn the_end(episode: &Episode, judgement: &Judgement) -> String {
+    let mut rows = String::new();
+    for hand in ["first", "second"] {
+        let believed = (episode.believed.iter()).find(|b| b.hand == hand);
+        let truth = judgement.held.iter().find(|h| h.hand == hand);
+        let (class, agree) = match believed.map(|b| hold_believed_right(b, judgement)) {
+            Some(true) => ("right", "yes"),
+            Some(false) => ("wrong", "no"),
+            None => ("", "–"),
+        };
+        let _ = write!(
+            rows,
+            "<tr class=\"{class}\"><td>{}</td><td>{}</td><td>{}</td><td>{agree}</td></tr>",
+            hand,
+            believed.map_or("nothing known".to_string(), |b| b.part.clone()),
+            truth.map_or("nothing".to_string(), |t| format!(
+                "near the {} ({:.1} cm)",
+                t.nearest_part,
+                t.part_distance_m * 100.0
+            )),
+        );
+    }
+    let truth = match judgement.success {
         true => "both shoulders held, spread".to_string(),
         false => judgement.why.clone(),
     };
-    let _ = writeln!(
-        page,
-        "<h2>The end</h2><p>By the cell's truth (never read by the controller): {end}.</p>\
-         <p>In full: <a href=\"episode.json\">episode.json</a>.</p>"
-    );
-    page
+    format!(
+        "<h2>The end: {} after {} actions, {:.0} s of the robot's</h2>\
+         <table><tr><th>gripper</th><th>the controller believes it holds</th>\
+         <th>the cell's truth</th><th>agree</th></tr>{rows}</table>\
+         <p>The truth's verdict on the episode: {truth}.</p>",
+        episode.outcome.name(),
+        episode.actions,
+        episode.robot_s
+    )
 }

@@ -6,11 +6,12 @@ use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_grasp::{GraspError, GraspPlan, plan_grasp};
 use drape_predict::PredictionSet;
 use drape_robot::{Hand, Robot};
-use drape_verify::{Decision, Expectation, Verdict, verify, what_instead};
+use drape_verify::held::CONFUSIONS;
+use drape_verify::{Decision, Expectation, Verdict, verify, what_instead, what_spread};
 
 use crate::{
-    Action, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary, GraspSummary, Outcome,
-    Step, StepData, TimedAction, Vision, hand_name,
+    Action, BelievedHold, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary,
+    GraspSummary, Outcome, Step, StepData, TimedAction, Vision, hand_name,
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
@@ -57,6 +58,7 @@ pub fn run_episode<R: Robot>(
         started_s: robot_clock,
         looks: 0,
         steps: Vec::new(),
+        believed: Vec::new(),
     };
     let outcome = loop {
         if !controller.robot.holds(controller.holder) {
@@ -69,6 +71,14 @@ pub fn run_episode<R: Robot>(
             break outcome;
         }
     };
+    if controller.believed.is_empty()
+        && let Some(node) = controller.known
+    {
+        controller.believed = vec![BelievedHold {
+            hand: hand_name(controller.holder),
+            part: controller.part_name(node),
+        }];
+    }
     let robot_s = controller
         .steps
         .iter()
@@ -82,6 +92,7 @@ pub fn run_episode<R: Robot>(
         looks: controller.looks,
         robot_s,
         holder: hand_name(controller.holder),
+        believed: controller.believed,
     })
 }
 
@@ -116,6 +127,8 @@ struct Controller<'a, R: Robot> {
     started_s: Real,
     looks: usize,
     steps: Vec<Step>,
+    /// What the goal check believes both grippers hold, once it ran.
+    believed: Vec<BelievedHold>,
 }
 
 /// What one round saw and did, built up as it goes.
@@ -141,6 +154,7 @@ impl<R: Robot> Controller<'_, R> {
                 estimate: None,
                 grasp: None,
                 verdict: None,
+                goal_check: None,
                 actions: Vec::new(),
                 why: String::new(),
             },
@@ -477,12 +491,89 @@ impl<R: Robot> Controller<'_, R> {
             }
         }
         if self.known.is_some() {
-            round.step.why = "the second shoulder is held: done".into();
-            return Ok(Some(Outcome::BothShoulders));
+            return Ok(Some(self.check_goal(round)));
         }
         round.step.why = "the first shoulder is held; the other gripper lets go".into();
         self.release(round, Some(node))?;
         Ok(None)
+    }
+
+    /// Step 6 of the crate docs: the spread, after the second shoulder's
+    /// grasp was confirmed, against the spreads a user would confuse with
+    /// both shoulders, on the verdict's look.
+    fn check_goal(&mut self, round: &mut Round) -> Outcome {
+        let second = self.holder.other();
+        let v = &self.vision;
+        let judgement = match (&round.verify_look, self.robot.gripper_pose(second)) {
+            (Some(look), Some(at)) => what_spread(
+                look,
+                &v.model,
+                &v.set,
+                &round.looks[0].world_from_grip,
+                &Point3::from(at.translation.vector),
+                (SHOULDERS[0], SHOULDERS[1]),
+                &CONFUSIONS,
+                &v.hang,
+                &v.verify,
+            )
+            .map_err(|e| e.to_string()),
+            _ => Err("the second gripper's pose is unknown".into()),
+        };
+        let judgement = match judgement {
+            Ok(judgement) => judgement,
+            Err(e) => {
+                round.step.why = format!("the second shoulder is held, but no goal check: {e}");
+                return Outcome::SpreadUnconfirmed { reason: e };
+            }
+        };
+        // Silhouettes do not tell a spread from its turned-about twin (the
+        // same two parts in the other hands): the holder's part is the one
+        // the controller verified, when the spread believed has it.
+        let (mut first_part, mut second_part) = judgement.believed.clone();
+        let known = self.known.map(|node| self.part_name(node));
+        if known.as_ref() == Some(&second_part) {
+            std::mem::swap(&mut first_part, &mut second_part);
+        }
+        self.believed = vec![
+            BelievedHold {
+                hand: hand_name(self.holder),
+                part: first_part,
+            },
+            BelievedHold {
+                hand: hand_name(second),
+                part: second_part,
+            },
+        ];
+        let outcome = match judgement.decision {
+            Decision::Confirmed => {
+                round.step.why = format!("both shoulders held: done ({})", judgement.reason);
+                Outcome::BothShoulders
+            }
+            _ => {
+                let believed: Vec<&str> = self.believed.iter().map(|b| b.part.as_str()).collect();
+                round.step.why = format!(
+                    "the second shoulder's grasp is confirmed, but the goal check is {}: {}; \
+                     stopping, believing {} held",
+                    format!("{:?}", judgement.decision).to_lowercase(),
+                    judgement.reason,
+                    believed.join(" and ")
+                );
+                Outcome::SpreadUnconfirmed {
+                    reason: judgement.reason.clone(),
+                }
+            }
+        };
+        round.step.goal_check = Some(judgement);
+        outcome
+    }
+
+    /// The part at `node`, by name when it has one.
+    fn part_name(&self, node: NodeId) -> String {
+        let parts = &self.vision.model.parts;
+        match parts.iter().find(|p| p.node == node) {
+            Some(part) => part.name.clone(),
+            None => format!("node {}", node.index() + 1),
+        }
     }
 
     /// Pre-grasp, grasp, close, and when it caught, the goal.

@@ -40,9 +40,16 @@
 //!    nothing to verify (the hold is unknown from there).
 //! 5. **Release.** Only on a confirmed verdict the old holder lets go and
 //!    the new one brings the garment back where the cameras saw it first,
-//!    so a known hold is always a verified one. With the second shoulder
-//!    confirmed instead, the episode is done: both shoulders held, the
-//!    grippers apart by the shoulders' distance.
+//!    so a known hold is always a verified one.
+//! 6. **The goal check.** With the second shoulder confirmed instead, both
+//!    grippers hold the garment spread, and the spread as a whole is
+//!    checked against the spreads a user would confuse with it (upside
+//!    down, twisted, a shoulder and the neck, the cuffs, the armpits:
+//!    [`drape_verify::what_spread`]). Only when both shoulders win clearly
+//!    does the episode end with [`Outcome::BothShoulders`]; otherwise it
+//!    stops with [`Outcome::SpreadUnconfirmed`] and says what it believes
+//!    held ([`Episode::believed`]), so a garment held upside down is never
+//!    reported done.
 //!
 //! An action is a turn, a grasp (approach, close and carry), an undo or a
 //! release. The budget is of grasps ([`EpisodeParams::max_grasps`]) and of
@@ -64,7 +71,7 @@ use drape_grasp::{GraspParams, GraspPlan};
 use drape_physics::spring_model::HangParams;
 use drape_predict::PredictionSet;
 use drape_robot::Hand;
-use drape_verify::{Verdict, VerifyParams};
+use drape_verify::{SpreadJudgement, Verdict, VerifyParams};
 use serde::Serialize;
 
 /// What the vision module knows of the garment, and how each stage runs.
@@ -215,6 +222,9 @@ pub struct Step {
     pub grasp: Option<GraspSummary>,
     /// The verdict after the grasp, if any.
     pub verdict: Option<Verdict>,
+    /// The goal check of the spread, when the second shoulder's grasp was
+    /// confirmed.
+    pub goal_check: Option<SpreadJudgement>,
     /// The actions taken, in order, each with the robot's time for it.
     pub actions: Vec<TimedAction>,
     /// Why the round went as it did.
@@ -240,9 +250,18 @@ pub struct StepData<'a> {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Outcome {
-    /// Both shoulders held, each grasp confirmed (the controller's belief;
-    /// a benchmark checks it against the truth).
+    /// Both shoulders held: each grasp confirmed, and the spread confirmed
+    /// by the goal check (the controller's belief; a benchmark checks it
+    /// against the truth).
     BothShoulders,
+    /// Both grippers hold the garment spread, each grasp confirmed, but the
+    /// goal check did not confirm both shoulders: the episode stops with
+    /// what it believes held ([`Episode::believed`]) rather than report a
+    /// spread it cannot tell from a confusion.
+    SpreadUnconfirmed {
+        /// The goal check's reason.
+        reason: String,
+    },
     /// A budget ran out first.
     BudgetSpent {
         /// Which one.
@@ -260,6 +279,23 @@ pub enum Budget {
     Grasps,
     /// [`EpisodeParams::max_robot_s`].
     RobotTime,
+}
+
+impl Outcome {
+    /// In words.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::BothShoulders => "both shoulders held",
+            Outcome::SpreadUnconfirmed { .. } => "spread, not confirmed as both shoulders",
+            Outcome::BudgetSpent {
+                budget: Budget::Grasps,
+            } => "the grasp budget spent",
+            Outcome::BudgetSpent {
+                budget: Budget::RobotTime,
+            } => "the robot time budget spent",
+            Outcome::Dropped => "dropped",
+        }
+    }
 }
 
 impl Budget {
@@ -288,6 +324,21 @@ pub struct Episode {
     pub robot_s: Real,
     /// The gripper holding the first shoulder at the end, when done.
     pub holder: &'static str,
+    /// What the controller believes each gripper holds at the end: both,
+    /// as the goal check believes, when the garment ended spread; else the
+    /// holder's known hold, when it has one. A benchmark scores it against
+    /// the truth.
+    pub believed: Vec<BelievedHold>,
+}
+
+/// A part the controller believes a gripper holds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BelievedHold {
+    /// Which gripper.
+    pub hand: &'static str,
+    /// The part ("left_shoulder"), or the node ("node 7") when it has no
+    /// name.
+    pub part: String,
 }
 
 /// Why an episode could not go on.

@@ -6,7 +6,7 @@
 use drape_camera::{StereoRig, StereoRigSpec};
 use drape_episode::{Action, Budget, EpisodeParams, Outcome, Vision, run_episode};
 use drape_estimate::{EstimateParams, Observation};
-use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Matrix3, Point2, Point3, Pose, Rotation, Vector3};
 use drape_grasp::GraspParams;
 use drape_imaging::rasterize;
@@ -49,6 +49,13 @@ struct ScriptedRobot {
     hanging: usize,
     after: AfterGrasp,
     catches: bool,
+    /// After the first gripper let go, the second holding at `after`'s
+    /// node, the script goes on: the garment hangs from the second gripper
+    /// at that node, and a grasp by the first shows it held also at this
+    /// node (0-based). `None`: the script ends when the first lets go.
+    then: Option<usize>,
+    /// Whether the first gripper let go, the script going on.
+    released: bool,
     /// Whether the looks have depth, and with it a flap of cloth this far
     /// in front of each shoulder, metres.
     flap_m: Option<f32>,
@@ -79,6 +86,8 @@ impl ScriptedRobot {
             hanging,
             after,
             catches,
+            then: None,
+            released: false,
             flap_m: None,
             holds: [true, false],
             poses: [Some(first_grip()), None],
@@ -106,18 +115,37 @@ impl ScriptedRobot {
         }
     }
 
+    /// The gripper the garment hangs from.
+    fn holder(&self) -> Hand {
+        match self.released {
+            true => Hand::Second,
+            false => Hand::First,
+        }
+    }
+
     fn shown(&self) -> Expectation {
-        let state = &self.set.states[self.hanging];
-        let first = self.poses[0].unwrap();
-        match (self.holds, self.after) {
-            ([true, true], AfterGrasp::HeldAt(node)) => {
-                let at = Point3::from(self.poses[1].unwrap().translation.vector);
+        let AfterGrasp::HeldAt(caught) = self.after;
+        let (state, grasped) = match (self.released, self.then) {
+            (true, Some(then)) => {
+                let held = HoldSpec::Node(NodeId::from_index(caught));
+                let state = self.set.states.iter().position(|s| s.held == held);
+                (state.unwrap(), then)
+            }
+            _ => (self.hanging, caught),
+        };
+        let state = &self.set.states[state];
+        let holder = self.holder();
+        let first = self.poses[holder as usize].unwrap();
+        match self.holds {
+            [true, true] => {
+                let other = self.poses[holder.other() as usize].unwrap();
+                let at = Point3::from(other.translation.vector);
                 Expectation::two_holds(
                     &self.model,
                     state,
                     false,
                     &first,
-                    node,
+                    grasped,
                     &at,
                     &HangParams::default(),
                 )
@@ -136,7 +164,8 @@ impl Robot for ScriptedRobot {
     type Error = ScriptError;
 
     fn observe(&mut self) -> Result<Observation, ScriptError> {
-        if !self.holds[0] {
+        let holder = self.holder();
+        if !self.holds[holder as usize] {
             return Err(ScriptError(
                 "the script ends when the first gripper lets go".into(),
             ));
@@ -151,7 +180,7 @@ impl Robot for ScriptedRobot {
                 false => Rgb([128, 128, 128]),
             })
         });
-        let mut look = Observation::new(images, rig.clone(), self.poses[0].unwrap());
+        let mut look = Observation::new(images, rig.clone(), self.poses[holder as usize].unwrap());
         if let Some(flap) = self.flap_m {
             look.depth = [rig.left(), rig.right()].map(|camera| {
                 let (w, h) = camera.image_size();
@@ -193,7 +222,8 @@ impl Robot for ScriptedRobot {
     }
 
     fn move_gripper(&mut self, hand: Hand, to: &Pose) -> Result<(), ScriptError> {
-        if hand == Hand::First && self.poses[0].unwrap().rotation != to.rotation {
+        let holder = self.holder();
+        if hand == holder && self.poses[holder as usize].unwrap().rotation != to.rotation {
             // A turn: this script's garment does not turn; refuse rather
             // than show a look the controller did not ask for.
             self.actions.push("turn".into());
@@ -216,6 +246,7 @@ impl Robot for ScriptedRobot {
     fn open(&mut self, hand: Hand) -> Result<(), ScriptError> {
         self.actions.push(format!("open {hand}"));
         self.clock_s += OPEN_S;
+        self.released |= hand == Hand::First && self.holds[1] && self.then.is_some();
         self.holds[hand as usize] = false;
         Ok(())
     }
@@ -288,25 +319,34 @@ fn a_rejected_verdict_is_undone_and_never_released_on() {
     assert_eq!(distinct, states, "a rejected state was acted on again");
 }
 
-#[test]
-fn a_confirmed_grasp_of_a_shoulder_is_released_on() {
-    // A dry run, whose grasp misses, tells which shoulder the first plan
-    // aims at; the script then shows the garment held there, where the
-    // gripper is: what the controller's model expects.
+/// The shoulder the first plan aims at (0-based), and the other one: from
+/// a dry run whose grasp misses.
+fn first_target(vision: &Vision) -> [usize; 2] {
     let mut dry = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
-    let vision = dry.vision();
     let one = EpisodeParams {
         max_grasps: 1,
         ..EpisodeParams::default()
     };
-    let episode = run_episode(&mut dry, &vision, &one, |_, _| {}).unwrap();
+    let episode = run_episode(&mut dry, vision, &one, |_, _| {}).unwrap();
     let target = episode
         .steps
         .iter()
         .find_map(|s| s.grasp.as_ref())
         .map(|g| g.target.clone())
         .expect("a grasp was planned");
-    let node = dry.model.part(&target).expect("a shoulder").index();
+    let other = match target.as_str() {
+        "left_shoulder" => "right_shoulder",
+        _ => "left_shoulder",
+    };
+    [target.as_str(), other].map(|part| dry.model.part(part).expect("a shoulder").index())
+}
+
+#[test]
+fn a_confirmed_grasp_of_a_shoulder_is_released_on() {
+    // The script shows the garment held at the shoulder the first plan
+    // aims at, where the gripper is: what the controller's model expects.
+    let vision = ScriptedRobot::new(AfterGrasp::HeldAt(0), false).vision();
+    let [node, _] = first_target(&vision);
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(node), true);
     let mut verdicts = Vec::new();
     let result = run_episode(&mut robot, &vision, &EpisodeParams::default(), |step, _| {
@@ -550,4 +590,76 @@ fn the_robot_clock_adds_up_each_action_of_a_scripted_episode_exactly() {
     assert_eq!(episode.robot_s, robot.clock_s);
     let sum: f64 = actions.iter().map(|a| a.robot_s).sum();
     assert_eq!(sum, robot.clock_s);
+}
+
+/// Runs the scripted episode in which the second gripper takes the
+/// shoulder the first plan aims at, the first gripper lets go, and its
+/// grasp then shows the garment held also at `then` (`None`: the other
+/// shoulder), with `vision`'s verdict.
+fn spread_episode(then: Option<&str>, vision: &Vision) -> (drape_episode::Episode, [usize; 2]) {
+    let [shoulder, other] = first_target(vision);
+    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(shoulder), true);
+    // Depth tells the depth mirrors apart, as the verdicts need here: the
+    // script paints one of them.
+    robot.flap_m = Some(0.0);
+    robot.then = Some(then.map_or(other, |part| robot.model.part(part).unwrap().index()));
+    let episode = run_episode(&mut robot, vision, &EpisodeParams::default(), |_, _| {}).unwrap();
+    assert!(robot.released, "{:#?}", episode.steps);
+    (episode, [shoulder, other])
+}
+
+#[test]
+fn both_shoulders_are_reported_once_the_goal_check_confirms_the_spread() {
+    let vision = ScriptedRobot::new(AfterGrasp::HeldAt(0), false).vision();
+    let (episode, [shoulder, other]) = spread_episode(None, &vision);
+    let whys: Vec<&str> = episode.steps.iter().map(|s| s.why.as_str()).collect();
+    assert_eq!(episode.outcome, Outcome::BothShoulders, "{whys:#?}");
+    let check = (episode.steps.last().and_then(|s| s.goal_check.as_ref()))
+        .expect("the goal check ran on the last round");
+    assert_eq!(check.decision, Decision::Confirmed, "{}", check.reason);
+    assert!(check.margin >= vision.verify.held_margin, "{check:#?}");
+    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+    let name = |node: usize| {
+        (model.parts.iter().find(|p| p.node.index() == node))
+            .map(|p| p.name.clone())
+            .unwrap()
+    };
+    let believed: Vec<(&str, &str)> = (episode.believed.iter())
+        .map(|b| (b.hand, b.part.as_str()))
+        .collect();
+    assert_eq!(
+        believed,
+        [
+            ("second", name(shoulder).as_str()),
+            ("first", name(other).as_str())
+        ]
+    );
+}
+
+#[test]
+fn a_shoulder_and_the_neck_held_are_not_reported_as_both_shoulders() {
+    // The second grasp, aimed at the other shoulder, takes the neck; the
+    // paper's verdict is made lax enough to confirm it, so that only the
+    // goal check stands between the spread and a false success.
+    let strict = ScriptedRobot::new(AfterGrasp::HeldAt(0), false).vision();
+    let vision = Vision {
+        verify: VerifyParams {
+            confirm_overlap: 0.5,
+            reject_overlap: 0.0,
+            ..strict.verify.clone()
+        },
+        ..strict
+    };
+    let (episode, _) = spread_episode(Some("neck"), &vision);
+    let whys: Vec<&str> = episode.steps.iter().map(|s| s.why.as_str()).collect();
+    assert!(
+        matches!(episode.outcome, Outcome::SpreadUnconfirmed { .. }),
+        "{:?}: {whys:#?}",
+        episode.outcome
+    );
+    let check = (episode.steps.last().and_then(|s| s.goal_check.as_ref()))
+        .expect("the goal check ran on the last round");
+    assert_eq!(check.decision, Decision::Rejected, "{}", check.reason);
+    let first = episode.believed.iter().find(|b| b.hand == "first").unwrap();
+    assert_eq!(first.part, "neck", "{:?}", episode.believed);
 }

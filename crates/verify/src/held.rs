@@ -176,11 +176,15 @@ pub type Spread = (String, String);
 /// The spreads a user would confuse with both shoulders held, each as the
 /// first gripper's part and the second's (both orders are scored): upside
 /// down (the hem corners), twisted (a shoulder and the other side's
-/// armpit), a shoulder and the neck, the cuffs, the armpits.
-pub const CONFUSIONS: [(&str, &str); 5] = [
+/// armpit), a shoulder and the neck, the cuffs, the armpits. A shoulder's
+/// confusions are listed for either shoulder: a state held at the left one
+/// looks like the right one's turned about, not like its depth mirror.
+pub const CONFUSIONS: [(&str, &str); 7] = [
     ("left_hem_corner", "right_hem_corner"),
     ("left_shoulder", "right_armpit"),
+    ("right_shoulder", "left_armpit"),
     ("left_shoulder", "neck"),
+    ("right_shoulder", "neck"),
     ("left_cuff", "right_cuff"),
     ("left_armpit", "right_armpit"),
 ];
