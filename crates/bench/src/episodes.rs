@@ -14,7 +14,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use drape_episode::{
-    Action, BelievedHold, Episode, EpisodeParams, Outcome as EpisodeOutcome, Step, StepData, Vision,
+    Action, BelievedHold, Episode, EpisodeParams, HiddenThen, Outcome as EpisodeOutcome, Step,
+    StepData, Vision,
 };
 use drape_estimate::EstimateParams;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
@@ -417,6 +418,35 @@ fn grasp_confusion(episode: &Episode, grasps: &[HeldTruth]) -> [usize; 4] {
     counts
 }
 
+/// How an episode went on after the plan found a target hidden, if it
+/// did: whether a later grasp aimed at a part once hidden (the turns
+/// revealed it), and whether one was given up.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct HiddenCourse {
+    /// A later grasp aimed at a part found hidden before.
+    pub revealed: bool,
+    /// A hidden part was given up at its hold.
+    pub given_up: bool,
+}
+
+/// [`HiddenCourse`] of `episode`; `None` when no target was found hidden.
+pub fn hidden_course(episode: &Episode) -> Option<HiddenCourse> {
+    let steps = &episode.steps;
+    let first = steps.iter().position(|s| s.hidden.is_some())?;
+    let revealed = steps[first..].iter().enumerate().any(|(i, s)| {
+        s.hidden.as_ref().is_some_and(|h| {
+            (steps[first + i + 1..].iter())
+                .any(|later| later.grasp.as_ref().is_some_and(|g| g.target == h.part))
+        })
+    });
+    let given_up = (steps.iter()).any(|s| {
+        s.hidden
+            .as_ref()
+            .is_some_and(|h| h.then == HiddenThen::GivenUp)
+    });
+    Some(HiddenCourse { revealed, given_up })
+}
+
 /// How `drape bench episodes` runs: its size, the vision module's
 /// predictor, the threads, and the cell and controller of every episode.
 #[derive(Clone, Debug)]
@@ -513,12 +543,14 @@ pub fn run(out: &Path, config: &EpisodesConfig) -> Result<Outcome, BenchError> {
          hold), the default controller; success = both shoulders held within 3 cm, spread. \
          Believed done, wrongly: episodes that ended believing both shoulders held when the \
          truth says otherwise; end belief: what the controller believed each gripper held at \
-         the end, against the part nearest the held cloth. \
+         the end, against the part nearest the held cloth; met a hidden target: episodes in \
+         which the plan found a target hidden, of them those in which a later grasp aimed at it \
+         (revealed by the turns), those that gave one up, and those that succeeded. \
          Intervals are 95 % (Wilson's). Robot time: what a real robot would take (the cell's \
          clock: motions at 30 cm/s and 1 rad/s, 0.5 s to close or open the jaws, the cloth's \
          settles); compute: this machine's wall time per episode.\n\n\
-         | material | first holds | episodes | succeeded | 95 % interval | believed done, wrongly | end belief right | actions per success | robot time, median / p90 | compute, median / p90 | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | material | first holds | episodes | succeeded | 95 % interval | believed done, wrongly | end belief right | met a hidden target | actions per success | robot time, median / p90 | compute, median / p90 | wrong states rejected | right states rejected | wrong grasps rejected | right grasps rejected |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         config.predictor.model.name(),
         config.predictor.shapes
     );
@@ -642,6 +674,15 @@ fn set_figures(
         .filter_map(|(_, r)| belief_right(&r.episode, &r.judgement))
         .collect();
     let beliefs_right = beliefs.iter().filter(|&&b| b).count();
+    let hidden: Vec<(HiddenCourse, bool)> = (runs.iter())
+        .filter_map(|(_, r)| Some((hidden_course(&r.episode)?, r.judgement.success)))
+        .collect();
+    let count = |f: fn(&(HiddenCourse, bool)) -> bool| hidden.iter().filter(|h| f(h)).count();
+    let [revealed, given_up, hidden_succeeded] = [
+        count(|h| h.0.revealed),
+        count(|h| h.0.given_up),
+        count(|h| h.1),
+    ];
     let actions_per_success = match succeeded {
         0 => None,
         n => Some(
@@ -659,9 +700,10 @@ fn set_figures(
     let [caught, wrong, rejected_right, right] = confusion_total;
     let [g_caught, g_wrong, g_rejected, g_right] = grasp_total;
     let text = format!(
-        "| {name} | {set_name} | {} | {succeeded} | {lo:.0}–{hi:.0} % | {believed_done_wrongly} | {beliefs_right} of {} | {} | {robot_median:.0} / {robot_p90:.0} s | {compute_median:.0} / {compute_p90:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
+        "| {name} | {set_name} | {} | {succeeded} | {lo:.0}–{hi:.0} % | {believed_done_wrongly} | {beliefs_right} of {} | {}: {revealed} revealed, {given_up} given up, {hidden_succeeded} succeeded | {} | {robot_median:.0} / {robot_p90:.0} s | {compute_median:.0} / {compute_p90:.0} s | {caught} of {wrong} | {rejected_right} of {right} | {g_caught} of {g_wrong} | {g_rejected} of {g_right} |",
         runs.len(),
         beliefs.len(),
+        hidden.len(),
         actions_per_success.map_or("–".into(), |a| format!("{a:.1}"))
     );
     let value = json!({
@@ -670,6 +712,7 @@ fn set_figures(
         "success_interval_95_pct": [lo, hi],
         "believed_done_wrongly": believed_done_wrongly,
         "end_belief": {"right": beliefs_right, "of": beliefs.len()},
+        "met_a_hidden_target": {"episodes": hidden.len(), "revealed": revealed, "given_up": given_up, "succeeded": hidden_succeeded},
         "actions_per_success": actions_per_success,
         "robot_time_s": {"median": robot_median, "p90": robot_p90},
         "compute_time_s": {"median": compute_median, "p90": compute_p90},

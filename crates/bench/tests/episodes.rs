@@ -1,8 +1,12 @@
 //! `drape bench episodes` runs its episodes in parallel: the figures are the
 //! same with one thread and with two, the timings aside.
 
-use drape_bench::episodes::{EpisodesConfig, run};
-use drape_episode::EpisodeParams;
+use drape_bench::episodes::{
+    EpisodesConfig, HeldTruth, Judgement, belief_right, hidden_course, hold_believed_right, run,
+};
+use drape_episode::{
+    BelievedHold, Episode, EpisodeParams, GraspSummary, HiddenTarget, HiddenThen, Outcome, Step,
+};
 use drape_world::WorldParams;
 use drape_world::scene::SceneParams;
 use serde_json::Value;
@@ -57,4 +61,99 @@ fn the_episodes_benchmark_is_the_same_on_one_thread_and_on_two() {
     assert!(robot_s.is_some_and(|s| s > 0.0), "{robot_s:?}");
     let [one, two] = &mut figures;
     assert_eq!(one, two);
+}
+
+/// A round that does nothing but what its fields say.
+fn step(hidden: Option<(&str, HiddenThen)>, grasp_target: Option<&str>) -> Step {
+    Step {
+        number: 1,
+        holder: "first",
+        known_hold: None,
+        estimate: None,
+        grasp: grasp_target.map(|target| GraspSummary {
+            target: target.into(),
+            point_in_world: [0.0; 3],
+            grasp_at: [0.0; 3],
+            goal_at: [0.0; 3],
+        }),
+        verdict: None,
+        goal_check: None,
+        hidden: hidden.map(|(part, then)| HiddenTarget {
+            part: part.into(),
+            then,
+        }),
+        actions: Vec::new(),
+        why: String::new(),
+    }
+}
+
+fn episode(steps: Vec<Step>, believed: &[(&'static str, &str)]) -> Episode {
+    Episode {
+        steps,
+        outcome: Outcome::Dropped,
+        actions: 0,
+        looks: 0,
+        robot_s: 0.0,
+        holder: "first",
+        believed: (believed.iter())
+            .map(|&(hand, part)| BelievedHold {
+                hand,
+                part: part.into(),
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn a_hidden_target_counts_as_revealed_only_when_a_later_grasp_aims_at_it() {
+    let turned = |turn| Some(("right_shoulder", HiddenThen::Turned { turn }));
+    let none = episode(vec![step(None, Some("right_shoulder"))], &[]);
+    assert_eq!(hidden_course(&none), None);
+    // Aimed at before it was found hidden, then given up: not revealed.
+    let given_up = episode(
+        vec![
+            step(None, Some("right_shoulder")),
+            step(turned(1), None),
+            step(Some(("right_shoulder", HiddenThen::GivenUp)), None),
+            step(None, Some("left_shoulder")),
+        ],
+        &[],
+    );
+    let course = hidden_course(&given_up).unwrap();
+    assert!(!course.revealed && course.given_up, "{course:?}");
+    // Turned for, then grasped.
+    let revealed = episode(
+        vec![step(turned(1), None), step(None, Some("right_shoulder"))],
+        &[],
+    );
+    let course = hidden_course(&revealed).unwrap();
+    assert!(course.revealed && !course.given_up, "{course:?}");
+}
+
+#[test]
+fn the_end_belief_is_right_only_when_every_gripper_holds_the_part_believed() {
+    let truth = |first: &str, second: &str| Judgement {
+        success: false,
+        held: [("first", first), ("second", second)]
+            .map(|(hand, part)| HeldTruth {
+                hand,
+                nearest_part: part.into(),
+                part_distance_m: 0.01,
+                shoulder_distance_m: [0.3, 0.3],
+            })
+            .to_vec(),
+        grippers_apart_m: Some(0.4),
+        why: String::new(),
+    };
+    let believed = episode(
+        Vec::new(),
+        &[("first", "left_shoulder"), ("second", "neck")],
+    );
+    let right = truth("left_shoulder", "neck");
+    assert_eq!(belief_right(&believed, &right), Some(true));
+    // The parts swapped between the grippers are not what is believed.
+    let swapped = truth("neck", "left_shoulder");
+    assert_eq!(belief_right(&believed, &swapped), Some(false));
+    assert!(hold_believed_right(&believed.believed[0], &right));
+    assert_eq!(belief_right(&episode(Vec::new(), &[]), &right), None);
 }

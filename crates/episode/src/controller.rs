@@ -11,7 +11,8 @@ use drape_verify::{Decision, Expectation, Verdict, verify, what_instead, what_sp
 
 use crate::{
     Action, BelievedHold, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary,
-    GraspSummary, Outcome, Step, StepData, TimedAction, Vision, hand_name,
+    GraspSummary, HiddenTarget, HiddenThen, Outcome, Step, StepData, TimedAction, Vision,
+    hand_name,
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
@@ -155,6 +156,7 @@ impl<R: Robot> Controller<'_, R> {
                 grasp: None,
                 verdict: None,
                 goal_check: None,
+                hidden: None,
                 actions: Vec::new(),
                 why: String::new(),
             },
@@ -198,6 +200,10 @@ impl<R: Robot> Controller<'_, R> {
                 self.hidden_turns += 1;
                 if self.hidden_turns > self.params.max_hidden_turns {
                     self.hidden_turns = 0;
+                    round.step.hidden = Some(HiddenTarget {
+                        part: part.clone(),
+                        then: HiddenThen::GivenUp,
+                    });
                     self.given_up.push(part.clone());
                     let instead = match self.targets().first() {
                         Some(other) => format!("the {other} or the lowest point"),
@@ -213,12 +219,22 @@ impl<R: Robot> Controller<'_, R> {
                     "the {part} is hidden: turning to show it ({} of {} turns)",
                     self.hidden_turns, self.params.max_hidden_turns
                 );
+                round.step.hidden = Some(HiddenTarget {
+                    part,
+                    then: HiddenThen::Turned {
+                        turn: self.hidden_turns,
+                    },
+                });
                 return self.turn(round).map(|_| None);
             }
             Err(e) => {
                 round.step.why = format!("no grasp: {e}");
                 round.estimate = Some(estimate);
-                if let (Some(node), GraspError::TargetHidden { .. }) = (self.known, &e) {
+                if let (Some(node), GraspError::TargetHidden { part, .. }) = (self.known, &e) {
+                    round.step.hidden = Some(HiddenTarget {
+                        part: part.clone(),
+                        then: HiddenThen::TurnedAtKnown,
+                    });
                     // Holding a shoulder, the other one hidden: the turns
                     // of a known hold, doubted after as many.
                     return self.turn_at_known(round, node);

@@ -225,10 +225,39 @@ pub struct Step {
     /// The goal check of the spread, when the second shoulder's grasp was
     /// confirmed.
     pub goal_check: Option<SpreadJudgement>,
+    /// The target the plan found hidden this round, and what the round did.
+    pub hidden: Option<HiddenTarget>,
     /// The actions taken, in order, each with the robot's time for it.
     pub actions: Vec<TimedAction>,
     /// Why the round went as it did.
     pub why: String,
+}
+
+/// A target the plan found hidden behind cloth or out of view, and what
+/// the round did about it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HiddenTarget {
+    /// The part ("right_shoulder").
+    pub part: String,
+    /// What the round did.
+    pub then: HiddenThen,
+}
+
+/// What a round did about a hidden target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum HiddenThen {
+    /// The holder turned to show it: the `turn`-th turn for it at this hold.
+    Turned {
+        /// 1-based.
+        turn: usize,
+    },
+    /// It stayed hidden through [`EpisodeParams::max_hidden_turns`] turns:
+    /// given up at this hold, for the other shoulder or the lowest point.
+    GivenUp,
+    /// Holding a shoulder, the other one hidden: the known hold's turns
+    /// (doubted after [`EpisodeParams::max_turns_at_known`] of them).
+    TurnedAtKnown,
 }
 
 /// The round's data beside its [`Step`], for whoever records the episode:

@@ -4,7 +4,9 @@
 //! either as the controller's model expects it or held elsewhere.
 
 use drape_camera::{StereoRig, StereoRigSpec};
-use drape_episode::{Action, Budget, EpisodeParams, Outcome, Vision, run_episode};
+use drape_episode::{
+    Action, Budget, EpisodeParams, HiddenTarget, HiddenThen, Outcome, Vision, run_episode,
+};
 use drape_estimate::{EstimateParams, Observation};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Matrix3, Point2, Point3, Pose, Rotation, Vector3};
@@ -526,30 +528,39 @@ fn a_hidden_shoulder_is_sought_by_turning_then_given_up() {
     };
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
     let whys: Vec<&str> = episode.steps.iter().map(|s| s.why.as_str()).collect();
-    let hidden = whys
+    let hidden: Vec<&HiddenTarget> = episode
+        .steps
         .iter()
-        .filter(|w| w.contains("is hidden: turning"))
-        .count();
-    let given_up: Vec<&&str> = whys
-        .iter()
-        .filter(|w| w.contains("stayed hidden"))
+        .filter_map(|s| s.hidden.as_ref())
         .collect();
-    assert!(hidden >= 2, "{whys:#?}");
-    assert!(!given_up.is_empty(), "{whys:#?}");
-    // Each give-up follows max_hidden_turns turns for that part.
-    let first = whys
-        .iter()
-        .position(|w| w.contains("stayed hidden"))
-        .unwrap();
+    let turned = (hidden.iter())
+        .filter(|h| matches!(h.then, HiddenThen::Turned { .. }))
+        .count();
+    assert!(turned >= 2, "{whys:#?}");
+    // The first give-up follows max_hidden_turns turns for that part,
+    // counted 1, 2, ...
+    let first = (episode.steps.iter())
+        .position(|s| {
+            s.hidden
+                .as_ref()
+                .is_some_and(|h| h.then == HiddenThen::GivenUp)
+        })
+        .expect("a part given up");
     assert_eq!(first, params.max_hidden_turns, "{whys:#?}");
+    let part = &episode.steps[first].hidden.as_ref().unwrap().part;
+    for (k, step) in episode.steps[..first].iter().enumerate() {
+        let hidden = step.hidden.as_ref().expect("a hidden target");
+        assert_eq!(&hidden.part, part);
+        assert_eq!(hidden.then, HiddenThen::Turned { turn: k + 1 });
+    }
+    assert!(whys[first].contains("stayed hidden"), "{whys:#?}");
     // A part given up is not aimed at again at this hold.
-    let part = given_up[0]
-        .strip_prefix("the ")
-        .and_then(|w| w.split(' ').next())
-        .unwrap();
     for step in &episode.steps[first + 1..] {
         if let Some(grasp) = &step.grasp {
-            assert_ne!(grasp.target, part, "{whys:#?}");
+            assert_ne!(&grasp.target, part, "{whys:#?}");
+        }
+        if let Some(hidden) = &step.hidden {
+            assert_ne!(&hidden.part, part, "{whys:#?}");
         }
     }
     assert!(robot.holds[0]);
