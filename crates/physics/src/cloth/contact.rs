@@ -359,11 +359,17 @@ pub fn evaluate_pair(
 ) -> Option<PairContact> {
     let tri = triangles[pair.triangle];
     let p = x[pair.vertex];
+    let d = params.thickness_m;
+    // Most candidates, found within the search radius, are out of range:
+    // the distance to the triangle is at least that to its bounding box,
+    // so a box gap of `d` rejects them before the closest point is sought.
+    if box_gap(&[p], &[x[tri[0]], x[tri[1]], x[tri[2]]]) >= d {
+        return None;
+    }
     let w = closest_point_weights(&p, &x[tri[0]], &x[tri[1]], &x[tri[2]]);
     let c = x[tri[0]].coords * w[0] + x[tri[1]].coords * w[1] + x[tri[2]].coords * w[2];
     let r_vec = p.coords - c;
     let r = r_vec.norm();
-    let d = params.thickness_m;
     if r >= d || r < 1e-12 {
         return None;
     }
@@ -487,6 +493,9 @@ pub fn find_edge_pairs(
     for k in candidates {
         let edges = [[index(k, 96), index(k, 64)], [index(k, 32), index(k, 0)]];
         let [[a, b], [c, d]] = edges;
+        if box_gap(&[x[a], x[b]], &[x[c], x[d]]) > radius {
+            continue;
+        }
         let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
         let gap = x[a] + (x[b] - x[a]) * s - (x[c] + (x[d] - x[c]) * t);
         if gap.norm() > radius {
@@ -520,6 +529,10 @@ pub fn evaluate_edge_pair(
     params: &SelfContact,
 ) -> Option<PairContact> {
     let [[a, b], [c, d]] = pair.edges;
+    // As for a vertex and a triangle: the boxes' gap bounds the distance.
+    if box_gap(&[x[a], x[b]], &[x[c], x[d]]) >= params.thickness_m {
+        return None;
+    }
     let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
     let r_vec = (x[a] + (x[b] - x[a]) * s) - (x[c] + (x[d] - x[c]) * t);
     let r = r_vec.norm();
@@ -544,13 +557,15 @@ pub fn kept_edge_side(pair: &EdgePair, x: &[Point3]) -> bool {
     if pair.side == 0.0 {
         return true;
     }
+    // The side is nearly always kept: the volume's sign, cheap, decides
+    // first, and only a changed sign asks where the closest points are.
+    if edge_volume(x, pair.edges) * pair.side >= 0.0 {
+        return true;
+    }
     let [[a, b], [c, d]] = pair.edges;
     let (s, t) = segment_closest_parameters(&x[a], &x[b], &x[c], &x[d]);
     let inside = |u: Real| u > 1e-9 && u < 1.0 - 1e-9;
-    if !(inside(s) && inside(t)) {
-        return true;
-    }
-    edge_volume(x, pair.edges) * pair.side >= 0.0
+    !(inside(s) && inside(t))
 }
 
 /// The barrier `E(r) = −κ (r − d)² ln(r/d)` with its repulsion `−E′(r)`
@@ -587,12 +602,32 @@ pub fn kept_side(pair: &ContactPair, x: &[Point3], triangles: &[[usize; 3]]) -> 
     let tri = triangles[pair.triangle];
     let (a, b, c) = (x[tri[0]], x[tri[1]], x[tri[2]]);
     let p = x[pair.vertex];
-    let w = closest_point_weights(&p, &a, &b, &c);
-    if w.iter().any(|&v| v <= 1e-9) {
+    // The side is nearly always kept: the plane's sign, cheap, decides
+    // first, and only a changed sign asks where the closest point is.
+    let normal = (b - a).cross(&(c - a));
+    if (p - a).dot(&normal) * pair.side >= 0.0 {
         return true;
     }
-    let normal = (b - a).cross(&(c - a));
-    (p - a).dot(&normal) * pair.side >= 0.0
+    let w = closest_point_weights(&p, &a, &b, &c);
+    w.iter().any(|&v| v <= 1e-9)
+}
+
+/// The largest gap along an axis between the bounding boxes of `first` and
+/// `second` (0 or less where they overlap on every axis): a lower bound of
+/// the distance between any points of their convex hulls.
+fn box_gap(first: &[Point3], second: &[Point3]) -> Real {
+    let bounds = |points: &[Point3], axis: usize| {
+        (points.iter().map(|p| p[axis]))
+            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    (0..3)
+        .map(|axis| {
+            let ((lo1, hi1), (lo2, hi2)) = (bounds(first, axis), bounds(second, axis));
+            (lo2 - hi1).max(lo1 - hi2)
+        })
+        .fold(Real::NEG_INFINITY, Real::max)
 }
 
 /// Number of (edge, triangle) pairs that intersect, where the edge and the
@@ -711,6 +746,98 @@ mod tests {
                     assert!(n <= 1, "{p} visited {n} times");
                     assert!(!inside || n == 1, "{p} is in the box but was not visited");
                 }
+            }
+        }
+    }
+
+    /// The boxes' gap is a lower bound of the distance between the hulls,
+    /// so rejecting a pair by it never drops one in range: on a scatter of
+    /// vertices, triangles and edges a few millimetres apart, the pair is
+    /// in range exactly when its closest points are nearer than `d`.
+    #[test]
+    fn the_box_gap_rejects_only_pairs_out_of_range() {
+        let mut state: u64 = 99;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        let params = SelfContact::default();
+        let d = params.thickness_m;
+        let (mut near, mut rejected_by_box) = (0, 0);
+        for _ in 0..4000 {
+            // Points in a 1.2 cm cube: distances on both sides of 4 mm.
+            let mut point = || Point3::new(next(), next(), next()) * 0.012;
+            let x = [point(), point(), point(), point()];
+            let triangles = [[1, 2, 3]];
+            let pair = ContactPair {
+                vertex: 0,
+                triangle: 0,
+                side: 1.0,
+            };
+            let w = closest_point_weights(&x[0], &x[1], &x[2], &x[3]);
+            let closest = x[1].coords * w[0] + x[2].coords * w[1] + x[3].coords * w[2];
+            let r = (x[0].coords - closest).norm();
+            let gap = box_gap(&[x[0]], &[x[1], x[2], x[3]]);
+            assert!(gap <= r + 1e-15, "box gap {gap} above the distance {r}");
+            assert_eq!(
+                evaluate_pair(&pair, &x, &triangles, &params).is_some(),
+                r < d
+            );
+            let edges = EdgePair {
+                edges: [[0, 1], [2, 3]],
+                side: 1.0,
+            };
+            let (s, t) = segment_closest_parameters(&x[0], &x[1], &x[2], &x[3]);
+            let r = ((x[0] + (x[1] - x[0]) * s) - (x[2] + (x[3] - x[2]) * t)).norm();
+            let gap = box_gap(&[x[0], x[1]], &[x[2], x[3]]);
+            assert!(gap <= r + 1e-15, "box gap {gap} above the distance {r}");
+            assert_eq!(evaluate_edge_pair(&edges, &x, &params).is_some(), r < d);
+            near += usize::from(r < d);
+            rejected_by_box += usize::from(gap >= d);
+        }
+        // Both cases are exercised.
+        assert!(
+            near > 100 && rejected_by_box > 100,
+            "{near} {rejected_by_box}"
+        );
+    }
+
+    /// The side checks decide by the sign first: the same answers as
+    /// asking where the closest points are first.
+    #[test]
+    fn the_side_checks_agree_with_the_closest_points() {
+        let mut state: u64 = 7;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as Real / (1u64 << 53) as Real - 0.5
+        };
+        let triangles = [[1, 2, 3]];
+        for _ in 0..4000 {
+            let x: Vec<Point3> = (0..4)
+                .map(|_| Point3::new(next(), next(), next()))
+                .collect();
+            for side in [-1.0, 1.0] {
+                let pair = ContactPair {
+                    vertex: 0,
+                    triangle: 0,
+                    side,
+                };
+                let w = closest_point_weights(&x[0], &x[1], &x[2], &x[3]);
+                let normal = (x[2] - x[1]).cross(&(x[3] - x[1]));
+                let kept = w.iter().any(|&v| v <= 1e-9) || (x[0] - x[1]).dot(&normal) * side >= 0.0;
+                assert_eq!(kept_side(&pair, &x, &triangles), kept);
+                let edges = EdgePair {
+                    edges: [[0, 1], [2, 3]],
+                    side,
+                };
+                let (s, t) = segment_closest_parameters(&x[0], &x[1], &x[2], &x[3]);
+                let inside = |u: Real| u > 1e-9 && u < 1.0 - 1e-9;
+                let kept = !(inside(s) && inside(t)) || edge_volume(&x, edges.edges) * side >= 0.0;
+                assert_eq!(kept_edge_side(&edges, &x), kept);
             }
         }
     }
