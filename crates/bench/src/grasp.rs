@@ -99,8 +99,9 @@ enum Attempt {
     },
 }
 
-/// The truth of what the plan grasps.
-fn target_truth<'a>(truth: &'a SceneTruth, target: &PointKind) -> Option<&'a SurfaceTruth> {
+/// The truth of what a plan grasps: its target part's, or the lowest
+/// point's; `None` for a part the truth does not have.
+pub fn target_truth<'a>(truth: &'a SceneTruth, target: &PointKind) -> Option<&'a SurfaceTruth> {
     match target {
         PointKind::TargetPart { part, .. } => truth
             .parts

@@ -245,7 +245,8 @@ pub fn contact_sheet(
     }
     let (w, h) = (image.width() as usize, image.height() as usize);
     let thickness = line_thickness(h);
-    let (u0, v0, u1, v1) = crop_box(observed, view.grip_px, w, h);
+    let window = crop_box(observed, view.grip_px.as_slice(), SHEET_MARGIN, w, h);
+    let (u0, v0, u1, v1) = window;
     let crop_w = (u1 - u0 + 1) as u32;
     let crop_h = (v1 - v0 + 1) as u32;
     let tile_h = TILE_HEIGHT;
@@ -271,10 +272,12 @@ pub fn contact_sheet(
                 thickness,
             );
         }
-        let crop =
-            image::imageops::crop_imm(&full, u0 as u32, v0 as u32, crop_w, crop_h).to_image();
-        let tile =
-            image::imageops::resize(&crop, tile_w, tile_h, image::imageops::FilterType::Triangle);
+        let tile = image::imageops::resize(
+            &crop(&full, window),
+            tile_w,
+            tile_h,
+            image::imageops::FilterType::Triangle,
+        );
         let frame = if view.chosen == Some(k) {
             Rgb([0, 200, 0])
         } else if candidate.dropped.is_some() {
@@ -321,32 +324,53 @@ fn tile_label(candidate: &Candidate) -> String {
     )
 }
 
-/// The observed region's bounding box and the holding point, 15 % larger
-/// each way, clamped to the image; the whole image without a region.
-fn crop_box(
-    observed: Option<&Mask>,
-    grip_px: Option<[Real; 2]>,
+/// The margin of a contact sheet's tiles, a fraction of the crop's longer
+/// side each way.
+const SHEET_MARGIN: Real = 0.15;
+
+/// The window to crop a figure of a `w × h` image to: the bounding box of
+/// `shown`'s set pixels and of `points`, grown by `margin` times its longer
+/// side each way (the side counted at least 10 pixels, so that a speck
+/// still gets some margin) and clamped to the image, as `(u0, v0, u1, v1)`,
+/// both corners included. The whole image when `shown` is `None` or has no
+/// pixel set: then nothing says where the garment is, and showing all of
+/// it hides nothing. `points` only widen a box that `shown` gives (the
+/// holding point alone is no garment).
+pub fn crop_box(
+    shown: Option<&Mask>,
+    points: &[[Real; 2]],
+    margin: Real,
     w: usize,
     h: usize,
 ) -> (usize, usize, usize, usize) {
-    let Some((a, b, c, d)) = observed.and_then(region::bounding_box) else {
-        return (0, 0, w - 1, h - 1);
+    let whole = (0, 0, w.saturating_sub(1), h.saturating_sub(1));
+    let Some((a, b, c, d)) = shown.and_then(region::bounding_box) else {
+        return whole;
     };
     let (mut u0, mut v0, mut u1, mut v1) = (a as Real, b as Real, c as Real, d as Real);
-    if let Some([gu, gv]) = grip_px {
-        u0 = u0.min(gu);
-        u1 = u1.max(gu);
-        v0 = v0.min(gv);
-        v1 = v1.max(gv);
+    for &[pu, pv] in points.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
+        u0 = u0.min(pu);
+        u1 = u1.max(pu);
+        v0 = v0.min(pv);
+        v1 = v1.max(pv);
     }
-    let margin = 0.15 * (u1 - u0).max(v1 - v0).max(10.0);
-    let clamp = |x: Real, n: usize| x.round().clamp(0.0, (n - 1) as Real) as usize;
+    let margin = margin * (u1 - u0).max(v1 - v0).max(10.0);
+    let clamp = |x: Real, n: usize| x.round().clamp(0.0, n.saturating_sub(1) as Real) as usize;
     (
         clamp(u0 - margin, w),
         clamp(v0 - margin, h),
         clamp(u1 + margin, w),
         clamp(v1 + margin, h),
     )
+}
+
+/// `image` cropped to `window` ([`crop_box`]'s corners, both included),
+/// the window cut back to the image where it reaches past it.
+pub fn crop(image: &RgbImage, window: (usize, usize, usize, usize)) -> RgbImage {
+    let (u0, v0, u1, v1) = window;
+    let width = (u1.saturating_sub(u0) + 1) as u32;
+    let height = (v1.saturating_sub(v0) + 1) as u32;
+    image::imageops::crop_imm(image, u0 as u32, v0 as u32, width, height).to_image()
 }
 
 /// One pixel per 480 rows of image.
@@ -565,6 +589,60 @@ mod tests {
         assert_eq!(image.get_pixel(2, 0).0, [0, 255, 0]);
         assert_eq!(image.get_pixel(2, 2).0, [0, 0, 0]);
         cross(&mut image, [Real::NAN, 1.0], 3.0, 1, Rgb([0, 0, 255]));
+    }
+
+    #[test]
+    fn a_crop_is_the_shown_box_and_a_margin_clamped_to_the_image() {
+        // A 40 × 20 block at columns 30..70, rows 50..70 of a 200 × 100
+        // image: the margin is a tenth of its longer side, 3.9 pixels.
+        let block = Mask::from_fn(200, 100, |u, v| {
+            (30..70).contains(&u) && (50..70).contains(&v)
+        });
+        assert_eq!(crop_box(Some(&block), &[], 0.1, 200, 100), (26, 46, 73, 73));
+        // A point outside the block widens the box, and so the margin.
+        assert_eq!(
+            crop_box(Some(&block), &[[29.0, 10.0]], 0.1, 200, 100),
+            (23, 4, 75, 75)
+        );
+        // Near the border the margin is cut back to the image.
+        let corner = Mask::from_fn(200, 100, |u, v| u >= 150 && v < 30);
+        assert_eq!(
+            crop_box(Some(&corner), &[], 0.2, 200, 100),
+            (140, 0, 199, 39)
+        );
+        // A speck gets a margin of its 10-pixel floor.
+        let speck = Mask::from_fn(200, 100, |u, v| (u, v) == (100, 50));
+        assert_eq!(
+            crop_box(Some(&speck), &[], 0.1, 200, 100),
+            (99, 49, 101, 51)
+        );
+        let image = RgbImage::from_fn(200, 100, |u, v| Rgb([u as u8, v as u8, 0]));
+        let cropped = crop(&image, (26, 46, 73, 73));
+        assert_eq!(cropped.dimensions(), (48, 28));
+        assert_eq!(cropped.get_pixel(0, 0).0, [26, 46, 0]);
+        assert_eq!(cropped.get_pixel(47, 27).0, [73, 73, 0]);
+    }
+
+    #[test]
+    fn nothing_shown_crops_to_the_whole_image() {
+        let empty = Mask::new(200, 100);
+        assert_eq!(
+            crop_box(Some(&empty), &[[5.0, 5.0]], 0.1, 200, 100),
+            (0, 0, 199, 99)
+        );
+        assert_eq!(crop_box(None, &[], 0.1, 200, 100), (0, 0, 199, 99));
+        // Not even an image: a window of nothing, no panic.
+        assert_eq!(crop_box(None, &[], 0.1, 0, 0), (0, 0, 0, 0));
+        assert_eq!(
+            crop(&RgbImage::new(0, 0), (0, 0, 0, 0)).dimensions(),
+            (0, 0)
+        );
+        // A non-finite point is ignored, not a NaN window.
+        let speck = Mask::from_fn(200, 100, |u, v| (u, v) == (100, 50));
+        assert_eq!(
+            crop_box(Some(&speck), &[[Real::NAN, 0.0]], 0.1, 200, 100),
+            (99, 49, 101, 51)
+        );
     }
 
     #[test]
