@@ -11,19 +11,29 @@
 //! Then the whole closed loop runs from the same hold in a cell of its own
 //! (`drape episode`, in `DIR/episode`): look, estimate, grasp, verify
 //! (Section VI), until both shoulders are held or the budget is spent.
-//! Everything lands in DIR with a `report.html` that shows it;
-//! `drape grasp --scene DIR/scene` reruns the estimate and the grasp.
+//! Everything lands in DIR with a `report.html` that shows it, opening
+//! with each answer beside the cell's truth and whether it was right: the
+//! state (the estimate's hold beside the hold made), the grasp point (the
+//! plan's beside the true target part's) and the episode's end (what the
+//! controller believes each gripper holds beside what it holds). Only the
+//! report reads the truth; `drape grasp --scene DIR/scene` reruns the
+//! estimate and the grasp.
 
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
-use drape_estimate::{EstimateParams, Estimator, overlay};
+use drape_bench::episodes::{SHOULDER_TOLERANCE_M, belief_right};
+use drape_estimate::{Chosen, EstimateParams, Estimator, overlay};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+use drape_geom::Point3;
+use drape_grasp::GraspPlan;
 use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
 use drape_predict::Predictor;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
-use drape_world::scene::{SceneParams, make_scene};
+use drape_world::scene::{SceneParams, SceneTruth, make_scene};
+
+use crate::episode::Written;
 
 /// Arguments of `drape demo`.
 #[derive(clap::Args)]
@@ -66,11 +76,20 @@ pub fn run(args: Args) -> Result<String> {
     let garment_file = out.join("garment.json");
     drape_io::garment::write_garment(&garment_file.display().to_string(), &garment)?;
     let scene_dir = out.join("scene");
-    let mut steps = vec![cell_step(&args, &garment, &scene_dir)?];
-    steps.extend(vision_steps(out, &scene_dir)?);
-    steps.push(episode_step(&args, out)?);
+    let (cell, truth) = cell_step(&args, &garment, &scene_dir)?;
+    let mut steps = vec![cell];
+    let vision = vision_steps(out, &scene_dir)?;
+    steps.extend(vision.steps);
+    let (episode, written) = episode_step(&args, out)?;
+    steps.push(episode);
+    let answers = answers(
+        &truth,
+        vision.chosen.as_ref(),
+        vision.plan.as_ref(),
+        &written,
+    );
     let report = out.join("report.html");
-    std::fs::write(&report, html(&steps))
+    std::fs::write(&report, html(&answers, &steps))
         .with_context(|| format!("cannot write {}", report.display()))?;
     let summaries: Vec<&str> = steps[steps.len() - 3..]
         .iter()
@@ -85,8 +104,8 @@ pub fn run(args: Args) -> Result<String> {
 }
 
 /// The simulated cell: the garment lifted at the hold, the rig's look and
-/// the truth written to `scene_dir`.
-fn cell_step(args: &Args, garment: &GarmentSpec, scene_dir: &Path) -> Result<Step> {
+/// the truth written to `scene_dir`; the truth kept for the report alone.
+fn cell_step(args: &Args, garment: &GarmentSpec, scene_dir: &Path) -> Result<(Step, SceneTruth)> {
     eprintln!(
         "demo: holding the pullover at {} in the simulated cell ...",
         args.hold
@@ -100,20 +119,29 @@ fn cell_step(args: &Args, garment: &GarmentSpec, scene_dir: &Path) -> Result<Ste
         args.hold, scene.truth.held.nearest_node, scene.hold.settle.settled
     );
     eprintln!("demo: {summary}");
-    Ok(Step {
+    let step = Step {
         name: "scene",
         command: format!(
             "drape scene --garment garment.json --hold {} --seed {} --out scene",
             args.hold, args.seed
         ),
         summary,
-    })
+    };
+    Ok((step, scene.truth))
+}
+
+/// The vision module's steps and its answers: the state decided (`None`
+/// without a decision) and the grasp planned (`None` when it refused).
+struct Vision {
+    steps: Vec<Step>,
+    chosen: Option<Chosen>,
+    plan: Option<GraspPlan>,
 }
 
 /// The vision module on the scene folder: the measured garment's prediction
 /// set (and its figure in `out/prediction`), then the estimate (in
-/// `scene/estimate`).
-fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
+/// `scene/estimate`) and the grasp (in `scene/grasp`).
+fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vision> {
     let look = drape_io::scene::read_look(scene_dir)?;
     let measured =
         drape_io::garment::read_garment(&scene_dir.join("garment.json").display().to_string())?;
@@ -175,14 +203,18 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vec<Step>> {
         command: "drape estimate --scene scene".into(),
         summary,
     };
-    let grasped = grasp_step(&looks[0], &estimator, &result, scene_dir)?;
-    Ok(vec![predicted, estimated, grasped])
+    let (grasped, plan) = grasp_step(&looks[0], &estimator, &result, scene_dir)?;
+    Ok(Vision {
+        steps: vec![predicted, estimated, grasped],
+        chosen: result.decision.chosen,
+        plan,
+    })
 }
 
 /// The closed loop from the same hold and seed, in `out/episode`: the
 /// controller acts in a cell of its own until both shoulders are held or
 /// its budget is spent, and `episode/report.html` is its filmstrip.
-fn episode_step(args: &Args, out: &Path) -> Result<Step> {
+fn episode_step(args: &Args, out: &Path) -> Result<(Step, Written)> {
     let mut episode = crate::episode::Args::default_in(out.join("episode"));
     episode.hold = args.hold;
     episode.seed = args.seed;
@@ -190,31 +222,33 @@ fn episode_step(args: &Args, out: &Path) -> Result<Step> {
     episode.max_robot_s = args.max_robot_s;
     let written = crate::episode::run_written(&episode)?;
     eprintln!("demo: {}", written.summary);
-    Ok(Step {
+    let step = Step {
         name: "episode",
         command: format!(
             "drape episode --hold {} --seed {} --out episode",
             args.hold, args.seed
         ),
-        summary: written.summary,
-    })
+        summary: written.summary.clone(),
+    };
+    Ok((step, written))
 }
 
 /// Section V on the estimate: `grasp.json`, the competition's
 /// `grasp_pose.json` and the grasp figures in `scene/grasp`. An estimate
-/// with nothing to grasp is said in the report, not an error.
+/// with nothing to grasp is said in the report, not an error (and gives no
+/// plan).
 fn grasp_step(
     look: &drape_estimate::Observation,
     estimator: &Estimator,
     result: &drape_estimate::StateEstimate,
     scene_dir: &Path,
-) -> Result<Step> {
+) -> Result<(Step, Option<GraspPlan>)> {
     eprintln!("demo: planning the grasp ...");
     let grasp_dir = scene_dir.join("grasp");
     crate::create_output_folder("--out", &grasp_dir)?;
     let path = |file: &str| grasp_dir.join(file).display().to_string();
     let start = std::time::Instant::now();
-    let summary = match drape_grasp::plan_grasp(
+    let (summary, plan) = match drape_grasp::plan_grasp(
         look,
         result,
         estimator.set(),
@@ -232,24 +266,139 @@ fn grasp_step(
             let [left, right] = drape_grasp::overlay::grasp_figures(look, &plan);
             drape_io::image::write_png(&path("grasp_left.png"), &left)?;
             drape_io::image::write_png(&path("grasp_right.png"), &right)?;
-            format!("{}; {:.2} ms", crate::grasp::summary(&plan), seconds * 1e3)
+            let summary = format!("{}; {:.2} ms", crate::grasp::summary(&plan), seconds * 1e3);
+            (summary, Some(plan))
         }
-        Err(e) => format!("no grasp: {e}"),
+        Err(e) => (format!("no grasp: {e}"), None),
     };
     eprintln!("demo: {summary}");
-    Ok(Step {
+    let step = Step {
         name: "grasp",
         command: "drape grasp --scene scene".into(),
         summary,
-    })
+    };
+    Ok((step, plan))
 }
 
-fn html(steps: &[Step]) -> String {
+/// One row of the report's first table: an answer beside the truth.
+struct Answer {
+    /// What was asked.
+    question: &'static str,
+    /// The vision module's answer (the controller's, for the episode).
+    answer: String,
+    /// What the cell's truth says.
+    truth: String,
+    /// Whether the answer was right; `None` when there was none to judge.
+    right: Option<bool>,
+}
+
+/// The answers beside the cell's truth: the state (right when the hold
+/// decided is within half an edge of the hold made), the grasp point
+/// (right within the benchmark's [`SHOULDER_TOLERANCE_M`] of the true
+/// target, here in the world rather than on the flat garment) and the
+/// episode's end (right when every gripper believed to hold a part holds
+/// it). The vision module never saw this truth.
+fn answers(
+    truth: &SceneTruth,
+    chosen: Option<&Chosen>,
+    plan: Option<&GraspPlan>,
+    written: &Written,
+) -> Vec<Answer> {
+    let held = &truth.held;
+    let state = Answer {
+        question: "the state: where the first gripper holds the garment",
+        answer: chosen.map_or("no decision".to_string(), |c| {
+            format!(
+                "{}{}",
+                c.held,
+                if c.mirrored { ", its depth mirror" } else { "" }
+            )
+        }),
+        truth: format!(
+            "held at {} (nearest node {}, {:.1} cm from it)",
+            held.spec,
+            held.nearest_node,
+            held.distance_m * 100.0
+        ),
+        right: chosen.map(|c| c.held.within_half_edge(&held.spec)),
+    };
+    let metres = |p: &Point3| format!("({:.3}, {:.3}, {:.3}) m", p.x, p.y, p.z);
+    let grasp = match plan {
+        None => Answer {
+            question: "the grasp point",
+            answer: "no grasp planned".into(),
+            truth: "–".into(),
+            right: None,
+        },
+        Some(plan) => {
+            let target = crate::estimate::target_name(&plan.target);
+            let point = Point3::from(plan.point_in_world);
+            let true_target = drape_bench::target_truth(truth, &plan.target);
+            let distance = true_target.map(|t| (point - t.world).norm());
+            Answer {
+                question: "the grasp point",
+                answer: format!("the {target} at {}", metres(&point)),
+                truth: match (true_target, distance) {
+                    (Some(t), Some(d)) => format!(
+                        "the {target} at {}: {:.1} cm from the answer",
+                        metres(&t.world),
+                        d * 100.0
+                    ),
+                    _ => format!("the garment has no {target}"),
+                },
+                right: distance.map(|d| d <= SHOULDER_TOLERANCE_M),
+            }
+        }
+    };
+    let ends = crate::episode::gripper_ends(&written.episode, &written.judgement);
+    let each = |text: fn(&crate::episode::GripperEnd) -> &String| {
+        (ends.iter())
+            .map(|e| format!("{}: {}", e.hand, text(e)))
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let end = Answer {
+        question: "the episode's end: what each gripper holds",
+        answer: format!(
+            "{}: {}",
+            written.episode.outcome.name(),
+            each(|e| &e.believed)
+        ),
+        truth: format!(
+            "{}; {}",
+            each(|e| &e.truth),
+            crate::episode::truth_verdict(&written.judgement)
+        ),
+        right: belief_right(&written.episode, &written.judgement),
+    };
+    vec![state, grasp, end]
+}
+
+/// `report.html`: the answers beside the truth first, then every step
+/// with its command, the figures and the links.
+fn html(answers: &[Answer], steps: &[Step]) -> String {
     let mut page = String::from(
         "<!doctype html><meta charset=utf-8><title>drape demo</title>\n\
          <style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%}\
-         code{background:#eee;padding:2px 4px}figure{display:inline-block;margin:4px}</style>\n\
+         code{background:#eee;padding:2px 4px}figure{display:inline-block;margin:4px}\
+         table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px}\
+         .right{background:#dfd}.wrong{background:#fdd}</style>\n\
          <h1>drape demo</h1>\n",
+    );
+    let mut rows = String::new();
+    for answer in answers {
+        let (class, right) = crate::episode::rightness(answer.right);
+        let _ = write!(
+            rows,
+            "<tr class=\"{class}\"><td>{}</td><td>{}</td><td>{}</td><td>{right}</td></tr>",
+            answer.question, answer.answer, answer.truth
+        );
+    }
+    let _ = writeln!(
+        page,
+        "<h2>The answers beside the truth</h2><table><tr><th>asked</th>\
+         <th>the answer</th><th>the cell's truth (never read by the vision module)</th>\
+         <th>right</th></tr>{rows}</table>"
     );
     for step in steps {
         let _ = writeln!(

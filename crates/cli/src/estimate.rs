@@ -438,14 +438,23 @@ pub fn verdict(result: &drape_estimate::StateEstimate) -> String {
     }
 }
 
+/// What a point to hold is, in words: its part, or "lowest point".
+pub fn target_name(kind: &PointKind) -> String {
+    match kind {
+        PointKind::TargetPart { part, .. } => part.clone(),
+        PointKind::LowestPoint => "lowest point".into(),
+    }
+}
+
 /// The next point in the summary line: per view its pixel and what it is.
 fn next_summary(next: Option<&NextTarget>) -> String {
     let point = |view: &str, p: &NextPoint| {
-        let kind = match &p.kind {
-            PointKind::TargetPart { part, .. } => part.clone(),
-            PointKind::LowestPoint => "lowest point".into(),
-        };
-        format!("{view} ({:.0}, {:.0}) {kind}", p.pixel[0], p.pixel[1])
+        format!(
+            "{view} ({:.0}, {:.0}) {}",
+            p.pixel[0],
+            p.pixel[1],
+            target_name(&p.kind)
+        )
     };
     match next {
         None => "none".into(),

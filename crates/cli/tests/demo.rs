@@ -81,4 +81,51 @@ fn the_demo_writes_every_step_and_its_report() {
     assert!(report.contains("episode/report.html"));
     assert!(report.contains("scene/estimate/overlay_left.png"));
     assert!(report.contains("scene/grasp/grasp_left.png"));
+    // It opens with the answers beside the truth, one row each.
+    let first = first_section(&report);
+    assert!(first.starts_with("The answers beside the truth"), "{first}");
+    for asked in ["the state", "the grasp point", "the episode's end"] {
+        assert!(first.contains(&format!("<td>{asked}")), "{asked}: {first}");
+    }
+    assert_eq!(first.matches("<tr").count(), 4, "{first}");
+    // The filmstrip opens with the end, and shows the crops.
+    let film = std::fs::read_to_string(dir.join("episode/report.html")).unwrap();
+    let first = first_section(&film);
+    assert!(first.starts_with("The end: "), "{first}");
+    assert!(
+        first.contains("the controller believes it holds"),
+        "{first}"
+    );
+    assert!(film.contains("_crop.png"), "{film}");
+    assert!(!film.contains("<img src=\"step_01/left.png"), "{film}");
+    // Every left image of every round has its crop, smaller than the frame.
+    let mut crops = 0;
+    for round in std::fs::read_dir(dir.join("episode")).unwrap() {
+        let round = round.unwrap().path();
+        if !round.is_dir() {
+            continue;
+        }
+        for name in ["left", "grasp_left", "verify_left"] {
+            let full = round.join(format!("{name}.png"));
+            if !full.is_file() {
+                continue;
+            }
+            let crop = round.join(format!("{name}_crop.png"));
+            let (w, h) = image::image_dimensions(&full).unwrap();
+            let (cw, ch) = image::image_dimensions(&crop)
+                .unwrap_or_else(|e| panic!("{}: {e}", crop.display()));
+            assert!(
+                cw <= w && ch <= h && cw * ch < w * h,
+                "{}: {cw}x{ch} of {w}x{h}",
+                crop.display()
+            );
+            crops += 1;
+        }
+    }
+    assert!(crops >= 1, "no crop written");
+}
+
+/// What a report's first `<h2>` heads, to the next one.
+fn first_section(page: &str) -> &str {
+    page.split("<h2>").nth(1).expect("a report with a section")
 }
