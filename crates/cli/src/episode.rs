@@ -10,8 +10,10 @@
 //! until it stops. In DIR, per round `step_NN/`: the look's `left.png`
 //! and `right.png`, `grasp_left.png` (the grasp frame) when a grasp was
 //! planned and `verify_left.png` (the look the verdict compared with, the
-//! outline it expected drawn in red), each left image also cropped to the
-//! garment and what is drawn over it (`left_crop.png`,
+//! outline it expected drawn in red), `estimate_left.png` (the decided
+//! state's shape over the look, the estimate's Fig. 5) when an estimate
+//! was made, each left image also cropped to the garment and what is drawn
+//! over it (`left_crop.png`, `estimate_left_crop.png`,
 //! `grasp_left_crop.png`, `verify_left_crop.png`); and
 //! `episode.json` (`drape.episode/1`), rewritten after every round, so an
 //! interrupted episode leaves one that says where it stopped; then
@@ -29,7 +31,7 @@ use drape_bench::episodes::{
     EpisodeSetup, Judgement, hold_believed_right, prediction_set, run_one,
 };
 use drape_episode::{Action, Episode, EpisodeParams, Step, StepData};
-use drape_estimate::overlay::{crop, crop_box, observed_mask};
+use drape_estimate::overlay::{crop, crop_box, first_look_overlay_left, observed_mask};
 use drape_estimate::{Observation, RegionParams};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::Point3;
@@ -296,6 +298,18 @@ fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
         write("left.png", left)?;
         write("right.png", &look.images[1])?;
         write("left_crop.png", &garment_crop(left, left, region.as_ref()))?;
+        // The decided state's shape over the look, before and after its
+        // adjustment, with the next point (the estimate's Fig. 5).
+        if let (Some(estimate), Some(set)) = (data.estimate, data.set)
+            && let Some(overlay) =
+                first_look_overlay_left(look, estimate, set, data.model, &RegionParams::default())
+        {
+            write("estimate_left.png", &overlay)?;
+            write(
+                "estimate_left_crop.png",
+                &garment_crop(&overlay, left, region.as_ref()),
+            )?;
+        }
         if let Some(plan) = data.plan {
             let [grasp, _] = drape_grasp::overlay::grasp_figures(look, plan);
             write("grasp_left.png", &grasp)?;
@@ -403,8 +417,8 @@ pub fn filmstrip(episode: &Episode, judgement: &Judgement, args: &Args) -> Strin
         "<!doctype html><meta charset=utf-8><title>drape episode</title>\n\
          <style>body{font-family:sans-serif;max-width:1250px;margin:2em auto}\
          .step{display:flex;gap:16px;border-top:1px solid #ccc;padding:8px 0}\
-         .figures{display:flex;gap:8px;flex:none}figure{margin:0;width:380px}\
-         figure img{width:380px}figcaption{font-size:85%;color:#555}\
+         .figures{display:flex;gap:8px;flex:none}figure{margin:0;width:300px}\
+         figure img{width:300px}figcaption{font-size:85%;color:#555}\
          table{border-collapse:collapse;margin:4px 0}td,th{border:1px solid #ccc;padding:4px 8px}\
          .right{background:#dfd}.wrong{background:#fdd}.believed{font-weight:bold}\
          code{background:#eee;padding:2px 4px}</style>\n",
@@ -447,6 +461,10 @@ fn round(step: &Step, out: &Path) -> String {
         ),
         false => figure("left", "The look"),
     };
+    let estimate = figure(
+        "estimate_left",
+        "The decided state over the look, before (yellow) and after (red) its adjustment, and the next point",
+    );
     let verify = match step.verdict.is_some() {
         true => figure("verify_left", "After the grasp, red the outline expected"),
         false => String::new(),
@@ -454,7 +472,7 @@ fn round(step: &Step, out: &Path) -> String {
     let verdict = step.verdict.as_ref().map_or(String::new(), verdict_table);
     let goal = step.goal_check.as_ref().map_or(String::new(), goal_table);
     format!(
-        "<div class=step><div class=figures>{look}{verify}</div><div><p><b>Step {}</b>, \
+        "<div class=step><div class=figures>{estimate}{look}{verify}</div><div><p><b>Step {}</b>, \
          the garment hanging from the {} gripper{}.<br>{}</p>{verdict}{goal}</div></div>",
         step.number,
         step.holder,

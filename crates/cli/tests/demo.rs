@@ -97,6 +97,7 @@ fn the_demo_writes_every_step_and_its_report() {
         "{first}"
     );
     assert!(film.contains("_crop.png"), "{film}");
+    assert!(film.contains("estimate_left_crop.png"), "{film}");
     assert!(!film.contains("<img src=\"step_01/left.png"), "{film}");
     // Every left image of every round has its crop, smaller than the frame.
     let mut crops = 0;
@@ -105,7 +106,7 @@ fn the_demo_writes_every_step_and_its_report() {
         if !round.is_dir() {
             continue;
         }
-        for name in ["left", "grasp_left", "verify_left"] {
+        for name in ["left", "estimate_left", "grasp_left", "verify_left"] {
             let full = round.join(format!("{name}.png"));
             if !full.is_file() {
                 continue;

@@ -137,6 +137,8 @@ struct Round {
     step: Step,
     looks: Vec<Observation>,
     estimate: Option<StateEstimate>,
+    /// The states the estimate matched.
+    set: Option<PredictionSet>,
     plan: Option<GraspPlan>,
     verify_look: Option<Observation>,
     expected: Option<Expectation>,
@@ -162,6 +164,7 @@ impl<R: Robot> Controller<'_, R> {
             },
             looks: Vec::new(),
             estimate: None,
+            set: None,
             plan: None,
             verify_look: None,
             expected: None,
@@ -170,6 +173,8 @@ impl<R: Robot> Controller<'_, R> {
         let data = StepData {
             looks: &round.looks,
             estimate: round.estimate.as_ref(),
+            set: round.set.as_ref(),
+            model: &self.vision.model,
             plan: round.plan.as_ref(),
             verify_look: round.verify_look.as_ref(),
             expected: round.expected.as_ref(),
@@ -348,6 +353,7 @@ impl<R: Robot> Controller<'_, R> {
             round.step.why = "every state was rejected at this hold; starting afresh".into();
             return Ok(None);
         }
+        round.set = Some(set.clone());
         let mut estimator = Estimator::new(set, self.vision.model.clone(), params)?;
         let mut turns = 0;
         loop {

@@ -267,6 +267,11 @@ pub struct StepData<'a> {
     pub looks: &'a [Observation],
     /// The estimate.
     pub estimate: Option<&'a StateEstimate>,
+    /// The prediction set the estimate ran on (its candidates index into
+    /// it: the round's states, not the whole set).
+    pub set: Option<&'a PredictionSet>,
+    /// The garment model.
+    pub model: &'a GarmentModel,
     /// The plan.
     pub plan: Option<&'a GraspPlan>,
     /// The look the verdict compared with.

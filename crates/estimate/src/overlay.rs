@@ -498,9 +498,39 @@ pub fn figures(
                 0 => String::new(),
                 _ => format!("look{}_", k + 1),
             };
-            look_figures(look, views, &prefix, estimator, result, candidates)
+            let sources = Sources {
+                set: estimator.set(),
+                model: estimator.model(),
+                region: &estimator.params().region,
+            };
+            look_figures(look, views, &prefix, &sources, result, candidates)
         })
         .collect()
+}
+
+/// The Fig. 5 overlay of the left view of `result`'s first look
+/// `observation` (the figure [`figures`] writes as `overlay_left.png`), from
+/// the prediction set and model the estimate ran on and its region
+/// parameters: for a caller that keeps the estimate but not its estimator.
+pub fn first_look_overlay_left(
+    observation: &Observation,
+    result: &StateEstimate,
+    set: &PredictionSet,
+    model: &GarmentModel,
+    region: &RegionParams,
+) -> Option<RgbImage> {
+    let sources = Sources { set, model, region };
+    let figures = look_figures(observation, &result.views, "", &sources, result, 0);
+    (figures.into_iter())
+        .find(|(name, _)| name == "overlay_left.png")
+        .map(|(_, image)| image)
+}
+
+/// What the figures are drawn from besides the estimate itself.
+struct Sources<'a> {
+    set: &'a PredictionSet,
+    model: &'a GarmentModel,
+    region: &'a RegionParams,
 }
 
 /// The figures of one look's two `views`, their file names after `prefix`;
@@ -510,7 +540,7 @@ fn look_figures(
     observation: &Observation,
     views: &[ViewEstimate; 2],
     prefix: &str,
-    estimator: &Estimator,
+    sources: &Sources,
     result: &StateEstimate,
     candidates: usize,
 ) -> Vec<(String, RgbImage)> {
@@ -520,8 +550,8 @@ fn look_figures(
         let view = &views[k];
         let context = ViewContext {
             camera: cameras[k],
-            set: estimator.set(),
-            model: estimator.model(),
+            set: sources.set,
+            model: sources.model,
             world_from_grip: &observation.world_from_grip,
         };
         let image = &observation.images[k];
@@ -529,7 +559,7 @@ fn look_figures(
             image,
             observation.masks[k].as_ref(),
             view.grip_px,
-            &estimator.params().region,
+            sources.region,
         );
         let candidate = overlay_candidate(view, &result.decision);
         let decided = match prefix {
@@ -550,6 +580,9 @@ fn look_figures(
                 &context,
             ),
         ));
+        if candidates == 0 {
+            continue;
+        }
         if let Some(sheet) = contact_sheet(image, observed.as_ref(), view, candidates, &context) {
             out.push((format!("{prefix}candidates_{view_name}.png"), sheet));
         }
