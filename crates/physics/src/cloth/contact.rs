@@ -713,18 +713,23 @@ fn segment_hits_triangle(p: &Point3, q: &Point3, a: &Point3, b: &Point3, c: &Poi
 mod tests {
     use super::*;
 
-    /// A box query visits every point in the box exactly once (and may add
-    /// nearby ones), and a far-flung or infinite point only coarsens the grid.
-    #[test]
-    fn grid_box_queries_find_each_point_in_the_box_once() {
-        // A deterministic scatter over a 1 m cube (a fixed LCG).
-        let mut state: u64 = 12345;
-        let mut next = || {
+    /// A deterministic scatter in [0, 1) (a fixed LCG) from `seed`.
+    fn uniform(seed: u64) -> impl FnMut() -> Real {
+        let mut state = seed;
+        move || {
             state = state
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             (state >> 11) as Real / (1u64 << 53) as Real
-        };
+        }
+    }
+
+    /// A box query visits every point in the box exactly once (and may add
+    /// nearby ones), and a far-flung or infinite point only coarsens the grid.
+    #[test]
+    fn grid_box_queries_find_each_point_in_the_box_once() {
+        // A deterministic scatter over a 1 m cube.
+        let mut next = uniform(12345);
         let cloud: Vec<Point3> = (0..500)
             .map(|_| Point3::new(next(), next(), next()))
             .collect();
@@ -756,13 +761,7 @@ mod tests {
     /// in range exactly when its closest points are nearer than `d`.
     #[test]
     fn the_box_gap_rejects_only_pairs_out_of_range() {
-        let mut state: u64 = 99;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as Real / (1u64 << 53) as Real
-        };
+        let mut next = uniform(99);
         let params = SelfContact::default();
         let d = params.thickness_m;
         let (mut near, mut rejected_by_box) = (0, 0);
@@ -808,13 +807,8 @@ mod tests {
     /// asking where the closest points are first.
     #[test]
     fn the_side_checks_agree_with_the_closest_points() {
-        let mut state: u64 = 7;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as Real / (1u64 << 53) as Real - 0.5
-        };
+        let mut uniform_01 = uniform(7);
+        let mut next = || uniform_01() - 0.5;
         let triangles = [[1, 2, 3]];
         for _ in 0..4000 {
             let x: Vec<Point3> = (0..4)
