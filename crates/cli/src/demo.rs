@@ -89,7 +89,7 @@ pub fn run(args: Args) -> Result<String> {
         &written,
     );
     let report = out.join("report.html");
-    std::fs::write(&report, html(&answers, &steps))
+    std::fs::write(&report, html(&answers, &steps, out))
         .with_context(|| format!("cannot write {}", report.display()))?;
     let summaries: Vec<&str> = steps[steps.len() - 3..]
         .iter()
@@ -376,7 +376,7 @@ fn answers(
 
 /// `report.html`: the answers beside the truth first, then every step
 /// with its command, the figures and the links.
-fn html(answers: &[Answer], steps: &[Step]) -> String {
+fn html(answers: &[Answer], steps: &[Step], out: &Path) -> String {
     let mut page = String::from(
         "<!doctype html><meta charset=utf-8><title>drape demo</title>\n\
          <style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%}\
@@ -433,7 +433,11 @@ fn html(answers: &[Answer], steps: &[Step]) -> String {
         ),
     ];
     page.push_str("<h2>Figures</h2>\n");
-    for (file, caption) in figures {
+    // A figure a step did not draw (no grasp planned, say) is left out.
+    for (file, caption) in figures
+        .into_iter()
+        .filter(|(file, _)| out.join(file).is_file())
+    {
         let _ = writeln!(
             page,
             "<figure><img src=\"{file}\"><figcaption>{caption}</figcaption></figure>"

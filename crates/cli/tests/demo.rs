@@ -80,7 +80,11 @@ fn the_demo_writes_every_step_and_its_report() {
     let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(report.contains("episode/report.html"));
     assert!(report.contains("scene/estimate/overlay_left.png"));
-    assert!(report.contains("scene/grasp/grasp_left.png"));
+    // A figure is linked exactly when it was drawn (no grasp, no grasp frame).
+    assert_eq!(
+        report.contains("scene/grasp/grasp_left.png"),
+        dir.join("scene/grasp/grasp_left.png").is_file()
+    );
     // It opens with the answers beside the truth, one row each.
     let first = first_section(&report);
     assert!(first.starts_with("The answers beside the truth"), "{first}");
