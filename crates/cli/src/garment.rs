@@ -1,4 +1,4 @@
-//! `drape garment --style S [--size NAME=METRES ...] --out G.json`.
+//! `drape garment --style S [--pattern P.json] [--size NAME=METRES ...] --out G.json`.
 
 use std::path::PathBuf;
 
@@ -18,9 +18,14 @@ pub struct Args {
     /// The style: pullover, tshirt, trousers or towel.
     #[arg(long)]
     style: String,
-    /// A size, NAME=METRES (repeatable), e.g. trunk_width_m=0.5.
+    /// A size, NAME=METRES (repeatable), e.g. trunk_width_m=0.5; it
+    /// overrides the pattern's.
     #[arg(long = "size", value_name = "NAME=METRES")]
     sizes: Vec<String>,
+    /// A sewing pattern (GarmentCode's `*_specification.json`) whose
+    /// garment's sizes, measured laid flat, replace the defaults.
+    #[arg(long, value_name = "P.json")]
+    pattern: Option<PathBuf>,
     /// The material: stiff, soft, tshirt-knit, sweater-knit or
     /// trousers-woven.
     #[arg(long, default_value = "stiff")]
@@ -54,16 +59,44 @@ pub fn run(args: Args) -> Result<String> {
             bail!("--size {name} is given twice ({first} and {metres}); give each size once");
         }
     }
+    let (measured, from) = match &args.pattern {
+        None => (Vec::new(), String::new()),
+        Some(path) => {
+            let pattern = drape_io::pattern::read_pattern(&path.display().to_string())?;
+            let measured = pattern
+                .measurements(style)
+                .with_context(|| format!("{}", path.display()))?;
+            let ease = (0..pattern.stitches.len())
+                .map(|s| pattern.ease(s))
+                .fold(0.0, f64::max);
+            let from = format!(
+                " from {} ({} panels, {} seams, ease up to {:.1} %)",
+                path.display(),
+                pattern.panels.len(),
+                pattern.stitches.len(),
+                100.0 * ease
+            );
+            (measured, from)
+        }
+    };
+    let sizes: Vec<(String, f64)> = measured
+        .into_iter()
+        .filter(|(name, _)| given.iter().all(|(n, _)| n != name))
+        .chain(given.iter().cloned())
+        .collect();
     let spec = GarmentSpec {
         style,
-        sizes: Sizes::new(style, &given)?,
+        sizes: Sizes::new(style, &sizes).map_err(|e| match &args.pattern {
+            Some(path) => anyhow!("{}: the pattern's measured sizes: {e}", path.display()),
+            None => e.into(),
+        })?,
         material: Material::preset(&args.material)?,
     };
     let model = GarmentModel::build(&spec)?;
     let out = args.out.display().to_string();
     drape_io::garment::write_garment(&out, &spec)?;
     Ok(format!(
-        "garment: {style}, {} nodes, {} springs, {:.3} kg (wrote {out})",
+        "garment: {style}{from}, {} nodes, {} springs, {:.3} kg (wrote {out})",
         model.nodes.len(),
         model.springs.len(),
         model.mass_kg()

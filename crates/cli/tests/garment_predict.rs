@@ -235,3 +235,53 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     ]);
     assert!(!ok && stderr.contains("not valid JSON"), "{stderr}");
 }
+
+fn pattern_file(name: &str) -> String {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/garment_patterns")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// A garment from a real sewing pattern takes the pattern's measured sizes,
+/// but for those given on the command line; a pattern the style's model
+/// cannot take is refused, naming the pattern and the size at fault.
+#[test]
+fn garment_from_a_pattern_takes_its_sizes() {
+    let tmp = temp_dir("pattern");
+    let garment = tmp.path().join("g.json").display().to_string();
+    let pattern = pattern_file("pullover_longsleeve_specification.json");
+    let (ok, stdout, stderr) = drape(&[
+        "garment",
+        "--style",
+        "pullover",
+        "--pattern",
+        &pattern,
+        "--size",
+        "sleeve_width_m=0.15",
+        "--out",
+        &garment,
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("8 panels, 16 seams"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&garment).unwrap()).unwrap();
+    let sizes = &json["sizes"];
+    assert!((sizes["trunk_width_m"].as_f64().unwrap() - 0.5477283).abs() < 1e-6);
+    assert_eq!(sizes["sleeve_width_m"], 0.15);
+
+    let trousers = pattern_file("trousers_specification.json");
+    let (ok, _, stderr) = drape(&[
+        "garment",
+        "--style",
+        "trousers",
+        "--pattern",
+        &trousers,
+        "--out",
+        &garment,
+    ]);
+    assert!(!ok);
+    assert!(stderr.contains("trousers_specification.json") && stderr.contains("leg_width_m"));
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+}

@@ -57,12 +57,14 @@ mod hold;
 mod layout;
 mod material;
 mod model;
+pub mod pattern;
 mod sizes;
 
 pub use drape_geom::NodeId;
 pub use hold::HoldSpec;
 pub use material::Material;
 pub use model::{GarmentModel, GraspEdge, Part, Spring, SpringKind};
+pub use pattern::{Pattern, PatternError};
 pub use sizes::{SizeDef, Sizes, Style};
 
 /// What a user knows of a garment: its style, its sizes and its material.

@@ -30,6 +30,14 @@ pub enum FileError {
         /// What is wrong.
         reason: String,
     },
+    /// A sewing pattern's panels or stitches do not make a garment.
+    #[error("{path}: {source}")]
+    Pattern {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        source: drape_garment::PatternError,
+    },
     /// An object has a key the format does not have (a typo, usually).
     #[error("{path}: {unknown}")]
     UnknownKey {

@@ -10,6 +10,7 @@ pub mod garment;
 pub mod grasp;
 pub mod image;
 pub mod opencv;
+pub mod pattern;
 pub mod pose;
 pub mod prediction;
 pub mod prediction_cache;

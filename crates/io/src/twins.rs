@@ -106,7 +106,7 @@ pub fn is_other_version(error: &FileError) -> bool {
     match error {
         FileError::Io { .. } | FileError::Syntax { .. } => true,
         FileError::Field { field, .. } => field == "format",
-        FileError::UnknownKey { .. } => false,
+        FileError::UnknownKey { .. } | FileError::Pattern { .. } => false,
     }
 }
 
