@@ -62,12 +62,26 @@ pub struct HeldTruth {
 pub struct Judgement {
     /// Both shoulders held, spread.
     pub success: bool,
+    /// Why it failed; `None` on success.
+    pub failure: Option<Failure>,
     /// Per gripper holding.
     pub held: Vec<HeldTruth>,
     /// Distance between the grippers, metres, when both hold.
     pub grippers_apart_m: Option<Real>,
     /// Why it failed, in words; empty on success.
     pub why: String,
+}
+
+/// Why an episode's end is not a success, the first that applies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Failure {
+    /// Fewer than two grippers hold the garment.
+    NotBothHolding,
+    /// Both hold, but not each a different shoulder.
+    NotBothShoulders,
+    /// Both shoulders held, too close together to be spread.
+    NotSpread,
 }
 
 /// What gripper `hand` holds, by the truth; `None` when it holds nothing.
@@ -109,7 +123,6 @@ pub fn judge(cell: &Cell) -> Judgement {
     let world = cell.world();
     let model = &world.garment;
     let uv_of = |name: &str| model.part(name).map(|n| model.nodes[n.index()]);
-    let shoulders = [uv_of("left_shoulder"), uv_of("right_shoulder")];
     let held: Vec<HeldTruth> = [Hand::First, Hand::Second]
         .into_iter()
         .filter_map(|hand| held_truth(world, hand))
@@ -119,18 +132,35 @@ pub fn judge(cell: &Cell) -> Judgement {
         [Some(a), Some(b)] => Some((a.translation.vector - b.translation.vector).norm()),
         _ => None,
     };
-    let span = match shoulders {
+    let shoulder_span_m = match [uv_of("left_shoulder"), uv_of("right_shoulder")] {
         [Some(a), Some(b)] => (a - b).norm(),
         _ => Real::INFINITY,
     };
+    judge_end(held, grippers_apart_m, shoulder_span_m)
+}
+
+/// The success rule on an episode's end: what each gripper holds, how far
+/// apart the grippers are, and the shoulders' flat distance (metres).
+pub fn judge_end(
+    held: Vec<HeldTruth>,
+    grippers_apart_m: Option<Real>,
+    shoulder_span_m: Real,
+) -> Judgement {
     let within = |h: &HeldTruth, k: usize| h.shoulder_distance_m[k] <= SHOULDER_TOLERANCE_M;
     let both = held.len() == 2
         && ((within(&held[0], 0) && within(&held[1], 1))
             || (within(&held[0], 1) && within(&held[1], 0)));
-    let spread = grippers_apart_m.is_some_and(|d| d >= SPREAD_FRACTION * span);
-    let why = match (held.len(), both, spread) {
-        (n, _, _) if n < 2 => format!("{n} gripper(s) hold the garment"),
-        (_, false, _) => {
+    let spread = grippers_apart_m.is_some_and(|d| d >= SPREAD_FRACTION * shoulder_span_m);
+    let failure = match (held.len(), both, spread) {
+        (n, _, _) if n < 2 => Some(Failure::NotBothHolding),
+        (_, false, _) => Some(Failure::NotBothShoulders),
+        (_, true, false) => Some(Failure::NotSpread),
+        _ => None,
+    };
+    let why = match failure {
+        None => String::new(),
+        Some(Failure::NotBothHolding) => format!("{} gripper(s) hold the garment", held.len()),
+        Some(Failure::NotBothShoulders) => {
             let parts: Vec<String> = held
                 .iter()
                 .map(|h| {
@@ -144,14 +174,14 @@ pub fn judge(cell: &Cell) -> Judgement {
                 .collect();
             format!("not both shoulders: {}", parts.join(", "))
         }
-        (_, true, false) => format!(
-            "both shoulders, but only {:.2} m apart of {span:.2} m",
+        Some(Failure::NotSpread) => format!(
+            "both shoulders, but only {:.2} m apart of {shoulder_span_m:.2} m",
             grippers_apart_m.unwrap_or(0.0)
         ),
-        _ => String::new(),
     };
     Judgement {
-        success: both && spread,
+        success: failure.is_none(),
+        failure,
         held,
         grippers_apart_m,
         why,
