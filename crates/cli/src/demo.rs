@@ -331,7 +331,7 @@ fn answers(
             right: None,
         },
         Some(plan) => {
-            let target = crate::estimate::target_name(&plan.target);
+            let target = plan.target.to_string();
             let point = Point3::from(plan.point_in_world);
             let true_target = drape_bench::target_truth(truth, &plan.target);
             let distance = true_target.map(|t| (point - t.world).norm());

@@ -17,8 +17,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use drape_estimate::overlay;
 use drape_estimate::{
-    EstimateError, EstimateParams, Estimator, NextPoint, NextTarget, Observation, PointKind,
-    Procedure,
+    EstimateError, EstimateParams, Estimator, NextPoint, NextTarget, Observation, Procedure,
 };
 use drape_garment::GarmentModel;
 use drape_io::image::{read_mask, read_rgb_image, write_png};
@@ -438,23 +437,10 @@ pub fn verdict(result: &drape_estimate::StateEstimate) -> String {
     }
 }
 
-/// What a point to hold is, in words: its part, or "lowest point".
-pub fn target_name(kind: &PointKind) -> String {
-    match kind {
-        PointKind::TargetPart { part, .. } => part.clone(),
-        PointKind::LowestPoint => "lowest point".into(),
-    }
-}
-
 /// The next point in the summary line: per view its pixel and what it is.
 fn next_summary(next: Option<&NextTarget>) -> String {
     let point = |view: &str, p: &NextPoint| {
-        format!(
-            "{view} ({:.0}, {:.0}) {}",
-            p.pixel[0],
-            p.pixel[1],
-            target_name(&p.kind)
-        )
+        format!("{view} ({:.0}, {:.0}) {}", p.pixel[0], p.pixel[1], p.kind)
     };
     match next {
         None => "none".into(),

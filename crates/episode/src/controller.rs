@@ -476,7 +476,7 @@ impl<R: Robot> Controller<'_, R> {
             round,
             Action::Grasp {
                 hand: hand_name(free),
-                target: target_name(&plan.target),
+                target: plan.target.to_string(),
                 caught,
             },
             started_s,
@@ -801,17 +801,10 @@ fn robot_error(e: impl std::error::Error + Send + Sync + 'static) -> EpisodeErro
     EpisodeError::Robot(Box::new(e))
 }
 
-fn target_name(target: &PointKind) -> String {
-    match target {
-        PointKind::TargetPart { part, .. } => part.clone(),
-        PointKind::LowestPoint => "lowest point".into(),
-    }
-}
-
 fn summary_of(plan: &GraspPlan) -> GraspSummary {
     let at = |pose: &Pose| pose.translation.vector.into();
     GraspSummary {
-        target: target_name(&plan.target),
+        target: plan.target.to_string(),
         point_in_world: plan.point_in_world,
         grasp_at: at(&plan.world_from_grasp),
         goal_at: at(&plan.world_from_goal),

@@ -24,6 +24,16 @@ pub enum PointKind {
     LowestPoint,
 }
 
+impl std::fmt::Display for PointKind {
+    /// Its part's name, or "the lowest point".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PointKind::TargetPart { part, .. } => f.write_str(part),
+            PointKind::LowestPoint => f.write_str("the lowest point"),
+        }
+    }
+}
+
 /// The point to hold next, in one image.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct NextPoint {

@@ -6,7 +6,7 @@ use drape_geom::Real;
 use drape_predict::PredictionSet;
 
 use crate::ranking::summed_r;
-use crate::result::{Candidate, Chosen, Decision, NextPoint, NextTarget, PointKind, ViewEstimate};
+use crate::result::{Candidate, Chosen, Decision, NextPoint, NextTarget, ViewEstimate};
 use crate::scoring::VIEWS;
 use crate::{EstimateParams, Procedure};
 
@@ -67,8 +67,7 @@ pub fn synthesise(
             let reason = match &next {
                 Some(NextTarget::Disagree { left, right }) => format!(
                     "{reason}; but the views name different next points (left {}, right {}): no stereo pair to grasp",
-                    kind_name(left),
-                    kind_name(right)
+                    left.kind, right.kind
                 ),
                 _ => reason,
             };
@@ -98,14 +97,6 @@ fn best_r(views: &[ViewEstimate; 2]) -> Real {
         .flat_map(|v| &v.candidates)
         .map(|c| c.r)
         .fold(0.0, Real::max)
-}
-
-/// What a next point is, in a reason.
-fn kind_name(point: &NextPoint) -> String {
-    match &point.kind {
-        PointKind::TargetPart { part, .. } => part.clone(),
-        PointKind::LowestPoint => "the lowest point".into(),
-    }
 }
 
 /// How step 7 weighs two views' choices.

@@ -567,8 +567,8 @@ fn next_target<'e>(
         drape_estimate::NextTarget::Agreed(seen) => seen,
         drape_estimate::NextTarget::Disagree { left, right } => {
             return Err(GraspError::ViewsDisagree {
-                left: kind_name(&left.kind),
-                right: kind_name(&right.kind),
+                left: left.kind.to_string(),
+                right: right.kind.to_string(),
             });
         }
     };
@@ -626,13 +626,6 @@ fn point_sigma(
         outline.as_ref(),
     )?;
     Some(sigma_in(&covariance, frame))
-}
-
-fn kind_name(kind: &PointKind) -> String {
-    match kind {
-        PointKind::TargetPart { part, .. } => part.clone(),
-        PointKind::LowestPoint => "the lowest point".into(),
-    }
 }
 
 /// The index in `points` (a placed shape's drawn points, its `nodes` nodes
