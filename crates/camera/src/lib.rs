@@ -110,6 +110,17 @@ pub enum CameraError {
     /// A rig whose values are valid numbers but no real rig's.
     #[error("implausible rig: {0}")]
     Implausible(String),
+    /// A rig whose cameras are further apart than any real stereo pair's:
+    /// its translation is likely in millimetres, read as metres.
+    #[error(
+        "implausible rig: the baseline is {baseline_m:.3e} m (at most {max_m} m): was the translation given in millimetres?"
+    )]
+    BaselineTooLong {
+        /// The baseline, metres.
+        baseline_m: Real,
+        /// The longest taken, metres.
+        max_m: Real,
+    },
     /// A rig cannot be placed as asked.
     #[error("cannot place the rig: {0}")]
     Placement(&'static str),

@@ -544,9 +544,10 @@ impl StereoRig {
         }
         let baseline_m = self.baseline_m();
         if baseline_m > MAX_BASELINE_M {
-            return implausible(format!(
-                "the baseline is {baseline_m:.3e} m (at most {MAX_BASELINE_M} m): was the translation given in millimetres? (drape rig --t-unit mm)"
-            ));
+            return Err(CameraError::BaselineTooLong {
+                baseline_m,
+                max_m: MAX_BASELINE_M,
+            });
         }
         Ok(())
     }
@@ -751,8 +752,10 @@ mod tests {
             Pose::translation(-120.0, 0.0, 0.0),
         )
         .unwrap();
-        let e = wide.check_plausible().unwrap_err().to_string();
-        assert!(e.contains("--t-unit mm"), "{e}");
+        assert!(matches!(
+            wide.check_plausible(),
+            Err(CameraError::BaselineTooLong { baseline_m, .. }) if baseline_m == 120.0
+        ));
     }
 
     fn calibrated_rig() -> StereoRig {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 /// Arguments of `drape bench`.
 #[derive(clap::Args)]
@@ -97,7 +97,7 @@ pub fn run(args: Args) -> Result<String> {
         anyhow::bail!("--holds is the older name of --seeds: give one of them");
     }
     let predictor = drape_predict::Predictor::new(args.model.unwrap_or_default(), args.shapes)
-        .map_err(anyhow::Error::msg)?;
+        .context("--shapes")?;
     crate::create_output_folder("--out", &args.out)?;
     if let Some(scenes) = &args.scenes {
         crate::create_output_folder("--scenes", scenes)?;

@@ -101,7 +101,32 @@ fn error_line(error: &anyhow::Error) -> String {
             line.push_str(&cause);
         }
     }
+    if let Some(hint) = flag_hint(error) {
+        line.push_str(&format!(" ({hint})"));
+    }
     line
+}
+
+/// The option of this program that fixes a library's error, where one does:
+/// the libraries say what is wrong, not which flag to type.
+fn flag_hint(error: &anyhow::Error) -> Option<&'static str> {
+    use drape_camera::CameraError;
+    use drape_io::rig::RigFileError;
+    error.chain().find_map(|cause| {
+        if let Some(RigFileError::Implausible {
+            source: CameraError::BaselineTooLong { .. },
+            ..
+        }) = cause.downcast_ref()
+        {
+            return Some("drape rig --t-unit mm");
+        }
+        match cause.downcast_ref() {
+            Some(drape_estimate::EstimateError::SizeMismatch { .. }) => {
+                Some("or no --prediction, to compute it")
+            }
+            _ => None,
+        }
+    })
 }
 
 fn main() -> ExitCode {

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use drape_garment::GarmentModel;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
 use drape_predict::{Holds, PredictionModel, Predictor, prediction_svg};
@@ -50,7 +50,7 @@ impl PredictorArgs {
 
     /// The predictor asked for, or why it cannot be.
     pub fn predictor(self) -> Result<Predictor> {
-        Predictor::new(self.model, self.shapes).map_err(anyhow::Error::msg)
+        Predictor::new(self.model, self.shapes).context("--shapes")
     }
 }
 

@@ -216,8 +216,8 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         ]
     };
     let cases = cases.into_iter().chain([
-        (shapes("0"), "--shapes 0"),
-        (shapes("1000000"), "at most 64 shapes per hold"),
+        (shapes("0"), "--shapes: 0 shapes per hold: give 1 to 64"),
+        (shapes("1000000"), "1000000 shapes per hold"),
     ]);
     for (args, needle) in cases {
         let (ok, _, stderr) = drape(&args);

@@ -339,7 +339,7 @@ pub enum EstimateError {
     },
     /// The prediction set was made for other sizes than the garment's.
     #[error(
-        "the prediction set is for {size} = {set:.3} m, but the garment file says {garment:.3} m: give the set of this garment (or no --prediction, to compute it)"
+        "the prediction set is for {size} = {set:.3} m, but the garment file says {garment:.3} m: give the set of this garment"
     )]
     SizeMismatch {
         /// The size's name.

@@ -107,6 +107,14 @@ pub enum RigFileError {
         /// What it looks like and what to give instead.
         reason: String,
     },
+    /// Valid numbers, but no real rig's (a unit slip, usually).
+    #[error("{path}: {source}")]
+    Implausible {
+        /// The file.
+        path: String,
+        /// What is implausible.
+        source: drape_camera::CameraError,
+    },
 }
 
 /// What a calibration file cannot say by itself.
@@ -187,9 +195,9 @@ pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFi
     loaded
         .rig
         .check_plausible()
-        .map_err(|e| RigFileError::Unrecognised {
+        .map_err(|source| RigFileError::Implausible {
             path: spec.to_string(),
-            reason: e.to_string(),
+            source,
         })?;
     Ok(loaded)
 }

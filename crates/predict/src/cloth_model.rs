@@ -169,12 +169,9 @@ pub const MAX_SHAPES: usize = 64;
 impl Predictor {
     /// `model` with `shapes` tries per hold, or its default; refuses 0 and
     /// more than [`MAX_SHAPES`].
-    pub fn new(model: PredictionModel, shapes: Option<usize>) -> Result<Predictor, String> {
+    pub fn new(model: PredictionModel, shapes: Option<usize>) -> Result<Predictor, PredictError> {
         match shapes {
-            Some(0) => Err("--shapes 0: a hold needs at least one shape".into()),
-            Some(shapes) if shapes > MAX_SHAPES => Err(format!(
-                "--shapes {shapes}: at most {MAX_SHAPES} shapes per hold (16 gave no more than 8)"
-            )),
+            Some(shapes) if shapes == 0 || shapes > MAX_SHAPES => Err(PredictError::Shapes(shapes)),
             Some(shapes) => Ok(Predictor {
                 shapes,
                 ..Predictor::from(model)

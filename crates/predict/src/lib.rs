@@ -261,6 +261,12 @@ pub enum PredictError {
     /// The solve failed.
     #[error(transparent)]
     Physics(#[from] drape_physics::spring_model::PhysicsError),
+    /// A count of shapes per hold that is none, or absurdly many.
+    #[error(
+        "{0} shapes per hold: give 1 to {max} (16 gave no more than 8)",
+        max = cloth_model::MAX_SHAPES
+    )]
+    Shapes(usize),
     /// The cloth model's simulation failed ([`ClothSimulation`]).
     #[error("the cloth model's simulation: {0}")]
     Cloth(String),
