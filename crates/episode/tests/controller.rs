@@ -3,38 +3,19 @@
 //! catch as the script says. The looks after a grasp show the garment
 //! either as the controller's model expects it or held elsewhere.
 
-use drape_camera::{StereoRig, StereoRigSpec};
 use drape_episode::{
     Action, Budget, EpisodeParams, HiddenTarget, HiddenThen, Outcome, Vision, run_episode,
 };
 use drape_estimate::{EstimateParams, Observation};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
-use drape_geom::{Matrix3, Point2, Point3, Pose, Rotation, Vector3};
+use drape_geom::{Point2, Point3, Pose};
 use drape_grasp::GraspParams;
 use drape_imaging::rasterize;
 use drape_physics::spring_model::HangParams;
 use drape_predict::{Holds, PredictionSet, predict};
 use drape_robot::{DepthImage, Hand, Robot};
+use drape_testkit::{first_grip, painted_pair, rig};
 use drape_verify::{Decision, Expectation, VerifyParams};
-use image::{Rgb, RgbImage};
-
-fn rig() -> StereoRig {
-    StereoRig::looking_at(
-        &StereoRigSpec::default(),
-        &Point3::new(0.0, -1.6, 1.0),
-        &Point3::new(0.0, 0.0, 1.0),
-        &Vector3::z(),
-    )
-    .unwrap()
-}
-
-fn first_grip() -> Pose {
-    let (x, y, z) = (Vector3::x(), -Vector3::y(), -Vector3::z());
-    let rotation = Rotation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[x, y, z]),
-    ));
-    Pose::from_parts(Point3::new(-0.2, 0.0, 1.5).coords.into(), rotation)
-}
 
 /// What the robot's cameras show once both grippers hold.
 #[derive(Clone, Copy, PartialEq)]
@@ -174,14 +155,7 @@ impl Robot for ScriptedRobot {
         }
         let shape = self.shown();
         let rig = rig();
-        let images = [rig.left(), rig.right()].map(|camera| {
-            let (w, h) = camera.image_size();
-            let mask = shape.silhouette(camera).unwrap();
-            RgbImage::from_fn(w, h, |u, v| match mask.get(u as usize, v as usize) {
-                true => Rgb([40, 60, 170]),
-                false => Rgb([128, 128, 128]),
-            })
-        });
+        let images = painted_pair(&rig, |camera| shape.silhouette(camera).unwrap());
         let mut look = Observation::new(images, rig.clone(), self.poses[holder as usize].unwrap());
         if let Some(flap) = self.flap_m {
             look.depth = [rig.left(), rig.right()].map(|camera| {

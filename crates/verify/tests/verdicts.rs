@@ -2,36 +2,15 @@
 //! the first gripper and at a second point by the second, before a known
 //! rig, its images painted from the spring model's own two-hold shape.
 
-use drape_camera::{StereoRig, StereoRigSpec};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
-use drape_geom::{Matrix3, Point3, Pose, Rotation, Vector3};
+use drape_geom::{Point3, Vector3};
 use drape_physics::spring_model::HangParams;
 use drape_predict::{PredictedState, predict_state};
 use drape_robot::Observation;
+use drape_testkit::{first_grip, painted_pair, rig};
 use drape_verify::{
     Decision, Expectation, VerifyParams, agreement, contour_distance, verify, what_instead,
 };
-use image::{Rgb, RgbImage};
-
-fn rig() -> StereoRig {
-    StereoRig::looking_at(
-        &StereoRigSpec::default(),
-        &Point3::new(0.0, -1.6, 1.0),
-        &Point3::new(0.0, 0.0, 1.0),
-        &Vector3::z(),
-    )
-    .unwrap()
-}
-
-/// The first gripper above the scene: fingers (+Z) down, jaws (+Y) closing
-/// towards the cameras.
-fn first_grip() -> Pose {
-    let (x, y, z) = (Vector3::x(), -Vector3::y(), -Vector3::z());
-    let rotation = Rotation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[x, y, z]),
-    ));
-    Pose::from_parts(Point3::new(-0.2, 0.0, 1.5).coords.into(), rotation)
-}
 
 struct Setup {
     model: GarmentModel,
@@ -67,14 +46,7 @@ impl Setup {
 /// What the cameras see of `shape`: cloth blue on a grey background.
 fn look_at(shape: &Expectation) -> Observation {
     let rig = rig();
-    let images = [rig.left(), rig.right()].map(|camera| {
-        let (w, h) = camera.image_size();
-        let mask = shape.silhouette(camera).unwrap();
-        RgbImage::from_fn(w, h, |u, v| match mask.get(u as usize, v as usize) {
-            true => Rgb([40, 60, 170]),
-            false => Rgb([128, 128, 128]),
-        })
-    });
+    let images = painted_pair(&rig, |camera| shape.silhouette(camera).unwrap());
     Observation::new(images, rig, first_grip())
 }
 
