@@ -18,6 +18,15 @@
 //!
 //! The competition ships one intrinsics file: the right camera of the
 //! rectified pair shares the left camera's intrinsics.
+//!
+//! An observation, as [`read_observation_dir`] reads it, is those three
+//! files and: `image_left.png`, `image_right.png` (the rectified pair);
+//! `arm_left_tcp_pose_in_world.json`, `arm_right_tcp_pose_in_world.json`
+//! (each arm's TCP, `world_from_tcp`, in the Pose JSON above); and, when
+//! present, `depth_map.tiff` (the ZED's depth aligned with the left image,
+//! 32-bit float metres). These names are the competition's as drape uses
+//! them; the repository holds no copy of the competition's own description.
+//! The TCP is taken to the grip frame of METHOD.md by [`tcp_from_grip`].
 
 use drape_camera::{Distortion, Intrinsics, StereoRig};
 use drape_geom::{Pose, Real, Rotation, Vector3};
@@ -33,6 +42,46 @@ pub const INTRINSICS_FILE: &str = "camera_intrinsics.json";
 pub const CAMERA_POSE_FILE: &str = "camera_pose_in_world.json";
 /// `left_from_right`.
 pub const RIGHT_IN_LEFT_FILE: &str = "right_camera_pose_in_left_camera.json";
+
+/// The left image of an observation.
+pub const IMAGE_LEFT_FILE: &str = "image_left.png";
+/// The right image of an observation.
+pub const IMAGE_RIGHT_FILE: &str = "image_right.png";
+/// The left camera's depth map, when present (float metres).
+pub const DEPTH_MAP_FILE: &str = "depth_map.tiff";
+/// `world_from_tcp` of the left arm.
+pub const ARM_LEFT_TCP_FILE: &str = "arm_left_tcp_pose_in_world.json";
+/// `world_from_tcp` of the right arm.
+pub const ARM_RIGHT_TCP_FILE: &str = "arm_right_tcp_pose_in_world.json";
+
+/// The rotation part of `tcp_from_grip`, radians about the TCP's Z: the
+/// competition's TCP (and grasp pose) has Z the approach out of the
+/// fingers and X the direction the jaws close along (its grasp pose puts Y
+/// up, so the jaws close across a hanging sheet along X;
+/// [`crate::grasp::competition_grasp_pose`]); drape's grip frame has Z the
+/// fingers too but Y the closing direction (X = Y × Z). So grip Y = TCP X,
+/// grip X = −TCP Y: a turn of −90° about the shared Z. The origins are the
+/// same point (the TCP sits between the fingertips, where the cloth is
+/// held).
+pub const TCP_FROM_GRIP_TURN_RAD: Real = -std::f64::consts::FRAC_PI_2;
+
+/// `tcp_from_grip`, see [`TCP_FROM_GRIP_TURN_RAD`].
+pub fn tcp_from_grip() -> Pose {
+    Pose::from_parts(
+        Translation3::identity(),
+        Rotation::from_axis_angle(&Vector3::z_axis(), TCP_FROM_GRIP_TURN_RAD),
+    )
+}
+
+/// The grip frame of an arm whose TCP is at `world_from_tcp`.
+pub fn world_from_grip_of_tcp(world_from_tcp: &Pose) -> Pose {
+    world_from_tcp * tcp_from_grip()
+}
+
+/// The TCP pose of an arm whose grip frame is at `world_from_grip`.
+pub fn world_from_tcp_of_grip(world_from_grip: &Pose) -> Pose {
+    world_from_grip * tcp_from_grip().inverse()
+}
 
 /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`: extrinsic x-y-z Euler angles
 /// (scipy's `"xyz"`), radians.
@@ -205,9 +254,211 @@ pub fn write_rig_dir(dir: &str, rig: &StereoRig) -> Result<(), RigFileError> {
     )
 }
 
+/// One of the competition's two arms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arm {
+    /// The left arm (the one that holds the cloth up at the start).
+    Left,
+    /// The right arm.
+    Right,
+}
+
+impl Arm {
+    /// `"left"` or `"right"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arm::Left => "left",
+            Arm::Right => "right",
+        }
+    }
+
+    /// The file of this arm's TCP pose.
+    pub fn tcp_file(self) -> &'static str {
+        match self {
+            Arm::Left => ARM_LEFT_TCP_FILE,
+            Arm::Right => ARM_RIGHT_TCP_FILE,
+        }
+    }
+}
+
+impl std::str::FromStr for Arm {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Arm, String> {
+        match text {
+            "left" => Ok(Arm::Left),
+            "right" => Ok(Arm::Right),
+            other => Err(format!("{other:?} is not an arm: give left or right")),
+        }
+    }
+}
+
+/// A competition observation folder that cannot be read: each names the
+/// file.
+#[derive(Debug, thiserror::Error)]
+pub enum ObservationError {
+    /// A file the folder must hold is absent.
+    #[error("{dir}: not a cloth competition observation folder: {file} is missing")]
+    Missing {
+        /// The folder.
+        dir: String,
+        /// The file's name.
+        file: &'static str,
+    },
+    /// A calibration or pose file.
+    #[error(transparent)]
+    Rig(#[from] RigFileError),
+    /// An image.
+    #[error(transparent)]
+    Image(#[from] crate::image::ImageFileError),
+    /// The depth map.
+    #[error(transparent)]
+    Depth(#[from] crate::depth::DepthFileError),
+    /// The images and the intrinsics disagree.
+    #[error("{path}: the image is {found_w}×{found_h} pixels, but {INTRINSICS_FILE} says {w}×{h}")]
+    ImageSize {
+        /// The image file.
+        path: String,
+        /// The image's width.
+        found_w: u32,
+        /// The image's height.
+        found_h: u32,
+        /// The intrinsics' width.
+        w: u32,
+        /// The intrinsics' height.
+        h: u32,
+    },
+}
+
+/// A competition observation folder, read: the look as drape's vision
+/// module takes it, and both arms' TCPs.
+#[derive(Clone, Debug)]
+pub struct CompetitionObservation {
+    /// Both images, the rig, the holding arm's grip frame and the left
+    /// depth when the folder has `depth_map.tiff`.
+    pub look: drape_robot::Observation,
+    /// `world_from_tcp` of the left and the right arm.
+    pub world_from_tcp: [Pose; 2],
+    /// The arm the look's `world_from_grip` is of.
+    pub holding: Arm,
+}
+
+/// Reads an observation folder (the module docs' files); the garment hangs
+/// from `holding`, whose TCP pose becomes the look's `world_from_grip`
+/// ([`world_from_grip_of_tcp`]).
+pub fn read_observation_dir(
+    dir: &std::path::Path,
+    holding: Arm,
+) -> Result<CompetitionObservation, ObservationError> {
+    let dir_name = dir.display().to_string();
+    let required = [
+        IMAGE_LEFT_FILE,
+        IMAGE_RIGHT_FILE,
+        INTRINSICS_FILE,
+        CAMERA_POSE_FILE,
+        RIGHT_IN_LEFT_FILE,
+        ARM_LEFT_TCP_FILE,
+        ARM_RIGHT_TCP_FILE,
+    ];
+    if let Some(file) = required.into_iter().find(|f| !dir.join(f).is_file()) {
+        return Err(ObservationError::Missing {
+            dir: dir_name,
+            file,
+        });
+    }
+    let file = |name: &str| in_dir(&dir_name, name);
+    let rig = read_rig_dir(&dir_name)?.rig;
+    let (w, h) = rig.left().image_size();
+    let images = [IMAGE_LEFT_FILE, IMAGE_RIGHT_FILE].map(|name| {
+        let path = file(name);
+        let image = crate::image::read_rgb_image(&path)?;
+        if image.dimensions() != (w, h) {
+            return Err(ObservationError::ImageSize {
+                path,
+                found_w: image.width(),
+                found_h: image.height(),
+                w,
+                h,
+            });
+        }
+        Ok(image)
+    });
+    let [left, right] = images;
+    let images = [left?, right?];
+    let tcp = |arm: Arm| -> Result<Pose, RigFileError> {
+        pose_from_doc(&read_doc(&file(arm.tcp_file()))?)
+    };
+    let world_from_tcp = [tcp(Arm::Left)?, tcp(Arm::Right)?];
+    let held = world_from_tcp[match holding {
+        Arm::Left => 0,
+        Arm::Right => 1,
+    }];
+    let mut look = drape_robot::Observation::new(images, rig, world_from_grip_of_tcp(&held));
+    if dir.join(DEPTH_MAP_FILE).is_file() {
+        look.depth[0] = Some(crate::depth::read_depth(&file(DEPTH_MAP_FILE), (w, h))?);
+    }
+    Ok(CompetitionObservation {
+        look,
+        world_from_tcp,
+        holding,
+    })
+}
+
+/// Writes an observation folder of `look` (for tests and tools that make
+/// one from a simulated look): its images, rig and left depth, the holding
+/// arm's TCP from the look's grip, the other arm's `other_tcp`.
+pub fn write_observation_dir(
+    dir: &std::path::Path,
+    look: &drape_robot::Observation,
+    holding: Arm,
+    other_tcp: &Pose,
+) -> Result<(), ObservationError> {
+    let dir_name = dir.display().to_string();
+    write_rig_dir(&dir_name, &look.rig)?;
+    let file = |name: &str| in_dir(&dir_name, name);
+    crate::image::write_png(&file(IMAGE_LEFT_FILE), &look.images[0])?;
+    crate::image::write_png(&file(IMAGE_RIGHT_FILE), &look.images[1])?;
+    let held = world_from_tcp_of_grip(&look.world_from_grip);
+    let (left, right) = match holding {
+        Arm::Left => (held, *other_tcp),
+        Arm::Right => (*other_tcp, held),
+    };
+    let pretty = |v: &Value| serde_json::to_string_pretty(v).unwrap_or_default();
+    write_text(&file(ARM_LEFT_TCP_FILE), &pretty(&pose_to_value(&left)))?;
+    write_text(&file(ARM_RIGHT_TCP_FILE), &pretty(&pose_to_value(&right)))?;
+    if let Some(depth) = &look.depth[0] {
+        crate::depth::write_depth_tiff(&file(DEPTH_MAP_FILE), depth)?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_tcp_takes_its_x_to_the_grips_closing_direction_at_the_same_point() {
+        // A TCP pointing down with X along the world's Y: the jaws close
+        // along the world's Y, which is the grip frame's +Y; the fingers,
+        // +Z of both, point down; the origin is kept.
+        let world_from_tcp = Pose::from_parts(
+            Translation3::new(0.1, 0.2, 1.5),
+            Rotation::from_matrix(&drape_geom::Matrix3::from_columns(&[
+                Vector3::y(),
+                Vector3::x(),
+                -Vector3::z(),
+            ])),
+        );
+        let grip = world_from_grip_of_tcp(&world_from_tcp);
+        assert!((grip.rotation * Vector3::y() - Vector3::y()).norm() < 1e-12);
+        assert!((grip.rotation * Vector3::z() + Vector3::z()).norm() < 1e-12);
+        // X = Y × Z.
+        let x = (grip.rotation * Vector3::y()).cross(&(grip.rotation * Vector3::z()));
+        assert!((grip.rotation * Vector3::x() - x).norm() < 1e-12);
+        assert!((grip.translation.vector - world_from_tcp.translation.vector).norm() < 1e-15);
+        // And back.
+        let back = world_from_tcp_of_grip(&grip);
+        assert!(back.rotation.angle_to(&world_from_tcp.rotation) < 1e-12);
+    }
 
     #[test]
     fn euler_convention_is_extrinsic_xyz() {

@@ -228,6 +228,14 @@ fn from_millimetres(mm: &image::ImageBuffer<Luma<u16>, Vec<u16>>) -> DepthImage 
 
 /// The map, when its readings mostly lie in [`PLAUSIBLE_DEPTH_M`]; its
 /// negative and infinite readings then taken as none.
+/// Checks a depth map already in metres (from a driver's array rather than a
+/// file; `path` names it in the error) as [`read_depth`] checks a file's:
+/// readings mostly in [`PLAUSIBLE_DEPTH_M`], and anything not a positive
+/// finite number made NaN.
+pub fn check_depth(path: &str, depth: DepthImage) -> Result<DepthImage, DepthFileError> {
+    check_plausible(path, depth)
+}
+
 fn check_plausible(path: &str, mut depth: DepthImage) -> Result<DepthImage, DepthFileError> {
     let mut readings: Vec<f64> = (depth.pixels())
         .map(|p| f64::from(p.0[0]))
