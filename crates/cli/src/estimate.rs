@@ -255,10 +255,10 @@ fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<Pat
     Ok((std::iter::once(first).chain(further).collect(), look_dirs))
 }
 
-/// The prediction set of `spec` for `args`: the file given, or the cache's
+/// The prediction set of `spec`: the file given, or the cache's
 /// (computed by `predictor` when missing).
-fn load_set(
-    args: &Args,
+pub fn load_set(
+    explicit: Option<&Path>,
     predictor: drape_predict::Predictor,
     spec: &drape_garment::GarmentSpec,
 ) -> Result<(drape_predict::PredictionSet, String)> {
@@ -266,7 +266,7 @@ fn load_set(
     let cached = cache_dir
         .as_deref()
         .is_some_and(|dir| cache_path(dir, spec, predictor).exists());
-    if predictor.model == PredictionModel::Cloth && args.prediction.is_none() && !cached {
+    if predictor.model == PredictionModel::Cloth && explicit.is_none() && !cached {
         // Minutes of silence would look like a hang.
         eprintln!(
             "drape: computing the cloth model's prediction set for this garment (a few minutes, once)"
@@ -275,7 +275,7 @@ fn load_set(
     let (set, source) = load_prediction(
         spec,
         predictor,
-        args.prediction.as_deref(),
+        explicit,
         cache_dir.as_deref(),
         &drape_world::hanging_shapes_at(CLOTH_MODEL_EDGE_M),
     )?;
@@ -292,7 +292,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
     let model = GarmentModel::build(&spec)
         .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
     let predictor = args.predictor.predictor()?;
-    let (set, source) = load_set(args, predictor, &spec)?;
+    let (set, source) = load_set(args.prediction.as_deref(), predictor, &spec)?;
 
     let params = EstimateParams {
         procedure: match args.procedure {
@@ -357,7 +357,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
 
 /// The estimator's warnings, then each look's rig's (a lens that folds
 /// inside the image, say).
-fn warnings(estimator: &Estimator, looks: &[Observation]) -> Vec<String> {
+pub fn warnings(estimator: &Estimator, looks: &[Observation]) -> Vec<String> {
     let mut warnings = estimator.warnings().to_vec();
     for (k, look) in looks.iter().enumerate() {
         for warning in look.rig.report().warnings {

@@ -26,15 +26,28 @@ pub struct GraspArgs {
 
 /// Estimates, plans the grasp, writes both.
 pub fn run(args: GraspArgs) -> Result<String> {
+    let params = params(args.jaw_depth)?;
+    let estimated = estimate::estimate(&args.estimate, "grasp")?;
+    plan_and_write(&estimated, &params)
+}
+
+/// The grasp parameters with `--jaw-depth`, checked.
+pub fn params(jaw_depth: Option<f64>) -> Result<GraspParams> {
     let mut params = GraspParams::default();
-    if let Some(depth) = args.jaw_depth {
+    if let Some(depth) = jaw_depth {
         anyhow::ensure!(
             depth.is_finite() && (0.0..=0.2).contains(&depth),
             "--jaw-depth {depth}: give a depth from 0 to 0.2 m"
         );
         params.jaw_depth_m = depth;
     }
-    let estimated = estimate::estimate(&args.estimate, "grasp")?;
+    Ok(params)
+}
+
+/// Plans the grasp of an estimate made and writes the estimate's files,
+/// `grasp.json`, the competition's `grasp_pose.json` and the figures into
+/// its output folder; the summary line.
+pub fn plan_and_write(estimated: &estimate::Estimated, params: &GraspParams) -> Result<String> {
     let look = &estimated.looks[0];
     let estimator = &estimated.estimator;
     let start = std::time::Instant::now();
@@ -43,13 +56,13 @@ pub fn run(args: GraspArgs) -> Result<String> {
         &estimated.result,
         estimator.set(),
         estimator.model(),
-        &params,
+        params,
     )
     .with_context(|| format!("grasp: {}", estimate::verdict(&estimated.result)))?;
     let seconds = start.elapsed().as_secs_f64();
     // The estimate's files and the plan's are written together, or none.
     let stage = crate::output::Staged::begin("--out", &estimated.out)?;
-    estimate::write_outputs(&estimated, stage.path())?;
+    estimate::write_outputs(estimated, stage.path())?;
     let path = |file: &str| stage.path().join(file).display().to_string();
     drape_io::grasp::write_grasp(
         &path("grasp.json"),

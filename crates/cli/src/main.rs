@@ -8,6 +8,7 @@ use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod competition;
 mod demo;
 mod episode;
 mod estimate;
@@ -44,6 +45,9 @@ enum Command {
     /// Section V: where the second gripper takes the garment, from a stereo
     /// pair (runs the estimate first).
     Grasp(grasp::GraspArgs),
+    /// The estimate and the grasp from an ICRA 2024 cloth competition
+    /// observation folder, answered in its grasp_pose.json too.
+    Competition(competition::Args),
     /// One closed-loop episode in the simulated cell: observe, estimate,
     /// grasp, act and verify until both shoulders are held.
     Episode(episode::Args),
@@ -61,6 +65,7 @@ fn dispatch(command: Command) -> anyhow::Result<String> {
         Command::Rig(args) => rig::run(args),
         Command::Estimate(args) => estimate::run(args),
         Command::Grasp(args) => grasp::run(args),
+        Command::Competition(args) => competition::run(args),
         Command::Episode(args) => episode::run(args),
         Command::Scene(args) => scene::run(args),
     }
