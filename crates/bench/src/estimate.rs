@@ -259,3 +259,38 @@ fn verify_stage<'a>(
         drape_verify::verify(look, &expected, &params)
     })
 }
+
+/// The `estimate_640x480` stage's pair and prediction set, made as
+/// [`stages`] makes them, for `python_estimate_640x480` to time the same
+/// work called from Python.
+pub(crate) fn pair_640x480() -> Result<(drape_estimate::Observation, PredictionSet), BenchError> {
+    let failed = |reason: String| BenchError::Stage {
+        stage: "python_estimate_640x480".into(),
+        reason,
+    };
+    let spec = GarmentSpec::with_defaults(Style::Pullover);
+    let model = GarmentModel::build(&spec).map_err(|e| failed(e.to_string()))?;
+    let set = (Predictor::default())
+        .predict(&spec, Holds::NodesAndMidpoints, &no_cloth_simulation)
+        .map_err(|e| failed(e.to_string()))?;
+    let held = HoldSpec::Node(NodeId(10));
+    let index = (set.states.iter().position(|s| s.held == held))
+        .ok_or_else(|| failed(format!("{held} is not in the prediction set")))?;
+    let world_from_grip = Pose::from_parts(
+        Vector3::new(0.0, 0.0, 1.4).into(),
+        Rotation::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI),
+    );
+    let rig = StereoRig::default_cell(640, 480).map_err(|e| failed(e.to_string()))?;
+    let look = synthetic_observation(
+        &rig,
+        &set,
+        &model,
+        world_from_grip,
+        index,
+        false,
+        Rgb([200, 60, 50]),
+        Rgb([90, 110, 95]),
+    )
+    .ok_or_else(|| failed("the garment is behind a camera".into()))?;
+    Ok((look, set))
+}

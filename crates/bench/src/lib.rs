@@ -21,6 +21,7 @@ mod paper;
 pub use grasp::target_truth;
 pub use paper::{ceiling_set, pullover_holds};
 mod prediction;
+mod python;
 mod reproducibility;
 mod speed;
 mod verify;
