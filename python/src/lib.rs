@@ -26,8 +26,7 @@ use drape_robot::{DepthImage, Hand, Robot};
 use image::RgbImage;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{
-    IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyUntypedArray,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -167,7 +166,12 @@ fn mask(obj: &Bound<'_, PyAny>, what: &str, size: (u32, u32)) -> PyResult<Mask> 
     let data: Vec<bool> = if let Ok(typed) = array.cast::<PyArray2<bool>>() {
         typed.readonly().as_array().iter().copied().collect()
     } else if let Ok(typed) = array.cast::<PyArray2<u8>>() {
-        typed.readonly().as_array().iter().map(|&v| v != 0).collect()
+        typed
+            .readonly()
+            .as_array()
+            .iter()
+            .map(|&v| v != 0)
+            .collect()
     } else {
         return Err(value_err(format!(
             "{what}: expected a mask ({expected}), got dtype {}",
@@ -386,8 +390,7 @@ pub struct Prediction {
 
 impl Prediction {
     fn new(set: PredictionSet, source: String) -> PyResult<Prediction> {
-        let model =
-            GarmentModel::build(&set.garment).map_err(|e| drape_err("prediction", e))?;
+        let model = GarmentModel::build(&set.garment).map_err(|e| drape_err("prediction", e))?;
         Ok(Prediction {
             set: Arc::new(set),
             model: Arc::new(model),
@@ -411,8 +414,7 @@ impl Prediction {
                 },
                 ..EstimateParams::default()
             };
-            let estimator =
-                Estimator::new((*self.set).clone(), (*self.model).clone(), params)?;
+            let estimator = Estimator::new((*self.set).clone(), (*self.model).clone(), params)?;
             estimators.insert(procedure, estimator);
         }
         let estimator = estimators
@@ -557,18 +559,24 @@ impl Rig {
     #[getter]
     fn k_left<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let k = self.rig.left().intrinsics();
-        Array2::from_shape_vec((3, 3), vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0])
-            .expect("3×3")
-            .into_pyarray(py)
+        Array2::from_shape_vec(
+            (3, 3),
+            vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
+        )
+        .expect("3×3")
+        .into_pyarray(py)
     }
 
     /// The right camera matrix K, 3×3.
     #[getter]
     fn k_right<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let k = self.rig.right().intrinsics();
-        Array2::from_shape_vec((3, 3), vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0])
-            .expect("3×3")
-            .into_pyarray(py)
+        Array2::from_shape_vec(
+            (3, 3),
+            vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
+        )
+        .expect("3×3")
+        .into_pyarray(py)
     }
 
     /// The distance between the cameras' centres, metres.
@@ -614,7 +622,10 @@ impl Rig {
         }
         let a = array.readonly().as_array().to_owned();
         let n = shape[0];
-        let mut out = [Array2::from_elem((n, 2), f64::NAN), Array2::from_elem((n, 2), f64::NAN)];
+        let mut out = [
+            Array2::from_elem((n, 2), f64::NAN),
+            Array2::from_elem((n, 2), f64::NAN),
+        ];
         for i in 0..n {
             let p = Point3::new(a[[i, 0]], a[[i, 1]], a[[i, 2]]);
             for (k, pixel) in self.rig.project_in_images(&p).into_iter().enumerate() {
@@ -698,9 +709,16 @@ impl Look {
         mask_left: Option<&Bound<'_, PyAny>>,
         mask_right: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Look> {
-        let images = [rgb_image(left, "left", bgr)?, rgb_image(right, "right", bgr)?];
+        let images = [
+            rgb_image(left, "left", bgr)?,
+            rgb_image(right, "right", bgr)?,
+        ];
         for (k, name) in ["left", "right"].iter().enumerate() {
-            let camera = if k == 0 { rig.rig.left() } else { rig.rig.right() };
+            let camera = if k == 0 {
+                rig.rig.left()
+            } else {
+                rig.rig.right()
+            };
             if images[k].dimensions() != camera.image_size() {
                 let (w, h) = images[k].dimensions();
                 let (cw, ch) = camera.image_size();
@@ -812,8 +830,8 @@ fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArra
 /// Reads a pose file (`drape.pose/1` or a 4×4) as a 4×4 array.
 #[pyfunction]
 fn read_pose<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let pose = drape_io::pose::read_pose(&path.display().to_string())
-        .map_err(|e| drape_err("pose", e))?;
+    let pose =
+        drape_io::pose::read_pose(&path.display().to_string()).map_err(|e| drape_err("pose", e))?;
     Ok(pose_array(py, &pose))
 }
 
@@ -942,7 +960,7 @@ fn estimate_of(
                         warnings.push(warning);
                     }
                 }
-                result.map(|r| (r, seconds, estimator.timings().clone(), warnings))
+                result.map(|r| (r, seconds, *estimator.timings(), warnings))
             })
         })
         .and_then(|r| r)
@@ -1202,7 +1220,8 @@ fn verify<'py>(
 // The competition.
 
 fn arm(name: &str) -> PyResult<Arm> {
-    name.parse::<Arm>().map_err(|e| value_err(format!("holding: {e}")))
+    name.parse::<Arm>()
+        .map_err(|e| value_err(format!("holding: {e}")))
 }
 
 /// Reads a cloth competition observation folder: the `Look` (the holding
@@ -1281,12 +1300,10 @@ fn competition(
     let params = grasp_params(jaw_depth)?;
     let out: Option<PathBuf> = match out {
         None => Some(dir.join("grasp")),
-        Some(v) if v.is_instance_of::<pyo3::types::PyBool>() => {
-            match v.extract::<bool>()? {
-                false => None,
-                true => Some(dir.join("grasp")),
-            }
-        }
+        Some(v) if v.is_instance_of::<pyo3::types::PyBool>() => match v.extract::<bool>()? {
+            false => None,
+            true => Some(dir.join("grasp")),
+        },
         Some(v) => Some(v.extract::<PathBuf>()?),
     };
     let holding_arm = arm(holding)?;
@@ -1519,7 +1536,10 @@ impl Cell {
 #[pymodule]
 fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DrapeError", m.py().get_type::<DrapeError>())?;
-    m.add("TCP_FROM_GRIP_TURN_RAD", drape_io::cloth_competition::TCP_FROM_GRIP_TURN_RAD)?;
+    m.add(
+        "TCP_FROM_GRIP_TURN_RAD",
+        drape_io::cloth_competition::TCP_FROM_GRIP_TURN_RAD,
+    )?;
     m.add_class::<Garment>()?;
     m.add_class::<Prediction>()?;
     m.add_class::<Rig>()?;
