@@ -68,11 +68,11 @@ pub fn stage(out: &Path, runs: usize) -> Result<PythonStage, BenchError> {
         drape_io::prediction::write_prediction(&file("prediction.json"), &set)
             .map_err(|e| e.to_string())
     })();
-    let result = written.map_err(failed).and_then(|()| {
+    let result = written.map_err(failed).map(|()| {
         let output = Command::new(&python)
             .args(["-c", SCRIPT, &dir.display().to_string(), &runs.to_string()])
             .output();
-        Ok(match output {
+        match output {
             Err(e) => PythonStage::Skipped(format!("no Python ({python}: {e})")),
             Ok(output) if !output.status.success() => PythonStage::Skipped(format!(
                 "{python} failed: {}",
@@ -82,7 +82,7 @@ pub fn stage(out: &Path, runs: usize) -> Result<PythonStage, BenchError> {
                     .unwrap_or("")
             )),
             Ok(output) => parse(&String::from_utf8_lossy(&output.stdout)),
-        })
+        }
     });
     // The scratch folder is not an output.
     let _ = std::fs::remove_dir_all(&dir);
