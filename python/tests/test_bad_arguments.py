@@ -70,7 +70,7 @@ def test_an_unknown_style_size_material_model_or_procedure_is_refused(look, pred
         drape.garment("pullover", {"trunk_widht_m": 0.5})
     with pytest.raises(ValueError, match=r"velvet"):
         drape.garment("pullover", material="velvet")
-    with pytest.raises(ValueError, match=r"model"):
+    with pytest.raises(ValueError, match=r"model \"finite-elements\": expected spring or cloth"):
         drape.predict(drape.garment("towel"), model="finite-elements")
     with pytest.raises(ValueError, match=r"procedure"):
         drape.estimate_look(look, prediction, procedure="fast")

@@ -53,7 +53,7 @@ def test_a_copy_goes_on_apart(cell):
 def test_bad_cell_arguments_are_refused(cell):
     with pytest.raises(ValueError, match=r"hand \"third\""):
         cell.holds("third")
-    with pytest.raises(ValueError, match=r"hold"):
+    with pytest.raises(ValueError, match=r"hold \"corner\" is not node:N, mid:N-M or uv:U,V"):
         drape.Cell(drape.garment("towel"), "corner")
     with pytest.raises(ValueError, match=r"not a rigid transform"):
         cell.move_gripper("second", np.eye(4) * 2)
