@@ -500,7 +500,9 @@ fn predict(
     path: Option<PathBuf>,
     cache: bool,
 ) -> PyResult<Prediction> {
-    let model: PredictionModel = model.parse().map_err(|e| value_err(e.to_string()))?;
+    let model = model
+        .parse::<PredictionModel>()
+        .map_err(|e| value_err(e.to_string()))?;
     let predictor = Predictor::new(model, shapes).map_err(value_err)?;
     let spec = garment.spec.clone();
     let cache_dir = match cache {
@@ -1398,7 +1400,9 @@ impl Cell {
         build: &str,
         depth: bool,
     ) -> PyResult<Cell> {
-        let hold: HoldSpec = hold.parse().map_err(|e| value_err(e.to_string()))?;
+        let hold = hold
+            .parse::<HoldSpec>()
+            .map_err(|e| value_err(e.to_string()))?;
         let mut spec = garment.spec.clone();
         if let Some(name) = material {
             spec.material = Material::preset(name).map_err(|e| value_err(e.to_string()))?;
