@@ -41,6 +41,36 @@
 //!
 //! Like the estimate, the plan sees only what a robot has: the look, the
 //! estimate, the prediction set and the garment model.
+//!
+//! # Use
+//!
+//! From a look and its estimate (see `drape-estimate`; the whole program is
+//! the crate's example `robot_program`), the plan gives the second
+//! gripper's poses: to the pre-grasp pose, along its fingers to the grasp,
+//! close, then to the goal.
+//!
+//! ```
+//! # use std::path::Path;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! # let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10");
+//! # let look = drape_io::scene::read_look(&scene)?;
+//! # let garment = drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())?;
+//! # let set = drape_predict::predict(&garment, drape_predict::Holds::NodesAndMidpoints, false)?;
+//! # let model = drape_garment::GarmentModel::build(&garment)?;
+//! # let mut estimator = drape_estimate::Estimator::new(set, model, Default::default())?;
+//! # let estimate = estimator.estimate(std::slice::from_ref(&look))?;
+//! use drape_grasp::{GraspParams, plan_grasp};
+//!
+//! let (set, model) = (estimator.set(), estimator.model());
+//! let plan = plan_grasp(&look, &estimate, set, model, &GraspParams::default())?;
+//! let approach = plan.world_from_grasp.translation.vector
+//!     - plan.world_from_pre_grasp.translation.vector;
+//! let fingers = plan.world_from_grasp.rotation * drape_geom::Vector3::z();
+//! assert!(approach.normalize().dot(&fingers) > 0.99);
+//! println!("take {} at {:?} (world, metres)", plan.target, plan.point_in_world);
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod frame;
 pub mod overlay;

@@ -27,6 +27,38 @@
 //!
 //! Nothing here reads the simulated cell: an [`Observation`] is what a
 //! real robot gives.
+//!
+//! # Use
+//!
+//! A look that shows the garment as expected confirms the expectation; the
+//! same look against the state held at the neck is not confirmed (here the
+//! look is painted from the spring model's own shape, as the tests paint
+//! it). Hanging from one gripper, a wrong state's shape can be alike enough
+//! to pass (this look confirms the state held at the left shoulder too): the
+//! two-hold check after a grasp is the paper's.
+//!
+//! ```
+//! use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
+//! use drape_physics::spring_model::HangParams;
+//! use drape_predict::predict_state;
+//! use drape_robot::Observation;
+//! use drape_testkit::{first_grip, painted_pair, rig};
+//! use drape_verify::{Decision, Expectation, VerifyParams, verify};
+//!
+//! let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
+//! let state_at = |part: &str| {
+//!     let node = model.part(part).unwrap();
+//!     predict_state(&model, HoldSpec::Node(node), &HangParams::default()).unwrap()
+//! };
+//! let held = Expectation::one_hold(&model, &state_at("left_hem_corner"), false, &first_grip());
+//! // What the cameras see: the garment hanging as expected.
+//! let images = painted_pair(&rig(), |camera| held.silhouette(camera).unwrap());
+//! let look = Observation::new(images, rig(), first_grip());
+//! let params = VerifyParams::default();
+//! assert_eq!(verify(&look, &held, &params).unwrap().decision, Decision::Confirmed);
+//! let neck = Expectation::one_hold(&model, &state_at("neck"), false, &first_grip());
+//! assert_ne!(verify(&look, &neck, &params).unwrap().decision, Decision::Confirmed);
+//! ```
 
 pub mod held;
 
