@@ -48,7 +48,7 @@ pub const SPREAD_FRACTION: Real = 0.7;
 #[derive(Clone, Debug, Serialize)]
 pub struct HeldTruth {
     /// The gripper.
-    pub hand: &'static str,
+    pub hand: Hand,
     /// The nearest named part to the held cloth's centre, flat.
     pub nearest_part: String,
     /// Flat distance to it, metres.
@@ -111,7 +111,7 @@ pub fn held_truth(world: &World, hand: Hand) -> Option<HeldTruth> {
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let to = |name: &str| uv_of(name).map_or(Real::INFINITY, |s| (s - centre).norm());
     Some(HeldTruth {
-        hand: hand.name(),
+        hand,
         nearest_part,
         part_distance_m,
         shoulder_distance_m: [to("left_shoulder"), to("right_shoulder")],

@@ -8,8 +8,8 @@ use drape_bench::episodes::{
 use drape_episode::{
     BelievedHold, Episode, EpisodeParams, GraspSummary, HiddenTarget, HiddenThen, Outcome, Step,
 };
-use drape_world::WorldParams;
 use drape_world::scene::SceneParams;
+use drape_world::{Hand, WorldParams};
 use serde_json::Value;
 
 /// `value` without its wall-clock timings: the only figures a thread count
@@ -68,7 +68,7 @@ fn the_episodes_benchmark_is_the_same_on_one_thread_and_on_two() {
 fn step(hidden: Option<(&str, HiddenThen)>, grasp_target: Option<&str>) -> Step {
     Step {
         number: 1,
-        holder: "first",
+        holder: Hand::First,
         known_hold: None,
         estimate: None,
         grasp: grasp_target.map(|target| GraspSummary {
@@ -88,14 +88,14 @@ fn step(hidden: Option<(&str, HiddenThen)>, grasp_target: Option<&str>) -> Step 
     }
 }
 
-fn episode(steps: Vec<Step>, believed: &[(&'static str, &str)]) -> Episode {
+fn episode(steps: Vec<Step>, believed: &[(Hand, &str)]) -> Episode {
     Episode {
         steps,
         outcome: Outcome::Dropped,
         actions: 0,
         looks: 0,
         robot_s: 0.0,
-        holder: "first",
+        holder: Hand::First,
         believed: (believed.iter())
             .map(|&(hand, part)| BelievedHold {
                 hand,
@@ -136,7 +136,7 @@ fn the_end_belief_is_right_only_when_every_gripper_holds_the_part_believed() {
     let truth = |first: &str, second: &str| Judgement {
         success: false,
         failure: Some(Failure::NotBothShoulders),
-        held: [("first", first), ("second", second)]
+        held: [(Hand::First, first), (Hand::Second, second)]
             .map(|(hand, part)| HeldTruth {
                 hand,
                 nearest_part: part.into(),
@@ -149,7 +149,7 @@ fn the_end_belief_is_right_only_when_every_gripper_holds_the_part_believed() {
     };
     let believed = episode(
         Vec::new(),
-        &[("first", "left_shoulder"), ("second", "neck")],
+        &[(Hand::First, "left_shoulder"), (Hand::Second, "neck")],
     );
     let right = truth("left_shoulder", "neck");
     assert_eq!(belief_right(&believed, &right), Some(true));
@@ -161,7 +161,7 @@ fn the_end_belief_is_right_only_when_every_gripper_holds_the_part_believed() {
 }
 
 /// A gripper's hold `distances` (cm) from the left and right shoulder.
-fn holding(hand: &'static str, distances: [f64; 2]) -> HeldTruth {
+fn holding(hand: Hand, distances: [f64; 2]) -> HeldTruth {
     HeldTruth {
         hand,
         nearest_part: "left_shoulder".into(),
@@ -178,7 +178,7 @@ fn success_is_both_shoulders_each_within_3_cm_and_spread() {
     let span = 0.40;
     let end = |first: [f64; 2], second: [f64; 2], apart_m: f64| {
         judge_end(
-            vec![holding("first", first), holding("second", second)],
+            vec![holding(Hand::First, first), holding(Hand::Second, second)],
             Some(apart_m),
             span,
         )
@@ -201,7 +201,7 @@ fn success_is_both_shoulders_each_within_3_cm_and_spread() {
     let close = end([1.0, 40.0], [39.0, 1.0], 0.27);
     assert_eq!(close.failure, Some(Failure::NotSpread));
     // One gripper holding, or none.
-    let one = judge_end(vec![holding("first", [0.0, 40.0])], None, span);
+    let one = judge_end(vec![holding(Hand::First, [0.0, 40.0])], None, span);
     assert_eq!(one.failure, Some(Failure::NotBothHolding));
     assert_eq!(
         judge_end(Vec::new(), None, span).failure,

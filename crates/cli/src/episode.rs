@@ -38,6 +38,7 @@ use drape_geom::Point3;
 use drape_imaging::Mask;
 use drape_predict::PredictionModel;
 use drape_verify::{SpreadJudgement, Verdict};
+use drape_world::Hand;
 use image::RgbImage;
 use serde_json::{Value, json};
 
@@ -550,8 +551,8 @@ fn goal_table(check: &SpreadJudgement) -> String {
 /// cell's truth says (which the controller never read), and whether they
 /// agree (`None` when the controller believes nothing).
 pub struct GripperEnd {
-    /// `first` or `second`.
-    pub hand: &'static str,
+    /// Which gripper.
+    pub hand: Hand,
     /// The part believed held, or "nothing known".
     pub believed: String,
     /// The named part nearest the cloth the gripper holds, with its
@@ -563,7 +564,7 @@ pub struct GripperEnd {
 
 /// [`GripperEnd`] of both grippers, the first first.
 pub fn gripper_ends(episode: &Episode, judgement: &Judgement) -> [GripperEnd; 2] {
-    ["first", "second"].map(|hand| {
+    [Hand::First, Hand::Second].map(|hand| {
         let believed = (episode.believed.iter()).find(|b| b.hand == hand);
         let truth = judgement.held.iter().find(|h| h.hand == hand);
         GripperEnd {

@@ -12,7 +12,6 @@ use drape_verify::{Decision, Expectation, Verdict, verify, what_instead, what_sp
 use crate::{
     Action, BelievedHold, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary,
     GraspSummary, HiddenTarget, HiddenThen, Outcome, Step, StepData, TimedAction, Vision,
-    hand_name,
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
@@ -76,7 +75,7 @@ pub fn run_episode<R: Robot>(
         && let Some(node) = controller.known
     {
         controller.believed = vec![BelievedHold {
-            hand: hand_name(controller.holder),
+            hand: controller.holder,
             part: controller.part_name(node),
         }];
     }
@@ -92,7 +91,7 @@ pub fn run_episode<R: Robot>(
         actions: controller.actions,
         looks: controller.looks,
         robot_s,
-        holder: hand_name(controller.holder),
+        holder: controller.holder,
         believed: controller.believed,
     })
 }
@@ -152,7 +151,7 @@ impl<R: Robot> Controller<'_, R> {
         let mut round = Round {
             step: Step {
                 number: self.steps.len() + 1,
-                holder: hand_name(self.holder),
+                holder: self.holder,
                 known_hold: self.known.map(|n| HoldSpec::Node(n).to_string()),
                 estimate: None,
                 grasp: None,
@@ -441,7 +440,7 @@ impl<R: Robot> Controller<'_, R> {
         self.act(
             round,
             Action::Turn {
-                hand: hand_name(self.holder),
+                hand: self.holder,
                 angle_deg: angle.to_degrees(),
             },
             started_s,
@@ -475,7 +474,7 @@ impl<R: Robot> Controller<'_, R> {
         self.act(
             round,
             Action::Grasp {
-                hand: hand_name(free),
+                hand: free,
                 target: plan.target.to_string(),
                 caught,
             },
@@ -558,11 +557,11 @@ impl<R: Robot> Controller<'_, R> {
         }
         self.believed = vec![
             BelievedHold {
-                hand: hand_name(self.holder),
+                hand: self.holder,
                 part: first_part,
             },
             BelievedHold {
-                hand: hand_name(second),
+                hand: second,
                 part: second_part,
             },
         ];
@@ -718,13 +717,7 @@ impl<R: Robot> Controller<'_, R> {
         let free = self.holder.other();
         let started_s = self.robot.clock_s();
         self.robot.open(free).map_err(robot_error)?;
-        self.act(
-            round,
-            Action::Undo {
-                hand: hand_name(free),
-            },
-            started_s,
-        );
+        self.act(round, Action::Undo { hand: free }, started_s);
         let rejected = round
             .step
             .verdict
@@ -786,13 +779,7 @@ impl<R: Robot> Controller<'_, R> {
                 .move_gripper(self.holder, &back)
                 .map_err(robot_error)?;
         }
-        self.act(
-            round,
-            Action::Release {
-                hand: hand_name(old),
-            },
-            started_s,
-        );
+        self.act(round, Action::Release { hand: old }, started_s);
         Ok(())
     }
 }

@@ -140,14 +140,14 @@ pub enum Action {
     /// The holding gripper turned the garment about the vertical.
     Turn {
         /// Which gripper.
-        hand: &'static str,
+        hand: Hand,
         /// By how much, degrees, counter-clockwise from above.
         angle_deg: Real,
     },
     /// The free gripper approached, closed and, holding, went to the goal.
     Grasp {
         /// Which gripper.
-        hand: &'static str,
+        hand: Hand,
         /// The part aimed at ("left_shoulder", "lowest point").
         target: String,
         /// Whether it caught cloth.
@@ -156,13 +156,13 @@ pub enum Action {
     /// The grasping gripper opened again after a rejected verdict.
     Undo {
         /// Which gripper.
-        hand: &'static str,
+        hand: Hand,
     },
     /// The old holder let go; the new one brought the garment back before
     /// the cameras.
     Release {
         /// The gripper that let go.
-        hand: &'static str,
+        hand: Hand,
     },
 }
 
@@ -213,7 +213,7 @@ pub struct Step {
     /// 1-based.
     pub number: usize,
     /// The gripper the garment hung from at the start of the round.
-    pub holder: &'static str,
+    pub holder: Hand,
     /// The hold the controller knew it had made, if any.
     pub known_hold: Option<String>,
     /// The estimate, if one was made.
@@ -357,7 +357,7 @@ pub struct Episode {
     /// of its actions' (looks take none).
     pub robot_s: Real,
     /// The gripper holding the first shoulder at the end, when done.
-    pub holder: &'static str,
+    pub holder: Hand,
     /// What the controller believes each gripper holds at the end: both,
     /// as the goal check believes, when the garment ended spread; else the
     /// holder's known hold, when it has one. A benchmark scores it against
@@ -369,7 +369,7 @@ pub struct Episode {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BelievedHold {
     /// Which gripper.
-    pub hand: &'static str,
+    pub hand: Hand,
     /// The part ("left_shoulder"), or the node ("node 7") when it has no
     /// name.
     pub part: String,
@@ -387,8 +387,4 @@ pub enum EpisodeError {
     /// The style has no shoulders to bring the garment to.
     #[error("style {0} has no left_shoulder and right_shoulder to hold")]
     NoShoulders(drape_garment::Style),
-}
-
-fn hand_name(hand: Hand) -> &'static str {
-    hand.name()
 }

@@ -46,16 +46,16 @@ fn a_short_episode_in_the_cell_acts_within_its_budget_and_says_how_it_ended() {
         Outcome::BudgetSpent { .. } | Outcome::BothShoulders
     ));
     // What the steps say was done is what the cell shows.
-    let mut holds = std::collections::BTreeMap::from([("first", true), ("second", false)]);
+    let mut holds = std::collections::HashMap::from([(Hand::First, true), (Hand::Second, false)]);
     for timed in episode.steps.iter().flat_map(|s| &s.actions) {
         match &timed.action {
             Action::Grasp { hand, caught, .. } => *holds.get_mut(hand).unwrap() |= caught,
             Action::Undo { hand } | Action::Release { hand } => {
-                holds.insert(hand, false).map(drop).unwrap_or(())
+                holds.insert(*hand, false).map(drop).unwrap_or(())
             }
             Action::Turn { .. } => {}
         }
     }
-    assert_eq!(cell.holds(Hand::First), holds["first"]);
-    assert_eq!(cell.holds(Hand::Second), holds["second"]);
+    assert_eq!(cell.holds(Hand::First), holds[&Hand::First]);
+    assert_eq!(cell.holds(Hand::Second), holds[&Hand::Second]);
 }

@@ -609,14 +609,14 @@ fn both_shoulders_are_reported_once_the_goal_check_confirms_the_spread() {
             .map(|p| p.name.clone())
             .unwrap()
     };
-    let believed: Vec<(&str, &str)> = (episode.believed.iter())
+    let believed: Vec<(Hand, &str)> = (episode.believed.iter())
         .map(|b| (b.hand, b.part.as_str()))
         .collect();
     assert_eq!(
         believed,
         [
-            ("second", name(shoulder).as_str()),
-            ("first", name(other).as_str())
+            (Hand::Second, name(shoulder).as_str()),
+            (Hand::First, name(other).as_str())
         ]
     );
 }
@@ -645,6 +645,10 @@ fn a_shoulder_and_the_neck_held_are_not_reported_as_both_shoulders() {
     let check = (episode.steps.last().and_then(|s| s.goal_check.as_ref()))
         .expect("the goal check ran on the last round");
     assert_eq!(check.decision, Decision::Rejected, "{}", check.reason);
-    let first = episode.believed.iter().find(|b| b.hand == "first").unwrap();
+    let first = episode
+        .believed
+        .iter()
+        .find(|b| b.hand == Hand::First)
+        .unwrap();
     assert_eq!(first.part, "neck", "{:?}", episode.believed);
 }

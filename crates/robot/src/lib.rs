@@ -30,8 +30,9 @@
 use drape_camera::StereoRig;
 use drape_geom::{Pose, Real};
 
-/// Which gripper.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// Which gripper; `"first"` or `"second"` in files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Hand {
     /// The gripper that holds the garment first (the hold).
     First,
