@@ -152,7 +152,7 @@ impl<R: Robot> Controller<'_, R> {
             step: Step {
                 number: self.steps.len() + 1,
                 holder: self.holder,
-                known_hold: self.known.map(|n| HoldSpec::Node(n).to_string()),
+                known_hold: self.known.map(HoldSpec::Node),
                 estimate: None,
                 grasp: None,
                 verdict: None,

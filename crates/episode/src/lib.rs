@@ -65,7 +65,7 @@ mod controller;
 pub use controller::run_episode;
 
 use drape_estimate::{EstimateError, EstimateParams, Observation, StateEstimate};
-use drape_garment::GarmentModel;
+use drape_garment::{GarmentModel, HoldSpec};
 use drape_geom::Real;
 use drape_grasp::{GraspParams, GraspPlan};
 use drape_physics::spring_model::HangParams;
@@ -215,7 +215,7 @@ pub struct Step {
     /// The gripper the garment hung from at the start of the round.
     pub holder: Hand,
     /// The hold the controller knew it had made, if any.
-    pub known_hold: Option<String>,
+    pub known_hold: Option<HoldSpec>,
     /// The estimate, if one was made.
     pub estimate: Option<EstimateSummary>,
     /// The grasp planned, if any.
