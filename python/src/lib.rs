@@ -65,6 +65,11 @@ fn value_err(message: impl Into<String>) -> PyErr {
     PyValueError::new_err(message.into())
 }
 
+/// A camera's intrinsic matrix K.
+fn camera_matrix(k: &drape_camera::Intrinsics) -> Array2<f64> {
+    numpy::ndarray::arr2(&[[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
+}
+
 // ---------------------------------------------------------------------------
 // Arrays in and out.
 
@@ -558,25 +563,13 @@ impl Rig {
     /// The left camera matrix K, 3×3.
     #[getter]
     fn k_left<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let k = self.rig.left().intrinsics();
-        Array2::from_shape_vec(
-            (3, 3),
-            vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
-        )
-        .expect("3×3")
-        .into_pyarray(py)
+        camera_matrix(self.rig.left().intrinsics()).into_pyarray(py)
     }
 
     /// The right camera matrix K, 3×3.
     #[getter]
     fn k_right<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let k = self.rig.right().intrinsics();
-        Array2::from_shape_vec(
-            (3, 3),
-            vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
-        )
-        .expect("3×3")
-        .into_pyarray(py)
+        camera_matrix(self.rig.right().intrinsics()).into_pyarray(py)
     }
 
     /// The distance between the cameras' centres, metres.

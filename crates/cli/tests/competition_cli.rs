@@ -3,34 +3,14 @@
 //! grasp` on the scene itself, whichever arm holds; and a folder missing a
 //! file refused in one line naming it.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use drape_geom::{Pose, Vector3};
 use drape_io::cloth_competition::{Arm, write_observation_dir};
 
 mod common;
 
-use common::temp_dir;
-
-fn drape(args: &[&str], cache: &Path) -> (Option<i32>, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .env("DRAPE_CACHE", cache)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.code(), text)
-}
-
-fn scene() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10")
-}
-
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{drape_cached as drape, read_json, scene, temp_dir};
 
 /// The scene's look as an observation folder, the garment held by `holding`
 /// and the other arm parked aside.

@@ -1,31 +1,9 @@
 //! `drape grasp` run as a user runs it, on the committed demo scene: the
 //! grasp file, the competition's pose and the figures; and its bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
 mod common;
 
-use common::temp_dir;
-
-fn drape(args: &[&str], cache: &Path) -> (Option<i32>, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .env("DRAPE_CACHE", cache)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.code(), text)
-}
-
-fn scene() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10")
-}
-
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::{drape_cached as drape, read_json, scene, temp_dir};
 
 #[test]
 fn a_grasp_writes_its_plan_the_competitions_pose_and_figures() {

@@ -1,5 +1,6 @@
 //! Helpers of the tests that run `drape` as a user runs it.
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use tempfile::TempDir;
@@ -25,4 +26,31 @@ pub fn temp_dir(name: &str) -> TempDir {
         .prefix(&format!("drape-cli-{name}-"))
         .tempdir()
         .unwrap()
+}
+
+/// Runs `drape` with `args` and the prediction cache in `cache`: its exit
+/// code, and its stdout and stderr joined.
+#[allow(dead_code)]
+pub fn drape_cached(args: &[&str], cache: &Path) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .env("DRAPE_CACHE", cache)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code(), text)
+}
+
+/// The committed demo scene: the default pullover held at its left hem
+/// corner.
+#[allow(dead_code)]
+pub fn scene() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10")
+}
+
+/// A JSON file's value.
+#[allow(dead_code)]
+pub fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
