@@ -800,10 +800,10 @@ impl Look {
 /// rig.json, grip.json, and each camera's depth when present).
 #[pyfunction]
 fn read_scene(path: PathBuf) -> PyResult<Look> {
-    let mut look = drape_io::scene::read_look(&path).map_err(|e| drape_err("scene", e))?;
+    let mut look = drape_io::look::read_look(&path).map_err(|e| drape_err("scene", e))?;
     let size = look.images[0].dimensions();
     for (k, side) in ["left", "right"].iter().enumerate() {
-        if let Some(file) = drape_io::scene::depth_file(&path, side) {
+        if let Some(file) = drape_io::look::depth_file(&path, side) {
             let depth = drape_io::depth::read_depth(&file.display().to_string(), size)
                 .map_err(|e| drape_err("scene", e))?;
             look.depth[k] = Some(depth);
@@ -1494,7 +1494,7 @@ impl Cell {
 
     /// The ground truth now, as the scene's `truth.json` holds it.
     fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let truth = self.with(py, |c| drape_io::scene::truth_json(&c.truth()));
+        let truth = self.with(py, |c| drape_scenes::truth_json(&c.truth()));
         py_json(py, &truth)
     }
 

@@ -108,15 +108,11 @@ fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
         let (mut node_errors, mut mid_errors) = (Vec::new(), Vec::new());
         let (mut right, mut all) = (0, 0);
         for scene in &dirs {
-            let Ok(text) = std::fs::read_to_string(scene.join("truth.json")) else {
+            let Ok(truth) = drape_scenes::read_truth(&scene.join("truth.json")) else {
                 continue;
             };
-            let truth: serde_json::Value = serde_json::from_str(&text).unwrap();
-            let hold: HoldSpec = truth["held"]["spec"].as_str().unwrap().parse().unwrap();
-            let nodes =
-                drape_io::scene::read_truth_nodes(&scene.join("truth.json").display().to_string())
-                    .unwrap();
-            let look = drape_io::scene::read_look(scene).unwrap();
+            let (hold, nodes) = (truth.held, truth.nodes);
+            let look = drape_io::look::read_look(scene).unwrap();
             let known =
                 drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())
                     .unwrap();

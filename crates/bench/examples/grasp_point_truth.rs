@@ -149,7 +149,7 @@ fn main() {
             };
             let truth: serde_json::Value = serde_json::from_str(&truth).unwrap();
             let hold: HoldSpec = truth["held"]["spec"].as_str().unwrap().parse().unwrap();
-            let look = drape_io::scene::read_look(&scene).unwrap();
+            let look = drape_io::look::read_look(&scene).unwrap();
             let (set, garment) = match &shared {
                 Some(set) => (set.clone(), measured.clone()),
                 None => {

@@ -200,17 +200,12 @@ struct SceneInputs {
 
 /// Reads the inputs of a scene folder written by `write_scene`.
 fn read_scene_inputs(dir: &Path) -> Result<SceneInputs, String> {
-    let path = |name: &str| dir.join(name).display().to_string();
-    let further = drape_io::scene::further_look_dirs(dir)
-        .iter()
-        .map(|look| drape_io::scene::read_look(look).map_err(|e| e.to_string()))
-        .collect::<Result<Vec<_>, _>>()?;
+    let folder = drape_scenes::read_scene(dir).map_err(|e| e.to_string())?;
     Ok(SceneInputs {
-        further,
-        observation: drape_io::scene::read_look(dir).map_err(|e| e.to_string())?,
-        garment_known: drape_io::garment::read_garment(&path("garment.json"))
-            .map_err(|e| e.to_string())?,
-        truth_nodes: drape_io::scene::read_truth_nodes(&path("truth.json"))?,
+        further: folder.further,
+        observation: folder.look,
+        garment_known: folder.garment_known,
+        truth_nodes: folder.truth.nodes,
         scene: None,
         dir: Some(dir.to_path_buf()),
     })
@@ -241,7 +236,7 @@ fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
 fn look_is_current(dir: &Path) -> bool {
     let grip =
         |d: &Path| drape_io::pose::read_pose(&d.join("grip.json").display().to_string()).ok();
-    let (Some(first), Some(turned)) = (grip(dir), grip(&drape_io::scene::look_dir(dir, 2))) else {
+    let (Some(first), Some(turned)) = (grip(dir), grip(&drape_io::look::look_dir(dir, 2))) else {
         return false;
     };
     let turn = Rotation::from_axis_angle(&Vector3::z_axis(), LOOK_TURN_DEG.to_radians());
@@ -599,7 +594,8 @@ fn run_material(
             Some(dir)
                 if dir.join("truth.json").exists()
                     && look_is_current(dir)
-                    && drape_io::scene::read_truth_ruffle(dir) == lay.world.ruffle =>
+                    && drape_scenes::read_truth(&dir.join("truth.json"))
+                        .is_ok_and(|truth| truth.ruffle == lay.world.ruffle) =>
             {
                 read_scene_inputs(dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?
             }
@@ -613,9 +609,8 @@ fn run_material(
                     look_seed(seed, 2),
                 );
                 if let Some(dir) = &cached {
-                    drape_io::scene::write_scene(&scene, dir).map_err(|e| failed(e.to_string()))?;
-                    drape_io::scene::write_look(&look, dir, 2)
-                        .map_err(|e| failed(e.to_string()))?;
+                    drape_scenes::write_scene(&scene, dir).map_err(|e| failed(e.to_string()))?;
+                    drape_scenes::write_look(&look, dir, 2).map_err(|e| failed(e.to_string()))?;
                 }
                 SceneInputs {
                     further: vec![Observation::new(
@@ -688,9 +683,9 @@ fn run_material(
                 // `drape estimate --scene` reruns this run.
                 let with_look = run.looks > 1;
                 match (&inputs.scene, &inputs.dir) {
-                    (Some((scene, look)), _) => drape_io::scene::write_scene(scene, &dir)
+                    (Some((scene, look)), _) => drape_scenes::write_scene(scene, &dir)
                         .and_then(|_| match with_look {
-                            true => drape_io::scene::write_look(look, &dir, 2),
+                            true => drape_scenes::write_look(look, &dir, 2),
                             false => Ok(Vec::new()),
                         })
                         .map(|_| ())
@@ -1241,27 +1236,6 @@ mod tests {
     }
 
     #[test]
-    fn a_truth_file_without_nodes_says_so_in_one_line() {
-        let tmp = temp_dir("truth");
-        let dir = tmp.path();
-        let path = |name: &str| dir.join(name).display().to_string();
-        std::fs::write(
-            path("old.json"),
-            r#"{"format": "drape.truth/1", "parts": {}}"#,
-        )
-        .unwrap();
-        let why = drape_io::scene::read_truth_nodes(&path("old.json")).unwrap_err();
-        assert!(why.contains("has no nodes") && !why.contains('\n'), "{why}");
-        std::fs::write(path("bad.json"), r#"{"nodes": [[0.0, 1.0]]}"#).unwrap();
-        assert!(drape_io::scene::read_truth_nodes(&path("bad.json")).is_err());
-        std::fs::write(path("good.json"), r#"{"nodes": [[0.0, 1.0, 2.5]]}"#).unwrap();
-        assert_eq!(
-            drape_io::scene::read_truth_nodes(&path("good.json")).unwrap(),
-            vec![Point3::new(0.0, 1.0, 2.5)]
-        );
-    }
-
-    #[test]
     fn a_twin_hangs_from_its_held_node_and_its_cache_reads_back() {
         let (spec, params) = coarse_towel_cell();
         let holds = [hold("node:1"), hold("node:3")];
@@ -1332,7 +1306,7 @@ mod tests {
         let scene = make_scene(&spec, hold("node:1"), &params, 7).unwrap();
         let tmp = temp_dir("scene");
         let dir = tmp.path();
-        drape_io::scene::write_scene(&scene, &dir.join("saved")).unwrap();
+        drape_scenes::write_scene(&scene, &dir.join("saved")).unwrap();
         let read = read_scene_inputs(&dir.join("saved")).unwrap();
         assert_eq!(read.truth_nodes, scene.truth.nodes);
         let direct = observation(&scene);
@@ -1351,9 +1325,9 @@ mod tests {
         let saved = dir.join("saved");
         assert!(!look_is_current(&saved));
         let look_at = |degrees: f64| turned_look(&scene, &params.render, degrees.to_radians(), 1);
-        drape_io::scene::write_look(&look_at(LOOK_TURN_DEG + 10.0), &saved, 2).unwrap();
+        drape_scenes::write_look(&look_at(LOOK_TURN_DEG + 10.0), &saved, 2).unwrap();
         assert!(!look_is_current(&saved));
-        drape_io::scene::write_look(&look_at(LOOK_TURN_DEG), &saved, 2).unwrap();
+        drape_scenes::write_look(&look_at(LOOK_TURN_DEG), &saved, 2).unwrap();
         assert!(look_is_current(&saved));
         let read = read_scene_inputs(&saved).unwrap();
         assert_eq!(read.further.len(), 1);
@@ -1363,16 +1337,23 @@ mod tests {
         );
         // A held-out run reads only scenes laid in its ruffle, and others
         // only flat ones.
-        assert_eq!(drape_io::scene::read_truth_ruffle(&saved), None);
+        assert_eq!(
+            drape_scenes::read_truth(&saved.join("truth.json"))
+                .unwrap()
+                .ruffle,
+            None
+        );
         let mut lay = params;
         lay.world.ruffle = Some(Ruffle {
             amplitude_m: RUFFLE_AMPLITUDE_M,
             seed: 7,
         });
         let ruffled = make_scene(&spec, hold("node:1"), &lay, 7).unwrap();
-        drape_io::scene::write_scene(&ruffled, &dir.join("ruffled")).unwrap();
+        drape_scenes::write_scene(&ruffled, &dir.join("ruffled")).unwrap();
         assert_eq!(
-            drape_io::scene::read_truth_ruffle(&dir.join("ruffled")),
+            drape_scenes::read_truth(&dir.join("ruffled").join("truth.json"))
+                .unwrap()
+                .ruffle,
             lay.world.ruffle
         );
         // A failure's folder is the scene's files, and its look's only for a

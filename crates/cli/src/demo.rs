@@ -112,8 +112,8 @@ fn cell_step(args: &Args, garment: &GarmentSpec, scene_dir: &Path) -> Result<(St
     );
     let scene = make_scene(garment, args.hold, &SceneParams::default(), args.seed)?;
     crate::create_output_folder("--out", scene_dir)?;
-    drape_io::scene::write_scene(&scene, scene_dir)?;
-    drape_io::scene::remove_looks(scene_dir)?;
+    drape_scenes::write_scene(&scene, scene_dir)?;
+    drape_scenes::remove_looks(scene_dir)?;
     let summary = format!(
         "the pullover held at {} (nearest node {}), settled {}, both views rendered",
         args.hold, scene.truth.held.nearest_node, scene.hold.settle.settled
@@ -142,7 +142,7 @@ struct Vision {
 /// set (and its figure in `out/prediction`), then the estimate (in
 /// `scene/estimate`) and the grasp (in `scene/grasp`).
 fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vision> {
-    let look = drape_io::scene::read_look(scene_dir)?;
+    let look = drape_io::look::read_look(scene_dir)?;
     let measured =
         drape_io::garment::read_garment(&scene_dir.join("garment.json").display().to_string())?;
     let model = GarmentModel::build(&measured)?;

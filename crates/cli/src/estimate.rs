@@ -168,7 +168,7 @@ impl Inputs {
                 |(given, side)| {
                     given
                         .clone()
-                        .or_else(|| scene.and_then(|dir| drape_io::scene::depth_file(dir, side)))
+                        .or_else(|| scene.and_then(|dir| drape_io::look::depth_file(dir, side)))
                 },
             ),
             out: args.out.clone().unwrap_or_else(|| match scene {
@@ -226,14 +226,14 @@ fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<Pat
     let look_dirs = match (one_look, &args.scene) {
         (true, _) => Vec::new(),
         (false, _) if !args.look.is_empty() => args.look.clone(),
-        (false, Some(scene)) => drape_io::scene::further_look_dirs(scene),
+        (false, Some(scene)) => drape_io::look::further_look_dirs(scene),
         (false, None) => Vec::new(),
     };
     let further = look_dirs
         .iter()
         .enumerate()
         .map(|(k, dir)| {
-            drape_io::scene::read_look(dir)
+            drape_io::look::read_look(dir)
                 .with_context(|| format!("look {} ({})", k + 2, dir.display()))
         })
         .collect::<Result<Vec<_>>>()?;

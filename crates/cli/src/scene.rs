@@ -155,12 +155,12 @@ pub fn run(args: Args) -> Result<String> {
     // Written whole: looks, an estimate or a grasp of an earlier scene in
     // this folder would be read as this one's, so they go.
     let stage = crate::output::Staged::begin("--out", &args.out)?;
-    drape_io::scene::write_scene(&scene, stage.path())?;
+    drape_scenes::write_scene(&scene, stage.path())?;
     for (k, turn) in args.turn.iter().enumerate() {
         let number = k + 2;
         let seed = look_seed(args.seed, number);
         let look = turned_look(&scene, &params.render, turn.to_radians(), seed);
-        drape_io::scene::write_look(&look, stage.path(), number)?;
+        drape_scenes::write_look(&look, stage.path(), number)?;
     }
     stage.commit(crate::output::scene_file)?;
     let settle = &scene.hold.settle;

@@ -52,7 +52,7 @@ fn looks_of(material: &Path) -> Vec<(String, Vec<Observation>)> {
     scenes
         .into_iter()
         .map(|dir| {
-            let look = |d: &Path| drape_io::scene::read_look(d).unwrap();
+            let look = |d: &Path| drape_io::look::read_look(d).unwrap();
             let name = dir
                 .file_name()
                 .unwrap()

@@ -149,14 +149,14 @@ fn a_scene_folder_of_the_old_layout_is_a_look_without_depth() {
         std::fs::copy(data.join(file), dir.path().join(file)).unwrap();
     }
     // No depth at all: a look without depth.
-    let look = drape_io::scene::read_look(dir.path()).unwrap();
+    let look = drape_io::look::read_look(dir.path()).unwrap();
     assert!(look.depth.iter().all(Option::is_none));
     // A camera's depth map beside the images is read.
     let (w, h) = look.images[0].dimensions();
     let plane = DepthImage::from_pixel(w, h, Luma([2.0]));
     let left = dir.path().join("depth_left.png").display().to_string();
     write_depth_png(&left, &plane).unwrap();
-    let look = drape_io::scene::read_look(dir.path()).unwrap();
+    let look = drape_io::look::read_look(dir.path()).unwrap();
     let read = look.depth[0].as_ref().unwrap();
     assert!(read.iter().all(|z| (z - 2.0).abs() < 1e-6));
     assert!(look.depth[1].is_none());
@@ -165,14 +165,14 @@ fn a_scene_folder_of_the_old_layout_is_a_look_without_depth() {
     image::GrayImage::new(w, h)
         .save(dir.path().join("mask_left.png"))
         .unwrap();
-    assert!(drape_io::scene::is_old_layout(dir.path()));
-    let look = drape_io::scene::read_look(dir.path()).unwrap();
+    assert!(drape_io::look::is_old_layout(dir.path()));
+    let look = drape_io::look::read_look(dir.path()).unwrap();
     assert!(look.depth.iter().all(Option::is_none));
     // A wrong depth map in a scene folder is refused, naming it.
     std::fs::remove_file(dir.path().join("mask_left.png")).unwrap();
     let small = DepthImage::from_pixel(10, 10, Luma([2.0]));
     write_depth_png(&left, &small).unwrap();
-    let Err(e) = drape_io::scene::read_look(dir.path()) else {
+    let Err(e) = drape_io::look::read_look(dir.path()) else {
         panic!("a 10×10 depth map was read")
     };
     assert!(e.to_string().contains("depth_left.png"), "{e}");

@@ -45,7 +45,7 @@ fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() 
         let grey = RgbImage::from_pixel(pngs[0].width(), pngs[0].height(), Rgb([90, 90, 90]));
         grey.save(dir.join(format!("{side}.jpg"))).unwrap();
     }
-    let look = drape_io::scene::read_look(dir).unwrap();
+    let look = drape_io::look::read_look(dir).unwrap();
     assert!(
         look.images
             .iter()
@@ -54,7 +54,7 @@ fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() 
     for (side, png) in ["left", "right"].iter().zip(&pngs) {
         write_png(&s(&dir.join(format!("{side}.png"))), png).unwrap();
     }
-    let look = drape_io::scene::read_look(dir).unwrap();
+    let look = drape_io::look::read_look(dir).unwrap();
     assert_eq!(look.images, pngs);
 }
 

@@ -45,7 +45,7 @@ pub fn read_scene(dir: &Path, seed: u64) -> Result<SavedScene, String> {
         .as_str()
         .ok_or("truth.json names no hold")?
         .parse()?;
-    let mut look = drape_io::scene::read_look(dir).map_err(|e| e.to_string())?;
+    let mut look = drape_io::look::read_look(dir).map_err(|e| e.to_string())?;
     for (c, side) in ["left", "right"].into_iter().enumerate() {
         let exact = ["truth_depth", "depth"]
             .iter()

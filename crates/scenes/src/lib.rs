@@ -1,31 +1,35 @@
-//! Scene folders, as `drape scene` writes them: `left.png`, `right.png`,
-//! `depth_left.png`, `depth_right.png` (each camera's sensor depth, as a
-//! depth camera's driver saves it: 16-bit, millimetres along the optical
-//! axis, 0 = no reading; see [`crate::depth`]), `rig.json` (`drape.rig/1`),
-//! `grip.json` (`drape.pose/1`), `garment.json` (`drape.garment/1`, the
-//! sizes as measured), and the truth, for benchmarks and tests only:
-//! `truth.json` (`drape.truth/1`), `truth_mask_*.png` (the renderer's exact
-//! garment masks) and `truth_depth_*.png` (its exact depth, in the depth
-//! maps' layout). A further look ([`drape_world::scene::turned_look`]) is a
-//! folder `look_2`, `look_3`, … inside the scene's, holding its own
-//! `left.png`, `right.png`, depth maps, `rig.json` and `grip.json` (and the
-//! truth's images).
+//! Scene folders: what the simulated cell saw at a hold, and its ground
+//! truth, as `drape scene` writes them and the benchmarks read them.
 //!
-//! Before the sensor depth, drape wrote the exact depth and masks as
-//! `depth_*.png` and `mask_*.png`. A folder in that layout (a `mask_left.png`
-//! or `mask_right.png`, and no `truth_depth_*.png`) is read as a look
-//! without depth: its `depth_*.png` is the renderer's truth, which no camera
-//! gives ([`is_old_layout`]).
+//! A scene folder is a look folder ([`drape_io::look`]: `left.png`,
+//! `right.png`, each camera's sensor depth `depth_left.png`,
+//! `depth_right.png`, `rig.json`, `grip.json`) with `garment.json`
+//! (`drape.garment/1`, the sizes as measured) and the truth, for benchmarks
+//! and tests only: `truth.json` (`drape.truth/1`, [`truth_json`]),
+//! `truth_mask_*.png` (the renderer's exact garment masks) and
+//! `truth_depth_*.png` (its exact depth, in the depth maps' layout). A
+//! further look ([`drape_world::scene::turned_look`]) is a look folder
+//! `look_2`, `look_3`, … inside the scene's ([`drape_io::look::look_dir`]),
+//! with the truth's images too.
+//!
+//! This crate sits beside the cell, so that `io`, which a robot program
+//! needs to read a rig or a look, does not compile the simulated cell.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use drape_camera::StereoRig;
-use drape_estimate::Observation;
-use drape_geom::{Pose, Vector3};
+use drape_garment::{GarmentSpec, HoldSpec};
+use drape_geom::{Point3, Pose, Vector3};
+use drape_io::depth::DepthFileError;
+use drape_io::file_error::FileError;
+use drape_io::look::{LookFileError, further_look_dirs, look_dir, read_look};
+use drape_io::rig::RigFileError;
+use drape_robot::Observation;
+use drape_world::Ruffle;
 use drape_world::render::View;
 use drape_world::scene::{Look, Scene, SceneTruth, SurfaceTruth};
 
-/// Why a scene folder could not be written.
+/// Why a scene folder could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneFileError {
     /// The folder or a file could not be written.
@@ -44,9 +48,44 @@ pub enum SceneFileError {
         /// The cause.
         source: image::ImageError,
     },
-    /// A rig, pose or garment file could not be written.
-    #[error("{0}")]
-    File(String),
+    /// The garment or the truth file cannot be written or read.
+    #[error(transparent)]
+    File(Box<FileError>),
+    /// The rig or the grip cannot be written.
+    #[error(transparent)]
+    Rig(Box<RigFileError>),
+    /// A depth map cannot be written.
+    #[error(transparent)]
+    Depth(Box<DepthFileError>),
+    /// A look of the folder cannot be read.
+    #[error(transparent)]
+    Look(Box<LookFileError>),
+}
+
+// The causes are boxed: a folder's error is rare, and a small `Result`
+// keeps every call that writes a file cheap.
+impl From<FileError> for SceneFileError {
+    fn from(e: FileError) -> Self {
+        Self::File(Box::new(e))
+    }
+}
+
+impl From<RigFileError> for SceneFileError {
+    fn from(e: RigFileError) -> Self {
+        Self::Rig(Box::new(e))
+    }
+}
+
+impl From<DepthFileError> for SceneFileError {
+    fn from(e: DepthFileError) -> Self {
+        Self::Depth(Box::new(e))
+    }
+}
+
+impl From<LookFileError> for SceneFileError {
+    fn from(e: LookFileError) -> Self {
+        Self::Look(Box::new(e))
+    }
 }
 
 /// Writes the scene folder: `left.png`, `right.png`, the sensor depth
@@ -59,9 +98,8 @@ pub enum SceneFileError {
 pub fn write_scene(scene: &Scene, dir: &Path) -> Result<Vec<String>, SceneFileError> {
     let mut written = write_look_files(&scene.views, &scene.rig, &scene.world_from_grip, dir)?;
     let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
-    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
     let p = path_of("garment.json");
-    crate::garment::write_garment(&p, &scene.garment_known).map_err(|e| file(&e))?;
+    drape_io::garment::write_garment(&p, &scene.garment_known)?;
     written.push(p);
     let p = path_of("truth.json");
     let text =
@@ -122,11 +160,6 @@ pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
     })
 }
 
-/// The folder of a scene's look `number` (2 for the first further look).
-pub fn look_dir(scene_dir: &Path, number: usize) -> PathBuf {
-    scene_dir.join(format!("look_{number}"))
-}
-
 /// Writes a further look as look `number` of the scene folder `scene_dir`
 /// (see [`look_dir`]). Returns the paths written.
 pub fn write_look(
@@ -140,15 +173,6 @@ pub fn write_look(
         &look.world_from_grip,
         &look_dir(scene_dir, number),
     )
-}
-
-/// The further looks' folders of a scene folder, `look_2` on while they
-/// exist.
-pub fn further_look_dirs(scene_dir: &Path) -> Vec<PathBuf> {
-    (2..)
-        .map(|n| look_dir(scene_dir, n))
-        .take_while(|dir| dir.is_dir())
-        .collect()
 }
 
 /// Removes every further look's folder (`look_<n>`) of a scene folder, so
@@ -178,68 +202,6 @@ pub fn remove_looks(scene_dir: &Path) -> Result<(), SceneFileError> {
     Ok(())
 }
 
-/// Reads the look in `dir` (`left.png`, `right.png`, or `left.jpg`,
-/// `right.jpg` where there is no PNG, as camera drivers save them;
-/// `rig.json` in any rig format, sized by the left image when it says no
-/// size; `grip.json`; and each camera's depth map when there is one,
-/// [`depth_file`]) as the vision module sees it.
-pub fn read_look(dir: &Path) -> Result<Observation, SceneFileError> {
-    let path = |name: &str| dir.join(name).display().to_string();
-    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
-    let image = |side: &str| {
-        let png = format!("{side}.png");
-        let jpg = format!("{side}.jpg");
-        let name = match !dir.join(&png).exists() && dir.join(&jpg).exists() {
-            true => jpg,
-            false => png,
-        };
-        crate::image::read_rgb_image(&path(&name)).map_err(|e| file(&e))
-    };
-    let images = [image("left")?, image("right")?];
-    let options = crate::rig::RigReadOptions {
-        image_size: Some((images[0].width(), images[0].height())),
-        ..Default::default()
-    };
-    let rig = crate::rig::read_rig(&path("rig.json"), &options)
-        .map_err(|e| file(&e))?
-        .rig;
-    let world_from_grip = crate::pose::read_pose(&path("grip.json")).map_err(|e| file(&e))?;
-    let mut look = Observation::new(images, rig, world_from_grip);
-    for (k, side) in ["left", "right"].into_iter().enumerate() {
-        let size = look.images[k].dimensions();
-        look.depth[k] = depth_file(dir, side)
-            .map(|p| crate::depth::read_depth(&p.display().to_string(), size))
-            .transpose()
-            .map_err(|e| file(&e))?;
-    }
-    Ok(look)
-}
-
-/// The sensor depth map of camera `side` (`"left"`, `"right"`) in the look
-/// folder `dir`: `depth_<side>.png`, else `depth_<side>.tiff` or `.tif`;
-/// `None` when there is none, or when the folder is of the old layout
-/// ([`is_old_layout`]), whose `depth_*.png` is the truth.
-pub fn depth_file(dir: &Path, side: &str) -> Option<PathBuf> {
-    if is_old_layout(dir) {
-        return None;
-    }
-    ["png", "tiff", "tif"]
-        .iter()
-        .map(|ext| dir.join(format!("depth_{side}.{ext}")))
-        .find(|p| p.is_file())
-}
-
-/// Whether the look folder `dir` was written by a drape from before the
-/// sensor depth, which named the renderer's exact masks and depth
-/// `mask_*.png` and `depth_*.png`: it holds a `mask_left.png` or
-/// `mask_right.png` and no `truth_depth_left.png`. No camera driver writes
-/// masks beside its images, and drape now writes the truth as
-/// `truth_*.png`.
-pub fn is_old_layout(dir: &Path) -> bool {
-    let has = |name: &str| dir.join(name).is_file();
-    (has("mask_left.png") || has("mask_right.png")) && !has("truth_depth_left.png")
-}
-
 /// The files every look has: the views (their images, sensor depth and
 /// truth), the rig and the grip.
 fn write_look_files(
@@ -249,11 +211,10 @@ fn write_look_files(
     dir: &Path,
 ) -> Result<Vec<String>, SceneFileError> {
     let path_of = |name: &str| dir.join(name).to_string_lossy().into_owned();
-    crate::file_error::create_folder(dir).map_err(|source| SceneFileError::Io {
+    drape_io::file_error::create_folder(dir).map_err(|source| SceneFileError::Io {
         path: dir.to_string_lossy().into_owned(),
         source,
     })?;
-    let file = |e: &dyn std::fmt::Display| SceneFileError::File(e.to_string());
     let mut written = Vec::new();
     for (view, side) in views.iter().zip(["left", "right"]) {
         let (w, h) = (view.width as u32, view.height as u32);
@@ -288,7 +249,7 @@ fn write_look_files(
         remove_if_there(&dir.join(format!("mask_{side}.png")))?;
         if let Some(sensor) = &view.sensor_depth {
             let p = path_of(&format!("depth_{side}.png"));
-            crate::depth::write_depth_png(&p, &sensor.depth).map_err(|e| file(&e))?;
+            drape_io::depth::write_depth_png(&p, &sensor.depth)?;
             written.push(p);
         }
         let p = path_of(&format!("truth_mask_{side}.png"));
@@ -299,10 +260,10 @@ fn write_look_files(
         written.push(p);
     }
     let p = path_of("rig.json");
-    crate::rig::write_rig(&p, rig, true).map_err(|e| file(&e))?;
+    drape_io::rig::write_rig(&p, rig, true)?;
     written.push(p);
     let p = path_of("grip.json");
-    crate::pose::write_pose(&p, world_from_grip).map_err(|e| file(&e))?;
+    drape_io::pose::write_pose(&p, world_from_grip)?;
     written.push(p);
     Ok(written)
 }
@@ -317,51 +278,107 @@ fn remove_if_there(path: &Path) -> Result<(), SceneFileError> {
     }
 }
 
-/// The coarse nodes' world positions a `truth.json` records (node 1 first),
-/// for measuring a predicted shape against the cloth.
-pub fn read_truth_nodes(path: &str) -> Result<Vec<drape_geom::Point3>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-    let truth: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
-    let Some(nodes) = truth.get("nodes") else {
-        return Err(format!(
-            "{path} has no nodes (written by an older drape): delete its folder to simulate it again"
-        ));
-    };
-    let point = |p: &serde_json::Value| match p.as_array()?.as_slice() {
-        [x, y, z] => Some(drape_geom::Point3::new(
-            x.as_f64()?,
-            y.as_f64()?,
-            z.as_f64()?,
-        )),
-        _ => None,
-    };
-    nodes
-        .as_array()
-        .and_then(|ps| ps.iter().map(point).collect())
-        .ok_or_else(|| format!("{path}: nodes are not [[x, y, z], ...]"))
+/// What the benchmarks read back of a scene's `truth.json`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TruthRecord {
+    /// The hold the first gripper made.
+    pub held: HoldSpec,
+    /// The coarse nodes' world positions (node 1 first), for measuring a
+    /// predicted shape against the cloth.
+    pub nodes: Vec<Point3>,
+    /// The ruffle the garment lay in before its hold (`None`: flat).
+    pub ruffle: Option<Ruffle>,
 }
 
-/// The ruffle the garment of the scene folder `dir` lay in before its hold,
-/// as its `truth.json` records it (`None` for a flat lay, or no readable
-/// truth).
-pub fn read_truth_ruffle(dir: &Path) -> Option<drape_world::Ruffle> {
-    let text = std::fs::read_to_string(dir.join("truth.json")).ok()?;
-    let truth: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let ruffle = truth.get("ruffle")?;
-    Some(drape_world::Ruffle {
-        amplitude_m: ruffle.get("amplitude_m")?.as_f64()?,
-        seed: ruffle.get("seed")?.as_u64()?,
+/// Reads the truth file `path` (`drape.truth/1`).
+pub fn read_truth(path: &Path) -> Result<TruthRecord, SceneFileError> {
+    let name = path.display().to_string();
+    let field = |field: &str, reason: &str| FileError::Field {
+        path: name.clone(),
+        field: field.into(),
+        reason: reason.into(),
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let truth: serde_json::Value = serde_json::from_str(&text).map_err(|e| FileError::Syntax {
+        path: name.clone(),
+        reason: e.to_string(),
+    })?;
+    let held = truth["held"]["spec"]
+        .as_str()
+        .and_then(|s| s.parse::<HoldSpec>().ok())
+        .ok_or_else(|| field("held.spec", "not a hold (node:N, mid:N-M or uv:U,V)"))?;
+    let Some(nodes) = truth.get("nodes") else {
+        return Err(field(
+            "nodes",
+            "missing (written by an older drape): delete its folder to simulate it again",
+        )
+        .into());
+    };
+    let point = |p: &serde_json::Value| match p.as_array()?.as_slice() {
+        [x, y, z] => Some(Point3::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
+        _ => None,
+    };
+    let nodes = nodes
+        .as_array()
+        .and_then(|ps| ps.iter().map(point).collect())
+        .ok_or_else(|| field("nodes", "not [[x, y, z], ...]"))?;
+    let ruffle = match &truth["ruffle"] {
+        serde_json::Value::Null => None,
+        r => Some(Ruffle {
+            amplitude_m: r["amplitude_m"]
+                .as_f64()
+                .ok_or_else(|| field("ruffle.amplitude_m", "not a number"))?,
+            seed: r["seed"]
+                .as_u64()
+                .ok_or_else(|| field("ruffle.seed", "not a whole number"))?,
+        }),
+    };
+    Ok(TruthRecord {
+        held,
+        nodes,
+        ruffle,
+    })
+}
+
+/// A scene folder as the benchmarks read it back.
+#[derive(Clone, Debug)]
+pub struct SceneFolder {
+    /// The first look.
+    pub look: Observation,
+    /// The further looks, `look_2` on.
+    pub further: Vec<Observation>,
+    /// The garment as measured (`garment.json`).
+    pub garment_known: GarmentSpec,
+    /// The truth (`truth.json`).
+    pub truth: TruthRecord,
+}
+
+/// Reads the scene folder `dir`, as [`write_scene`] and [`write_look`]
+/// wrote it.
+pub fn read_scene(dir: &Path) -> Result<SceneFolder, SceneFileError> {
+    let further = further_look_dirs(dir)
+        .iter()
+        .map(|look| read_look(look))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(SceneFolder {
+        look: read_look(dir)?,
+        further,
+        garment_known: drape_io::garment::read_garment(
+            &dir.join("garment.json").display().to_string(),
+        )?,
+        truth: read_truth(&dir.join("truth.json"))?,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use drape_garment::HoldSpec;
     use drape_geom::{NodeId, Point3};
     use drape_world::scene::{HeldTruth, PartTruth, SurfaceTruth};
-    use drape_world::{Build, Panel, Ruffle};
+    use drape_world::{Build, Panel};
 
     #[test]
     fn the_truth_file_holds_the_held_point_parts_nodes_and_ruffle() {
@@ -426,5 +443,49 @@ mod tests {
             ..truth
         });
         assert!(flat["ruffle"].is_null());
+    }
+
+    #[test]
+    fn the_truth_reads_back_as_written_and_an_old_one_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("truth.json");
+        let mut json = serde_json::json!({
+            "format": "drape.truth/1",
+            "held": {"spec": "mid:1-2"},
+            "nodes": [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            "ruffle": {"amplitude_m": 0.02, "seed": 4},
+        });
+        std::fs::write(&path, json.to_string()).unwrap();
+        let truth = read_truth(&path).unwrap();
+        assert_eq!(truth.held, "mid:1-2".parse().unwrap());
+        assert_eq!(
+            truth.nodes,
+            [Point3::new(1.0, 2.0, 3.0), Point3::new(4.0, 5.0, 6.0)]
+        );
+        assert_eq!(
+            truth.ruffle,
+            Some(Ruffle {
+                amplitude_m: 0.02,
+                seed: 4
+            })
+        );
+        json["ruffle"] = serde_json::Value::Null;
+        std::fs::write(&path, json.to_string()).unwrap();
+        assert_eq!(read_truth(&path).unwrap().ruffle, None);
+        json.as_object_mut().unwrap().remove("nodes");
+        std::fs::write(&path, json.to_string()).unwrap();
+        let Err(SceneFileError::File(e)) = read_truth(&path) else {
+            panic!("a truth without nodes is refused")
+        };
+        let FileError::Field { field, .. } = *e else {
+            panic!("a missing field, not {e}")
+        };
+        assert_eq!(field, "nodes");
+        let why = read_truth(&path).unwrap_err().to_string();
+        assert!(why.contains("older drape") && !why.contains('\n'), "{why}");
+        json["nodes"] = serde_json::json!([[1.0, 2.0]]);
+        std::fs::write(&path, json.to_string()).unwrap();
+        assert!(read_truth(&path).is_err());
+        assert!(read_truth(&dir.path().join("none.json")).is_err());
     }
 }
