@@ -1,13 +1,13 @@
 //! The loop itself (see the crate docs).
 
 use drape_estimate::{Estimator, Observation, PointKind, StateEstimate};
-use drape_garment::{HoldSpec, NodeId};
+use drape_garment::{GarmentModel, HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_grasp::{GraspError, GraspPlan, plan_grasp};
 use drape_predict::PredictionSet;
 use drape_robot::{Hand, Robot};
 use drape_verify::held::CONFUSIONS;
-use drape_verify::{Decision, Expectation, Verdict, verify, what_instead, what_spread};
+use drape_verify::{Decision, Expectation, verify, what_instead, what_spread};
 
 use crate::{
     Action, BelievedHold, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary,
@@ -134,13 +134,129 @@ struct Controller<'a, R: Robot> {
 /// What one round saw and did, built up as it goes.
 struct Round {
     step: Step,
+    /// The looks the estimate used, newest first.
     looks: Vec<Observation>,
-    estimate: Option<StateEstimate>,
-    /// The states the estimate matched.
-    set: Option<PredictionSet>,
-    plan: Option<GraspPlan>,
-    verify_look: Option<Observation>,
-    expected: Option<Expectation>,
+    stage: Stage,
+}
+
+/// How far a round got. Each stage keeps what the ones before it found, so
+/// what a round recorded is what it reached, on whichever path it ended.
+#[expect(
+    clippy::large_enum_variant,
+    reason = "one per round, moved from stage to stage and never stored in bulk"
+)]
+enum Stage {
+    /// No states to match (every one struck out at this hold).
+    Started,
+    /// The round's states (`set`), which the looks could not be matched
+    /// with.
+    Matching { set: PredictionSet },
+    /// The looks matched the round's states.
+    Estimated {
+        set: PredictionSet,
+        estimate: StateEstimate,
+    },
+    /// A grasp planned on the estimate.
+    Planned {
+        set: PredictionSet,
+        estimate: StateEstimate,
+        plan: GraspPlan,
+    },
+    /// The grasp made, and the look after it compared with what the
+    /// estimate expected (`None`: the model could not be held there).
+    Verified {
+        set: PredictionSet,
+        estimate: StateEstimate,
+        plan: GraspPlan,
+        look: Observation,
+        expected: Option<Expectation>,
+    },
+}
+
+impl Stage {
+    /// The round's states and estimate, when it got that far.
+    fn estimated(&self) -> Option<(&PredictionSet, &StateEstimate)> {
+        match self {
+            Stage::Started | Stage::Matching { .. } => None,
+            Stage::Estimated { set, estimate }
+            | Stage::Planned { set, estimate, .. }
+            | Stage::Verified { set, estimate, .. } => Some((set, estimate)),
+        }
+    }
+
+    /// What a recorder sees of the stage reached.
+    fn data<'a>(&'a self, looks: &'a [Observation], model: &'a GarmentModel) -> StepData<'a> {
+        let (set, estimate, plan, verify_look, expected) = match self {
+            Stage::Started => (None, None, None, None, None),
+            Stage::Matching { set } => (Some(set), None, None, None, None),
+            Stage::Estimated { set, estimate } => (Some(set), Some(estimate), None, None, None),
+            Stage::Planned {
+                set,
+                estimate,
+                plan,
+            } => (Some(set), Some(estimate), Some(plan), None, None),
+            Stage::Verified {
+                set,
+                estimate,
+                plan,
+                look,
+                expected,
+            } => (
+                Some(set),
+                Some(estimate),
+                Some(plan),
+                Some(look),
+                expected.as_ref(),
+            ),
+        };
+        StepData {
+            looks,
+            estimate,
+            set,
+            model,
+            plan,
+            verify_look,
+            expected,
+        }
+    }
+
+    /// The matching stage, with the estimate it came to.
+    fn estimated_as(self, estimate: StateEstimate) -> Stage {
+        match self {
+            Stage::Matching { set } => Stage::Estimated { set, estimate },
+            _ => unreachable!("an estimate is made on the round's states"),
+        }
+    }
+
+    /// The estimated stage, planned.
+    fn planned(self, plan: GraspPlan) -> Stage {
+        match self {
+            Stage::Estimated { set, estimate } => Stage::Planned {
+                set,
+                estimate,
+                plan,
+            },
+            _ => unreachable!("a plan is made on an estimate"),
+        }
+    }
+
+    /// The planned stage, verified on `look`.
+    fn verified(self, look: Observation, expected: Option<Expectation>) -> Stage {
+        match self {
+            Stage::Planned {
+                set,
+                estimate,
+                plan,
+            } => Stage::Verified {
+                set,
+                estimate,
+                plan,
+                look,
+                expected,
+            },
+            _ => unreachable!("a grasp is verified after it is planned"),
+        }
+    }
 }
 
 impl<R: Robot> Controller<'_, R> {
@@ -162,49 +278,59 @@ impl<R: Robot> Controller<'_, R> {
                 why: String::new(),
             },
             looks: Vec::new(),
-            estimate: None,
-            set: None,
-            plan: None,
-            verify_look: None,
-            expected: None,
+            stage: Stage::Started,
         };
         let outcome = self.play(&mut round)?;
-        let data = StepData {
-            looks: &round.looks,
-            estimate: round.estimate.as_ref(),
-            set: round.set.as_ref(),
-            model: &self.vision.model,
-            plan: round.plan.as_ref(),
-            verify_look: round.verify_look.as_ref(),
-            expected: round.expected.as_ref(),
-        };
-        on_step(&round.step, &data);
+        on_step(
+            &round.step,
+            &round.stage.data(&round.looks, &self.vision.model),
+        );
         self.steps.push(round.step);
         Ok(outcome)
     }
 
     /// The round's work; `Some` when the episode is over.
     fn play(&mut self, round: &mut Round) -> Result<Option<Outcome>, EpisodeError> {
-        let Some(estimate) = self.look_and_estimate(round)? else {
+        if !self.look_and_estimate(round)? {
+            return Ok(None);
+        }
+        let Some((set, estimate)) = round.stage.estimated() else {
             return Ok(None);
         };
-        let set = self.set_for_round();
-        let plan = match plan_grasp(
-            &round.looks[0],
-            &estimate,
-            &set,
-            &self.vision.model,
-            &self.vision.grasp,
-        ) {
+        let v = &self.vision;
+        let plan = match plan_grasp(&round.looks[0], estimate, set, &v.model, &v.grasp) {
             Ok(plan) => plan,
-            Err(GraspError::TargetHidden { part, .. }) if self.known.is_none() => {
-                // Sought from other sides, up to a bound; then the other
-                // shoulder or the lowest point instead.
-                round.estimate = Some(estimate);
+            Err(e) => return self.no_plan(&mut round.step, e),
+        };
+        round.step.grasp = Some(summary_of(&plan));
+        let shoulder = self.shoulder_of(&plan.target);
+        round.stage = std::mem::replace(&mut round.stage, Stage::Started).planned(plan);
+        if let Some(node) = self.known
+            && shoulder.is_none()
+            && round.looks.len() == 1
+        {
+            // Holding a shoulder, the lowest point would give it up: look
+            // from another side for the other shoulder first.
+            round.step.why = "the other shoulder is not graspable from here".into();
+            return self.turn_at_known(&mut round.step, node);
+        }
+        if self.budget_spent().is_some() {
+            round.step.why = "the budget was spent before the grasp".into();
+            return Ok(None);
+        }
+        self.grasp_and_verify(round, shoulder)
+    }
+
+    /// What a round does when no grasp could be planned: for a target the
+    /// plan found hidden, turns to show it, up to a bound, then gives it up
+    /// at this hold for the other shoulder or the lowest point.
+    fn no_plan(&mut self, step: &mut Step, e: GraspError) -> Result<Option<Outcome>, EpisodeError> {
+        match (e, self.known) {
+            (GraspError::TargetHidden { part, .. }, None) => {
                 self.hidden_turns += 1;
                 if self.hidden_turns > self.params.max_hidden_turns {
                     self.hidden_turns = 0;
-                    round.step.hidden = Some(HiddenTarget {
+                    step.hidden = Some(HiddenTarget {
                         part: part.clone(),
                         then: HiddenThen::GivenUp,
                     });
@@ -213,62 +339,38 @@ impl<R: Robot> Controller<'_, R> {
                         Some(other) => format!("the {other} or the lowest point"),
                         None => "the lowest point".into(),
                     };
-                    round.step.why = format!(
+                    step.why = format!(
                         "the {part} stayed hidden through {} turns: taking {instead} instead",
                         self.params.max_hidden_turns
                     );
                     return Ok(None);
                 }
-                round.step.why = format!(
+                step.why = format!(
                     "the {part} is hidden: turning to show it ({} of {} turns)",
                     self.hidden_turns, self.params.max_hidden_turns
                 );
-                round.step.hidden = Some(HiddenTarget {
+                step.hidden = Some(HiddenTarget {
                     part,
                     then: HiddenThen::Turned {
                         turn: self.hidden_turns,
                     },
                 });
-                return self.turn(round).map(|_| None);
+                self.turn(step).map(|_| None)
             }
-            Err(e) => {
-                round.step.why = format!("no grasp: {e}");
-                round.estimate = Some(estimate);
-                if let (Some(node), GraspError::TargetHidden { part, .. }) = (self.known, &e) {
-                    round.step.hidden = Some(HiddenTarget {
-                        part: part.clone(),
+            (e, known) => {
+                step.why = format!("no grasp: {e}");
+                if let (Some(node), GraspError::TargetHidden { part, .. }) = (known, e) {
+                    step.hidden = Some(HiddenTarget {
+                        part,
                         then: HiddenThen::TurnedAtKnown,
                     });
                     // Holding a shoulder, the other one hidden: the turns
                     // of a known hold, doubted after as many.
-                    return self.turn_at_known(round, node);
+                    return self.turn_at_known(step, node);
                 }
-                return self.turn(round).map(|_| None);
+                self.turn(step).map(|_| None)
             }
-        };
-        round.step.grasp = Some(summary_of(&plan));
-        let shoulder = self.shoulder_of(&plan.target);
-        if let Some(node) = self.known
-            && shoulder.is_none()
-            && round.looks.len() == 1
-        {
-            round.estimate = Some(estimate);
-            round.plan = Some(plan);
-            // Holding a shoulder, the lowest point would give it up: look
-            // from another side for the other shoulder first.
-            round.step.why = "the other shoulder is not graspable from here".into();
-            return self.turn_at_known(round, node);
         }
-        if self.budget_spent().is_some() {
-            round.step.why = "the budget was spent before the grasp".into();
-            round.estimate = Some(estimate);
-            round.plan = Some(plan);
-            return Ok(None);
-        }
-        let outcome = self.grasp_and_verify(round, &estimate, &set, &plan, shoulder)?;
-        round.estimate = Some(estimate);
-        round.plan = Some(plan);
-        Ok(outcome)
     }
 
     /// A turn at the known hold `node` for a view of the other shoulder,
@@ -276,12 +378,12 @@ impl<R: Robot> Controller<'_, R> {
     /// doubted and estimated again.
     fn turn_at_known(
         &mut self,
-        round: &mut Round,
+        step: &mut Step,
         node: NodeId,
     ) -> Result<Option<Outcome>, EpisodeError> {
         if self.turns_at_known >= self.params.max_turns_at_known {
             // Seen from three sides, the other shoulder never showed.
-            round.step.why = format!(
+            step.why = format!(
                 "the other shoulder never showed at the known hold {}: estimating the hold again",
                 HoldSpec::Node(node)
             );
@@ -290,7 +392,7 @@ impl<R: Robot> Controller<'_, R> {
             return Ok(None);
         }
         self.turns_at_known += 1;
-        self.turn(round).map(|_| None)
+        self.turn(step).map(|_| None)
     }
 
     /// The prediction set this round matches: the known hold's states, or
@@ -323,11 +425,9 @@ impl<R: Robot> Controller<'_, R> {
             .collect()
     }
 
-    /// Looks, estimates, and looks again after a turn while unsure.
-    fn look_and_estimate(
-        &mut self,
-        round: &mut Round,
-    ) -> Result<Option<StateEstimate>, EpisodeError> {
+    /// Looks, estimates, and looks again after a turn while unsure; whether
+    /// the round goes on to plan a grasp on the estimate it kept.
+    fn look_and_estimate(&mut self, round: &mut Round) -> Result<bool, EpisodeError> {
         let mut params = drape_estimate::EstimateParams {
             targets: Some(self.targets()),
             ..self.vision.estimate.clone()
@@ -350,9 +450,9 @@ impl<R: Robot> Controller<'_, R> {
             self.rejected.clear();
             self.unsure.clear();
             round.step.why = "every state was rejected at this hold; starting afresh".into();
-            return Ok(None);
+            return Ok(false);
         }
-        round.set = Some(set.clone());
+        round.stage = Stage::Matching { set: set.clone() };
         let mut estimator = Estimator::new(set, self.vision.model.clone(), params)?;
         let mut turns = 0;
         loop {
@@ -361,27 +461,27 @@ impl<R: Robot> Controller<'_, R> {
                 Ok(estimate) => estimate,
                 Err(e) => {
                     round.step.why = format!("no estimate: {e}");
-                    self.turn(round)?;
-                    return Ok(None);
+                    self.turn(&mut round.step)?;
+                    return Ok(false);
                 }
             };
             round.step.estimate = Some(self.summary(&estimate, round.looks.len()));
             self.matched |= estimate.decision.chosen.is_some();
-            let unsure = estimate.decision.chosen.is_none()
+            let decided = estimate.decision.chosen.is_some();
+            let unsure = !decided
                 || (self.known.is_none()
                     && estimate.decision.confidence < self.params.unsure_below);
-            if !unsure {
-                return Ok(Some(estimate));
-            }
-            if turns >= self.params.max_turns_per_round || self.budget_spent().is_some() {
-                if estimate.decision.chosen.is_none() {
+            let out_of_turns =
+                turns >= self.params.max_turns_per_round || self.budget_spent().is_some();
+            if !unsure || out_of_turns {
+                if !decided {
                     round.step.why = format!("no decision: {}", estimate.decision.reason);
-                    round.estimate = Some(estimate);
-                    return Ok(None);
                 }
-                return Ok(Some(estimate));
+                round.stage =
+                    std::mem::replace(&mut round.stage, Stage::Started).estimated_as(estimate);
+                return Ok(decided);
             }
-            self.turn(round)?;
+            self.turn(&mut round.step)?;
             turns += 1;
         }
     }
@@ -415,15 +515,15 @@ impl<R: Robot> Controller<'_, R> {
     }
 
     /// Records `action`, begun when the robot's clock read `started_s`.
-    fn act(&mut self, round: &mut Round, action: Action, started_s: Real) {
+    fn act(&mut self, step: &mut Step, action: Action, started_s: Real) {
         self.actions += 1;
         self.grasps += usize::from(matches!(action, Action::Grasp { .. }));
         let robot_s = self.robot.clock_s() - started_s;
-        round.step.actions.push(TimedAction { action, robot_s });
+        step.actions.push(TimedAction { action, robot_s });
     }
 
     /// Turns the holder about the vertical through its grip point.
-    fn turn(&mut self, round: &mut Round) -> Result<(), EpisodeError> {
+    fn turn(&mut self, step: &mut Step) -> Result<(), EpisodeError> {
         if self.budget_spent().is_some() {
             return Ok(());
         }
@@ -438,7 +538,7 @@ impl<R: Robot> Controller<'_, R> {
             .move_gripper(self.holder, &turned)
             .map_err(robot_error)?;
         self.act(
-            round,
+            step,
             Action::Turn {
                 hand: self.holder,
                 angle_deg: angle.to_degrees(),
@@ -459,44 +559,57 @@ impl<R: Robot> Controller<'_, R> {
         }
     }
 
-    /// Steps 3 to 5 of the crate docs.
+    /// Steps 3 to 5 of the crate docs, on the round's plan.
     fn grasp_and_verify(
         &mut self,
         round: &mut Round,
-        estimate: &StateEstimate,
-        set: &PredictionSet,
-        plan: &GraspPlan,
         shoulder: Option<NodeId>,
     ) -> Result<Option<Outcome>, EpisodeError> {
+        let Stage::Planned {
+            set,
+            estimate,
+            plan,
+        } = &round.stage
+        else {
+            return Ok(None);
+        };
+        let step = &mut round.step;
         let free = self.holder.other();
         let started_s = self.robot.clock_s();
         let caught = self.grasp(free, plan)?;
+        let target = plan.target.to_string();
         self.act(
-            round,
+            step,
             Action::Grasp {
                 hand: free,
-                target: plan.target.to_string(),
+                target,
                 caught,
             },
             started_s,
         );
         if !caught {
             // The same look would plan the same grasp: look from elsewhere.
-            round.step.why = "the grasp caught no cloth; turning for another view".into();
-            return self.turn(round).map(|_| None);
+            step.why = "the grasp caught no cloth; turning for another view".into();
+            return self.turn(step).map(|_| None);
         }
         let Some(node) = shoulder else {
-            round.step.why = "took the lowest point; the hold is unknown from here".into();
-            self.release(round, None)?;
+            step.why = "took the lowest point; the hold is unknown from here".into();
+            self.release(step, None)?;
             return Ok(None);
         };
-        let verdict = self.verify(round, estimate, set, plan, node)?;
-        let decision = verdict.as_ref().map(|v| v.decision);
-        round.step.verdict = verdict;
+        let state = estimate.decision.chosen.as_ref().map(|c| c.held);
+        let first = round.looks[0].world_from_grip;
+        let checked = self.verify(step, estimate, set, plan, &first, node)?;
+        let decision = step.verdict.as_ref().map(|v| v.decision);
+        if let Some((look, expected)) = checked {
+            round.stage =
+                std::mem::replace(&mut round.stage, Stage::Started).verified(look, expected);
+        }
+        let step = &mut round.step;
         match decision {
             Some(Decision::Confirmed) => {}
             Some(Decision::Rejected) => {
-                self.undo(round, estimate, true)?;
+                self.undo(step, state, true)?;
                 return Ok(None);
             }
             // Unsure is not yes, nor is a verdict that could not be formed:
@@ -504,18 +617,17 @@ impl<R: Robot> Controller<'_, R> {
             // Undone, and looked at from another side; a state left unsure
             // twice at this hold is struck out as a rejected one is.
             Some(Decision::Unsure) | None => {
-                let state = estimate.decision.chosen.as_ref().map(|c| c.held);
                 let again = state.is_some_and(|s| self.unsure.contains(&s));
                 self.unsure.extend(state);
-                self.undo(round, estimate, again)?;
-                return self.turn(round).map(|_| None);
+                self.undo(step, state, again)?;
+                return self.turn(step).map(|_| None);
             }
         }
         if self.known.is_some() {
             return Ok(Some(self.check_goal(round)));
         }
         round.step.why = "the first shoulder is held; the other gripper lets go".into();
-        self.release(round, Some(node))?;
+        self.release(&mut round.step, Some(node))?;
         Ok(None)
     }
 
@@ -525,7 +637,11 @@ impl<R: Robot> Controller<'_, R> {
     fn check_goal(&mut self, round: &mut Round) -> Outcome {
         let second = self.holder.other();
         let v = &self.vision;
-        let judgement = match (&round.verify_look, self.robot.gripper_pose(second)) {
+        let look = match &round.stage {
+            Stage::Verified { look, .. } => Some(look),
+            _ => None,
+        };
+        let judgement = match (look, self.robot.gripper_pose(second)) {
             (Some(look), Some(at)) => what_spread(
                 look,
                 &v.model,
@@ -616,15 +732,19 @@ impl<R: Robot> Controller<'_, R> {
     }
 
     /// Section VI: the look after the grasp against the model held at the
-    /// estimated state and at the grasped shoulder where the gripper is.
+    /// estimated state and at the grasped shoulder where the gripper is,
+    /// with the first gripper at `first`. The verdict goes into `step`; the
+    /// look and what it was compared with are returned, when there was a
+    /// look.
     fn verify(
         &mut self,
-        round: &mut Round,
+        step: &mut Step,
         estimate: &StateEstimate,
         set: &PredictionSet,
         plan: &GraspPlan,
+        first: &Pose,
         node: NodeId,
-    ) -> Result<Option<Verdict>, EpisodeError> {
+    ) -> Result<Option<(Observation, Option<Expectation>)>, EpisodeError> {
         let chosen = estimate.decision.chosen.as_ref();
         let (Some(chosen), Some(at)) = (chosen, self.robot.gripper_pose(self.holder.other()))
         else {
@@ -632,14 +752,13 @@ impl<R: Robot> Controller<'_, R> {
         };
         let state = &set.states[chosen.index];
         let look = self.observe()?;
-        let first = round.looks[0].world_from_grip;
         let second_at = Point3::from(at.translation.vector);
         let v = &self.vision;
         let expected = Expectation::two_holds(
             &v.model,
             state,
             plan.mirror.mirrored,
-            &first,
+            first,
             node.index(),
             &second_at,
             &v.hang,
@@ -651,20 +770,19 @@ impl<R: Robot> Controller<'_, R> {
         if let Ok(rejected) = verdict.as_mut()
             && rejected.decision == Decision::Rejected
         {
-            let alternatives = self.alternatives(estimate, set, &first, &second_at);
+            let alternatives = self.alternatives(estimate, set, first, &second_at);
             rejected.instead = what_instead(&look, &alternatives, &self.vision.verify);
         }
-        round.expected = expected.ok();
-        round.verify_look = Some(look);
         // A verdict that cannot be formed (an image of the wrong size, the
         // model unable to hold there) rejects nothing: the step says so.
-        Ok(match verdict {
+        step.verdict = match verdict {
             Ok(verdict) => Some(verdict),
             Err(e) => {
-                round.step.why = format!("no verdict: {e}");
+                step.why = format!("no verdict: {e}");
                 None
             }
-        })
+        };
+        Ok(Some((look, expected.ok())))
     }
 
     /// What else the look after a grasp may show: each of the estimate's
@@ -710,23 +828,22 @@ impl<R: Robot> Controller<'_, R> {
     /// second unsure verdict).
     fn undo(
         &mut self,
-        round: &mut Round,
-        estimate: &StateEstimate,
+        step: &mut Step,
+        state: Option<HoldSpec>,
         strike: bool,
     ) -> Result<(), EpisodeError> {
         let free = self.holder.other();
         let started_s = self.robot.clock_s();
         self.robot.open(free).map_err(robot_error)?;
-        self.act(round, Action::Undo { hand: free }, started_s);
-        let rejected = round
-            .step
+        self.act(step, Action::Undo { hand: free }, started_s);
+        let rejected = step
             .verdict
             .as_ref()
             .is_some_and(|v| v.decision == Decision::Rejected);
-        if strike && let Some(chosen) = &estimate.decision.chosen {
-            self.rejected.push(chosen.held);
+        if strike && let Some(state) = state {
+            self.rejected.push(state);
         }
-        round.step.why = match (rejected, self.known) {
+        step.why = match (rejected, self.known) {
             // The hold the controller believed it had made is what the
             // verdict doubts: from here the hold is estimated again.
             (true, Some(node)) => {
@@ -737,7 +854,7 @@ impl<R: Robot> Controller<'_, R> {
                 )
             }
             (true, None) => "the verdict rejected the state: undone, and struck out".into(),
-            (false, _) => match (&round.step.verdict, strike) {
+            (false, _) => match (&step.verdict, strike) {
                 (Some(_), false) => {
                     "the verdict is unsure: undone, not let go on; looking from another side".into()
                 }
@@ -746,9 +863,9 @@ impl<R: Robot> Controller<'_, R> {
                 }
                 (None, _) => format!(
                     "{}; undone, not let go on",
-                    match round.step.why.is_empty() {
+                    match step.why.is_empty() {
                         true => "no verdict",
-                        false => round.step.why.as_str(),
+                        false => step.why.as_str(),
                     }
                 ),
             },
@@ -758,7 +875,7 @@ impl<R: Robot> Controller<'_, R> {
 
     /// The holder lets go; the new holder, now holding `known` (when it is
     /// a part), brings the garment back before the cameras.
-    fn release(&mut self, round: &mut Round, known: Option<NodeId>) -> Result<(), EpisodeError> {
+    fn release(&mut self, step: &mut Step, known: Option<NodeId>) -> Result<(), EpisodeError> {
         let old = self.holder;
         let started_s = self.robot.clock_s();
         self.robot.open(old).map_err(robot_error)?;
@@ -779,7 +896,7 @@ impl<R: Robot> Controller<'_, R> {
                 .move_gripper(self.holder, &back)
                 .map_err(robot_error)?;
         }
-        self.act(round, Action::Release { hand: old }, started_s);
+        self.act(step, Action::Release { hand: old }, started_s);
         Ok(())
     }
 }
