@@ -134,7 +134,7 @@ fn main() {
         .perturbed(SceneParams::default().size_error, 7000)
         .unwrap();
         let shared: Option<PredictionSet> = (model_kind == PredictionModel::Cloth)
-            .then(|| drape_bench::episodes::prediction_set(&measured, model_kind.into()).unwrap());
+            .then(|| drape_trial::prediction_set(&measured, model_kind.into()).unwrap());
         let mut errors = [Errors::default(), Errors::default()];
         let (mut right, mut scenes_seen) = (0, 0);
         let dir = Path::new(&scenes).join(name);

@@ -38,6 +38,8 @@ use drape_world::cell::Cell;
 use drape_world::scene::{SceneParams, SceneTruth, SurfaceTruth};
 use serde_json::{Value, json};
 
+use drape_trial::target_truth;
+
 use crate::{BenchError, Outcome, wilson};
 
 /// Caught within this distance of the true target, flat metres, counts.
@@ -97,19 +99,6 @@ enum Attempt {
         state_right: bool,
         target_visible: bool,
     },
-}
-
-/// The truth of what a plan grasps: its target part's, or the lowest
-/// point's; `None` for a part the truth does not have.
-pub fn target_truth<'a>(truth: &'a SceneTruth, target: &PointKind) -> Option<&'a SurfaceTruth> {
-    match target {
-        PointKind::TargetPart { part, .. } => truth
-            .parts
-            .iter()
-            .find(|p| &p.name == part)
-            .map(|p| &p.surface),
-        PointKind::LowestPoint => Some(&truth.lowest),
-    }
 }
 
 /// Angles of a frame's approach from the true into-cloth direction, and of

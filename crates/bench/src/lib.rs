@@ -18,7 +18,6 @@ mod estimate;
 mod grasp;
 mod hang;
 mod paper;
-pub use grasp::target_truth;
 pub use paper::{ceiling_set, pullover_holds};
 mod prediction;
 mod python;

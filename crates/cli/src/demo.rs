@@ -23,7 +23,6 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
-use drape_bench::episodes::{SHOULDER_TOLERANCE_M, belief_right};
 use drape_estimate::{Chosen, EstimateParams, Estimator, overlay};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::Point3;
@@ -31,6 +30,7 @@ use drape_grasp::GraspPlan;
 use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
 use drape_predict::Predictor;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
+use drape_trial::{SHOULDER_TOLERANCE_M, belief_right};
 use drape_world::scene::{SceneParams, SceneTruth, make_scene};
 
 use crate::episode::Written;
@@ -333,7 +333,7 @@ fn answers(
         Some(plan) => {
             let target = plan.target.to_string();
             let point = Point3::from(plan.point_in_world);
-            let true_target = drape_bench::target_truth(truth, &plan.target);
+            let true_target = drape_trial::target_truth(truth, &plan.target);
             let distance = true_target.map(|t| (point - t.world).norm());
             Answer {
                 question: "the grasp point",

@@ -27,9 +27,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
-use drape_bench::episodes::{
-    EpisodeSetup, Judgement, hold_believed_right, prediction_set, run_one,
-};
 use drape_episode::{Action, Episode, EpisodeParams, Step, StepData};
 use drape_estimate::overlay::{crop, crop_box, first_look_overlay_left, observed_mask};
 use drape_estimate::{Observation, RegionParams};
@@ -37,6 +34,7 @@ use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::Point3;
 use drape_imaging::Mask;
 use drape_predict::PredictionModel;
+use drape_trial::{EpisodeSetup, Judgement, hold_believed_right, prediction_set, run_one};
 use drape_verify::{SpreadJudgement, Verdict};
 use drape_world::Hand;
 use image::RgbImage;
@@ -228,7 +226,7 @@ fn steps_value(steps: &[Step], compute_s: &[f64]) -> Value {
 /// judgement, with the cell's share of the wall time and the robot's time.
 fn finish_record(
     record: &mut Value,
-    run: &drape_bench::episodes::EpisodeRun,
+    run: &drape_trial::EpisodeRun,
     compute_s: &[f64],
 ) -> Result<()> {
     record["status"] = json!("finished");
