@@ -9,7 +9,7 @@ use drape_predict::PredictionSet;
 
 use crate::appearance::{Appearance, CoverageCounter};
 use crate::next_point::next_point;
-use crate::result::{Consistency, NextPoint, PointKind, Timings, timed};
+use crate::result::{Consistency, Dropped, NextPoint, PointKind, Timings, timed};
 use crate::scoring::ScoredView;
 use crate::{EstimateParams, Procedure};
 
@@ -108,10 +108,9 @@ impl Choosing<'_> {
                     view.chosen = Some(k);
                     break;
                 }
-                candidate.dropped = Some(format!(
-                    "contour inconsistent near the next point (IoU {:.2})",
-                    consistency.iou
-                ));
+                candidate.dropped = Some(Dropped::Inconsistent {
+                    iou: consistency.iou,
+                });
             }
         });
     }

@@ -121,8 +121,8 @@ pub use drape_robot::Observation;
 pub use params::{EstimateParams, Procedure, default_targets};
 pub use region::{NoRegion, RegionParams};
 pub use result::{
-    Candidate, Chosen, ChosenShape, Consistency, Decision, EstimateError, NextPoint, NextTarget,
-    PointKind, SeenPoint, StateEstimate, Timings, ViewEstimate,
+    Candidate, Chosen, ChosenShape, Consistency, Decision, Dropped, EstimateError, NextPoint,
+    NextTarget, PointKind, SeenPoint, StateEstimate, Timings, ViewEstimate,
 };
 pub use scoring::MIRRORS_SCORED;
 

@@ -686,7 +686,7 @@ mod tests {
         };
         assert_eq!(tile_label(&c), "1-2M R=1.84");
         c.mirrored = false;
-        c.dropped = Some("why".into());
+        c.dropped = Some(crate::Dropped::BehindCamera);
         c.held = "node:13".parse().unwrap();
         assert_eq!(tile_label(&c), "13 XR=1.84");
         // Every character of a label has a glyph.

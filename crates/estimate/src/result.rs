@@ -114,6 +114,50 @@ pub struct Consistency {
     pub waived: bool,
 }
 
+/// Why a candidate was dropped. `estimate.json` writes it as its sentence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Dropped {
+    /// A node of the state lies behind the camera: it cannot be drawn.
+    BehindCamera,
+    /// Step 2: the model's vertical length below the grip is this many
+    /// times the observed one, out of the tolerance.
+    Length {
+        /// Model length over observed length.
+        ratio: Real,
+    },
+    /// The depth mirror of a state not among the view's
+    /// [`crate::MIRRORS_SCORED`] best by R: not scored.
+    MirrorNotScored,
+    /// Step 6: the silhouettes disagree near the next point.
+    Inconsistent {
+        /// Their intersection over union in the window.
+        iou: Real,
+    },
+}
+
+impl std::fmt::Display for Dropped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Dropped::BehindCamera => write!(f, "a node is behind the camera"),
+            Dropped::Length { ratio } => write!(f, "vertical length {ratio:.2} times the observed"),
+            Dropped::MirrorNotScored => write!(
+                f,
+                "depth mirror not scored: its state is not among the best {} by R",
+                crate::MIRRORS_SCORED
+            ),
+            Dropped::Inconsistent { iou } => {
+                write!(f, "contour inconsistent near the next point (IoU {iou:.2})")
+            }
+        }
+    }
+}
+
+impl Serialize for Dropped {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
 /// One candidate state in one view.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Candidate {
@@ -124,7 +168,7 @@ pub struct Candidate {
     /// Whether this is the depth mirror.
     pub mirrored: bool,
     /// Why it was dropped, if it was.
-    pub dropped: Option<String>,
+    pub dropped: Option<Dropped>,
     /// Model length below the grip over the observed one, once step 2
     /// reached the candidate.
     pub length_ratio: Option<Real>,

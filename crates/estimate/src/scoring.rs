@@ -11,7 +11,7 @@ use drape_imaging::Mask;
 use drape_predict::PredictionSet;
 
 use crate::appearance::{self, Appearance, CoverageCounter, PackedMask};
-use crate::result::{Candidate, EstimateError, Timings, ViewEstimate, timed};
+use crate::result::{Candidate, Dropped, EstimateError, Timings, ViewEstimate, timed};
 use crate::{EstimateParams, Observation, Procedure, edge_depth, region};
 use crate::{adjustment, ranking, selection};
 
@@ -301,9 +301,7 @@ impl ViewScoring<'_> {
             } else {
                 let mut candidate =
                     Candidate::unscored(index, self.scoring.set.states[index].held, true);
-                candidate.dropped = Some(format!(
-                    "depth mirror not scored: its state is not among the best {MIRRORS_SCORED} by R"
-                ));
+                candidate.dropped = Some(Dropped::MirrorNotScored);
                 candidates.push((candidate, None));
             }
         }
@@ -327,7 +325,7 @@ impl ViewScoring<'_> {
             appearance::project_state(self.camera, state, self.world_from_grip, mirrored)
         });
         let Some(appearance) = appearance else {
-            candidate.dropped = Some("a node is behind the camera".into());
+            candidate.dropped = Some(Dropped::BehindCamera);
             return (candidate, None);
         };
         let (length, truncated) = observed.length;
@@ -342,7 +340,7 @@ impl ViewScoring<'_> {
         });
         candidate.length_ratio = Some(ratio);
         if !keep {
-            candidate.dropped = Some(format!("vertical length {ratio:.2} times the observed"));
+            candidate.dropped = Some(Dropped::Length { ratio });
             return (candidate, None);
         }
         let adjusted = timed(&mut timings.adjustment, || {

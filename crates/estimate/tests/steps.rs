@@ -9,8 +9,8 @@ use drape_estimate::ranking::{hold_posterior, overlap_ratio, rank_candidates};
 use drape_estimate::selection::select_by_length;
 use drape_estimate::synthesis::synthesise;
 use drape_estimate::{
-    Adjustment, Appearance, Candidate, CoverageCounter, Decision, EstimateParams, NextPoint,
-    NextTarget, Observation, PackedMask, PointKind, Procedure, ViewEstimate,
+    Adjustment, Appearance, Candidate, CoverageCounter, Decision, Dropped, EstimateParams,
+    NextPoint, NextTarget, Observation, PackedMask, PointKind, Procedure, ViewEstimate,
     appearance::project_state, region,
 };
 use drape_garment::{GarmentModel, HoldSpec, NodeId};
@@ -517,7 +517,7 @@ fn a_failed_consistency_check_moves_to_the_next_candidate() {
         assert!(
             tried
                 .iter()
-                .all(|c| c.dropped.as_deref().unwrap_or("").contains("inconsistent"))
+                .all(|c| matches!(c.dropped, Some(Dropped::Inconsistent { .. })))
         );
     }
     assert_eq!(result.decision.chosen, None);
@@ -659,7 +659,7 @@ fn a_further_look_adds_its_r_and_a_state_it_drops_scores_nothing_there() {
     // The further look rules out node 3 by its length and sees node 10
     // well.
     let mut turned = view_of(&set, [0.0, 1.0, 1.9], None);
-    turned.candidates[0].dropped = Some("vertical length".into());
+    turned.candidates[0].dropped = Some(Dropped::Length { ratio: 0.5 });
     let further = [turned.clone(), turned];
     let posterior = hold_posterior([&first[0], &first[1]], &[further], &set, &params);
     // Summed R: node 3 3.6 + 0, the midpoint 2.0 + 2.0, node 10 3.2 + 3.8.
@@ -745,7 +745,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     // A state dropped in one view is left out of the posterior's states, but
     // the holds within half an edge of it still count for it.
     let mut left = view_of(&set, r, None);
-    left.candidates[0].dropped = Some("vertical length".into());
+    left.candidates[0].dropped = Some(Dropped::Length { ratio: 0.5 });
     let right = view_of(&set, r, None);
     let posterior = hold_posterior([&left, &right], &[], &set, &params);
     assert!((posterior[0] - w / (w + 1.0)).abs() < 1e-12);
@@ -753,7 +753,7 @@ fn the_extended_ranking_prefers_the_hold_most_probably_within_half_an_edge() {
     // A view that kept no state at all does not veto the other's.
     let mut empty = view_of(&set, r, None);
     for c in &mut empty.candidates {
-        c.dropped = Some("vertical length".into());
+        c.dropped = Some(Dropped::Length { ratio: 0.5 });
     }
     let posterior = hold_posterior([&empty, &right], &[], &set, &params);
     let w_one = (-0.05 / params.confidence_temperature).exp();

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use drape_estimate::{
-    Adjustment, Candidate, Chosen, Consistency, Decision, NextPoint, NextTarget, PointKind,
-    Procedure, StateEstimate, Timings, ViewEstimate,
+    Adjustment, Candidate, Chosen, Consistency, Decision, Dropped, NextPoint, NextTarget,
+    PointKind, Procedure, StateEstimate, Timings, ViewEstimate,
 };
 use drape_garment::{GarmentSpec, HoldSpec, NodeId, Sizes, Style};
 use drape_io::estimate::{read_estimate, write_estimate};
@@ -133,12 +133,12 @@ fn missing_and_corrupt_images_name_the_file() {
     }
 }
 
-fn candidate(index: usize, r: f64, dropped: Option<&str>) -> Candidate {
+fn candidate(index: usize, r: f64, dropped: Option<Dropped>) -> Candidate {
     Candidate {
         index,
         held: HoldSpec::Node(NodeId(index as u32 + 1)),
         mirrored: false,
-        dropped: dropped.map(String::from),
+        dropped,
         length_ratio: Some(1.0),
         adjustment: Adjustment {
             shift_px: -3.0,
@@ -174,7 +174,7 @@ fn sample_estimate() -> StateEstimate {
         candidates: vec![
             chosen,
             candidate(0, 1.5, None),
-            candidate(4, 0.0, Some("too long")),
+            candidate(4, 0.0, Some(Dropped::Length { ratio: 1.234 })),
         ],
         chosen: Some(0),
     };
@@ -243,7 +243,11 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
     assert_eq!(left["candidates"][0]["adjustment"]["shift_px"], -3.0);
     assert_eq!(left["candidates"][0]["adjustment"]["width_ratio_left"], 0.9);
     assert_eq!(left["candidates"][0]["consistency"]["consistent"], true);
-    assert_eq!(left["candidates"][2]["dropped"], "too long");
+    // The reason as its sentence.
+    assert_eq!(
+        left["candidates"][2]["dropped"],
+        "vertical length 1.23 times the observed"
+    );
     // A pixel that does not exist is null.
     assert!(value["views"]["right"]["grip_px"].is_null());
     // A further look's views, by name as the first look's.
