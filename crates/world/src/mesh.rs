@@ -96,6 +96,10 @@ fn distance_to_segment(p: &Point2, a: &Point2, b: &Point2) -> (Real, Real) {
     ((a + ab * t - p).norm(), t)
 }
 
+/// How close to the outline a coarse node counts as on it, and how close
+/// two points are one vertex, metres.
+const ON_BOUNDARY_M: Real = 1e-7;
+
 /// Meshes `outline` (counter-clockwise) with coarse `nodes` inserted exactly
 /// and a target edge of `edge_m` metres.
 pub fn mesh_garment(
@@ -110,39 +114,127 @@ pub fn mesh_garment(
     if !(0.002..=0.2).contains(&edge_m) {
         return Err(MeshError::BadEdge(edge_m));
     }
-    let on_boundary = 1e-7;
+    let placed = place_nodes(outline, nodes)?;
+    let mut vertices = Vertices {
+        uv: Vec::new(),
+        node_vertex: vec![usize::MAX; nodes.len()],
+    };
+    // 1. The boundary, as a closed chain of vertex indices.
+    let chain = vertices.boundary_chain(outline, nodes, &placed.on_edges, edge_m);
+    for &k in &placed.interior {
+        vertices.node_vertex[k] = vertices.add_point(nodes[k]);
+    }
+    let Vertices {
+        mut uv,
+        node_vertex,
+    } = vertices;
+    // 2. The hexagonal lattice inside, away from the boundary and nodes.
+    let fixed: Vec<Point2> = placed.interior.iter().map(|&k| nodes[k]).collect();
+    add_lattice(&mut uv, outline, &fixed, edge_m);
+    // 3. Constrained Delaunay triangulation.
+    let triangles = triangulate(&uv, &chain, outline, edge_m)?;
+    Ok(DenseMesh {
+        front: PanelSize {
+            vertices: uv.len(),
+            triangles: triangles.len(),
+        },
+        back_of: Vec::new(),
+        uv,
+        triangles,
+        node_vertex,
+        edge_m,
+    })
+}
+
+/// Where the coarse nodes lie: on which outline edge, or inside.
+struct PlacedNodes {
+    /// `on_edges[e]`: the nodes on outline edge `e` (from point `e` to the
+    /// next), each as its parameter along the edge and its index.
+    on_edges: Vec<Vec<(Real, usize)>>,
+    /// The nodes strictly inside the outline.
+    interior: Vec<usize>,
+}
+
+/// Sorts `nodes` onto the outline's edges or its inside; a node outside
+/// is an error.
+fn place_nodes(outline: &[Point2], nodes: &[Point2]) -> Result<PlacedNodes, MeshError> {
     let n_out = outline.len();
-    // Which coarse nodes lie on which outline edge, at which parameter.
-    let mut boundary_nodes: Vec<Vec<(Real, usize)>> = vec![Vec::new(); n_out];
-    let mut interior_nodes = Vec::new();
+    let mut on_edges: Vec<Vec<(Real, usize)>> = vec![Vec::new(); n_out];
+    let mut interior = Vec::new();
     for (k, p) in nodes.iter().enumerate() {
         let hit = (0..n_out).find_map(|e| {
             let (d, t) = distance_to_segment(p, &outline[e], &outline[(e + 1) % n_out]);
-            (d < on_boundary).then_some((e, t))
+            (d < ON_BOUNDARY_M).then_some((e, t))
         });
         match hit {
-            Some((e, t)) => boundary_nodes[e].push((t, k)),
-            None if polygon_contains(outline, *p) => interior_nodes.push(k),
+            Some((e, t)) => on_edges[e].push((t, k)),
+            None if polygon_contains(outline, *p) => interior.push(k),
             None => return Err(MeshError::NodeOutside(k + 1)),
         }
     }
-    let mut uv: Vec<Point2> = Vec::new();
-    let mut node_vertex = vec![usize::MAX; nodes.len()];
-    let add_point = |uv: &mut Vec<Point2>, p: Point2| -> usize {
-        // Outline corners may coincide with nodes: reuse the vertex.
-        if let Some(i) = uv.iter().rposition(|q| (q - p).norm() < on_boundary) {
+    Ok(PlacedNodes { on_edges, interior })
+}
+
+/// The mesh's vertices as they are added, and the vertex of each coarse
+/// node once it has one (`usize::MAX` before).
+struct Vertices {
+    uv: Vec<Point2>,
+    node_vertex: Vec<usize>,
+}
+
+impl Vertices {
+    /// The vertex at `p`, added unless one is already there: outline
+    /// corners may coincide with nodes.
+    fn add_point(&mut self, p: Point2) -> usize {
+        if let Some(i) = self.uv.iter().rposition(|q| (q - p).norm() < ON_BOUNDARY_M) {
             return i;
         }
-        uv.push(p);
-        uv.len() - 1
-    };
-    // 1. The boundary, as a closed chain of vertex indices.
-    let mut chain: Vec<usize> = Vec::new();
-    for e in 0..n_out {
-        let (a, b) = (outline[e], outline[(e + 1) % n_out]);
+        self.uv.push(p);
+        self.uv.len() - 1
+    }
+
+    /// Resamples the outline at most `edge_m` apart, splitting its edges
+    /// at the nodes `on_edges` puts on them, and returns the boundary as a
+    /// closed chain of vertex indices (the first not repeated at the end).
+    fn boundary_chain(
+        &mut self,
+        outline: &[Point2],
+        nodes: &[Point2],
+        on_edges: &[Vec<(Real, usize)>],
+        edge_m: Real,
+    ) -> Vec<usize> {
+        let n_out = outline.len();
+        let mut chain: Vec<usize> = Vec::new();
+        for e in 0..n_out {
+            let (a, b) = (outline[e], outline[(e + 1) % n_out]);
+            let mut on_edge = on_edges[e].clone();
+            on_edge.sort_by(|x, y| x.0.total_cmp(&y.0));
+            self.resample_edge(&mut chain, (a, b), &on_edge, nodes, edge_m);
+            // A node exactly at the edge's end is the next edge's start (t = 0).
+            for &(t, k) in &on_edge {
+                if t >= 1.0 - 1e-12 {
+                    self.node_vertex[k] = self.add_point(b);
+                }
+            }
+        }
+        if chain.first() == chain.last() {
+            chain.pop();
+        }
+        chain
+    }
+
+    /// Appends to `chain` the vertices along outline edge `a → b`, split at
+    /// the nodes `on_edge` (sorted by parameter), each piece divided evenly
+    /// into parts of at most `edge_m`; the edge's end is left to the next.
+    fn resample_edge(
+        &mut self,
+        chain: &mut Vec<usize>,
+        (a, b): (Point2, Point2),
+        on_edge: &[(Real, usize)],
+        nodes: &[Point2],
+        edge_m: Real,
+    ) {
         let mut stops: Vec<(Real, Option<usize>)> = vec![(0.0, None)];
-        let mut on_edge = boundary_nodes[e].clone();
-        on_edge.sort_by(|x, y| x.0.total_cmp(&y.0));
         stops.extend(on_edge.iter().map(|&(t, k)| (t, Some(k))));
         stops.push((1.0, None));
         for w in stops.windows(2) {
@@ -152,9 +244,9 @@ pub fn mesh_garment(
                 Some(k) => nodes[k],
                 None => a + (b - a) * t0,
             };
-            let start = add_point(&mut uv, at);
+            let start = self.add_point(at);
             if let Some(k) = node0 {
-                node_vertex[k] = start;
+                self.node_vertex[k] = start;
             }
             if chain.last() != Some(&start) {
                 chain.push(start);
@@ -163,25 +255,16 @@ pub fn mesh_garment(
             let pieces = (length / edge_m).ceil().max(1.0) as usize;
             for s in 1..pieces {
                 let t = t0 + (t1 - t0) * s as Real / pieces as Real;
-                let i = add_point(&mut uv, a + (b - a) * t);
+                let i = self.add_point(a + (b - a) * t);
                 chain.push(i);
             }
         }
-        // A node exactly at the edge's end is the next edge's start (t = 0).
-        for &(t, k) in &on_edge {
-            if t >= 1.0 - 1e-12 {
-                node_vertex[k] = add_point(&mut uv, b);
-            }
-        }
     }
-    if chain.first() == chain.last() {
-        chain.pop();
-    }
-    for &k in &interior_nodes {
-        node_vertex[k] = add_point(&mut uv, nodes[k]);
-    }
-    // 2. The hexagonal lattice inside, away from the boundary and nodes.
-    let (lo, hi) = outline.iter().fold(
+}
+
+/// The outline's bounding box, lowest then highest corner.
+fn bounding_box(outline: &[Point2]) -> (Point2, Point2) {
+    outline.iter().fold(
         (
             Point2::new(Real::MAX, Real::MAX),
             Point2::new(Real::MIN, Real::MIN),
@@ -192,12 +275,18 @@ pub fn mesh_garment(
                 Point2::new(hi.x.max(p.x), hi.y.max(p.y)),
             )
         },
-    );
+    )
+}
+
+/// Adds to `uv` the points of a hexagonal lattice of edge `edge_m` inside
+/// `outline`, less those within half an edge of it or of a `fixed` point.
+fn add_lattice(uv: &mut Vec<Point2>, outline: &[Point2], fixed: &[Point2], edge_m: Real) {
+    let n_out = outline.len();
+    let (lo, hi) = bounding_box(outline);
     let dy = edge_m * 3f64.sqrt() / 2.0;
     let rows = ((hi.y - lo.y) / dy).ceil() as usize + 1;
     let cols = ((hi.x - lo.x) / edge_m).ceil() as usize + 2;
     let keep_away = 0.5 * edge_m;
-    let fixed: Vec<Point2> = interior_nodes.iter().map(|&k| nodes[k]).collect();
     for r in 0..rows {
         for c in 0..cols {
             let p = Point2::new(
@@ -216,7 +305,17 @@ pub fn mesh_garment(
             uv.push(p);
         }
     }
-    // 3. Constrained Delaunay triangulation.
+}
+
+/// The constrained Delaunay triangulation of `uv` with the closed boundary
+/// `chain` as constraints, keeping the counter-clockwise triangles inside
+/// `outline`, sorted.
+fn triangulate(
+    uv: &[Point2],
+    chain: &[usize],
+    outline: &[Point2],
+    edge_m: Real,
+) -> Result<Vec<[usize; 3]>, MeshError> {
     let points: Vec<spade::Point2<Real>> =
         uv.iter().map(|p| spade::Point2::new(p.x, p.y)).collect();
     let edges: Vec<[usize; 2]> = (0..chain.len())
@@ -245,17 +344,7 @@ pub fn mesh_garment(
         }
     }
     triangles.sort_unstable();
-    Ok(DenseMesh {
-        front: PanelSize {
-            vertices: uv.len(),
-            triangles: triangles.len(),
-        },
-        back_of: Vec::new(),
-        uv,
-        triangles,
-        node_vertex,
-        edge_m,
-    })
+    Ok(triangles)
 }
 
 /// Splits edge `(a, b)` of `triangles` at a new vertex `m`.
