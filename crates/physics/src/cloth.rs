@@ -1056,9 +1056,47 @@ impl ClothSim {
 
     /// One backward Euler step of length `h` (seconds).
     pub fn step(&mut self, h: Real, params: &RelaxParams) -> Result<StepReport, ClothError> {
-        let n = self.cloth.n_vertices();
         let alpha = params.damping_per_s;
         let inertia = (1.0 + h * alpha) / (h * h);
+        self.start_step(h, alpha);
+        let mut line_search = 1.0;
+        let mut contact_limited = false;
+        let weight = self.mean_vertex_weight();
+        let mut membrane = MembraneHessian::Exact;
+        for iteration in 0..params.newton_per_step.max(1) {
+            if iteration > 0 && self.step_converged(inertia, h, params.newton_tol * weight) {
+                break;
+            }
+            self.factorize_newton_system(inertia, h, &mut membrane)?;
+            let mut dx = std::mem::take(&mut self.ws.dx);
+            let (rhs_norm, slope) = self.newton_direction(inertia, h, &mut dx);
+            let scale = self.trust_region_scale(&dx);
+            let accepted = self.backtrack(&dx, inertia, h, scale, slope, &mut contact_limited);
+            self.ws.dx = dx;
+            line_search = accepted.map_or(0.0, |t| t / scale);
+            if accepted.is_some() {
+                std::mem::swap(&mut self.x, &mut self.ws.x_trial);
+            }
+            if accepted.is_none() || rhs_norm < 1e-14 {
+                break;
+            }
+        }
+        let (max_speed, max_residual) = self.finish_step(h, weight);
+        Ok(StepReport {
+            step_s: h,
+            line_search,
+            max_speed_m_s: max_speed,
+            max_residual,
+            contact_pairs: self.ws.pairs.len(),
+            contact_limited,
+        })
+    }
+
+    /// The step's start: its positions, the friction coefficients from
+    /// them, the predicted positions `x̂` (the pinned vertices moved to
+    /// their targets) and the contact candidates.
+    fn start_step(&mut self, h: Real, alpha: Real) {
+        let n = self.cloth.n_vertices();
         self.ws.x_start.copy_from_slice(&self.x);
         // Friction coefficients from the state at the start of the step.
         for i in 0..n {
@@ -1089,96 +1127,124 @@ impl ClothSim {
         let x = std::mem::take(&mut self.x);
         self.find_contacts(&x);
         self.x = x;
-        let mut line_search = 1.0;
-        let mut contact_limited = false;
-        let weight = self.mean_vertex_weight();
-        let mut membrane = MembraneHessian::Exact;
-        for iteration in 0..params.newton_per_step.max(1) {
-            if iteration > 0 && self.step_converged(inertia, h, params.newton_tol * weight) {
-                break;
-            }
-            let x = std::mem::take(&mut self.x);
-            self.assemble(&x, inertia, h, membrane)?;
+    }
+
+    /// Assembles and factorises the Newton system at `self.x`, with the
+    /// membrane's Hessian as `membrane` says, switching it to the projected
+    /// one for good when the exact one does not factorise.
+    fn factorize_newton_system(
+        &mut self,
+        inertia: Real,
+        h: Real,
+        membrane: &mut MembraneHessian,
+    ) -> Result<(), ClothError> {
+        let x = std::mem::take(&mut self.x);
+        self.assemble(&x, inertia, h, *membrane)?;
+        self.factorizations += 1;
+        if self.ws.system.matrix.factorize().is_err() {
+            // Compressed cloth about to buckle, with too little bending
+            // and inertia to hold it: this iteration, and the step's
+            // further ones (a step does not undo the compression), take
+            // the projected Hessian, positive definite by construction.
+            *membrane = MembraneHessian::Projected;
+            self.assemble(&x, inertia, h, *membrane)?;
             self.factorizations += 1;
-            if self.ws.system.matrix.factorize().is_err() {
-                // Compressed cloth about to buckle, with too little bending
-                // and inertia to hold it: this iteration, and the step's
-                // further ones (a step does not undo the compression), take
-                // the projected Hessian, positive definite by construction.
-                membrane = MembraneHessian::Projected;
-                self.assemble(&x, inertia, h, membrane)?;
-                self.factorizations += 1;
-                self.ws.system.matrix.factorize()?;
-            }
-            self.x = x;
-            // Right-hand side: −∇Φ (zero on pinned vertices).
-            for i in 0..n {
-                let g = self.incremental_gradient(i, inertia, h);
-                for k in 0..3 {
-                    self.ws.rhs[3 * i + k] = -g[k];
-                }
-            }
-            let mut dx = std::mem::take(&mut self.ws.dx);
-            let rhs_norm: Real = self.ws.rhs.iter().map(|v| v * v).sum::<Real>().sqrt();
-            self.solve_coupled(&mut dx);
-            // Directional derivative of Φ along dx (negative: a descent direction).
-            let slope = -self
-                .ws
-                .rhs
-                .iter()
-                .zip(&dx)
-                .map(|(r, d)| r * d)
-                .sum::<Real>();
-            // Trust region while self-contact is on.
-            let mut scale: Real = 1.0;
-            if let Some(sc) = &self.surroundings.self_contact {
-                let largest = dx
-                    .chunks(3)
-                    .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
-                    .fold(0.0, Real::max);
-                if largest > sc.slack_m {
-                    scale = sc.slack_m / largest;
-                }
-            }
-            let phi0 = self.incremental_potential(&self.x, inertia, h);
-            let mut t = scale;
-            let mut accepted = false;
-            for _ in 0..16 {
-                for i in 0..n {
-                    self.ws.x_trial[i] =
-                        self.x[i] + Vector3::new(dx[3 * i], dx[3 * i + 1], dx[3 * i + 2]) * t;
-                }
-                let trial = std::mem::take(&mut self.ws.x_trial);
-                let phi = self.incremental_potential(&trial, inertia, h);
-                let sides_kept = self
-                    .ws
-                    .pairs
-                    .iter()
-                    .all(|p| contact::kept_side(p, &trial, &self.cloth.triangles))
-                    && self
-                        .ws
-                        .edge_pairs
-                        .iter()
-                        .all(|p| contact::kept_edge_side(p, &trial));
-                self.ws.x_trial = trial;
-                let decreases = phi.is_finite() && phi <= phi0 + 1e-4 * t * slope;
-                if decreases && sides_kept {
-                    accepted = true;
-                    break;
-                }
-                contact_limited |= decreases;
-                t *= 0.5;
-            }
-            self.ws.dx = dx;
-            line_search = if accepted { t / scale } else { 0.0 };
-            if accepted {
-                std::mem::swap(&mut self.x, &mut self.ws.x_trial);
-            }
-            if !accepted || rhs_norm < 1e-14 {
-                break;
+            self.ws.system.matrix.factorize()?;
+        }
+        self.x = x;
+        Ok(())
+    }
+
+    /// The Newton step into `dx`, with the right-hand side `−∇Φ` (in
+    /// `self.ws.rhs`); returns the right-hand side's norm and the
+    /// directional derivative of Φ along `dx` (negative: a descent
+    /// direction).
+    fn newton_direction(&mut self, inertia: Real, h: Real, dx: &mut [Real]) -> (Real, Real) {
+        // Right-hand side: −∇Φ (zero on pinned vertices).
+        for i in 0..self.cloth.n_vertices() {
+            let g = self.incremental_gradient(i, inertia, h);
+            for k in 0..3 {
+                self.ws.rhs[3 * i + k] = -g[k];
             }
         }
-        // Velocities and diagnostics.
+        let rhs_norm: Real = self.ws.rhs.iter().map(|v| v * v).sum::<Real>().sqrt();
+        self.solve_coupled(dx);
+        let slope = -self
+            .ws
+            .rhs
+            .iter()
+            .zip(dx.iter())
+            .map(|(r, d)| r * d)
+            .sum::<Real>();
+        (rhs_norm, slope)
+    }
+
+    /// The fraction of `dx` the trust region allows while self-contact is
+    /// on: no vertex moves farther than the contact slack.
+    fn trust_region_scale(&self, dx: &[Real]) -> Real {
+        let mut scale: Real = 1.0;
+        if let Some(sc) = &self.surroundings.self_contact {
+            let largest = dx
+                .chunks(3)
+                .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+                .fold(0.0, Real::max);
+            if largest > sc.slack_m {
+                scale = sc.slack_m / largest;
+            }
+        }
+        scale
+    }
+
+    /// Backtracks from fraction `scale` of `dx` until Φ decreases enough
+    /// and every contact pair keeps its side; returns the fraction taken,
+    /// with the trial positions in `self.ws.x_trial`, or `None` after 16
+    /// halvings. Sets `contact_limited` when a fraction decreased Φ but
+    /// crossed a side.
+    fn backtrack(
+        &mut self,
+        dx: &[Real],
+        inertia: Real,
+        h: Real,
+        scale: Real,
+        slope: Real,
+        contact_limited: &mut bool,
+    ) -> Option<Real> {
+        let n = self.cloth.n_vertices();
+        let phi0 = self.incremental_potential(&self.x, inertia, h);
+        let mut t = scale;
+        for _ in 0..16 {
+            for i in 0..n {
+                self.ws.x_trial[i] =
+                    self.x[i] + Vector3::new(dx[3 * i], dx[3 * i + 1], dx[3 * i + 2]) * t;
+            }
+            let trial = std::mem::take(&mut self.ws.x_trial);
+            let phi = self.incremental_potential(&trial, inertia, h);
+            let sides_kept = self
+                .ws
+                .pairs
+                .iter()
+                .all(|p| contact::kept_side(p, &trial, &self.cloth.triangles))
+                && self
+                    .ws
+                    .edge_pairs
+                    .iter()
+                    .all(|p| contact::kept_edge_side(p, &trial));
+            self.ws.x_trial = trial;
+            let decreases = phi.is_finite() && phi <= phi0 + 1e-4 * t * slope;
+            if decreases && sides_kept {
+                return Some(t);
+            }
+            *contact_limited |= decreases;
+            t *= 0.5;
+        }
+        None
+    }
+
+    /// The velocities from the step's move, the contacts and gradient at
+    /// the new positions, and the diagnostics: the largest free vertex's
+    /// speed and static residual over `weight`.
+    fn finish_step(&mut self, h: Real, weight: Real) -> (Real, Real) {
+        let n = self.cloth.n_vertices();
         let mut max_speed: Real = 0.0;
         for i in 0..n {
             self.v[i] = (self.x[i] - self.ws.x_start[i]) / h;
@@ -1196,14 +1262,7 @@ impl ClothSim {
             .filter(|&i| self.pins[i].is_none())
             .map(|i| self.residual_of(i, weight))
             .fold(0.0, Real::max);
-        Ok(StepReport {
-            step_s: h,
-            line_search,
-            max_speed_m_s: max_speed,
-            max_residual,
-            contact_pairs: self.ws.pairs.len(),
-            contact_limited,
-        })
+        (max_speed, max_residual)
     }
 
     /// The mean vertex weight, N: the scale of the force tolerances.
