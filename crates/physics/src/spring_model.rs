@@ -500,15 +500,56 @@ pub fn hang_lifted(
 ) -> Result<HangingShape, PhysicsError> {
     let n = model.nodes.len();
     check_hold(hold, n)?;
+    check_lift(lift, n)?;
+    let node_weight_n = model.mass_kg() * GRAVITY_M_S2 / n as Real;
+    let mut x = lift_start(model, lift);
+    let start = hold.point(&x);
+    let lift_height = longest_spring_path(model, hold) * 1.1 + 0.05;
+    let params = &for_material(params, &model.material);
+    let mut energy = lift_energy(model, params, hold, start, node_weight_n);
+    let mut iterations = lift_up(&mut energy, &mut x, lift, start, lift_height, node_weight_n);
+    let ring = grip_ring(model, hold);
+    let normal = fit_grip_normal(model, &x, hold, &ring, energy.hold_target);
+    // Soft: the cloth 20 cm from a small grip may still bend out of its plane.
+    energy.grip = Some((normal, ring, node_weight_n / 0.01));
+    let (final_iterations, force) = minimise(
+        &energy,
+        &mut x,
+        params.residual_tolerance * node_weight_n,
+        params.max_iterations,
+    );
+    iterations += final_iterations;
+    let world_from_grip = grip_frame(&normal, &energy.hold_target);
+    let grip_from_world = world_from_grip.inverse();
+    let residual_relative = force / node_weight_n;
+    Ok(HangingShape {
+        nodes_in_grip: x.iter().map(|p| grip_from_world * p).collect(),
+        world_from_grip,
+        diagnostics: SolveDiagnostics {
+            iterations,
+            final_iterations,
+            residual_relative,
+            converged: residual_relative < params.residual_tolerance,
+        },
+    })
+}
+
+/// Refuses a lift whose start displaces another number of nodes than the
+/// model's `n` (none is fine).
+fn check_lift(lift: &Lift, n: usize) -> Result<(), PhysicsError> {
     if !lift.start_offsets.is_empty() && lift.start_offsets.len() != n {
         return Err(PhysicsError::BadLift(format!(
             "its start displaces {} nodes; the model has {n}",
             lift.start_offsets.len()
         )));
     }
-    let node_weight_n = model.mass_kg() * GRAVITY_M_S2 / n as Real;
-    let total_weight_n = model.mass_kg() * GRAVITY_M_S2;
-    let mut x: Vec<Point3> = model
+    Ok(())
+}
+
+/// The nodes on the table before the lift: the flat layout displaced by
+/// the lift's start offsets, none below the table.
+fn lift_start(model: &GarmentModel, lift: &Lift) -> Vec<Point3> {
+    model
         .nodes
         .iter()
         .enumerate()
@@ -516,12 +557,21 @@ pub fn hang_lifted(
             let d = lift.start_offsets.get(i).copied().unwrap_or_default();
             Point3::new(p.x + d.x, p.y + d.y, d.z.max(0.0))
         })
-        .collect();
-    let start = hold.point(&x);
-    let lift_height = longest_spring_path(model, hold) * 1.1 + 0.05;
+        .collect()
+}
+
+/// The energy of the garment on the table held at `hold`, pulled to
+/// `start`, with neither grip plane nor proximal anchor yet.
+fn lift_energy<'a>(
+    model: &'a GarmentModel,
+    params: &'a HangParams,
+    hold: &'a Hold,
+    start: Point3,
+    node_weight_n: Real,
+) -> Energy<'a> {
+    let total_weight_n = model.mass_kg() * GRAVITY_M_S2;
     let material = &model.material;
-    let params = &for_material(params, material);
-    let mut energy = Energy {
+    Energy {
         model,
         params,
         // A resting node sinks 1 mm into the table.
@@ -538,48 +588,45 @@ pub fn hang_lifted(
         proximal: None,
         hinges: bending::hinges(&model.triangles, &model.nodes),
         bending_nm: material.bending_stiffness_n_m * params.bending_scale,
-    };
-    let proximal_k = proximal_stiffness(model, params);
+    }
+}
+
+/// Lifts the held point from `start` to `lift_height` above it in the
+/// energy's `lift_steps`, swaying as `lift` says, each step solved with
+/// the proximal anchor at the previous step's shape to a tolerance of a
+/// thousandth of `node_weight_n`; returns the Newton iterations taken. The
+/// anchor is removed at the end.
+fn lift_up(
+    energy: &mut Energy,
+    x: &mut [Point3],
+    lift: &Lift,
+    start: Point3,
+    lift_height: Real,
+    node_weight_n: Real,
+) -> usize {
+    let params = energy.params;
+    let proximal_k = proximal_stiffness(energy.model, params);
     let mut iterations = 0;
     for step in 1..=params.lift_steps {
         let s = step as Real / params.lift_steps as Real;
         let sway = Vector3::new(lift.sway.x, lift.sway.y, 0.0) * (std::f64::consts::PI * s).sin();
         energy.hold_target = start + Vector3::z() * (lift_height * s) + sway;
-        energy.proximal = Some((x.clone(), proximal_k.clone()));
-        iterations += minimise(&energy, &mut x, 1e-3 * node_weight_n, params.max_iterations).0;
+        energy.proximal = Some((x.to_vec(), proximal_k.clone()));
+        iterations += minimise(energy, x, 1e-3 * node_weight_n, params.max_iterations).0;
     }
     energy.proximal = None;
-    let ring = grip_ring(model, hold);
-    let normal = fit_grip_normal(model, &x, hold, &ring, energy.hold_target);
-    // Soft: the cloth 20 cm from a small grip may still bend out of its plane.
-    energy.grip = Some((normal, ring, node_weight_n / 0.01));
-    let (final_iterations, force) = minimise(
-        &energy,
-        &mut x,
-        params.residual_tolerance * node_weight_n,
-        params.max_iterations,
-    );
-    iterations += final_iterations;
+    iterations
+}
 
-    // Grip frame: +Z down, +Y the grip normal, X = Y × Z.
+/// The grip frame at `hold_target`: +Z down, +Y the grip `normal`,
+/// X = Y × Z.
+fn grip_frame(normal: &Vector3, hold_target: &Point3) -> Pose {
     let z_axis = -Vector3::z();
     let x_axis = normal.cross(&z_axis);
     let rotation = Rotation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[x_axis, normal, z_axis]),
+        Matrix3::from_columns(&[x_axis, *normal, z_axis]),
     ));
-    let world_from_grip = Pose::from_parts(energy.hold_target.coords.into(), rotation);
-    let grip_from_world = world_from_grip.inverse();
-    let residual_relative = force / node_weight_n;
-    Ok(HangingShape {
-        nodes_in_grip: x.iter().map(|p| grip_from_world * p).collect(),
-        world_from_grip,
-        diagnostics: SolveDiagnostics {
-            iterations,
-            final_iterations,
-            residual_relative,
-            converged: residual_relative < params.residual_tolerance,
-        },
-    })
+    Pose::from_parts(hold_target.coords.into(), rotation)
 }
 
 /// The lift's proximal stiffness per node, `m / τ²`: one heavily damped
