@@ -284,29 +284,8 @@ pub fn find_pairs(
             continue;
         }
         let (a, b, c) = (x[tri[0]], x[tri[1]], x[tri[2]]);
-        let lo = Point3::new(
-            a.x.min(b.x).min(c.x),
-            a.y.min(b.y).min(c.y),
-            a.z.min(b.z).min(c.z),
-        ) - Vector3::repeat(radius);
-        let hi = Point3::new(
-            a.x.max(b.x).max(c.x),
-            a.y.max(b.y).max(c.y),
-            a.z.max(b.z).max(c.z),
-        ) + Vector3::repeat(radius);
-        found.clear();
-        // The cells overlap a larger box; a vertex within `radius` of the
-        // triangle lies in this one, so testing it first is exact and cheap.
-        grid.for_each_in_box(&lo, &hi, |v| {
-            let p = x[v];
-            if (lo.x..=hi.x).contains(&p.x)
-                && (lo.y..=hi.y).contains(&p.y)
-                && (lo.z..=hi.z).contains(&p.z)
-            {
-                found.push(v);
-            }
-        });
-        found.sort_unstable();
+        let (lo, hi) = triangle_box(&a, &b, &c, radius);
+        vertices_in_box(grid, x, &lo, &hi, &mut found);
         let normal = (b - a).cross(&(c - a));
         for &v in &found {
             let freed = match params.grip_zone {
@@ -332,17 +311,60 @@ pub fn find_pairs(
             // in the plane, e.g. a sleeve lying on the trunk with both
             // layers pressed to the same table height, has no side yet.
             let offset = (p.coords - closest).dot(&normal) / normal.norm().max(1e-300);
-            let side = if offset.abs() < SIDE_TOLERANCE_M {
-                0.0
-            } else {
-                offset.signum()
-            };
             pairs.push(ContactPair {
                 vertex: v,
                 triangle: t,
-                side,
+                side: side_of(offset),
             });
         }
+    }
+}
+
+/// The box around triangle `(a, b, c)` grown by `radius` on every side.
+fn triangle_box(a: &Point3, b: &Point3, c: &Point3, radius: Real) -> (Point3, Point3) {
+    let lo = Point3::new(
+        a.x.min(b.x).min(c.x),
+        a.y.min(b.y).min(c.y),
+        a.z.min(b.z).min(c.z),
+    ) - Vector3::repeat(radius);
+    let hi = Point3::new(
+        a.x.max(b.x).max(c.x),
+        a.y.max(b.y).max(c.y),
+        a.z.max(b.z).max(c.z),
+    ) + Vector3::repeat(radius);
+    (lo, hi)
+}
+
+/// The vertices of `x` inside the box `[lo, hi]`, sorted, into `found`.
+/// The grid's cells overlap a larger box; a vertex within the radius of a
+/// triangle lies in its box, so testing it first is exact and cheap.
+fn vertices_in_box(
+    grid: &SpatialGrid,
+    x: &[Point3],
+    lo: &Point3,
+    hi: &Point3,
+    found: &mut Vec<usize>,
+) {
+    found.clear();
+    grid.for_each_in_box(lo, hi, |v| {
+        let p = x[v];
+        if (lo.x..=hi.x).contains(&p.x)
+            && (lo.y..=hi.y).contains(&p.y)
+            && (lo.z..=hi.z).contains(&p.z)
+        {
+            found.push(v);
+        }
+    });
+    found.sort_unstable();
+}
+
+/// The side of a triangle's plane a vertex at signed distance `offset`
+/// is on: `±1`, or 0 within [`SIDE_TOLERANCE_M`] of the plane.
+fn side_of(offset: Real) -> Real {
+    if offset.abs() < SIDE_TOLERANCE_M {
+        0.0
+    } else {
+        offset.signum()
     }
 }
 
