@@ -566,7 +566,28 @@ impl StereoRig {
                 c.intrinsics().vertical_fov_rad().to_degrees(),
             ]
         });
+        let rectification_issues = self.rectification_issues(&t, baseline_m, rotation_between_deg);
+        let warnings = self.warnings(baseline_m, &right_from_left);
+        RigReport {
+            baseline_m,
+            focal_lengths_px,
+            fields_of_view_deg,
+            rotation_between_deg,
+            rectified: rectification_issues.is_empty(),
+            rectification_issues,
+            warnings,
+        }
+    }
 
+    /// Why the pair is not rectified (empty if it is), with `t` the right
+    /// camera's translation from the left, `baseline_m` its length and
+    /// `rotation_between_deg` the rotation between them.
+    fn rectification_issues(
+        &self,
+        t: &Vector3,
+        baseline_m: Real,
+        rotation_between_deg: Real,
+    ) -> Vec<String> {
         let (kl, kr) = (self.left.intrinsics(), self.right.intrinsics());
         let mut rectification_issues = Vec::new();
         if rotation_between_deg > 0.01 {
@@ -589,7 +610,12 @@ impl StereoRig {
         if !self.left.distortion().is_none() || !self.right.distortion().is_none() {
             rectification_issues.push("the lenses are distorted".to_string());
         }
+        rectification_issues
+    }
 
+    /// What looks like a slip in the rig's numbers, the pair's then each
+    /// camera's, with `right_from_left` its relative pose.
+    fn warnings(&self, baseline_m: Real, right_from_left: &Pose) -> Vec<String> {
         let mut warnings = Vec::new();
         if baseline_m > 2.0 {
             warnings.push(format!(
@@ -618,44 +644,42 @@ impl StereoRig {
             ));
         }
         for (name, cam) in [("left", &self.left), ("right", &self.right)] {
-            let k = cam.intrinsics();
-            let (w, h) = (k.width_px as Real, k.height_px as Real);
-            if ((k.cx + 0.5) / w - 0.5).abs() > 0.15 || ((k.cy + 0.5) / h - 0.5).abs() > 0.15 {
-                warnings.push(format!(
-                    "{name}: the principal point ({:.1}, {:.1}) is far from the centre of a {}×{} image: intrinsics for another resolution?",
-                    k.cx, k.cy, k.width_px, k.height_px
-                ));
-            }
-            if (k.fx / k.fy - 1.0).abs() > 0.05 {
-                warnings.push(format!(
-                    "{name}: fx/fy = {:.3}: pixels far from square",
-                    k.fx / k.fy
-                ));
-            }
-            let corners = [
-                (-0.5, -0.5),
-                (w - 0.5, -0.5),
-                (-0.5, h - 0.5),
-                (w - 0.5, h - 0.5),
-            ];
-            if let Some((u, v)) = corners
-                .into_iter()
-                .find(|(u, v)| cam.undistort_normalized(&Point2::new(*u, *v)).is_err())
-            {
-                warnings.push(format!(
-                    "{name}: the distortion model folds inside the image (corner ({u}, {v}) cannot be undistorted): coefficients for another lens or resolution?"
-                ));
-            }
+            camera_warnings(name, cam, &mut warnings);
         }
-        RigReport {
-            baseline_m,
-            focal_lengths_px,
-            fields_of_view_deg,
-            rotation_between_deg,
-            rectified: rectification_issues.is_empty(),
-            rectification_issues,
-            warnings,
-        }
+        warnings
+    }
+}
+
+/// What looks like a slip in one camera's intrinsics or distortion, into
+/// `warnings`, each starting with its `name`.
+fn camera_warnings(name: &str, cam: &Camera, warnings: &mut Vec<String>) {
+    let k = cam.intrinsics();
+    let (w, h) = (k.width_px as Real, k.height_px as Real);
+    if ((k.cx + 0.5) / w - 0.5).abs() > 0.15 || ((k.cy + 0.5) / h - 0.5).abs() > 0.15 {
+        warnings.push(format!(
+            "{name}: the principal point ({:.1}, {:.1}) is far from the centre of a {}×{} image: intrinsics for another resolution?",
+            k.cx, k.cy, k.width_px, k.height_px
+        ));
+    }
+    if (k.fx / k.fy - 1.0).abs() > 0.05 {
+        warnings.push(format!(
+            "{name}: fx/fy = {:.3}: pixels far from square",
+            k.fx / k.fy
+        ));
+    }
+    let corners = [
+        (-0.5, -0.5),
+        (w - 0.5, -0.5),
+        (-0.5, h - 0.5),
+        (w - 0.5, h - 0.5),
+    ];
+    if let Some((u, v)) = corners
+        .into_iter()
+        .find(|(u, v)| cam.undistort_normalized(&Point2::new(*u, *v)).is_err())
+    {
+        warnings.push(format!(
+            "{name}: the distortion model folds inside the image (corner ({u}, {v}) cannot be undistorted): coefficients for another lens or resolution?"
+        ));
     }
 }
 
