@@ -95,77 +95,14 @@ impl GarmentModel {
         let layout = layout(spec.style, &sizes);
         let nodes = layout.nodes;
         let mirror = layout.mirror;
-
-        // Right-half quads mirror the left ones, keeping counter-clockwise
-        // order; a quad on the middle line mirrors onto itself and is kept once.
-        let mut quads = layout.left_quads.clone();
-        for q in &layout.left_quads {
-            let m = [mirror[q[0]], mirror[q[3]], mirror[q[2]], mirror[q[1]]];
-            if !quads.iter().any(|existing| same_cycle(existing, &m)) {
-                quads.push(m);
-            }
-        }
+        let quads = mirrored_quads(&layout.left_quads, &mirror);
         let triangles: Vec<[usize; 3]> = quads
             .iter()
             .flat_map(|&[a, b, c, d]| [[a, b, d], [b, c, d]])
             .collect();
-
         let material = spec.material;
-        let length = |a: usize, b: usize| (nodes[a] - nodes[b]).norm();
-        let structural: BTreeSet<(usize, usize)> = triangles
-            .iter()
-            .flat_map(|t| (0..3).map(|k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
-            .collect();
-        let mut springs = Vec::new();
-        let mut joined = BTreeSet::new();
-        let mut add = |a: usize, b: usize, stiffness_n_m: Real, kind: SpringKind| {
-            if joined.insert((a.min(b), a.max(b))) {
-                springs.push(Spring {
-                    a,
-                    b,
-                    rest_length_m: length(a, b),
-                    stiffness_n_m,
-                    kind,
-                });
-            }
-        };
-        for &(a, b) in &structural {
-            add(a, b, material.stretch_stiffness_n_m, SpringKind::Structural);
-        }
-        for q in &quads {
-            add(q[0], q[2], material.shear_stiffness_n_m, SpringKind::Shear);
-        }
-        for b in 0..nodes.len() {
-            let neighbours: Vec<usize> = structural
-                .iter()
-                .filter_map(|&(p, q)| (p == b).then_some(q).or((q == b).then_some(p)))
-                .collect();
-            for (i, &a) in neighbours.iter().enumerate() {
-                for &c in &neighbours[i + 1..] {
-                    let (u, v) = (nodes[a] - nodes[b], nodes[c] - nodes[b]);
-                    let cos = u.dot(&v) / (u.norm() * v.norm());
-                    if cos <= (150f64).to_radians().cos() {
-                        // In tension a bending spring is as stiff as the
-                        // membrane; its role is in compression (see crate docs).
-                        add(a, c, material.stretch_stiffness_n_m, SpringKind::Bending);
-                    }
-                }
-            }
-        }
-
-        let mut node_mass_kg = vec![0.0; nodes.len()];
-        for &[a, b, c] in &triangles {
-            let area = 0.5 * (nodes[b] - nodes[a]).perp(&(nodes[c] - nodes[a]));
-            assert!(
-                area > 0.0,
-                "triangle {a}-{b}-{c} of {} is not counter-clockwise",
-                spec.style
-            );
-            for n in [a, b, c] {
-                node_mass_kg[n] += area * material.areal_density_kg_m2 / 3.0;
-            }
-        }
-
+        let springs = springs(&nodes, &triangles, &quads, &material);
+        let node_mass_kg = node_masses(&nodes, &triangles, &material, spec.style);
         Ok(GarmentModel {
             style: spec.style,
             sizes,
@@ -242,6 +179,118 @@ impl GarmentModel {
             .into_iter()
             .collect()
     }
+}
+
+/// The left half's quads and their mirror images (`mirror`: each node's
+/// 0-based mirror), keeping counter-clockwise order; a quad on the middle
+/// line mirrors onto itself and is kept once.
+fn mirrored_quads(left_quads: &[[usize; 4]], mirror: &[usize]) -> Vec<[usize; 4]> {
+    let mut quads = left_quads.to_vec();
+    for q in left_quads {
+        let m = [mirror[q[0]], mirror[q[3]], mirror[q[2]], mirror[q[1]]];
+        if !quads.iter().any(|existing| same_cycle(existing, &m)) {
+            quads.push(m);
+        }
+    }
+    quads
+}
+
+/// The springs being collected, each pair of nodes joined at most once
+/// (the first kind to join it wins), at its length in the flat layout.
+struct SpringSet<'a> {
+    nodes: &'a [Point2],
+    springs: Vec<Spring>,
+    joined: BTreeSet<(usize, usize)>,
+}
+
+impl SpringSet<'_> {
+    fn add(&mut self, a: usize, b: usize, stiffness_n_m: Real, kind: SpringKind) {
+        if self.joined.insert((a.min(b), a.max(b))) {
+            self.springs.push(Spring {
+                a,
+                b,
+                rest_length_m: (self.nodes[a] - self.nodes[b]).norm(),
+                stiffness_n_m,
+                kind,
+            });
+        }
+    }
+}
+
+/// Every spring: the triangles' edges, the quads' second diagonals, then
+/// the bending springs across each node.
+fn springs(
+    nodes: &[Point2],
+    triangles: &[[usize; 3]],
+    quads: &[[usize; 4]],
+    material: &Material,
+) -> Vec<Spring> {
+    let structural: BTreeSet<(usize, usize)> = triangles
+        .iter()
+        .flat_map(|t| (0..3).map(|k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+        .collect();
+    let mut set = SpringSet {
+        nodes,
+        springs: Vec::new(),
+        joined: BTreeSet::new(),
+    };
+    for &(a, b) in &structural {
+        set.add(a, b, material.stretch_stiffness_n_m, SpringKind::Structural);
+    }
+    for q in quads {
+        set.add(q[0], q[2], material.shear_stiffness_n_m, SpringKind::Shear);
+    }
+    add_bending_springs(&mut set, &structural, material);
+    set.springs
+}
+
+/// A bending spring joins the far ends of two `structural` edges at a node
+/// that continue each other (at least 150° apart).
+fn add_bending_springs(
+    set: &mut SpringSet,
+    structural: &BTreeSet<(usize, usize)>,
+    material: &Material,
+) {
+    let nodes = set.nodes;
+    for b in 0..nodes.len() {
+        let neighbours: Vec<usize> = structural
+            .iter()
+            .filter_map(|&(p, q)| (p == b).then_some(q).or((q == b).then_some(p)))
+            .collect();
+        for (i, &a) in neighbours.iter().enumerate() {
+            for &c in &neighbours[i + 1..] {
+                let (u, v) = (nodes[a] - nodes[b], nodes[c] - nodes[b]);
+                let cos = u.dot(&v) / (u.norm() * v.norm());
+                if cos <= (150f64).to_radians().cos() {
+                    // In tension a bending spring is as stiff as the
+                    // membrane; its role is in compression (see crate docs).
+                    set.add(a, c, material.stretch_stiffness_n_m, SpringKind::Bending);
+                }
+            }
+        }
+    }
+}
+
+/// Lumped node masses: a third of each adjacent triangle's mass. Panics on
+/// a triangle that is not counter-clockwise (a layout bug of `style`).
+fn node_masses(
+    nodes: &[Point2],
+    triangles: &[[usize; 3]],
+    material: &Material,
+    style: Style,
+) -> Vec<Real> {
+    let mut node_mass_kg = vec![0.0; nodes.len()];
+    for &[a, b, c] in triangles {
+        let area = 0.5 * (nodes[b] - nodes[a]).perp(&(nodes[c] - nodes[a]));
+        assert!(
+            area > 0.0,
+            "triangle {a}-{b}-{c} of {style} is not counter-clockwise"
+        );
+        for n in [a, b, c] {
+            node_mass_kg[n] += area * material.areal_density_kg_m2 / 3.0;
+        }
+    }
+    node_mass_kg
 }
 
 /// Whether two quads are the same cycle of nodes, in either direction.
