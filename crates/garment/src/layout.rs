@@ -95,39 +95,7 @@ pub fn layout(style: Style, sizes: &Sizes) -> Layout {
 /// Pullover and T-shirt: the paper's 20 nodes. Sleeves leave the trunk
 /// between shoulder and armpit, `sleeve_angle` below the horizontal.
 fn upper_body(sizes: &Sizes, sleeve_angle: f64) -> Layout {
-    let width = sizes.get("trunk_width_m");
-    let length = sizes.get("trunk_length_m");
-    let sleeve = sizes.get("sleeve_length_m");
-    let cuff = sizes.get("sleeve_width_m");
-    let neck = sizes.get("neck_width_m");
-    // Armhole depth, shoulder to armpit: a third of the trunk length, as in
-    // standard pattern drafting (GarmentCode's mean body gives 0.33-0.36).
-    let armhole = length / 3.0;
-    // The merged front and back neckline dips by a quarter of its width.
-    let neck_drop = 0.25 * neck;
-    let waist_y = 0.5 * (length - armhole);
-    let mut nodes = trunk_grid(
-        0.5 * width,
-        &[length, length - armhole, waist_y, 0.0],
-        neck_drop,
-    );
-    // Left sleeve: top edge 1-13-15 along `down_out`, under edge 4-14-16;
-    // the cuff 15-16 is `cuff` wide, perpendicular to the sleeve.
-    let down_out = Vector2::new(-sleeve_angle.cos(), -sleeve_angle.sin());
-    let across = Vector2::new(sleeve_angle.sin(), -sleeve_angle.cos());
-    let (shoulder, armpit) = (nodes[0], nodes[3]);
-    let cuff_top = shoulder + down_out * sleeve;
-    let cuff_under = cuff_top + across * cuff;
-    let elbow_top = shoulder + down_out * (0.5 * sleeve);
-    let elbow_under = Point2::from(0.5 * (armpit.coords + cuff_under.coords));
-    let left_sleeve = [elbow_top, elbow_under, cuff_top, cuff_under];
-    let mirrored = |p: &Point2| Point2::new(-p.x, p.y);
-    nodes.extend(left_sleeve); // 13, 14, 15, 16
-    nodes.extend(left_sleeve.iter().map(mirrored)); // 17, 18, 19, 20
-    let neck_corners = [
-        (3, Point2::new(0.5 * neck, length)),
-        (2, Point2::new(-0.5 * neck, length)),
-    ];
+    let (nodes, neck_corners) = upper_body_nodes(sizes, sleeve_angle);
     let order = [
         10, 11, 12, 9, 6, 18, 20, 19, 17, 3, 2, 1, 13, 15, 16, 14, 4, 7,
     ];
@@ -166,24 +134,67 @@ fn upper_body(sizes: &Sizes, sleeve_angle: f64) -> Layout {
                 (16, 20),
             ],
         ),
-        parts: vec![
-            ("left_shoulder", 1),
-            ("neck", 2),
-            ("right_shoulder", 3),
-            ("left_armpit", 4),
-            ("right_armpit", 6),
-            ("left_hem_corner", 10),
-            ("hem_middle", 11),
-            ("right_hem_corner", 12),
-            ("left_elbow", 13),
-            ("right_elbow", 17),
-            ("left_cuff", 15),
-            ("left_cuff_under", 16),
-            ("right_cuff", 19),
-            ("right_cuff_under", 20),
-        ],
+        parts: UPPER_BODY_PARTS.to_vec(),
         nodes,
     }
+}
+
+/// The pullover's and T-shirt's named parts (1-based nodes).
+const UPPER_BODY_PARTS: [(&str, u32); 14] = [
+    ("left_shoulder", 1),
+    ("neck", 2),
+    ("right_shoulder", 3),
+    ("left_armpit", 4),
+    ("right_armpit", 6),
+    ("left_hem_corner", 10),
+    ("hem_middle", 11),
+    ("right_hem_corner", 12),
+    ("left_elbow", 13),
+    ("right_elbow", 17),
+    ("left_cuff", 15),
+    ("left_cuff_under", 16),
+    ("right_cuff", 19),
+    ("right_cuff_under", 20),
+];
+
+/// The 20 nodes of a pullover or T-shirt (the trunk's 12, then the left
+/// sleeve's 4 and their mirror images), and the neckline's corners as
+/// outline points after the nodes they follow.
+fn upper_body_nodes(sizes: &Sizes, sleeve_angle: f64) -> (Vec<Point2>, [(usize, Point2); 2]) {
+    let width = sizes.get("trunk_width_m");
+    let length = sizes.get("trunk_length_m");
+    let sleeve = sizes.get("sleeve_length_m");
+    let cuff = sizes.get("sleeve_width_m");
+    let neck = sizes.get("neck_width_m");
+    // Armhole depth, shoulder to armpit: a third of the trunk length, as in
+    // standard pattern drafting (GarmentCode's mean body gives 0.33-0.36).
+    let armhole = length / 3.0;
+    // The merged front and back neckline dips by a quarter of its width.
+    let neck_drop = 0.25 * neck;
+    let waist_y = 0.5 * (length - armhole);
+    let mut nodes = trunk_grid(
+        0.5 * width,
+        &[length, length - armhole, waist_y, 0.0],
+        neck_drop,
+    );
+    // Left sleeve: top edge 1-13-15 along `down_out`, under edge 4-14-16;
+    // the cuff 15-16 is `cuff` wide, perpendicular to the sleeve.
+    let down_out = Vector2::new(-sleeve_angle.cos(), -sleeve_angle.sin());
+    let across = Vector2::new(sleeve_angle.sin(), -sleeve_angle.cos());
+    let (shoulder, armpit) = (nodes[0], nodes[3]);
+    let cuff_top = shoulder + down_out * sleeve;
+    let cuff_under = cuff_top + across * cuff;
+    let elbow_top = shoulder + down_out * (0.5 * sleeve);
+    let elbow_under = Point2::from(0.5 * (armpit.coords + cuff_under.coords));
+    let left_sleeve = [elbow_top, elbow_under, cuff_top, cuff_under];
+    let mirrored = |p: &Point2| Point2::new(-p.x, p.y);
+    nodes.extend(left_sleeve); // 13, 14, 15, 16
+    nodes.extend(left_sleeve.iter().map(mirrored)); // 17, 18, 19, 20
+    let neck_corners = [
+        (3, Point2::new(0.5 * neck, length)),
+        (2, Point2::new(-0.5 * neck, length)),
+    ];
+    (nodes, neck_corners)
 }
 
 /// Trousers: waist 1-2-3, crotch level 4-5-6, knees 7-8 | 9-10, hems
