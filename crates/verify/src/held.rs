@@ -86,21 +86,69 @@ pub fn what_is_held(
     hang: &HangParams,
     params: &VerifyParams,
 ) -> Result<HeldJudgement, VerifyError> {
-    let score = |node: usize| -> Result<HeldScore, VerifyError> {
+    let held = SecondHold {
+        look,
+        model,
+        state,
+        mirrored,
+        world_from_first,
+        second_at,
+        hang,
+        params,
+    };
+    let target = held.score(target)?;
+    // A rival the model cannot hold there is no rival.
+    let mut rivals: Vec<HeldScore> = rivals.iter().filter_map(|&n| held.score(n).ok()).collect();
+    rivals.sort_by(|a, b| b.r.total_cmp(&a.r));
+    let best_rival = rivals.first().map_or(0.0, |r| r.r);
+    let margin = target.r - best_rival;
+    let (decision, reason) = held_decision(&target, rivals.first(), margin, params);
+    let believed = match rivals.first() {
+        Some(rival) if rival.r > target.r => rival.clone(),
+        _ => target.clone(),
+    };
+    Ok(HeldJudgement {
+        target,
+        rivals,
+        margin,
+        decision,
+        believed,
+        reason,
+    })
+}
+
+/// What [`what_is_held`] scores each node against: the look, and the
+/// state held by the first gripper with the second at `second_at`.
+struct SecondHold<'a> {
+    look: &'a Observation,
+    model: &'a GarmentModel,
+    state: &'a PredictedState,
+    mirrored: bool,
+    world_from_first: &'a Pose,
+    second_at: &'a Point3,
+    hang: &'a HangParams,
+    params: &'a VerifyParams,
+}
+
+impl SecondHold<'_> {
+    /// The two-hold expectation with the second gripper at `node`
+    /// (0-based), scored against the look.
+    fn score(&self, node: usize) -> Result<HeldScore, VerifyError> {
         let expected = Expectation::two_holds(
-            model,
-            state,
-            mirrored,
-            world_from_first,
+            self.model,
+            self.state,
+            self.mirrored,
+            self.world_from_first,
             node,
-            second_at,
-            hang,
+            self.second_at,
+            self.hang,
         )?;
-        let verdict = verify(look, &expected, params)?;
+        let verdict = verify(self.look, &expected, self.params)?;
         let r = worse_view_r(&verdict);
         Ok(HeldScore {
             node: node as u32 + 1,
-            part: model
+            part: self
+                .model
                 .parts
                 .iter()
                 .find(|p| p.node.index() == node)
@@ -108,18 +156,22 @@ pub fn what_is_held(
             r,
             verdict,
         })
-    };
-    let target = score(target)?;
-    // A rival the model cannot hold there is no rival.
-    let mut rivals: Vec<HeldScore> = rivals.iter().filter_map(|&n| score(n).ok()).collect();
-    rivals.sort_by(|a, b| b.r.total_cmp(&a.r));
-    let best_rival = rivals.first().map_or(0.0, |r| r.r);
-    let margin = target.r - best_rival;
+    }
+}
+
+/// [`what_is_held`]'s decision and its reason, from the target's score,
+/// the best rival's and the target's `margin` over it.
+fn held_decision(
+    target: &HeldScore,
+    best_rival: Option<&HeldScore>,
+    margin: Real,
+    params: &VerifyParams,
+) -> (Decision, String) {
     let name = |s: &HeldScore| match &s.part {
         Some(part) => format!("{part} (node {})", s.node),
         None => format!("node {}", s.node),
     };
-    let (decision, reason) = match (target.verdict.decision, rivals.first()) {
+    match (target.verdict.decision, best_rival) {
         (Decision::Rejected, _) => (Decision::Rejected, target.verdict.reason.clone()),
         (_, Some(rival)) if -margin >= params.held_margin => (
             Decision::Rejected,
@@ -136,9 +188,7 @@ pub fn what_is_held(
                 "the target wins: R {:.2}, {:.2} above the best rival{}",
                 target.r,
                 margin,
-                rivals
-                    .first()
-                    .map_or(String::new(), |r| format!(" ({})", name(r)))
+                best_rival.map_or(String::new(), |r| format!(" ({})", name(r)))
             ),
         ),
         (_, rival) => (
@@ -155,19 +205,7 @@ pub fn what_is_held(
                 ))
             ),
         ),
-    };
-    let believed = match rivals.first() {
-        Some(rival) if rival.r > target.r => rival.clone(),
-        _ => target.clone(),
-    };
-    Ok(HeldJudgement {
-        target,
-        rivals,
-        margin,
-        decision,
-        believed,
-        reason,
-    })
+    }
 }
 
 /// Two parts held, by name: the first gripper's, then the second's.
@@ -237,29 +275,77 @@ pub fn what_spread(
     hang: &HangParams,
     params: &VerifyParams,
 ) -> Result<SpreadJudgement, VerifyError> {
-    let node = |part: &str| -> Result<NodeId, VerifyError> {
-        model
+    let spreads = Spreads {
+        look,
+        model,
+        set,
+        world_from_first,
+        second_at,
+        hang,
+        params,
+    };
+    let goal = spreads.score(goal)?;
+    let mut rivals: Vec<SpreadScore> = confusions
+        .iter()
+        .filter_map(|&c| spreads.score(c).ok())
+        .collect();
+    rivals.sort_by(|a, b| b.r.total_cmp(&a.r));
+    let margin = goal.r - rivals.first().map_or(0.0, |r| r.r);
+    let (decision, reason) = spread_decision(&goal, rivals.first(), margin, params);
+    let believed = match rivals.first() {
+        Some(rival) if rival.r > goal.r => rival.parts.clone(),
+        _ => goal.parts.clone(),
+    };
+    Ok(SpreadJudgement {
+        goal,
+        rivals,
+        margin,
+        decision,
+        believed,
+        reason,
+    })
+}
+
+/// What [`what_spread`] scores each spread against: the look, and the
+/// set's states held by the first gripper with the second at `second_at`.
+struct Spreads<'a> {
+    look: &'a Observation,
+    model: &'a GarmentModel,
+    set: &'a PredictionSet,
+    world_from_first: &'a Pose,
+    second_at: &'a Point3,
+    hang: &'a HangParams,
+    params: &'a VerifyParams,
+}
+
+impl Spreads<'_> {
+    /// The node of the garment's part `part`.
+    fn node(&self, part: &str) -> Result<NodeId, VerifyError> {
+        self.model
             .part(part)
             .ok_or_else(|| VerifyError::BadHold(format!("the garment has no part {part}")))
-    };
-    let score = |(a, b): (&str, &str)| -> Result<SpreadScore, VerifyError> {
+    }
+
+    /// The best score of spread `(a, b)` in either order and either depth
+    /// mirror, over the orders whose first part the set has a state for.
+    fn score(&self, (a, b): (&str, &str)) -> Result<SpreadScore, VerifyError> {
         let mut best: Option<SpreadScore> = None;
         for (first, second) in [(a, b), (b, a)] {
-            let held = HoldSpec::Node(node(first)?);
-            let Some(state) = set.states.iter().find(|s| s.held == held) else {
+            let held = HoldSpec::Node(self.node(first)?);
+            let Some(state) = self.set.states.iter().find(|s| s.held == held) else {
                 continue;
             };
             for mirrored in [false, true] {
                 let expected = Expectation::two_holds(
-                    model,
+                    self.model,
                     state,
                     mirrored,
-                    world_from_first,
-                    node(second)?.index(),
-                    second_at,
-                    hang,
+                    self.world_from_first,
+                    self.node(second)?.index(),
+                    self.second_at,
+                    self.hang,
                 )?;
-                let verdict = verify(look, &expected, params)?;
+                let verdict = verify(self.look, &expected, self.params)?;
                 let r = worse_view_r(&verdict);
                 if best.as_ref().is_none_or(|b| r > b.r) {
                     best = Some(SpreadScore {
@@ -271,13 +357,19 @@ pub fn what_spread(
             }
         }
         best.ok_or_else(|| VerifyError::BadHold(format!("no state holds {a} or {b}")))
-    };
-    let goal = score(goal)?;
-    let mut rivals: Vec<SpreadScore> = confusions.iter().filter_map(|&c| score(c).ok()).collect();
-    rivals.sort_by(|a, b| b.r.total_cmp(&a.r));
-    let margin = goal.r - rivals.first().map_or(0.0, |r| r.r);
+    }
+}
+
+/// [`what_spread`]'s decision and its reason, from the goal's score, the
+/// best confusion's and the goal's `margin` over it.
+fn spread_decision(
+    goal: &SpreadScore,
+    best_rival: Option<&SpreadScore>,
+    margin: Real,
+    params: &VerifyParams,
+) -> (Decision, String) {
     let name = |s: &SpreadScore| format!("{} and {}", s.parts.0, s.parts.1);
-    let (decision, reason) = match (goal.verdict.decision, rivals.first()) {
+    match (goal.verdict.decision, best_rival) {
         (Decision::Rejected, _) => (Decision::Rejected, goal.verdict.reason.clone()),
         (_, Some(rival)) if -margin >= params.held_margin => (
             Decision::Rejected,
@@ -292,7 +384,7 @@ pub fn what_spread(
             Decision::Confirmed,
             format!(
                 "{} win: R {:.2}, {margin:.2} above the best confusion",
-                name(&goal),
+                name(goal),
                 goal.r
             ),
         ),
@@ -300,7 +392,7 @@ pub fn what_spread(
             Decision::Unsure,
             format!(
                 "{} at R {:.2} ({:?}) do not win by {:.2}{}",
-                name(&goal),
+                name(goal),
                 goal.r,
                 goal.verdict.decision,
                 params.held_margin,
@@ -311,19 +403,7 @@ pub fn what_spread(
                 ))
             ),
         ),
-    };
-    let believed = match rivals.first() {
-        Some(rival) if rival.r > goal.r => rival.parts.clone(),
-        _ => goal.parts.clone(),
-    };
-    Ok(SpreadJudgement {
-        goal,
-        rivals,
-        margin,
-        decision,
-        believed,
-        reason,
-    })
+    }
 }
 
 /// A verdict's worse view's overlap ratio R (0 where no view compares).
