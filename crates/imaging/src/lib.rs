@@ -247,11 +247,41 @@ pub fn rasterize_into(
         {
             continue;
         }
+        if let Some(screen) = ScreenTriangle::new(p, z, w, h) {
+            screen.fill(raster, t as u32);
+        }
+    }
+}
+
+/// A triangle ready to fill: counter-clockwise in (u, v), with the pixel
+/// box it may cover.
+struct ScreenTriangle {
+    /// Its corners, pixels, counter-clockwise.
+    p: [Point2; 3],
+    /// `order[k]`: the caller's index of corner `k`.
+    order: [usize; 3],
+    /// Twice its area, square pixels.
+    area2: Real,
+    /// The inverse depth at each corner, 1/m.
+    inv_z: [Real; 3],
+    /// Whether edge `k` (opposite corner `k`) owns the pixel centres on it.
+    top_left: [bool; 3],
+    /// The pixels it may cover: columns `u_lo..=u_hi`, rows `v_lo..=v_hi`.
+    u_lo: usize,
+    u_hi: usize,
+    v_lo: usize,
+    v_hi: usize,
+}
+
+impl ScreenTriangle {
+    /// The triangle at pixel corners `p` and depths `z` in an image of
+    /// `w × h`; `None` when degenerate or off the image.
+    fn new(p: [Point2; 3], z: [Real; 3], w: usize, h: usize) -> Option<ScreenTriangle> {
         // Orient counter-clockwise in (u, v) (which is clockwise on screen,
         // as v points down; only consistency matters).
         let area2 = edge(&p[0], &p[1], &p[2]);
         if area2 == 0.0 {
-            continue;
+            return None;
         }
         let (p, z, order) = if area2 > 0.0 {
             (p, z, [0, 1, 2])
@@ -284,32 +314,46 @@ pub fn rasterize_into(
             .floor()
             .min((h - 1) as Real);
         if u_lo > u_hi || v_lo > v_hi {
-            continue;
+            return None;
         }
-        let inv_z = z.map(|d| 1.0 / d);
-        // Edge k is opposite vertex k: from p[k+1] to p[k+2].
-        let top_left: [bool; 3] =
-            std::array::from_fn(|k| is_top_left(&p[(k + 1) % 3], &p[(k + 2) % 3]));
-        for v in v_lo as usize..=v_hi as usize {
-            for u in u_lo as usize..=u_hi as usize {
+        Some(ScreenTriangle {
+            p,
+            order,
+            area2,
+            inv_z: z.map(|d| 1.0 / d),
+            // Edge k is opposite vertex k: from p[k+1] to p[k+2].
+            top_left: std::array::from_fn(|k| is_top_left(&p[(k + 1) % 3], &p[(k + 2) % 3])),
+            u_lo: u_lo as usize,
+            u_hi: u_hi as usize,
+            v_lo: v_lo as usize,
+            v_hi: v_hi as usize,
+        })
+    }
+
+    /// Writes triangle `t` into the pixels it covers where it is nearer
+    /// than what `raster` holds.
+    fn fill(&self, raster: &mut Raster, t: u32) {
+        let (p, inv_z, w) = (&self.p, &self.inv_z, raster.width());
+        for v in self.v_lo..=self.v_hi {
+            for u in self.u_lo..=self.u_hi {
                 let c = Point2::new(u as Real, v as Real);
                 let e: [Real; 3] =
                     std::array::from_fn(|k| edge(&p[(k + 1) % 3], &p[(k + 2) % 3], &c));
-                if (0..3).any(|k| e[k] < 0.0 || (e[k] == 0.0 && !top_left[k])) {
+                if (0..3).any(|k| e[k] < 0.0 || (e[k] == 0.0 && !self.top_left[k])) {
                     continue;
                 }
-                let b = e.map(|x| x / area2);
+                let b = e.map(|x| x / self.area2);
                 let inv_depth = b[0] * inv_z[0] + b[1] * inv_z[1] + b[2] * inv_z[2];
                 let d = 1.0 / inv_depth;
                 let i = v * w + u;
                 if d < raster.depth[i] {
                     raster.depth[i] = d;
-                    raster.triangle[i] = t as u32;
+                    raster.triangle[i] = t;
                     raster.mask.data[i] = true;
                     // Perspective-correct weights, back in the caller's vertex order.
                     let mut bary = [0.0; 3];
                     for k in 0..3 {
-                        bary[order[k]] = b[k] * inv_z[k] * d;
+                        bary[self.order[k]] = b[k] * inv_z[k] * d;
                     }
                     raster.barycentric[i] = [bary[1] as f32, bary[2] as f32];
                 }
