@@ -40,6 +40,7 @@
 pub mod observed;
 pub mod surface;
 
+use drape_camera::Camera;
 use drape_garment::{GarmentModel, SpringKind};
 use drape_geom::{Point2, Point3, Real, Vector3};
 use drape_imaging::Mask;
@@ -249,17 +250,7 @@ pub fn register(
         });
     }
     let cameras = [look.rig.left(), look.rig.right()];
-    for k in 0..2 {
-        let image = cameras[k].image_size();
-        let region = (regions[k].width(), regions[k].height());
-        if region != (image.0 as usize, image.1 as usize) {
-            return Err(RegisterError::RegionSize {
-                view: VIEWS[k],
-                region,
-                image,
-            });
-        }
-    }
+    check_region_sizes(cameras, regions)?;
     let views: [ObservedView; 2] = std::array::from_fn(|k| {
         ObservedView::new(
             cameras[k],
@@ -273,10 +264,7 @@ pub fn register(
     let edge = boundary(model, 6);
     let mut x = initial.to_vec();
     for round in 0..params.rounds {
-        // The reach holds for the first half, so a part far off is drawn
-        // in before the near points alone fit the shape.
-        let t = (2.0 * round as Real / (params.rounds.max(2) - 1) as Real - 1.0).max(0.0);
-        let reach = params.reach_m[0] + (params.reach_m[1] - params.reach_m[0]) * t;
+        let reach = reach_of_round(round, params);
         let mut pulls: Vec<Pull> = Vec::new();
         for view in &views {
             data_terms(view, &x, model, &edge, reach, params, &mut pulls);
@@ -288,30 +276,13 @@ pub fn register(
             turn_to_fit(&mut x, &anchor.at, &pulls);
             continue;
         }
-        pulls.extend(spring_terms(
-            model,
-            &x,
-            params.prior_share,
-            params.compression_share,
-        ));
-        pulls.extend(fixed_terms(model, anchors, params));
-        pulls.extend(x.iter().enumerate().map(|(i, p)| Pull {
-            at: vec![(i, 1.0)],
-            to: p.coords,
-            stiffness: params.step_n_m,
-        }));
+        add_shape_terms(&mut pulls, model, &x, anchors, params);
         x = solve(n, &pulls, &gravity_force(model, params.prior_share))?;
     }
     let visibility = (0..n)
         .map(|i| [0, 1].map(|k| classify(&views[k], &x, model, i, params)))
         .collect();
-    let moved_rms_m = (x
-        .iter()
-        .zip(initial)
-        .map(|(a, b)| (a - b).norm_squared())
-        .sum::<Real>()
-        / n as Real)
-        .sqrt();
+    let moved_rms_m = rms_move(&x, initial);
     Ok(Registration {
         nodes: x.iter().map(|p| p.coords.into()).collect(),
         visibility,
@@ -323,6 +294,64 @@ pub fn register(
 }
 
 const VIEWS: [&str; 2] = ["left", "right"];
+
+/// Refuses a region of another size than its camera's image.
+fn check_region_sizes(cameras: [&Camera; 2], regions: [&Mask; 2]) -> Result<(), RegisterError> {
+    for k in 0..2 {
+        let image = cameras[k].image_size();
+        let region = (regions[k].width(), regions[k].height());
+        if region != (image.0 as usize, image.1 as usize) {
+            return Err(RegisterError::RegionSize {
+                view: VIEWS[k],
+                region,
+                image,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The data terms' reach in `round`, metres: the first of
+/// [`RegisterParams::reach_m`] for the first half of the rounds, so a part
+/// far off is drawn in before the near points alone fit the shape, then
+/// down to the second.
+fn reach_of_round(round: usize, params: &RegisterParams) -> Real {
+    let t = (2.0 * round as Real / (params.rounds.max(2) - 1) as Real - 1.0).max(0.0);
+    params.reach_m[0] + (params.reach_m[1] - params.reach_m[0]) * t
+}
+
+/// Adds the terms that hold the shape in a round: the model's springs, the
+/// anchors, and each node's pull towards where it is (`x`), the step's.
+fn add_shape_terms(
+    pulls: &mut Vec<Pull>,
+    model: &GarmentModel,
+    x: &[Point3],
+    anchors: &[Anchor],
+    params: &RegisterParams,
+) {
+    pulls.extend(spring_terms(
+        model,
+        x,
+        params.prior_share,
+        params.compression_share,
+    ));
+    pulls.extend(fixed_terms(model, anchors, params));
+    pulls.extend(x.iter().enumerate().map(|(i, p)| Pull {
+        at: vec![(i, 1.0)],
+        to: p.coords,
+        stiffness: params.step_n_m,
+    }));
+}
+
+/// The nodes' RMS distance from `initial` at `x`, metres.
+fn rms_move(x: &[Point3], initial: &[Point3]) -> Real {
+    (x.iter()
+        .zip(initial)
+        .map(|(a, b)| (a - b).norm_squared())
+        .sum::<Real>()
+        / x.len() as Real)
+        .sqrt()
+}
 
 /// Gravity's force on each node, N, counted at `share`.
 fn gravity_force(model: &GarmentModel, share: Real) -> Vec<Vector3> {
