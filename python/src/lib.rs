@@ -1098,7 +1098,7 @@ impl Plan {
     #[getter]
     fn node(&self) -> Option<u32> {
         match &self.plan.target {
-            PointKind::TargetPart { node, .. } => Some(*node),
+            PointKind::TargetPart { node, .. } => Some(node.0),
             PointKind::LowestPoint => None,
         }
     }

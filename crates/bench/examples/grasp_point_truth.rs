@@ -216,7 +216,7 @@ fn main() {
             let Some(true_px) = camera.project(&true_part) else {
                 continue;
             };
-            let index = *node as usize - 1;
+            let index = node.index();
             let state = &estimator.set().states[chosen.index];
             let model_part = state.place(&look.world_from_grip, plan.mirror.mirrored)[index];
             let placed_px = camera

@@ -141,7 +141,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
                     ) else {
                         continue;
                     };
-                    let i = *node as usize - 1;
+                    let i = node.index();
                     starts.push((
                         (fit.node(i) - true_at).norm(),
                         fit.depth_residual_m().unwrap_or(Real::INFINITY),
@@ -162,7 +162,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let model = estimator.model();
             let n = state.nodes.len();
             let weights = chosen.held.weights(model).ok()?;
-            let i = *node as usize - 1;
+            let i = node.index();
             let mut own = [false; 2];
             let mut fit = [0.0; 2];
             let mut registered = [false; 2];

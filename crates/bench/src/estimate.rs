@@ -238,7 +238,7 @@ fn verify_stage<'a>(
 ) -> Result<impl FnMut() -> Result<drape_verify::Verdict, drape_verify::VerifyError> + 'a, String> {
     let chosen = estimate.decision.chosen.as_ref().ok_or("no decision")?;
     let node = match &plan.target {
-        drape_estimate::PointKind::TargetPart { node, .. } => NodeId(*node).index(),
+        drape_estimate::PointKind::TargetPart { node, .. } => node.index(),
         drape_estimate::PointKind::LowestPoint => {
             return Err("the plan takes the lowest point".into());
         }

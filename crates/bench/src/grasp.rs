@@ -114,7 +114,7 @@ fn frame_errors(frame: &Frame, truth: &SurfaceTruth) -> (Real, Real) {
 fn target_uv(cell: &Cell, target: &PointKind) -> drape_geom::Point2 {
     let world = cell.world();
     match target {
-        PointKind::TargetPart { node, .. } => world.garment.nodes[*node as usize - 1],
+        PointKind::TargetPart { node, .. } => world.garment.nodes[node.index()],
         PointKind::LowestPoint => {
             let x = &world.sim.x;
             let lowest = (0..x.len())

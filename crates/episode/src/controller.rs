@@ -554,7 +554,7 @@ impl<R: Robot> Controller<'_, R> {
             PointKind::TargetPart { node, .. } => self
                 .shoulders
                 .into_iter()
-                .find(|s| s.0 == *node && Some(*s) != self.known),
+                .find(|s| s == node && Some(*s) != self.known),
             PointKind::LowestPoint => None,
         }
     }

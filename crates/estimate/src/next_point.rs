@@ -2,7 +2,7 @@
 //! part (a shoulder) when the part is easy to grasp in the model's
 //! appearance, else the lowest point of the observed region.
 
-use drape_geom::Real;
+use drape_geom::{NodeId, Real};
 use drape_imaging::Mask;
 
 use crate::appearance::Appearance;
@@ -41,7 +41,7 @@ pub fn next_point(
                 pixel: [u as Real, v as Real],
                 kind: PointKind::TargetPart {
                     part: part.clone(),
-                    node: *node as u32 + 1,
+                    node: NodeId::from_index(*node),
                 },
             });
         }

@@ -4,7 +4,7 @@
 //! look compare equal.
 
 use drape_garment::{HoldSpec, Style};
-use drape_geom::{Point3, Real};
+use drape_geom::{NodeId, Point3, Real};
 use serde::Serialize;
 
 use crate::appearance::{Adjustment, Appearance};
@@ -17,8 +17,8 @@ pub enum PointKind {
     TargetPart {
         /// The part's name.
         part: String,
-        /// Its node (1-based).
-        node: u32,
+        /// Its node.
+        node: NodeId,
     },
     /// The lowest point of the observed region.
     LowestPoint,

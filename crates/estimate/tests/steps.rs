@@ -310,7 +310,7 @@ fn a_concave_or_overlapped_target_is_not_chosen() {
         corner.kind,
         PointKind::TargetPart {
             part: "corner".into(),
-            node: 2
+            node: NodeId(2)
         }
     );
     assert_eq!(corner.pixel, [200.0, 100.0]);
@@ -336,7 +336,7 @@ fn a_concave_or_overlapped_target_is_not_chosen() {
         choice.kind,
         PointKind::TargetPart {
             part: "corner".into(),
-            node: 4
+            node: NodeId(4)
         }
     );
 }
@@ -416,7 +416,7 @@ fn synthetic_pairs_of_known_state_are_recognised() {
             point.kind,
             PointKind::TargetPart {
                 part: "left_shoulder".into(),
-                node: 1
+                node: NodeId(1)
             }
         );
     }
@@ -568,7 +568,7 @@ fn views_naming_different_next_points_say_so_in_the_decision() {
     let params = EstimateParams::default();
     let shoulder = PointKind::TargetPart {
         part: "left_shoulder".into(),
-        node: 1,
+        node: NodeId(1),
     };
     let views_with = |right: PointKind| {
         let mut views = [0, 1].map(|_| view_of(&set, [1.8, 1.0, 1.6], Some(0)));

@@ -78,7 +78,7 @@ pub mod point;
 
 use drape_estimate::{PointKind, StateEstimate};
 use drape_garment::GarmentModel;
-use drape_geom::{NodeId, Point2, Point3, Pose, Real, Vector2, Vector3};
+use drape_geom::{Point2, Point3, Pose, Real, Vector2, Vector3};
 use drape_imaging::Mask;
 use drape_predict::PredictionSet;
 use drape_register::{
@@ -459,7 +459,7 @@ pub fn plan_grasp(
     // A target the registered shape hides is not grasped blind.
     let registered_target = match (&registration, &seen.kind) {
         (Some(r), PointKind::TargetPart { node, part }) => {
-            let i = (*node as usize - 1).min(state.nodes.len() - 1);
+            let i = node.index().min(state.nodes.len() - 1);
             if r.visibility[i][0] != Visibility::Seen {
                 return Err(GraspError::TargetHidden {
                     part: part.clone(),
@@ -563,9 +563,10 @@ fn model_frame(
 ) -> Result<Frame, GraspError> {
     match kind {
         PointKind::TargetPart { node, .. } => {
-            let id = NodeId(*node);
-            model.grasp_edge(id).ok_or(GraspError::NoGraspEdge(*node))?;
-            frame::part_frame(model, &shape[..nodes], id, towards)
+            model
+                .grasp_edge(*node)
+                .ok_or(GraspError::NoGraspEdge(node.0))?;
+            frame::part_frame(model, &shape[..nodes], *node, towards)
         }
         PointKind::LowestPoint => {
             let lowest = target_index(kind, shape, nodes);
@@ -665,7 +666,7 @@ fn point_sigma(
 /// them as corners, so a node there would have no normal).
 fn target_index(kind: &PointKind, points: &[Point3], nodes: usize) -> usize {
     match kind {
-        PointKind::TargetPart { node, .. } => (*node as usize - 1).min(nodes - 1),
+        PointKind::TargetPart { node, .. } => node.index().min(nodes - 1),
         PointKind::LowestPoint => {
             let drawn = if points.len() > nodes { nodes } else { 0 };
             (drawn..points.len())

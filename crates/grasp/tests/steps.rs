@@ -167,7 +167,7 @@ fn inputs(
                 next: Some(NextTarget::Agreed(SeenPoint {
                     kind: PointKind::TargetPart {
                         part: "left_shoulder".into(),
-                        node: TARGET,
+                        node: NodeId(TARGET),
                     },
                     pixels,
                 })),
@@ -435,7 +435,7 @@ fn estimates_without_a_graspable_next_point_are_refused() {
         left: point(PointKind::LowestPoint),
         right: point(PointKind::TargetPart {
             part: "left_shoulder".into(),
-            node: 1,
+            node: NodeId(1),
         }),
     };
     match plan_of(&with_next(Some(disagree))) {

@@ -157,7 +157,7 @@ fn sample_estimate() -> StateEstimate {
         pixel: [320.0, 200.0],
         kind: PointKind::TargetPart {
             part: "left_shoulder".into(),
-            node: 1,
+            node: drape_geom::NodeId(1),
         },
     };
     let mut chosen = candidate(12, 1.9, None);
