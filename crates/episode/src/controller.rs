@@ -11,7 +11,7 @@ use drape_verify::{Decision, Expectation, verify, what_instead, what_spread};
 
 use crate::{
     Action, BelievedHold, Budget, Episode, EpisodeError, EpisodeParams, EstimateSummary,
-    GraspSummary, HiddenTarget, HiddenThen, Outcome, Step, StepData, TimedAction, Vision,
+    GraspSummary, HiddenTarget, HiddenThen, Outcome, Step, StepData, TimedAction, VisionModule,
 };
 
 const SHOULDERS: [&str; 2] = ["left_shoulder", "right_shoulder"];
@@ -26,7 +26,7 @@ const ALTERNATIVES: usize = 3;
 /// spent. `on_step` sees every round as it ends (to record it, say).
 pub fn run_episode<R: Robot>(
     robot: &mut R,
-    vision: &Vision,
+    vision: &VisionModule,
     params: &EpisodeParams,
     mut on_step: impl FnMut(&Step, &StepData),
 ) -> Result<Episode, EpisodeError> {
@@ -98,7 +98,7 @@ pub fn run_episode<R: Robot>(
 
 struct Controller<'a, R: Robot> {
     robot: &'a mut R,
-    vision: &'a Vision,
+    vision: &'a VisionModule,
     params: &'a EpisodeParams,
     shoulders: [NodeId; 2],
     /// Where the garment hung when the episode began: the cameras see it

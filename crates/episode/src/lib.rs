@@ -74,9 +74,12 @@ use drape_robot::Hand;
 use drape_verify::{SpreadJudgement, Verdict, VerifyParams};
 use serde::Serialize;
 
-/// What the vision module knows of the garment, and how each stage runs.
+/// What the vision module knows of the garment, and how each stage runs:
+/// the controller builds each round's estimator from it, with the round's
+/// states and targets (a program that looks and grasps once has
+/// [`drape_grasp::Vision`]).
 #[derive(Clone, Debug)]
-pub struct Vision {
+pub struct VisionModule {
     /// The prediction set (Section III).
     pub set: PredictionSet,
     /// The garment model it was made from.

@@ -2,7 +2,7 @@
 //! only: the controller drives it through `Robot` and never reads its
 //! truth).
 
-use drape_episode::{Action, EpisodeParams, Outcome, Vision, run_episode};
+use drape_episode::{Action, EpisodeParams, Outcome, VisionModule, run_episode};
 use drape_estimate::EstimateParams;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_grasp::GraspParams;
@@ -19,7 +19,7 @@ fn a_short_episode_in_the_cell_acts_within_its_budget_and_says_how_it_ended() {
     let scene = SceneParams::default();
     let mut cell = Cell::hold(&spec, HoldSpec::Node(NodeId(10)), &scene, 1).unwrap();
     let known = spec.perturbed(scene.size_error, 1).unwrap();
-    let vision = Vision {
+    let vision = VisionModule {
         set: predict(&known, Holds::NodesAndMidpoints, true).unwrap(),
         model: GarmentModel::build(&known).unwrap(),
         estimate: EstimateParams::default(),

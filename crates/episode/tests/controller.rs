@@ -4,7 +4,7 @@
 //! either as the controller's model expects it or held elsewhere.
 
 use drape_episode::{
-    Action, Budget, EpisodeParams, HiddenTarget, HiddenThen, Outcome, Vision, run_episode,
+    Action, Budget, EpisodeParams, HiddenTarget, HiddenThen, Outcome, VisionModule, run_episode,
 };
 use drape_estimate::{EstimateParams, Observation};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
@@ -79,8 +79,8 @@ impl ScriptedRobot {
         }
     }
 
-    fn vision(&self) -> Vision {
-        Vision {
+    fn vision(&self) -> VisionModule {
+        VisionModule {
             set: self.set.clone(),
             model: self.model.clone(),
             estimate: EstimateParams::default(),
@@ -297,7 +297,7 @@ fn a_rejected_verdict_is_undone_and_never_released_on() {
 
 /// The shoulder the first plan aims at (0-based), and the other one: from
 /// a dry run whose grasp misses.
-fn first_target(vision: &Vision) -> [usize; 2] {
+fn first_target(vision: &VisionModule) -> [usize; 2] {
     let mut dry = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
     let one = EpisodeParams {
         max_grasps: 1,
@@ -423,7 +423,7 @@ fn an_unsure_verdict_is_undone_and_never_released_on() {
     let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
     let shoulder = model.part("left_shoulder").unwrap().index();
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(shoulder), true);
-    let vision = Vision {
+    let vision = VisionModule {
         verify: VerifyParams {
             confirm_overlap: 2.01,
             reject_overlap: 0.0,
@@ -581,7 +581,10 @@ fn the_robot_clock_adds_up_each_action_of_a_scripted_episode_exactly() {
 /// shoulder the first plan aims at, the first gripper lets go, and its
 /// grasp then shows the garment held also at `then` (`None`: the other
 /// shoulder), with `vision`'s verdict.
-fn spread_episode(then: Option<&str>, vision: &Vision) -> (drape_episode::Episode, [usize; 2]) {
+fn spread_episode(
+    then: Option<&str>,
+    vision: &VisionModule,
+) -> (drape_episode::Episode, [usize; 2]) {
     let [shoulder, other] = first_target(vision);
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(shoulder), true);
     // Depth tells the depth mirrors apart, as the verdicts need here: the
@@ -627,7 +630,7 @@ fn a_shoulder_and_the_neck_held_are_not_reported_as_both_shoulders() {
     // paper's verdict is made lax enough to confirm it, so that only the
     // goal check stands between the spread and a false success.
     let strict = ScriptedRobot::new(AfterGrasp::HeldAt(0), false).vision();
-    let vision = Vision {
+    let vision = VisionModule {
         verify: VerifyParams {
             confirm_overlap: 0.5,
             reject_overlap: 0.0,

@@ -7,9 +7,9 @@
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
-use drape_estimate::{EstimateParams, Estimator};
+use drape_estimate::EstimateParams;
 use drape_garment::GarmentModel;
-use drape_grasp::{GraspParams, GraspPlan, plan_grasp};
+use drape_grasp::{GraspParams, GraspPlan, Vision};
 use drape_predict::{Holds, predict};
 
 /// Estimates the hold seen in `scene` and plans the grasp of the next part.
@@ -20,12 +20,12 @@ pub fn run(scene: &Path) -> Result<GraspPlan, Box<dyn Error>> {
     // The README's snippet, from here:
     let set = predict(&garment, Holds::NodesAndMidpoints, false)?;
     let model = GarmentModel::build(&garment)?;
-    let mut estimator = Estimator::new(set, model, EstimateParams::default())?;
+    let params = EstimateParams::default();
+    let mut vision = Vision::new(set, model, params, GraspParams::default())?;
     // More looks at the same hold: more elements.
     let looks = [look];
-    let estimate = estimator.estimate(&looks)?;
-    let (set, model) = (estimator.set(), estimator.model());
-    let plan = plan_grasp(&looks[0], &estimate, set, model, &GraspParams::default())?;
+    let estimate = vision.estimate(&looks)?;
+    let plan = vision.plan(&looks[0], &estimate)?;
     // plan.world_from_pre_grasp, then plan.world_from_grasp, close, then plan.world_from_goal
     // (to here.)
     Ok(plan)

@@ -75,6 +75,7 @@
 pub mod frame;
 pub mod overlay;
 pub mod point;
+mod vision;
 
 use drape_estimate::{PointKind, StateEstimate};
 use drape_garment::GarmentModel;
@@ -89,6 +90,7 @@ use drape_robot::Observation;
 use serde::Serialize;
 
 pub use frame::Frame;
+pub use vision::Vision;
 
 /// The plan's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]

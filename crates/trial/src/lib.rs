@@ -14,7 +14,7 @@
 //! the controller, and only the tools that measure the vision module
 //! depend on it.
 
-use drape_episode::{BelievedHold, Episode, EpisodeParams, Step, StepData, Vision};
+use drape_episode::{BelievedHold, Episode, EpisodeParams, Step, StepData, VisionModule};
 use drape_estimate::{EstimateParams, PointKind};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec};
 use drape_geom::{Point2, Real};
@@ -253,8 +253,8 @@ impl Robot for JudgedCell {
 }
 
 /// The vision module for the measured garment `known` and its set.
-pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<Vision, String> {
-    Ok(Vision {
+pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<VisionModule, String> {
+    Ok(VisionModule {
         set,
         model: GarmentModel::build(known).map_err(|e| e.to_string())?,
         estimate: EstimateParams::default(),
