@@ -59,6 +59,63 @@
 //! still follow it, and the episode says which budget ended it. Looks are
 //! not counted. The controller never reads the cell's truth: it sees
 //! observations and gripper poses, as [`Robot`] gives them.
+//!
+//! # Example
+//!
+//! A robot program implements [`Robot`] over its drivers and hands it to
+//! [`run_episode`] with the vision module of its garment. Here the arms are
+//! a stand-in whose garment has slipped from the gripper, so the episode
+//! ends at once, and says so:
+//!
+//! ```
+//! use drape_episode::{EpisodeParams, Outcome, VisionModule, run_episode};
+//! use drape_garment::{GarmentModel, GarmentSpec, Style};
+//! use drape_geom::{Pose, Real};
+//! use drape_predict::{Holds, predict};
+//! use drape_robot::{Hand, Observation, Robot};
+//!
+//! /// The drivers of two arms and a stereo camera (here, holding nothing).
+//! struct Arms {
+//!     clock_s: Real,
+//! }
+//!
+//! impl Robot for Arms {
+//!     type Error = std::io::Error;
+//!     fn observe(&mut self) -> Result<Observation, Self::Error> {
+//!         Err(std::io::Error::other("no garment in view"))
+//!     }
+//!     fn gripper_pose(&self, _: Hand) -> Option<Pose> {
+//!         Some(Pose::identity())
+//!     }
+//!     fn holds(&self, _: Hand) -> bool {
+//!         false
+//!     }
+//!     fn move_gripper(&mut self, _: Hand, _: &Pose) -> Result<(), Self::Error> {
+//!         self.clock_s += 1.0;
+//!         Ok(())
+//!     }
+//!     fn close(&mut self, _: Hand) -> Result<bool, Self::Error> {
+//!         Ok(false)
+//!     }
+//!     fn open(&mut self, _: Hand) -> Result<(), Self::Error> {
+//!         Ok(())
+//!     }
+//!     fn clock_s(&self) -> Real {
+//!         self.clock_s
+//!     }
+//! }
+//!
+//! let garment = GarmentSpec::with_defaults(Style::Pullover);
+//! let set = predict(&garment, Holds::NodesAndMidpoints, false)?;
+//! let vision = VisionModule::new(set, GarmentModel::build(&garment)?);
+//! let mut arms = Arms { clock_s: 0.0 };
+//! let episode = run_episode(&mut arms, &vision, &EpisodeParams::default(), |step, _| {
+//!     println!("round {}: {}", step.number, step.why)
+//! })?;
+//! assert_eq!(episode.outcome, Outcome::Dropped);
+//! assert!(episode.steps.is_empty() && episode.believed.is_empty());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod controller;
 
@@ -92,6 +149,21 @@ pub struct VisionModule {
     pub verify: VerifyParams,
     /// The two-hold solve of the verification.
     pub hang: HangParams,
+}
+
+impl VisionModule {
+    /// The vision module of `model`'s garment with the states of `set`, each
+    /// stage with its default parameters.
+    pub fn new(set: PredictionSet, model: GarmentModel) -> VisionModule {
+        VisionModule {
+            set,
+            model,
+            estimate: EstimateParams::default(),
+            grasp: GraspParams::default(),
+            verify: VerifyParams::default(),
+            hang: HangParams::default(),
+        }
+    }
 }
 
 /// The controller's budget and choices.

@@ -254,14 +254,8 @@ impl Robot for JudgedCell {
 
 /// The vision module for the measured garment `known` and its set.
 pub fn vision_for(known: &GarmentSpec, set: PredictionSet) -> Result<VisionModule, String> {
-    Ok(VisionModule {
-        set,
-        model: GarmentModel::build(known).map_err(|e| e.to_string())?,
-        estimate: EstimateParams::default(),
-        grasp: GraspParams::default(),
-        verify: VerifyParams::default(),
-        hang: HangParams::default(),
-    })
+    let model = GarmentModel::build(known).map_err(|e| e.to_string())?;
+    Ok(VisionModule::new(set, model))
 }
 
 /// The prediction set of the measured garment `known` by `predictor`, nodes

@@ -12,7 +12,7 @@
 //! shading, and with it the images of every existing scene; mounting it
 //! once keeps the cell's images what `drape scene` has always written.
 //!
-//! Each [`Cell::observe`] renders both views with its own sensor noise,
+//! Each [`Robot::observe`] renders both views with its own sensor noise,
 //! drawn deterministically from the cell's seed and the number of the
 //! observation ([`observation_seed`]): the first look uses the seed itself,
 //! as [`crate::scene::make_scene`] does, and look `n ≥ 2` uses
@@ -187,28 +187,11 @@ impl Cell {
 
     /// One look: both views of the rig with the next observation's noise
     /// seed, the renderer's exact garment masks and depth included (for
-    /// benchmarks and the truth; a robot gets [`Cell::observe`]).
+    /// benchmarks and the truth; a robot gets [`Robot::observe`]).
     pub fn observe_views(&mut self) -> [View; 2] {
         self.observations += 1;
         let seed = observation_seed(self.seed, self.observations);
         render_world(&self.world, &self.rig, &self.render, seed)
-    }
-
-    /// One look as a robot's cameras and arm give it: both images, both
-    /// cameras' sensor depth (when [`RenderParams::depth`] is given), the
-    /// rig, and the pose of the gripper the garment hangs from (the first
-    /// when both hold it); no masks, and never the exact depth. Fails,
-    /// taking no look, when no gripper holds the garment.
-    pub fn observe(&mut self) -> Result<Observation, WorldError> {
-        let world_from_grip = self
-            .world_from_grip(Hand::First)
-            .or_else(|| self.world_from_grip(Hand::Second))
-            .ok_or(WorldError::NothingHeld)?;
-        let views = self.observe_views();
-        let images = views.each_ref().map(View::rgb_image);
-        let mut look = Observation::new(images, self.rig.clone(), world_from_grip);
-        look.depth = views.map(|view| view.sensor_depth.map(|sensor| sensor.depth));
-        Ok(look)
     }
 
     /// The truth now, with each part's visibility judged in `views` (a look
@@ -266,9 +249,11 @@ impl Cell {
         Ok(report)
     }
 
-    /// Moves a holding gripper gradually to `world_from_grip` and settles
-    /// ([`World::move_gripper`]).
-    pub fn move_gripper(
+    /// Carries the cloth: moves a holding gripper gradually to
+    /// `world_from_grip` and settles ([`World::move_gripper`]); the
+    /// settle's report. [`Robot::move_gripper`] moves either gripper, open
+    /// or holding.
+    pub fn carry(
         &mut self,
         hand: Hand,
         world_from_grip: &Pose,
@@ -308,8 +293,21 @@ fn slot(hand: Hand) -> usize {
 impl Robot for Cell {
     type Error = WorldError;
 
+    /// One look as a robot's cameras and arm give it: both images, both
+    /// cameras' sensor depth (when [`RenderParams::depth`] is given), the
+    /// rig, and the pose of the gripper the garment hangs from (the first
+    /// when both hold it); no masks, and never the exact depth. Fails,
+    /// taking no look, when no gripper holds the garment.
     fn observe(&mut self) -> Result<Observation, WorldError> {
-        Cell::observe(self)
+        let world_from_grip = self
+            .world_from_grip(Hand::First)
+            .or_else(|| self.world_from_grip(Hand::Second))
+            .ok_or(WorldError::NothingHeld)?;
+        let views = self.observe_views();
+        let images = views.each_ref().map(View::rgb_image);
+        let mut look = Observation::new(images, self.rig.clone(), world_from_grip);
+        look.depth = views.map(|view| view.sensor_depth.map(|sensor| sensor.depth));
+        Ok(look)
     }
 
     fn gripper_pose(&self, hand: Hand) -> Option<Pose> {
@@ -322,7 +320,7 @@ impl Robot for Cell {
 
     fn move_gripper(&mut self, hand: Hand, world_from_grip: &Pose) -> Result<(), WorldError> {
         match self.holds(hand) {
-            true => Cell::move_gripper(self, hand, world_from_grip).map(|_| ()),
+            true => self.carry(hand, world_from_grip).map(|_| ()),
             false => {
                 // An arm never placed starts where the first hold was made,
                 // over the garment.

@@ -27,6 +27,7 @@
 //!
 //! ```
 //! use drape_garment::{GarmentSpec, HoldSpec, NodeId, Style};
+//! use drape_robot::Robot;
 //! use drape_world::scene::SceneParams;
 //! use drape_world::{Cell, Hand, WorldParams};
 //! let params = SceneParams {

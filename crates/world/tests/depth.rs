@@ -4,6 +4,7 @@
 
 use drape_camera::Intrinsics;
 use drape_garment::{GarmentSpec, HoldSpec, NodeId, Style};
+use drape_robot::Robot;
 use drape_world::depth::{DepthReading, DepthSensorParams, depth_seed, sensor_depth};
 use drape_world::render::RenderParams;
 use drape_world::scene::{SceneParams, make_scene, render_world};

@@ -5,6 +5,7 @@ use drape_camera::{StereoRig, StereoRigSpec};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
 use drape_physics::cloth::contact::self_intersections;
+use drape_robot::Robot;
 use drape_world::render::{RenderParams, Surface, render_view};
 use drape_world::scene::{
     SceneParams, look_seed, make_scene, outline_point, render_world, turned_look,
@@ -380,7 +381,7 @@ fn the_rig_stays_put_when_the_grippers_move() {
         (at.translation.vector + Vector3::new(0.1, 0.0, 0.2)).into(),
         at.rotation,
     );
-    cell.move_gripper(Hand::Second, &to).unwrap();
+    cell.carry(Hand::Second, &to).unwrap();
     assert_eq!(cell.world_from_grip(Hand::Second), Some(to));
     let moved = cell.observe().unwrap();
     assert_eq!(moved.rig, rig);
@@ -483,7 +484,7 @@ fn the_cells_clock_adds_up_its_motions_jaws_and_waits() {
         (at.translation.vector + Vector3::new(0.0, 0.0, 0.2)).into(),
         at.rotation,
     );
-    let carried = cell.move_gripper(Hand::Second, &up).unwrap();
+    let carried = cell.carry(Hand::Second, &up).unwrap();
     expected += cell.world().motion_s(&at, &up) + carried.simulated_s;
     assert_eq!(cell.clock_s(), expected);
     // 20 cm at 30 cm/s: 7 steps of 0.1 s (3 cm each at most).
