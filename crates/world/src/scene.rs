@@ -42,7 +42,7 @@
 
 use drape_camera::{CameraError, StereoRig, StereoRigSpec};
 use drape_garment::{GarmentSpec, HoldSpec};
-use drape_geom::{Point3, Pose, Real, Vector3};
+use drape_geom::{Point2, Point3, Pose, Real, Vector3};
 
 use crate::cell::{Cell, turn_about_grip};
 use crate::depth::{depth_seed, sensor_depth};
@@ -354,31 +354,14 @@ pub(crate) fn scene_truth(
     views: &[View; 2],
 ) -> SceneTruth {
     let g = &world.garment;
-    let (nearest, distance) = g
-        .nodes
-        .iter()
-        .enumerate()
-        .map(|(k, p)| (k, (p - report.held_uv).norm()))
-        .fold((0, Real::MAX), |a, b| if b.1 < a.1 { b } else { a });
+    let (nearest, distance) = nearest_node(&g.nodes, &report.held_uv);
     let held_world = world.first.as_ref().map_or(Point3::origin(), |grip| {
         Point3::from(grip.world_from_grip.translation.vector)
     });
     let x = &world.sim.x;
     let normals = world.mesh.normals(x);
     let boundary = boundary_neighbours(world.mesh.front_triangles(), x.len());
-    let visible = |p: &Point3| {
-        [0, 1].map(|k| {
-            let camera = if k == 0 { rig.left() } else { rig.right() };
-            let view = &views[k];
-            let depth = (camera.camera_from_world() * p).z;
-            camera.project_in_image(p).is_some_and(|px| {
-                let (u, vv) = (px.x.round() as usize, px.y.round() as usize);
-                u < view.width
-                    && vv < view.height
-                    && view.depth_m[vv * view.width + u] > depth - 0.015
-            })
-        })
-    };
+    let visible = |p: &Point3| visible_in_views(p, rig, views);
     let parts = g
         .parts
         .iter()
@@ -402,10 +385,6 @@ pub(crate) fn scene_truth(
     let lowest = (0..x.len())
         .min_by(|&a, &b| x[a].z.total_cmp(&x[b].z))
         .expect("a garment has vertices");
-    let normal = normals[lowest];
-    let into_cloth = (Vector3::z() - normal * normal.z)
-        .try_normalize(1e-9)
-        .unwrap_or_else(Vector3::z);
     SceneTruth {
         held: HeldTruth {
             spec: hold,
@@ -415,13 +394,7 @@ pub(crate) fn scene_truth(
             layers: world.mesh.layers(&report.jaw_vertices),
         },
         parts,
-        lowest: SurfaceTruth {
-            world: x[lowest],
-            normal,
-            edge_tangent: into_cloth.cross(&normal),
-            into_cloth,
-            visible: visible(&x[lowest]),
-        },
+        lowest: lowest_truth(x[lowest], normals[lowest], visible(&x[lowest])),
         nodes: world.mesh.node_vertex.iter().map(|&v| x[v]).collect(),
         ruffle: world.params().ruffle,
         lowest_above_table_m: x[lowest].z - world.params().table_z_m,
@@ -430,6 +403,45 @@ pub(crate) fn scene_truth(
             true => crate::Build::Sewn,
             false => crate::Build::Sheet,
         },
+    }
+}
+
+/// The index of the flat-layout node nearest `held_uv`, and its distance
+/// (the first of equals).
+fn nearest_node(nodes: &[Point2], held_uv: &Point2) -> (usize, Real) {
+    nodes
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (k, (p - held_uv).norm()))
+        .fold((0, Real::MAX), |a, b| if b.1 < a.1 { b } else { a })
+}
+
+/// Whether the left and the right camera of `rig` see `p`: it projects into
+/// the image and is no more than 1.5 cm behind the rendered depth there.
+fn visible_in_views(p: &Point3, rig: &StereoRig, views: &[View; 2]) -> [bool; 2] {
+    [0, 1].map(|k| {
+        let camera = if k == 0 { rig.left() } else { rig.right() };
+        let view = &views[k];
+        let depth = (camera.camera_from_world() * p).z;
+        camera.project_in_image(p).is_some_and(|px| {
+            let (u, vv) = (px.x.round() as usize, px.y.round() as usize);
+            u < view.width && vv < view.height && view.depth_m[vv * view.width + u] > depth - 0.015
+        })
+    })
+}
+
+/// The truth at the lowest vertex (at `world`, its normal `normal`): its
+/// into-cloth direction is up along the cloth, its edge along the bottom.
+fn lowest_truth(world: Point3, normal: Vector3, visible: [bool; 2]) -> SurfaceTruth {
+    let into_cloth = (Vector3::z() - normal * normal.z)
+        .try_normalize(1e-9)
+        .unwrap_or_else(Vector3::z);
+    SurfaceTruth {
+        world,
+        normal,
+        edge_tangent: into_cloth.cross(&normal),
+        into_cloth,
+        visible,
     }
 }
 
