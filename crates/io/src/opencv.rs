@@ -94,11 +94,7 @@ fn require_in<'a>(
     keys: &[&'static str],
 ) -> Result<(&'a Doc, &'static str, &'a Value), RigFileError> {
     find_in(docs, keys).ok_or_else(|| RigFileError::Missing {
-        path: docs
-            .iter()
-            .map(|d| d.path.as_str())
-            .collect::<Vec<_>>()
-            .join(","),
+        path: paths_of(docs),
         key: alternatives(keys),
     })
 }
@@ -124,78 +120,126 @@ pub(crate) fn rig_from_docs(
     docs: &[Doc],
     options: &RigReadOptions,
 ) -> Result<LoadedRig, RigFileError> {
-    let paths = docs
-        .iter()
+    let mut notes = Vec::new();
+    let (w, h) = image_size_of(docs, options, &mut notes)?;
+    let (kl, dl) = (camera_matrix_in(docs, K1, w, h)?, distortion_in(docs, D1)?);
+    let (kr, dr) = (camera_matrix_in(docs, K2, w, h)?, distortion_in(docs, D2)?);
+    let rotation = rotation_in(docs)?;
+    let (doc, right_from_left) = right_from_left_in(docs, rotation, options, &mut notes)?;
+    let rig = build_rig(doc, kl, dl, kr, dr, right_from_left, Pose::identity())?;
+    let format = if docs.len() > 1 {
+        RigFormat::OpenCvPair
+    } else {
+        RigFormat::OpenCv
+    };
+    Ok(LoadedRig {
+        rig,
+        format,
+        world_pose_given: false,
+        notes,
+    })
+}
+
+/// The documents' paths, comma-separated, for errors about them all.
+fn paths_of(docs: &[Doc]) -> String {
+    docs.iter()
         .map(|d| d.path.as_str())
         .collect::<Vec<_>>()
-        .join(",");
-    let mut notes = Vec::new();
+        .join(",")
+}
+
+/// The image size: the last document's that gives one, which must agree
+/// with `options.image_size` when both are known; else the options' (noted
+/// in `notes`).
+fn image_size_of(
+    docs: &[Doc],
+    options: &RigReadOptions,
+    notes: &mut Vec<String>,
+) -> Result<(u32, u32), RigFileError> {
+    let paths = paths_of(docs);
     let mut size = None;
     for doc in docs {
         if let Some(s) = image_size_in(doc)? {
             size = Some(s);
         }
     }
-    let (w, h) = match (size, options.image_size) {
-        (Some(file), Some(given)) if file != given => {
-            return Err(RigFileError::Invalid {
-                path: paths,
-                field: "imageSize".into(),
-                reason: format!(
-                    "the file says {}×{} but the images are {}×{}: the intrinsics are for another resolution",
-                    file.0, file.1, given.0, given.1
-                ),
-            });
-        }
-        (Some(file), _) => file,
+    match (size, options.image_size) {
+        (Some(file), Some(given)) if file != given => Err(RigFileError::Invalid {
+            path: paths,
+            field: "imageSize".into(),
+            reason: format!(
+                "the file says {}×{} but the images are {}×{}: the intrinsics are for another resolution",
+                file.0, file.1, given.0, given.1
+            ),
+        }),
+        (Some(file), _) => Ok(file),
         (None, Some(given)) => {
             notes.push(format!(
                 "image size {}×{} from the images, not the file",
                 given.0, given.1
             ));
-            given
+            Ok(given)
         }
-        (None, None) => {
-            return Err(RigFileError::Missing {
-                path: paths,
-                key: "imageSize (or image_width/image_height); or give the image size from the images".into(),
-            });
-        }
-    };
+        (None, None) => Err(RigFileError::Missing {
+            path: paths,
+            key: "imageSize (or image_width/image_height); or give the image size from the images"
+                .into(),
+        }),
+    }
+}
 
-    let camera_matrix = |keys: &[&'static str]| -> Result<Intrinsics, RigFileError> {
-        let (doc, key, v) = require_in(docs, keys)?;
-        let m = doc.matrix(v, key, 3, 3)?;
-        Intrinsics::from_matrix(&Matrix3::from_row_slice(&m), w, h)
-            .map_err(|e| doc.invalid(key, e.to_string()))
-    };
-    let distortion = |keys: &[&'static str]| -> Result<Distortion, RigFileError> {
-        let (doc, key, v) = require_in(docs, keys)?;
-        let (rows, cols, data) = doc.matrix_any(v, key)?;
-        if rows != 1 && cols != 1 {
-            return Err(doc.invalid(
-                key,
-                format!("expected a 1×n or n×1 vector, got {rows}×{cols}"),
-            ));
-        }
-        Distortion::from_opencv(&data).map_err(|e| doc.invalid(key, e.to_string()))
-    };
-    let (kl, dl) = (camera_matrix(K1)?, distortion(D1)?);
-    let (kr, dr) = (camera_matrix(K2)?, distortion(D2)?);
+/// The first of the camera matrices `keys`, for `w`×`h` images.
+fn camera_matrix_in(
+    docs: &[Doc],
+    keys: &[&'static str],
+    w: u32,
+    h: u32,
+) -> Result<Intrinsics, RigFileError> {
+    let (doc, key, v) = require_in(docs, keys)?;
+    let m = doc.matrix(v, key, 3, 3)?;
+    Intrinsics::from_matrix(&Matrix3::from_row_slice(&m), w, h)
+        .map_err(|e| doc.invalid(key, e.to_string()))
+}
 
+/// The first of the distortion vectors `keys` (1×n or n×1).
+fn distortion_in(docs: &[Doc], keys: &[&'static str]) -> Result<Distortion, RigFileError> {
+    let (doc, key, v) = require_in(docs, keys)?;
+    let (rows, cols, data) = doc.matrix_any(v, key)?;
+    if rows != 1 && cols != 1 {
+        return Err(doc.invalid(
+            key,
+            format!("expected a 1×n or n×1 vector, got {rows}×{cols}"),
+        ));
+    }
+    Distortion::from_opencv(&data).map_err(|e| doc.invalid(key, e.to_string()))
+}
+
+/// `R`: a 3×3 rotation matrix or a 3-vector Rodrigues rotation.
+fn rotation_in(docs: &[Doc]) -> Result<Rotation, RigFileError> {
     let (doc, key, v) = require_in(docs, R)?;
     let (rows, cols, data) = doc.matrix_any(v, key)?;
-    let rotation = match (rows, cols) {
+    match (rows, cols) {
         (3, 3) => rotation_from_matrix(&Matrix3::from_row_slice(&data))
-            .map_err(|e| doc.invalid(key, e.to_string()))?,
-        (1, 3) | (3, 1) => Rotation::from_scaled_axis(Vector3::new(data[0], data[1], data[2])),
-        _ => {
-            return Err(doc.invalid(
-                key,
-                format!("expected a 3×3 rotation or a 3×1 Rodrigues vector, got {rows}×{cols}"),
-            ));
-        }
-    };
+            .map_err(|e| doc.invalid(key, e.to_string())),
+        (1, 3) | (3, 1) => Ok(Rotation::from_scaled_axis(Vector3::new(
+            data[0], data[1], data[2],
+        ))),
+        _ => Err(doc.invalid(
+            key,
+            format!("expected a 3×3 rotation or a 3×1 Rodrigues vector, got {rows}×{cols}"),
+        )),
+    }
+}
+
+/// The right camera's pose in the left's: `rotation` and `T` in units of
+/// `options.translation_unit_m` (noted in `notes` when not metres); with
+/// the document `T` came from, which the rig's errors name.
+fn right_from_left_in<'a>(
+    docs: &'a [Doc],
+    rotation: Rotation,
+    options: &RigReadOptions,
+    notes: &mut Vec<String>,
+) -> Result<(&'a Doc, Pose), RigFileError> {
     let (doc, key, v) = require_in(docs, T)?;
     let t = doc.matrix(v, key, 3, 1)?;
     let unit = options.translation_unit_m;
@@ -212,18 +256,7 @@ pub(crate) fn rig_from_docs(
         Translation3::new(t[0] * unit, t[1] * unit, t[2] * unit),
         rotation,
     );
-    let rig = build_rig(doc, kl, dl, kr, dr, right_from_left, Pose::identity())?;
-    let format = if docs.len() > 1 {
-        RigFormat::OpenCvPair
-    } else {
-        RigFormat::OpenCv
-    };
-    Ok(LoadedRig {
-        rig,
-        format,
-        world_pose_given: false,
-        notes,
-    })
+    Ok((doc, right_from_left))
 }
 
 fn matrix_yaml(name: &str, rows: usize, cols: usize, data: &[Real]) -> String {
