@@ -126,83 +126,114 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
     }
     let mut out = Vec::with_capacity(states.len());
     for (k, s) in states.iter().enumerate() {
-        let field = |name: &str| format!("states[{k}].{name}");
-        known_keys(path, s, &format!("states[{k}]"), &STATE_KEYS)?;
-        if let Some(d) = s.get("diagnostics") {
-            known_keys(path, d, &field("diagnostics"), &DIAGNOSTICS_KEYS)?;
-        }
-        if let Some(surface) = s.get("surface") {
-            known_keys(path, surface, &field("surface"), &SURFACE_KEYS)?;
-        }
-        let held: HoldSpec = s
-            .get("held")
-            .and_then(Value::as_str)
-            .ok_or_else(|| FileError::field(path, &field("held"), "missing"))?
-            .parse()
-            .map_err(|e: String| FileError::field(path, &field("held"), e))?;
-        held.weights(&model)
-            .map_err(|e| FileError::field(path, &field("held"), e))?;
-        let nodes = s
-            .get("nodes")
-            .and_then(Value::as_array)
-            .ok_or_else(|| FileError::field(path, &field("nodes"), "missing or not a list"))?;
-        if nodes.len() != model.nodes.len() {
-            return Err(FileError::field(
-                path,
-                &field("nodes"),
-                format!(
-                    "has {} nodes; the {} has {}",
-                    nodes.len(),
-                    model.style,
-                    model.nodes.len()
-                ),
-            ));
-        }
-        let nodes = points_of(nodes).ok_or_else(|| {
-            FileError::field(
-                path,
-                &field("nodes"),
-                "each node must be [x, y, z] in metres",
-            )
-        })?;
-        let surface = s
-            .get("surface")
-            .map(|surface| {
-                surface_of(surface).map_err(|why| FileError::field(path, &field("surface"), why))
-            })
-            .transpose()?;
-        let d = s.get("diagnostics");
-        let number = |name: &str| d.and_then(|d| d.get(name)).and_then(Value::as_f64);
-        let diagnostics = SolveDiagnostics {
-            iterations: number("iterations").unwrap_or(0.0) as usize,
-            final_iterations: number("final_iterations").unwrap_or(0.0) as usize,
-            residual_relative: number("residual_relative").unwrap_or(f64::NAN),
-            converged: d
-                .and_then(|d| d.get("converged"))
-                .and_then(Value::as_bool)
-                .unwrap_or(false),
-        };
-        let share = match s.get("share") {
-            None => 1.0,
-            Some(v) => v
-                .as_f64()
-                .filter(|w| *w > 0.0 && *w <= 1.0)
-                .ok_or_else(|| {
-                    FileError::field(path, &field("share"), "must be a number above 0, at most 1")
-                })?,
-        };
-        out.push(PredictedState {
-            held,
-            nodes,
-            surface,
-            share,
-            diagnostics,
-        });
+        out.push(state_of(path, k, s, &model)?);
     }
     Ok(PredictionSet {
         garment,
         states: out,
     })
+}
+
+/// The file's `k`-th state `s`, of a prediction of `model`.
+fn state_of(
+    path: &str,
+    k: usize,
+    s: &Value,
+    model: &GarmentModel,
+) -> Result<PredictedState, FileError> {
+    let field = |name: &str| format!("states[{k}].{name}");
+    known_keys(path, s, &format!("states[{k}]"), &STATE_KEYS)?;
+    if let Some(d) = s.get("diagnostics") {
+        known_keys(path, d, &field("diagnostics"), &DIAGNOSTICS_KEYS)?;
+    }
+    if let Some(surface) = s.get("surface") {
+        known_keys(path, surface, &field("surface"), &SURFACE_KEYS)?;
+    }
+    let held = held_of(path, s, &field("held"), model)?;
+    let nodes = nodes_of(path, s, &field("nodes"), model)?;
+    let surface = s
+        .get("surface")
+        .map(|surface| {
+            surface_of(surface).map_err(|why| FileError::field(path, &field("surface"), why))
+        })
+        .transpose()?;
+    let diagnostics = diagnostics_of(s.get("diagnostics"));
+    let share = match s.get("share") {
+        None => 1.0,
+        Some(v) => v
+            .as_f64()
+            .filter(|w| *w > 0.0 && *w <= 1.0)
+            .ok_or_else(|| {
+                FileError::field(path, &field("share"), "must be a number above 0, at most 1")
+            })?,
+    };
+    Ok(PredictedState {
+        held,
+        nodes,
+        surface,
+        share,
+        diagnostics,
+    })
+}
+
+/// A state's `held` (named `field` in errors), a hold on `model`.
+fn held_of(
+    path: &str,
+    s: &Value,
+    field: &str,
+    model: &GarmentModel,
+) -> Result<HoldSpec, FileError> {
+    let held: HoldSpec = s
+        .get("held")
+        .and_then(Value::as_str)
+        .ok_or_else(|| FileError::field(path, field, "missing"))?
+        .parse()
+        .map_err(|e: String| FileError::field(path, field, e))?;
+    held.weights(model)
+        .map_err(|e| FileError::field(path, field, e))?;
+    Ok(held)
+}
+
+/// A state's `nodes` (named `field` in errors): one point per node of `model`.
+fn nodes_of(
+    path: &str,
+    s: &Value,
+    field: &str,
+    model: &GarmentModel,
+) -> Result<Vec<Point3>, FileError> {
+    let nodes = s
+        .get("nodes")
+        .and_then(Value::as_array)
+        .ok_or_else(|| FileError::field(path, field, "missing or not a list"))?;
+    if nodes.len() != model.nodes.len() {
+        return Err(FileError::field(
+            path,
+            field,
+            format!(
+                "has {} nodes; the {} has {}",
+                nodes.len(),
+                model.style,
+                model.nodes.len()
+            ),
+        ));
+    }
+    points_of(nodes)
+        .ok_or_else(|| FileError::field(path, field, "each node must be [x, y, z] in metres"))
+}
+
+/// A state's solver diagnostics `d`: what is absent or not a number reads as
+/// none done (no iterations, residual NaN, not converged).
+fn diagnostics_of(d: Option<&Value>) -> SolveDiagnostics {
+    let number = |name: &str| d.and_then(|d| d.get(name)).and_then(Value::as_f64);
+    SolveDiagnostics {
+        iterations: number("iterations").unwrap_or(0.0) as usize,
+        final_iterations: number("final_iterations").unwrap_or(0.0) as usize,
+        residual_relative: number("residual_relative").unwrap_or(f64::NAN),
+        converged: d
+            .and_then(|d| d.get("converged"))
+            .and_then(Value::as_bool)
+            .unwrap_or(false),
+    }
 }
 
 /// `[[x, y, z], ...]` as points, each coordinate finite.
