@@ -33,7 +33,7 @@ use drape_estimate::{Observation, RegionParams};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::Point3;
 use drape_imaging::Mask;
-use drape_predict::PredictionModel;
+use drape_predict::{PredictionModel, Predictor};
 use drape_trial::{EpisodeSetup, Judgement, hold_believed_right, prediction_set, run_one};
 use drape_verify::{SpreadJudgement, Verdict};
 use drape_world::Hand;
@@ -125,30 +125,12 @@ pub fn run_written(args: &Args) -> Result<Written> {
         max_robot_s: args.max_robot_s,
         ..EpisodeParams::default()
     };
-    let mut record = json!({
-        "format": "drape.episode/1",
-        "garment": drape_io::garment::garment_to_value(&spec),
-        "first_hold": args.hold.to_string(),
-        "seed": args.seed,
-        "model": predictor.model.name(),
-        "shapes": predictor.shapes,
-        "params": params,
-        "status": "running",
-        "steps": [],
-    });
+    let mut record = running_record(args, &spec, &predictor, &params);
     let episode_file = out.join("episode.json");
     write_json(&episode_file, &record)?;
     let mut failure: Option<anyhow::Error> = None;
     let mut steps: Vec<Step> = Vec::new();
-    eprintln!(
-        "episode: holding the garment at {} in the cell ...",
-        args.hold
-    );
-    if predictor.model == PredictionModel::Cloth {
-        eprintln!(
-            "episode: the cloth model's prediction set of the measured garment takes a few minutes, once"
-        );
-    }
+    announce_start(args, &predictor);
     let predict_set = |known: &GarmentSpec| prediction_set(known, predictor);
     // Each round's wall seconds (the vision module's and the cell's
     // computing), beside the robot's seconds its actions record.
@@ -184,6 +166,50 @@ pub fn run_written(args: &Args) -> Result<Written> {
     let report = out.join("report.html");
     std::fs::write(&report, filmstrip(&run.episode, &run.judgement, args))
         .with_context(|| format!("cannot write {}", report.display()))?;
+    Ok(Written {
+        summary: summary_line(&run, &episode_file),
+        episode: run.episode,
+        judgement: run.judgement,
+    })
+}
+
+/// `episode.json` as it starts: what runs, `running`, no steps yet.
+fn running_record(
+    args: &Args,
+    spec: &GarmentSpec,
+    predictor: &Predictor,
+    params: &EpisodeParams,
+) -> Value {
+    json!({
+        "format": "drape.episode/1",
+        "garment": drape_io::garment::garment_to_value(spec),
+        "first_hold": args.hold.to_string(),
+        "seed": args.seed,
+        "model": predictor.model.name(),
+        "shapes": predictor.shapes,
+        "params": params,
+        "status": "running",
+        "steps": [],
+    })
+}
+
+/// Tells the user the episode starts, and when the prediction set takes
+/// minutes.
+fn announce_start(args: &Args, predictor: &Predictor) {
+    eprintln!(
+        "episode: holding the garment at {} in the cell ...",
+        args.hold
+    );
+    if predictor.model == PredictionModel::Cloth {
+        eprintln!(
+            "episode: the cloth model's prediction set of the measured garment takes a few minutes, once"
+        );
+    }
+}
+
+/// The one-line summary of the run: its outcome, what the controller
+/// believes it holds, its counts and seconds, and the truth's verdict.
+fn summary_line(run: &drape_trial::EpisodeRun, episode_file: &Path) -> String {
     let verdict = match run.judgement.success {
         true => "both shoulders held, spread".to_string(),
         false => format!("not done: {}", run.judgement.why),
@@ -195,19 +221,15 @@ pub fn run_written(args: &Args) -> Result<Written> {
         true => "no known hold".to_string(),
         false => believed.join(", "),
     };
-    Ok(Written {
-        summary: format!(
-            "episode: {} ({believed}, as the controller believes) after {} actions, {} looks, {:.0} s computing, {:.0} s of the robot's; the truth: {verdict} (wrote {})",
-            run.episode.outcome.name(),
-            run.episode.actions,
-            run.episode.looks,
-            run.seconds,
-            run.episode.robot_s,
-            episode_file.display()
-        ),
-        episode: run.episode,
-        judgement: run.judgement,
-    })
+    format!(
+        "episode: {} ({believed}, as the controller believes) after {} actions, {} looks, {:.0} s computing, {:.0} s of the robot's; the truth: {verdict} (wrote {})",
+        run.episode.outcome.name(),
+        run.episode.actions,
+        run.episode.looks,
+        run.seconds,
+        run.episode.robot_s,
+        episode_file.display()
+    )
 }
 
 /// The rounds as `episode.json` keeps them: each with its wall seconds
