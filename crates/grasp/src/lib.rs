@@ -416,61 +416,15 @@ pub fn plan_grasp(
     params: &GraspParams,
 ) -> Result<GraspPlan, GraspError> {
     let (chosen, seen, left_px) = next_target(look, estimate)?;
-    let region = |k: usize| {
-        estimate.regions[k]
-            .as_ref()
-            .ok_or(GraspError::NoRegion(VIEWS[k]))
-    };
-    let regions: [&Mask; 2] = [region(0)?, region(1)?];
-    let state = set
-        .states
-        .get(chosen.index)
-        .ok_or(GraspError::UnknownState {
-            index: chosen.index,
-            states: set.states.len(),
-        })?;
+    let regions = estimate_regions(estimate)?;
+    let state = decided_state(set, chosen.index)?;
     let shapes = [false, true].map(|m| state.place_drawn(&look.world_from_grip, m));
     let triangles = state.drawn_triangles(&model.triangles);
     let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
     let targets = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
-    // With depth, both depth mirrors are registered and the one that fits
-    // the measured cloth better is kept: a shape seen from behind puts each
-    // shoulder where the other one is.
-    let mut chosen_mirror = usize::from(chosen.mirrored);
-    let registration = match look.depth.iter().any(Option::is_some) {
-        true => {
-            let [a, b] = [0, 1].map(|m| {
-                register_decided(
-                    look,
-                    regions,
-                    model,
-                    &state.held,
-                    &shapes[m][..state.nodes.len()],
-                    params,
-                )
-            });
-            let (a, b) = (a?, b?);
-            let fit = |r: &Registration| r.depth_residual_m().unwrap_or(Real::INFINITY);
-            chosen_mirror = usize::from(fit(&b) < fit(&a));
-            Some(if chosen_mirror == 1 { b } else { a })
-        }
-        false => None,
-    };
-    // A target the registered shape hides is not grasped blind.
-    let registered_target = match (&registration, &seen.kind) {
-        (Some(r), PointKind::TargetPart { node, part }) => {
-            let i = (*node as usize - 1).min(state.nodes.len() - 1);
-            if r.visibility[i][0] != Visibility::Seen {
-                return Err(GraspError::TargetHidden {
-                    part: part.clone(),
-                    visibility: r.visibility[i][0],
-                    believed_at: r.nodes[i],
-                });
-            }
-            Some(r.node(i))
-        }
-        _ => None,
-    };
+    let (registration, chosen_mirror) =
+        register_with_depth(look, regions, model, state, &shapes, chosen, params)?;
+    let registered_target = seen_registered_target(&registration, &seen.kind, state.nodes.len())?;
     // The point is Section V's: the outline pixel the estimate named,
     // matched and triangulated. The registered shape does not move it: it
     // fits the measured cloth as well from starts whose targets lie 3 to
@@ -493,14 +447,153 @@ pub fn plan_grasp(
     let mirror = choose_mirror(&targets, &point, chosen.mirrored);
     let towards = look.rig.left().centre_in_world();
     let nodes = state.nodes.len();
-    // The frame is the model's, turned to the measured cloth's normal where
-    // there is depth.
     let shape = &shapes[usize::from(mirror.mirrored)];
-    let mut model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
+    let model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
+    let approach = approach_at(look, regions, &stereo, model_frame, params);
+    let right_edge = &approach.edge_pixels[1];
+    let sigma = point_sigma(look, &stereo, right_edge, &approach.corrected_frame, params);
+    let uncertainty = Uncertainty {
+        position_sigma_m: sigma,
+        state_confidence: estimate.decision.confidence,
+    };
+    let checks = check_approach(
+        look,
+        shape,
+        &triangles,
+        &point,
+        [&approach.world_from_grasp, &approach.world_from_pre_grasp],
+        params,
+    );
+    Ok(GraspPlan {
+        target: seen.kind.clone(),
+        pixels: [stereo.left, stereo.right].map(|p| [p.x, p.y]),
+        point_in_world: point.coords.into(),
+        depth: stereo.source,
+        mirror,
+        model_frame: approach.model_frame,
+        corrected_frame: approach.corrected_frame,
+        correction: approach.correction,
+        world_from_grasp: approach.world_from_grasp,
+        world_from_pre_grasp: approach.world_from_pre_grasp,
+        world_from_goal: goal_pose(look, &point),
+        uncertainty,
+        checks,
+        registration,
+        seen: Seen {
+            epipolar_curve: stereo.curve,
+            edge_pixels: approach.edge_pixels,
+        },
+    })
+}
+
+/// The estimate's garment region in each view.
+fn estimate_regions(estimate: &StateEstimate) -> Result<[&Mask; 2], GraspError> {
+    let region = |k: usize| {
+        estimate.regions[k]
+            .as_ref()
+            .ok_or(GraspError::NoRegion(VIEWS[k]))
+    };
+    Ok([region(0)?, region(1)?])
+}
+
+/// The decided state, the set's `index`-th.
+fn decided_state(
+    set: &PredictionSet,
+    index: usize,
+) -> Result<&drape_predict::PredictedState, GraspError> {
+    set.states.get(index).ok_or(GraspError::UnknownState {
+        index,
+        states: set.states.len(),
+    })
+}
+
+/// With depth, both depth mirrors of `state` (placed as `shapes`) are
+/// registered and the one that fits the measured cloth better is kept: a
+/// shape seen from behind puts each shoulder where the other one is.
+/// Returns it and which mirror is kept (1: the mirrored); without depth,
+/// no registration and the mirror the estimate `chosen`.
+fn register_with_depth(
+    look: &Observation,
+    regions: [&Mask; 2],
+    model: &GarmentModel,
+    state: &drape_predict::PredictedState,
+    shapes: &[Vec<Point3>; 2],
+    chosen: &drape_estimate::Chosen,
+    params: &GraspParams,
+) -> Result<(Option<Registration>, usize), GraspError> {
+    if !look.depth.iter().any(Option::is_some) {
+        return Ok((None, usize::from(chosen.mirrored)));
+    }
+    let [a, b] = [0, 1].map(|m| {
+        register_decided(
+            look,
+            regions,
+            model,
+            &state.held,
+            &shapes[m][..state.nodes.len()],
+            params,
+        )
+    });
+    let (a, b) = (a?, b?);
+    let fit = |r: &Registration| r.depth_residual_m().unwrap_or(Real::INFINITY);
+    let chosen_mirror = usize::from(fit(&b) < fit(&a));
+    Ok((Some(if chosen_mirror == 1 { b } else { a }), chosen_mirror))
+}
+
+/// Where the registered shape puts a target part, when there is a
+/// registration and the target is a part (of a shape of `nodes` nodes). A
+/// target the registered shape hides is not grasped blind: an error.
+fn seen_registered_target(
+    registration: &Option<Registration>,
+    kind: &PointKind,
+    nodes: usize,
+) -> Result<Option<Point3>, GraspError> {
+    match (registration, kind) {
+        (Some(r), PointKind::TargetPart { node, part }) => {
+            let i = (*node as usize - 1).min(nodes - 1);
+            if r.visibility[i][0] != Visibility::Seen {
+                return Err(GraspError::TargetHidden {
+                    part: part.clone(),
+                    visibility: r.visibility[i][0],
+                    believed_at: r.nodes[i],
+                });
+            }
+            Ok(Some(r.node(i)))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// The approach to the point: its frames, how the correction turned it,
+/// and the grasp and pre-grasp poses on the corrected frame.
+struct Approach {
+    /// The model's frame at the point (V.3), turned to the measured normal
+    /// where there is depth.
+    model_frame: Frame,
+    /// The frame V.4's observed edge turned it to (the model frame, with
+    /// depth).
+    corrected_frame: Frame,
+    correction: Correction,
+    world_from_grasp: Pose,
+    world_from_pre_grasp: Pose,
+    /// The outline pixels the correction fitted, left and right.
+    edge_pixels: [Vec<Point2>; 2],
+}
+
+/// The approach at `stereo`'s point from the model's frame there: turned
+/// to the measured cloth's normal where there is depth, else corrected to
+/// V.4's observed edge beside the point.
+fn approach_at(
+    look: &Observation,
+    regions: [&Mask; 2],
+    stereo: &StereoPoint,
+    mut model_frame: Frame,
+    params: &GraspParams,
+) -> Approach {
     if let Some(normal) = stereo.normal {
         model_frame = frame::with_normal(&model_frame, &normal).unwrap_or(model_frame);
     }
-    let mut observed = observed_edge(look, regions, &stereo, &model_frame, params);
+    let mut observed = observed_edge(look, regions, stereo, &model_frame, params);
     if stereo.normal.is_some() {
         // With the measured normal, V.4's outline edge turns the approach
         // further from the true into-cloth direction than the model's own
@@ -516,39 +609,16 @@ pub fn plan_grasp(
         source: observed.source,
         turned_deg: model_frame.approach_angle_to(&corrected_frame).to_degrees(),
     };
-    let (world_from_grasp, world_from_pre_grasp) = grasp_poses(&point, &corrected_frame, params);
-    let uncertainty = Uncertainty {
-        position_sigma_m: point_sigma(look, &stereo, &observed.pixels[1], &corrected_frame, params),
-        state_confidence: estimate.decision.confidence,
-    };
-    let checks = check_approach(
-        look,
-        shape,
-        &triangles,
-        &point,
-        [&world_from_grasp, &world_from_pre_grasp],
-        params,
-    );
-    Ok(GraspPlan {
-        target: seen.kind.clone(),
-        pixels: [stereo.left, stereo.right].map(|p| [p.x, p.y]),
-        point_in_world: point.coords.into(),
-        depth: stereo.source,
-        mirror,
+    let (world_from_grasp, world_from_pre_grasp) =
+        grasp_poses(&stereo.point, &corrected_frame, params);
+    Approach {
         model_frame,
         corrected_frame,
         correction,
         world_from_grasp,
         world_from_pre_grasp,
-        world_from_goal: goal_pose(look, &point),
-        uncertainty,
-        checks,
-        registration,
-        seen: Seen {
-            epipolar_curve: stereo.curve,
-            edge_pixels: observed.pixels,
-        },
-    })
+        edge_pixels: observed.pixels,
+    }
 }
 
 /// V.3: the model's frame at what is grasped in `shape` (its `nodes` nodes
