@@ -15,16 +15,13 @@
 //! depend on it.
 
 use drape_episode::{BelievedHold, Episode, EpisodeParams, Step, StepData, VisionModule};
-use drape_estimate::{EstimateParams, PointKind};
+use drape_estimate::PointKind;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec};
 use drape_geom::{Point2, Real};
-use drape_grasp::GraspParams;
 use drape_io::prediction_cache::{cache_dir_from_env, load_prediction};
-use drape_physics::spring_model::HangParams;
 use drape_predict::cloth_model::CLOTH_MODEL_EDGE_M;
 use drape_predict::{PredictionSet, Predictor};
 use drape_robot::{Observation, Robot};
-use drape_verify::VerifyParams;
 use drape_world::cell::Cell;
 use drape_world::scene::{SceneParams, SceneTruth, SurfaceTruth};
 use drape_world::{Hand, World, WorldError};
