@@ -134,7 +134,7 @@ pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
         .iter()
         .map(|p| {
             let mut json = surface_json(&p.surface);
-            json["node"] = p.node.into();
+            json["node"] = p.node.0.into();
             (p.name.clone(), json)
         })
         .collect();
@@ -142,7 +142,7 @@ pub fn truth_json(truth: &SceneTruth) -> serde_json::Value {
         "format": "drape.truth/1",
         "held": {
             "spec": truth.held.spec.to_string(),
-            "nearest_node": truth.held.nearest_node,
+            "nearest_node": truth.held.nearest_node.0,
             "distance_m": truth.held.distance_m,
             "world": vec_json(&truth.held.world.coords),
             "layers": truth.held.layers.iter().map(|p| p.name()).collect::<Vec<_>>(),
@@ -385,14 +385,14 @@ mod tests {
         let truth = SceneTruth {
             held: HeldTruth {
                 spec: HoldSpec::Node(NodeId(10)),
-                nearest_node: 10,
+                nearest_node: NodeId(10),
                 distance_m: 0.0,
                 world: Point3::new(0.0, 0.0, 1.5),
                 layers: vec![Panel::Front, Panel::Back],
             },
             parts: vec![PartTruth {
                 name: "left_shoulder".into(),
-                node: 1,
+                node: NodeId(1),
                 surface: SurfaceTruth {
                     world: Point3::new(0.1, 0.2, 0.3),
                     normal: Vector3::y(),

@@ -46,7 +46,7 @@
 //! assert_ne!(turned.images, look.images);
 //! assert_eq!(Some(turned.world_from_grip), cell.world_from_grip(Hand::First));
 //! let truth = cell.truth();
-//! assert_eq!(truth.held.nearest_node, 1);
+//! assert_eq!(truth.held.nearest_node, NodeId(1));
 //! # Ok::<(), drape_world::WorldError>(())
 //! ```
 //!

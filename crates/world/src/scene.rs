@@ -42,7 +42,7 @@
 
 use drape_camera::{CameraError, StereoRig, StereoRigSpec};
 use drape_garment::{GarmentSpec, HoldSpec};
-use drape_geom::{Point2, Point3, Pose, Real, Vector3};
+use drape_geom::{NodeId, Point2, Point3, Pose, Real, Vector3};
 
 use crate::cell::{Cell, turn_about_grip};
 use crate::depth::{depth_seed, sensor_depth};
@@ -87,8 +87,8 @@ impl Default for SceneParams {
 pub struct HeldTruth {
     /// The hold as asked (`node:N`, `mid:N-M`, `uv:U,V`).
     pub spec: HoldSpec,
-    /// The coarse node nearest to the held point in the flat layout (1-based).
-    pub nearest_node: usize,
+    /// The coarse node nearest to the held point in the flat layout.
+    pub nearest_node: NodeId,
     /// Its layout distance, metres.
     pub distance_m: Real,
     /// The held point in the world (the first gripper's origin), metres.
@@ -122,8 +122,8 @@ pub struct SurfaceTruth {
 pub struct PartTruth {
     /// The part's name (`left_shoulder`).
     pub name: String,
-    /// Its node (1-based).
-    pub node: usize,
+    /// Its node.
+    pub node: NodeId,
     /// Where it is and how a gripper takes it.
     pub surface: SurfaceTruth,
 }
@@ -371,7 +371,7 @@ pub(crate) fn scene_truth(
                 grasp_directions(world, part.node, &normals[v], &boundary);
             PartTruth {
                 name: part.name.clone(),
-                node: part.node.index() + 1,
+                node: part.node,
                 surface: SurfaceTruth {
                     world: x[v],
                     normal: normals[v],
@@ -388,7 +388,7 @@ pub(crate) fn scene_truth(
     SceneTruth {
         held: HeldTruth {
             spec: hold,
-            nearest_node: nearest + 1,
+            nearest_node: NodeId::from_index(nearest),
             distance_m: distance,
             world: held_world,
             layers: world.mesh.layers(&report.jaw_vertices),

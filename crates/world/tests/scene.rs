@@ -50,7 +50,7 @@ fn same_seed_same_bytes_other_seed_other_noise() {
     }
     // Truth: the held node is node 1 at distance 0, at the gripper, and
     // the towel hangs clear of the table.
-    assert_eq!(scene.truth.held.nearest_node, 1);
+    assert_eq!(scene.truth.held.nearest_node, NodeId(1));
     assert!(!scene.truth.touches_table);
     assert!(scene.truth.lowest_above_table_m > 0.05);
     assert!(scene.truth.held.distance_m < 1e-12);
