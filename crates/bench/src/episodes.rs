@@ -330,14 +330,10 @@ fn run_parallel(
                 );
                 if !run.judgement.success {
                     let path = out.join(format!("failures/{name}_{set_name}_{seed}.json"));
-                    if let Some(parent) = path.parent() {
-                        let _ = std::fs::create_dir_all(parent);
-                    }
                     let record = json!({"setup": episode_record(&p.setup, &run), "episode": run.episode});
-                    let _ = std::fs::write(
-                        &path,
-                        serde_json::to_string_pretty(&record).unwrap_or_default(),
-                    );
+                    // A failure's record is for study: one not written
+                    // loses no figure.
+                    let _ = drape_io::file_error::write_json(&path, &record);
                 }
                 Ok(run)
             })

@@ -33,6 +33,7 @@ use drape_estimate::{Observation, RegionParams};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::Point3;
 use drape_imaging::Mask;
+use drape_io::file_error::write_json;
 use drape_predict::{PredictionModel, Predictor};
 use drape_trial::{EpisodeSetup, Judgement, hold_believed_right, prediction_set, run_one};
 use drape_verify::{SpreadJudgement, Verdict};
@@ -146,7 +147,7 @@ pub fn run_written(args: &Args) -> Result<Written> {
         steps.push(step.clone());
         record["steps"] = steps_value(&steps, &compute_s);
         if let Err(e) = write_json(&episode_file, &record) {
-            failure.get_or_insert(e);
+            failure.get_or_insert(e.into());
         }
     });
     if let Some(e) = failure {
@@ -287,11 +288,6 @@ fn garment_of(args: &Args) -> Result<GarmentSpec> {
         spec.material = Material::preset(name).map_err(|e| anyhow!("--material {name}: {e}"))?;
     }
     Ok(spec)
-}
-
-fn write_json(path: &Path, value: &Value) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn step_dir(out: &Path, number: usize) -> PathBuf {

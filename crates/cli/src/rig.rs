@@ -9,9 +9,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use drape_geom::{Point2, Real};
+use drape_io::file_error::write_json;
 use drape_io::rig::{LoadedRig, RigReadOptions, read_rig, write_rig};
 use drape_io::rig_points;
-use serde_json::{Value, json};
+use serde_json::json;
 
 /// Arguments of `drape rig`.
 #[derive(clap::Args)]
@@ -265,11 +266,6 @@ fn convert(spec: &str, source: &SourceArgs, out: &str, to: Target) -> Result<Str
         loaded.format.name(),
         rig.baseline_m()
     ))
-}
-
-fn write_json(path: &Path, value: &Value) -> Result<()> {
-    let text = serde_json::to_string_pretty(value).context("cannot serialise the output")?;
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Result<String> {

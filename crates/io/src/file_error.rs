@@ -239,13 +239,18 @@ pub fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)
 }
 
-/// Writes a JSON value, pretty-printed, creating the parent folder.
-pub fn write_json(path: &str, value: &serde_json::Value) -> Result<(), FileError> {
+/// Writes a JSON value, pretty-printed with a final newline, creating the
+/// parent folder: every `drape.*` JSON file is written through it.
+pub fn write_json(
+    path: impl AsRef<std::path::Path>,
+    value: &serde_json::Value,
+) -> Result<(), FileError> {
+    let path = path.as_ref();
     let io = |source| FileError::Io {
-        path: path.into(),
+        path: path.display().to_string(),
         source,
     };
-    if let Some(parent) = std::path::Path::new(path).parent() {
+    if let Some(parent) = path.parent() {
         create_folder(parent).map_err(io)?;
     }
     let mut text = serde_json::to_string_pretty(value).expect("a JSON value serialises");

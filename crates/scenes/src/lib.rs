@@ -102,12 +102,7 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<Vec<String>, SceneFileEr
     drape_io::garment::write_garment(&p, &scene.garment_known)?;
     written.push(p);
     let p = path_of("truth.json");
-    let text =
-        serde_json::to_string_pretty(&truth_json(&scene.truth)).expect("JSON values serialise");
-    std::fs::write(&p, text + "\n").map_err(|source| SceneFileError::Io {
-        path: p.clone(),
-        source,
-    })?;
+    drape_io::file_error::write_json(&p, &truth_json(&scene.truth))?;
     written.push(p);
     Ok(written)
 }
