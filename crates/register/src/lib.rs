@@ -36,6 +36,56 @@
 //! The result says, for every node in each view, whether the camera sees
 //! it, whether cloth hides it, or whether it is out of the image
 //! ([`Visibility`]), and how well each view fits ([`ViewFit`]).
+//!
+//! # Example
+//!
+//! A towel hangs flat from its first corner facing the cameras; the shape
+//! to register stands 4 cm behind it, held at the same corner. The look is
+//! each camera's exact depth of the towel, and the region it covers; the
+//! registered towel lies on the measured cloth:
+//!
+//! ```
+//! use drape_camera::{StereoRig, StereoRigSpec};
+//! use drape_garment::{GarmentModel, GarmentSpec, Style};
+//! use drape_geom::{Point2, Point3, Pose, Real, Vector3};
+//! use drape_imaging::Mask;
+//! use drape_register::{Anchor, RegisterParams, register};
+//! use drape_robot::{DepthImage, Observation};
+//!
+//! let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Towel))?;
+//! let top = model.nodes.iter().map(|p| p.y).fold(Real::MIN, Real::max);
+//! let standing = |y: Real| -> Vec<Point3> {
+//!     (model.nodes.iter()).map(|p| Point3::new(p.x, y, 1.5 - (top - p.y))).collect()
+//! };
+//! let (cloth, start) = (standing(0.0), standing(0.04));
+//! let (centre, target) = (Point3::new(0.0, -1.6, 1.2), Point3::new(0.0, 0.0, 1.2));
+//! let spec = StereoRigSpec::default();
+//! let rig = StereoRig::looking_at(&spec, &centre, &target, &Vector3::z())?;
+//! let (w, h) = rig.left().image_size();
+//! let mut regions = Vec::new();
+//! let blank = || image::RgbImage::new(w, h);
+//! let mut look = Observation::new([blank(), blank()], rig.clone(), Pose::identity());
+//! for (k, camera) in [rig.left(), rig.right()].into_iter().enumerate() {
+//!     let pixels: Vec<Point2> = cloth.iter().map(|p| camera.project(p).unwrap()).collect();
+//!     let z: Vec<Real> = cloth.iter().map(|p| (camera.camera_from_world() * p).z).collect();
+//!     let seen = drape_imaging::rasterize(w as usize, h as usize, &pixels, &z, &model.triangles);
+//!     look.depth[k] = Some(DepthImage::from_fn(w, h, |u, v| {
+//!         image::Luma([seen.depth_at(u as usize, v as usize).map_or(f32::NAN, |d| d as f32)])
+//!     }));
+//!     regions.push(Mask::from_fn(w as usize, h as usize, |u, v| seen.depth_at(u, v).is_some()));
+//! }
+//! let held = [Anchor { weights: vec![(0, 1.0)], at: cloth[0] }];
+//! let params = RegisterParams::default();
+//! let fit = register(&look, [&regions[0], &regions[1]], &model, &start, &held, &params)?;
+//! let worst = (fit.nodes.iter().zip(&cloth))
+//!     .map(|(p, q)| (Point3::from(*p) - q).norm())
+//!     .fold(0.0, Real::max);
+//! // 4 cm off before; on the measured cloth after, within 2 cm along it.
+//! assert!(worst < 0.02, "{worst} m off at worst");
+//! assert!(fit.views.iter().all(|v| v.depth_rms_m.is_some_and(|rms| rms < 0.001)));
+//! assert!((0..cloth.len()).all(|i| fit.seen_by_both(i)));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod observed;
 pub mod surface;
