@@ -374,7 +374,7 @@ fn set_figures(
         .filter(|(_, r)| r.episode.outcome == EpisodeOutcome::BothShoulders && !r.judgement.success)
         .count();
     let beliefs: Vec<bool> = (runs.iter())
-        .filter_map(|(_, r)| belief_right(&r.episode, &r.judgement))
+        .filter_map(|(_, r)| belief_right(&r.episode.believed, &r.judgement))
         .collect();
     let beliefs_right = beliefs.iter().filter(|&&b| b).count();
     let hidden: Vec<(HiddenCourse, bool)> = (runs.iter())

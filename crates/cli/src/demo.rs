@@ -369,7 +369,7 @@ fn answers(
             each(|e| &e.truth),
             crate::episode::truth_verdict(&written.judgement)
         ),
-        right: belief_right(&written.episode, &written.judgement),
+        right: belief_right(&written.episode.believed, &written.judgement),
     };
     vec![state, grasp, end]
 }

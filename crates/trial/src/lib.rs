@@ -178,12 +178,11 @@ pub fn judge_end(
 }
 
 /// Whether what the controller believes each gripper holds at the end
-/// ([`Episode::believed`]) is what the truth says: each believed part the
-/// named part nearest the cloth its gripper holds. `None` when it believes
-/// nothing held.
-pub fn belief_right(episode: &Episode, judgement: &Judgement) -> Option<bool> {
-    (!episode.believed.is_empty())
-        .then(|| (episode.believed.iter()).all(|b| hold_believed_right(b, judgement)))
+/// (`believed`, an episode's [`Episode::believed`]) is what the truth says:
+/// each believed part the named part nearest the cloth its gripper holds.
+/// `None` when it believes nothing held.
+pub fn belief_right(believed: &[BelievedHold], judgement: &Judgement) -> Option<bool> {
+    (!believed.is_empty()).then(|| believed.iter().all(|b| hold_believed_right(b, judgement)))
 }
 
 /// Whether the gripper of `believed` holds cloth whose nearest named part

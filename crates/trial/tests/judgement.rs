@@ -1,25 +1,17 @@
 //! The truth's judgement of an episode's end, on constructed ends.
 
-use drape_episode::{BelievedHold, Episode, Outcome};
+use drape_episode::BelievedHold;
 use drape_trial::{Failure, HeldTruth, Judgement, belief_right, hold_believed_right, judge_end};
 use drape_world::Hand;
 
-/// An episode of no rounds that ends believing `believed`.
-fn episode(believed: &[(Hand, &str)]) -> Episode {
-    Episode {
-        steps: Vec::new(),
-        outcome: Outcome::Dropped,
-        actions: 0,
-        looks: 0,
-        robot_s: 0.0,
-        holder: Hand::First,
-        believed: (believed.iter())
-            .map(|&(hand, part)| BelievedHold {
-                hand,
-                part: part.into(),
-            })
-            .collect(),
-    }
+/// What the controller believes each gripper holds.
+fn believing(held: &[(Hand, &str)]) -> Vec<BelievedHold> {
+    (held.iter())
+        .map(|&(hand, part)| BelievedHold {
+            hand,
+            part: part.into(),
+        })
+        .collect()
 }
 
 #[test]
@@ -38,14 +30,14 @@ fn the_end_belief_is_right_only_when_every_gripper_holds_the_part_believed() {
         grippers_apart_m: Some(0.4),
         why: String::new(),
     };
-    let believed = episode(&[(Hand::First, "left_shoulder"), (Hand::Second, "neck")]);
+    let believed = believing(&[(Hand::First, "left_shoulder"), (Hand::Second, "neck")]);
     let right = truth("left_shoulder", "neck");
     assert_eq!(belief_right(&believed, &right), Some(true));
     // The parts swapped between the grippers are not what is believed.
     let swapped = truth("neck", "left_shoulder");
     assert_eq!(belief_right(&believed, &swapped), Some(false));
-    assert!(hold_believed_right(&believed.believed[0], &right));
-    assert_eq!(belief_right(&episode(&[]), &right), None);
+    assert!(hold_believed_right(&believed[0], &right));
+    assert_eq!(belief_right(&[], &right), None);
 }
 
 /// A gripper's hold `distances` (cm) from the left and right shoulder.
