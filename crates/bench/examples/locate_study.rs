@@ -84,7 +84,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
     let plan = |look: &drape_robot::Observation| {
         plan_grasp(look, &estimate, estimator.set(), estimator.model(), &params)
     };
-    let error = |p: [Real; 3]| (Point3::from(p) - true_at).norm();
+    let error = |p: Point3| (p - true_at).norm();
     let into_cloth = at(&truth["into_cloth"]).map(|p| p.coords);
     let mut approach = None;
     let (depth, registration) = match plan(&scene.look) {
@@ -102,7 +102,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
                     predicted: Some(predicted),
                     registered: Some(registered),
                     ..
-                } => Some([error(predicted), error(registered)]),
+                } => Some([error(predicted.into()), error(registered.into())]),
                 _ => None,
             },
         ),

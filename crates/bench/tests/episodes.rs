@@ -5,6 +5,7 @@ use drape_bench::episodes::{EpisodesConfig, hidden_course, run};
 use drape_episode::{
     BelievedHold, Episode, EpisodeParams, GraspSummary, HiddenTarget, HiddenThen, Outcome, Step,
 };
+use drape_geom::Point3;
 use drape_world::scene::SceneParams;
 use drape_world::{Hand, WorldParams};
 use serde_json::Value;
@@ -70,9 +71,9 @@ fn step(hidden: Option<(&str, HiddenThen)>, grasp_target: Option<&str>) -> Step 
         estimate: None,
         grasp: grasp_target.map(|target| GraspSummary {
             target: target.into(),
-            point_in_world: [0.0; 3],
-            grasp_at: [0.0; 3],
-            goal_at: [0.0; 3],
+            point_in_world: Point3::origin(),
+            grasp_at: Point3::origin(),
+            goal_at: Point3::origin(),
         }),
         verdict: None,
         goal_check: None,

@@ -365,7 +365,7 @@ fn garment_region(look: &Observation) -> Option<Mask> {
     observed_mask(
         &look.images[0],
         look.masks[0].as_ref(),
-        Some([px.x, px.y]),
+        Some(px),
         &RegionParams::default(),
     )
 }

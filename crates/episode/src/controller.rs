@@ -906,7 +906,7 @@ fn robot_error(e: impl std::error::Error + Send + Sync + 'static) -> EpisodeErro
 }
 
 fn summary_of(plan: &GraspPlan) -> GraspSummary {
-    let at = |pose: &Pose| pose.translation.vector.into();
+    let at = |pose: &Pose| Point3::from(pose.translation.vector);
     GraspSummary {
         target: plan.target.to_string(),
         point_in_world: plan.point_in_world,

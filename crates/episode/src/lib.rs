@@ -123,7 +123,7 @@ pub use controller::run_episode;
 
 use drape_estimate::{EstimateError, EstimateParams, Observation, StateEstimate};
 use drape_garment::{GarmentModel, HoldSpec};
-use drape_geom::Real;
+use drape_geom::{Point3, Real};
 use drape_grasp::{GraspParams, GraspPlan};
 use drape_physics::spring_model::HangParams;
 use drape_predict::PredictionSet;
@@ -275,11 +275,11 @@ pub struct GraspSummary {
     /// The target ("left_shoulder", "lowest point").
     pub target: String,
     /// The grasp point, world frame, metres.
-    pub point_in_world: [Real; 3],
+    pub point_in_world: Point3,
     /// The grasp pose's position, world frame, metres.
-    pub grasp_at: [Real; 3],
+    pub grasp_at: Point3,
     /// The goal pose's position.
-    pub goal_at: [Real; 3],
+    pub goal_at: Point3,
 }
 
 /// One round of the loop: what was seen, decided and done, and why.

@@ -22,7 +22,7 @@ pub fn contour_consistency(
     radius_px: Real,
     min_iou: Real,
 ) -> Consistency {
-    let [pu, pv] = point.pixel;
+    let (pu, pv) = (point.pixel.x, point.pixel.y);
     let r = radius_px.max(1.0);
     let (mut both, mut either) = (0usize, 0usize);
     let range = |c: Real, n: usize| {

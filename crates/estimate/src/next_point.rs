@@ -2,7 +2,7 @@
 //! part (a shoulder) when the part is easy to grasp in the model's
 //! appearance, else the lowest point of the observed region.
 
-use drape_geom::{NodeId, Real};
+use drape_geom::{NodeId, Point2, Real};
 use drape_imaging::Mask;
 
 use crate::appearance::Appearance;
@@ -38,7 +38,7 @@ pub fn next_point(
             da.total_cmp(&db)
         }) {
             return Some(NextPoint {
-                pixel: [u as Real, v as Real],
+                pixel: Point2::new(u as Real, v as Real),
                 kind: PointKind::TargetPart {
                     part: part.clone(),
                     node: NodeId::from_index(*node),
@@ -53,11 +53,11 @@ pub fn next_point(
 }
 
 /// The middle of the lowest row of a mask; `None` for an empty mask.
-pub fn lowest_point(mask: &Mask) -> Option<[Real; 2]> {
+pub fn lowest_point(mask: &Mask) -> Option<Point2> {
     for v in (0..mask.height()).rev() {
         let row: Vec<usize> = (0..mask.width()).filter(|&u| mask.get(u, v)).collect();
         if !row.is_empty() {
-            return Some([row[row.len() / 2] as Real, v as Real]);
+            return Some(Point2::new(row[row.len() / 2] as Real, v as Real));
         }
     }
     None

@@ -163,11 +163,10 @@ pub fn synthetic_observation(
 pub fn observed_mask(
     image: &RgbImage,
     user_mask: Option<&Mask>,
-    grip_px: Option<[Real; 2]>,
+    grip_px: Option<Point2>,
     params: &RegionParams,
 ) -> Option<Mask> {
-    let [u, v] = grip_px?;
-    region::view_region(image, user_mask, Point2::new(u, v), params).ok()
+    region::view_region(image, user_mask, grip_px?, params).ok()
 }
 
 /// The candidate to draw in view `view` and its next point: the decided
@@ -206,7 +205,7 @@ pub fn view_overlay(
         tint(&mut out, mask, REGION_COLOUR, REGION_ALPHA);
     }
     if let Some(candidate) = candidate
-        && let Some([grip_u, _]) = view.grip_px
+        && let Some(grip_u) = view.grip_px.map(|p| p.x)
         && let Some((before, after)) = context.appearances(candidate, grip_u)
     {
         let before_mask = context.silhouette(candidate.index, &before, w, h);
@@ -262,7 +261,7 @@ pub fn contact_sheet(
     }
     for (slot, (k, candidate)) in shown.into_iter().enumerate() {
         let mut full = base.clone();
-        if let Some([grip_u, _]) = view.grip_px
+        if let Some(grip_u) = view.grip_px.map(|p| p.x)
             && let Some((_, after)) = context.appearances(candidate, grip_u)
         {
             outline(
@@ -338,7 +337,7 @@ const SHEET_MARGIN: Real = 0.15;
 /// holding point alone is no garment).
 pub fn crop_box(
     shown: Option<&Mask>,
-    points: &[[Real; 2]],
+    points: &[Point2],
     margin: Real,
     w: usize,
     h: usize,
@@ -348,7 +347,8 @@ pub fn crop_box(
         return whole;
     };
     let (mut u0, mut v0, mut u1, mut v1) = (a as Real, b as Real, c as Real, d as Real);
-    for &[pu, pv] in points.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
+    for p in points.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
+        let (pu, pv) = (p.x, p.y);
         u0 = u0.min(pu);
         u1 = u1.max(pu);
         v0 = v0.min(pv);
@@ -409,11 +409,11 @@ fn outline(image: &mut RgbImage, mask: &Mask, colour: Rgb<u8>, thickness: u32) {
 }
 
 /// An upright cross of half-length `arm` pixels centred at `pixel`.
-fn cross(image: &mut RgbImage, pixel: [Real; 2], arm: Real, thickness: u32, colour: Rgb<u8>) {
+fn cross(image: &mut RgbImage, pixel: Point2, arm: Real, thickness: u32, colour: Rgb<u8>) {
     if !pixel.iter().all(|x| x.is_finite()) {
         return;
     }
-    let (cu, cv) = (pixel[0].round() as i64, pixel[1].round() as i64);
+    let (cu, cv) = (pixel.x.round() as i64, pixel.y.round() as i64);
     let arm = arm.round() as i64;
     let half = i64::from(thickness / 2);
     for d in -arm..=arm {
@@ -617,11 +617,17 @@ mod tests {
     #[test]
     fn crosses_clip_at_the_border() {
         let mut image = RgbImage::new(5, 5);
-        cross(&mut image, [0.0, 0.0], 3.0, 1, Rgb([0, 255, 0]));
+        cross(&mut image, Point2::new(0.0, 0.0), 3.0, 1, Rgb([0, 255, 0]));
         assert_eq!(image.get_pixel(0, 2).0, [0, 255, 0]);
         assert_eq!(image.get_pixel(2, 0).0, [0, 255, 0]);
         assert_eq!(image.get_pixel(2, 2).0, [0, 0, 0]);
-        cross(&mut image, [Real::NAN, 1.0], 3.0, 1, Rgb([0, 0, 255]));
+        cross(
+            &mut image,
+            Point2::new(Real::NAN, 1.0),
+            3.0,
+            1,
+            Rgb([0, 0, 255]),
+        );
     }
 
     #[test]
@@ -634,7 +640,7 @@ mod tests {
         assert_eq!(crop_box(Some(&block), &[], 0.1, 200, 100), (26, 46, 73, 73));
         // A point outside the block widens the box, and so the margin.
         assert_eq!(
-            crop_box(Some(&block), &[[29.0, 10.0]], 0.1, 200, 100),
+            crop_box(Some(&block), &[Point2::new(29.0, 10.0)], 0.1, 200, 100),
             (23, 4, 75, 75)
         );
         // Near the border the margin is cut back to the image.
@@ -660,7 +666,7 @@ mod tests {
     fn nothing_shown_crops_to_the_whole_image() {
         let empty = Mask::new(200, 100);
         assert_eq!(
-            crop_box(Some(&empty), &[[5.0, 5.0]], 0.1, 200, 100),
+            crop_box(Some(&empty), &[Point2::new(5.0, 5.0)], 0.1, 200, 100),
             (0, 0, 199, 99)
         );
         assert_eq!(crop_box(None, &[], 0.1, 200, 100), (0, 0, 199, 99));
@@ -673,7 +679,7 @@ mod tests {
         // A non-finite point is ignored, not a NaN window.
         let speck = Mask::from_fn(200, 100, |u, v| (u, v) == (100, 50));
         assert_eq!(
-            crop_box(Some(&speck), &[[Real::NAN, 0.0]], 0.1, 200, 100),
+            crop_box(Some(&speck), &[Point2::new(Real::NAN, 0.0)], 0.1, 200, 100),
             (99, 49, 101, 51)
         );
     }

@@ -4,7 +4,7 @@
 //! look compare equal.
 
 use drape_garment::{HoldSpec, Style};
-use drape_geom::{NodeId, Point3, Real};
+use drape_geom::{NodeId, Point2, Point3, Real};
 use serde::Serialize;
 
 use crate::appearance::{Adjustment, Appearance};
@@ -37,8 +37,8 @@ impl std::fmt::Display for PointKind {
 /// The point to hold next, in one image.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct NextPoint {
-    /// Pixel `(u, v)`.
-    pub pixel: [Real; 2],
+    /// Pixel `(u, v)` (`[u, v]` in files).
+    pub pixel: Point2,
     /// What it is.
     #[serde(flatten)]
     pub kind: PointKind,
@@ -53,7 +53,7 @@ pub struct SeenPoint {
     pub kind: PointKind,
     /// Its pixel in the left and right image; `None` in a view that did
     /// not reach the decided state.
-    pub pixels: [Option<[Real; 2]>; 2],
+    pub pixels: [Option<Point2>; 2],
 }
 
 /// Where the decided state's next point is seen.
@@ -208,7 +208,7 @@ impl Candidate {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ViewEstimate {
     /// The holding point's pixel; `None` when the view does not see it.
-    pub grip_px: Option<[Real; 2]>,
+    pub grip_px: Option<Point2>,
     /// Pixels in the observed region (0 if none).
     pub region_pixels: usize,
     /// Why no region was found, if so.

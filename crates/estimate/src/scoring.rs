@@ -215,7 +215,7 @@ impl ViewScoring<'_> {
     ) -> ScoredView {
         let empty = |grip: Option<Point2>, why: String| ScoredView {
             view: ViewEstimate {
-                grip_px: grip.map(|p| [p.x, p.y]),
+                grip_px: grip,
                 region_pixels: 0,
                 no_region: Some(why),
                 candidates: Vec::new(),
@@ -252,7 +252,7 @@ impl ViewScoring<'_> {
         let boundary = region::boundary_pixels(&region);
         ScoredView {
             view: ViewEstimate {
-                grip_px: Some([grip.x, grip.y]),
+                grip_px: Some(grip),
                 region_pixels: observed.bits.total(),
                 no_region: None,
                 candidates: candidates.into_iter().map(|(c, _)| c).collect(),

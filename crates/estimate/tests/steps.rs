@@ -313,7 +313,7 @@ fn a_concave_or_overlapped_target_is_not_chosen() {
             node: NodeId(2)
         }
     );
-    assert_eq!(corner.pixel, [200.0, 100.0]);
+    assert_eq!(corner.pixel, Point2::new(200.0, 100.0));
     // Node 4 is the centre: concave (deep inside the hull) and overlapped
     // by the triangles it is not a corner of? It is a corner of all four, so
     // only concavity excludes it: the lowest point is indicated.
@@ -347,7 +347,7 @@ fn contour_consistency_compares_the_silhouettes_near_the_point() {
     let b = Mask::from_fn(100, 100, |u, _| u < 50);
     let c = Mask::from_fn(100, 100, |u, _| u >= 50);
     let point = NextPoint {
-        pixel: [49.0, 50.0],
+        pixel: Point2::new(49.0, 50.0),
         kind: PointKind::LowestPoint,
     };
     let same = contour_consistency(&a, &b, &point, 10.0, 0.5);
@@ -542,7 +542,7 @@ fn three_holds() -> PredictionSet {
 /// A view of [`three_holds`] whose candidates have overlap ratios `r`.
 fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstimate {
     ViewEstimate {
-        grip_px: Some([320.0, 100.0]),
+        grip_px: Some(Point2::new(320.0, 100.0)),
         region_pixels: 1000,
         no_region: None,
         candidates: (0..3)
@@ -573,11 +573,11 @@ fn views_naming_different_next_points_say_so_in_the_decision() {
     let views_with = |right: PointKind| {
         let mut views = [0, 1].map(|_| view_of(&set, [1.8, 1.0, 1.6], Some(0)));
         views[0].candidates[0].next_point = Some(NextPoint {
-            pixel: [300.0, 400.0],
+            pixel: Point2::new(300.0, 400.0),
             kind: PointKind::LowestPoint,
         });
         views[1].candidates[0].next_point = Some(NextPoint {
-            pixel: [280.0, 150.0],
+            pixel: Point2::new(280.0, 150.0),
             kind: right,
         });
         views

@@ -359,9 +359,9 @@ pub struct GraspPlan {
     pub target: PointKind,
     /// The stereo pair of pixels triangulated, left and right (the right
     /// one the model's when the depth is).
-    pub pixels: [[Real; 2]; 2],
+    pub pixels: [Point2; 2],
     /// The grasp point on the observed edge, world frame, metres.
-    pub point_in_world: [Real; 3],
+    pub point_in_world: Point3,
     /// How its depth was found.
     pub depth: DepthSource,
     /// Step V.2.
@@ -468,8 +468,8 @@ pub fn plan_grasp(
     );
     Ok(GraspPlan {
         target: seen.kind.clone(),
-        pixels: [stereo.left, stereo.right].map(|p| [p.x, p.y]),
-        point_in_world: point.coords.into(),
+        pixels: [stereo.left, stereo.right],
+        point_in_world: point,
         depth: stereo.source,
         mirror,
         model_frame: approach.model_frame,
@@ -657,7 +657,7 @@ fn next_target<'e>(
     (
         &'e drape_estimate::Chosen,
         &'e drape_estimate::SeenPoint,
-        [Real; 2],
+        Point2,
     ),
     GraspError,
 > {
@@ -677,14 +677,14 @@ fn next_target<'e>(
     };
     let left_px = seen.pixels[0].ok_or(GraspError::NotInLeftView)?;
     let (width, height) = look.rig.left().image_size();
-    if !(left_px[0] >= 0.0
-        && left_px[1] >= 0.0
-        && left_px[0] <= width as Real - 1.0
-        && left_px[1] <= height as Real - 1.0)
+    if !(left_px.x >= 0.0
+        && left_px.y >= 0.0
+        && left_px.x <= width as Real - 1.0
+        && left_px.y <= height as Real - 1.0)
     {
         return Err(GraspError::OutsideImage {
-            u: left_px[0],
-            v: left_px[1],
+            u: left_px.x,
+            v: left_px.y,
             width,
             height,
         });
@@ -768,8 +768,8 @@ struct StereoPoint {
 fn grasp_point(
     look: &Observation,
     regions: [&Mask; 2],
-    left_px: [Real; 2],
-    right_next: Option<[Real; 2]>,
+    left_px: Point2,
+    right_next: Option<Point2>,
     expected: &[Point3; 2],
     chosen: usize,
     params: &GraspParams,
@@ -778,7 +778,7 @@ fn grasp_point(
     let depths = expected.map(|p| (rig.left().camera_from_world() * p).z);
     let depth = depths[chosen];
     let expected = &expected[chosen];
-    let pixel = Point2::new(left_px[0], left_px[1]);
+    let pixel = left_px;
     let left = point::at_depth(rig.left(), &pixel, depth)
         .and_then(|on_ray| point::left_epipolar_direction(rig, &on_ray))
         .map_or(pixel, |direction| {
@@ -787,18 +787,16 @@ fn grasp_point(
     let near = (depths[0].min(depths[1]) - params.search_half_range_m).max(0.05);
     let far = depths[0].max(depths[1]) + params.search_half_range_m;
     let (curve, crossings) = point::epipolar_crossings(rig, regions[1], &left, near, far);
-    let prior = right_next
-        .map(|p| Point2::new(p[0], p[1]))
-        .or_else(|| rig.right().project(expected));
+    let prior = right_next.or_else(|| rig.right().project(expected));
     let best = crossings.iter().min_by(|a, b| {
         let d = |c: &point::Crossing| match prior {
-            Some(p) => (Point2::new(c.right_px[0], c.right_px[1]) - p).norm(),
+            Some(p) => (c.right_px - p).norm(),
             None => (c.depth_m - depth).abs(),
         };
         d(a).total_cmp(&d(b))
     });
     let triangulated = best.and_then(|c| {
-        let right = Point2::new(c.right_px[0], c.right_px[1]);
+        let right = c.right_px;
         Some((c, right, rig.triangulate(&left, &right)?))
     });
     if let Some((c, right, t)) = triangulated {
@@ -809,7 +807,7 @@ fn grasp_point(
             source: DepthSource::Stereo {
                 crossings: crossings.len(),
                 reprojection_error_px: t.reprojection_error_px,
-                from_right_next_px: right_next.map(|p| (right - Point2::new(p[0], p[1])).norm()),
+                from_right_next_px: right_next.map(|p| (right - p).norm()),
             },
             along: c.direction,
             curve,

@@ -27,7 +27,7 @@ pub fn grasp_figures(look: &Observation, plan: &GraspPlan) -> [RgbImage; 2] {
         for p in &plan.seen.edge_pixels[k] {
             dot(&mut image, p, Rgb([0, 230, 230]));
         }
-        let point = Point3::from(plan.point_in_world);
+        let point = plan.point_in_world;
         axes(&mut image, cameras[k], &point, &plan.corrected_frame);
         let z = plan.model_frame.axis(2);
         segment(
@@ -41,8 +41,8 @@ pub fn grasp_figures(look: &Observation, plan: &GraspPlan) -> [RgbImage; 2] {
         draw_cross_mut(
             &mut image,
             Rgb([255, 255, 255]),
-            px[0].round() as i32,
-            px[1].round() as i32,
+            px.x.round() as i32,
+            px.y.round() as i32,
         );
         image
     })

@@ -17,7 +17,7 @@ const BISECTIONS: usize = 6;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Crossing {
     /// The right pixel, sub-pixel.
-    pub right_px: [Real; 2],
+    pub right_px: Point2,
     /// Depth along the left camera's optical axis, metres.
     pub depth_m: Real,
     /// The curve's unit direction there, right-image pixels, towards
@@ -71,7 +71,7 @@ pub fn epipolar_crossings(
         let rho_c = 0.5 * (lo + hi);
         if let Some(p) = at(rho_c) {
             crossings.push(Crossing {
-                right_px: [p.x, p.y],
+                right_px: p,
                 depth_m: 1.0 / rho_c,
                 direction: (p1 - p0).try_normalize(1e-12).unwrap_or_else(Vector2::x),
             });
@@ -85,8 +85,8 @@ pub fn epipolar_crossings(
 /// from outside to inside, within two pixels, bisected as the right image's
 /// search is, so both views place the outline alike. The pixel itself when
 /// the line stays inside or outside there.
-pub fn onto_outline(mask: &Mask, pixel: [Real; 2], direction: &Vector2) -> Point2 {
-    let p = Point2::new(pixel[0], pixel[1]);
+pub fn onto_outline(mask: &Mask, pixel: Point2, direction: &Vector2) -> Point2 {
+    let p = pixel;
     let inside = |t: Real| {
         let q = p + direction * t;
         mask.covers(q.x, q.y)

@@ -94,7 +94,7 @@ fn regions(rig: &StereoRig, points: &[Point3], triangles: &[[usize; 3]]) -> [Mas
 
 /// The outline pixel of `mask` nearest `p`, as the estimate's step 5 picks
 /// the next point.
-fn nearest_outline_pixel(mask: &Mask, p: Point2) -> [Real; 2] {
+fn nearest_outline_pixel(mask: &Mask, p: Point2) -> Point2 {
     let (u, v) = drape_estimate::region::boundary_pixels(mask)
         .into_iter()
         .min_by(|a, b| {
@@ -102,7 +102,7 @@ fn nearest_outline_pixel(mask: &Mask, p: Point2) -> [Real; 2] {
             d(a).total_cmp(&d(b))
         })
         .unwrap();
-    [u as Real, v as Real]
+    Point2::new(u as Real, v as Real)
 }
 
 /// The plan for the garment seen as `seen` (world frame), when the
@@ -428,7 +428,7 @@ fn estimates_without_a_graspable_next_point_are_refused() {
     };
     assert_eq!(plan_of(&with_next(None)), Err(GraspError::NoNextPoint));
     let point = |kind: PointKind| drape_estimate::NextPoint {
-        pixel: [100.0, 100.0],
+        pixel: Point2::new(100.0, 100.0),
         kind,
     };
     let disagree = NextTarget::Disagree {
@@ -449,7 +449,7 @@ fn estimates_without_a_graspable_next_point_are_refused() {
     }
     let outside = NextTarget::Agreed(SeenPoint {
         kind: PointKind::LowestPoint,
-        pixels: [Some([700.0, 10.0]), None],
+        pixels: [Some(Point2::new(700.0, 10.0)), None],
     });
     assert!(matches!(
         plan_of(&with_next(Some(outside))),

@@ -8,6 +8,7 @@ use drape_estimate::{
     PointKind, Procedure, StateEstimate, Timings, ViewEstimate,
 };
 use drape_garment::{GarmentSpec, HoldSpec, NodeId, Sizes, Style};
+use drape_geom::Point2;
 use drape_io::estimate::{read_estimate, write_estimate};
 use drape_io::file_error::FileError;
 use drape_io::image::{ImageFileError, read_mask, read_rgb_image, write_png};
@@ -154,7 +155,7 @@ fn candidate(index: usize, r: f64, dropped: Option<Dropped>) -> Candidate {
 
 fn sample_estimate() -> StateEstimate {
     let next = NextPoint {
-        pixel: [320.0, 200.0],
+        pixel: Point2::new(320.0, 200.0),
         kind: PointKind::TargetPart {
             part: "left_shoulder".into(),
             node: drape_geom::NodeId(1),
@@ -168,7 +169,7 @@ fn sample_estimate() -> StateEstimate {
         waived: false,
     });
     let left = ViewEstimate {
-        grip_px: Some([320.0, 90.0]),
+        grip_px: Some(Point2::new(320.0, 90.0)),
         region_pixels: 5000,
         no_region: None,
         candidates: vec![
