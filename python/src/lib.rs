@@ -722,38 +722,45 @@ impl Look {
         }
         let world_from_grip = pose(world_from_grip, "world_from_grip")?;
         let sizes = [images[0].dimensions(), images[1].dimensions()];
-        let mut look = Observation::new(images, rig.rig.clone(), world_from_grip);
-        if let Some(d) = depth_left {
-            look.depth[0] = Some(depth_image(d, "depth_left", sizes[0])?);
-        }
-        if let Some(d) = depth_right {
-            look.depth[1] = Some(depth_image(d, "depth_right", sizes[1])?);
-        }
-        if let Some(m) = mask_left {
-            look.masks[0] = Some(mask(m, "mask_left", sizes[0])?);
-        }
-        if let Some(m) = mask_right {
-            look.masks[1] = Some(mask(m, "mask_right", sizes[1])?);
-        }
+        let depth = [
+            depth_left
+                .map(|d| depth_image(d, "depth_left", sizes[0]))
+                .transpose()?,
+            depth_right
+                .map(|d| depth_image(d, "depth_right", sizes[1]))
+                .transpose()?,
+        ];
+        let masks = [
+            mask_left
+                .map(|m| mask(m, "mask_left", sizes[0]))
+                .transpose()?,
+            mask_right
+                .map(|m| mask(m, "mask_right", sizes[1]))
+                .transpose()?,
+        ];
+        let look = Observation::new(images, rig.rig.clone(), world_from_grip)
+            .and_then(|look| look.with_depth(depth))
+            .and_then(|look| look.with_masks(masks))
+            .map_err(|e| value_err(e.to_string()))?;
         Ok(Look { look })
     }
 
     /// The left image, H×W×3 uint8 RGB.
     #[getter]
     fn left<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        image_array(py, &self.look.images[0])
+        image_array(py, &self.look.images()[0])
     }
 
     /// The right image, H×W×3 uint8 RGB.
     #[getter]
     fn right<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        image_array(py, &self.look.images[1])
+        image_array(py, &self.look.images()[1])
     }
 
     /// The left camera's depth, H×W float32 metres (NaN for none), or None.
     #[getter]
     fn depth_left<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<f32>>>> {
-        self.look.depth[0]
+        self.look.depth()[0]
             .as_ref()
             .map(|d| depth_array(py, d))
             .transpose()
@@ -762,7 +769,7 @@ impl Look {
     /// The right camera's depth, or None.
     #[getter]
     fn depth_right<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<f32>>>> {
-        self.look.depth[1]
+        self.look.depth()[1]
             .as_ref()
             .map(|d| depth_array(py, d))
             .transpose()
@@ -772,7 +779,7 @@ impl Look {
     #[getter]
     fn rig(&self) -> Rig {
         Rig {
-            rig: self.look.rig.clone(),
+            rig: self.look.rig().clone(),
             format: "look".into(),
             notes: Vec::new(),
         }
@@ -781,12 +788,12 @@ impl Look {
     /// The first gripper's pose, 4×4 metres.
     #[getter]
     fn world_from_grip<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        pose_array(py, &self.look.world_from_grip)
+        pose_array(py, self.look.world_from_grip())
     }
 
     fn __repr__(&self) -> String {
-        let (w, h) = self.look.images[0].dimensions();
-        let depth = match (&self.look.depth[0], &self.look.depth[1]) {
+        let (w, h) = self.look.images()[0].dimensions();
+        let depth = match (&self.look.depth()[0], &self.look.depth()[1]) {
             (None, None) => "no depth",
             (Some(_), None) => "left depth",
             (None, Some(_)) => "right depth",
@@ -800,15 +807,8 @@ impl Look {
 /// rig.json, grip.json, and each camera's depth when present).
 #[pyfunction]
 fn read_scene(path: PathBuf) -> PyResult<Look> {
-    let mut look = drape_io::look::read_look(&path).map_err(|e| drape_err("scene", e))?;
-    let size = look.images[0].dimensions();
-    for (k, side) in ["left", "right"].iter().enumerate() {
-        if let Some(file) = drape_io::look::depth_file(&path, side) {
-            let depth = drape_io::depth::read_depth(&file.display().to_string(), size)
-                .map_err(|e| drape_err("scene", e))?;
-            look.depth[k] = Some(depth);
-        }
-    }
+    // The look folder's reader takes each camera's depth map too.
+    let look = drape_io::look::read_look(&path).map_err(|e| drape_err("scene", e))?;
     Ok(Look { look })
 }
 
@@ -936,9 +936,6 @@ fn estimate_of(
 ) -> PyResult<Estimate> {
     let procedure = procedure_name(procedure)?;
     let set = prediction.get();
-    if look.images[0].dimensions() != look.rig.left().image_size() {
-        return Err(value_err("the images are not the rig's size"));
-    }
     let looks = [look];
     let (result, seconds, timings, warnings) = py
         .detach(|| {
@@ -947,7 +944,7 @@ fn estimate_of(
                 let result = estimator.estimate(&looks);
                 let seconds = start.elapsed().as_secs_f64();
                 let mut warnings = estimator.warnings().to_vec();
-                for warning in looks[0].rig.report().warnings {
+                for warning in looks[0].rig().report().warnings {
                     let warning = format!("the rig: {warning}");
                     if !warnings.contains(&warning) {
                         warnings.push(warning);
@@ -961,8 +958,8 @@ fn estimate_of(
     let [look] = looks;
     let inputs = serde_json::json!({
         "from": "python",
-        "depth": {"left": look.depth[0].is_some(), "right": look.depth[1].is_some()},
-        "masks": {"left": look.masks[0].is_some(), "right": look.masks[1].is_some()},
+        "depth": {"left": look.depth()[0].is_some(), "right": look.depth()[1].is_some()},
+        "masks": {"left": look.masks()[0].is_some(), "right": look.masks()[1].is_some()},
         "prediction": set.source,
         "prediction_states": set.set.states.len(),
     });
@@ -1188,7 +1185,7 @@ fn verify<'py>(
     let (set, model) = (prediction.set.clone(), prediction.model.clone());
     let state = set.states[chosen.index].clone();
     let mirrored = plan.plan.mirror.mirrored;
-    let first = estimate.look.world_from_grip;
+    let first = estimate.look.world_from_grip();
     let at = Point3::from(second.translation.vector);
     let look = look.look.clone();
     let verdict = py
@@ -1197,7 +1194,7 @@ fn verify<'py>(
                 &model,
                 &state,
                 mirrored,
-                &first,
+                first,
                 node as usize - 1,
                 &at,
                 &drape_physics::spring_model::HangParams::default(),

@@ -122,7 +122,7 @@ fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
                 .states
                 .iter()
                 .filter(|s| s.held == hold)
-                .map(|s| s.placed_distance(&look.world_from_grip, &nodes))
+                .map(|s| s.placed_distance(look.world_from_grip(), &nodes))
                 .fold(Real::INFINITY, Real::min);
             match hold {
                 HoldSpec::Node(_) => node_errors.push(error),

@@ -212,13 +212,13 @@ fn main() {
             };
             let true_part = world(&part_truth["world"]);
             let visible = part_truth["visible"]["left"].as_bool().unwrap_or(false);
-            let camera = look.rig.left();
+            let camera = look.rig().left();
             let Some(true_px) = camera.project(&true_part) else {
                 continue;
             };
             let index = node.index();
             let state = &estimator.set().states[chosen.index];
-            let model_part = state.place(&look.world_from_grip, plan.mirror.mirrored)[index];
+            let model_part = state.place(look.world_from_grip(), plan.mirror.mirrored)[index];
             let placed_px = camera
                 .project(&model_part)
                 .map_or(Real::NAN, |p| (p - true_px).norm());

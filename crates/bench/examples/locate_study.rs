@@ -119,7 +119,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let weights = chosen.held.weights(model).ok()?;
             let mut starts = Vec::new();
             for m in [chosen.mirrored, !chosen.mirrored] {
-                let placed = state.place(&scene.look.world_from_grip, m);
+                let placed = state.place(scene.look.world_from_grip(), m);
                 let at = held_point(&weights, &placed);
                 for quarter in 0..4 {
                     let turn = drape_geom::Rotation::from_axis_angle(
@@ -153,8 +153,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         }
         _ => Vec::new(),
     };
-    let mut outline_look = scene.look.clone();
-    outline_look.depth = [None, None];
+    let outline_look = scene.look.clone().without_depth();
     let seen_by = match (&kind, &estimate.regions) {
         (PointKind::TargetPart { node, .. }, [Some(l), Some(r)]) => {
             let chosen = estimate.decision.chosen.as_ref()?;
@@ -167,7 +166,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let mut fit = [0.0; 2];
             let mut registered = [false; 2];
             for (k, m) in [chosen.mirrored, !chosen.mirrored].into_iter().enumerate() {
-                let placed = state.place(&scene.look.world_from_grip, m);
+                let placed = state.place(scene.look.world_from_grip(), m);
                 let at = held_point(&weights, &placed);
                 let anchors = [Anchor {
                     weights: weights.clone(),
@@ -215,7 +214,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
         let [Some(l), Some(r)] = &estimate.regions else {
             return None;
         };
-        let camera = scene.look.rig.left();
+        let camera = scene.look.rig().left();
         let ray = camera.ray(&drape_geom::Point2::from(p.pixels[0]))?;
         let points = observed_points(&scene.look, [l, r], 4000);
         let d = ray.direction.vector();

@@ -79,7 +79,7 @@ fn main() {
                 .iter()
                 .filter_map(|&(index, mirrored, held)| {
                     let state = &set.states[index];
-                    let initial = state.place(&look.world_from_grip, mirrored);
+                    let initial = state.place(look.world_from_grip(), mirrored);
                     let weights = held.weights(&model).ok()?;
                     let at = Point3::from(
                         weights

@@ -120,7 +120,7 @@ fn main() {
                 model: &model,
                 set: &set,
                 look: &look,
-                first: before.world_from_grip,
+                first: *before.world_from_grip(),
                 node: model.part("left_shoulder").unwrap().index(),
                 second_at: Point3::from(goal.translation.vector),
             };

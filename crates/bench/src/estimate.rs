@@ -140,18 +140,19 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
             // The same pair with each camera's depth (the painted shape's
             // exact depth): the registration alone, the plan with it, and
             // the whole look (estimate, registration, plan).
-            let mut deep = views[0].clone();
-            deep.depth = painted_depth(&deep, &set.states[index], &model);
+            let depth = painted_depth(&views[0], &set.states[index], &model);
+            let deep = (views[0].clone().with_depth(depth))
+                .map_err(|e| failed("register_640x480", e.to_string()))?;
             let regions = [0, 1].map(|k| check.regions[k].clone());
             let (Some(left), Some(right)) = (&regions[0], &regions[1]) else {
                 return Err(failed("register_640x480", "no region".into()));
             };
             let chosen = check.decision.chosen.as_ref().is_some_and(|c| c.mirrored);
             let state = &set.states[index];
-            let initial = state.place(&deep.world_from_grip, chosen);
+            let initial = state.place(deep.world_from_grip(), chosen);
             let anchors = [drape_register::Anchor {
                 weights: state.held.weights(&model).unwrap_or_default(),
-                at: deep.world_from_grip.translation.vector.into(),
+                at: deep.world_from_grip().translation.vector.into(),
             }];
             let register = || {
                 drape_register::register(
@@ -202,9 +203,9 @@ fn painted_depth(
     state: &drape_predict::PredictedState,
     model: &GarmentModel,
 ) -> [Option<drape_robot::DepthImage>; 2] {
-    let points = state.place_drawn(&look.world_from_grip, false);
+    let points = state.place_drawn(look.world_from_grip(), false);
     let triangles = state.drawn_triangles(&model.triangles);
-    [look.rig.left(), look.rig.right()].map(|camera| {
+    [look.rig().left(), look.rig().right()].map(|camera| {
         let (w, h) = camera.image_size();
         let pixels: Vec<drape_geom::Point2> = points
             .iter()
@@ -251,7 +252,7 @@ fn verify_stage<'a>(
             model,
             state,
             plan.mirror.mirrored,
-            &look.world_from_grip,
+            look.world_from_grip(),
             node,
             &goal,
             &drape_physics::spring_model::HangParams::default(),

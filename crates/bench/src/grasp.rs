@@ -140,14 +140,16 @@ fn run_scene(
     let grip = cell
         .world_from_grip(Hand::First)
         .ok_or("the first gripper holds nothing")?;
-    let mut look = drape_robot::Observation::new(
+    let depth = views
+        .each_ref()
+        .map(|v| v.sensor_depth.as_ref().map(|s| s.depth.clone()));
+    let look = drape_robot::Observation::new(
         views.each_ref().map(|v| v.rgb_image()),
         cell.rig().clone(),
         grip,
-    );
-    look.depth = views
-        .each_ref()
-        .map(|v| v.sensor_depth.as_ref().map(|s| s.depth.clone()));
+    )
+    .and_then(|look| look.with_depth(depth))
+    .map_err(|e| e.to_string())?;
     // The vision module's garment: the tape-measured sizes, as in `paper`.
     let known = spec
         .perturbed(params.size_error, seed)
@@ -180,8 +182,7 @@ fn run_scene(
     let target_visible = decided_kind.as_ref().is_some_and(sought_visible);
     // The outline-only path: the same look without its depth, planned and
     // measured, not executed (the cell is taken by the depth path's grasp).
-    let mut outline_look = look.clone();
-    outline_look.depth = [None, None];
+    let outline_look = look.clone().without_depth();
     let mut attempts = Vec::new();
     for (path, look) in [(Path_::Depth, &look), (Path_::Outline, &outline_look)] {
         let start = std::time::Instant::now();

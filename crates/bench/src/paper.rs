@@ -57,6 +57,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
+use drape_camera::StereoRig;
 use drape_estimate::overlay::figures;
 use drape_estimate::{EstimateParams, Estimator, Observation, Procedure, StateEstimate};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
@@ -69,6 +70,7 @@ use drape_predict::cloth_model::{
 use drape_predict::{
     Holds, PredictedState, PredictionModel, PredictionSet, Predictor, Surface, hold_specs,
 };
+use drape_robot::ObservationError;
 use drape_world::render::View;
 use drape_world::scene::{
     LOOK_TURN_DEG, Look, Scene, SceneParams, look_seed, make_scene, turned_look,
@@ -250,11 +252,20 @@ fn rgb_image(view: &View) -> RgbImage {
         .expect("a rendered view has width × height × 3 bytes")
 }
 
-fn observation(scene: &Scene) -> Observation {
+fn observation(scene: &Scene) -> Result<Observation, ObservationError> {
+    look_of(&scene.views, &scene.rig, scene.world_from_grip)
+}
+
+/// The look a robot gets of rendered `views`: their images alone.
+fn look_of(
+    views: &[View; 2],
+    rig: &StereoRig,
+    world_from_grip: Pose,
+) -> Result<Observation, ObservationError> {
     Observation::new(
-        scene.views.each_ref().map(rgb_image),
-        scene.rig.clone(),
-        scene.world_from_grip,
+        views.each_ref().map(rgb_image),
+        rig.clone(),
+        world_from_grip,
     )
 }
 
@@ -613,12 +624,11 @@ fn run_material(
                     drape_scenes::write_look(&look, dir, 2).map_err(|e| failed(e.to_string()))?;
                 }
                 SceneInputs {
-                    further: vec![Observation::new(
-                        look.views.each_ref().map(rgb_image),
-                        look.rig.clone(),
-                        look.world_from_grip,
-                    )],
-                    observation: observation(&scene),
+                    further: vec![
+                        look_of(&look.views, &look.rig, look.world_from_grip)
+                            .map_err(|e| failed(e.to_string()))?,
+                    ],
+                    observation: observation(&scene).map_err(|e| failed(e.to_string()))?,
                     garment_known: scene.garment_known.clone(),
                     truth_nodes: scene.truth.nodes.clone(),
                     scene: Some((scene, look)),
@@ -644,7 +654,7 @@ fn run_material(
             .states
             .iter()
             .filter(|s| s.held == *hold)
-            .map(|s| s.placed_distance(&observation.world_from_grip, &inputs.truth_nodes))
+            .map(|s| s.placed_distance(observation.world_from_grip(), &inputs.truth_nodes))
             .min_by(f64::total_cmp)
             .ok_or_else(|| failed(format!("{hold}: not among the predicted states")))?;
         let mut line = format!(
@@ -774,7 +784,7 @@ fn run_material(
                 .iter()
                 .find(|s| s.held == *hold)
                 .map_or(f64::NAN, |state| {
-                    state.placed_distance(&observation.world_from_grip, truth_nodes)
+                    state.placed_distance(observation.world_from_grip(), truth_nodes)
                 });
             let mut line = format!(
                 "paper/{name} {} {hold:<10} shape error {shape_error_m:.3} m",
@@ -1309,16 +1319,16 @@ mod tests {
         drape_scenes::write_scene(&scene, &dir.join("saved")).unwrap();
         let read = read_scene_inputs(&dir.join("saved")).unwrap();
         assert_eq!(read.truth_nodes, scene.truth.nodes);
-        let direct = observation(&scene);
-        assert_eq!(read.observation.images, direct.images);
+        let direct = observation(&scene).unwrap();
+        assert_eq!(read.observation.images(), direct.images());
         assert_eq!(read.garment_known, scene.garment_known);
-        let (a, b) = (read.observation.world_from_grip, direct.world_from_grip);
+        let (a, b) = (read.observation.world_from_grip(), direct.world_from_grip());
         assert!((a.translation.vector - b.translation.vector).norm() < 1e-9);
         assert!(a.rotation.angle_to(&b.rotation) < 1e-9);
         // The held point, which every scene keeps in view.
         let held = drape_geom::Point3::from(b.translation.vector);
         let project = |rig: &drape_camera::StereoRig| rig.left().project_in_image(&held);
-        let (p, q) = (project(&read.observation.rig), project(&direct.rig));
+        let (p, q) = (project(read.observation.rig()), project(direct.rig()));
         assert!((p.unwrap() - q.unwrap()).norm() < 1e-6);
         // Without its turned look, or with a look at another turn, the
         // folder is not this run's.
@@ -1332,7 +1342,7 @@ mod tests {
         let read = read_scene_inputs(&saved).unwrap();
         assert_eq!(read.further.len(), 1);
         assert_eq!(
-            read.further[0].images,
+            *read.further[0].images(),
             look_at(LOOK_TURN_DEG).views.each_ref().map(rgb_image)
         );
         // A held-out run reads only scenes laid in its ruffle, and others

@@ -151,7 +151,7 @@ fn paper_verdict(
                 &setup.model,
                 state,
                 mirrored,
-                &look.world_from_grip,
+                look.world_from_grip(),
                 node.index(),
                 second_at,
                 &HangParams::default(),
@@ -176,7 +176,7 @@ fn grasps(
     let cell =
         Cell::hold(&setup.spec, hold, &SceneParams::default(), seed).map_err(|e| e.to_string())?;
     let before = cell.clone().observe().map_err(|e| e.to_string())?;
-    let held_at = before.world_from_grip.translation.vector;
+    let held_at = before.world_from_grip().translation.vector;
     let state = setup.state(hold)?;
     let target = setup.node(TARGET)?;
     let weights = hold.weights(&setup.model)?;
@@ -221,7 +221,7 @@ fn grasps(
                             &setup.model,
                             state,
                             m,
-                            &look.world_from_grip,
+                            look.world_from_grip(),
                             &second_at,
                             target.index(),
                             &rivals,
@@ -280,7 +280,7 @@ fn spread(
         &look,
         &setup.model,
         &setup.set,
-        &look.world_from_grip,
+        look.world_from_grip(),
         &second_at,
         goal,
         &CONFUSIONS,

@@ -311,9 +311,9 @@ fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
         // The region the estimate itself saw in this look, when it ran.
         let region =
             (data.estimate.and_then(|e| e.regions[0].clone())).or_else(|| garment_region(look));
-        let left = &look.images[0];
+        let left = &look.images()[0];
         write("left.png", left)?;
-        write("right.png", &look.images[1])?;
+        write("right.png", &look.images()[1])?;
         write("left_crop.png", &garment_crop(left, left, region.as_ref()))?;
         // The decided state's shape over the look, before and after its
         // adjustment, with the next point (the estimate's Fig. 5).
@@ -337,10 +337,10 @@ fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
         }
     }
     if let Some(look) = data.verify_look {
-        let left = &look.images[0];
+        let left = &look.images()[0];
         let mut image = left.clone();
         // The expectation's outline over what the cameras saw.
-        if let Some(mask) = data.expected.and_then(|e| e.silhouette(look.rig.left())) {
+        if let Some(mask) = data.expected.and_then(|e| e.silhouette(look.rig().left())) {
             for (u, v) in drape_estimate::region::boundary_pixels(&mask) {
                 image.put_pixel(u as u32, v as u32, image::Rgb([230, 40, 40]));
             }
@@ -360,11 +360,11 @@ fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
 /// cell's truth; `None` when the view does not see the gripper or shows no
 /// garment under it.
 fn garment_region(look: &Observation) -> Option<Mask> {
-    let grip = Point3::from(look.world_from_grip.translation.vector);
-    let px = look.rig.left().project_in_image(&grip)?;
+    let grip = Point3::from(look.world_from_grip().translation.vector);
+    let px = look.rig().left().project_in_image(&grip)?;
     observed_mask(
-        &look.images[0],
-        look.masks[0].as_ref(),
+        &look.images()[0],
+        look.masks()[0].as_ref(),
         Some(px),
         &RegionParams::default(),
     )

@@ -246,11 +246,10 @@ fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<Pat
             .transpose()
     });
     let [depth_left, depth_right] = depth;
-    let first = Observation {
-        masks,
-        depth: [depth_left?, depth_right?],
-        ..Observation::new(images, rig, world_from_grip)
-    };
+    let depth = [depth_left?, depth_right?];
+    let first = Observation::new(images, rig, world_from_grip)
+        .and_then(|look| look.with_masks(masks))
+        .and_then(|look| look.with_depth(depth))?;
     Ok((std::iter::once(first).chain(further).collect(), look_dirs))
 }
 
@@ -329,8 +328,8 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
         "mask_right": args.mask_right.as_deref().map(name),
         // Which views of the first look came with depth, and from where.
         "depth": {
-            "left": looks[0].depth[0].is_some(),
-            "right": looks[0].depth[1].is_some(),
+            "left": looks[0].depth()[0].is_some(),
+            "right": looks[0].depth()[1].is_some(),
         },
         "depth_left": inputs.depth[0].as_deref().map(name),
         "depth_right": inputs.depth[1].as_deref().map(name),
@@ -359,7 +358,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
 pub fn warnings(estimator: &Estimator, looks: &[Observation]) -> Vec<String> {
     let mut warnings = estimator.warnings().to_vec();
     for (k, look) in looks.iter().enumerate() {
-        for warning in look.rig.report().warnings {
+        for warning in look.rig().report().warnings {
             let warning = match k {
                 0 => format!("the rig: {warning}"),
                 _ => format!("look {}'s rig: {warning}", k + 1),

@@ -85,7 +85,7 @@ fn write_look(dir: &Path, held: HoldSpec, width: u32, height: u32, grip: Pose) {
         &rig, &s.set, &s.model, grip, index, false, GARMENT, BACKGROUND,
     )
     .unwrap();
-    for (image, name) in observation.images.iter().zip(["left.png", "right.png"]) {
+    for (image, name) in observation.images().iter().zip(["left.png", "right.png"]) {
         drape_io::image::write_png(&dir.join(name).display().to_string(), image).unwrap();
     }
     let path = |name: &str| dir.join(name).display().to_string();
@@ -290,7 +290,10 @@ fn a_missing_or_corrupt_further_look_is_refused() {
         true,
     )
     .unwrap();
-    assert_refused(&estimate_in(dir, &[]), "look 2: the left image is 320x240");
+    assert_refused(
+        &estimate_in(dir, &[]),
+        "look_2): the left image is 320x240 but the rig's left camera is 640x480",
+    );
     // The error names the look's folder, and one look with more is refused.
     assert_refused(&estimate_in(dir, &[]), "look_2)");
     let look = look.display().to_string();
@@ -361,7 +364,10 @@ fn images_of_another_size_than_the_rig_are_refused() {
     let mask = dir.join("mask.png");
     drape_io::image::write_png(&mask.display().to_string(), &image::RgbImage::new(32, 24)).unwrap();
     let out = estimate_in(dir, &["--mask-right", &mask.display().to_string()]);
-    assert_refused(&out, "the right mask's size differs from its image");
+    assert_refused(
+        &out,
+        "the right mask is 32x24 but the rig's right camera is 640x480",
+    );
 }
 
 #[test]

@@ -598,8 +598,8 @@ impl<R: Robot> Controller<'_, R> {
             return Ok(None);
         };
         let state = estimate.decision.chosen.as_ref().map(|c| c.held);
-        let first = round.looks[0].world_from_grip;
-        let checked = self.verify(step, estimate, set, plan, &first, node)?;
+        let first = round.looks[0].world_from_grip();
+        let checked = self.verify(step, estimate, set, plan, first, node)?;
         let decision = step.verdict.as_ref().map(|v| v.decision);
         if let Some((look, expected)) = checked {
             round.stage =
@@ -646,7 +646,7 @@ impl<R: Robot> Controller<'_, R> {
                 look,
                 &v.model,
                 &v.set,
-                &round.looks[0].world_from_grip,
+                round.looks[0].world_from_grip(),
                 &Point3::from(at.translation.vector),
                 (SHOULDERS[0], SHOULDERS[1]),
                 &CONFUSIONS,

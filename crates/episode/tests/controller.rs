@@ -156,37 +156,40 @@ impl Robot for ScriptedRobot {
         let shape = self.shown();
         let rig = rig();
         let images = painted_pair(&rig, |camera| shape.silhouette(camera).unwrap());
-        let mut look = Observation::new(images, rig.clone(), self.poses[holder as usize].unwrap());
-        if let Some(flap) = self.flap_m {
-            look.depth = [rig.left(), rig.right()].map(|camera| {
-                let (w, h) = camera.image_size();
-                let from_world = camera.camera_from_world();
-                let in_camera: Vec<Point3> = shape
-                    .points_in_world
-                    .iter()
-                    .map(|p| from_world * p)
-                    .collect();
-                let pixels: Vec<Point2> = in_camera
-                    .iter()
-                    .map(|q| camera.project_from_camera_frame(q).unwrap())
-                    .collect();
-                let depths: Vec<f64> = in_camera.iter().map(|q| q.z).collect();
-                let raster = rasterize(w as usize, h as usize, &pixels, &depths, &shape.triangles);
-                let shoulders = ["left_shoulder", "right_shoulder"]
-                    .map(|part| pixels[self.model.part(part).unwrap().index()]);
-                Some(DepthImage::from_fn(w, h, |u, v| {
-                    let Some(z) = raster.depth_at(u as usize, v as usize) else {
-                        return image::Luma([0.0]);
-                    };
-                    let at = Point2::new(u as f64, v as f64);
-                    image::Luma([match shoulders.iter().any(|s| (s - at).norm() < 60.0) {
-                        true => z as f32 - flap,
-                        false => z as f32,
-                    }])
-                }))
-            });
-        }
-        Ok(look)
+        let look = Observation::new(images, rig.clone(), self.poses[holder as usize].unwrap())
+            .map_err(|e| ScriptError(e.to_string()))?;
+        let Some(flap) = self.flap_m else {
+            return Ok(look);
+        };
+        let depth = [rig.left(), rig.right()].map(|camera| {
+            let (w, h) = camera.image_size();
+            let from_world = camera.camera_from_world();
+            let in_camera: Vec<Point3> = shape
+                .points_in_world
+                .iter()
+                .map(|p| from_world * p)
+                .collect();
+            let pixels: Vec<Point2> = in_camera
+                .iter()
+                .map(|q| camera.project_from_camera_frame(q).unwrap())
+                .collect();
+            let depths: Vec<f64> = in_camera.iter().map(|q| q.z).collect();
+            let raster = rasterize(w as usize, h as usize, &pixels, &depths, &shape.triangles);
+            let shoulders = ["left_shoulder", "right_shoulder"]
+                .map(|part| pixels[self.model.part(part).unwrap().index()]);
+            Some(DepthImage::from_fn(w, h, |u, v| {
+                let Some(z) = raster.depth_at(u as usize, v as usize) else {
+                    return image::Luma([0.0]);
+                };
+                let at = Point2::new(u as f64, v as f64);
+                image::Luma([match shoulders.iter().any(|s| (s - at).norm() < 60.0) {
+                    true => z as f32 - flap,
+                    false => z as f32,
+                }])
+            }))
+        });
+        look.with_depth(depth)
+            .map_err(|e| ScriptError(e.to_string()))
     }
 
     fn gripper_pose(&self, hand: Hand) -> Option<Pose> {

@@ -246,9 +246,9 @@ impl Estimator {
         let first_grip_px = scoring::grip_pixels(first)?;
         let further_grip_px = further_grip_pixels(further)?;
         plausibility::check_distinct_looks(&looks[..1 + further.len()])?;
-        plausibility::check_not_swapped(&first.images, first_grip_px)?;
+        plausibility::check_not_swapped(first.images(), first_grip_px)?;
         for (k, (look, grip_px)) in further.iter().zip(&further_grip_px).enumerate() {
-            plausibility::check_not_swapped(&look.images, *grip_px).map_err(|e| {
+            plausibility::check_not_swapped(look.images(), *grip_px).map_err(|e| {
                 EstimateError::InLook {
                     look: k + 2,
                     error: Box::new(e),
@@ -330,7 +330,7 @@ impl Estimator {
     /// when the size is the same.
     fn take_counters(&mut self, look: &Observation) -> [CoverageCounter; 2] {
         let sizes = look
-            .images
+            .images()
             .each_ref()
             .map(|i| (i.width() as usize, i.height() as usize));
         self.counters
@@ -350,7 +350,7 @@ impl Estimator {
         let key = (chosen.index, chosen.mirrored);
         ChosenShape {
             points_in_world: self.set.states[chosen.index]
-                .place_drawn(&first.world_from_grip, chosen.mirrored),
+                .place_drawn(first.world_from_grip(), chosen.mirrored),
             adjusted: [0, 1].map(|k| adjusted[k].remove(&key)),
         }
     }
@@ -370,7 +370,7 @@ fn score_further_looks(
         .zip(grip_px)
         .map(|(look, grip_px)| {
             let mut counters = look
-                .images
+                .images()
                 .each_ref()
                 .map(|image| CoverageCounter::new(image.width() as usize, image.height() as usize));
             scoring

@@ -149,11 +149,14 @@ pub fn synthetic_observation(
         };
         context.paint_state(index, mirrored, garment, background)
     };
-    Some(Observation::new(
+    // Each view is painted at its camera's size, so the look is never
+    // refused.
+    Observation::new(
         [paint(rig.left())?, paint(rig.right())?],
         rig.clone(),
         world_from_grip,
-    ))
+    )
+    .ok()
 }
 
 /// Step 1 again, as the estimate ran it: the component of the user's mask
@@ -544,7 +547,7 @@ fn look_figures(
     result: &StateEstimate,
     candidates: usize,
 ) -> Vec<(String, RgbImage)> {
-    let cameras = [observation.rig.left(), observation.rig.right()];
+    let cameras = [observation.rig().left(), observation.rig().right()];
     let mut out = Vec::new();
     for (k, view_name) in ["left", "right"].into_iter().enumerate() {
         let view = &views[k];
@@ -552,12 +555,12 @@ fn look_figures(
             camera: cameras[k],
             set: sources.set,
             model: sources.model,
-            world_from_grip: &observation.world_from_grip,
+            world_from_grip: observation.world_from_grip(),
         };
-        let image = &observation.images[k];
+        let image = &observation.images()[k];
         let observed = observed_mask(
             image,
-            observation.masks[k].as_ref(),
+            observation.masks()[k].as_ref(),
             view.grip_px,
             sources.region,
         );

@@ -65,7 +65,7 @@ pub fn check_distinct_looks(looks: &[Observation]) -> Result<(), EstimateError> 
 /// Whether the left cameras of `a` and `b` see the grip from the same
 /// place: the grip in the camera frame the same within 1 mm and 0.5°.
 fn same_view(a: &Observation, b: &Observation) -> bool {
-    let grip_in_camera = |o: &Observation| o.rig.left().camera_from_world() * o.world_from_grip;
+    let grip_in_camera = |o: &Observation| o.rig().left().camera_from_world() * o.world_from_grip();
     let (pa, pb) = (grip_in_camera(a), grip_in_camera(b));
     let moved = (pa.translation.vector - pb.translation.vector).norm();
     let turned = pa.rotation.angle_to(&pb.rotation);

@@ -344,23 +344,6 @@ pub enum EstimateError {
     /// No look was given.
     #[error("no observation to estimate from")]
     NoLook,
-    /// An image's size disagrees with its camera.
-    #[error("the {view} image is {got_w}x{got_h} but the rig's {view} camera is {want_w}x{want_h}")]
-    ImageSize {
-        /// left or right.
-        view: &'static str,
-        /// Image width.
-        got_w: u32,
-        /// Image height.
-        got_h: u32,
-        /// Camera width.
-        want_w: u32,
-        /// Camera height.
-        want_h: u32,
-    },
-    /// A mask's size disagrees with its image.
-    #[error("the {0} mask's size differs from its image")]
-    MaskSize(&'static str),
     /// The grip is in neither image.
     #[error("the first gripper is outside both images (or behind the cameras)")]
     GripNotVisible,

@@ -40,32 +40,14 @@ pub(crate) struct ScoredView {
 
 /// The first gripper's position in the world.
 pub(crate) fn grip_point(look: &Observation) -> Point3 {
-    Pose::from(look.world_from_grip.translation) * Point3::origin()
+    Pose::from(look.world_from_grip().translation) * Point3::origin()
 }
 
 /// The holding point's pixel in each view of `look`, after checking that
-/// its images (and masks) are of its cameras' size and that at least one
-/// view sees the grip.
+/// at least one view sees the grip (the look's images and masks are of its
+/// cameras' size: `Observation` checked that when it was made).
 pub(crate) fn grip_pixels(look: &Observation) -> Result<[Option<Point2>; 2], EstimateError> {
-    let cameras = [look.rig.left(), look.rig.right()];
-    for (k, camera) in cameras.iter().enumerate() {
-        let (w, h) = camera.image_size();
-        let image = &look.images[k];
-        if (image.width(), image.height()) != (w, h) {
-            return Err(EstimateError::ImageSize {
-                view: VIEWS[k],
-                got_w: image.width(),
-                got_h: image.height(),
-                want_w: w,
-                want_h: h,
-            });
-        }
-        if let Some(mask) = &look.masks[k]
-            && (mask.width() as u32, mask.height() as u32) != (w, h)
-        {
-            return Err(EstimateError::MaskSize(VIEWS[k]));
-        }
-    }
+    let cameras = [look.rig().left(), look.rig().right()];
     let grip_px = cameras.map(|c| c.project_in_image(&grip_point(look)));
     if grip_px.iter().all(Option::is_none) {
         return Err(EstimateError::GripNotVisible);
@@ -85,14 +67,14 @@ impl Scoring<'_> {
         counters: &mut [CoverageCounter; 2],
         timings: &mut Timings,
     ) -> [ScoredView; 2] {
-        let cameras = [look.rig.left(), look.rig.right()];
+        let cameras = [look.rig().left(), look.rig().right()];
         // Step 1 in both views.
         let regions = [0, 1].map(|k| {
             let grip = grip_px[k].ok_or(region::NoRegion::GripOutside)?;
             timed(&mut timings.observed_region, || {
                 region::view_region(
-                    &look.images[k],
-                    look.masks[k].as_ref(),
+                    &look.images()[k],
+                    look.masks()[k].as_ref(),
                     grip,
                     &self.params.region,
                 )
@@ -110,7 +92,7 @@ impl Scoring<'_> {
             let view = ViewScoring {
                 scoring: self,
                 camera: cameras[k],
-                world_from_grip: &look.world_from_grip,
+                world_from_grip: look.world_from_grip(),
                 mirror_contenders,
             };
             let region = regions[k].take().expect("each view's region is taken once");
@@ -126,7 +108,7 @@ impl Scoring<'_> {
         // the stereo pair measures for the silhouette's.
         if self.params.procedure == Procedure::Extended {
             timed(&mut timings.edge_depth, || {
-                score_edge_depth(&mut scored, &look.rig, &grip_point, self.triangles)
+                score_edge_depth(&mut scored, look.rig(), &grip_point, self.triangles)
             });
         }
         scored

@@ -65,6 +65,11 @@ fn summed_r(result: &StateEstimate, index: usize) -> Real {
         .sum()
 }
 
+/// `look` with other images (of its cameras' size).
+fn with_images(look: &Observation, images: [RgbImage; 2]) -> Observation {
+    Observation::new(images, look.rig().clone(), *look.world_from_grip()).unwrap()
+}
+
 #[test]
 fn the_same_look_twice_is_refused_rather_than_counted_twice() {
     let (model, set) = pullover();
@@ -72,8 +77,9 @@ fn the_same_look_twice_is_refused_rather_than_counted_twice() {
     let params = EstimateParams::default();
     // The same look again, even with a pixel changed (a second capture
     // without turning): its evidence would double the confidence.
-    let mut again = first.clone();
-    again.images[0].put_pixel(0, 0, image::Rgb([1, 2, 3]));
+    let mut images = first.images().clone();
+    images[0].put_pixel(0, 0, image::Rgb([1, 2, 3]));
+    let again = with_images(&first, images);
     let error = estimate_looks(&first, &[again], set, model, &params).unwrap_err();
     assert!(
         matches!(error, EstimateError::RepeatedLook { look: 2, of: 1 }),
@@ -155,31 +161,25 @@ fn turning_the_garment_is_turning_the_rig_the_other_way() {
 fn a_bad_further_look_is_named_and_the_paper_procedure_reads_the_first_only() {
     let (model, set) = pullover();
     let first = look(set, 12, &rig_turned(0.0), grip_turned(0.0));
-    let mut small = first.clone();
-    small.images[0] = RgbImage::new(320, 240);
     let params = EstimateParams::default();
     let turned = look(set, 12, &rig_turned(0.0), grip_turned(0.5));
-    let error = estimate_looks(&first, &[turned, small.clone()], set, model, &params).unwrap_err();
+    let away = Observation::new(
+        first.images().clone(),
+        first.rig().clone(),
+        Pose::from_parts(Vector3::new(0.0, -9.0, 1.55).into(), Rotation::identity()),
+    )
+    .unwrap();
+    let error = estimate_looks(&first, &[turned, away.clone()], set, model, &params).unwrap_err();
     assert!(matches!(error, EstimateError::InLook { look: 3, .. }));
-    assert!(
-        error
-            .to_string()
-            .starts_with("look 3: the left image is 320x240"),
-        "{error}"
-    );
-    let mut away = first.clone();
-    away.world_from_grip =
-        Pose::from_parts(Vector3::new(0.0, -9.0, 1.55).into(), Rotation::identity());
-    let error = estimate_looks(&first, &[away], set, model, &params).unwrap_err();
     assert_eq!(
         error.to_string(),
-        "look 2: the first gripper is outside both images (or behind the cameras)"
+        "look 3: the first gripper is outside both images (or behind the cameras)"
     );
     let paper = EstimateParams {
         procedure: Procedure::Paper,
         ..Default::default()
     };
-    let with = estimate_looks(&first, &[small], set, model, &paper).unwrap();
+    let with = estimate_looks(&first, &[away], set, model, &paper).unwrap();
     let without = estimate(&first, set, model, &paper).unwrap();
     assert!(with.further_looks.is_empty());
     assert_eq!(with.decision, without.decision);
@@ -192,9 +192,8 @@ fn swapped_images_are_refused_in_the_first_look_and_in_a_further_one() {
     let first = look(set, 12, &rig_turned(0.0), grip_turned(0.0));
     let turned = look(set, 12, &rig_turned(0.0), grip_turned(0.5));
     let swap = |look: &Observation| {
-        let mut swapped = look.clone();
-        swapped.images.swap(0, 1);
-        swapped
+        let [left, right] = look.images().clone();
+        with_images(look, [right, left])
     };
     assert!(estimate_looks(&first, std::slice::from_ref(&turned), set, model, &params).is_ok());
     let error = estimate(&swap(&first), set, model, &params).unwrap_err();

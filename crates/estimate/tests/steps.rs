@@ -69,7 +69,7 @@ fn observation_of(state: usize, mirrored: bool) -> Observation {
             project_state(camera, &set.states[state], &world_from_grip(), mirrored).unwrap();
         render(&appearance, &model.triangles).0
     });
-    Observation::new(images, rig, world_from_grip())
+    Observation::new(images, rig, world_from_grip()).unwrap()
 }
 
 #[test]
@@ -360,14 +360,15 @@ fn contour_consistency_compares_the_silhouettes_near_the_point() {
 fn the_observed_region_is_the_cloth_under_the_grip() {
     let observation = observation_of(9, false);
     let (model, set) = pullover();
-    let camera = observation.rig.left();
+    let camera = observation.rig().left();
     let appearance =
-        project_state(camera, &set.states[9], &observation.world_from_grip, false).unwrap();
+        project_state(camera, &set.states[9], observation.world_from_grip(), false).unwrap();
     let (_, truth) = render(&appearance, &model.triangles);
     let grip = camera
-        .project(&(observation.world_from_grip * drape_geom::Point3::origin()))
+        .project(&(observation.world_from_grip() * drape_geom::Point3::origin()))
         .unwrap();
-    let found = region::observed_region(&observation.images[0], grip, &Default::default()).unwrap();
+    let found =
+        region::observed_region(&observation.images()[0], grip, &Default::default()).unwrap();
     // The region is the rendered cloth's component under the grip.
     let expected = region::component_containing(
         &truth,
@@ -430,8 +431,8 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
     // camera has a 15 % longer lens, so its length must be scaled.
     let (model, set) = pullover();
     let state = 9;
-    let mut observation = observation_of(state, false);
-    let right = observation.rig.right();
+    let observation = observation_of(state, false);
+    let right = observation.rig().right();
     let longer = drape_camera::Intrinsics {
         fx: 1.15 * right.intrinsics().fx,
         fy: 1.15 * right.intrinsics().fy,
@@ -439,22 +440,12 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
     };
     let right =
         drape_camera::Camera::new(longer, *right.distortion(), *right.world_from_camera()).unwrap();
-    observation.rig = StereoRig::from_cameras(observation.rig.left().clone(), right).unwrap();
-    let appearance = project_state(
-        observation.rig.right(),
-        &set.states[state],
-        &world_from_grip(),
-        false,
-    )
-    .unwrap();
-    observation.images[1] = render(&appearance, &model.triangles).0;
-    let grip_v = observation
-        .rig
-        .left()
-        .project(&Point3::new(0.0, 0.0, 1.55))
-        .unwrap()
-        .y;
-    let image = &mut observation.images[0];
+    let rig = StereoRig::from_cameras(observation.rig().left().clone(), right).unwrap();
+    let appearance =
+        project_state(rig.right(), &set.states[state], &world_from_grip(), false).unwrap();
+    let right_image = render(&appearance, &model.triangles).0;
+    let grip_v = rig.left().project(&Point3::new(0.0, 0.0, 1.55)).unwrap().y;
+    let [mut image, _] = observation.images().clone();
     let low = (0..image.height())
         .rev()
         .find(|&v| (0..image.width()).any(|u| *image.get_pixel(u, v) == CLOTH))
@@ -465,6 +456,7 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
             *pixel = BACKGROUND;
         }
     }
+    let observation = Observation::new([image, right_image], rig, world_from_grip()).unwrap();
     let true_state_left = |procedure| {
         let params = EstimateParams {
             procedure,

@@ -420,7 +420,7 @@ pub fn plan_grasp(
     let (chosen, seen, left_px) = next_target(look, estimate)?;
     let regions = estimate_regions(estimate)?;
     let state = decided_state(set, chosen.index)?;
-    let shapes = [false, true].map(|m| state.place_drawn(&look.world_from_grip, m));
+    let shapes = [false, true].map(|m| state.place_drawn(look.world_from_grip(), m));
     let triangles = state.drawn_triangles(&model.triangles);
     let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
     let targets = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
@@ -447,7 +447,7 @@ pub fn plan_grasp(
     }
     let point = stereo.point;
     let mirror = choose_mirror(&targets, &point, chosen.mirrored);
-    let towards = look.rig.left().centre_in_world();
+    let towards = look.rig().left().centre_in_world();
     let nodes = state.nodes.len();
     let shape = &shapes[usize::from(mirror.mirrored)];
     let model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
@@ -523,7 +523,7 @@ fn register_with_depth(
     chosen: &drape_estimate::Chosen,
     params: &GraspParams,
 ) -> Result<(Option<Registration>, usize), GraspError> {
-    if !look.depth.iter().any(Option::is_some) {
+    if !look.depth().iter().any(Option::is_some) {
         return Ok((None, usize::from(chosen.mirrored)));
     }
     let [a, b] = [0, 1].map(|m| {
@@ -676,7 +676,7 @@ fn next_target<'e>(
         }
     };
     let left_px = seen.pixels[0].ok_or(GraspError::NotInLeftView)?;
-    let (width, height) = look.rig.left().image_size();
+    let (width, height) = look.rig().left().image_size();
     if !(left_px.x >= 0.0
         && left_px.y >= 0.0
         && left_px.x <= width as Real - 1.0
@@ -722,7 +722,7 @@ fn point_sigma(
     }
     let outline = frame::fit_line(right_outline).map(|line| line.direction);
     let covariance = point::triangulation_covariance(
-        &look.rig,
+        look.rig(),
         &stereo.point,
         params.pixel_sigma_px,
         &stereo.along,
@@ -774,7 +774,7 @@ fn grasp_point(
     chosen: usize,
     params: &GraspParams,
 ) -> Result<StereoPoint, GraspError> {
-    let rig = &look.rig;
+    let rig = &look.rig();
     let depths = expected.map(|p| (rig.left().camera_from_world() * p).z);
     let depth = depths[chosen];
     let expected = &expected[chosen];
@@ -873,7 +873,7 @@ fn on_measured_cloth(
     registered: Option<Point3>,
     params: &GraspParams,
 ) -> StereoPoint {
-    let cameras = [look.rig.left(), look.rig.right()];
+    let cameras = [look.rig().left(), look.rig().right()];
     let Some(ray) = cameras[0].ray(&stereo.left) else {
         return stereo;
     };
@@ -945,7 +945,7 @@ fn observed_edge(
     model: &Frame,
     params: &GraspParams,
 ) -> ObservedEdge {
-    let cameras = [look.rig.left(), look.rig.right()];
+    let cameras = [look.rig().left(), look.rig().right()];
     let at = [stereo.left, stereo.right];
     // At the lowest point the edge runs both ways; at a part, towards the
     // grasp edge's other end (+X of the frame).
@@ -1103,9 +1103,9 @@ fn grasp_poses(point: &Point3, frame: &Frame, params: &GraspParams) -> (Pose, Po
 /// perpendicular to the left camera's view by the target's distance from
 /// the first gripper, on the target's side.
 pub fn goal_pose(look: &Observation, point: &Point3) -> Pose {
-    let grip = &look.world_from_grip;
+    let grip = &look.world_from_grip();
     let at = Point3::from(grip.translation.vector);
-    let view = look.rig.left().optical_axis_in_world().vector();
+    let view = look.rig().left().optical_axis_in_world().vector();
     let across = Vector3::z()
         .cross(&Vector3::new(view.x, view.y, 0.0))
         .try_normalize(1e-9)
@@ -1134,7 +1134,7 @@ fn check_approach(
     [grasp, pre]: [&Pose; 2],
     params: &GraspParams,
 ) -> Checks {
-    let first = Point3::from(look.world_from_grip.translation.vector);
+    let first = Point3::from(look.world_from_grip().translation.vector);
     let (a, b) = (
         Point3::from(pre.translation.vector),
         Point3::from(grasp.translation.vector),

@@ -18,9 +18,9 @@ const AXIS_M: Real = 0.05;
 
 /// The left and right figures of `plan`, drawn on `look`'s images.
 pub fn grasp_figures(look: &Observation, plan: &GraspPlan) -> [RgbImage; 2] {
-    let cameras = [look.rig.left(), look.rig.right()];
+    let cameras = [look.rig().left(), look.rig().right()];
     [0, 1].map(|k| {
-        let mut image = look.images[k].clone();
+        let mut image = look.images()[k].clone();
         if k == 1 {
             polyline(&mut image, &plan.seen.epipolar_curve, Rgb([255, 220, 0]));
         }

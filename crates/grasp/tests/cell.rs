@@ -43,8 +43,7 @@ fn a_planned_grasp_lands_on_the_cloth_and_catches_it() {
         "{:?}",
         plan.depth
     );
-    let mut outline_only = look.clone();
-    outline_only.depth = [None, None];
+    let outline_only = look.clone().without_depth();
     let triangulated = plan_of(&outline_only);
     assert!(
         matches!(triangulated.depth, DepthSource::Stereo { .. }),

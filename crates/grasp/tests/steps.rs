@@ -179,7 +179,7 @@ fn inputs(
         regions: regions.map(Some),
     };
     let images = [0, 1].map(|_| RgbImage::new(640, 480));
-    let look = Observation::new(images, flat.rig.clone(), grip);
+    let look = Observation::new(images, flat.rig.clone(), grip).unwrap();
     (look, estimate, set)
 }
 

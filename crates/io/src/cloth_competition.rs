@@ -313,6 +313,9 @@ pub enum ObservationError {
     /// The depth map.
     #[error(transparent)]
     Depth(#[from] crate::depth::DepthFileError),
+    /// The right camera's size disagrees with the images.
+    #[error("{0}")]
+    Look(#[from] drape_robot::ObservationError),
     /// The images and the intrinsics disagree.
     #[error("{path}: the image is {found_w}×{found_h} pixels, but {INTRINSICS_FILE} says {w}×{h}")]
     ImageSize {
@@ -392,10 +395,12 @@ pub fn read_observation_dir(
         Arm::Left => 0,
         Arm::Right => 1,
     }];
-    let mut look = drape_robot::Observation::new(images, rig, world_from_grip_of_tcp(&held));
-    if dir.join(DEPTH_MAP_FILE).is_file() {
-        look.depth[0] = Some(crate::depth::read_depth(&file(DEPTH_MAP_FILE), (w, h))?);
-    }
+    let left_depth = match dir.join(DEPTH_MAP_FILE).is_file() {
+        true => Some(crate::depth::read_depth(&file(DEPTH_MAP_FILE), (w, h))?),
+        false => None,
+    };
+    let look = drape_robot::Observation::new(images, rig, world_from_grip_of_tcp(&held))?
+        .with_depth([left_depth, None])?;
     Ok(CompetitionObservation {
         look,
         world_from_tcp,
@@ -413,11 +418,11 @@ pub fn write_observation_dir(
     other_tcp: &Pose,
 ) -> Result<(), ObservationError> {
     let dir_name = dir.display().to_string();
-    write_rig_dir(&dir_name, &look.rig)?;
+    write_rig_dir(&dir_name, look.rig())?;
     let file = |name: &str| in_dir(&dir_name, name);
-    crate::image::write_png(&file(IMAGE_LEFT_FILE), &look.images[0])?;
-    crate::image::write_png(&file(IMAGE_RIGHT_FILE), &look.images[1])?;
-    let held = world_from_tcp_of_grip(&look.world_from_grip);
+    crate::image::write_png(&file(IMAGE_LEFT_FILE), &look.images()[0])?;
+    crate::image::write_png(&file(IMAGE_RIGHT_FILE), &look.images()[1])?;
+    let held = world_from_tcp_of_grip(look.world_from_grip());
     let (left, right) = match holding {
         Arm::Left => (held, *other_tcp),
         Arm::Right => (*other_tcp, held),
@@ -425,7 +430,7 @@ pub fn write_observation_dir(
     let pretty = |v: &Value| serde_json::to_string_pretty(v).unwrap_or_default();
     write_text(&file(ARM_LEFT_TCP_FILE), &pretty(&pose_to_value(&left)))?;
     write_text(&file(ARM_RIGHT_TCP_FILE), &pretty(&pose_to_value(&right)))?;
-    if let Some(depth) = &look.depth[0] {
+    if let Some(depth) = &look.depth()[0] {
         crate::depth::write_depth_tiff(&file(DEPTH_MAP_FILE), depth)?;
     }
     Ok(())

@@ -35,6 +35,9 @@ pub enum LookFileError {
     /// A depth map cannot be read, or does not fit its image.
     #[error(transparent)]
     Depth(#[from] DepthFileError),
+    /// An image does not fit the rig's camera.
+    #[error(transparent)]
+    Look(#[from] drape_robot::ObservationError),
 }
 
 /// The folder of a scene's look `number` (2 for the first further look).
@@ -74,14 +77,14 @@ pub fn read_look(dir: &Path) -> Result<Observation, LookFileError> {
     };
     let rig = crate::rig::read_rig(&path("rig.json"), &options)?.rig;
     let world_from_grip = crate::pose::read_pose(&path("grip.json"))?;
-    let mut look = Observation::new(images, rig, world_from_grip);
-    for (k, side) in ["left", "right"].into_iter().enumerate() {
-        let size = look.images[k].dimensions();
-        look.depth[k] = depth_file(dir, side)
+    let sizes = images.each_ref().map(|image| image.dimensions());
+    let [left, right] = [("left", sizes[0]), ("right", sizes[1])].map(|(side, size)| {
+        depth_file(dir, side)
             .map(|p| crate::depth::read_depth(&p.display().to_string(), size))
-            .transpose()?;
-    }
-    Ok(look)
+            .transpose()
+    });
+    let depth = [left?, right?];
+    Ok(Observation::new(images, rig, world_from_grip)?.with_depth(depth)?)
 }
 
 /// The sensor depth map of camera `side` (`"left"`, `"right"`) in the look

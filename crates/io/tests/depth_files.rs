@@ -150,16 +150,16 @@ fn a_scene_folder_of_the_old_layout_is_a_look_without_depth() {
     }
     // No depth at all: a look without depth.
     let look = drape_io::look::read_look(dir.path()).unwrap();
-    assert!(look.depth.iter().all(Option::is_none));
+    assert!(look.depth().iter().all(Option::is_none));
     // A camera's depth map beside the images is read.
-    let (w, h) = look.images[0].dimensions();
+    let (w, h) = look.images()[0].dimensions();
     let plane = DepthImage::from_pixel(w, h, Luma([2.0]));
     let left = dir.path().join("depth_left.png").display().to_string();
     write_depth_png(&left, &plane).unwrap();
     let look = drape_io::look::read_look(dir.path()).unwrap();
-    let read = look.depth[0].as_ref().unwrap();
+    let read = look.depth()[0].as_ref().unwrap();
     assert!(read.iter().all(|z| (z - 2.0).abs() < 1e-6));
-    assert!(look.depth[1].is_none());
+    assert!(look.depth()[1].is_none());
     // drape before the sensor depth wrote the truth as depth_*.png beside
     // mask_*.png: that is no camera's, and the look has no depth.
     image::GrayImage::new(w, h)
@@ -167,7 +167,7 @@ fn a_scene_folder_of_the_old_layout_is_a_look_without_depth() {
         .unwrap();
     assert!(drape_io::look::is_old_layout(dir.path()));
     let look = drape_io::look::read_look(dir.path()).unwrap();
-    assert!(look.depth.iter().all(Option::is_none));
+    assert!(look.depth().iter().all(Option::is_none));
     // A wrong depth map in a scene folder is refused, naming it.
     std::fs::remove_file(dir.path().join("mask_left.png")).unwrap();
     let small = DepthImage::from_pixel(10, 10, Luma([2.0]));

@@ -48,7 +48,7 @@ fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() 
     }
     let look = drape_io::look::read_look(dir).unwrap();
     assert!(
-        look.images
+        look.images()
             .iter()
             .all(|i| i.get_pixel(5, 5).0.iter().all(|&c| c.abs_diff(90) <= 2))
     );
@@ -56,7 +56,7 @@ fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() 
         write_png(&s(&dir.join(format!("{side}.png"))), png).unwrap();
     }
     let look = drape_io::look::read_look(dir).unwrap();
-    assert_eq!(look.images, pngs);
+    assert_eq!(*look.images(), pngs);
 }
 
 #[test]

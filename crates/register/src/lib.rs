@@ -64,16 +64,17 @@
 //! let (w, h) = rig.left().image_size();
 //! let mut regions = Vec::new();
 //! let blank = || image::RgbImage::new(w, h);
-//! let mut look = Observation::new([blank(), blank()], rig.clone(), Pose::identity());
+//! let mut depth = [None, None];
 //! for (k, camera) in [rig.left(), rig.right()].into_iter().enumerate() {
 //!     let pixels: Vec<Point2> = cloth.iter().map(|p| camera.project(p).unwrap()).collect();
 //!     let z: Vec<Real> = cloth.iter().map(|p| (camera.camera_from_world() * p).z).collect();
 //!     let seen = drape_imaging::rasterize(w as usize, h as usize, &pixels, &z, &model.triangles);
-//!     look.depth[k] = Some(DepthImage::from_fn(w, h, |u, v| {
+//!     depth[k] = Some(DepthImage::from_fn(w, h, |u, v| {
 //!         image::Luma([seen.depth_at(u as usize, v as usize).map_or(f32::NAN, |d| d as f32)])
 //!     }));
 //!     regions.push(Mask::from_fn(w as usize, h as usize, |u, v| seen.depth_at(u, v).is_some()));
 //! }
+//! let look = Observation::new([blank(), blank()], rig.clone(), Pose::identity())?.with_depth(depth)?;
 //! let held = [Anchor { weights: vec![(0, 1.0)], at: cloth[0] }];
 //! let params = RegisterParams::default();
 //! let fit = register(&look, [&regions[0], &regions[1]], &model, &start, &held, &params)?;
@@ -299,13 +300,13 @@ pub fn register(
             model: n,
         });
     }
-    let cameras = [look.rig.left(), look.rig.right()];
+    let cameras = [look.rig().left(), look.rig().right()];
     check_region_sizes(cameras, regions)?;
     let views: [ObservedView; 2] = std::array::from_fn(|k| {
         ObservedView::new(
             cameras[k],
             regions[k],
-            look.depth[k].as_ref(),
+            look.depth()[k].as_ref(),
             params.points_per_view,
         )
     });
@@ -833,10 +834,10 @@ pub fn observed_plane(
 /// The measured cloth's points of both views of `look` in its `regions`,
 /// about `per_view` a view: what [`observed_plane`] fits.
 pub fn observed_points(look: &Observation, regions: [&Mask; 2], per_view: usize) -> Vec<Point3> {
-    let cameras = [look.rig.left(), look.rig.right()];
+    let cameras = [look.rig().left(), look.rig().right()];
     (0..2)
         .flat_map(|k| {
-            ObservedView::new(cameras[k], regions[k], look.depth[k].as_ref(), per_view).points
+            ObservedView::new(cameras[k], regions[k], look.depth()[k].as_ref(), per_view).points
         })
         .collect()
 }

@@ -62,8 +62,9 @@ fn look_at(model: &GarmentModel, shape: &[Point3]) -> (Observation, [Mask; 2]) {
         depths.push(depth);
     }
     let images = [RgbImage::new(w, h), RgbImage::new(w, h)];
-    let mut look = Observation::new(images, rig, Pose::identity());
-    look.depth = [Some(depths[0].clone()), Some(depths[1].clone())];
+    let look = Observation::new(images, rig, Pose::identity())
+        .and_then(|look| look.with_depth([Some(depths[0].clone()), Some(depths[1].clone())]))
+        .unwrap();
     (look, [regions[0].clone(), regions[1].clone()])
 }
 

@@ -23,8 +23,13 @@
 //! .unwrap();
 //! let (w, h) = rig.left().image_size();
 //! let images = [RgbImage::new(w, h), RgbImage::new(w, h)];
-//! let look = Observation::new(images, rig, Pose::identity());
-//! assert!(look.masks.iter().all(Option::is_none));
+//! let look = Observation::new(images, rig, Pose::identity()).unwrap();
+//! assert!(look.masks().iter().all(Option::is_none));
+//!
+//! // An image of another size is refused when the look is made.
+//! let small = [RgbImage::new(w / 2, h / 2), RgbImage::new(w, h)];
+//! let refused = Observation::new(small, look.rig().clone(), Pose::identity());
+//! assert_eq!(refused.unwrap_err().view, "left");
 //! ```
 
 use drape_camera::StereoRig;
@@ -123,37 +128,231 @@ pub type DepthImage = ImageBuffer<Luma<f32>, Vec<f32>>;
 
 /// One look at the hanging garment: what a real robot gives the vision
 /// module, and all it gives. Index 0 of every pair is the left view.
+///
+/// It is checked once, when it is made: every image, mask and depth is of
+/// its camera's size ([`ObservationError`] says which is not). The fields
+/// are read through their getters, so no stage after the check can meet a
+/// look that fails it, and none checks again.
 #[derive(Clone, Debug)]
 pub struct Observation {
+    images: [RgbImage; 2],
+    masks: [Option<Mask>; 2],
+    depth: [Option<DepthImage>; 2],
+    rig: StereoRig,
+    world_from_grip: Pose,
+}
+
+/// The two views' names in messages, index 0 the left.
+const VIEWS: [&str; 2] = ["left", "right"];
+
+/// What an observation is made of, of the wrong size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layer {
+    /// A colour image.
+    Image,
+    /// A garment mask.
+    Mask,
+    /// A depth image.
+    Depth,
+}
+
+impl std::fmt::Display for Layer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Layer::Image => "image",
+            Layer::Mask => "mask",
+            Layer::Depth => "depth",
+        })
+    }
+}
+
+/// An observation that cannot be: one of its images, masks or depths is
+/// not of its camera's size.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the {view} {layer} is {}x{} but the rig's {view} camera is {}x{}", got.0, got.1, camera.0, camera.1)]
+pub struct ObservationError {
+    /// `"left"` or `"right"`.
+    pub view: &'static str,
+    /// Which of the view's layers.
+    pub layer: Layer,
+    /// Its width and height, pixels.
+    pub got: (u32, u32),
+    /// The camera's image size.
+    pub camera: (u32, u32),
+}
+
+impl Observation {
+    /// A look of two images alone: no masks, no depth. Fails when an image
+    /// is not of its camera's size.
+    pub fn new(
+        images: [RgbImage; 2],
+        rig: StereoRig,
+        world_from_grip: Pose,
+    ) -> Result<Observation, ObservationError> {
+        let look = Observation {
+            images,
+            masks: [None, None],
+            depth: [None, None],
+            rig,
+            world_from_grip,
+        };
+        for k in 0..2 {
+            look.check(k, Layer::Image, look.images[k].dimensions())?;
+        }
+        Ok(look)
+    }
+
+    /// The same look with these garment masks (replacing any it had).
+    /// Fails when a mask is not of its camera's size.
+    pub fn with_masks(mut self, masks: [Option<Mask>; 2]) -> Result<Observation, ObservationError> {
+        for (k, mask) in masks.iter().enumerate() {
+            if let Some(mask) = mask {
+                self.check(k, Layer::Mask, (mask.width() as u32, mask.height() as u32))?;
+            }
+        }
+        self.masks = masks;
+        Ok(self)
+    }
+
+    /// The same look with these depths (replacing any it had; `[None,
+    /// None]` for a look of the images alone). Fails when a depth is not
+    /// of its camera's size.
+    pub fn with_depth(
+        mut self,
+        depth: [Option<DepthImage>; 2],
+    ) -> Result<Observation, ObservationError> {
+        for (k, depth) in depth.iter().enumerate() {
+            if let Some(depth) = depth {
+                self.check(k, Layer::Depth, depth.dimensions())?;
+            }
+        }
+        self.depth = depth;
+        Ok(self)
+    }
+
+    /// The same look without its depths: what a cell without a depth
+    /// sensor would have given.
+    pub fn without_depth(mut self) -> Observation {
+        self.depth = [None, None];
+        self
+    }
+
     /// Left and right images, each of its camera's size.
-    pub images: [RgbImage; 2],
+    pub fn images(&self) -> &[RgbImage; 2] {
+        &self.images
+    }
+
     /// Optional garment masks per view (a segmentation the cell already
-    /// has); when given, they replace the colour region of Section IV's
-    /// step 1.
-    pub masks: [Option<Mask>; 2],
+    /// has), each of its camera's size; when given, they replace the colour
+    /// region of Section IV's step 1.
+    pub fn masks(&self) -> &[Option<Mask>; 2] {
+        &self.masks
+    }
+
     /// Optional depth per view, from a sensor that measures it (a stereo or
     /// time-of-flight depth camera aligned with that view's camera; see
     /// [`DepthImage`] for the conventions). Either view, both or neither
     /// may have one. The grasp registers the decided shape to it where a
     /// view has one (`drape-register`); without, every stage works on the
     /// images alone.
-    pub depth: [Option<DepthImage>; 2],
+    pub fn depth(&self) -> &[Option<DepthImage>; 2] {
+        &self.depth
+    }
+
     /// The calibrated rig, in the world.
-    pub rig: StereoRig,
+    pub fn rig(&self) -> &StereoRig {
+        &self.rig
+    }
+
     /// The first gripper's pose in the world (its grip frame: +Z the
     /// fingers, +Y the jaws' closing direction).
-    pub world_from_grip: Pose,
+    pub fn world_from_grip(&self) -> &Pose {
+        &self.world_from_grip
+    }
+
+    /// An error unless `size` is view `k`'s camera's image size.
+    fn check(&self, k: usize, layer: Layer, got: (u32, u32)) -> Result<(), ObservationError> {
+        let camera = [self.rig.left(), self.rig.right()][k].image_size();
+        if got == camera {
+            Ok(())
+        } else {
+            Err(ObservationError {
+                view: VIEWS[k],
+                layer,
+                got,
+                camera,
+            })
+        }
+    }
 }
 
-impl Observation {
-    /// A look of two images alone: no masks, no depth.
-    pub fn new(images: [RgbImage; 2], rig: StereoRig, world_from_grip: Pose) -> Observation {
-        Observation {
-            images,
-            masks: [None, None],
-            depth: [None, None],
-            rig,
-            world_from_grip,
-        }
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_camera::StereoRigSpec;
+    use drape_geom::{Point3, Vector3};
+
+    fn rig() -> StereoRig {
+        let spec = StereoRigSpec::default();
+        let (centre, target) = (Point3::new(0.0, -1.5, 1.2), Point3::new(0.0, 0.0, 1.2));
+        StereoRig::looking_at(&spec, &centre, &target, &Vector3::z()).unwrap()
+    }
+
+    fn look() -> Observation {
+        let (w, h) = rig().left().image_size();
+        Observation::new(
+            [RgbImage::new(w, h), RgbImage::new(w, h)],
+            rig(),
+            Pose::identity(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn each_layer_of_another_size_is_refused_naming_its_view() {
+        let (w, h) = rig().right().image_size();
+        let refused = Observation::new(
+            [RgbImage::new(w, h), RgbImage::new(w + 1, h)],
+            rig(),
+            Pose::identity(),
+        )
+        .unwrap_err();
+        assert_eq!(
+            refused,
+            ObservationError {
+                view: "right",
+                layer: Layer::Image,
+                got: (w + 1, h),
+                camera: (w, h),
+            }
+        );
+        let mask = Mask::new(w as usize, h as usize - 1);
+        let refused = look().with_masks([None, Some(mask)]).unwrap_err();
+        assert_eq!((refused.view, refused.layer), ("right", Layer::Mask));
+        assert_eq!(
+            refused.to_string(),
+            format!(
+                "the right mask is {w}x{} but the rig's right camera is {w}x{h}",
+                h - 1
+            )
+        );
+        let depth = DepthImage::new(w / 2, h / 2);
+        let refused = look().with_depth([Some(depth), None]).unwrap_err();
+        assert_eq!((refused.view, refused.layer), ("left", Layer::Depth));
+    }
+
+    #[test]
+    fn layers_of_the_cameras_size_are_kept_and_depth_can_be_taken_away() {
+        let (w, h) = rig().left().image_size();
+        let depth = DepthImage::from_pixel(w, h, image::Luma([1.5]));
+        let deep = look().with_depth([None, Some(depth.clone())]).unwrap();
+        assert!(deep.depth()[0].is_none());
+        assert_eq!(deep.depth()[1].as_ref(), Some(&depth));
+        let masked = deep
+            .with_masks([Some(Mask::new(w as usize, h as usize)), None])
+            .unwrap();
+        assert!(masked.masks()[0].is_some() && masked.depth()[1].is_some());
+        let flat = masked.without_depth();
+        assert!(flat.depth().iter().all(Option::is_none) && flat.masks()[0].is_some());
     }
 }

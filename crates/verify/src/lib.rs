@@ -53,7 +53,7 @@
 //! let held = Expectation::one_hold(&model, &state_at("left_hem_corner"), false, &first_grip());
 //! // What the cameras see: the garment hanging as expected.
 //! let images = painted_pair(&rig(), |camera| held.silhouette(camera).unwrap());
-//! let look = Observation::new(images, rig(), first_grip());
+//! let look = Observation::new(images, rig(), first_grip()).unwrap();
 //! let params = VerifyParams::default();
 //! assert_eq!(verify(&look, &held, &params).unwrap().decision, Decision::Confirmed);
 //! let neck = Expectation::one_hold(&model, &state_at("neck"), false, &first_grip());
@@ -100,20 +100,6 @@ pub enum VerifyError {
     /// The state's hold or the grasped node is not the model's.
     #[error("cannot hold the model there: {0}")]
     BadHold(String),
-    /// An image's size disagrees with its camera.
-    #[error("the {view} image is {got_w}x{got_h} but its camera is {want_w}x{want_h}")]
-    ImageSize {
-        /// left or right.
-        view: &'static str,
-        /// Image width.
-        got_w: u32,
-        /// Image height.
-        got_h: u32,
-        /// Camera width.
-        want_w: u32,
-        /// Camera height.
-        want_h: u32,
-    },
 }
 
 impl Expectation {
@@ -289,27 +275,17 @@ pub fn verify(
     expected: &Expectation,
     params: &VerifyParams,
 ) -> Result<Verdict, VerifyError> {
-    let cameras = [look.rig.left(), look.rig.right()];
+    let cameras = [look.rig().left(), look.rig().right()];
     // The look's gripper first, then the expectation's holds: with two
     // grippers holding, the cloth below one of them may run sideways.
-    let mut seeds = vec![Point3::from(look.world_from_grip.translation.vector)];
+    let mut seeds = vec![Point3::from(look.world_from_grip().translation.vector)];
     seeds.extend(expected.held_at.iter().copied());
     let mut views = [None, None];
     let mut missing = Vec::new();
     for k in 0..2 {
         let camera = cameras[k];
-        let (w, h) = camera.image_size();
-        let image = &look.images[k];
-        if (image.width(), image.height()) != (w, h) {
-            return Err(VerifyError::ImageSize {
-                view: VIEWS[k],
-                got_w: image.width(),
-                got_h: image.height(),
-                want_w: w,
-                want_h: h,
-            });
-        }
-        let observed = observed_region(camera, image, look.masks[k].as_ref(), &seeds, params);
+        let image = &look.images()[k];
+        let observed = observed_region(camera, image, look.masks()[k].as_ref(), &seeds, params);
         let predicted = expected
             .silhouette(camera)
             .ok_or("the expectation is behind the camera".to_string());

@@ -47,7 +47,7 @@ impl Setup {
 fn look_at(shape: &Expectation) -> Observation {
     let rig = rig();
     let images = painted_pair(&rig, |camera| shape.silhouette(camera).unwrap());
-    Observation::new(images, rig, first_grip())
+    Observation::new(images, rig, first_grip()).unwrap()
 }
 
 #[test]

@@ -305,9 +305,8 @@ impl Robot for Cell {
             .ok_or(WorldError::NothingHeld)?;
         let views = self.observe_views();
         let images = views.each_ref().map(View::rgb_image);
-        let mut look = Observation::new(images, self.rig.clone(), world_from_grip);
-        look.depth = views.map(|view| view.sensor_depth.map(|sensor| sensor.depth));
-        Ok(look)
+        let depth = views.map(|view| view.sensor_depth.map(|sensor| sensor.depth));
+        Ok(Observation::new(images, self.rig.clone(), world_from_grip)?.with_depth(depth)?)
     }
 
     fn gripper_pose(&self, hand: Hand) -> Option<Pose> {

@@ -100,6 +100,10 @@ pub enum WorldError {
     /// A look needs the garment held.
     #[error("no gripper holds the garment")]
     NothingHeld,
+    /// A look's images or depth do not fit the rig (the renderer's size and
+    /// the rig's disagree).
+    #[error(transparent)]
+    Look(#[from] drape_robot::ObservationError),
     /// A grasp needs an open gripper.
     #[error("the {0} gripper already holds the garment; open it first")]
     AlreadyHolding(&'static str),

@@ -245,9 +245,9 @@ fn the_images_are_the_same_with_sensor_depth_and_without() {
     let mut cell = Cell::hold(&towel, HoldSpec::Node(NodeId(1)), &params, 7).unwrap();
     let look = cell.observe().unwrap();
     for k in 0..2 {
-        let depth = look.depth[k].as_ref().unwrap();
-        assert_eq!(depth.dimensions(), look.images[k].dimensions());
-        assert_eq!(look.images[k].as_raw(), &scene.views[k].rgb);
+        let depth = look.depth()[k].as_ref().unwrap();
+        assert_eq!(depth.dimensions(), look.images()[k].dimensions());
+        assert_eq!(look.images()[k].as_raw(), &scene.views[k].rgb);
         // The cell's first look is its scene's, holes (NaN) and all.
         let bits = |d: &drape_robot::DepthImage| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
         let scene_depth = &scene.views[k].sensor_depth.as_ref().unwrap().depth;

@@ -325,30 +325,36 @@ fn observations_are_deterministic_per_seed_and_each_has_its_own_noise() {
     let expected = render_world(cell.world(), &rig, &params.render, 7);
     let further = render_world(cell.world(), &rig, &params.render, look_seed(7, 2));
     for k in 0..2 {
-        assert_eq!(first.images[k].as_raw(), &expected[k].rgb);
-        assert_eq!(second.images[k].as_raw(), &further[k].rgb);
-        assert_ne!(first.images[k], second.images[k]);
+        assert_eq!(first.images()[k].as_raw(), &expected[k].rgb);
+        assert_eq!(second.images()[k].as_raw(), &further[k].rgb);
+        assert_ne!(first.images()[k], second.images()[k]);
         // No masks (a camera has none), and each camera's sensor depth,
         // with its own noise each look.
-        assert!(first.masks[k].is_none());
-        let depth = first.depth[k].as_ref().unwrap();
-        assert_eq!(depth.dimensions(), first.images[k].dimensions());
-        assert_ne!(depth_bits(&first.depth[k]), depth_bits(&second.depth[k]));
+        assert!(first.masks()[k].is_none());
+        let depth = first.depth()[k].as_ref().unwrap();
+        assert_eq!(depth.dimensions(), first.images()[k].dimensions());
+        assert_ne!(
+            depth_bits(&first.depth()[k]),
+            depth_bits(&second.depth()[k])
+        );
     }
-    assert_eq!(first.rig, rig);
+    assert_eq!(*first.rig(), rig);
     assert_eq!(
-        Some(first.world_from_grip),
+        Some(*first.world_from_grip()),
         cell.world_from_grip(Hand::First)
     );
     // Another cell with the same seed sees the same; with another, other noise.
     let mut again = towel_cell(1, 7);
     let repeated = again.observe().unwrap();
-    assert_eq!(repeated.images, first.images);
+    assert_eq!(repeated.images(), first.images());
     for k in 0..2 {
-        assert_eq!(depth_bits(&repeated.depth[k]), depth_bits(&first.depth[k]));
+        assert_eq!(
+            depth_bits(&repeated.depth()[k]),
+            depth_bits(&first.depth()[k])
+        );
     }
     let mut other = towel_cell(1, 8);
-    assert_ne!(other.observe().unwrap().images, first.images);
+    assert_ne!(other.observe().unwrap().images(), first.images());
     // make_scene is the first look of the same cell.
     let scene = make_scene(&towel(), HoldSpec::Node(NodeId(1)), &params, 7).unwrap();
     assert_eq!(scene.rig, rig);
@@ -365,8 +371,8 @@ fn the_rig_stays_put_when_the_grippers_move() {
     cell.turn_first_gripper(60_f64.to_radians()).unwrap();
     let turned = cell.observe().unwrap();
     assert_eq!(cell.rig(), &rig);
-    assert_eq!(turned.rig, rig);
-    assert_ne!(turned.world_from_grip, unturned.world_from_grip);
+    assert_eq!(*turned.rig(), rig);
+    assert_ne!(turned.world_from_grip(), unturned.world_from_grip());
     // The grip point stays; the garment turned with the gripper.
     let now = cell.world_from_grip(Hand::First).unwrap();
     assert!((now.translation.vector - grip.translation.vector).norm() < 1e-12);
@@ -384,9 +390,9 @@ fn the_rig_stays_put_when_the_grippers_move() {
     cell.carry(Hand::Second, &to).unwrap();
     assert_eq!(cell.world_from_grip(Hand::Second), Some(to));
     let moved = cell.observe().unwrap();
-    assert_eq!(moved.rig, rig);
+    assert_eq!(*moved.rig(), rig);
     assert_eq!(cell.rig(), &rig);
-    assert_ne!(moved.images, turned.images);
+    assert_ne!(moved.images(), turned.images());
     // The truth follows the cloth.
     let truth = cell.truth();
     let node = |k: usize| cell.world().node_position(k);
@@ -414,11 +420,11 @@ fn a_look_after_the_turn_is_the_turned_look() {
     cell.turn_first_gripper(turn).unwrap();
     let second = cell.observe().unwrap();
     for k in 0..2 {
-        assert_eq!(first.images[k].as_raw(), &scene.views[k].rgb);
-        assert_eq!(second.images[k].as_raw(), &look.views[k].rgb);
+        assert_eq!(first.images()[k].as_raw(), &scene.views[k].rgb);
+        assert_eq!(second.images()[k].as_raw(), &look.views[k].rgb);
     }
-    assert_eq!(second.world_from_grip, look.world_from_grip);
-    assert_eq!(second.rig, look.rig);
+    assert_eq!(*second.world_from_grip(), look.world_from_grip);
+    assert_eq!(*second.rig(), look.rig);
 }
 
 /// The cell driven only through the controller's trait: place and close the
@@ -437,7 +443,10 @@ fn hand_over<R: drape_robot::Robot>(robot: &mut R, air: &Pose, at: &Pose) {
     assert!(!robot.holds(Hand::First));
     assert_eq!(robot.gripper_pose(Hand::First), Some(first));
     let look = robot.observe().unwrap();
-    assert_eq!(Some(look.world_from_grip), robot.gripper_pose(Hand::Second));
+    assert_eq!(
+        Some(*look.world_from_grip()),
+        robot.gripper_pose(Hand::Second)
+    );
     let up = Pose::from_parts(
         (at.translation.vector + Vector3::new(0.0, 0.0, 0.1)).into(),
         at.rotation,

@@ -45,14 +45,15 @@ pub fn read_scene(dir: &Path, seed: u64) -> Result<SavedScene, String> {
         .as_str()
         .ok_or("truth.json names no hold")?
         .parse()?;
-    let mut look = drape_io::look::read_look(dir).map_err(|e| e.to_string())?;
+    let look = drape_io::look::read_look(dir).map_err(|e| e.to_string())?;
+    let mut depth = [None, None];
     for (c, side) in ["left", "right"].into_iter().enumerate() {
         let exact = ["truth_depth", "depth"]
             .iter()
             .map(|stem| dir.join(format!("{stem}_{side}.png")))
             .find(|p| p.is_file())
             .ok_or("the scene has no exact depth")?;
-        let size = look.images[c].dimensions();
+        let size = look.images()[c].dimensions();
         let exact = drape_io::depth::read_depth(&exact.display().to_string(), size)
             .map_err(|e| e.to_string())?;
         // The renderer's background is no surface: the depth camera's wall
@@ -65,18 +66,19 @@ pub fn read_scene(dir: &Path, seed: u64) -> Result<SavedScene, String> {
                 false => Real::INFINITY,
             })
             .collect();
-        let camera = [look.rig.left(), look.rig.right()][c];
-        look.depth[c] = Some(
+        let camera = [look.rig().left(), look.rig().right()][c];
+        depth[c] = Some(
             sensor_depth(
                 &exact,
                 camera.intrinsics(),
-                look.rig.baseline_m(),
+                look.rig().baseline_m(),
                 &DepthSensorParams::default(),
                 seed * 2 + c as u64,
             )
             .depth,
         );
     }
+    let look = look.with_depth(depth).map_err(|e| e.to_string())?;
     let garment = drape_io::garment::read_garment(&dir.join("garment.json").display().to_string())
         .map_err(|e| e.to_string())?;
     Ok(SavedScene {
