@@ -151,7 +151,10 @@ pub const NO_TRIANGLE: u32 = u32::MAX;
 pub struct Raster {
     /// Which pixels any triangle covers.
     pub mask: Mask,
-    /// Nearest camera-frame depth per pixel, metres (`+∞` where uncovered).
+    /// Nearest camera-frame depth per pixel, metres: the z-buffer, `+∞`
+    /// where uncovered, since each triangle keeps the nearer of its depth
+    /// and what is there. Read it through [`Raster::depth_at`], which gives
+    /// `None` there (depth images hold NaN where there is none).
     pub depth: Vec<Real>,
     /// Index of the nearest triangle per pixel ([`NO_TRIANGLE`] where uncovered).
     pub triangle: Vec<u32>,

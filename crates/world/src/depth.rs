@@ -163,7 +163,7 @@ pub fn depth_seed(view_seed: u64) -> u64 {
 }
 
 /// The depth camera's image from the exact depth `exact_depth_m` of a view
-/// (row-major, metres along the optical axis, `+∞` where no surface) seen
+/// (row-major, metres along the optical axis, NaN where no surface) seen
 /// through `intrinsics` from a rig of baseline `baseline_m`, with the
 /// noise of `seed` (see the module docs).
 pub fn sensor_depth(
@@ -175,7 +175,7 @@ pub fn sensor_depth(
 ) -> SensorDepth {
     let (w, h) = (intrinsics.width_px as usize, intrinsics.height_px as usize);
     assert_eq!(exact_depth_m.len(), w * h, "a depth per pixel");
-    // The exact depth with the wall behind: +∞ where there is no surface.
+    // The exact depth with the wall behind (at +∞ without one: no reading).
     let wall = params.background_depth_m.unwrap_or(Real::INFINITY);
     let z: Vec<Real> = exact_depth_m
         .iter()

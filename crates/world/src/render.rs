@@ -121,11 +121,23 @@ pub struct View {
     /// Pixels whose nearest surface is the garment.
     pub garment_mask: Mask,
     /// Camera-frame depth (metres along the optical axis) of the nearest
-    /// surface per pixel, `+∞` where only background is seen: the truth.
+    /// surface per pixel, row-major, NaN where only background is seen (as
+    /// in a sensor's [`drape_robot::DepthImage`]): the truth.
     pub depth_m: Vec<Real>,
     /// What the depth camera beside this one measured ([`crate::depth`]),
     /// when the rendering asked for it.
     pub sensor_depth: Option<SensorDepth>,
+}
+
+impl View {
+    /// The exact depth at pixel `(u, v)`, `None` outside the image or where
+    /// only background is seen.
+    pub fn depth_at(&self, u: usize, v: usize) -> Option<Real> {
+        let inside = u < self.width && v < self.height;
+        inside
+            .then(|| self.depth_m[v * self.width + u])
+            .filter(|d| !d.is_nan())
+    }
 }
 
 impl View {
@@ -280,7 +292,11 @@ pub fn render_view(
         height: h,
         rgb: bytes,
         garment_mask,
-        depth_m: raster.depth,
+        // The z-buffer starts at +∞; a pixel it never covered has no
+        // surface, which depth images write as NaN.
+        depth_m: (raster.depth.into_iter())
+            .map(|d| if d == Real::INFINITY { Real::NAN } else { d })
+            .collect(),
         sensor_depth: None,
     }
 }

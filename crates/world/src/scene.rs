@@ -425,7 +425,10 @@ fn visible_in_views(p: &Point3, rig: &StereoRig, views: &[View; 2]) -> [bool; 2]
         let depth = (camera.camera_from_world() * p).z;
         camera.project_in_image(p).is_some_and(|px| {
             let (u, vv) = (px.x.round() as usize, px.y.round() as usize);
-            u < view.width && vv < view.height && view.depth_m[vv * view.width + u] > depth - 0.015
+            // Where only background is seen, nothing hides the point.
+            u < view.width
+                && vv < view.height
+                && view.depth_at(u, vv).is_none_or(|d| d > depth - 0.015)
         })
     })
 }

@@ -231,7 +231,8 @@ fn the_images_are_the_same_with_sensor_depth_and_without() {
     let plain = render_world(&scene.world, &scene.rig, &without, 7);
     for k in 0..2 {
         assert_eq!(scene.views[k].rgb, plain[k].rgb, "view {k}");
-        assert_eq!(scene.views[k].depth_m, plain[k].depth_m);
+        let bits = |depth: &[f64]| depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&scene.views[k].depth_m), bits(&plain[k].depth_m));
         assert!(plain[k].sensor_depth.is_none());
         let sensor = scene.views[k].sensor_depth.as_ref().unwrap();
         // The towel is seen: readings within 1.5 to 3 m, and the wall.

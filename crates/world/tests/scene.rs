@@ -142,8 +142,12 @@ fn depth_is_right_on_a_known_plane() {
         // parallel to the image plane).
         assert!(view.garment_mask.get(u, v));
         assert!((view.depth_m[v * view.width + u] - 2.0).abs() < 1e-9);
+        assert_eq!(view.depth_at(u, v), Some(view.depth_m[v * view.width + u]));
     }
-    assert_eq!(view.depth_m[0], f64::INFINITY);
+    // No surface: NaN, as a depth image has it, and no depth to look up.
+    assert!(view.depth_m[0].is_nan());
+    assert_eq!(view.depth_at(0, 0), None);
+    assert_eq!(view.depth_at(view.width, 0), None);
     assert!(!view.garment_mask.get(0, 0));
 }
 

@@ -56,16 +56,9 @@ pub fn read_scene(dir: &Path, seed: u64) -> Result<SavedScene, String> {
         let size = look.images()[c].dimensions();
         let exact = drape_io::depth::read_depth(&exact.display().to_string(), size)
             .map_err(|e| e.to_string())?;
-        // The renderer's background is no surface: the depth camera's wall
-        // stands there.
-        let exact: Vec<Real> = exact
-            .as_raw()
-            .iter()
-            .map(|&z| match z.is_finite() {
-                true => Real::from(z),
-                false => Real::INFINITY,
-            })
-            .collect();
+        // The renderer's background is no surface (NaN): the depth
+        // camera's wall stands there.
+        let exact: Vec<Real> = exact.as_raw().iter().map(|&z| Real::from(z)).collect();
         let camera = [look.rig().left(), look.rig().right()][c];
         depth[c] = Some(
             sensor_depth(
