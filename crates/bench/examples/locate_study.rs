@@ -102,7 +102,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
                     predicted: Some(predicted),
                     registered: Some(registered),
                     ..
-                } => Some([error(predicted.into()), error(registered.into())]),
+                } => Some([error(predicted), error(registered)]),
                 _ => None,
             },
         ),

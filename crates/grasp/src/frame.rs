@@ -9,15 +9,16 @@ use drape_geom::{NodeId, Point2, Point3, Real, Rotation, Vector3};
 use nalgebra::{Matrix2, Matrix3};
 use serde::Serialize;
 
-/// A right-handed orthonormal frame, world frame: the grasp's axes.
+/// A right-handed orthonormal frame, world frame: the grasp's axes (unit
+/// vectors; files write each as `[x, y, z]`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Frame {
     /// X = Y × Z: along the edge.
-    pub x: [Real; 3],
+    pub x: Vector3,
     /// The cloth normal, towards the cameras.
-    pub y: [Real; 3],
+    pub y: Vector3,
     /// The approach, into the cloth.
-    pub z: [Real; 3],
+    pub z: Vector3,
 }
 
 impl Frame {
@@ -27,16 +28,12 @@ impl Frame {
         let y = y.try_normalize(1e-12)?;
         let z = (z - y * y.dot(z)).try_normalize(1e-9)?;
         let x = y.cross(&z);
-        Some(Frame {
-            x: x.into(),
-            y: y.into(),
-            z: z.into(),
-        })
+        Some(Frame { x, y, z })
     }
 
     /// Axis `k` (0 = X, 1 = Y, 2 = Z).
     pub fn axis(&self, k: usize) -> Vector3 {
-        Vector3::from([self.x, self.y, self.z][k])
+        [self.x, self.y, self.z][k]
     }
 
     /// The rotation whose columns are X, Y, Z: `world_from_grasp`'s.

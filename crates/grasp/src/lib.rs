@@ -214,7 +214,7 @@ pub enum GraspError {
     /// it is not grasped blind.
     #[error(
         "the {part} is {visibility:?} in the left view by the registered shape (believed at ({:.3}, {:.3}, {:.3}) m): not grasped blind; turn the garment or take another part",
-        believed_at[0], believed_at[1], believed_at[2]
+        believed_at.x, believed_at.y, believed_at.z
     )]
     TargetHidden {
         /// The part.
@@ -222,7 +222,7 @@ pub enum GraspError {
         /// What the left camera sees of it.
         visibility: Visibility,
         /// Where the registered shape has it, world metres.
-        believed_at: [Real; 3],
+        believed_at: Point3,
     },
     /// The registration failed.
     #[error("registering the decided shape to the look: {0}")]
@@ -264,10 +264,10 @@ pub enum DepthSource {
         /// The measured points' RMS distance from their plane, metres.
         plane_rms_m: Real,
         /// At a part, the decided shape's target, world metres.
-        predicted: Option<[Real; 3]>,
+        predicted: Option<Point3>,
         /// At a part, the registered shape's target (the one whose
         /// visibility was checked), world metres.
-        registered: Option<[Real; 3]>,
+        registered: Option<Point3>,
     },
     /// The model's target depth on the left pixel's ray.
     Model {
@@ -557,7 +557,7 @@ fn seen_registered_target(
                 return Err(GraspError::TargetHidden {
                     part: part.clone(),
                     visibility: r.visibility[i][0],
-                    believed_at: r.nodes[i],
+                    believed_at: r.node(i),
                 });
             }
             Ok(Some(r.node(i)))
@@ -920,8 +920,8 @@ fn on_measured_cloth(
             from_triangulated_m: (point - stereo.point).norm(),
             ray_points: layer.len(),
             plane_rms_m,
-            predicted: predicted.map(|p| p.coords.into()),
-            registered: registered.map(|p| p.coords.into()),
+            predicted,
+            registered,
         },
         point,
         normal,

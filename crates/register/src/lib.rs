@@ -213,7 +213,7 @@ pub struct ViewFit {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Registration {
     /// The nodes in the world, metres (node k at index k − 1).
-    pub nodes: Vec<[Real; 3]>,
+    pub nodes: Vec<Point3>,
     /// Per node, what the left and the right camera see of it.
     pub visibility: Vec<[Visibility; 2]>,
     /// How each view fits, left and right.
@@ -229,7 +229,7 @@ pub struct Registration {
 impl Registration {
     /// Node `index` (0-based).
     pub fn node(&self, index: usize) -> Point3 {
-        Point3::from(self.nodes[index])
+        self.nodes[index]
     }
 
     /// The measured points' RMS distance from the registered surface,
@@ -335,7 +335,7 @@ pub fn register(
         .collect();
     let moved_rms_m = rms_move(&x, initial);
     Ok(Registration {
-        nodes: x.iter().map(|p| p.coords.into()).collect(),
+        nodes: x.clone(),
         visibility,
         views: [0, 1].map(|k| fit_of(&views[k], &x, model, &surface, &edge, params)),
         initial_views: [0, 1].map(|k| fit_of(&views[k], initial, model, &surface, &edge, params)),

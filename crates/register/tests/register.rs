@@ -96,10 +96,10 @@ fn bent_and_swung(model: &GarmentModel) -> Vec<Point3> {
         .collect()
 }
 
-fn worst_node_error(a: &[[Real; 3]], b: &[Point3]) -> Real {
+fn worst_node_error(a: &[Point3], b: &[Point3]) -> Real {
     a.iter()
         .zip(b)
-        .map(|(p, q)| (Point3::from(*p) - q).norm())
+        .map(|(p, q)| (p - q).norm())
         .fold(0.0, Real::max)
 }
 
