@@ -27,7 +27,8 @@
 //! Each shape has a **depth mirror**: its reflection through the plane that
 //! contains the held point and is perpendicular to the view direction, i.e.
 //! `y → −y` in the grip frame. Under weak perspective both look the same;
-//! Section V picks one.
+//! Section V picks one. [`Mirror`] names which of the two a shape is placed
+//! as, and [`StateKey`] a state with it.
 //!
 //! ```
 //! use drape_garment::{GarmentModel, GarmentSpec, Style};
@@ -43,9 +44,11 @@
 pub mod calibration;
 pub mod cloth_model;
 mod figure;
+mod mirror;
 
 pub use cloth_model::{ClothSimulation, PredictionModel, Predictor, no_cloth_simulation};
 pub use figure::prediction_svg;
+pub use mirror::{Mirror, StateKey};
 
 /// The version of the predicted shapes: bump it whenever a change to the
 /// spring model or its defaults changes what [`predict`] returns for the
