@@ -1187,7 +1187,7 @@ fn verify<'py>(
     let prediction = estimate.prediction.get();
     let (set, model) = (prediction.set.clone(), prediction.model.clone());
     let state = set.states[chosen.index].clone();
-    let mirrored = plan.plan.mirror.mirrored;
+    let mirror = plan.plan.mirror.kept;
     let first = estimate.look.world_from_grip;
     let at = Point3::from(second.translation.vector);
     let look = look.look.clone();
@@ -1196,7 +1196,7 @@ fn verify<'py>(
             let expected = drape_verify::Expectation::two_holds(
                 &model,
                 &state,
-                mirrored,
+                mirror,
                 &first,
                 node as usize - 1,
                 &at,

@@ -218,7 +218,7 @@ fn main() {
             };
             let index = node.index();
             let state = &estimator.set().states[chosen.index];
-            let model_part = state.place(&look.world_from_grip, plan.mirror.mirrored)[index];
+            let model_part = state.place(&look.world_from_grip, plan.mirror.kept)[index];
             let placed_px = camera
                 .project(&model_part)
                 .map_or(Real::NAN, |p| (p - true_px).norm());

@@ -118,7 +118,7 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let n = state.nodes.len();
             let weights = chosen.held.weights(model).ok()?;
             let mut starts = Vec::new();
-            for m in [chosen.mirrored, !chosen.mirrored] {
+            for m in [chosen.mirror, chosen.mirror.other()] {
                 let placed = state.place(&scene.look.world_from_grip, m);
                 let at = held_point(&weights, &placed);
                 for quarter in 0..4 {
@@ -166,7 +166,10 @@ fn study(dir: &Path, seed: u64) -> Option<Row> {
             let mut own = [false; 2];
             let mut fit = [0.0; 2];
             let mut registered = [false; 2];
-            for (k, m) in [chosen.mirrored, !chosen.mirrored].into_iter().enumerate() {
+            for (k, m) in [chosen.mirror, chosen.mirror.other()]
+                .into_iter()
+                .enumerate()
+            {
                 let placed = state.place(&scene.look.world_from_grip, m);
                 let at = held_point(&weights, &placed);
                 let anchors = [Anchor {

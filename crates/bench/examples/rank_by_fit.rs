@@ -23,7 +23,7 @@ use std::path::Path;
 use drape_estimate::{EstimateParams, Estimator};
 use drape_garment::{GarmentModel, HoldSpec};
 use drape_geom::{Point3, Real, Vector3};
-use drape_predict::{Holds, predict};
+use drape_predict::{Holds, StateKey, predict};
 use drape_register::{Anchor, RegisterParams, register};
 
 fn main() {
@@ -69,17 +69,17 @@ fn main() {
                 .filter(|c| c.dropped.is_none())
                 .collect();
             candidates.sort_by(|a, b| b.r.total_cmp(&a.r));
-            let mut top: Vec<(usize, bool, HoldSpec)> = Vec::new();
+            let mut top: Vec<(StateKey, HoldSpec)> = Vec::new();
             for c in candidates {
-                if top.len() < k && !top.iter().any(|t| t.0 == c.index && t.1 == c.mirrored) {
-                    top.push((c.index, c.mirrored, c.held));
+                if top.len() < k && !top.iter().any(|t| t.0 == c.key()) {
+                    top.push((c.key(), c.held));
                 }
             }
             let fits: Vec<(Real, HoldSpec)> = top
                 .iter()
-                .filter_map(|&(index, mirrored, held)| {
+                .filter_map(|&(StateKey { index, mirror }, held)| {
                     let state = &set.states[index];
-                    let initial = state.place(&look.world_from_grip, mirrored);
+                    let initial = state.place(&look.world_from_grip, mirror);
                     let weights = held.weights(&model).ok()?;
                     let at = Point3::from(
                         weights
@@ -102,7 +102,7 @@ fn main() {
                 .collect();
             let best = fits.iter().min_by(|a, b| a.0.total_cmp(&b.0));
             let fit_right = best.is_some_and(|b| b.1.within_half_edge(&hold));
-            truth_in_top += usize::from(top.iter().any(|t| t.2.within_half_edge(&hold)));
+            truth_in_top += usize::from(top.iter().any(|t| t.1.within_half_edge(&hold)));
             by_estimate += usize::from(decided_right);
             by_fit += usize::from(fit_right);
             println!(

@@ -19,7 +19,7 @@ use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, Style};
 use drape_geom::{Point3, Pose, Real};
 use drape_grasp::{Frame, goal_pose};
 use drape_physics::spring_model::HangParams;
-use drape_predict::{Holds, PredictionSet, predict};
+use drape_predict::{Holds, Mirror, PredictionSet, predict};
 use drape_robot::{Hand, Robot};
 use drape_verify::{Expectation, VerifyParams, verify};
 use drape_world::cell::Cell;
@@ -57,7 +57,7 @@ struct Case<'a> {
 impl Case<'_> {
     /// The better mirror's score of state `index`.
     fn of(&self, index: usize) -> Score {
-        [false, true]
+        Mirror::BOTH
             .map(|m| {
                 let e = Expectation::two_holds(
                     self.model,

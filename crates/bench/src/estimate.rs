@@ -40,7 +40,7 @@ use drape_estimate::overlay::synthetic_observation;
 use drape_estimate::{EstimateParams, Estimator};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{NodeId, Pose, Real, Rotation, Vector3};
-use drape_predict::{Holds, PredictionSet, Predictor, no_cloth_simulation};
+use drape_predict::{Holds, Mirror, PredictionSet, Predictor, no_cloth_simulation};
 use image::Rgb;
 
 use crate::{BenchError, Timing, time_runs};
@@ -93,7 +93,7 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
                 &model,
                 grip,
                 index,
-                false,
+                Mirror::AsSimulated,
                 Rgb([200, 60, 50]),
                 Rgb([90, 110, 95]),
             )
@@ -146,7 +146,7 @@ pub fn stages(runs: usize, cloth_set: &PredictionSet) -> Result<Vec<(String, Tim
             let (Some(left), Some(right)) = (&regions[0], &regions[1]) else {
                 return Err(failed("register_640x480", "no region".into()));
             };
-            let chosen = check.decision.chosen.as_ref().is_some_and(|c| c.mirrored);
+            let chosen = (check.decision.chosen.as_ref()).map_or(Mirror::AsSimulated, |c| c.mirror);
             let state = &set.states[index];
             let initial = state.place(&deep.world_from_grip, chosen);
             let anchors = [drape_register::Anchor {
@@ -202,7 +202,7 @@ fn painted_depth(
     state: &drape_predict::PredictedState,
     model: &GarmentModel,
 ) -> [Option<drape_robot::DepthImage>; 2] {
-    let points = state.place_drawn(&look.world_from_grip, false);
+    let points = state.place_drawn(&look.world_from_grip, Mirror::AsSimulated);
     let triangles = state.drawn_triangles(&model.triangles);
     [look.rig.left(), look.rig.right()].map(|camera| {
         let (w, h) = camera.image_size();
@@ -250,7 +250,7 @@ fn verify_stage<'a>(
         let expected = drape_verify::Expectation::two_holds(
             model,
             state,
-            plan.mirror.mirrored,
+            plan.mirror.kept,
             &look.world_from_grip,
             node,
             &goal,
@@ -287,7 +287,7 @@ pub(crate) fn pair_640x480() -> Result<(drape_estimate::Observation, PredictionS
         &model,
         world_from_grip,
         index,
-        false,
+        Mirror::AsSimulated,
         Rgb([200, 60, 50]),
         Rgb([90, 110, 95]),
     )

@@ -67,7 +67,7 @@ use drape_predict::cloth_model::{
     CLOTH_MODEL_EDGE_M, CLOTH_MODEL_SIZE_SPREAD, CLOTH_MODEL_VARIANTS,
 };
 use drape_predict::{
-    Holds, PredictedState, PredictionModel, PredictionSet, Predictor, Surface, hold_specs,
+    Holds, Mirror, PredictedState, PredictionModel, PredictionSet, Predictor, Surface, hold_specs,
 };
 use drape_world::render::View;
 use drape_world::scene::{
@@ -161,7 +161,7 @@ fn calibration(results: &[SceneResult]) -> (Value, String) {
 /// The states ranked by R summed over both views of every look (each state
 /// once, its better depth mirror), best first.
 fn ranking(estimate: &StateEstimate) -> Vec<usize> {
-    let mut summed: BTreeMap<usize, BTreeMap<bool, f64>> = BTreeMap::new();
+    let mut summed: BTreeMap<usize, BTreeMap<Mirror, f64>> = BTreeMap::new();
     for view in estimate
         .views
         .iter()
@@ -171,7 +171,7 @@ fn ranking(estimate: &StateEstimate) -> Vec<usize> {
             *summed
                 .entry(c.index)
                 .or_default()
-                .entry(c.mirrored)
+                .entry(c.mirror)
                 .or_insert(0.0) += c.r;
         }
     }
@@ -1195,11 +1195,11 @@ mod tests {
             drape_geom::Vector3::new(0.5, -0.2, 1.4).into(),
             drape_geom::Rotation::from_euler_angles(0.3, -0.2, 1.1),
         );
-        let exact = state.place(&grip, false);
+        let exact = state.place(&grip, Mirror::AsSimulated);
         assert!(state.placed_distance(&grip, &exact) < 1e-12);
         // The depth mirror is as good as the shape itself.
-        let mirrored = state.place(&grip, true);
-        assert!(state.placed_distance(&grip, &mirrored) < 1e-12);
+        let depth_mirror = state.place(&grip, Mirror::DepthMirror);
+        assert!(state.placed_distance(&grip, &depth_mirror) < 1e-12);
         // Every node 3 cm off: 3 cm.
         let off: Vec<Point3> = exact
             .iter()

@@ -32,7 +32,7 @@ use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Material, NodeId, Style
 use drape_geom::{Point3, Pose, Real};
 use drape_grasp::{Frame, goal_pose};
 use drape_physics::spring_model::HangParams;
-use drape_predict::{Holds, PredictedState, PredictionSet, predict};
+use drape_predict::{Holds, Mirror, PredictedState, PredictionSet, predict};
 use drape_robot::{Hand, Observation, Robot};
 use drape_verify::held::{self, CONFUSIONS};
 use drape_verify::{Decision, Expectation, VerifyParams, verify, what_is_held, what_spread};
@@ -144,13 +144,13 @@ fn paper_verdict(
     node: NodeId,
     second_at: &Point3,
 ) -> Option<(Decision, Real)> {
-    [false, true]
+    Mirror::BOTH
         .into_iter()
-        .filter_map(|mirrored| {
+        .filter_map(|mirror| {
             let expected = Expectation::two_holds(
                 &setup.model,
                 state,
-                mirrored,
+                mirror,
                 &look.world_from_grip,
                 node.index(),
                 second_at,
@@ -213,7 +213,7 @@ fn grasps(
                     return Ok(None);
                 };
                 let paper = paper_verdict(&look, &setup, state, target, &second_at);
-                let held = [false, true]
+                let held = Mirror::BOTH
                     .into_iter()
                     .filter_map(|m| {
                         what_is_held(

@@ -311,7 +311,11 @@ fn answers(
             format!(
                 "{}{}",
                 c.held,
-                if c.mirrored { ", its depth mirror" } else { "" }
+                if c.mirror.is_mirrored() {
+                    ", its depth mirror"
+                } else {
+                    ""
+                }
             )
         }),
         truth: format!(

@@ -424,7 +424,7 @@ pub fn verdict(result: &drape_estimate::StateEstimate) -> String {
         Some(chosen) => format!(
             "{}{}, confidence {:.2} ({}); next point {}",
             chosen.held,
-            if chosen.mirrored {
+            if chosen.mirror.is_mirrored() {
                 " (depth mirror)"
             } else {
                 ""

@@ -14,7 +14,7 @@ use drape_camera::StereoRig;
 use drape_estimate::overlay::synthetic_observation;
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{Pose, Rotation, Vector3};
-use drape_predict::{Holds, PredictionSet, predict};
+use drape_predict::{Holds, Mirror, PredictionSet, predict};
 use image::Rgb;
 use tempfile::TempDir;
 
@@ -82,7 +82,14 @@ fn write_look(dir: &Path, held: HoldSpec, width: u32, height: u32, grip: Pose) {
         .expect("the hold is in the set");
     let rig = StereoRig::default_cell(width, height).unwrap();
     let observation = synthetic_observation(
-        &rig, &s.set, &s.model, grip, index, false, GARMENT, BACKGROUND,
+        &rig,
+        &s.set,
+        &s.model,
+        grip,
+        index,
+        Mirror::AsSimulated,
+        GARMENT,
+        BACKGROUND,
     )
     .unwrap();
     for (image, name) in observation.images.iter().zip(["left.png", "right.png"]) {

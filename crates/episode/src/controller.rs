@@ -4,7 +4,7 @@ use drape_estimate::{Estimator, Observation, PointKind, StateEstimate};
 use drape_garment::{GarmentModel, HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_grasp::{GraspError, GraspPlan, plan_grasp};
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet};
 use drape_robot::{Hand, Robot};
 use drape_verify::held::CONFUSIONS;
 use drape_verify::{Decision, Expectation, verify, what_instead, what_spread};
@@ -490,7 +490,7 @@ impl<R: Robot> Controller<'_, R> {
         let chosen = estimate.decision.chosen.as_ref();
         EstimateSummary {
             state: chosen.map(|c| c.held.to_string()),
-            mirrored: chosen.is_some_and(|c| c.mirrored),
+            mirror: chosen.map_or(Mirror::AsSimulated, |c| c.mirror),
             confidence: estimate.decision.confidence,
             reason: estimate.decision.reason.clone(),
             looks,
@@ -757,7 +757,7 @@ impl<R: Robot> Controller<'_, R> {
         let expected = Expectation::two_holds(
             &v.model,
             state,
-            plan.mirror.mirrored,
+            plan.mirror.kept,
             first,
             node.index(),
             &second_at,
@@ -810,13 +810,13 @@ impl<R: Robot> Controller<'_, R> {
         candidates
             .filter_map(|c| {
                 let state = &set.states[c.index];
-                let placed = state.place(first, c.mirrored);
+                let placed = state.place(first, c.mirror);
                 let nearest = (0..placed.len()).min_by(|&a, &b| {
                     let d = |i: usize| (placed[i] - second_at).norm();
                     d(a).total_cmp(&d(b))
                 })?;
                 Expectation::two_holds(
-                    &v.model, state, c.mirrored, first, nearest, second_at, &v.hang,
+                    &v.model, state, c.mirror, first, nearest, second_at, &v.hang,
                 )
                 .ok()
             })

@@ -126,7 +126,7 @@ use drape_garment::{GarmentModel, HoldSpec};
 use drape_geom::{Point3, Real};
 use drape_grasp::{GraspParams, GraspPlan};
 use drape_physics::spring_model::HangParams;
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet};
 use drape_robot::Hand;
 use drape_verify::{SpreadJudgement, Verdict, VerifyParams};
 use serde::Serialize;
@@ -257,8 +257,10 @@ pub struct TimedAction {
 pub struct EstimateSummary {
     /// The hold decided on, `None` without a decision.
     pub state: Option<String>,
-    /// Whether its depth mirror.
-    pub mirrored: bool,
+    /// As simulated or its depth mirror (as simulated without a decision;
+    /// written as the bool `"mirrored"`).
+    #[serde(rename = "mirrored")]
+    pub mirror: Mirror,
     /// The decision's confidence.
     pub confidence: Real,
     /// Why.

@@ -12,7 +12,7 @@ use drape_geom::{Point2, Point3, Pose};
 use drape_grasp::GraspParams;
 use drape_imaging::rasterize;
 use drape_physics::spring_model::HangParams;
-use drape_predict::{Holds, PredictionSet, predict};
+use drape_predict::{Holds, Mirror, PredictionSet, predict};
 use drape_robot::{DepthImage, Hand, Robot};
 use drape_testkit::{first_grip, painted_pair, rig};
 use drape_verify::{Decision, Expectation, VerifyParams};
@@ -126,7 +126,7 @@ impl ScriptedRobot {
                 Expectation::two_holds(
                     &self.model,
                     state,
-                    false,
+                    Mirror::AsSimulated,
                     &first,
                     grasped,
                     &at,
@@ -134,7 +134,7 @@ impl ScriptedRobot {
                 )
                 .unwrap()
             }
-            _ => Expectation::one_hold(&self.model, state, false, &first),
+            _ => Expectation::one_hold(&self.model, state, Mirror::AsSimulated, &first),
         }
     }
 }

@@ -6,7 +6,7 @@
 use drape_camera::Camera;
 use drape_geom::{Point2, Pose, Real};
 use drape_imaging::{Mask, Raster, rasterize_into};
-use drape_predict::PredictedState;
+use drape_predict::{Mirror, PredictedState};
 
 use crate::edge_depth::RowEdges;
 
@@ -27,12 +27,12 @@ pub fn project_state(
     camera: &Camera,
     state: &PredictedState,
     world_from_grip: &Pose,
-    mirrored: bool,
+    mirror: Mirror,
 ) -> Option<Appearance> {
     let camera_from_world = camera.camera_from_world();
     let mut nodes_px = Vec::with_capacity(state.nodes.len());
     let mut depth_m = Vec::with_capacity(state.nodes.len());
-    for p in state.place_drawn(world_from_grip, mirrored) {
+    for p in state.place_drawn(world_from_grip, mirror) {
         let p_in_camera = camera_from_world * p;
         nodes_px.push(camera.project_from_camera_frame(&p_in_camera)?);
         depth_m.push(p_in_camera.z);

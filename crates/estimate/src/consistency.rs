@@ -85,7 +85,7 @@ impl Choosing<'_> {
             // shapes are the same try.
             let mut tried: Vec<HoldSpec> = Vec::new();
             for (k, candidate) in view.candidates.iter_mut().enumerate() {
-                let Some(adjusted) = adjusted.get(&(candidate.index, candidate.mirrored)) else {
+                let Some(adjusted) = adjusted.get(&candidate.key()) else {
                     break;
                 };
                 if !tried.contains(&candidate.held) {

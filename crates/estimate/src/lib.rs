@@ -113,7 +113,7 @@ pub mod synthesis;
 use std::collections::BTreeMap;
 
 use drape_garment::GarmentModel;
-use drape_predict::PredictionSet;
+use drape_predict::{PredictionSet, StateKey};
 
 pub use appearance::{Adjustment, Appearance, CoverageCounter, PackedMask};
 /// The look the estimate reads ([`drape_robot::Observation`]).
@@ -274,7 +274,7 @@ impl Estimator {
         let contenders: Vec<usize> = scored
             .iter()
             .flat_map(|s| &s.view.candidates)
-            .filter(|c| c.mirrored && c.dropped.is_none())
+            .filter(|c| c.mirror.is_mirrored() && c.dropped.is_none())
             .map(|c| c.index)
             .collect();
         let mut further_looks = score_further_looks(
@@ -345,12 +345,12 @@ impl Estimator {
         &self,
         chosen: &Chosen,
         first: &Observation,
-        adjusted: &mut [BTreeMap<(usize, bool), Appearance>; 2],
+        adjusted: &mut [BTreeMap<StateKey, Appearance>; 2],
     ) -> ChosenShape {
-        let key = (chosen.index, chosen.mirrored);
+        let key = chosen.key();
         ChosenShape {
             points_in_world: self.set.states[chosen.index]
-                .place_drawn(&first.world_from_grip, chosen.mirrored),
+                .place_drawn(&first.world_from_grip, chosen.mirror),
             adjusted: [0, 1].map(|k| adjusted[k].remove(&key)),
         }
     }

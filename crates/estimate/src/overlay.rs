@@ -26,7 +26,7 @@ use drape_camera::{Camera, StereoRig};
 use drape_garment::GarmentModel;
 use drape_geom::{Point2, Pose, Real};
 use drape_imaging::{Mask, Raster};
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet};
 use image::{Rgb, RgbImage};
 
 use crate::appearance::{self, Appearance};
@@ -70,12 +70,8 @@ impl ViewContext<'_> {
         grip_u: Real,
     ) -> Option<(Appearance, Appearance)> {
         let state = self.set.states.get(candidate.index)?;
-        let before = appearance::project_state(
-            self.camera,
-            state,
-            self.world_from_grip,
-            candidate.mirrored,
-        )?;
+        let before =
+            appearance::project_state(self.camera, state, self.world_from_grip, candidate.mirror)?;
         let after = before.adjusted(&candidate.adjustment, grip_u);
         Some((before, after))
     }
@@ -106,13 +102,13 @@ impl ViewContext<'_> {
     pub fn paint_state(
         &self,
         index: usize,
-        mirrored: bool,
+        mirror: Mirror,
         garment: Rgb<u8>,
         background: Rgb<u8>,
     ) -> Option<RgbImage> {
         let state = self.set.states.get(index)?;
         let appearance =
-            appearance::project_state(self.camera, state, self.world_from_grip, mirrored)?;
+            appearance::project_state(self.camera, state, self.world_from_grip, mirror)?;
         let (w, h) = self.camera.image_size();
         let mask = self.silhouette(index, &appearance, w as usize, h as usize);
         Some(RgbImage::from_fn(w, h, |u, v| {
@@ -136,7 +132,7 @@ pub fn synthetic_observation(
     model: &GarmentModel,
     world_from_grip: Pose,
     index: usize,
-    mirrored: bool,
+    mirror: Mirror,
     garment: Rgb<u8>,
     background: Rgb<u8>,
 ) -> Option<Observation> {
@@ -147,7 +143,7 @@ pub fn synthetic_observation(
             model,
             world_from_grip: &world_from_grip,
         };
-        context.paint_state(index, mirrored, garment, background)
+        context.paint_state(index, mirror, garment, background)
     };
     Some(Observation::new(
         [paint(rig.left())?, paint(rig.right())?],
@@ -178,7 +174,7 @@ pub fn overlay_candidate<'v>(view: &'v ViewEstimate, decision: &Decision) -> Opt
         view.candidates
             .iter()
             .filter(same)
-            .find(|c| c.mirrored == chosen.mirrored)
+            .find(|c| c.mirror == chosen.mirror)
             .or_else(|| view.candidates.iter().find(same))
     });
     decided
@@ -315,9 +311,13 @@ pub fn contact_sheet(
 fn tile_label(candidate: &Candidate) -> String {
     let held = candidate.held.to_string();
     let state = held.split_once(':').map_or(held.as_str(), |(_, rest)| rest);
+    let mirror = if candidate.mirror.is_mirrored() {
+        "M"
+    } else {
+        ""
+    };
     format!(
-        "{state}{} {}R={:.2}",
-        if candidate.mirrored { "M" } else { "" },
+        "{state}{mirror} {}R={:.2}",
         if candidate.dropped.is_some() { "X" } else { "" },
         candidate.r
     )
@@ -688,10 +688,10 @@ mod tests {
     fn labels_name_state_mirror_drop_and_r() {
         let mut c = Candidate {
             r: 1.8412,
-            ..Candidate::unscored(0, "mid:1-2".parse().unwrap(), true)
+            ..Candidate::unscored(0, "mid:1-2".parse().unwrap(), Mirror::DepthMirror)
         };
         assert_eq!(tile_label(&c), "1-2M R=1.84");
-        c.mirrored = false;
+        c.mirror = Mirror::AsSimulated;
         c.dropped = Some(crate::Dropped::BehindCamera);
         c.held = "node:13".parse().unwrap();
         assert_eq!(tile_label(&c), "13 XR=1.84");

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use drape_garment::HoldSpec;
 use drape_geom::Real;
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet, StateKey};
 
 use crate::EstimateParams;
 use crate::appearance::{Appearance, CoverageCounter, PackedMask};
@@ -41,7 +41,7 @@ pub fn rank_candidates(candidates: &mut [Candidate], posterior: &[Real]) {
             .then(of(b).total_cmp(&of(a)))
             .then(b.r.total_cmp(&a.r))
             .then(a.index.cmp(&b.index))
-            .then(a.mirrored.cmp(&b.mirrored))
+            .then(a.mirror.cmp(&b.mirror))
     });
 }
 
@@ -55,13 +55,13 @@ pub(crate) fn summed_r(
     views: [&ViewEstimate; 2],
     further_looks: &[[ViewEstimate; 2]],
     params: &EstimateParams,
-) -> BTreeMap<usize, (Real, bool)> {
+) -> BTreeMap<usize, (Real, Mirror)> {
     let score =
         |c: &Candidate| c.r - params.edge_depth_weight * c.edge_depth_error_m.unwrap_or(0.0);
-    let mut summed: BTreeMap<(usize, bool), (Real, usize)> = BTreeMap::new();
+    let mut summed: BTreeMap<StateKey, (Real, usize)> = BTreeMap::new();
     for view in views {
         for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
-            let entry = summed.entry((c.index, c.mirrored)).or_insert((0.0, 0));
+            let entry = summed.entry(c.key()).or_insert((0.0, 0));
             entry.0 += score(c);
             entry.1 += 1;
         }
@@ -75,19 +75,19 @@ pub(crate) fn summed_r(
     summed.retain(|_, &mut (_, n)| n == views_seen);
     for view in further_looks.iter().flatten() {
         for c in view.candidates.iter().filter(|c| c.dropped.is_none()) {
-            if let Some(entry) = summed.get_mut(&(c.index, c.mirrored)) {
+            if let Some(entry) = summed.get_mut(&c.key()) {
                 entry.0 += score(c);
             }
         }
     }
-    let mut by_state: BTreeMap<usize, (Real, bool)> = BTreeMap::new();
-    for (&(index, mirrored), &(r, _)) in &summed {
-        let best = by_state.entry(index).or_insert((Real::MIN, mirrored));
+    let mut by_state: BTreeMap<usize, (Real, Mirror)> = BTreeMap::new();
+    for (&StateKey { index, mirror }, &(r, _)) in &summed {
+        let best = by_state.entry(index).or_insert((Real::MIN, mirror));
         // The depth mirror (after the direct state in this order) must be
         // better by more than rounding: a flat state's two mirrors score
         // the same.
         if r > best.0 + 1e-9 {
-            *best = (r, mirrored);
+            *best = (r, mirror);
         }
     }
     by_state

@@ -5,6 +5,7 @@
 
 use drape_garment::{HoldSpec, Style};
 use drape_geom::{NodeId, Point2, Point3, Real};
+use drape_predict::{Mirror, StateKey};
 use serde::Serialize;
 
 use crate::appearance::{Adjustment, Appearance};
@@ -165,8 +166,10 @@ pub struct Candidate {
     pub index: usize,
     /// The hold.
     pub held: HoldSpec,
-    /// Whether this is the depth mirror.
-    pub mirrored: bool,
+    /// As simulated, or its depth mirror (written as the bool
+    /// `"mirrored"`).
+    #[serde(rename = "mirrored")]
+    pub mirror: Mirror,
     /// Why it was dropped, if it was.
     pub dropped: Option<Dropped>,
     /// Model length below the grip over the observed one, once step 2
@@ -188,11 +191,11 @@ pub struct Candidate {
 
 impl Candidate {
     /// A candidate no step has reached yet.
-    pub fn unscored(index: usize, held: HoldSpec, mirrored: bool) -> Candidate {
+    pub fn unscored(index: usize, held: HoldSpec, mirror: Mirror) -> Candidate {
         Candidate {
             index,
             held,
-            mirrored,
+            mirror,
             dropped: None,
             length_ratio: None,
             adjustment: Adjustment::NONE,
@@ -200,6 +203,14 @@ impl Candidate {
             edge_depth_error_m: None,
             next_point: None,
             consistency: None,
+        }
+    }
+
+    /// Its state and mirror.
+    pub fn key(&self) -> StateKey {
+        StateKey {
+            index: self.index,
+            mirror: self.mirror,
         }
     }
 }
@@ -228,11 +239,23 @@ pub struct Chosen {
     pub index: usize,
     /// Its hold.
     pub held: HoldSpec,
-    /// Whether its depth mirror fits better.
-    pub mirrored: bool,
+    /// As simulated, or its depth mirror, whichever fits better (written
+    /// as the bool `"mirrored"`).
+    #[serde(rename = "mirrored")]
+    pub mirror: Mirror,
     /// The point to hold next, in both views; `None` when neither view
     /// reached the state in steps 5 and 6.
     pub next: Option<NextTarget>,
+}
+
+impl Chosen {
+    /// Its state and mirror.
+    pub fn key(&self) -> StateKey {
+        StateKey {
+            index: self.index,
+            mirror: self.mirror,
+        }
+    }
 }
 
 /// The decided state's shape as the first look saw it, so that later
@@ -241,7 +264,8 @@ pub struct Chosen {
 pub struct ChosenShape {
     /// The predicted shape's drawn points (its nodes, node k at index
     /// k − 1, then its surface's vertices if it has one) placed at the first
-    /// gripper, world frame; the depth mirror when the decision is mirrored.
+    /// gripper, world frame, as simulated or its depth mirror as decided
+    /// ([`Chosen::mirror`]).
     pub points_in_world: Vec<Point3>,
     /// Its appearance in the left and right view as adjusted there (step
     /// 3), where the view kept it.

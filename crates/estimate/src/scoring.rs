@@ -8,7 +8,7 @@ use drape_camera::{Camera, StereoRig};
 use drape_garment::HoldSpec;
 use drape_geom::{Point2, Point3, Pose, Real};
 use drape_imaging::Mask;
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet, StateKey};
 
 use crate::appearance::{self, Appearance, CoverageCounter, PackedMask};
 use crate::result::{Candidate, Dropped, EstimateError, Timings, ViewEstimate, timed};
@@ -33,7 +33,7 @@ pub(crate) struct Scoring<'a> {
 /// each not dropped, and what steps 5-6 need of the observation.
 pub(crate) struct ScoredView {
     pub view: ViewEstimate,
-    pub adjusted: BTreeMap<(usize, bool), Appearance>,
+    pub adjusted: BTreeMap<StateKey, Appearance>,
     /// The observed region and its boundary pixels; none without a region.
     pub observed: Option<(Mask, Vec<(usize, usize)>)>,
 }
@@ -132,8 +132,8 @@ impl Scoring<'_> {
         scored
     }
 
-    /// Which states (index, mirrored) the procedure considers.
-    fn hypotheses(&self) -> Vec<(usize, bool)> {
+    /// Which states (index and mirror) the procedure considers.
+    fn hypotheses(&self) -> Vec<StateKey> {
         let procedure = self.params.procedure;
         self.set
             .states
@@ -142,9 +142,14 @@ impl Scoring<'_> {
             .filter(|(_, s)| {
                 procedure == Procedure::Extended || matches!(s.held, HoldSpec::Node(_))
             })
-            .flat_map(|(i, _)| match procedure {
-                Procedure::Paper => vec![(i, false)],
-                Procedure::Extended => vec![(i, false), (i, true)],
+            .flat_map(|(index, _)| {
+                let mirrors: &[Mirror] = match procedure {
+                    Procedure::Paper => &[Mirror::AsSimulated],
+                    Procedure::Extended => &Mirror::BOTH,
+                };
+                mirrors
+                    .iter()
+                    .map(move |&mirror| StateKey { index, mirror })
             })
             .collect()
     }
@@ -171,7 +176,7 @@ fn score_edge_depth(
     let observed = edge_depth::observed_edges(rig, [left, right], grip_depth_m);
     let view = &mut scored[0];
     for c in &mut view.view.candidates {
-        if let Some(appearance) = view.adjusted.get(&(c.index, c.mirrored)) {
+        if let Some(appearance) = view.adjusted.get(&c.key()) {
             c.edge_depth_error_m =
                 edge_depth::edge_depth_error(&observed, appearance, &triangles[c.index]);
         }
@@ -247,7 +252,7 @@ impl ViewScoring<'_> {
         let mut candidates = self.score_candidates(&observed, counter, timings);
         let adjusted = candidates
             .iter_mut()
-            .filter_map(|(c, a)| Some(((c.index, c.mirrored), a.take()?)))
+            .filter_map(|(c, a)| Some((c.key(), a.take()?)))
             .collect();
         let boundary = region::boundary_pixels(&region);
         ScoredView {
@@ -278,10 +283,10 @@ impl ViewScoring<'_> {
             .scoring
             .hypotheses()
             .into_iter()
-            .partition(|(_, mirrored)| !mirrored);
+            .partition(|key| !key.mirror.is_mirrored());
         let mut candidates: Vec<(Candidate, Option<Appearance>)> = direct
             .into_iter()
-            .map(|(index, _)| self.score_one(observed, index, false, counter, timings))
+            .map(|key| self.score_one(observed, key, counter, timings))
             .collect();
         let mut by_r: Vec<&Candidate> = candidates
             .iter()
@@ -295,12 +300,12 @@ impl ViewScoring<'_> {
             .map(|c| c.index)
             .filter(|i| self.mirror_contenders.is_none_or(|given| given.contains(i)))
             .collect();
-        for (index, _) in mirrors {
-            if contenders.contains(&index) {
-                candidates.push(self.score_one(observed, index, true, counter, timings));
+        for key in mirrors {
+            if contenders.contains(&key.index) {
+                candidates.push(self.score_one(observed, key, counter, timings));
             } else {
-                let mut candidate =
-                    Candidate::unscored(index, self.scoring.set.states[index].held, true);
+                let held = self.scoring.set.states[key.index].held;
+                let mut candidate = Candidate::unscored(key.index, held, key.mirror);
                 candidate.dropped = Some(Dropped::MirrorNotScored);
                 candidates.push((candidate, None));
             }
@@ -313,16 +318,15 @@ impl ViewScoring<'_> {
     fn score_one(
         &self,
         observed: &Observed,
-        index: usize,
-        mirrored: bool,
+        StateKey { index, mirror }: StateKey,
         counter: &mut CoverageCounter,
         timings: &mut Timings,
     ) -> (Candidate, Option<Appearance>) {
         let state = &self.scoring.set.states[index];
         let params = self.scoring.params;
-        let mut candidate = Candidate::unscored(index, state.held, mirrored);
+        let mut candidate = Candidate::unscored(index, state.held, mirror);
         let appearance = timed(&mut timings.model_appearance, || {
-            appearance::project_state(self.camera, state, self.world_from_grip, mirrored)
+            appearance::project_state(self.camera, state, self.world_from_grip, mirror)
         });
         let Some(appearance) = appearance else {
             candidate.dropped = Some(Dropped::BehindCamera);

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use drape_geom::Real;
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet, StateKey};
 
 use crate::ranking::summed_r;
 use crate::result::{Candidate, Chosen, Decision, NextPoint, NextTarget, ViewEstimate};
@@ -34,7 +34,7 @@ pub fn synthesise(
             (Some(pick.better(a, b)), "left and right views agree".into())
         }
         (Some(only), None) | (None, Some(only)) => (
-            Some((only.index, only.mirrored)),
+            Some(only.key()),
             "only one view found a consistent state".into(),
         ),
         (None, None) => (None, no_state_reason(views)),
@@ -62,8 +62,8 @@ pub fn synthesise(
                 params.min_best_r
             ),
         },
-        Some((index, mirrored)) => {
-            let next = NextTarget::of(next_points(views, index, mirrored));
+        Some(StateKey { index, mirror }) => {
+            let next = NextTarget::of(next_points(views, index, mirror));
             let reason = match &next {
                 Some(NextTarget::Disagree { left, right }) => format!(
                     "{reason}; but the views name different next points (left {}, right {}): no stereo pair to grasp",
@@ -75,7 +75,7 @@ pub fn synthesise(
                 chosen: Some(Chosen {
                     index,
                     held: set.states[index].held,
-                    mirrored,
+                    mirror,
                     next,
                 }),
                 confidence: pick.confidence(index),
@@ -101,7 +101,7 @@ fn best_r(views: &[ViewEstimate; 2]) -> Real {
 
 /// How step 7 weighs two views' choices.
 struct Pick<'a> {
-    by_state: &'a BTreeMap<usize, (Real, bool)>,
+    by_state: &'a BTreeMap<usize, (Real, Mirror)>,
     posterior: &'a [Real],
 }
 
@@ -113,7 +113,7 @@ impl Pick<'_> {
     /// Of two views' choices, the one more probably within half an edge of
     /// the hold, then of better summed R over both views; and its better
     /// depth mirror.
-    fn better(&self, a: &Candidate, b: &Candidate) -> (usize, bool) {
+    fn better(&self, a: &Candidate, b: &Candidate) -> StateKey {
         let score = |c: &Candidate| {
             (
                 self.confidence(c.index),
@@ -121,24 +121,24 @@ impl Pick<'_> {
             )
         };
         let best = if score(a) >= score(b) { a } else { b };
-        let mirrored = self
-            .by_state
-            .get(&best.index)
-            .map_or(best.mirrored, |s| s.1);
-        (best.index, mirrored)
+        let mirror = self.by_state.get(&best.index).map_or(best.mirror, |s| s.1);
+        StateKey {
+            index: best.index,
+            mirror,
+        }
     }
 }
 
 /// The next point of the decided state in each view, from the decided
 /// depth mirror where that view reached it.
-fn next_points(views: &[ViewEstimate; 2], index: usize, mirrored: bool) -> [Option<NextPoint>; 2] {
+fn next_points(views: &[ViewEstimate; 2], index: usize, mirror: Mirror) -> [Option<NextPoint>; 2] {
     views.each_ref().map(|view| {
         let reached = |c: &&Candidate| c.index == index && c.next_point.is_some();
         let candidates = &view.candidates;
         candidates
             .iter()
             .filter(reached)
-            .find(|c| c.mirrored == mirrored)
+            .find(|c| c.mirror == mirror)
             .or_else(|| candidates.iter().find(reached))
             .and_then(|c| c.next_point.clone())
     })

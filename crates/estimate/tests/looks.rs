@@ -8,7 +8,7 @@ use drape_estimate::{
 };
 use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet};
 use image::RgbImage;
 
 mod common;
@@ -47,7 +47,7 @@ fn look(set: &PredictionSet, index: usize, rig: &StereoRig, world_from_grip: Pos
         model,
         world_from_grip,
         index,
-        false,
+        Mirror::AsSimulated,
         CLOTH,
         BACKGROUND,
     )
@@ -60,7 +60,7 @@ fn summed_r(result: &StateEstimate, index: usize) -> Real {
         .chain(&result.further_looks)
         .flatten()
         .flat_map(|view| &view.candidates)
-        .filter(|c| c.index == index && !c.mirrored)
+        .filter(|c| c.index == index && c.mirror == Mirror::AsSimulated)
         .map(|c| c.r)
         .sum()
 }
@@ -135,7 +135,7 @@ fn turning_the_garment_is_turning_the_rig_the_other_way() {
     let b = estimate(&by_rig, set, model, &params).unwrap();
     for k in 0..2 {
         for (x, y) in a.views[k].candidates.iter().zip(&b.views[k].candidates) {
-            assert_eq!((x.index, x.mirrored), (y.index, y.mirrored));
+            assert_eq!(x.key(), y.key());
             assert!(
                 (x.r - y.r).abs() < 0.01,
                 "{}: {} against {}",

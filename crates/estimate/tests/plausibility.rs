@@ -6,6 +6,7 @@ use drape_estimate::overlay::synthetic_observation;
 use drape_estimate::{EstimateError, EstimateParams, Estimator};
 use drape_garment::{Sizes, Style};
 use drape_geom::{Point3, Pose, Rotation, Vector3};
+use drape_predict::Mirror;
 
 mod common;
 
@@ -57,7 +58,17 @@ fn unconverged_states_are_a_warning_when_few_and_refused_when_most() {
         &Vector3::z(),
     )
     .unwrap();
-    let look = synthetic_observation(&rig, set, model, grip, 12, false, CLOTH, BACKGROUND).unwrap();
+    let look = synthetic_observation(
+        &rig,
+        set,
+        model,
+        grip,
+        12,
+        Mirror::AsSimulated,
+        CLOTH,
+        BACKGROUND,
+    )
+    .unwrap();
     assert!(estimator.warnings().is_empty(), "before any estimate");
     estimator.estimate(&[look]).unwrap();
     let of = set.states.len();

@@ -16,7 +16,7 @@ use drape_estimate::{
 use drape_garment::{GarmentModel, HoldSpec, NodeId};
 use drape_geom::{Point2, Point3, Pose, Rotation, Vector3};
 use drape_imaging::{Mask, rasterize};
-use drape_predict::{PredictionSet, Surface};
+use drape_predict::{Mirror, PredictionSet, Surface};
 use image::RgbImage;
 
 mod common;
@@ -61,12 +61,12 @@ fn render(appearance: &Appearance, triangles: &[[usize; 3]]) -> (RgbImage, Mask)
     (image, raster.mask)
 }
 
-fn observation_of(state: usize, mirrored: bool) -> Observation {
+fn observation_of(state: usize, mirror: Mirror) -> Observation {
     let (model, set) = pullover();
     let rig = rig();
     let images = [rig.left(), rig.right()].map(|camera| {
         let appearance =
-            project_state(camera, &set.states[state], &world_from_grip(), mirrored).unwrap();
+            project_state(camera, &set.states[state], &world_from_grip(), mirror).unwrap();
         render(&appearance, &model.triangles).0
     });
     Observation::new(images, rig, world_from_grip())
@@ -76,7 +76,13 @@ fn observation_of(state: usize, mirrored: bool) -> Observation {
 fn a_model_that_matches_the_observation_exactly_has_r_2() {
     let (model, set) = pullover();
     let camera = rig().left().clone();
-    let appearance = project_state(&camera, &set.states[9], &world_from_grip(), false).unwrap();
+    let appearance = project_state(
+        &camera,
+        &set.states[9],
+        &world_from_grip(),
+        Mirror::AsSimulated,
+    )
+    .unwrap();
     let mut counter = CoverageCounter::new(640, 480);
     let mask = counter.mask(&appearance, &model.triangles);
     let r = overlap_ratio(
@@ -146,7 +152,7 @@ fn painted(set: &PredictionSet, index: usize) -> Observation {
         model,
         world_from_grip(),
         index,
-        false,
+        Mirror::AsSimulated,
         CLOTH,
         BACKGROUND,
     )
@@ -159,7 +165,8 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
     let set = with_spread_surfaces(set, model, 1.5);
     let state = &set.states[9];
     let camera = rig().left().clone();
-    let appearance = project_state(&camera, state, &world_from_grip(), false).unwrap();
+    let appearance =
+        project_state(&camera, state, &world_from_grip(), Mirror::AsSimulated).unwrap();
     // The nodes first, then the surface's vertices.
     assert_eq!(appearance.nodes_px.len(), 2 * model.nodes.len());
     let drawn = state.drawn_triangles(&model.triangles);
@@ -175,7 +182,7 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
     assert!(nodes_only < 1.85 && nodes_only > 1.0, "R = {nodes_only}");
     // The depth mirror mirrors the surface with the nodes: under the
     // mirror's own projection it matches itself exactly again.
-    let mirror = project_state(&camera, state, &world_from_grip(), true).unwrap();
+    let mirror = project_state(&camera, state, &world_from_grip(), Mirror::DepthMirror).unwrap();
     let mirror_mask = counter.mask(&mirror, &drawn);
     let mirror_r = overlap_ratio(
         &mut counter,
@@ -184,7 +191,7 @@ fn a_state_with_a_surface_is_drawn_from_its_surface() {
         &PackedMask::new(&mirror_mask),
     );
     assert_eq!(mirror_r, 2.0);
-    for (p, q) in state.place_drawn(&world_from_grip(), true)[model.nodes.len()..]
+    for (p, q) in state.place_drawn(&world_from_grip(), Mirror::DepthMirror)[model.nodes.len()..]
         .iter()
         .zip(state.surface.as_ref().unwrap().vertices.iter())
     {
@@ -219,7 +226,13 @@ fn left_view_of_state(state: usize) -> (Point2, Appearance) {
     let grip = camera
         .project(&(world_from_grip() * Point3::origin()))
         .unwrap();
-    let appearance = project_state(&camera, &set.states[state], &world_from_grip(), false).unwrap();
+    let appearance = project_state(
+        &camera,
+        &set.states[state],
+        &world_from_grip(),
+        Mirror::AsSimulated,
+    )
+    .unwrap();
     (grip, appearance)
 }
 
@@ -358,11 +371,16 @@ fn contour_consistency_compares_the_silhouettes_near_the_point() {
 
 #[test]
 fn the_observed_region_is_the_cloth_under_the_grip() {
-    let observation = observation_of(9, false);
+    let observation = observation_of(9, Mirror::AsSimulated);
     let (model, set) = pullover();
     let camera = observation.rig.left();
-    let appearance =
-        project_state(camera, &set.states[9], &observation.world_from_grip, false).unwrap();
+    let appearance = project_state(
+        camera,
+        &set.states[9],
+        &observation.world_from_grip,
+        Mirror::AsSimulated,
+    )
+    .unwrap();
     let (_, truth) = render(&appearance, &model.triangles);
     let grip = camera
         .project(&(observation.world_from_grip * drape_geom::Point3::origin()))
@@ -385,8 +403,13 @@ fn the_observed_region_is_the_cloth_under_the_grip() {
 #[test]
 fn synthetic_pairs_of_known_state_are_recognised() {
     let (model, set) = pullover();
-    for (state, mirrored) in [(0, false), (9, false), (14, true), (11, false)] {
-        let observation = observation_of(state, mirrored);
+    for (state, mirror) in [
+        (0, Mirror::AsSimulated),
+        (9, Mirror::AsSimulated),
+        (14, Mirror::DepthMirror),
+        (11, Mirror::AsSimulated),
+    ] {
+        let observation = observation_of(state, mirror);
         let result = estimate(&observation, set, model, &EstimateParams::default()).unwrap();
         let held = &set.states[state].held;
         assert_eq!(
@@ -403,7 +426,7 @@ fn synthetic_pairs_of_known_state_are_recognised() {
     // Held at the left shoulder, the next part is the right one, never the
     // part the first gripper already holds.
     let result = estimate(
-        &observation_of(0, false),
+        &observation_of(0, Mirror::AsSimulated),
         set,
         model,
         &EstimateParams::default(),
@@ -430,7 +453,7 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
     // camera has a 15 % longer lens, so its length must be scaled.
     let (model, set) = pullover();
     let state = 9;
-    let mut observation = observation_of(state, false);
+    let mut observation = observation_of(state, Mirror::AsSimulated);
     let right = observation.rig.right();
     let longer = drape_camera::Intrinsics {
         fx: 1.15 * right.intrinsics().fx,
@@ -444,7 +467,7 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
         observation.rig.right(),
         &set.states[state],
         &world_from_grip(),
-        false,
+        Mirror::AsSimulated,
     )
     .unwrap();
     observation.images[1] = render(&appearance, &model.triangles).0;
@@ -474,7 +497,7 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
         result.views[0]
             .candidates
             .iter()
-            .find(|c| c.index == state && !c.mirrored)
+            .find(|c| c.index == state && c.mirror == Mirror::AsSimulated)
             .cloned()
             .unwrap()
     };
@@ -497,7 +520,7 @@ fn a_view_that_sees_the_garment_shorter_takes_the_other_views_length() {
 #[test]
 fn a_failed_consistency_check_moves_to_the_next_candidate() {
     let (model, set) = pullover();
-    let observation = observation_of(9, false);
+    let observation = observation_of(9, Mirror::AsSimulated);
     // An impossible threshold: every candidate the check may try fails, in
     // rank order, and none is chosen.
     let params = EstimateParams {
@@ -549,7 +572,7 @@ fn view_of(set: &PredictionSet, r: [f64; 3], chosen: Option<usize>) -> ViewEstim
             .map(|index| Candidate {
                 length_ratio: Some(1.0),
                 r: r[index],
-                ..Candidate::unscored(index, set.states[index].held, false)
+                ..Candidate::unscored(index, set.states[index].held, Mirror::AsSimulated)
             })
             .collect(),
         chosen,
@@ -803,23 +826,23 @@ fn the_edge_depth_tells_a_state_from_its_depth_mirror() {
     let (model, set) = pullover();
     // Node 10 held: the garment hangs out of its grip plane, so its depth
     // mirror's edges lie centimetres off.
-    for mirrored in [false, true] {
-        let observation = observation_of(9, mirrored);
+    for mirror in Mirror::BOTH {
+        let observation = observation_of(9, mirror);
         let result = estimate(&observation, set, model, &EstimateParams::default()).unwrap();
-        let error_of = |m: bool| {
+        let error_of = |m: Mirror| {
             result.views[0]
                 .candidates
                 .iter()
-                .find(|c| c.index == 9 && c.mirrored == m)
+                .find(|c| c.index == 9 && c.mirror == m)
                 .and_then(|c| c.edge_depth_error_m)
                 .unwrap()
         };
-        let (seen, other) = (error_of(mirrored), error_of(!mirrored));
-        assert!(seen + 0.02 < other, "{mirrored}: {seen} against {other}");
+        let (seen, other) = (error_of(mirror), error_of(mirror.other()));
+        assert!(seen + 0.02 < other, "{mirror:?}: {seen} against {other}");
         assert_eq!(result.decision.chosen.as_ref().map(|c| c.index), Some(9));
         assert_eq!(
-            result.decision.chosen.as_ref().map(|c| c.mirrored),
-            Some(mirrored)
+            result.decision.chosen.as_ref().map(|c| c.mirror),
+            Some(mirror)
         );
         // The right view's candidates carry no edge depth; the paper's
         // procedure measures none.

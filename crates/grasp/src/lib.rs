@@ -81,7 +81,7 @@ use drape_estimate::{PointKind, StateEstimate};
 use drape_garment::GarmentModel;
 use drape_geom::{Point2, Point3, Pose, Real, Vector2, Vector3};
 use drape_imaging::Mask;
-use drape_predict::PredictionSet;
+use drape_predict::{Mirror, PredictionSet};
 use drape_register::{
     Anchor, RegisterError, RegisterParams, Registration, Visibility, observed_plane,
     observed_points, register,
@@ -280,8 +280,10 @@ pub enum DepthSource {
 /// whose target lies nearer the grasp point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MirrorChoice {
-    /// Whether the kept shape is the depth mirror.
-    pub mirrored: bool,
+    /// The shape kept: as simulated, or its depth mirror (written as the
+    /// bool `"mirrored"`).
+    #[serde(rename = "mirrored")]
+    pub kept: Mirror,
     /// Whether that differs from the estimate's choice.
     pub changed: bool,
     /// Distance from the triangulated point to the kept shape's target,
@@ -420,7 +422,7 @@ pub fn plan_grasp(
     let (chosen, seen, left_px) = next_target(look, estimate)?;
     let regions = estimate_regions(estimate)?;
     let state = decided_state(set, chosen.index)?;
-    let shapes = [false, true].map(|m| state.place_drawn(&look.world_from_grip, m));
+    let shapes = Mirror::BOTH.map(|m| state.place_drawn(&look.world_from_grip, m));
     let triangles = state.drawn_triangles(&model.triangles);
     let target_of = |points: &[Point3]| target_index(&seen.kind, points, state.nodes.len());
     let targets = [&shapes[0], &shapes[1]].map(|s| s[target_of(s)]);
@@ -442,14 +444,14 @@ pub fn plan_grasp(
         params,
     )?;
     if registration.is_some() {
-        let predicted = registered_target.map(|_| targets[chosen_mirror]);
+        let predicted = registered_target.map(|_| targets[chosen_mirror.index()]);
         stereo = on_measured_cloth(look, regions, stereo, predicted, registered_target, params);
     }
     let point = stereo.point;
-    let mirror = choose_mirror(&targets, &point, chosen.mirrored);
+    let mirror = choose_mirror(&targets, &point, chosen.mirror);
     let towards = look.rig.left().centre_in_world();
     let nodes = state.nodes.len();
-    let shape = &shapes[usize::from(mirror.mirrored)];
+    let shape = &shapes[mirror.kept.index()];
     let model_frame = model_frame(&seen.kind, model, shape, nodes, &triangles, &towards)?;
     let approach = approach_at(look, regions, &stereo, model_frame, params);
     let right_edge = &approach.edge_pixels[1];
@@ -512,8 +514,8 @@ fn decided_state(
 /// With depth, both depth mirrors of `state` (placed as `shapes`) are
 /// registered and the one that fits the measured cloth better is kept: a
 /// shape seen from behind puts each shoulder where the other one is.
-/// Returns it and which mirror is kept (1: the mirrored); without depth,
-/// no registration and the mirror the estimate `chosen`.
+/// Returns it and which mirror is kept; without depth, no registration and
+/// the mirror the estimate `chosen`.
 fn register_with_depth(
     look: &Observation,
     regions: [&Mask; 2],
@@ -522,24 +524,27 @@ fn register_with_depth(
     shapes: &[Vec<Point3>; 2],
     chosen: &drape_estimate::Chosen,
     params: &GraspParams,
-) -> Result<(Option<Registration>, usize), GraspError> {
+) -> Result<(Option<Registration>, Mirror), GraspError> {
     if !look.depth.iter().any(Option::is_some) {
-        return Ok((None, usize::from(chosen.mirrored)));
+        return Ok((None, chosen.mirror));
     }
-    let [a, b] = [0, 1].map(|m| {
+    let [a, b] = Mirror::BOTH.map(|m| {
         register_decided(
             look,
             regions,
             model,
             &state.held,
-            &shapes[m][..state.nodes.len()],
+            &shapes[m.index()][..state.nodes.len()],
             params,
         )
     });
     let (a, b) = (a?, b?);
     let fit = |r: &Registration| r.depth_residual_m().unwrap_or(Real::INFINITY);
-    let chosen_mirror = usize::from(fit(&b) < fit(&a));
-    Ok((Some(if chosen_mirror == 1 { b } else { a }), chosen_mirror))
+    Ok(if fit(&b) < fit(&a) {
+        (Some(b), Mirror::DepthMirror)
+    } else {
+        (Some(a), Mirror::AsSimulated)
+    })
 }
 
 /// Where the registered shape puts a target part, when there is a
@@ -694,15 +699,18 @@ fn next_target<'e>(
 
 /// V.2: of the target in the state (`targets[0]`) and in its depth mirror
 /// (`targets[1]`), the one nearer the point seen.
-fn choose_mirror(targets: &[Point3; 2], point: &Point3, estimated: bool) -> MirrorChoice {
-    let distance = |m: usize| (targets[m] - point).norm();
-    let mirrored = distance(1) < distance(0);
-    let kept = usize::from(mirrored);
+fn choose_mirror(targets: &[Point3; 2], point: &Point3, estimated: Mirror) -> MirrorChoice {
+    let distance = |m: Mirror| (targets[m.index()] - point).norm();
+    let kept = if distance(Mirror::DepthMirror) < distance(Mirror::AsSimulated) {
+        Mirror::DepthMirror
+    } else {
+        Mirror::AsSimulated
+    };
     MirrorChoice {
-        mirrored,
-        changed: mirrored != estimated,
+        kept,
+        changed: kept != estimated,
         distance_m: distance(kept),
-        other_distance_m: distance(1 - kept),
+        other_distance_m: distance(kept.other()),
     }
 }
 
@@ -771,13 +779,13 @@ fn grasp_point(
     left_px: Point2,
     right_next: Option<Point2>,
     expected: &[Point3; 2],
-    chosen: usize,
+    chosen: Mirror,
     params: &GraspParams,
 ) -> Result<StereoPoint, GraspError> {
     let rig = &look.rig;
     let depths = expected.map(|p| (rig.left().camera_from_world() * p).z);
-    let depth = depths[chosen];
-    let expected = &expected[chosen];
+    let depth = depths[chosen.index()];
+    let expected = &expected[chosen.index()];
     let pixel = left_px;
     let left = point::at_depth(rig.left(), &pixel, depth)
         .and_then(|on_ray| point::left_epipolar_direction(rig, &on_ray))

@@ -12,7 +12,7 @@ use drape_grasp::{
 };
 use drape_imaging::{Mask, rasterize};
 use drape_physics::spring_model::SolveDiagnostics;
-use drape_predict::{PredictedState, PredictionSet};
+use drape_predict::{Mirror, PredictedState, PredictionSet};
 use drape_robot::Observation;
 use image::RgbImage;
 
@@ -107,7 +107,7 @@ fn nearest_outline_pixel(mask: &Mask, p: Point2) -> Point2 {
 
 /// The plan for the garment seen as `seen` (world frame), when the
 /// estimate decided a state whose shape placed at the grip is `model_shape`
-/// (not mirrored) and named the left shoulder in both views.
+/// (as simulated) and named the left shoulder in both views.
 fn plan(flat: &Flat, seen: &[Point3], model_shape: &[Point3], params: &GraspParams) -> GraspPlan {
     let (look, estimate, set) = inputs(flat, seen, model_shape);
     plan_grasp(&look, &estimate, &set, &flat.model, params).unwrap()
@@ -163,7 +163,7 @@ fn inputs(
             chosen: Some(Chosen {
                 index: 0,
                 held: HoldSpec::Node(NodeId(HELD as u32)),
-                mirrored: false,
+                mirror: Mirror::AsSimulated,
                 next: Some(NextTarget::Agreed(SeenPoint {
                     kind: PointKind::TargetPart {
                         part: "left_shoulder".into(),
@@ -354,15 +354,15 @@ fn the_mirror_nearer_the_triangulated_point_is_kept() {
         .iter()
         .map(|p| grip + turn * (p - grip))
         .collect();
-    let mirrored: Vec<Point3> = turned
+    let depth_mirror: Vec<Point3> = turned
         .iter()
         .map(|p| Point3::new(p.x, 2.0 * grip.y - p.y, p.z))
         .collect();
     let kept = plan(&flat, &turned, &turned, &GraspParams::default());
-    assert!(!kept.mirror.mirrored && !kept.mirror.changed);
-    let flipped = plan(&flat, &mirrored, &turned, &GraspParams::default());
+    assert!(kept.mirror.kept == Mirror::AsSimulated && !kept.mirror.changed);
+    let flipped = plan(&flat, &depth_mirror, &turned, &GraspParams::default());
     assert!(
-        flipped.mirror.mirrored && flipped.mirror.changed,
+        flipped.mirror.kept == Mirror::DepthMirror && flipped.mirror.changed,
         "{:?}",
         flipped.mirror
     );

@@ -97,7 +97,7 @@ pub fn estimate_to_value(
             "state": chosen.and_then(|c| c.held.state()).map(|n| n.0),
             "held": chosen.map(|c| c.held),
             "index": chosen.map(|c| c.index),
-            "mirrored": chosen.map(|c| c.mirrored),
+            "mirrored": chosen.map(|c| c.mirror),
             "confidence": decision.confidence,
             "reason": decision.reason,
             "next": chosen.and_then(|c| c.next.as_ref()),

@@ -18,7 +18,7 @@ use drape_io::prediction_cache::{
 };
 use drape_physics::cloth::{ClothShape, ClothShapes, SettleReport};
 use drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
-use drape_predict::{PredictionModel, Predictor, no_cloth_simulation};
+use drape_predict::{Mirror, PredictionModel, Predictor, no_cloth_simulation};
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
@@ -138,7 +138,7 @@ fn candidate(index: usize, r: f64, dropped: Option<Dropped>) -> Candidate {
     Candidate {
         index,
         held: HoldSpec::Node(NodeId(index as u32 + 1)),
-        mirrored: false,
+        mirror: Mirror::AsSimulated,
         dropped,
         length_ratio: Some(1.0),
         adjustment: Adjustment {
@@ -194,7 +194,7 @@ fn sample_estimate() -> StateEstimate {
             chosen: Some(Chosen {
                 index: 12,
                 held: HoldSpec::Node(NodeId(13)),
-                mirrored: false,
+                mirror: Mirror::AsSimulated,
                 next: NextTarget::of([Some(next), None]),
             }),
             confidence: 0.8,

@@ -144,26 +144,26 @@ impl PredictedState {
     /// `points` (the same nodes, world frame), the nearer of the two depth
     /// mirrors, metres: how far the shape is from a measured one.
     pub fn placed_distance(&self, world_from_grip: &Pose, points: &[Point3]) -> Real {
-        [false, true]
-            .map(|mirrored| rms_distance(&self.place(world_from_grip, mirrored), points))
+        Mirror::BOTH
+            .map(|mirror| rms_distance(&self.place(world_from_grip, mirror), points))
             .into_iter()
             .fold(Real::INFINITY, Real::min)
     }
 
-    /// Node positions in the world for a gripper at `world_from_grip`,
-    /// optionally the depth mirror.
-    pub fn place(&self, world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
-        place(&self.nodes, world_from_grip, mirrored)
+    /// Node positions in the world for a gripper at `world_from_grip`, as
+    /// simulated or the depth mirror (`mirror`).
+    pub fn place(&self, world_from_grip: &Pose, mirror: Mirror) -> Vec<Point3> {
+        place(&self.nodes, world_from_grip, mirror)
     }
 
     /// The points the state's appearance is drawn from, placed as
     /// [`PredictedState::place`] places the nodes: the nodes, then the
     /// surface's vertices when there is a surface. [`Self::drawn_triangles`]
     /// index into them.
-    pub fn place_drawn(&self, world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
-        let mut points = self.place(world_from_grip, mirrored);
+    pub fn place_drawn(&self, world_from_grip: &Pose, mirror: Mirror) -> Vec<Point3> {
+        let mut points = self.place(world_from_grip, mirror);
         if let Some(surface) = &self.surface {
-            points.extend(place(&surface.vertices, world_from_grip, mirrored));
+            points.extend(place(&surface.vertices, world_from_grip, mirror));
         }
         points
     }
@@ -186,8 +186,8 @@ impl PredictedState {
     }
 }
 
-fn place(points: &[Point3], world_from_grip: &Pose, mirrored: bool) -> Vec<Point3> {
-    let sign = if mirrored { -1.0 } else { 1.0 };
+fn place(points: &[Point3], world_from_grip: &Pose, mirror: Mirror) -> Vec<Point3> {
+    let sign = mirror.y_sign();
     points
         .iter()
         .map(|p| world_from_grip * Point3::new(p.x, sign * p.y, p.z))

@@ -1,6 +1,7 @@
 //! Which of a predicted shape's two depth readings: as simulated, or its
 //! depth mirror.
 
+use drape_geom::Real;
 use serde::{Deserialize, Serialize};
 
 /// A predicted shape as simulated, or its **depth mirror**: the shape
@@ -45,6 +46,15 @@ impl Mirror {
         match self {
             Mirror::AsSimulated => Mirror::DepthMirror,
             Mirror::DepthMirror => Mirror::AsSimulated,
+        }
+    }
+
+    /// The factor of a grip-frame `y` when placing the shape: 1 as
+    /// simulated, −1 for the depth mirror.
+    pub(crate) fn y_sign(self) -> Real {
+        match self {
+            Mirror::AsSimulated => 1.0,
+            Mirror::DepthMirror => -1.0,
         }
     }
 }

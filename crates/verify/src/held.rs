@@ -24,7 +24,7 @@ use drape_garment::GarmentModel;
 use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real};
 use drape_physics::spring_model::HangParams;
-use drape_predict::{PredictedState, PredictionSet};
+use drape_predict::{Mirror, PredictedState, PredictionSet};
 use serde::Serialize;
 
 use crate::{Decision, Expectation, Verdict, VerifyError, VerifyParams, verify};
@@ -70,15 +70,15 @@ pub fn rivals(model: &GarmentModel, target: usize, first_hold: &[(usize, Real)])
         .collect()
 }
 
-/// Scores `target` and each of `rivals` (0-based nodes of `state`, in its
-/// depth mirror if `mirrored`, placed at `world_from_first`) held by the
+/// Scores `target` and each of `rivals` (0-based nodes of `state`, as
+/// simulated or its depth mirror, `mirror`, placed at `world_from_first`) held by the
 /// second gripper at `second_at`, against `look`.
 #[allow(clippy::too_many_arguments)]
 pub fn what_is_held(
     look: &Observation,
     model: &GarmentModel,
     state: &PredictedState,
-    mirrored: bool,
+    mirror: Mirror,
     world_from_first: &Pose,
     second_at: &Point3,
     target: usize,
@@ -90,7 +90,7 @@ pub fn what_is_held(
         look,
         model,
         state,
-        mirrored,
+        mirror,
         world_from_first,
         second_at,
         hang,
@@ -123,7 +123,7 @@ struct SecondHold<'a> {
     look: &'a Observation,
     model: &'a GarmentModel,
     state: &'a PredictedState,
-    mirrored: bool,
+    mirror: Mirror,
     world_from_first: &'a Pose,
     second_at: &'a Point3,
     hang: &'a HangParams,
@@ -137,7 +137,7 @@ impl SecondHold<'_> {
         let expected = Expectation::two_holds(
             self.model,
             self.state,
-            self.mirrored,
+            self.mirror,
             self.world_from_first,
             node,
             self.second_at,
@@ -335,11 +335,11 @@ impl Spreads<'_> {
             let Some(state) = self.set.states.iter().find(|s| s.held == held) else {
                 continue;
             };
-            for mirrored in [false, true] {
+            for mirror in Mirror::BOTH {
                 let expected = Expectation::two_holds(
                     self.model,
                     state,
-                    mirrored,
+                    mirror,
                     self.world_from_first,
                     self.node(second)?.index(),
                     self.second_at,

@@ -40,7 +40,7 @@
 //! ```
 //! use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 //! use drape_physics::spring_model::HangParams;
-//! use drape_predict::predict_state;
+//! use drape_predict::{Mirror, predict_state};
 //! use drape_robot::Observation;
 //! use drape_testkit::{first_grip, painted_pair, rig};
 //! use drape_verify::{Decision, Expectation, VerifyParams, verify};
@@ -50,13 +50,18 @@
 //!     let node = model.part(part).unwrap();
 //!     predict_state(&model, HoldSpec::Node(node), &HangParams::default()).unwrap()
 //! };
-//! let held = Expectation::one_hold(&model, &state_at("left_hem_corner"), false, &first_grip());
+//! let held = Expectation::one_hold(
+//!     &model,
+//!     &state_at("left_hem_corner"),
+//!     Mirror::AsSimulated,
+//!     &first_grip(),
+//! );
 //! // What the cameras see: the garment hanging as expected.
 //! let images = painted_pair(&rig(), |camera| held.silhouette(camera).unwrap());
 //! let look = Observation::new(images, rig(), first_grip());
 //! let params = VerifyParams::default();
 //! assert_eq!(verify(&look, &held, &params).unwrap().decision, Decision::Confirmed);
-//! let neck = Expectation::one_hold(&model, &state_at("neck"), false, &first_grip());
+//! let neck = Expectation::one_hold(&model, &state_at("neck"), Mirror::AsSimulated, &first_grip());
 //! assert_ne!(verify(&look, &neck, &params).unwrap().decision, Decision::Confirmed);
 //! ```
 
@@ -71,7 +76,7 @@ use drape_garment::GarmentModel;
 use drape_geom::{Point3, Pose, Real};
 use drape_imaging::{Mask, rasterize};
 use drape_physics::spring_model::{HangParams, Hold, SolveDiagnostics, hang_between};
-use drape_predict::PredictedState;
+use drape_predict::{Mirror, PredictedState};
 use image::{GrayImage, Luma};
 use serde::Serialize;
 
@@ -117,13 +122,13 @@ pub enum VerifyError {
 }
 
 impl Expectation {
-    /// `state` (its depth mirror if `mirrored`) placed at the first gripper
+    /// `state` (as simulated or its depth mirror, `mirror`) placed at the first gripper
     /// `world_from_first`, then held also at node `second` (0-based) by a
     /// gripper at `second_at`: the spring model solved for both holds.
     pub fn two_holds(
         model: &GarmentModel,
         state: &PredictedState,
-        mirrored: bool,
+        mirror: Mirror,
         world_from_first: &Pose,
         second: usize,
         second_at: &Point3,
@@ -132,7 +137,7 @@ impl Expectation {
         let first = Hold {
             weights: state.held.weights(model).map_err(VerifyError::BadHold)?,
         };
-        let start = state.place(world_from_first, mirrored);
+        let start = state.place(world_from_first, mirror);
         let (nodes, solve) = hang_between(
             model,
             &start,
@@ -154,17 +159,17 @@ impl Expectation {
         })
     }
 
-    /// `state` (its depth mirror if `mirrored`) hanging from a gripper at
+    /// `state` (as simulated or its depth mirror, `mirror`) hanging from a gripper at
     /// `world_from_grip`, drawn as the prediction set draws it.
     pub fn one_hold(
         model: &GarmentModel,
         state: &PredictedState,
-        mirrored: bool,
+        mirror: Mirror,
         world_from_grip: &Pose,
     ) -> Expectation {
         Expectation {
             what: format!("held at {}", state.held),
-            points_in_world: state.place_drawn(world_from_grip, mirrored),
+            points_in_world: state.place_drawn(world_from_grip, mirror),
             triangles: state.drawn_triangles(&model.triangles),
             held_at: vec![Point3::from(world_from_grip.translation.vector)],
             solve: None,

@@ -5,7 +5,7 @@
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, Style};
 use drape_geom::{Point3, Vector3};
 use drape_physics::spring_model::HangParams;
-use drape_predict::{PredictedState, predict_state};
+use drape_predict::{Mirror, PredictedState, predict_state};
 use drape_robot::Observation;
 use drape_testkit::{first_grip, painted_pair, rig};
 use drape_verify::{
@@ -33,7 +33,7 @@ impl Setup {
         Expectation::two_holds(
             &self.model,
             &self.state,
-            false,
+            Mirror::AsSimulated,
             &first_grip(),
             node,
             &at,
@@ -100,18 +100,23 @@ fn a_second_hold_where_the_model_already_hangs_expects_the_one_hold_shape() {
     // so the two expectations look alike in both views.
     let setup = held_at_hem();
     let shoulder = setup.model.part("left_shoulder").unwrap().index();
-    let at = setup.state.place(&first_grip(), false)[shoulder];
+    let at = setup.state.place(&first_grip(), Mirror::AsSimulated)[shoulder];
     let two = Expectation::two_holds(
         &setup.model,
         &setup.state,
-        false,
+        Mirror::AsSimulated,
         &first_grip(),
         shoulder,
         &at,
         &HangParams::default(),
     )
     .unwrap();
-    let one = Expectation::one_hold(&setup.model, &setup.state, false, &first_grip());
+    let one = Expectation::one_hold(
+        &setup.model,
+        &setup.state,
+        Mirror::AsSimulated,
+        &first_grip(),
+    );
     for camera in [rig().left(), rig().right()] {
         let a = agreement(
             &two.silhouette(camera).unwrap(),
@@ -153,7 +158,7 @@ fn judge_held(setup: &Setup, look: &Observation, target: &str) -> drape_verify::
         look,
         model,
         &setup.state,
-        false,
+        Mirror::AsSimulated,
         &first_grip(),
         &at,
         target,
