@@ -1,7 +1,8 @@
 //! The prediction set: complete, symmetric, deterministic.
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
-use drape_predict::{Holds, predict};
+use drape_geom::{Point3, Pose, Rotation, Vector3};
+use drape_predict::{Holds, Mirror, PredictedState, predict};
 
 #[test]
 fn the_pullover_set_has_a_state_per_node_and_per_adjacent_pair() {
@@ -60,6 +61,36 @@ fn the_depth_mirror_has_the_same_front_view() {
             assert_eq!(p.y, -q.y);
         }
     }
+}
+
+#[test]
+fn placing_the_depth_mirror_reflects_the_placed_shape_through_the_grip_plane() {
+    let spec = GarmentSpec::with_defaults(Style::Towel);
+    let set = predict(&spec, Holds::NodesAndMidpoints, false).unwrap();
+    let world_from_grip = Pose::from_parts(
+        Vector3::new(0.4, -0.3, 1.3).into(),
+        Rotation::from_euler_angles(0.4, -0.3, 1.2),
+    );
+    // The grip plane: through the held point, normal to the grip's Y.
+    let origin = Point3::from(world_from_grip.translation.vector);
+    let normal = world_from_grip.rotation * Vector3::y();
+    let reflect = |p: &Point3| p - 2.0 * (p - origin).dot(&normal) * normal;
+    for state in &set.states {
+        let simulated = state.place(&world_from_grip, Mirror::AsSimulated);
+        let depth_mirror = state.place(&world_from_grip, Mirror::DepthMirror);
+        for (p, q) in simulated.iter().zip(&depth_mirror) {
+            assert!((reflect(p) - q).norm() < 1e-12, "{}", state.held);
+        }
+        // It is `depth_mirror()`'s nodes placed, and the nearer of the two
+        // placements is at no distance from it.
+        for (p, q) in state.depth_mirror().iter().zip(&depth_mirror) {
+            assert!((world_from_grip * p - q).norm() < 1e-12, "{}", state.held);
+        }
+        assert!(state.placed_distance(&world_from_grip, &depth_mirror) < 1e-12);
+    }
+    // Not only flat shapes, which are their own depth mirror.
+    let depth = |s: &PredictedState| s.nodes.iter().map(|p| p.y.abs()).fold(0.0, f64::max);
+    assert!(set.states.iter().any(|s| depth(s) > 0.01));
 }
 
 #[test]
