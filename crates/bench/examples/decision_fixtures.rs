@@ -128,8 +128,7 @@ fn crop_look(from: &Path, to: &Path) {
         camera["width_px"] = w.into();
         camera["height_px"] = h.into();
     }
-    let text = serde_json::to_string_pretty(&rig).expect("the rig serialises");
-    std::fs::write(to.join("rig.json"), text).expect("the rig writes");
+    drape_io::file_error::write_json(to.join("rig.json"), &rig).expect("the rig writes");
     std::fs::copy(from.join("grip.json"), to.join("grip.json")).expect("the grip copies");
 }
 

@@ -9,6 +9,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use drape_geom::Real;
+use drape_io::file_error::{JsonLayout, write_json_file};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
@@ -223,11 +224,13 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
     bench.insert("machine".into(), json!(machine));
     bench.insert("commit".into(), json!(commit));
     bench.insert(protocol.name().into(), outcome.figures);
-    write(
-        out,
-        "bench.json",
-        &serde_json::to_string_pretty(&Value::Object(bench)).unwrap(),
-    )?;
+    let bench_file = out.join("bench.json");
+    write_json_file(&bench_file, &Value::Object(bench), JsonLayout::Pretty).map_err(|source| {
+        BenchError::Write {
+            path: bench_file.display().to_string(),
+            source,
+        }
+    })?;
     let report = format!(
         "# drape bench {}\n\nMachine: {machine}  \nCommit: {commit}\n\n{}",
         protocol.name(),

@@ -33,7 +33,7 @@ use drape_geom::{Pose, Real, Rotation, Vector3};
 use nalgebra::Translation3;
 use serde_json::{Value, json};
 
-use crate::rig::{LoadedRig, RigFileError, RigFormat, build_rig, write_text};
+use crate::rig::{LoadedRig, RigFileError, RigFormat, build_rig, write_rig_json};
 use crate::rig_value::{Doc, parse, read_doc};
 
 /// File names in an observation folder.
@@ -239,18 +239,17 @@ pub fn write_rig_dir(dir: &str, rig: &StereoRig) -> Result<(), RigFileError> {
             source,
         }
     })?;
-    let pretty = |v: &Value| serde_json::to_string_pretty(v).unwrap_or_default();
-    write_text(
+    write_rig_json(
         &in_dir(dir, INTRINSICS_FILE),
-        &pretty(&intrinsics_to_value(l.intrinsics(), l.distortion())),
+        &intrinsics_to_value(l.intrinsics(), l.distortion()),
     )?;
-    write_text(
+    write_rig_json(
         &in_dir(dir, CAMERA_POSE_FILE),
-        &pretty(&pose_to_value(rig.world_from_left())),
+        &pose_to_value(rig.world_from_left()),
     )?;
-    write_text(
+    write_rig_json(
         &in_dir(dir, RIGHT_IN_LEFT_FILE),
-        &pretty(&pose_to_value(&rig.right_from_left().inverse())),
+        &pose_to_value(&rig.right_from_left().inverse()),
     )
 }
 
@@ -422,9 +421,8 @@ pub fn write_observation_dir(
         Arm::Left => (held, *other_tcp),
         Arm::Right => (*other_tcp, held),
     };
-    let pretty = |v: &Value| serde_json::to_string_pretty(v).unwrap_or_default();
-    write_text(&file(ARM_LEFT_TCP_FILE), &pretty(&pose_to_value(&left)))?;
-    write_text(&file(ARM_RIGHT_TCP_FILE), &pretty(&pose_to_value(&right)))?;
+    write_rig_json(&file(ARM_LEFT_TCP_FILE), &pose_to_value(&left))?;
+    write_rig_json(&file(ARM_RIGHT_TCP_FILE), &pose_to_value(&right))?;
     if let Some(depth) = &look.depth[0] {
         crate::depth::write_depth_tiff(&file(DEPTH_MAP_FILE), depth)?;
     }

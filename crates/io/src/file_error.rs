@@ -1,4 +1,7 @@
-//! The error of the garment, prediction and scene-level files.
+//! The error of the garment, prediction and scene-level files, and the
+//! reading and writing of JSON every format shares.
+
+use std::path::Path;
 
 /// Why a file could not be read or written. Every message names the file
 /// and, where one is at fault, the field.
@@ -229,7 +232,7 @@ impl<'de> serde::de::Visitor<'de> for UniqueKeys {
 
 /// Creates the folder `dir` and its parents; a file in their place is
 /// named, with what to do, instead of the system's "File exists".
-pub fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
+pub fn create_folder(dir: &Path) -> std::io::Result<()> {
     if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
         return Err(std::io::Error::other(format!(
             "{} is a file, not a folder: give a path in a folder",
@@ -239,23 +242,53 @@ pub fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)
 }
 
-/// Writes a JSON value, pretty-printed with a final newline, creating the
-/// parent folder: every `drape.*` JSON file is written through it.
-pub fn write_json(
-    path: impl AsRef<std::path::Path>,
+/// How a JSON file lays its value out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JsonLayout {
+    /// Indented, a key or an item to a line: the files people read.
+    Pretty,
+    /// No whitespace: the twin shapes' cache, thousands of points no one
+    /// reads by eye.
+    OneLine,
+}
+
+/// Writes `text` to `path`, creating the parent folder: what every JSON and
+/// YAML writer of `io` ends in. The error is the system's; the caller names
+/// the file in its own.
+pub(crate) fn write_text(path: &Path, text: &str) -> std::io::Result<()> {
+    if let Some(parent) = path.parent() {
+        create_folder(parent)?;
+    }
+    std::fs::write(path, text)
+}
+
+/// Writes a JSON value in `layout` with a final newline, creating the
+/// parent folder: every JSON file drape writes goes through here, so they
+/// all end alike. The error is the system's, for a writer whose error type
+/// is its own to name the file in ([`write_json`]'s [`FileError`], a rig's
+/// or a pose's `RigFileError`, a benchmark's).
+pub fn write_json_file(
+    path: impl AsRef<Path>,
     value: &serde_json::Value,
-) -> Result<(), FileError> {
+    layout: JsonLayout,
+) -> std::io::Result<()> {
+    let mut text = match layout {
+        JsonLayout::Pretty => serde_json::to_string_pretty(value),
+        JsonLayout::OneLine => serde_json::to_string(value),
+    }
+    .expect("a JSON value serialises");
+    text.push('\n');
+    write_text(path.as_ref(), &text)
+}
+
+/// Writes a JSON value, pretty-printed with a final newline, creating the
+/// parent folder ([`write_json_file`]), naming the file in the error.
+pub fn write_json(path: impl AsRef<Path>, value: &serde_json::Value) -> Result<(), FileError> {
     let path = path.as_ref();
-    let io = |source| FileError::Io {
+    write_json_file(path, value, JsonLayout::Pretty).map_err(|source| FileError::Io {
         path: path.display().to_string(),
         source,
-    };
-    if let Some(parent) = path.parent() {
-        create_folder(parent).map_err(io)?;
-    }
-    let mut text = serde_json::to_string_pretty(value).expect("a JSON value serialises");
-    text.push('\n');
-    std::fs::write(path, text).map_err(io)
+    })
 }
 
 /// Checks `"format"` is `expected`.

@@ -38,7 +38,7 @@ use drape_geom::{Matrix3, Pose, Real, Rotation, Vector3};
 use nalgebra::Translation3;
 use serde_json::Value;
 
-use crate::rig::{LoadedRig, RigFileError, RigFormat, RigReadOptions, build_rig, write_text};
+use crate::rig::{LoadedRig, RigFileError, RigFormat, RigReadOptions, build_rig, write_yaml};
 use crate::rig_value::{Doc, alternatives};
 
 const K1: &[&str] = &[
@@ -301,5 +301,5 @@ pub fn write_opencv_yaml(
                 .into(),
         });
     }
-    write_text(path, &opencv_yaml(rig, translation_unit_m))
+    write_yaml(path, &opencv_yaml(rig, translation_unit_m))
 }

@@ -47,10 +47,7 @@ pub fn parse_pose(path: &str, text: &str) -> Result<Pose, RigFileError> {
 pub fn write_pose(path: &str, pose: &Pose) -> Result<(), RigFileError> {
     let mut value = pose_to_value(pose);
     value["format"] = json!(POSE_FORMAT);
-    crate::rig::write_text(
-        path,
-        &serde_json::to_string_pretty(&value).unwrap_or_default(),
-    )
+    crate::rig::write_rig_json(path, &value)
 }
 
 /// `{"position": [..], "orientation_xyzw": [..]}`.

@@ -388,19 +388,26 @@ pub fn rig_to_value(rig: &StereoRig, with_world_pose: bool) -> Value {
 
 /// Writes a rig as `drape.rig/1`.
 pub fn write_rig(path: &str, rig: &StereoRig, with_world_pose: bool) -> Result<(), RigFileError> {
-    write_text(
-        path,
-        &serde_json::to_string_pretty(&rig_to_value(rig, with_world_pose)).unwrap_or_default(),
+    write_rig_json(path, &rig_to_value(rig, with_world_pose))
+}
+
+/// Writes a calibration file's JSON (a rig's, a pose's) as every JSON file
+/// ([`crate::file_error::write_json_file`]), naming the file in the error.
+pub(crate) fn write_rig_json(path: &str, value: &Value) -> Result<(), RigFileError> {
+    crate::file_error::write_json_file(path, value, crate::file_error::JsonLayout::Pretty).map_err(
+        |source| RigFileError::Write {
+            path: path.to_string(),
+            source,
+        },
     )
 }
 
-pub(crate) fn write_text(path: &str, text: &str) -> Result<(), RigFileError> {
-    let error = |source| RigFileError::Write {
-        path: path.to_string(),
-        source,
-    };
-    if let Some(parent) = std::path::Path::new(path).parent() {
-        crate::file_error::create_folder(parent).map_err(error)?;
-    }
-    std::fs::write(path, text).map_err(error)
+/// Writes a calibration file's YAML text, naming the file in the error.
+pub(crate) fn write_yaml(path: &str, text: &str) -> Result<(), RigFileError> {
+    crate::file_error::write_text(std::path::Path::new(path), text).map_err(|source| {
+        RigFileError::Write {
+            path: path.to_string(),
+            source,
+        }
+    })
 }

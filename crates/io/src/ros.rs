@@ -24,7 +24,7 @@ use drape_camera::{Distortion, Intrinsics, StereoRig, rotation_from_matrix};
 use drape_geom::{Matrix3, Pose, Vector3};
 use nalgebra::{Matrix3x4, Translation3};
 
-use crate::rig::{LoadedRig, RigFileError, RigFormat, RigReadOptions, build_rig, write_text};
+use crate::rig::{LoadedRig, RigFileError, RigFormat, RigReadOptions, build_rig, write_yaml};
 use crate::rig_value::{Doc, parse, read_text};
 
 /// One camera's `camera_info`.
@@ -250,6 +250,6 @@ pub fn write_camera_infos(
     rig: &StereoRig,
 ) -> Result<(), RigFileError> {
     let [l, r] = camera_info_yaml(rig)?;
-    write_text(left_path, &l)?;
-    write_text(right_path, &r)
+    write_yaml(left_path, &l)?;
+    write_yaml(right_path, &r)
 }

@@ -10,7 +10,7 @@
 //!  "triangles": [[a, b, c], ...]}
 //! ```
 //!
-//! One line of compact JSON. Points are in each hold's grip frame, metres:
+//! One line of compact JSON, and its line end. Points are in each hold's grip frame, metres:
 //! `nodes` the coarse nodes (node k at index k − 1), `vertices` the dense
 //! mesh's, whose `triangles` (0-based vertex indices) are the same at every
 //! hold. `sizes` are the twin's. The format is checked before the keys, so
@@ -23,7 +23,9 @@ use drape_garment::HoldSpec;
 use drape_geom::Point3;
 use serde_json::{Value, json};
 
-use crate::file_error::{FileError, check_format, known_keys, read_json};
+use crate::file_error::{
+    FileError, JsonLayout, check_format, known_keys, read_json, write_json_file,
+};
 use crate::prediction::points_of;
 
 /// The format tag.
@@ -86,16 +88,14 @@ pub fn twins_to_value(twins: &TwinShapes) -> Value {
     })
 }
 
-/// Writes a twin file (compact JSON, no line end), creating its folder.
+/// Writes a twin file (one line of JSON), creating its folder.
 pub fn write_twins(path: &str, twins: &TwinShapes) -> Result<(), FileError> {
-    let io = |source| FileError::Io {
-        path: path.into(),
-        source,
-    };
-    if let Some(parent) = std::path::Path::new(path).parent() {
-        crate::file_error::create_folder(parent).map_err(io)?;
-    }
-    std::fs::write(path, twins_to_value(twins).to_string()).map_err(io)
+    write_json_file(path, &twins_to_value(twins), JsonLayout::OneLine).map_err(|source| {
+        FileError::Io {
+            path: path.into(),
+            source,
+        }
+    })
 }
 
 /// Whether `error` (of [`read_twins`]) is that of a file of another version
@@ -237,7 +237,8 @@ mod tests {
         let path = temp_file(&dir, "back.json");
         write_twins(&path, &twins()).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(!text.contains('\n') && !text.contains(' '), "{text}");
+        let line = text.strip_suffix('\n').expect("the line ends");
+        assert!(!line.contains('\n') && !line.contains(' '), "{text}");
         assert!(text.starts_with(r#"{"format":"drape.twins/2","holds":{"mid:1-2":"#));
         let read = read_twins(&path).unwrap();
         assert_eq!(read.sizes, twins().sizes);

@@ -394,6 +394,38 @@ fn pose_file_round_trip() {
     assert!((back.to_homogeneous() - pose.to_homogeneous()).amax() < 1e-12);
 }
 
+#[test]
+fn rig_pose_and_competition_files_end_as_every_json_file() {
+    // Pretty JSON and one final newline, as `file_error::write_json` writes.
+    let tmp = temp_dir("rig-line-end");
+    let dir = tmp.path();
+    let rig = StereoRig::looking_at(
+        &drape_camera::StereoRigSpec::default(),
+        &[0.3, -1.2, 1.1].into(),
+        &[0.0, 0.0, 0.9].into(),
+        &Vector3::z(),
+    )
+    .unwrap();
+    let rig_file = dir.join("rig.json").display().to_string();
+    write_rig(&rig_file, &rig, true).unwrap();
+    let pose_file = dir.join("grip.json").display().to_string();
+    pose::write_pose(&pose_file, rig.world_from_left()).unwrap();
+    let competition = dir.join("competition");
+    cloth_competition::write_rig_dir(&competition.display().to_string(), &rig).unwrap();
+    let competition_files = [
+        cloth_competition::INTRINSICS_FILE,
+        cloth_competition::CAMERA_POSE_FILE,
+        cloth_competition::RIGHT_IN_LEFT_FILE,
+    ]
+    .map(|name| competition.join(name).display().to_string());
+    for file in [rig_file, pose_file].iter().chain(&competition_files) {
+        let text = std::fs::read_to_string(file).unwrap();
+        let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let expected = serde_json::to_string_pretty(&value).unwrap() + "\n";
+        assert_eq!(text, expected, "{file}");
+    }
+}
+
 // ---------------------------------------------------------------- bad files
 
 /// A valid drape.rig/1 document to break.
