@@ -319,14 +319,14 @@ impl Garment {
     /// Reads a garment file.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Garment> {
-        let spec = drape_io::garment::read_garment(&path.display().to_string())
+        let spec = drape_io::garment::read_garment(&path)
             .map_err(|e| drape_err("garment", e))?;
         Ok(Garment { spec })
     }
 
     /// Writes the garment file.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        drape_io::garment::write_garment(&path.display().to_string(), &self.spec)
+        drape_io::garment::write_garment(&path, &self.spec)
             .map_err(|e| drape_err("garment", e))
     }
 
@@ -434,16 +434,15 @@ impl Prediction {
     /// Reads a prediction file (`drape.prediction/1`).
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Prediction> {
-        let name = path.display().to_string();
         let set = py
-            .detach(|| drape_io::prediction::read_prediction(&name))
+            .detach(|| drape_io::prediction::read_prediction(&path))
             .map_err(|e| drape_err("prediction", e))?;
-        Prediction::new(set, format!("file {name}"))
+        Prediction::new(set, format!("file {}", path.display()))
     }
 
     /// Writes the prediction file.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        drape_io::prediction::write_prediction(&path.display().to_string(), &self.set)
+        drape_io::prediction::write_prediction(&path, &self.set)
             .map_err(|e| drape_err("prediction", e))
     }
 
@@ -634,13 +633,13 @@ impl Rig {
 
     /// Writes the rig as `drape.rig/1` (with its world pose).
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        drape_io::rig::write_rig(&path.display().to_string(), &self.rig, true)
+        drape_io::rig::write_rig(&path, &self.rig, true)
             .map_err(|e| drape_err("rig", e))
     }
 
     /// Writes the cloth competition's three calibration files into `dir`.
     fn save_competition(&self, dir: PathBuf) -> PyResult<()> {
-        drape_io::cloth_competition::write_rig_dir(&dir.display().to_string(), &self.rig)
+        drape_io::cloth_competition::write_rig_dir(&dir, &self.rig)
             .map_err(|e| drape_err("rig", e))
     }
 
@@ -804,7 +803,7 @@ fn read_scene(path: PathBuf) -> PyResult<Look> {
     let size = look.images[0].dimensions();
     for (k, side) in ["left", "right"].iter().enumerate() {
         if let Some(file) = drape_io::look::depth_file(&path, side) {
-            let depth = drape_io::depth::read_depth(&file.display().to_string(), size)
+            let depth = drape_io::depth::read_depth(&file, size)
                 .map_err(|e| drape_err("scene", e))?;
             look.depth[k] = Some(depth);
         }
@@ -815,7 +814,7 @@ fn read_scene(path: PathBuf) -> PyResult<Look> {
 /// Reads an image file (PNG or JPEG) as H×W×3 uint8 RGB.
 #[pyfunction]
 fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray3<u8>>> {
-    let image = drape_io::image::read_rgb_image(&path.display().to_string())
+    let image = drape_io::image::read_rgb_image(&path)
         .map_err(|e| drape_err("image", e))?;
     image_array(py, &image)
 }
@@ -824,7 +823,7 @@ fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArra
 #[pyfunction]
 fn read_pose<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pose =
-        drape_io::pose::read_pose(&path.display().to_string()).map_err(|e| drape_err("pose", e))?;
+        drape_io::pose::read_pose(&path).map_err(|e| drape_err("pose", e))?;
     Ok(pose_array(py, &pose))
 }
 
@@ -1077,7 +1076,7 @@ impl Plan {
     /// Writes the competition's `grasp_pose.json`.
     fn write_competition(&self, path: PathBuf) -> PyResult<()> {
         drape_io::grasp::write_competition_grasp(
-            &path.display().to_string(),
+            &path,
             &self.plan.world_from_grasp,
         )
         .map_err(|e| drape_err("grasp", e))
@@ -1319,20 +1318,20 @@ fn competition(
     if let Some(out) = out {
         let write = || -> Result<(), Box<dyn std::error::Error>> {
             drape_io::file_error::create_folder(&out)?;
-            let path = |f: &str| out.join(f).display().to_string();
+            let path = |f: &str| out.join(f);
             let mut inputs = estimate.inputs.clone();
             inputs["observation"] = serde_json::json!(dir.display().to_string());
             inputs["holding"] = serde_json::json!(holding_arm.name());
             drape_io::estimate::write_estimate(
-                &path("estimate.json"),
+                path("estimate.json"),
                 &estimate.result,
                 &estimate.timings,
                 &estimate.warnings,
                 inputs.clone(),
             )?;
-            drape_io::grasp::write_grasp(&path("grasp.json"), &plan.plan, plan.seconds, inputs)?;
+            drape_io::grasp::write_grasp(path("grasp.json"), &plan.plan, plan.seconds, inputs)?;
             drape_io::grasp::write_competition_grasp(
-                &path("grasp_pose.json"),
+                path("grasp_pose.json"),
                 &plan.plan.world_from_grasp,
             )?;
             Ok(())

@@ -113,9 +113,7 @@ fn evaluate(scenes: &str, material: &str, fitted: &HangParams) {
             };
             let (hold, nodes) = (truth.held, truth.nodes);
             let look = drape_io::look::read_look(scene).unwrap();
-            let known =
-                drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())
-                    .unwrap();
+            let known = drape_io::garment::read_garment(scene.join("garment.json")).unwrap();
             let set =
                 predict_shapes(&known, Holds::NodesAndMidpoints, &params, lifts, true).unwrap();
             let error = set

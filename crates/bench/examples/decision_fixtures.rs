@@ -77,12 +77,12 @@ fn main() {
 /// The look in `from` cropped to its garment's window, into `to`.
 fn crop_look(from: &Path, to: &Path) {
     let read = |side: &str| {
-        let path = from.join(format!("{side}.png")).display().to_string();
-        drape_io::image::read_rgb_image(&path).unwrap_or_else(|e| panic!("{e}"))
+        drape_io::image::read_rgb_image(from.join(format!("{side}.png")))
+            .unwrap_or_else(|e| panic!("{e}"))
     };
     let mask = |side: &str| {
-        let path = from.join(format!("mask_{side}.png")).display().to_string();
-        drape_io::image::read_mask(&path).unwrap_or_else(|e| panic!("{e}"))
+        drape_io::image::read_mask(from.join(format!("mask_{side}.png")))
+            .unwrap_or_else(|e| panic!("{e}"))
     };
     let (images, masks) = ([read("left"), read("right")], [mask("left"), mask("right")]);
     let (width, height) = (images[0].width(), images[0].height());
@@ -135,10 +135,8 @@ fn crop_look(from: &Path, to: &Path) {
 /// The twin's coarse nodes at every hold (`twins`, a `drape.twins/2` file),
 /// as the ceiling's prediction set of the measured `garment`.
 fn write_twin_nodes(twins: &Path, garment: &Path, out: &Path) {
-    let twins =
-        drape_io::twins::read_twins(&twins.display().to_string()).unwrap_or_else(|e| panic!("{e}"));
-    let garment = drape_io::garment::read_garment(&garment.display().to_string())
-        .unwrap_or_else(|e| panic!("{e}"));
+    let twins = drape_io::twins::read_twins(twins).unwrap_or_else(|e| panic!("{e}"));
+    let garment = drape_io::garment::read_garment(garment).unwrap_or_else(|e| panic!("{e}"));
     // In the benchmark's hold order, as the ceiling's set has them.
     let (_, holds) =
         drape_bench::pullover_holds(garment.material).unwrap_or_else(|e| panic!("{e}"));
@@ -149,6 +147,5 @@ fn write_twin_nodes(twins: &Path, garment: &Path, out: &Path) {
         (*held, shape.nodes.clone(), None)
     });
     let set = drape_bench::ceiling_set(&garment, shapes);
-    drape_io::prediction::write_prediction(&out.display().to_string(), &set)
-        .unwrap_or_else(|e| panic!("{e}"));
+    drape_io::prediction::write_prediction(out, &set).unwrap_or_else(|e| panic!("{e}"));
 }

@@ -153,10 +153,8 @@ fn main() {
             let (set, garment) = match &shared {
                 Some(set) => (set.clone(), measured.clone()),
                 None => {
-                    let known = drape_io::garment::read_garment(
-                        &scene.join("garment.json").display().to_string(),
-                    )
-                    .unwrap();
+                    let known =
+                        drape_io::garment::read_garment(scene.join("garment.json")).unwrap();
                     (
                         predict(&known, Holds::NodesAndMidpoints, true).unwrap(),
                         known,

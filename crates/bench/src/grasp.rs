@@ -305,12 +305,11 @@ fn write_failure(
     look: &drape_robot::Observation,
     plan: &GraspPlan,
 ) -> Result<(), String> {
-    let path = |f: &str| dir.join(f).display().to_string();
-    drape_io::grasp::write_grasp(&path("grasp.json"), plan, 0.0, json!({}))
+    drape_io::grasp::write_grasp(dir.join("grasp.json"), plan, 0.0, json!({}))
         .map_err(|e| e.to_string())?;
     let [left, right] = drape_grasp::overlay::grasp_figures(look, plan);
     for (file, image) in [("grasp_left.png", &left), ("grasp_right.png", &right)] {
-        drape_io::image::write_png(&path(file), image).map_err(|e| e.to_string())?;
+        drape_io::image::write_png(dir.join(file), image).map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -234,8 +234,7 @@ fn copy_scene(from: &Path, to: &Path, with_looks: bool) -> std::io::Result<()> {
 /// whose grip is the first look's turned by [`LOOK_TURN_DEG`] about the
 /// vertical through the held point.
 fn look_is_current(dir: &Path) -> bool {
-    let grip =
-        |d: &Path| drape_io::pose::read_pose(&d.join("grip.json").display().to_string()).ok();
+    let grip = |d: &Path| drape_io::pose::read_pose(d.join("grip.json")).ok();
     let (Some(first), Some(turned)) = (grip(dir), grip(&drape_io::look::look_dir(dir, 2))) else {
         return false;
     };
@@ -410,11 +409,10 @@ fn cloth_model_set(
     cache: Option<&Path>,
 ) -> Result<PredictionSet, String> {
     if let Some(path) = cache.filter(|p| p.exists()) {
-        let path = path.display().to_string();
         // The garment's, and with a share per state (an older file's
         // states count 1 each).
         let shares = |set: &PredictionSet| set.states.iter().map(|s| s.share).sum::<f64>();
-        if let Ok(set) = drape_io::prediction::read_prediction(&path)
+        if let Ok(set) = drape_io::prediction::read_prediction(path)
             && set.garment == *garment
             && (shares(&set) - holds as f64).abs() < 1e-6
         {
@@ -428,8 +426,7 @@ fn cloth_model_set(
     if let Some(path) = cache {
         std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        drape_io::prediction::write_prediction(&path.display().to_string(), &set)
-            .map_err(|e| e.to_string())?;
+        drape_io::prediction::write_prediction(path, &set).map_err(|e| e.to_string())?;
     }
     Ok(set)
 }
@@ -454,12 +451,11 @@ fn twin_shapes(
     size_error: f64,
     cache: Option<&Path>,
 ) -> Result<Vec<(Vec<Point3>, Surface)>, String> {
-    let name = cache.map(|path| path.display().to_string());
     let twin = twin_of(spec, size_error)?;
     let sizes: BTreeMap<String, f64> = (twin.sizes.iter())
         .map(|(k, v)| (k.to_string(), v))
         .collect();
-    let cached = match name.as_deref().map(twins::read_twins) {
+    let cached = match cache.map(twins::read_twins) {
         Some(Err(e)) if !twins::is_other_version(&e) => return Err(e.to_string()),
         Some(read) => read.ok(),
         None => None,
@@ -484,8 +480,8 @@ fn twin_shapes(
                     })
                     .collect(),
             };
-            if let Some(name) = &name {
-                twins::write_twins(name, &twins).map_err(|e| e.to_string())?;
+            if let Some(path) = cache {
+                twins::write_twins(path, &twins).map_err(|e| e.to_string())?;
             }
             twins
         }
@@ -494,10 +490,8 @@ fn twin_shapes(
         .iter()
         .map(|held| {
             let shape = twins.at(held).ok_or_else(|| {
-                format!(
-                    "{}: no shape held at {held}",
-                    name.as_deref().unwrap_or("twins")
-                )
+                let file = cache.map_or("twins".into(), |path| path.display().to_string());
+                format!("{file}: no shape held at {held}")
             })?;
             Ok((
                 shape.nodes.clone(),
@@ -695,9 +689,8 @@ fn run_material(
                     (None, None) => {}
                 }
                 let estimate_dir = dir.join("estimate");
-                let json_path = estimate_dir.join("estimate.json").display().to_string();
                 drape_io::estimate::write_estimate(
-                    &json_path,
+                    estimate_dir.join("estimate.json"),
                     &result,
                     estimator.timings(),
                     estimator.warnings(),
@@ -705,8 +698,8 @@ fn run_material(
                 )
                 .map_err(|e| failed(e.to_string()))?;
                 for (file, image) in figures(&looks, &estimator, &result, 6) {
-                    let path = estimate_dir.join(file).display().to_string();
-                    drape_io::image::write_png(&path, &image).map_err(|e| failed(e.to_string()))?;
+                    drape_io::image::write_png(estimate_dir.join(file), &image)
+                        .map_err(|e| failed(e.to_string()))?;
                 }
             }
             results[p].push(scored);

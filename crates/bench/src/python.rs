@@ -56,16 +56,15 @@ pub fn stage(out: &Path, runs: usize) -> Result<PythonStage, BenchError> {
     let (look, set) = crate::estimate::pair_640x480()?;
     let dir = out.join("python_estimate_640x480");
     std::fs::create_dir_all(&dir).map_err(|e| failed(format!("{}: {e}", dir.display())))?;
-    let file = |name: &str| dir.join(name).display().to_string();
+    let file = |name: &str| dir.join(name);
     let written = (|| -> Result<(), String> {
-        drape_io::image::write_png(&file("left.png"), &look.images[0])
+        drape_io::image::write_png(file("left.png"), &look.images[0]).map_err(|e| e.to_string())?;
+        drape_io::image::write_png(file("right.png"), &look.images[1])
             .map_err(|e| e.to_string())?;
-        drape_io::image::write_png(&file("right.png"), &look.images[1])
+        drape_io::rig::write_rig(file("rig.json"), &look.rig, true).map_err(|e| e.to_string())?;
+        drape_io::pose::write_pose(file("grip.json"), &look.world_from_grip)
             .map_err(|e| e.to_string())?;
-        drape_io::rig::write_rig(&file("rig.json"), &look.rig, true).map_err(|e| e.to_string())?;
-        drape_io::pose::write_pose(&file("grip.json"), &look.world_from_grip)
-            .map_err(|e| e.to_string())?;
-        drape_io::prediction::write_prediction(&file("prediction.json"), &set)
+        drape_io::prediction::write_prediction(file("prediction.json"), &set)
             .map_err(|e| e.to_string())
     })();
     let result = written.map_err(failed).map(|()| {

@@ -75,10 +75,9 @@ pub fn run(args: Args) -> Result<String> {
         HoldingArg::Right => Arm::Right,
     };
     let observation = read_observation_dir(dir, holding)?;
-    let garment = args.garment.display().to_string();
-    let spec = drape_io::garment::read_garment(&garment)?;
+    let spec = drape_io::garment::read_garment(&args.garment)?;
     let model = GarmentModel::build(&spec)
-        .with_context(|| format!("{garment}: cannot build the garment"))?;
+        .with_context(|| format!("{}: cannot build the garment", args.garment.display()))?;
     let predictor = args.predictor.predictor()?;
     let (set, source) = estimate::load_set(args.prediction.as_deref(), predictor, &spec)?;
     let set_states = set.states.len();
@@ -100,7 +99,7 @@ pub fn run(args: Args) -> Result<String> {
         "rig": dir.display().to_string(),
         "holding": holding.name(),
         "grip": file(holding.tcp_file()),
-        "garment": garment,
+        "garment": args.garment.display().to_string(),
         "depth": {"left": looks[0].depth[0].is_some(), "right": false},
         "depth_left": looks[0].depth[0].as_ref().map(|_| file(drape_io::cloth_competition::DEPTH_MAP_FILE)),
         "prediction": source,

@@ -74,7 +74,7 @@ pub fn run(args: Args) -> Result<String> {
     let out = &args.out;
     crate::create_output_folder("--out", out)?;
     let garment_file = out.join("garment.json");
-    drape_io::garment::write_garment(&garment_file.display().to_string(), &garment)?;
+    drape_io::garment::write_garment(&garment_file, &garment)?;
     let scene_dir = out.join("scene");
     let (cell, truth) = cell_step(&args, &garment, &scene_dir)?;
     let mut steps = vec![cell];
@@ -143,8 +143,7 @@ struct Vision {
 /// `scene/estimate`) and the grasp (in `scene/grasp`).
 fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vision> {
     let look = drape_io::look::read_look(scene_dir)?;
-    let measured =
-        drape_io::garment::read_garment(&scene_dir.join("garment.json").display().to_string())?;
+    let measured = drape_io::garment::read_garment(scene_dir.join("garment.json"))?;
     let model = GarmentModel::build(&measured)?;
     eprintln!("demo: the prediction set of the measured pullover ...");
     let cache = cache_dir_from_env(|k| std::env::var(k).ok());
@@ -157,8 +156,7 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vision> {
     )?;
     let prediction_dir = out.join("prediction");
     crate::create_output_folder("--out", &prediction_dir)?;
-    let prediction_file = prediction_dir.join("prediction.json").display().to_string();
-    drape_io::prediction::write_prediction(&prediction_file, &set)?;
+    drape_io::prediction::write_prediction(prediction_dir.join("prediction.json"), &set)?;
     let svg = prediction_dir.join("prediction.svg");
     std::fs::write(&svg, drape_predict::prediction_svg(&model, &set))
         .with_context(|| format!("cannot write {}", svg.display()))?;
@@ -175,9 +173,8 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vision> {
     let estimate_dir = scene_dir.join("estimate");
     crate::create_output_folder("--out", &estimate_dir)?;
     let inputs = serde_json::json!({"scene": scene_dir.display().to_string()});
-    let json = estimate_dir.join("estimate.json").display().to_string();
     drape_io::estimate::write_estimate(
-        &json,
+        estimate_dir.join("estimate.json"),
         &result,
         estimator.timings(),
         estimator.warnings(),
@@ -190,7 +187,7 @@ fn vision_steps(out: &Path, scene_dir: &Path) -> Result<Vision> {
         crate::estimate::CONTACT_SHEET_CANDIDATES,
     );
     for (file, image) in figures {
-        drape_io::image::write_png(&estimate_dir.join(file).display().to_string(), &image)?;
+        drape_io::image::write_png(estimate_dir.join(file), &image)?;
     }
     let summary = format!(
         "estimate: {}; {:.1} ms",
@@ -246,7 +243,7 @@ fn grasp_step(
     eprintln!("demo: planning the grasp ...");
     let grasp_dir = scene_dir.join("grasp");
     crate::create_output_folder("--out", &grasp_dir)?;
-    let path = |file: &str| grasp_dir.join(file).display().to_string();
+    let path = |file: &str| grasp_dir.join(file);
     let start = std::time::Instant::now();
     let (summary, plan) = match drape_grasp::plan_grasp(
         look,
@@ -258,14 +255,14 @@ fn grasp_step(
         Ok(plan) => {
             let seconds = start.elapsed().as_secs_f64();
             let inputs = serde_json::json!({"scene": scene_dir.display().to_string()});
-            drape_io::grasp::write_grasp(&path("grasp.json"), &plan, seconds, inputs)?;
+            drape_io::grasp::write_grasp(path("grasp.json"), &plan, seconds, inputs)?;
             drape_io::grasp::write_competition_grasp(
-                &path("grasp_pose.json"),
+                path("grasp_pose.json"),
                 &plan.world_from_grasp,
             )?;
             let [left, right] = drape_grasp::overlay::grasp_figures(look, &plan);
-            drape_io::image::write_png(&path("grasp_left.png"), &left)?;
-            drape_io::image::write_png(&path("grasp_right.png"), &right)?;
+            drape_io::image::write_png(path("grasp_left.png"), &left)?;
+            drape_io::image::write_png(path("grasp_right.png"), &right)?;
             let summary = format!("{}; {:.2} ms", crate::grasp::summary(&plan), seconds * 1e3);
             (summary, Some(plan))
         }

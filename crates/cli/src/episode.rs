@@ -281,7 +281,7 @@ pub fn check_budget(max_grasps: usize, max_robot_s: f64) -> Result<()> {
 
 fn garment_of(args: &Args) -> Result<GarmentSpec> {
     let mut spec = match &args.garment {
-        Some(path) => drape_io::garment::read_garment(&path.display().to_string())?,
+        Some(path) => drape_io::garment::read_garment(path)?,
         None => GarmentSpec::with_defaults(Style::Pullover),
     };
     if let Some(name) = &args.material {
@@ -304,9 +304,7 @@ const CROP_MARGIN: f64 = 0.1;
 fn write_step(out: &Path, step: &Step, data: &StepData) -> Result<()> {
     let dir = step_dir(out, step.number);
     crate::create_output_folder("--out", &dir)?;
-    let write = |file: &str, image: &RgbImage| {
-        drape_io::image::write_png(&dir.join(file).display().to_string(), image)
-    };
+    let write = |file: &str, image: &RgbImage| drape_io::image::write_png(dir.join(file), image);
     if let Some(look) = data.looks.first() {
         // The region the estimate itself saw in this look, when it ran.
         let region =

@@ -179,6 +179,7 @@ impl Inputs {
     }
 }
 
+/// A path as `estimate.json` records it among its inputs.
 fn name(path: &Path) -> String {
     path.display().to_string()
 }
@@ -209,11 +210,10 @@ pub struct Estimated {
 /// looks of `args`, and the further looks' folders.
 fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<PathBuf>)> {
     let images = [
-        read_rgb_image(&name(&inputs.left))?,
-        read_rgb_image(&name(&inputs.right))?,
+        read_rgb_image(&inputs.left)?,
+        read_rgb_image(&inputs.right)?,
     ];
-    let masks =
-        [&args.mask_left, &args.mask_right].map(|m| m.as_deref().map(|p| read_mask(&name(p))));
+    let masks = [&args.mask_left, &args.mask_right].map(|m| m.as_deref().map(read_mask));
     let [mask_left, mask_right] = masks;
     let masks = [mask_left.transpose()?, mask_right.transpose()?];
     let options = RigReadOptions {
@@ -237,12 +237,12 @@ fn read_looks(args: &Args, inputs: &Inputs) -> Result<(Vec<Observation>, Vec<Pat
                 .with_context(|| format!("look {} ({})", k + 2, dir.display()))
         })
         .collect::<Result<Vec<_>>>()?;
-    let world_from_grip = drape_io::pose::read_pose(&name(&inputs.grip))?;
+    let world_from_grip = drape_io::pose::read_pose(&inputs.grip)?;
     let depth = [0, 1].map(|k| {
         let size = images[k].dimensions();
         inputs.depth[k]
             .as_deref()
-            .map(|p| drape_io::depth::read_depth(&name(p), size))
+            .map(|p| drape_io::depth::read_depth(p, size))
             .transpose()
     });
     let [depth_left, depth_right] = depth;
@@ -287,7 +287,7 @@ pub fn estimate(args: &Args, stage: &str) -> Result<Estimated> {
     let inputs = Inputs::resolve(args, stage)?;
     crate::output::check_output_folder("--out", &inputs.out)?;
     let (looks, look_dirs) = read_looks(args, &inputs)?;
-    let spec = drape_io::garment::read_garment(&name(&inputs.garment))?;
+    let spec = drape_io::garment::read_garment(&inputs.garment)?;
     let model = GarmentModel::build(&spec)
         .with_context(|| format!("{}: cannot build the garment", inputs.garment.display()))?;
     let predictor = args.predictor.predictor()?;
@@ -375,9 +375,8 @@ pub fn warnings(estimator: &Estimator, looks: &[Observation]) -> Vec<String> {
 /// Writes `estimate.json` and the estimate's figures into `dir` (a staging
 /// folder, moved to the output folder once everything is written).
 pub fn write_outputs(estimated: &Estimated, dir: &Path) -> Result<()> {
-    let json_path = name(&dir.join("estimate.json"));
     drape_io::estimate::write_estimate(
-        &json_path,
+        dir.join("estimate.json"),
         &estimated.result,
         estimated.estimator.timings(),
         &estimated.warnings,
@@ -390,7 +389,7 @@ pub fn write_outputs(estimated: &Estimated, dir: &Path) -> Result<()> {
         CONTACT_SHEET_CANDIDATES,
     );
     for (file, image) in figures {
-        write_png(&name(&dir.join(file)), &image)?;
+        write_png(dir.join(file), &image)?;
     }
     Ok(())
 }
@@ -402,7 +401,7 @@ pub fn run(args: Args) -> Result<String> {
     let stage = crate::output::Staged::begin("--out", &estimated.out)?;
     write_outputs(&estimated, stage.path())?;
     stage.commit(crate::output::estimate_file)?;
-    let json_path = name(&estimated.out.join("estimate.json"));
+    let json_path = estimated.out.join("estimate.json");
     let result = &estimated.result;
     let verdict = verdict(result);
     let look_count = match result.further_looks.len() {
@@ -410,9 +409,10 @@ pub fn run(args: Args) -> Result<String> {
         n => format!(", {} looks", n + 1),
     };
     Ok(format!(
-        "estimate: {verdict}; {:.1} ms{look_count}, {} (wrote {json_path})",
+        "estimate: {verdict}; {:.1} ms{look_count}, {} (wrote {})",
         estimated.seconds * 1e3,
-        estimated.source
+        estimated.source,
+        json_path.display()
     ))
 }
 

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> Result<String> {
     let (measured, from) = match &args.pattern {
         None => (Vec::new(), String::new()),
         Some(path) => {
-            let pattern = drape_io::pattern::read_pattern(&path.display().to_string())?;
+            let pattern = drape_io::pattern::read_pattern(path)?;
             let measured = pattern
                 .measurements(style)
                 .with_context(|| format!("{}", path.display()))?;
@@ -93,12 +93,12 @@ pub fn run(args: Args) -> Result<String> {
         material: Material::preset(&args.material)?,
     };
     let model = GarmentModel::build(&spec)?;
-    let out = args.out.display().to_string();
-    drape_io::garment::write_garment(&out, &spec)?;
+    drape_io::garment::write_garment(&args.out, &spec)?;
     Ok(format!(
-        "garment: {style}{from}, {} nodes, {} springs, {:.3} kg (wrote {out})",
+        "garment: {style}{from}, {} nodes, {} springs, {:.3} kg (wrote {})",
         model.nodes.len(),
         model.springs.len(),
-        model.mass_kg()
+        model.mass_kg(),
+        args.out.display()
     ))
 }

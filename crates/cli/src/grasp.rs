@@ -63,25 +63,19 @@ pub fn plan_and_write(estimated: &estimate::Estimated, params: &GraspParams) -> 
     // The estimate's files and the plan's are written together, or none.
     let stage = crate::output::Staged::begin("--out", &estimated.out)?;
     estimate::write_outputs(estimated, stage.path())?;
-    let path = |file: &str| stage.path().join(file).display().to_string();
-    drape_io::grasp::write_grasp(
-        &path("grasp.json"),
-        &plan,
-        seconds,
-        estimated.record.clone(),
-    )?;
-    drape_io::grasp::write_competition_grasp(&path("grasp_pose.json"), &plan.world_from_grasp)?;
+    let path = |file: &str| stage.path().join(file);
+    drape_io::grasp::write_grasp(path("grasp.json"), &plan, seconds, estimated.record.clone())?;
+    drape_io::grasp::write_competition_grasp(path("grasp_pose.json"), &plan.world_from_grasp)?;
     let [left, right] = drape_grasp::overlay::grasp_figures(look, &plan);
-    write_png(&path("grasp_left.png"), &left)?;
-    write_png(&path("grasp_right.png"), &right)?;
+    write_png(path("grasp_left.png"), &left)?;
+    write_png(path("grasp_right.png"), &right)?;
     stage.commit(crate::output::estimate_file)?;
-    let path = |file: &str| estimated.out.join(file).display().to_string();
     Ok(format!(
         "grasp: {}; {} ({:.1} ms) (wrote {})",
         estimate::verdict(&estimated.result),
         summary(&plan),
         seconds * 1e3,
-        path("grasp.json")
+        estimated.out.join("grasp.json").display()
     ))
 }
 

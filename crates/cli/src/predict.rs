@@ -57,7 +57,7 @@ impl PredictorArgs {
 /// Computes the prediction set, writes it and its figure.
 pub fn run(args: Args) -> Result<String> {
     let predictor = args.predictor.predictor()?;
-    let spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
+    let spec = drape_io::garment::read_garment(&args.garment)?;
     crate::output::check_output_folder("--out", &args.out)?;
     let start = std::time::Instant::now();
     if predictor.model == PredictionModel::Cloth {
@@ -75,14 +75,13 @@ pub fn run(args: Args) -> Result<String> {
     }
     let seconds = start.elapsed().as_secs_f64();
     let stage = crate::output::Staged::begin("--out", &args.out)?;
-    let staged = stage.path().join("prediction.json").display().to_string();
-    drape_io::prediction::write_prediction(&staged, &set)?;
+    drape_io::prediction::write_prediction(stage.path().join("prediction.json"), &set)?;
     let model = GarmentModel::build(&spec)?;
     let svg = stage.path().join("prediction.svg");
     std::fs::write(&svg, prediction_svg(&model, &set))
         .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
     stage.commit(crate::output::prediction_file)?;
-    let json = args.out.join("prediction.json").display().to_string();
+    let json = args.out.join("prediction.json");
     let worst = set
         .states
         .iter()
@@ -100,10 +99,11 @@ pub fn run(args: Args) -> Result<String> {
         }
     }
     Ok(format!(
-        "predict: {} states ({} holds) of the {} in {:.1} ms, worst residual {worst:.1e} of a node's weight, {unconverged} unconverged (wrote {json})",
+        "predict: {} states ({} holds) of the {} in {:.1} ms, worst residual {worst:.1e} of a node's weight, {unconverged} unconverged (wrote {})",
         set.states.len(),
         holds.len(),
         spec.style,
-        seconds * 1e3
+        seconds * 1e3,
+        json.display()
     ))
 }

@@ -268,11 +268,10 @@ fn convert(spec: &str, source: &SourceArgs, out: &str, to: Target) -> Result<Str
     ))
 }
 
-fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Result<String> {
+fn triangulate(spec: &str, source: &SourceArgs, pairs_file: &Path, out: &Path) -> Result<String> {
     let loaded = source.load(spec)?;
-    let pairs_path = pairs.display().to_string();
-    let pairs = rig_points::read_pairs(&pairs_path)?;
-    rig_points::check_pairs_in_images(&pairs_path, &pairs, &loaded.rig)?;
+    let pairs = rig_points::read_pairs(pairs_file)?;
+    rig_points::check_pairs_in_images(pairs_file, &pairs, &loaded.rig)?;
     let triangulations: Vec<_> = pairs
         .iter()
         .map(|pair| match pair {
@@ -303,8 +302,7 @@ fn triangulate(spec: &str, source: &SourceArgs, pairs: &Path, out: &Path) -> Res
 
 fn project(spec: &str, source: &SourceArgs, points: &Path, out: &Path) -> Result<String> {
     let loaded = source.load(spec)?;
-    let points =
-        rig_points::read_points_for_rig(&points.display().to_string(), loaded.world_pose_given)?;
+    let points = rig_points::read_points_for_rig(points, loaded.world_pose_given)?;
     let pairs: Vec<[Option<Point2>; 2]> = points
         .iter()
         .map(|p| p.map_or([None, None], |p| loaded.rig.project_in_images(&p)))

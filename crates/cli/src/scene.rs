@@ -118,7 +118,7 @@ pub fn run(args: Args) -> Result<String> {
     if let Some(bad) = args.turn.iter().find(|t| !t.is_finite() || t.abs() > 360.0) {
         bail!("--turn {bad}: give a turn in degrees, -360 to 360");
     }
-    let mut spec = drape_io::garment::read_garment(&args.garment.display().to_string())?;
+    let mut spec = drape_io::garment::read_garment(&args.garment)?;
     if let Some(name) = &args.material {
         spec.material = Material::preset(name)?;
     }

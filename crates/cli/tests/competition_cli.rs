@@ -15,7 +15,7 @@ use common::{drape_cached as drape, read_json, scene, temp_dir};
 /// The scene's look as an observation folder, the garment held by `holding`
 /// and the other arm parked aside.
 fn observation_folder(dir: &Path, holding: Arm) {
-    let look = drape_io::look::read_look(&scene()).unwrap();
+    let look = drape_io::look::read_look(scene()).unwrap();
     let parked = Pose::new(Vector3::new(0.8, 0.3, 1.0), Vector3::x() * 2.0);
     write_observation_dir(dir, &look, holding, &parked).unwrap();
 }

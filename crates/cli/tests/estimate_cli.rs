@@ -60,8 +60,7 @@ fn world_from_grip() -> Pose {
 /// garment.json) of state `held` seen by the default cell rig.
 fn write_scene(dir: &Path, held: HoldSpec, width: u32, height: u32) -> usize {
     write_look(dir, held, width, height, world_from_grip());
-    let path = |name: &str| dir.join(name).display().to_string();
-    drape_io::garment::write_garment(&path("garment.json"), &shared().spec).unwrap();
+    drape_io::garment::write_garment(dir.join("garment.json"), &shared().spec).unwrap();
     shared()
         .set
         .states
@@ -86,11 +85,10 @@ fn write_look(dir: &Path, held: HoldSpec, width: u32, height: u32, grip: Pose) {
     )
     .unwrap();
     for (image, name) in observation.images.iter().zip(["left.png", "right.png"]) {
-        drape_io::image::write_png(&dir.join(name).display().to_string(), image).unwrap();
+        drape_io::image::write_png(dir.join(name), image).unwrap();
     }
-    let path = |name: &str| dir.join(name).display().to_string();
-    drape_io::rig::write_rig(&path("rig.json"), &rig, true).unwrap();
-    drape_io::pose::write_pose(&path("grip.json"), &grip).unwrap();
+    drape_io::rig::write_rig(dir.join("rig.json"), &rig, true).unwrap();
+    drape_io::pose::write_pose(dir.join("grip.json"), &grip).unwrap();
 }
 
 fn run(args: &[&str], cache: &Path) -> Output {
@@ -123,9 +121,7 @@ fn finds_the_rendered_state_and_caches_the_prediction_set() {
     assert!(first.status.success(), "{}", stderr(&first));
     assert!(stdout(&first).contains("cached in"), "{}", stdout(&first));
     let out = scene.join("estimate");
-    let estimate =
-        drape_io::estimate::read_estimate(&out.join("estimate.json").display().to_string())
-            .unwrap();
+    let estimate = drape_io::estimate::read_estimate(out.join("estimate.json")).unwrap();
     // Right: within half an edge of the hold painted (a neighbouring
     // midpoint's shapes may outweigh the painted shape's share).
     let decided: HoldSpec = estimate["decision"]["held"]
@@ -179,8 +175,7 @@ fn estimate_in(scene: &Path, extra: &[&str]) -> Output {
     let scene_arg = scene.display().to_string();
     let prediction_dir = temp_dir("estimate-prediction");
     let prediction_file = prediction_dir.path().join("prediction.json");
-    drape_io::prediction::write_prediction(&prediction_file.display().to_string(), &shared().set)
-        .unwrap();
+    drape_io::prediction::write_prediction(&prediction_file, &shared().set).unwrap();
     let prediction = prediction_file.display().to_string();
     let mut args = vec![
         "estimate",
@@ -219,8 +214,7 @@ fn a_scene_folders_further_look_is_read_unless_a_single_look_is_asked() {
     );
     let read = |out: &Output| {
         assert!(out.status.success(), "{}", stderr(out));
-        drape_io::estimate::read_estimate(&dir.join("estimate/estimate.json").display().to_string())
-            .unwrap()
+        drape_io::estimate::read_estimate(dir.join("estimate/estimate.json")).unwrap()
     };
     let out = estimate_in(dir, &[]);
     let both = read(&out);
@@ -285,7 +279,7 @@ fn a_missing_or_corrupt_further_look_is_refused() {
         world_from_grip(),
     );
     drape_io::rig::write_rig(
-        &look.join("rig.json").display().to_string(),
+        look.join("rig.json"),
         &StereoRig::default_cell(640, 480).unwrap(),
         true,
     )
@@ -350,7 +344,7 @@ fn images_of_another_size_than_the_rig_are_refused() {
     let tmp = scene("size");
     let dir = tmp.path();
     let rig = StereoRig::default_cell(1280, 960).unwrap();
-    drape_io::rig::write_rig(&dir.join("rig.json").display().to_string(), &rig, true).unwrap();
+    drape_io::rig::write_rig(dir.join("rig.json"), &rig, true).unwrap();
     assert_refused(
         &estimate_in(dir, &[]),
         "the left image is 640x480 but the rig's left camera is 1280x960",
@@ -359,7 +353,7 @@ fn images_of_another_size_than_the_rig_are_refused() {
     let tmp = scene("mask-size");
     let dir = tmp.path();
     let mask = dir.join("mask.png");
-    drape_io::image::write_png(&mask.display().to_string(), &image::RgbImage::new(32, 24)).unwrap();
+    drape_io::image::write_png(&mask, &image::RgbImage::new(32, 24)).unwrap();
     let out = estimate_in(dir, &["--mask-right", &mask.display().to_string()]);
     assert_refused(&out, "the right mask's size differs from its image");
 }
@@ -372,7 +366,7 @@ fn a_grip_outside_both_images_is_refused() {
         Vector3::new(4.0, 0.0, 1.4).into(),
         world_from_grip().rotation,
     );
-    drape_io::pose::write_pose(&dir.join("grip.json").display().to_string(), &far).unwrap();
+    drape_io::pose::write_pose(dir.join("grip.json"), &far).unwrap();
     assert_refused(&estimate_in(dir, &[]), "outside both images");
 }
 
@@ -381,8 +375,7 @@ fn a_garment_of_another_style_than_the_prediction_file_is_refused() {
     let tmp = scene("style");
     let dir = tmp.path();
     let towel = GarmentSpec::with_defaults(Style::Towel);
-    drape_io::garment::write_garment(&dir.join("garment.json").display().to_string(), &towel)
-        .unwrap();
+    drape_io::garment::write_garment(dir.join("garment.json"), &towel).unwrap();
     assert_refused(
         &estimate_in(dir, &[]),
         "the prediction set is for a pullover, but the garment is a towel",
@@ -413,8 +406,8 @@ fn depth_maps_are_read_from_the_scene_or_the_options_recorded_and_change_nothing
     // A right depth map in the scene folder (a plane at 2 m, in millimetres)
     // and a left one given as a float TIFF.
     let plane = drape_robot::DepthImage::from_pixel(640, 480, image::Luma([2.0]));
-    drape_io::depth::write_depth_png(&out_of("depth_right.png"), &plane).unwrap();
-    drape_io::depth::write_depth_tiff(&out_of("left_depth.tiff"), &plane).unwrap();
+    drape_io::depth::write_depth_png(dir.join("depth_right.png"), &plane).unwrap();
+    drape_io::depth::write_depth_tiff(dir.join("left_depth.tiff"), &plane).unwrap();
     let with = estimate_json(
         &dir.join("with"),
         &estimate_in(
@@ -440,7 +433,7 @@ fn depth_maps_are_read_from_the_scene_or_the_options_recorded_and_change_nothing
     }
     // A depth map of the other camera's size is refused in one line.
     let small = drape_robot::DepthImage::from_pixel(320, 240, image::Luma([2.0]));
-    drape_io::depth::write_depth_png(&out_of("small.png"), &small).unwrap();
+    drape_io::depth::write_depth_png(dir.join("small.png"), &small).unwrap();
     let out = estimate_in(dir, &["--depth-left", &out_of("small.png")]);
     assert_refused(&out, "320×240");
 }

@@ -56,7 +56,7 @@ fn a_turn_writes_a_look_folder_and_a_scene_made_again_without_drops_it() {
         read(out.join("rig.json")),
         read(out.join("look_2/rig.json"))
     );
-    let grip = |path: PathBuf| drape_io::pose::read_pose(&path.display().to_string()).unwrap();
+    let grip = |path: PathBuf| drape_io::pose::read_pose(path).unwrap();
     let (first, turned) = (
         grip(out.join("grip.json")),
         grip(out.join("look_2/grip.json")),

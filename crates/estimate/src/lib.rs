@@ -85,7 +85,7 @@
 //! # let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10");
 //! // A folder `drape scene` wrote: the stereo pair, the rig, the grip, the garment as measured.
 //! let look = drape_io::look::read_look(&scene)?;
-//! let garment = drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())?;
+//! let garment = drape_io::garment::read_garment(scene.join("garment.json"))?;
 //! let set = predict(&garment, Holds::NodesAndMidpoints, false)?;
 //! let mut estimator = Estimator::new(set, GarmentModel::build(&garment)?, EstimateParams::default())?;
 //! let estimate = estimator.estimate(&[look])?;

@@ -37,10 +37,6 @@ fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/decisions")
 }
 
-fn text(path: &Path) -> String {
-    path.display().to_string()
-}
-
 /// The scenes of a material's folder, by name: both looks of each.
 fn looks_of(material: &Path) -> Vec<(String, Vec<Observation>)> {
     let mut scenes: Vec<PathBuf> = std::fs::read_dir(material)
@@ -66,12 +62,12 @@ fn looks_of(material: &Path) -> Vec<(String, Vec<Observation>)> {
 /// Every decision on one material's scenes: per set and run, per scene.
 fn decisions_of(material: &str) -> Vec<Value> {
     let dir = fixtures().join(material);
-    let garment = drape_io::garment::read_garment(&text(&dir.join("garment.json"))).unwrap();
+    let garment = drape_io::garment::read_garment(dir.join("garment.json")).unwrap();
     let model = GarmentModel::build(&garment).unwrap();
     let spring = Predictor::default()
         .predict(&garment, Holds::NodesAndMidpoints, &no_cloth_simulation)
         .unwrap();
-    let twins = drape_io::prediction::read_prediction(&text(&dir.join("twins.json"))).unwrap();
+    let twins = drape_io::prediction::read_prediction(dir.join("twins.json")).unwrap();
     let scenes = looks_of(&dir);
     assert_eq!(scenes.len(), 12, "{}", dir.display());
     let sets: [(&str, PredictionSet); 2] = [("spring", spring), ("twins", twins)];

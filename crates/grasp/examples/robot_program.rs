@@ -15,8 +15,7 @@ use drape_predict::{Holds, predict};
 /// Estimates the hold seen in `scene` and plans the grasp of the next part.
 pub fn run(scene: &Path) -> Result<GraspPlan, Box<dyn Error>> {
     let look = drape_io::look::read_look(scene)?;
-    let garment =
-        drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())?;
+    let garment = drape_io::garment::read_garment(scene.join("garment.json"))?;
     // The README's snippet, from here:
     let set = predict(&garment, Holds::NodesAndMidpoints, false)?;
     let model = GarmentModel::build(&garment)?;

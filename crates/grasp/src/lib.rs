@@ -54,7 +54,7 @@
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! # let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scene_pullover_node10");
 //! # let look = drape_io::look::read_look(&scene)?;
-//! # let garment = drape_io::garment::read_garment(&scene.join("garment.json").display().to_string())?;
+//! # let garment = drape_io::garment::read_garment(scene.join("garment.json"))?;
 //! # let set = drape_predict::predict(&garment, drape_predict::Holds::NodesAndMidpoints, false)?;
 //! # let model = drape_garment::GarmentModel::build(&garment)?;
 //! # let mut estimator = drape_estimate::Estimator::new(set, model, Default::default())?;

@@ -28,6 +28,8 @@
 //! them; the repository holds no copy of the competition's own description.
 //! The TCP is taken to the grip frame of METHOD.md by [`tcp_from_grip`].
 
+use std::path::Path;
+
 use drape_camera::{Distortion, Intrinsics, StereoRig};
 use drape_geom::{Pose, Real, Rotation, Vector3};
 use nalgebra::Translation3;
@@ -98,9 +100,9 @@ pub fn euler_xyz_from_rotation(rotation: &Rotation) -> [Real; 3] {
     [roll, pitch, yaw]
 }
 
-/// Parses a competition Pose JSON.
-pub fn parse_pose(path: &str, text: &str) -> Result<Pose, RigFileError> {
-    pose_from_doc(&parse(path, text)?)
+/// Parses a competition Pose JSON (`path`, the file, names it in errors).
+pub fn parse_pose(path: impl AsRef<Path>, text: &str) -> Result<Pose, RigFileError> {
+    pose_from_doc(&parse(path.as_ref(), text)?)
 }
 
 fn pose_from_doc(doc: &Doc) -> Result<Pose, RigFileError> {
@@ -125,9 +127,12 @@ pub fn pose_to_value(pose: &Pose) -> Value {
     })
 }
 
-/// Parses `camera_intrinsics.json`.
-pub fn parse_intrinsics(path: &str, text: &str) -> Result<(Intrinsics, Distortion), RigFileError> {
-    intrinsics_from_doc(&parse(path, text)?)
+/// Parses `camera_intrinsics.json` (`path`, the file, names it in errors).
+pub fn parse_intrinsics(
+    path: impl AsRef<Path>,
+    text: &str,
+) -> Result<(Intrinsics, Distortion), RigFileError> {
+    intrinsics_from_doc(&parse(path.as_ref(), text)?)
 }
 
 fn intrinsics_from_doc(doc: &Doc) -> Result<(Intrinsics, Distortion), RigFileError> {
@@ -190,16 +195,12 @@ pub fn intrinsics_to_value(k: &Intrinsics, d: &Distortion) -> Value {
     v
 }
 
-fn in_dir(dir: &str, file: &str) -> String {
-    std::path::Path::new(dir).join(file).display().to_string()
-}
-
 /// Reads the rig of an observation folder.
-pub(crate) fn read_rig_dir(dir: &str) -> Result<LoadedRig, RigFileError> {
-    let intrinsics_doc = read_doc(&in_dir(dir, INTRINSICS_FILE))?;
+pub(crate) fn read_rig_dir(dir: &Path) -> Result<LoadedRig, RigFileError> {
+    let intrinsics_doc = read_doc(&dir.join(INTRINSICS_FILE))?;
     let (k, d) = intrinsics_from_doc(&intrinsics_doc)?;
-    let world_from_left = pose_from_doc(&read_doc(&in_dir(dir, CAMERA_POSE_FILE))?)?;
-    let right_doc = read_doc(&in_dir(dir, RIGHT_IN_LEFT_FILE))?;
+    let world_from_left = pose_from_doc(&read_doc(&dir.join(CAMERA_POSE_FILE))?)?;
+    let right_doc = read_doc(&dir.join(RIGHT_IN_LEFT_FILE))?;
     let left_from_right = pose_from_doc(&right_doc)?;
     let rig = build_rig(
         &right_doc,
@@ -222,33 +223,32 @@ pub(crate) fn read_rig_dir(dir: &str) -> Result<LoadedRig, RigFileError> {
 
 /// Writes the three calibration files of an observation folder (created if
 /// needed); the two cameras must share their lens, as in the competition.
-pub fn write_rig_dir(dir: &str, rig: &StereoRig) -> Result<(), RigFileError> {
+pub fn write_rig_dir(dir: impl AsRef<Path>, rig: &StereoRig) -> Result<(), RigFileError> {
+    let dir = dir.as_ref();
     let (l, r) = (rig.left(), rig.right());
     if l.intrinsics() != r.intrinsics() || l.distortion() != r.distortion() {
         return Err(RigFileError::Invalid {
-            path: dir.to_string(),
+            path: dir.display().to_string(),
             field: INTRINSICS_FILE.into(),
             reason:
                 "the competition format has one intrinsics file; the two cameras' lenses differ"
                     .into(),
         });
     }
-    crate::file_error::create_folder(std::path::Path::new(dir)).map_err(|source| {
-        RigFileError::Write {
-            path: dir.to_string(),
-            source,
-        }
+    crate::file_error::create_folder(dir).map_err(|source| RigFileError::Write {
+        path: dir.display().to_string(),
+        source,
     })?;
     write_rig_json(
-        &in_dir(dir, INTRINSICS_FILE),
+        &dir.join(INTRINSICS_FILE),
         &intrinsics_to_value(l.intrinsics(), l.distortion()),
     )?;
     write_rig_json(
-        &in_dir(dir, CAMERA_POSE_FILE),
+        &dir.join(CAMERA_POSE_FILE),
         &pose_to_value(rig.world_from_left()),
     )?;
     write_rig_json(
-        &in_dir(dir, RIGHT_IN_LEFT_FILE),
+        &dir.join(RIGHT_IN_LEFT_FILE),
         &pose_to_value(&rig.right_from_left().inverse()),
     )
 }
@@ -345,10 +345,10 @@ pub struct CompetitionObservation {
 /// from `holding`, whose TCP pose becomes the look's `world_from_grip`
 /// ([`world_from_grip_of_tcp`]).
 pub fn read_observation_dir(
-    dir: &std::path::Path,
+    dir: impl AsRef<Path>,
     holding: Arm,
 ) -> Result<CompetitionObservation, ObservationError> {
-    let dir_name = dir.display().to_string();
+    let dir = dir.as_ref();
     let required = [
         IMAGE_LEFT_FILE,
         IMAGE_RIGHT_FILE,
@@ -360,19 +360,18 @@ pub fn read_observation_dir(
     ];
     if let Some(file) = required.into_iter().find(|f| !dir.join(f).is_file()) {
         return Err(ObservationError::Missing {
-            dir: dir_name,
+            dir: dir.display().to_string(),
             file,
         });
     }
-    let file = |name: &str| in_dir(&dir_name, name);
-    let rig = read_rig_dir(&dir_name)?.rig;
+    let rig = read_rig_dir(dir)?.rig;
     let (w, h) = rig.left().image_size();
     let images = [IMAGE_LEFT_FILE, IMAGE_RIGHT_FILE].map(|name| {
-        let path = file(name);
+        let path = dir.join(name);
         let image = crate::image::read_rgb_image(&path)?;
         if image.dimensions() != (w, h) {
             return Err(ObservationError::ImageSize {
-                path,
+                path: path.display().to_string(),
                 found_w: image.width(),
                 found_h: image.height(),
                 w,
@@ -384,7 +383,7 @@ pub fn read_observation_dir(
     let [left, right] = images;
     let images = [left?, right?];
     let tcp = |arm: Arm| -> Result<Pose, RigFileError> {
-        pose_from_doc(&read_doc(&file(arm.tcp_file()))?)
+        pose_from_doc(&read_doc(&dir.join(arm.tcp_file()))?)
     };
     let world_from_tcp = [tcp(Arm::Left)?, tcp(Arm::Right)?];
     let held = world_from_tcp[match holding {
@@ -393,7 +392,7 @@ pub fn read_observation_dir(
     }];
     let mut look = drape_robot::Observation::new(images, rig, world_from_grip_of_tcp(&held));
     if dir.join(DEPTH_MAP_FILE).is_file() {
-        look.depth[0] = Some(crate::depth::read_depth(&file(DEPTH_MAP_FILE), (w, h))?);
+        look.depth[0] = Some(crate::depth::read_depth(dir.join(DEPTH_MAP_FILE), (w, h))?);
     }
     Ok(CompetitionObservation {
         look,
@@ -406,25 +405,24 @@ pub fn read_observation_dir(
 /// one from a simulated look): its images, rig and left depth, the holding
 /// arm's TCP from the look's grip, the other arm's `other_tcp`.
 pub fn write_observation_dir(
-    dir: &std::path::Path,
+    dir: impl AsRef<Path>,
     look: &drape_robot::Observation,
     holding: Arm,
     other_tcp: &Pose,
 ) -> Result<(), ObservationError> {
-    let dir_name = dir.display().to_string();
-    write_rig_dir(&dir_name, &look.rig)?;
-    let file = |name: &str| in_dir(&dir_name, name);
-    crate::image::write_png(&file(IMAGE_LEFT_FILE), &look.images[0])?;
-    crate::image::write_png(&file(IMAGE_RIGHT_FILE), &look.images[1])?;
+    let dir = dir.as_ref();
+    write_rig_dir(dir, &look.rig)?;
+    crate::image::write_png(dir.join(IMAGE_LEFT_FILE), &look.images[0])?;
+    crate::image::write_png(dir.join(IMAGE_RIGHT_FILE), &look.images[1])?;
     let held = world_from_tcp_of_grip(&look.world_from_grip);
     let (left, right) = match holding {
         Arm::Left => (held, *other_tcp),
         Arm::Right => (*other_tcp, held),
     };
-    write_rig_json(&file(ARM_LEFT_TCP_FILE), &pose_to_value(&left))?;
-    write_rig_json(&file(ARM_RIGHT_TCP_FILE), &pose_to_value(&right))?;
+    write_rig_json(&dir.join(ARM_LEFT_TCP_FILE), &pose_to_value(&left))?;
+    write_rig_json(&dir.join(ARM_RIGHT_TCP_FILE), &pose_to_value(&right))?;
     if let Some(depth) = &look.depth[0] {
-        crate::depth::write_depth_tiff(&file(DEPTH_MAP_FILE), depth)?;
+        crate::depth::write_depth_tiff(dir.join(DEPTH_MAP_FILE), depth)?;
     }
     Ok(())
 }

@@ -18,6 +18,7 @@
 //! for tests and other tools, the TIFF one ([`write_depth_tiff`]).
 
 use std::io::{BufReader, BufWriter};
+use std::path::Path;
 
 use drape_robot::DepthImage;
 use image::{DynamicImage, ImageFormat, ImageReader, Luma};
@@ -97,29 +98,33 @@ pub enum DepthFileError {
 
 /// Reads a depth map (either layout of the module docs) of a camera whose
 /// images are `image_size` (width, height) pixels.
-pub fn read_depth(path: &str, image_size: (u32, u32)) -> Result<DepthImage, DepthFileError> {
+pub fn read_depth(
+    path: impl AsRef<Path>,
+    image_size: (u32, u32),
+) -> Result<DepthImage, DepthFileError> {
+    let path = path.as_ref();
     let depth = decode_depth(path)?;
     let (w, h) = image_size;
     if depth.dimensions() != (w, h) {
         return Err(DepthFileError::WrongSize {
-            path: path.into(),
+            path: path.display().to_string(),
             found_w: depth.width(),
             found_h: depth.height(),
             w,
             h,
         });
     }
-    check_plausible(path, depth)
+    check_plausible(&path.display().to_string(), depth)
 }
 
 /// The map as stored, in metres (NaN for no reading), of any size.
-fn decode_depth(path: &str) -> Result<DepthImage, DepthFileError> {
+fn decode_depth(path: &Path) -> Result<DepthImage, DepthFileError> {
     let decode = |reason: String| DepthFileError::Decode {
-        path: path.into(),
+        path: path.display().to_string(),
         reason,
     };
     let io = |source| DepthFileError::Io {
-        path: path.into(),
+        path: path.display().to_string(),
         source,
     };
     let reader = ImageReader::open(path)
@@ -127,7 +132,7 @@ fn decode_depth(path: &str) -> Result<DepthImage, DepthFileError> {
         .with_guessed_format()
         .map_err(|e| decode(e.to_string()))?;
     let wrong = |found: String| DepthFileError::WrongType {
-        path: path.into(),
+        path: path.display().to_string(),
         found,
     };
     match reader.format() {
@@ -144,17 +149,17 @@ fn decode_depth(path: &str) -> Result<DepthImage, DepthFileError> {
 /// A TIFF depth map: float metres or 16-bit millimetres, one channel.
 /// (The `image` crate decodes no float greyscale TIFF, so the `tiff`
 /// crate it uses reads it.)
-fn decode_tiff(path: &str) -> Result<DepthImage, DepthFileError> {
+fn decode_tiff(path: &Path) -> Result<DepthImage, DepthFileError> {
     let decode = |e: tiff::TiffError| DepthFileError::Decode {
-        path: path.into(),
+        path: path.display().to_string(),
         reason: e.to_string(),
     };
     let wrong = |found: String| DepthFileError::WrongType {
-        path: path.into(),
+        path: path.display().to_string(),
         found,
     };
     let file = std::fs::File::open(path).map_err(|source| DepthFileError::Io {
-        path: path.into(),
+        path: path.display().to_string(),
         source,
     })?;
     let mut decoder = tiff::decoder::Decoder::new(BufReader::new(file)).map_err(decode)?;
@@ -226,17 +231,19 @@ fn from_millimetres(mm: &image::ImageBuffer<Luma<u16>, Vec<u16>>) -> DepthImage 
     })
 }
 
-/// The map, when its readings mostly lie in [`PLAUSIBLE_DEPTH_M`]; its
-/// negative and infinite readings then taken as none.
 /// Checks a depth map already in metres (from a driver's array rather than a
-/// file; `path` names it in the error) as [`read_depth`] checks a file's:
-/// readings mostly in [`PLAUSIBLE_DEPTH_M`], and anything not a positive
-/// finite number made NaN.
-pub fn check_depth(path: &str, depth: DepthImage) -> Result<DepthImage, DepthFileError> {
-    check_plausible(path, depth)
+/// file; `name`, what it is, names it in the error where a file's path
+/// would be) as [`read_depth`] checks a file's: readings mostly in
+/// [`PLAUSIBLE_DEPTH_M`], and anything not a positive finite number made
+/// NaN.
+pub fn check_depth(name: &str, depth: DepthImage) -> Result<DepthImage, DepthFileError> {
+    check_plausible(name, depth)
 }
 
-fn check_plausible(path: &str, mut depth: DepthImage) -> Result<DepthImage, DepthFileError> {
+/// The map, when its readings mostly lie in [`PLAUSIBLE_DEPTH_M`]; its
+/// negative and infinite readings then taken as none. `name` names it in
+/// the error.
+fn check_plausible(name: &str, mut depth: DepthImage) -> Result<DepthImage, DepthFileError> {
     let mut readings: Vec<f64> = (depth.pixels())
         .map(|p| f64::from(p.0[0]))
         .filter(|z| !z.is_nan())
@@ -257,7 +264,7 @@ fn check_plausible(path: &str, mut depth: DepthImage) -> Result<DepthImage, Dept
             "not a depth map in metres or millimetres (a disparity map?)"
         };
         return Err(DepthFileError::Implausible {
-            path: path.into(),
+            path: name.into(),
             percent: 100.0 * outside as f64 / readings.len() as f64,
             median_m: (median_m * 1e3).round() / 1e3,
             guess,
@@ -273,7 +280,8 @@ fn check_plausible(path: &str, mut depth: DepthImage) -> Result<DepthImage, Dept
 
 /// Writes a depth map as a 16-bit greyscale PNG in millimetres (rounded,
 /// 1 to 65535), 0 where there is no reading (NaN, or not above 0).
-pub fn write_depth_png(path: &str, depth: &DepthImage) -> Result<(), DepthFileError> {
+pub fn write_depth_png(path: impl AsRef<Path>, depth: &DepthImage) -> Result<(), DepthFileError> {
+    let path = path.as_ref();
     let mm = image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_fn(
         depth.width(),
         depth.height(),
@@ -288,16 +296,17 @@ pub fn write_depth_png(path: &str, depth: &DepthImage) -> Result<(), DepthFileEr
     );
     mm.save_with_format(path, ImageFormat::Png)
         .map_err(|e| DepthFileError::Write {
-            path: path.into(),
+            path: path.display().to_string(),
             reason: e.to_string(),
         })
 }
 
 /// Writes a depth map as a 32-bit float greyscale TIFF in metres, NaN
 /// where there is no reading, deflated (a map is mostly smooth).
-pub fn write_depth_tiff(path: &str, depth: &DepthImage) -> Result<(), DepthFileError> {
+pub fn write_depth_tiff(path: impl AsRef<Path>, depth: &DepthImage) -> Result<(), DepthFileError> {
+    let path = path.as_ref();
     let fail = |reason: String| DepthFileError::Write {
-        path: path.into(),
+        path: path.display().to_string(),
         reason,
     };
     let file = std::fs::File::create(path).map_err(|e| fail(e.to_string()))?;

@@ -51,6 +51,8 @@
 //! `inputs` records what the estimate was run on (file names, the prediction
 //! set's source); its content is free.
 
+use std::path::Path;
+
 use drape_estimate::{StateEstimate, Timings};
 use serde_json::{Map, Value, json};
 
@@ -112,7 +114,7 @@ pub fn estimate_to_value(
 
 /// Writes an estimate file.
 pub fn write_estimate(
-    path: &str,
+    path: impl AsRef<Path>,
     estimate: &StateEstimate,
     timings: &Timings,
     warnings: &[String],
@@ -128,7 +130,8 @@ pub fn write_estimate(
 /// `decision.state` (a node number or null), `decision.confidence`,
 /// `decision.reason`, `views.left`, `views.right` (each with a list of
 /// `candidates`), `timing_s`, and `warnings` if present.
-pub fn read_estimate(path: &str) -> Result<Value, FileError> {
+pub fn read_estimate(path: impl AsRef<Path>) -> Result<Value, FileError> {
+    let path = path.as_ref();
     let value = read_json(path)?;
     check_format(path, &value, FORMAT)?;
     let object = |v: &Value, field: &str| -> Result<Map<String, Value>, FileError> {

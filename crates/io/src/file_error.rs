@@ -52,10 +52,10 @@ pub enum FileError {
 }
 
 impl FileError {
-    /// A field error.
-    pub fn field(path: &str, field: &str, reason: impl Into<String>) -> FileError {
+    /// A field error of the file `path`.
+    pub fn field(path: impl AsRef<Path>, field: &str, reason: impl Into<String>) -> FileError {
         FileError::Field {
-            path: path.into(),
+            path: path.as_ref().display().to_string(),
             field: field.into(),
             reason: reason.into(),
         }
@@ -115,13 +115,13 @@ pub fn check_keys(
 
 /// Refuses a key of `object` not in `allowed`, naming the file.
 pub(crate) fn known_keys(
-    path: &str,
+    path: &Path,
     object: &serde_json::Value,
     parent: &str,
     allowed: &[&str],
 ) -> Result<(), FileError> {
     check_keys(object, parent, allowed).map_err(|unknown| FileError::UnknownKey {
-        path: path.into(),
+        path: path.display().to_string(),
         unknown,
     })
 }
@@ -139,13 +139,14 @@ fn nearest<'a>(key: &str, allowed: &[&'a str]) -> Option<&'a str> {
 }
 
 /// Reads a JSON file.
-pub fn read_json(path: &str) -> Result<serde_json::Value, FileError> {
+pub fn read_json(path: impl AsRef<Path>) -> Result<serde_json::Value, FileError> {
+    let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
-        path: path.into(),
+        path: path.display().to_string(),
         source,
     })?;
     parse_json(&text).map_err(|e| FileError::Syntax {
-        path: path.into(),
+        path: path.display().to_string(),
         reason: e.to_string(),
     })
 }
@@ -232,7 +233,8 @@ impl<'de> serde::de::Visitor<'de> for UniqueKeys {
 
 /// Creates the folder `dir` and its parents; a file in their place is
 /// named, with what to do, instead of the system's "File exists".
-pub fn create_folder(dir: &Path) -> std::io::Result<()> {
+pub fn create_folder(dir: impl AsRef<Path>) -> std::io::Result<()> {
+    let dir = dir.as_ref();
     if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
         return Err(std::io::Error::other(format!(
             "{} is a file, not a folder: give a path in a folder",
@@ -291,9 +293,9 @@ pub fn write_json(path: impl AsRef<Path>, value: &serde_json::Value) -> Result<(
     })
 }
 
-/// Checks `"format"` is `expected`.
+/// Checks `"format"` of the file `path`'s `value` is `expected`.
 pub fn check_format(
-    path: &str,
+    path: impl AsRef<Path>,
     value: &serde_json::Value,
     expected: &str,
 ) -> Result<(), FileError> {
@@ -326,12 +328,12 @@ mod tests {
         let dir = tmp.path();
         let file = dir.join("taken");
         std::fs::write(&file, "").unwrap();
-        let e = create_folder(&file.join("sub")).unwrap_err().to_string();
+        let e = create_folder(file.join("sub")).unwrap_err().to_string();
         assert!(
             e.ends_with("taken is a file, not a folder: give a path in a folder"),
             "{e}"
         );
-        assert!(create_folder(&dir.join("new/sub")).is_ok());
+        assert!(create_folder(dir.join("new/sub")).is_ok());
     }
 
     #[test]

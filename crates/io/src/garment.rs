@@ -11,6 +11,8 @@
 //! `stiff`. A key not listed here (a misspelt `szies`, an unknown size
 //! name) is refused, naming the key it probably meant.
 
+use std::path::Path;
+
 use drape_garment::{GarmentModel, GarmentSpec, Material, Sizes, Style};
 use serde_json::{Value, json};
 
@@ -30,12 +32,14 @@ const MATERIAL_KEYS: [&str; 4] = [
 ];
 
 /// Reads and validates a garment file.
-pub fn read_garment(path: &str) -> Result<GarmentSpec, FileError> {
+pub fn read_garment(path: impl AsRef<Path>) -> Result<GarmentSpec, FileError> {
+    let path = path.as_ref();
     garment_from_value(path, &read_json(path)?)
 }
 
-/// Validates a garment file's JSON; `path` is for messages.
-pub fn garment_from_value(path: &str, value: &Value) -> Result<GarmentSpec, FileError> {
+/// Validates a garment file's JSON; `path`, the file, is for messages.
+pub fn garment_from_value(path: impl AsRef<Path>, value: &Value) -> Result<GarmentSpec, FileError> {
+    let path = path.as_ref();
     known_keys(path, value, "", &KEYS)?;
     check_format(path, value, FORMAT)?;
     let style: Style = value
@@ -124,6 +128,6 @@ pub fn garment_to_value(spec: &GarmentSpec) -> Value {
 }
 
 /// Writes a garment file.
-pub fn write_garment(path: &str, spec: &GarmentSpec) -> Result<(), FileError> {
+pub fn write_garment(path: impl AsRef<Path>, spec: &GarmentSpec) -> Result<(), FileError> {
     write_json(path, &garment_to_value(spec))
 }

@@ -31,6 +31,8 @@
 //! perpendicular to it (the world's −X when the approach is nearly
 //! vertical), X = Y × Z, at the same position ([`competition_grasp_pose`]).
 
+use std::path::Path;
+
 use drape_geom::{Matrix3, Pose, Real, Vector3};
 use drape_grasp::GraspPlan;
 use serde_json::{Value, json};
@@ -62,7 +64,7 @@ pub fn grasp_to_value(plan: &GraspPlan, timing_s: Real, inputs: Value) -> Value 
 
 /// Writes a grasp file.
 pub fn write_grasp(
-    path: &str,
+    path: impl AsRef<Path>,
     plan: &GraspPlan,
     timing_s: Real,
     inputs: Value,
@@ -86,7 +88,10 @@ pub fn competition_grasp_pose(world_from_grasp: &Pose) -> Pose {
 }
 
 /// Writes `grasp_pose.json` in the competition's format.
-pub fn write_competition_grasp(path: &str, world_from_grasp: &Pose) -> Result<(), FileError> {
+pub fn write_competition_grasp(
+    path: impl AsRef<Path>,
+    world_from_grasp: &Pose,
+) -> Result<(), FileError> {
     let pose = competition_grasp_pose(world_from_grasp);
     write_json(path, &crate::cloth_competition::pose_to_value(&pose))
 }

@@ -46,19 +46,19 @@ pub enum ImageFileError {
 
 /// Reads a colour image (PNG or JPEG, recognised by its bytes, not its
 /// name) as 8-bit RGB.
-pub fn read_rgb_image(path: &str) -> Result<RgbImage, ImageFileError> {
-    Ok(read_image(path)?.to_rgb8())
+pub fn read_rgb_image(path: impl AsRef<Path>) -> Result<RgbImage, ImageFileError> {
+    Ok(read_image(path.as_ref())?.to_rgb8())
 }
 
 /// Reads an image (PNG or JPEG, recognised by its bytes) as stored.
-fn read_image(path: &str) -> Result<DynamicImage, ImageFileError> {
+fn read_image(path: &Path) -> Result<DynamicImage, ImageFileError> {
     let decode = |reason: String| ImageFileError::Decode {
-        path: path.into(),
+        path: path.display().to_string(),
         reason,
     };
     let reader = ImageReader::open(path)
         .map_err(|source| ImageFileError::Io {
-            path: path.into(),
+            path: path.display().to_string(),
             source,
         })?
         .with_guessed_format()
@@ -72,8 +72,8 @@ fn read_image(path: &str) -> Result<DynamicImage, ImageFileError> {
 /// Reads a mask: a pixel is set when any colour channel is non-zero, at
 /// the file's own bit depth (a 16-bit label image's garment at 1 would be 0
 /// in 8 bits).
-pub fn read_mask(path: &str) -> Result<Mask, ImageFileError> {
-    Ok(mask_from_image(&read_image(path)?.to_rgb16()))
+pub fn read_mask(path: impl AsRef<Path>) -> Result<Mask, ImageFileError> {
+    Ok(mask_from_image(&read_image(path.as_ref())?.to_rgb16()))
 }
 
 /// The mask of an image's non-black pixels, at its own bit depth.
@@ -96,12 +96,13 @@ pub fn image_from_mask(mask: &Mask) -> RgbImage {
 }
 
 /// Writes an RGB image as PNG, creating the parent folder.
-pub fn write_png(path: &str, image: &RgbImage) -> Result<(), ImageFileError> {
+pub fn write_png(path: impl AsRef<Path>, image: &RgbImage) -> Result<(), ImageFileError> {
+    let path = path.as_ref();
     let fail = |reason: String| ImageFileError::Write {
-        path: path.into(),
+        path: path.display().to_string(),
         reason,
     };
-    if let Some(parent) = Path::new(path).parent() {
+    if let Some(parent) = path.parent() {
         crate::file_error::create_folder(parent).map_err(|e| fail(e.to_string()))?;
     }
     image

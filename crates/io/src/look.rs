@@ -38,13 +38,14 @@ pub enum LookFileError {
 }
 
 /// The folder of a scene's look `number` (2 for the first further look).
-pub fn look_dir(scene_dir: &Path, number: usize) -> PathBuf {
-    scene_dir.join(format!("look_{number}"))
+pub fn look_dir(scene_dir: impl AsRef<Path>, number: usize) -> PathBuf {
+    scene_dir.as_ref().join(format!("look_{number}"))
 }
 
 /// The further looks' folders of a scene folder, `look_2` on while they
 /// exist.
-pub fn further_look_dirs(scene_dir: &Path) -> Vec<PathBuf> {
+pub fn further_look_dirs(scene_dir: impl AsRef<Path>) -> Vec<PathBuf> {
+    let scene_dir = scene_dir.as_ref();
     (2..)
         .map(|n| look_dir(scene_dir, n))
         .take_while(|dir| dir.is_dir())
@@ -56,29 +57,28 @@ pub fn further_look_dirs(scene_dir: &Path) -> Vec<PathBuf> {
 /// `rig.json` in any rig format, sized by the left image when it says no
 /// size; `grip.json`; and each camera's depth map when there is one,
 /// [`depth_file`]) as the vision module sees it.
-pub fn read_look(dir: &Path) -> Result<Observation, LookFileError> {
-    let path = |name: &str| dir.join(name).display().to_string();
+pub fn read_look(dir: impl AsRef<Path>) -> Result<Observation, LookFileError> {
+    let dir = dir.as_ref();
     let image = |side: &str| {
-        let png = format!("{side}.png");
-        let jpg = format!("{side}.jpg");
-        let name = match !dir.join(&png).exists() && dir.join(&jpg).exists() {
+        let png = dir.join(format!("{side}.png"));
+        let jpg = dir.join(format!("{side}.jpg"));
+        crate::image::read_rgb_image(match !png.exists() && jpg.exists() {
             true => jpg,
             false => png,
-        };
-        crate::image::read_rgb_image(&path(&name))
+        })
     };
     let images = [image("left")?, image("right")?];
     let options = crate::rig::RigReadOptions {
         image_size: Some((images[0].width(), images[0].height())),
         ..Default::default()
     };
-    let rig = crate::rig::read_rig(&path("rig.json"), &options)?.rig;
-    let world_from_grip = crate::pose::read_pose(&path("grip.json"))?;
+    let rig = crate::rig::read_rig_file(dir.join("rig.json"), &options)?.rig;
+    let world_from_grip = crate::pose::read_pose(dir.join("grip.json"))?;
     let mut look = Observation::new(images, rig, world_from_grip);
     for (k, side) in ["left", "right"].into_iter().enumerate() {
         let size = look.images[k].dimensions();
         look.depth[k] = depth_file(dir, side)
-            .map(|p| crate::depth::read_depth(&p.display().to_string(), size))
+            .map(|p| crate::depth::read_depth(p, size))
             .transpose()?;
     }
     Ok(look)
@@ -88,7 +88,8 @@ pub fn read_look(dir: &Path) -> Result<Observation, LookFileError> {
 /// folder `dir`: `depth_<side>.png`, else `depth_<side>.tiff` or `.tif`;
 /// `None` when there is none, or when the folder is of the old layout
 /// ([`is_old_layout`]), whose `depth_*.png` is the truth.
-pub fn depth_file(dir: &Path, side: &str) -> Option<PathBuf> {
+pub fn depth_file(dir: impl AsRef<Path>, side: &str) -> Option<PathBuf> {
+    let dir = dir.as_ref();
     if is_old_layout(dir) {
         return None;
     }
@@ -104,7 +105,7 @@ pub fn depth_file(dir: &Path, side: &str) -> Option<PathBuf> {
 /// `mask_right.png` and no `truth_depth_left.png`. No camera driver writes
 /// masks beside its images, and drape now writes the truth as
 /// `truth_*.png`.
-pub fn is_old_layout(dir: &Path) -> bool {
-    let has = |name: &str| dir.join(name).is_file();
+pub fn is_old_layout(dir: impl AsRef<Path>) -> bool {
+    let has = |name: &str| dir.as_ref().join(name).is_file();
     (has("mask_left.png") || has("mask_right.png")) && !has("truth_depth_left.png")
 }

@@ -33,6 +33,8 @@
 //! must give it. `R1 R2 P1 P2 Q` are ignored: the rig describes the raw
 //! images.
 
+use std::path::Path;
+
 use drape_camera::{Distortion, Intrinsics, StereoRig, rotation_from_matrix};
 use drape_geom::{Matrix3, Pose, Real, Rotation, Vector3};
 use nalgebra::Translation3;
@@ -289,13 +291,14 @@ pub fn opencv_yaml(rig: &StereoRig, translation_unit_m: Real) -> String {
 /// Writes [`opencv_yaml`] to `path`; refuses rigs whose two images differ in
 /// size (the format has one `imageSize`).
 pub fn write_opencv_yaml(
-    path: &str,
+    path: impl AsRef<Path>,
     rig: &StereoRig,
     translation_unit_m: Real,
 ) -> Result<(), RigFileError> {
+    let path = path.as_ref();
     if rig.left().image_size() != rig.right().image_size() {
         return Err(RigFileError::Invalid {
-            path: path.to_string(),
+            path: path.display().to_string(),
             field: "imageSize".into(),
             reason: "the two cameras' images differ in size; OpenCV's file has one imageSize"
                 .into(),

@@ -20,6 +20,8 @@
 //! (an SVG arc; `right` turns it counter-clockwise in the panel's y-up
 //! frame, which GarmentCode's own sampling confirms).
 
+use std::path::Path;
+
 use drape_garment::pattern::{Curve, PatternEdge, PatternPanel};
 use drape_garment::{Pattern, PatternError};
 use drape_geom::{Point2, Pose, Real, Rotation, Vector2, Vector3};
@@ -29,12 +31,15 @@ use serde_json::Value;
 use crate::file_error::{FileError, read_json};
 
 /// Reads and validates a GarmentCode pattern specification.
-pub fn read_pattern(path: &str) -> Result<Pattern, FileError> {
+pub fn read_pattern(path: impl AsRef<Path>) -> Result<Pattern, FileError> {
+    let path = path.as_ref();
     pattern_from_value(path, &read_json(path)?)
 }
 
-/// Validates a pattern specification's JSON; `path` is for messages.
-pub fn pattern_from_value(path: &str, value: &Value) -> Result<Pattern, FileError> {
+/// Validates a pattern specification's JSON; `path`, the file, is for
+/// messages.
+pub fn pattern_from_value(path: impl AsRef<Path>, value: &Value) -> Result<Pattern, FileError> {
+    let path = path.as_ref();
     let field = |name: &str, reason: &str| FileError::field(path, name, reason);
     let properties = value
         .get("properties")
@@ -94,13 +99,13 @@ pub fn pattern_from_value(path: &str, value: &Value) -> Result<Pattern, FileErro
     }
     let stitches = read_stitches(path, pattern.get("stitches"))?;
     Pattern::new(read, &stitches).map_err(|source: PatternError| FileError::Pattern {
-        path: path.into(),
+        path: path.display().to_string(),
         source,
     })
 }
 
 fn read_panel(
-    path: &str,
+    path: &Path,
     name: &str,
     panel: &Value,
     metres: Real,
@@ -150,7 +155,7 @@ fn read_panel(
     })
 }
 
-fn read_edge(path: &str, at: &str, edge: &Value, metres: Real) -> Result<PatternEdge, FileError> {
+fn read_edge(path: &Path, at: &str, edge: &Value, metres: Real) -> Result<PatternEdge, FileError> {
     let ends: Option<Vec<usize>> = edge
         .get("endpoints")
         .and_then(Value::as_array)
@@ -206,7 +211,7 @@ fn flag(value: &Value) -> Option<bool> {
 }
 
 fn read_stitches(
-    path: &str,
+    path: &Path,
     stitches: Option<&Value>,
 ) -> Result<Vec<[(String, usize); 2]>, FileError> {
     let Some(stitches) = stitches else {

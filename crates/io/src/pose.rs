@@ -15,6 +15,8 @@
 //! form with `w ≥ 0`. A pose given in both forms, or with a key not shown
 //! here, is refused.
 
+use std::path::Path;
+
 use drape_camera::{rotation_from_matrix, rotation_from_xyzw, xyzw_from_rotation};
 use drape_geom::{Matrix3, Pose, Real};
 use nalgebra::Translation3;
@@ -27,13 +29,14 @@ use crate::rig_value::{Doc, parse, read_text};
 pub const POSE_FORMAT: &str = "drape.pose/1";
 
 /// Reads a pose file in either form.
-pub fn read_pose(path: &str) -> Result<Pose, RigFileError> {
+pub fn read_pose(path: impl AsRef<Path>) -> Result<Pose, RigFileError> {
+    let path = path.as_ref();
     parse_pose(path, &read_text(path)?)
 }
 
-/// Parses the text of a pose file (`path` names it in errors).
-pub fn parse_pose(path: &str, text: &str) -> Result<Pose, RigFileError> {
-    let doc = parse(path, text)?;
+/// Parses the text of a pose file (`path`, the file, names it in errors).
+pub fn parse_pose(path: impl AsRef<Path>, text: &str) -> Result<Pose, RigFileError> {
+    let doc = parse(path.as_ref(), text)?;
     if doc.value.is_object() {
         let (_, format) = doc.require(&["format"])?;
         if format.as_str() != Some(POSE_FORMAT) {
@@ -44,10 +47,10 @@ pub fn parse_pose(path: &str, text: &str) -> Result<Pose, RigFileError> {
 }
 
 /// Writes `pose` as `drape.pose/1` (quaternion form).
-pub fn write_pose(path: &str, pose: &Pose) -> Result<(), RigFileError> {
+pub fn write_pose(path: impl AsRef<Path>, pose: &Pose) -> Result<(), RigFileError> {
     let mut value = pose_to_value(pose);
     value["format"] = json!(POSE_FORMAT);
-    crate::rig::write_rig_json(path, &value)
+    crate::rig::write_rig_json(path.as_ref(), &value)
 }
 
 /// `{"position": [..], "orientation_xyzw": [..]}`.

@@ -20,6 +20,8 @@
 //! `state` is the held node; for a hold between nodes it is the first of
 //! the two, and `held` tells the hold exactly.
 
+use std::path::Path;
+
 use drape_garment::{GarmentModel, HoldSpec};
 use drape_geom::Point3;
 use drape_physics::spring_model::SolveDiagnostics;
@@ -74,7 +76,7 @@ pub fn prediction_to_value(set: &PredictionSet) -> Value {
 }
 
 /// Writes a prediction file.
-pub fn write_prediction(path: &str, set: &PredictionSet) -> Result<(), FileError> {
+pub fn write_prediction(path: impl AsRef<Path>, set: &PredictionSet) -> Result<(), FileError> {
     write_json(path, &prediction_to_value(set))
 }
 
@@ -101,7 +103,8 @@ const DIAGNOSTICS_KEYS: [&str; 4] = [
 const SURFACE_KEYS: [&str; 2] = ["vertices", "triangles"];
 
 /// Reads and validates a prediction file.
-pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
+pub fn read_prediction(path: impl AsRef<Path>) -> Result<PredictionSet, FileError> {
+    let path = path.as_ref();
     let value = read_json(path)?;
     known_keys(path, &value, "", &KEYS)?;
     check_format(path, &value, FORMAT)?;
@@ -136,7 +139,7 @@ pub fn read_prediction(path: &str) -> Result<PredictionSet, FileError> {
 
 /// The file's `k`-th state `s`, of a prediction of `model`.
 fn state_of(
-    path: &str,
+    path: &Path,
     k: usize,
     s: &Value,
     model: &GarmentModel,
@@ -178,7 +181,7 @@ fn state_of(
 
 /// A state's `held` (named `field` in errors), a hold on `model`.
 fn held_of(
-    path: &str,
+    path: &Path,
     s: &Value,
     field: &str,
     model: &GarmentModel,
@@ -196,7 +199,7 @@ fn held_of(
 
 /// A state's `nodes` (named `field` in errors): one point per node of `model`.
 fn nodes_of(
-    path: &str,
+    path: &Path,
     s: &Value,
     field: &str,
     model: &GarmentModel,

@@ -199,8 +199,14 @@ fn key_for(spec: &GarmentSpec, model_version: u32, model_name: &str) -> String {
 }
 
 /// The cache file of a garment's set by `predictor` in `cache_dir`.
-pub fn cache_path(cache_dir: &Path, spec: &GarmentSpec, predictor: Predictor) -> PathBuf {
-    cache_dir.join(format!("prediction-{}.json", garment_key(spec, predictor)))
+pub fn cache_path(
+    cache_dir: impl AsRef<Path>,
+    spec: &GarmentSpec,
+    predictor: Predictor,
+) -> PathBuf {
+    cache_dir
+        .as_ref()
+        .join(format!("prediction-{}.json", garment_key(spec, predictor)))
 }
 
 /// The prediction set for `spec`: from `explicit` when given (refused if it
@@ -216,11 +222,10 @@ pub fn load_prediction(
     cloth: &ClothSimulation<'_>,
 ) -> Result<(PredictionSet, PredictionSource), PredictionCacheError> {
     if let Some(path) = explicit {
-        let name = path.display().to_string();
-        let set = read_prediction(&name)?;
+        let set = read_prediction(path)?;
         if set.garment.style != spec.style {
             return Err(PredictionCacheError::Style {
-                path: name,
+                path: path.display().to_string(),
                 mismatch: EstimateError::StyleMismatch {
                     set: set.garment.style,
                     garment: spec.style,
@@ -251,7 +256,7 @@ pub fn load_prediction(
     let name = path.display().to_string();
     let mut note = None;
     if path.exists() {
-        match read_prediction(&name) {
+        match read_prediction(&path) {
             Ok(set) if set.garment == *spec => return Ok((set, PredictionSource::Cached(path))),
             Ok(_) => note = Some(format!("{name} was for another garment; replaced")),
             Err(e) => note = Some(format!("unreadable cache file replaced: {e}")),
@@ -263,7 +268,7 @@ pub fn load_prediction(
         garment_key(spec, predictor),
         std::process::id()
     ));
-    let stored = write_prediction(&temporary.display().to_string(), &set)
+    let stored = write_prediction(&temporary, &set)
         .map_err(|e| e.to_string())
         .and_then(|()| std::fs::rename(&temporary, &path).map_err(|e| format!("{name}: {e}")));
     let source = match stored {

@@ -24,7 +24,10 @@
 //! file; an OpenCV FileStorage YAML with `M1 D1 M2 D2 R T`; OpenCV's pair
 //! `intrinsics.yml,extrinsics.yml`; a ROS camera_info pair
 //! `left.yaml,right.yaml`; or an ICRA 2024 cloth-competition observation
-//! folder.
+//! folder. [`read_rig_file`] reads a file or a folder by its path, whatever
+//! its name holds.
+
+use std::path::Path;
 
 use drape_camera::{Camera, Distortion, Intrinsics, StereoRig};
 use drape_geom::{Pose, Real};
@@ -188,8 +191,31 @@ pub struct LoadedRig {
 /// file, a folder (a `drape scene` folder's `rig.json`, else a cloth
 /// competition observation), or two files joined by a comma (an OpenCV
 /// intrinsics/extrinsics pair or a ROS camera_info pair, left first).
+///
+/// `spec` is not a path: a comma in it joins two files. A caller with the
+/// path of one file or folder in hand reads it with [`read_rig_file`].
 pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFileError> {
-    let loaded = read_rig_as_given(spec, options)?;
+    match spec.split_once(',') {
+        Some((first, second)) => {
+            let pair = [first, second].map(|file| Path::new(file.trim()));
+            checked(spec, read_rig_pair(spec, pair, options)?)
+        }
+        None => read_rig_file(spec, options),
+    }
+}
+
+/// Reads a rig of one file or folder, in any format of [`read_rig`] but
+/// the pairs: a comma in `path` is part of a name.
+pub fn read_rig_file(
+    path: impl AsRef<Path>,
+    options: &RigReadOptions,
+) -> Result<LoadedRig, RigFileError> {
+    let path = path.as_ref();
+    checked(&path.display().to_string(), read_rig_at(path, options)?)
+}
+
+/// `loaded`, read from `spec`, when its valid numbers are a real rig's.
+fn checked(spec: &str, loaded: LoadedRig) -> Result<LoadedRig, RigFileError> {
     // Valid numbers can still be no real rig's (a unit slip): refused here,
     // so that every reader of a rig refuses it alike.
     loaded
@@ -202,31 +228,38 @@ pub fn read_rig(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFi
     Ok(loaded)
 }
 
-/// [`read_rig`] before the plausibility check.
-fn read_rig_as_given(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, RigFileError> {
-    if let Some((first, second)) = spec.split_once(',') {
-        let docs = [read_doc(first.trim())?, read_doc(second.trim())?];
-        if docs.iter().all(crate::ros::is_camera_info) {
-            return crate::ros::rig_from_camera_infos(&docs[0], &docs[1], options);
-        }
-        if docs.iter().any(crate::ros::is_camera_info) {
-            return Err(RigFileError::Unrecognised {
-                path: spec.to_string(),
-                reason: "only one of the two files is a ROS camera_info; give left.yaml,right.yaml"
-                    .into(),
-            });
-        }
-        return crate::opencv::rig_from_docs(&docs, options);
+/// The rig of two files, `spec` being them joined by a comma: an OpenCV
+/// intrinsics/extrinsics pair or a ROS camera_info pair, left first.
+fn read_rig_pair(
+    spec: &str,
+    [first, second]: [&Path; 2],
+    options: &RigReadOptions,
+) -> Result<LoadedRig, RigFileError> {
+    let docs = [read_doc(first)?, read_doc(second)?];
+    if docs.iter().all(crate::ros::is_camera_info) {
+        return crate::ros::rig_from_camera_infos(&docs[0], &docs[1], options);
     }
-    if std::path::Path::new(spec).is_dir() {
+    if docs.iter().any(crate::ros::is_camera_info) {
+        return Err(RigFileError::Unrecognised {
+            path: spec.to_string(),
+            reason: "only one of the two files is a ROS camera_info; give left.yaml,right.yaml"
+                .into(),
+        });
+    }
+    crate::opencv::rig_from_docs(&docs, options)
+}
+
+/// The rig of one file or folder, before the plausibility check.
+fn read_rig_at(path: &Path, options: &RigReadOptions) -> Result<LoadedRig, RigFileError> {
+    if path.is_dir() {
         // A `drape scene` folder keeps its rig as rig.json.
-        let scene_rig = std::path::Path::new(spec).join("rig.json");
+        let scene_rig = path.join("rig.json");
         if scene_rig.is_file() {
-            return read_rig_as_given(&scene_rig.display().to_string(), options);
+            return read_rig_at(&scene_rig, options);
         }
-        return crate::cloth_competition::read_rig_dir(spec);
+        return crate::cloth_competition::read_rig_dir(path);
     }
-    let doc = parse(spec, &read_text(spec)?)?;
+    let doc = parse(path, &read_text(path)?)?;
     if doc.value.get("format").is_some() {
         return rig_from_doc(&doc);
     }
@@ -244,14 +277,14 @@ fn read_rig_as_given(spec: &str, options: &RigReadOptions) -> Result<LoadedRig, 
          intrinsics.yml,extrinsics.yml, left.yaml,right.yaml ROS camera_info, or a cloth-competition folder)"
     };
     Err(RigFileError::Unrecognised {
-        path: spec.to_string(),
+        path: doc.path,
         reason: reason.into(),
     })
 }
 
-/// Parses a `drape.rig/1` document.
-pub fn parse_drape_rig(path: &str, text: &str) -> Result<LoadedRig, RigFileError> {
-    rig_from_doc(&parse(path, text)?)
+/// Parses a `drape.rig/1` document (`path`, the file, names it in errors).
+pub fn parse_drape_rig(path: impl AsRef<Path>, text: &str) -> Result<LoadedRig, RigFileError> {
+    rig_from_doc(&parse(path.as_ref(), text)?)
 }
 
 /// The top-level keys of `drape.rig/1`.
@@ -387,27 +420,29 @@ pub fn rig_to_value(rig: &StereoRig, with_world_pose: bool) -> Value {
 }
 
 /// Writes a rig as `drape.rig/1`.
-pub fn write_rig(path: &str, rig: &StereoRig, with_world_pose: bool) -> Result<(), RigFileError> {
-    write_rig_json(path, &rig_to_value(rig, with_world_pose))
+pub fn write_rig(
+    path: impl AsRef<Path>,
+    rig: &StereoRig,
+    with_world_pose: bool,
+) -> Result<(), RigFileError> {
+    write_rig_json(path.as_ref(), &rig_to_value(rig, with_world_pose))
 }
 
 /// Writes a calibration file's JSON (a rig's, a pose's) as every JSON file
 /// ([`crate::file_error::write_json_file`]), naming the file in the error.
-pub(crate) fn write_rig_json(path: &str, value: &Value) -> Result<(), RigFileError> {
+pub(crate) fn write_rig_json(path: &Path, value: &Value) -> Result<(), RigFileError> {
     crate::file_error::write_json_file(path, value, crate::file_error::JsonLayout::Pretty).map_err(
         |source| RigFileError::Write {
-            path: path.to_string(),
+            path: path.display().to_string(),
             source,
         },
     )
 }
 
 /// Writes a calibration file's YAML text, naming the file in the error.
-pub(crate) fn write_yaml(path: &str, text: &str) -> Result<(), RigFileError> {
-    crate::file_error::write_text(std::path::Path::new(path), text).map_err(|source| {
-        RigFileError::Write {
-            path: path.to_string(),
-            source,
-        }
+pub(crate) fn write_yaml(path: &Path, text: &str) -> Result<(), RigFileError> {
+    crate::file_error::write_text(path, text).map_err(|source| RigFileError::Write {
+        path: path.display().to_string(),
+        source,
     })
 }

@@ -16,6 +16,8 @@
 //! `format` is optional on reading, so hand-written files work; any other
 //! key is refused (a misspelt key must not pass unnoticed).
 
+use std::path::Path;
+
 use drape_camera::Triangulation;
 use drape_geom::{Point2, Point3};
 use serde_json::{Value, json};
@@ -51,8 +53,8 @@ fn optional<const N: usize>(
 }
 
 /// Reads a pairs file: `[left, right]` per pair.
-pub fn read_pairs(path: &str) -> Result<Vec<[Option<Point2>; 2]>, RigFileError> {
-    let doc = read_doc(path)?;
+pub fn read_pairs(path: impl AsRef<Path>) -> Result<Vec<[Option<Point2>; 2]>, RigFileError> {
+    let doc = read_doc(path.as_ref())?;
     doc.check_keys(&doc.value, "", &["format", "pairs"])?;
     list(&doc, "pairs")?
         .iter()
@@ -71,10 +73,10 @@ pub fn read_pairs(path: &str) -> Result<Vec<[Option<Point2>; 2]>, RigFileError> 
 /// image (another resolution, or the columns swapped with the rows).
 pub const PIXEL_MARGIN_PX: f64 = 1.0;
 
-/// Refuses a pixel of `pairs` (read from `path`) that lies outside its
-/// camera's image by more than [`PIXEL_MARGIN_PX`].
+/// Refuses a pixel of `pairs` (read from the file `path`) that lies
+/// outside its camera's image by more than [`PIXEL_MARGIN_PX`].
 pub fn check_pairs_in_images(
-    path: &str,
+    path: impl AsRef<Path>,
     pairs: &[[Option<Point2>; 2]],
     rig: &drape_camera::StereoRig,
 ) -> Result<(), RigFileError> {
@@ -88,7 +90,7 @@ pub fn check_pairs_in_images(
                 (-m..w as f64 - 1.0 + m).contains(&p.x) && (-m..h as f64 - 1.0 + m).contains(&p.y);
             if !inside {
                 return Err(RigFileError::Invalid {
-                    path: path.to_string(),
+                    path: path.as_ref().display().to_string(),
                     field: format!("pairs[{i}].{view}"),
                     reason: format!(
                         "pixel ({}, {}) is outside the {view} camera's {w}x{h} image; give pixels of the images the rig was calibrated for",
@@ -112,8 +114,8 @@ pub fn pairs_to_value(pairs: &[[Option<Point2>; 2]]) -> Value {
 }
 
 /// Reads a points file: the `xyz` of each point.
-pub fn read_points(path: &str) -> Result<Vec<Option<Point3>>, RigFileError> {
-    points_of(&read_doc(path)?)
+pub fn read_points(path: impl AsRef<Path>) -> Result<Vec<Option<Point3>>, RigFileError> {
+    points_of(&read_doc(path.as_ref())?)
 }
 
 /// The `xyz` of each point of a points document.
@@ -142,10 +144,10 @@ fn points_of(doc: &Doc) -> Result<Vec<Option<Point3>>, RigFileError> {
 /// than the rig's world: `world_pose_given` is whether the rig places its
 /// cameras in a world. Without the key, the points are in the rig's world.
 pub fn read_points_for_rig(
-    path: &str,
+    path: impl AsRef<Path>,
     world_pose_given: bool,
 ) -> Result<Vec<Option<Point3>>, RigFileError> {
-    let doc = read_doc(path)?;
+    let doc = read_doc(path.as_ref())?;
     let points = points_of(&doc)?;
     let field = "world_is_left_camera";
     match doc.value.get(field) {

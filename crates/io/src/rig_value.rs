@@ -2,6 +2,8 @@
 //! errors that name the file and the field. Shared by the rig, pose, OpenCV,
 //! ROS and cloth-competition readers.
 
+use std::path::Path;
+
 use drape_geom::Real;
 use serde_json::Value;
 
@@ -9,23 +11,26 @@ use crate::rig::RigFileError;
 
 /// A parsed document and where it came from.
 pub(crate) struct Doc {
+    /// The file, as its errors name it.
     pub path: String,
     pub value: Value,
 }
 
-pub(crate) fn read_text(path: &str) -> Result<String, RigFileError> {
+pub(crate) fn read_text(path: &Path) -> Result<String, RigFileError> {
     std::fs::read_to_string(path).map_err(|source| RigFileError::Io {
-        path: path.to_string(),
+        path: path.display().to_string(),
         source,
     })
 }
 
-/// JSON or YAML by content: JSON documents start with `{` or `[`.
-pub(crate) fn parse(path: &str, text: &str) -> Result<Doc, RigFileError> {
+/// JSON or YAML by content: JSON documents start with `{` or `[`. `path`
+/// is the file the text was read from.
+pub(crate) fn parse(path: &Path, text: &str) -> Result<Doc, RigFileError> {
+    let path = path.display().to_string();
     let trimmed = text.trim_start();
     let value = if trimmed.starts_with('{') || trimmed.starts_with('[') {
         crate::file_error::parse_json(text).map_err(|e| RigFileError::Syntax {
-            path: path.to_string(),
+            path: path.clone(),
             syntax: "JSON",
             reason: e.to_string(),
         })?
@@ -42,7 +47,7 @@ pub(crate) fn parse(path: &str, text: &str) -> Result<Doc, RigFileError> {
         yaml_options.non_finite_float_policy = serde_saphyr::NonFiniteFloatPolicy::AsString;
         serde_saphyr::from_str_with_options::<Value>(&text, yaml_options).map_err(|e| {
             RigFileError::Syntax {
-                path: path.to_string(),
+                path: path.clone(),
                 syntax: "YAML",
                 reason: e.to_string().lines().next().unwrap_or("").to_string(),
             }
@@ -50,17 +55,14 @@ pub(crate) fn parse(path: &str, text: &str) -> Result<Doc, RigFileError> {
     };
     if !value.is_object() && !value.is_array() {
         return Err(RigFileError::Unrecognised {
-            path: path.to_string(),
+            path,
             reason: "empty, or a single value, not a calibration: give a drape.rig/1 JSON, an OpenCV YAML, a ROS camera_info pair or a cloth-competition folder".into(),
         });
     }
-    Ok(Doc {
-        path: path.to_string(),
-        value,
-    })
+    Ok(Doc { path, value })
 }
 
-pub(crate) fn read_doc(path: &str) -> Result<Doc, RigFileError> {
+pub(crate) fn read_doc(path: &Path) -> Result<Doc, RigFileError> {
     parse(path, &read_text(path)?)
 }
 

@@ -20,6 +20,8 @@
 //! Only rectified rigs can be written (then `R = I` and `P = [K | K t]`);
 //! writing an unrectified rig would need a stereo rectification.
 
+use std::path::Path;
+
 use drape_camera::{Distortion, Intrinsics, StereoRig, rotation_from_matrix};
 use drape_geom::{Matrix3, Pose, Vector3};
 use nalgebra::{Matrix3x4, Translation3};
@@ -57,12 +59,13 @@ pub(crate) fn is_camera_info(doc: &Doc) -> bool {
 }
 
 /// Parses one camera_info document (`path` names it in errors).
-pub fn parse_camera_info(path: &str, text: &str) -> Result<CameraInfo, RigFileError> {
-    camera_info_from_doc(&parse(path, text)?)
+pub fn parse_camera_info(path: impl AsRef<Path>, text: &str) -> Result<CameraInfo, RigFileError> {
+    camera_info_from_doc(&parse(path.as_ref(), text)?)
 }
 
 /// Reads one camera_info file.
-pub fn read_camera_info(path: &str) -> Result<CameraInfo, RigFileError> {
+pub fn read_camera_info(path: impl AsRef<Path>) -> Result<CameraInfo, RigFileError> {
+    let path = path.as_ref();
     parse_camera_info(path, &read_text(path)?)
 }
 
@@ -245,11 +248,11 @@ pub fn camera_info_yaml(rig: &StereoRig) -> Result<[String; 2], RigFileError> {
 
 /// Writes a rectified rig as two camera_info files.
 pub fn write_camera_infos(
-    left_path: &str,
-    right_path: &str,
+    left_path: impl AsRef<Path>,
+    right_path: impl AsRef<Path>,
     rig: &StereoRig,
 ) -> Result<(), RigFileError> {
     let [l, r] = camera_info_yaml(rig)?;
-    write_yaml(left_path, &l)?;
-    write_yaml(right_path, &r)
+    write_yaml(left_path.as_ref(), &l)?;
+    write_yaml(right_path.as_ref(), &r)
 }

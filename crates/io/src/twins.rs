@@ -18,6 +18,7 @@
 //! ([`is_other_version`]).
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use drape_garment::HoldSpec;
 use drape_geom::Point3;
@@ -89,10 +90,11 @@ pub fn twins_to_value(twins: &TwinShapes) -> Value {
 }
 
 /// Writes a twin file (one line of JSON), creating its folder.
-pub fn write_twins(path: &str, twins: &TwinShapes) -> Result<(), FileError> {
+pub fn write_twins(path: impl AsRef<Path>, twins: &TwinShapes) -> Result<(), FileError> {
+    let path = path.as_ref();
     write_json_file(path, &twins_to_value(twins), JsonLayout::OneLine).map_err(|source| {
         FileError::Io {
-            path: path.into(),
+            path: path.display().to_string(),
             source,
         }
     })
@@ -111,7 +113,8 @@ pub fn is_other_version(error: &FileError) -> bool {
 }
 
 /// Reads and validates a twin file.
-pub fn read_twins(path: &str) -> Result<TwinShapes, FileError> {
+pub fn read_twins(path: impl AsRef<Path>) -> Result<TwinShapes, FileError> {
+    let path = path.as_ref();
     let value = read_json(path)?;
     check_format(path, &value, FORMAT)?;
     known_keys(path, &value, "", &KEYS)?;
@@ -207,8 +210,8 @@ mod tests {
     }
 
     /// The path of a file `name` in the scratch folder `dir`.
-    fn temp_file(dir: &tempfile::TempDir, name: &str) -> String {
-        dir.path().join(name).display().to_string()
+    fn temp_file(dir: &tempfile::TempDir, name: &str) -> std::path::PathBuf {
+        dir.path().join(name)
     }
 
     fn twins() -> TwinShapes {
@@ -259,7 +262,7 @@ mod tests {
             let e = read_twins(&path).unwrap_err();
             let message = e.to_string();
             assert!(
-                message.starts_with(&path) && !message.contains('\n'),
+                message.starts_with(&path.display().to_string()) && !message.contains('\n'),
                 "{message}"
             );
             (e, message)
@@ -306,7 +309,7 @@ mod tests {
         let (e, _) = refused_text("truncated.json", r#"{"format": "drape.twins/2", "#);
         assert!(is_other_version(&e));
         assert!(is_other_version(
-            &read_twins(&temp_file(&dir, "absent.json")).unwrap_err()
+            &read_twins(temp_file(&dir, "absent.json")).unwrap_err()
         ));
     }
 }

@@ -36,7 +36,7 @@ fn same_holes(a: &DepthImage, b: &DepthImage) -> bool {
 #[test]
 fn a_png_in_millimetres_round_trips_within_half_a_millimetre() {
     let dir = temp_dir("depth-png");
-    let path = dir.path().join("depth_left.png").display().to_string();
+    let path = dir.path().join("depth_left.png");
     let depth = ramp();
     write_depth_png(&path, &depth).unwrap();
     let back = read_depth(&path, (64, 48)).unwrap();
@@ -60,7 +60,7 @@ fn a_png_in_millimetres_round_trips_within_half_a_millimetre() {
 #[test]
 fn a_float_tiff_in_metres_round_trips_exactly_and_reads_zero_as_no_reading() {
     let dir = temp_dir("depth-tiff");
-    let path = dir.path().join("depth_left.tiff").display().to_string();
+    let path = dir.path().join("depth_left.tiff");
     let depth = ramp();
     write_depth_tiff(&path, &depth).unwrap();
     let back = read_depth(&path, (64, 48)).unwrap();
@@ -80,7 +80,7 @@ fn a_float_tiff_in_metres_round_trips_exactly_and_reads_zero_as_no_reading() {
 #[test]
 fn a_map_of_another_size_than_its_images_is_refused() {
     let dir = temp_dir("depth-size");
-    let path = dir.path().join("d.png").display().to_string();
+    let path = dir.path().join("d.png");
     write_depth_png(&path, &ramp()).unwrap();
     let e = read_depth(&path, (640, 480)).unwrap_err();
     assert!(matches!(e, DepthFileError::WrongSize { .. }));
@@ -92,7 +92,7 @@ fn a_map_of_another_size_than_its_images_is_refused() {
 #[test]
 fn a_colour_image_or_an_8_bit_map_is_not_a_depth_map() {
     let dir = temp_dir("depth-type");
-    let path = dir.path().join("d.png").display().to_string();
+    let path = dir.path().join("d.png");
     image::RgbImage::new(64, 48).save(&path).unwrap();
     let e = read_depth(&path, (64, 48)).unwrap_err();
     assert!(matches!(e, DepthFileError::WrongType { .. }), "{e}");
@@ -100,7 +100,7 @@ fn a_colour_image_or_an_8_bit_map_is_not_a_depth_map() {
     image::GrayImage::new(64, 48).save(&path).unwrap();
     let e = read_depth(&path, (64, 48)).unwrap_err();
     assert!(e.to_string().contains("an 8-bit greyscale PNG"), "{e}");
-    let jpeg = dir.path().join("d.jpg").display().to_string();
+    let jpeg = dir.path().join("d.jpg");
     image::RgbImage::new(64, 48).save(&jpeg).unwrap();
     let e = read_depth(&jpeg, (64, 48)).unwrap_err();
     assert!(matches!(e, DepthFileError::WrongType { .. }), "{e}");
@@ -115,7 +115,7 @@ fn a_colour_image_or_an_8_bit_map_is_not_a_depth_map() {
 fn millimetres_read_as_metres_and_metres_as_millimetres_are_refused_with_the_guess() {
     let dir = temp_dir("depth-units");
     // A float TIFF whose numbers are millimetres: 2000 "metres".
-    let tiff = dir.path().join("d.tiff").display().to_string();
+    let tiff = dir.path().join("d.tiff");
     let mm = DepthImage::from_pixel(64, 48, Luma([2000.0]));
     write_depth_tiff(&tiff, &mm).unwrap();
     let line = read_depth(&tiff, (64, 48)).unwrap_err().to_string();
@@ -125,7 +125,7 @@ fn millimetres_read_as_metres_and_metres_as_millimetres_are_refused_with_the_gue
         "{line}"
     );
     // A 16-bit PNG whose numbers are metres (2): 2 "millimetres".
-    let png = dir.path().join("d.png").display().to_string();
+    let png = dir.path().join("d.png");
     image::ImageBuffer::<Luma<u16>, Vec<u16>>::from_pixel(64, 48, Luma([2]))
         .save(&png)
         .unwrap();
@@ -154,7 +154,7 @@ fn a_scene_folder_of_the_old_layout_is_a_look_without_depth() {
     // A camera's depth map beside the images is read.
     let (w, h) = look.images[0].dimensions();
     let plane = DepthImage::from_pixel(w, h, Luma([2.0]));
-    let left = dir.path().join("depth_left.png").display().to_string();
+    let left = dir.path().join("depth_left.png");
     write_depth_png(&left, &plane).unwrap();
     let look = drape_io::look::read_look(dir.path()).unwrap();
     let read = look.depth[0].as_ref().unwrap();
@@ -189,7 +189,7 @@ proptest! {
         cut in any::<bool>(),
     ) {
         let dir = temp_dir("depth-fuzz");
-        let path = dir.path().join("d").display().to_string();
+        let path = dir.path().join("d");
         match tiff {
             true => write_depth_tiff(&path, &ramp()).unwrap(),
             false => write_depth_png(&path, &ramp()).unwrap(),

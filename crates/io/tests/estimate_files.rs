@@ -26,10 +26,6 @@ mod common;
 
 use common::temp_dir;
 
-fn s(path: &std::path::Path) -> String {
-    path.display().to_string()
-}
-
 #[test]
 fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() {
     let scene =
@@ -39,8 +35,8 @@ fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() 
     for name in ["rig.json", "grip.json"] {
         std::fs::copy(scene.join(name), dir.join(name)).unwrap();
     }
-    let pngs = ["left", "right"]
-        .map(|side| read_rgb_image(&s(&scene.join(format!("{side}.png")))).unwrap());
+    let pngs =
+        ["left", "right"].map(|side| read_rgb_image(scene.join(format!("{side}.png"))).unwrap());
     // A second, plainly different pair, as JPEG.
     for side in ["left", "right"] {
         let grey = RgbImage::from_pixel(pngs[0].width(), pngs[0].height(), Rgb([90, 90, 90]));
@@ -53,7 +49,7 @@ fn a_look_saved_as_jpeg_reads_where_there_is_no_png_and_a_png_wins_beside_one() 
             .all(|i| i.get_pixel(5, 5).0.iter().all(|&c| c.abs_diff(90) <= 2))
     );
     for (side, png) in ["left", "right"].iter().zip(&pngs) {
-        write_png(&s(&dir.join(format!("{side}.png"))), png).unwrap();
+        write_png(dir.join(format!("{side}.png")), png).unwrap();
     }
     let look = drape_io::look::read_look(dir).unwrap();
     assert_eq!(look.images, pngs);
@@ -65,14 +61,14 @@ fn png_and_jpeg_images_read_back_as_rgb() {
     let dir = tmp.path();
     let image = RgbImage::from_fn(8, 6, |u, v| Rgb([u as u8 * 30, v as u8 * 40, 7]));
     let png = dir.join("sub").join("a.png");
-    write_png(&s(&png), &image).unwrap();
-    assert_eq!(read_rgb_image(&s(&png)).unwrap(), image);
+    write_png(&png, &image).unwrap();
+    assert_eq!(read_rgb_image(&png).unwrap(), image);
     // A JPEG under a misleading name is recognised by its bytes.
     let jpeg = dir.join("b.png");
     image::DynamicImage::ImageRgb8(RgbImage::from_pixel(16, 16, Rgb([200, 100, 50])))
         .save_with_format(&jpeg, image::ImageFormat::Jpeg)
         .unwrap();
-    let back = read_rgb_image(&s(&jpeg)).unwrap();
+    let back = read_rgb_image(&jpeg).unwrap();
     assert_eq!(back.dimensions(), (16, 16));
     let p = back.get_pixel(8, 8).0;
     assert!((i32::from(p[0]) - 200).abs() < 8, "{p:?}");
@@ -88,8 +84,8 @@ fn a_mask_is_every_non_black_pixel() {
         _ => Rgb([0, 0, 0]),
     });
     let path = dir.join("mask.png");
-    write_png(&s(&path), &image).unwrap();
-    let mask = read_mask(&s(&path)).unwrap();
+    write_png(&path, &image).unwrap();
+    let mask = read_mask(&path).unwrap();
     assert_eq!((mask.width(), mask.height()), (5, 4));
     assert!(mask.get(0, 0) && mask.get(4, 3));
     assert_eq!(mask.count(), 2);
@@ -105,7 +101,7 @@ fn a_16_bit_mask_is_read_at_its_own_depth() {
     image::ImageBuffer::from_fn(5, 4, |u, v| image::Luma([u16::from((u, v) == (2, 1))]))
         .save_with_format(&path, image::ImageFormat::Png)
         .unwrap();
-    let mask = read_mask(&s(&path)).unwrap();
+    let mask = read_mask(&path).unwrap();
     assert!(mask.get(2, 1));
     assert_eq!(mask.count(), 1);
 }
@@ -115,7 +111,7 @@ fn missing_and_corrupt_images_name_the_file() {
     let tmp = temp_dir("estimate-bad-images");
     let dir = tmp.path();
     let missing = dir.join("missing.png");
-    let err = read_rgb_image(&s(&missing)).unwrap_err();
+    let err = read_rgb_image(&missing).unwrap_err();
     assert!(matches!(err, ImageFileError::Io { .. }), "{err:?}");
     assert!(err.to_string().contains("missing.png"), "{err}");
     for (name, bytes) in [
@@ -125,7 +121,7 @@ fn missing_and_corrupt_images_name_the_file() {
     ] {
         let path = dir.join(name);
         std::fs::write(&path, bytes).unwrap();
-        let err = read_rgb_image(&s(&path)).unwrap_err();
+        let err = read_rgb_image(&path).unwrap_err();
         assert!(
             matches!(err, ImageFileError::Decode { .. }),
             "{name}: {err:?}"
@@ -217,7 +213,7 @@ fn sample_timings() -> Timings {
 fn estimate_files_carry_the_keys_scripts_rely_on() {
     let tmp = temp_dir("estimate-estimate");
     let dir = tmp.path();
-    let path = s(&dir.join("out").join("estimate.json"));
+    let path = dir.join("out").join("estimate.json");
     write_estimate(
         &path,
         &sample_estimate(),
@@ -263,7 +259,7 @@ fn estimate_files_carry_the_keys_scripts_rely_on() {
 fn estimate_files_without_the_required_keys_are_refused() {
     let tmp = temp_dir("estimate-estimate-bad");
     let dir = tmp.path();
-    let path = s(&dir.join("estimate.json"));
+    let path = dir.join("estimate.json");
     let mut good = drape_io::estimate::estimate_to_value(
         &sample_estimate(),
         &sample_timings(),
@@ -468,7 +464,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     assert!(matches!(err, PredictionCacheError::Style { .. }), "{err:?}");
     let message = err.to_string();
     assert!(
-        message.contains(&s(&file))
+        message.contains(&file.display().to_string())
             && message.contains("for a towel, but the garment is a pullover"),
         "{message}"
     );

@@ -6,11 +6,11 @@
 //! object), or is random text. A bounded number of cases per reader keeps
 //! the suite to seconds.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use drape_camera::StereoRig;
-use drape_io::rig::{RigReadOptions, read_rig};
+use drape_io::rig::{RigReadOptions, read_rig, read_rig_file};
 use proptest::prelude::*;
 use serde_json::{Value, json};
 use tempfile::TempDir;
@@ -30,18 +30,16 @@ fn scene_file(name: &str) -> String {
 
 /// Writes `text` to the file `name` of `dir`, a case's own scratch folder
 /// (tests run in parallel).
-fn file(dir: &TempDir, name: &str, text: &str) -> String {
+fn file(dir: &TempDir, name: &str, text: &str) -> PathBuf {
     let path = dir.path().join(name);
     std::fs::write(&path, text).unwrap();
-    path.display().to_string()
+    path
 }
 
 fn rig() -> StereoRig {
-    read_rig(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../tests/data/scene_pullover_node10/rig.json")
-            .display()
-            .to_string(),
+    read_rig_file(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/data/scene_pullover_node10/rig.json"),
         &RigReadOptions::default(),
     )
     .unwrap()
@@ -211,7 +209,7 @@ proptest! {
     fn rig_files(m in mutation()) {
         let dir = temp_dir("fuzz-rig-files");
         let path = file(&dir, "rig.json", &mutate(&scene_file("rig.json"), &m, true));
-        if let Ok(loaded) = read_rig(&path, &RigReadOptions::default()) {
+        if let Ok(loaded) = read_rig_file(&path, &RigReadOptions::default()) {
             prop_assert!(loaded.rig.check_plausible().is_ok());
         }
     }
@@ -222,7 +220,7 @@ proptest! {
         let yaml = drape_io::opencv::opencv_yaml(&rig(), 1.0);
         let path = file(&dir, "stereo.yml", &mutate(&yaml, &m, false));
         let options = RigReadOptions { image_size: Some((640, 480)), ..RigReadOptions::default() };
-        let _ = read_rig(&path, &options);
+        let _ = read_rig_file(&path, &options);
     }
 
     #[test]
@@ -233,7 +231,8 @@ proptest! {
             true => (left_yaml, mutate(&right_yaml, &m, false)),
             false => (mutate(&left_yaml, &m, false), right_yaml),
         };
-        let spec = format!("{},{}", file(&dir, "left.yaml", &l), file(&dir, "right.yaml", &r));
+        let [l, r] = [("left.yaml", &l), ("right.yaml", &r)].map(|(name, text)| file(&dir, name, text));
+        let spec = format!("{},{}", l.display(), r.display());
         let _ = read_rig(&spec, &RigReadOptions::default());
     }
 
@@ -272,16 +271,16 @@ proptest! {
 fn the_unmutated_documents_are_read() {
     let dir = temp_dir("fuzz-unmutated");
     let read = |name: &str, text: &str| file(&dir, name, text);
-    assert!(drape_io::garment::read_garment(&read("g.json", &scene_file("garment.json"))).is_ok());
-    assert!(drape_io::pose::read_pose(&read("p.json", &scene_file("grip.json"))).is_ok());
-    assert!(drape_io::prediction::read_prediction(&read("s.json", prediction_text())).is_ok());
-    assert!(drape_io::estimate::read_estimate(&read("e.json", ESTIMATE)).is_ok());
-    assert!(drape_io::rig_points::read_pairs(&read("pairs.json", PAIRS)).is_ok());
-    assert!(drape_io::rig_points::read_points(&read("points.json", POINTS)).is_ok());
+    assert!(drape_io::garment::read_garment(read("g.json", &scene_file("garment.json"))).is_ok());
+    assert!(drape_io::pose::read_pose(read("p.json", &scene_file("grip.json"))).is_ok());
+    assert!(drape_io::prediction::read_prediction(read("s.json", prediction_text())).is_ok());
+    assert!(drape_io::estimate::read_estimate(read("e.json", ESTIMATE)).is_ok());
+    assert!(drape_io::rig_points::read_pairs(read("pairs.json", PAIRS)).is_ok());
+    assert!(drape_io::rig_points::read_points(read("points.json", POINTS)).is_ok());
     let options = RigReadOptions {
         image_size: Some((640, 480)),
         ..RigReadOptions::default()
     };
     let yaml = drape_io::opencv::opencv_yaml(&rig(), 1.0);
-    assert!(read_rig(&read("stereo.yml", &yaml), &options).is_ok());
+    assert!(read_rig_file(read("stereo.yml", &yaml), &options).is_ok());
 }

@@ -1,6 +1,8 @@
 //! Garment and prediction files: round trips, and bad files refused with a
 //! message naming the field.
 
+use std::path::PathBuf;
+
 use drape_garment::{GarmentSpec, Material, Style};
 use drape_geom::Vector3;
 use drape_io::garment::{garment_from_value, read_garment, write_garment};
@@ -14,8 +16,8 @@ mod common;
 use common::temp_dir;
 
 /// The path of a file `name` in the scratch folder `dir`.
-fn temp(dir: &TempDir, name: &str) -> String {
-    dir.path().join(name).display().to_string()
+fn temp(dir: &TempDir, name: &str) -> PathBuf {
+    dir.path().join(name)
 }
 
 #[test]
@@ -221,7 +223,7 @@ fn prediction_files_round_trip_and_check_their_garment() {
         std::fs::write(&path, broken.to_string()).unwrap();
         let message = read_prediction(&path).unwrap_err().to_string();
         assert!(
-            message.contains(needle) && message.contains(&path),
+            message.contains(needle) && message.contains(&path.display().to_string()),
             "{message}"
         );
     }

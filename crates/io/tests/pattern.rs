@@ -12,9 +12,10 @@ use drape_io::file_error::FileError;
 use drape_io::pattern::{pattern_from_value, read_pattern};
 use serde_json::Value;
 
-fn fixture(name: &str) -> String {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/garment_patterns");
-    dir.join(name).display().to_string()
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/garment_patterns")
+        .join(name)
 }
 
 fn json(name: &str) -> Value {
@@ -22,7 +23,7 @@ fn json(name: &str) -> Value {
 }
 
 fn pattern(garment: &str) -> Pattern {
-    read_pattern(&fixture(&format!("{garment}_specification.json"))).unwrap()
+    read_pattern(fixture(&format!("{garment}_specification.json"))).unwrap()
 }
 
 fn points(value: &Value, scale: f64) -> Vec<Vec<f64>> {

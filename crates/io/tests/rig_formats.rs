@@ -8,7 +8,9 @@
 
 use drape_camera::StereoRig;
 use drape_geom::{Matrix3, Pose, Vector3};
-use drape_io::rig::{RigFileError, RigFormat, RigReadOptions, read_rig, rig_to_value, write_rig};
+use drape_io::rig::{
+    RigFileError, RigFormat, RigReadOptions, read_rig, read_rig_file, rig_to_value, write_rig,
+};
 use drape_io::{cloth_competition, opencv, pose, ros};
 use proptest::prelude::*;
 
@@ -211,9 +213,9 @@ fn opencv_round_trip() {
         &RigReadOptions::default(),
     )
     .unwrap();
-    let written = dir.join("b.yml").display().to_string();
+    let written = dir.join("b.yml");
     opencv::write_opencv_yaml(&written, &single.rig, 1.0).unwrap();
-    let back = read_rig(&written, &RigReadOptions::default()).unwrap();
+    let back = read_rig_file(&written, &RigReadOptions::default()).unwrap();
     assert_same_rig(&single.rig, &back.rig, 1e-12);
 }
 
@@ -283,12 +285,10 @@ fn ros_round_trip_of_a_rectified_rig() {
     let tmp = temp_dir("rig-ros-round-trip");
     let dir = tmp.path();
     let rig = StereoRig::default_cell(1280, 960).unwrap();
-    let (l, r) = (
-        dir.join("l.yaml").display().to_string(),
-        dir.join("r.yaml").display().to_string(),
-    );
+    let (l, r) = (dir.join("l.yaml"), dir.join("r.yaml"));
     ros::write_camera_infos(&l, &r, &rig).unwrap();
-    let back = read_rig(&format!("{l},{r}"), &RigReadOptions::default()).unwrap();
+    let pair = format!("{},{}", l.display(), r.display());
+    let back = read_rig(&pair, &RigReadOptions::default()).unwrap();
     // camera_info has no world pose: compare in the left camera's frame.
     assert_same_rig(&rig.placed_at(Pose::identity()), &back.rig, 1e-12);
     // An unrectified rig cannot be written without a rectification.
@@ -324,7 +324,7 @@ fn cloth_competition_folder() {
         r#"{"position_in_meters": {"x": 0.12, "y": 0.0, "z": 0.0},
             "rotation_euler_xyz_in_radians": {"roll": 0.0, "pitch": 0.0, "yaw": 0.0}}"#,
     );
-    let loaded = read_rig(&dir.display().to_string(), &RigReadOptions::default()).unwrap();
+    let loaded = read_rig_file(dir, &RigReadOptions::default()).unwrap();
     assert_eq!(loaded.format, RigFormat::ClothCompetition);
     assert!(loaded.world_pose_given);
     assert!((loaded.rig.baseline_m() - 0.12).abs() < 1e-12);
@@ -343,9 +343,9 @@ fn cloth_competition_folder() {
     assert!(loaded.rig.report().rectified);
 
     // Round trip through the writer.
-    let out = dir.join("written").display().to_string();
+    let out = dir.join("written");
     cloth_competition::write_rig_dir(&out, &loaded.rig).unwrap();
-    let back = read_rig(&out, &RigReadOptions::default()).unwrap();
+    let back = read_rig_file(&out, &RigReadOptions::default()).unwrap();
     assert_same_rig(&loaded.rig, &back.rig, 1e-12);
 }
 
@@ -371,16 +371,28 @@ fn drape_rig_round_trip_with_and_without_world_pose() {
         &Vector3::z(),
     )
     .unwrap();
-    let path = dir.join("rig.json").display().to_string();
+    let path = dir.join("rig.json");
     write_rig(&path, &rig, true).unwrap();
-    let back = read_rig(&path, &RigReadOptions::default()).unwrap();
+    let back = read_rig_file(&path, &RigReadOptions::default()).unwrap();
     assert_eq!(back.format, RigFormat::Drape);
     assert!(back.world_pose_given);
     assert_same_rig(&rig, &back.rig, 1e-12);
     write_rig(&path, &rig, false).unwrap();
-    let back = read_rig(&path, &RigReadOptions::default()).unwrap();
+    let back = read_rig_file(&path, &RigReadOptions::default()).unwrap();
     assert!(!back.world_pose_given);
     assert_same_rig(&rig.placed_at(Pose::identity()), &back.rig, 1e-12);
+}
+
+#[test]
+fn a_comma_in_a_folder_is_part_of_its_name_to_read_rig_file_and_joins_two_files_to_read_rig() {
+    let tmp = temp_dir("rig-comma");
+    let dir = tmp.path().join("left,right");
+    let rig = StereoRig::default_cell(640, 480).unwrap();
+    write_rig(dir.join("rig.json"), &rig, true).unwrap();
+    let loaded = read_rig_file(&dir, &RigReadOptions::default()).unwrap();
+    assert_eq!(loaded.format, RigFormat::Drape);
+    let spec = dir.display().to_string();
+    assert!(read_rig(&spec, &RigReadOptions::default()).is_err());
 }
 
 #[test]
@@ -388,7 +400,7 @@ fn pose_file_round_trip() {
     let tmp = temp_dir("rig-pose");
     let dir = tmp.path();
     let pose = Pose::new(Vector3::new(0.1, 0.2, 1.4), Vector3::new(-0.3, 0.2, 2.5));
-    let path = dir.join("grip.json").display().to_string();
+    let path = dir.join("grip.json");
     pose::write_pose(&path, &pose).unwrap();
     let back = pose::read_pose(&path).unwrap();
     assert!((back.to_homogeneous() - pose.to_homogeneous()).amax() < 1e-12);
@@ -406,23 +418,23 @@ fn rig_pose_and_competition_files_end_as_every_json_file() {
         &Vector3::z(),
     )
     .unwrap();
-    let rig_file = dir.join("rig.json").display().to_string();
+    let rig_file = dir.join("rig.json");
     write_rig(&rig_file, &rig, true).unwrap();
-    let pose_file = dir.join("grip.json").display().to_string();
+    let pose_file = dir.join("grip.json");
     pose::write_pose(&pose_file, rig.world_from_left()).unwrap();
     let competition = dir.join("competition");
-    cloth_competition::write_rig_dir(&competition.display().to_string(), &rig).unwrap();
+    cloth_competition::write_rig_dir(&competition, &rig).unwrap();
     let competition_files = [
         cloth_competition::INTRINSICS_FILE,
         cloth_competition::CAMERA_POSE_FILE,
         cloth_competition::RIGHT_IN_LEFT_FILE,
     ]
-    .map(|name| competition.join(name).display().to_string());
+    .map(|name| competition.join(name));
     for file in [rig_file, pose_file].iter().chain(&competition_files) {
         let text = std::fs::read_to_string(file).unwrap();
         let value: serde_json::Value = serde_json::from_str(&text).unwrap();
         let expected = serde_json::to_string_pretty(&value).unwrap() + "\n";
-        assert_eq!(text, expected, "{file}");
+        assert_eq!(text, expected, "{}", file.display());
     }
 }
 
@@ -494,10 +506,7 @@ fn bad_drape_rigs_are_refused_naming_the_field() {
     expect_error(read_drape(dir, "fmt.json", &v.to_string()), &["format"]);
     expect_error(read_drape(dir, "empty.json", ""), &["empty.json"]);
     expect_error(
-        read_rig(
-            &dir.join("absent.json").display().to_string(),
-            &RigReadOptions::default(),
-        ),
+        read_rig_file(dir.join("absent.json"), &RigReadOptions::default()),
         &["absent.json"],
     );
 }
@@ -697,10 +706,7 @@ fn bad_cloth_competition_files_are_refused_naming_the_field() {
             &pose("1.0", "0.0"),
         );
         put(dir, cloth_competition::RIGHT_IN_LEFT_FILE, &right_pose);
-        expect_error(
-            read_rig(&dir.display().to_string(), &RigReadOptions::default()),
-            &needles,
-        );
+        expect_error(read_rig_file(dir, &RigReadOptions::default()), &needles);
     }
 }
 
@@ -713,30 +719,30 @@ fn pairs_and_points_files() {
     let p = drape_geom::Point3::new(0.05, 0.1, 1.1);
     let [l, r] = rig.project_in_images(&p);
     let pairs = vec![[l, r], [l, None]];
-    let back = read_pairs(&put(dir, "pairs.json", &pairs_to_value(&pairs).to_string())).unwrap();
+    let back = read_pairs(put(dir, "pairs.json", &pairs_to_value(&pairs).to_string())).unwrap();
     assert_eq!(back, pairs);
     let t = vec![rig.triangulate(&l.unwrap(), &r.unwrap()), None];
     let text = points_to_value(&t, false).to_string();
-    let points = read_points(&put(dir, "points.json", &text)).unwrap();
+    let points = read_points(put(dir, "points.json", &text)).unwrap();
     assert!((points[0].unwrap() - p).norm() < 1e-9 && points[1].is_none());
     // Bad entries are named by index.
     let bad = r#"{"pairs": [{"left": [1, 2], "right": [3, 4]}, {"left": [1], "right": [3, 4]}]}"#;
-    let e = read_pairs(&put(dir, "bad.json", bad))
+    let e = read_pairs(put(dir, "bad.json", bad))
         .unwrap_err()
         .to_string();
     assert!(e.contains("pairs[1].left"), "{e}");
-    let e = read_points(&put(
+    let e = read_points(put(
         dir,
         "bad2.json",
         r#"{"points": [{"xyz": [0, "a", 1]}]}"#,
     ));
     assert!(e.unwrap_err().to_string().contains("points[0].xyz[1]"));
-    let e = read_points(&put(dir, "bad3.json", r#"{"pts": []}"#))
+    let e = read_points(put(dir, "bad3.json", r#"{"pts": []}"#))
         .unwrap_err()
         .to_string();
     assert!(e.contains("points"), "{e}");
     // `null` is a point a camera does not see; a misspelt key is an error.
-    let e = read_pairs(&put(
+    let e = read_pairs(put(
         dir,
         "bad4.json",
         r#"{"pairs": [{"left": [1, 2], "rigth": [3, 4]}]}"#,
@@ -747,13 +753,9 @@ fn pairs_and_points_files() {
         e.contains(r#"unknown key "rigth" in pairs[0] (did you mean "right"?)"#),
         "{e}"
     );
-    let e = read_points(&put(
-        dir,
-        "bad5.json",
-        r#"{"points": [{"xzy": [0, 0, 1]}]}"#,
-    ))
-    .unwrap_err()
-    .to_string();
+    let e = read_points(put(dir, "bad5.json", r#"{"points": [{"xzy": [0, 0, 1]}]}"#))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains(r#"unknown key "xzy" in points[0] (did you mean "xyz"?)"#),
         "{e}"
@@ -869,8 +871,7 @@ fn misspelt_or_doubled_pose_files_are_refused() {
 fn the_committed_scene_files_still_read() {
     let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../tests/data/scene_pullover_node10");
-    let file = |name: &str| scene.join(name).display().to_string();
-    read_rig(&file("rig.json"), &RigReadOptions::default()).unwrap();
-    pose::read_pose(&file("grip.json")).unwrap();
-    drape_io::garment::read_garment(&file("garment.json")).unwrap();
+    read_rig_file(scene.join("rig.json"), &RigReadOptions::default()).unwrap();
+    pose::read_pose(scene.join("grip.json")).unwrap();
+    drape_io::garment::read_garment(scene.join("garment.json")).unwrap();
 }

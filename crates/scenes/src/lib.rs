@@ -356,14 +356,12 @@ pub struct SceneFolder {
 pub fn read_scene(dir: &Path) -> Result<SceneFolder, SceneFileError> {
     let further = further_look_dirs(dir)
         .iter()
-        .map(|look| read_look(look))
+        .map(read_look)
         .collect::<Result<Vec<_>, _>>()?;
     Ok(SceneFolder {
         look: read_look(dir)?,
         further,
-        garment_known: drape_io::garment::read_garment(
-            &dir.join("garment.json").display().to_string(),
-        )?,
+        garment_known: drape_io::garment::read_garment(dir.join("garment.json"))?,
         truth: read_truth(&dir.join("truth.json"))?,
     })
 }

@@ -53,8 +53,7 @@ pub fn read_scene(dir: &Path, seed: u64) -> Result<SavedScene, String> {
             .find(|p| p.is_file())
             .ok_or("the scene has no exact depth")?;
         let size = look.images[c].dimensions();
-        let exact = drape_io::depth::read_depth(&exact.display().to_string(), size)
-            .map_err(|e| e.to_string())?;
+        let exact = drape_io::depth::read_depth(exact, size).map_err(|e| e.to_string())?;
         // The renderer's background is no surface: the depth camera's wall
         // stands there.
         let exact: Vec<Real> = exact
@@ -77,8 +76,8 @@ pub fn read_scene(dir: &Path, seed: u64) -> Result<SavedScene, String> {
             .depth,
         );
     }
-    let garment = drape_io::garment::read_garment(&dir.join("garment.json").display().to_string())
-        .map_err(|e| e.to_string())?;
+    let garment =
+        drape_io::garment::read_garment(dir.join("garment.json")).map_err(|e| e.to_string())?;
     Ok(SavedScene {
         hold,
         look,
