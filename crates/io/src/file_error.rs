@@ -1,4 +1,7 @@
-//! The error of the garment, prediction and scene-level files.
+//! The error of the garment, prediction and scene-level files, and the
+//! reading and writing of JSON every format shares.
+
+use std::path::Path;
 
 /// Why a file could not be read or written. Every message names the file
 /// and, where one is at fault, the field.
@@ -49,10 +52,10 @@ pub enum FileError {
 }
 
 impl FileError {
-    /// A field error.
-    pub fn field(path: &str, field: &str, reason: impl Into<String>) -> FileError {
+    /// A field error of the file `path`.
+    pub fn field(path: impl AsRef<Path>, field: &str, reason: impl Into<String>) -> FileError {
         FileError::Field {
-            path: path.into(),
+            path: path.as_ref().display().to_string(),
             field: field.into(),
             reason: reason.into(),
         }
@@ -112,13 +115,13 @@ pub fn check_keys(
 
 /// Refuses a key of `object` not in `allowed`, naming the file.
 pub(crate) fn known_keys(
-    path: &str,
+    path: &Path,
     object: &serde_json::Value,
     parent: &str,
     allowed: &[&str],
 ) -> Result<(), FileError> {
     check_keys(object, parent, allowed).map_err(|unknown| FileError::UnknownKey {
-        path: path.into(),
+        path: path.display().to_string(),
         unknown,
     })
 }
@@ -136,13 +139,14 @@ fn nearest<'a>(key: &str, allowed: &[&'a str]) -> Option<&'a str> {
 }
 
 /// Reads a JSON file.
-pub fn read_json(path: &str) -> Result<serde_json::Value, FileError> {
+pub fn read_json(path: impl AsRef<Path>) -> Result<serde_json::Value, FileError> {
+    let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
-        path: path.into(),
+        path: path.display().to_string(),
         source,
     })?;
     parse_json(&text).map_err(|e| FileError::Syntax {
-        path: path.into(),
+        path: path.display().to_string(),
         reason: e.to_string(),
     })
 }
@@ -229,7 +233,8 @@ impl<'de> serde::de::Visitor<'de> for UniqueKeys {
 
 /// Creates the folder `dir` and its parents; a file in their place is
 /// named, with what to do, instead of the system's "File exists".
-pub fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
+pub fn create_folder(dir: impl AsRef<Path>) -> std::io::Result<()> {
+    let dir = dir.as_ref();
     if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
         return Err(std::io::Error::other(format!(
             "{} is a file, not a folder: give a path in a folder",
@@ -239,28 +244,58 @@ pub fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)
 }
 
-/// Writes a JSON value, pretty-printed with a final newline, creating the
-/// parent folder: every `drape.*` JSON file is written through it.
-pub fn write_json(
-    path: impl AsRef<std::path::Path>,
-    value: &serde_json::Value,
-) -> Result<(), FileError> {
-    let path = path.as_ref();
-    let io = |source| FileError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    if let Some(parent) = path.parent() {
-        create_folder(parent).map_err(io)?;
-    }
-    let mut text = serde_json::to_string_pretty(value).expect("a JSON value serialises");
-    text.push('\n');
-    std::fs::write(path, text).map_err(io)
+/// How a JSON file lays its value out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JsonLayout {
+    /// Indented, a key or an item to a line: the files people read.
+    Pretty,
+    /// No whitespace: the twin shapes' cache, thousands of points no one
+    /// reads by eye.
+    OneLine,
 }
 
-/// Checks `"format"` is `expected`.
+/// Writes `text` to `path`, creating the parent folder: what every JSON and
+/// YAML writer of `io` ends in. The error is the system's; the caller names
+/// the file in its own.
+pub(crate) fn write_text(path: &Path, text: &str) -> std::io::Result<()> {
+    if let Some(parent) = path.parent() {
+        create_folder(parent)?;
+    }
+    std::fs::write(path, text)
+}
+
+/// Writes a JSON value in `layout` with a final newline, creating the
+/// parent folder: every JSON file drape writes goes through here, so they
+/// all end alike. The error is the system's, for a writer whose error type
+/// is its own to name the file in ([`write_json`]'s [`FileError`], a rig's
+/// or a pose's `RigFileError`, a benchmark's).
+pub fn write_json_file(
+    path: impl AsRef<Path>,
+    value: &serde_json::Value,
+    layout: JsonLayout,
+) -> std::io::Result<()> {
+    let mut text = match layout {
+        JsonLayout::Pretty => serde_json::to_string_pretty(value),
+        JsonLayout::OneLine => serde_json::to_string(value),
+    }
+    .expect("a JSON value serialises");
+    text.push('\n');
+    write_text(path.as_ref(), &text)
+}
+
+/// Writes a JSON value, pretty-printed with a final newline, creating the
+/// parent folder ([`write_json_file`]), naming the file in the error.
+pub fn write_json(path: impl AsRef<Path>, value: &serde_json::Value) -> Result<(), FileError> {
+    let path = path.as_ref();
+    write_json_file(path, value, JsonLayout::Pretty).map_err(|source| FileError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// Checks `"format"` of the file `path`'s `value` is `expected`.
 pub fn check_format(
-    path: &str,
+    path: impl AsRef<Path>,
     value: &serde_json::Value,
     expected: &str,
 ) -> Result<(), FileError> {
@@ -293,12 +328,12 @@ mod tests {
         let dir = tmp.path();
         let file = dir.join("taken");
         std::fs::write(&file, "").unwrap();
-        let e = create_folder(&file.join("sub")).unwrap_err().to_string();
+        let e = create_folder(file.join("sub")).unwrap_err().to_string();
         assert!(
             e.ends_with("taken is a file, not a folder: give a path in a folder"),
             "{e}"
         );
-        assert!(create_folder(&dir.join("new/sub")).is_ok());
+        assert!(create_folder(dir.join("new/sub")).is_ok());
     }
 
     #[test]
