@@ -133,6 +133,29 @@ fn rgb_image(obj: &Bound<'_, PyAny>, what: &str, bgr: bool) -> PyResult<RgbImage
 }
 
 /// An H×W float32 depth map in metres, the size of its image.
+/// Reads an array argument named `what` as an image of `size`.
+type ArrayReader<T> = fn(&Bound<'_, PyAny>, &str, (u32, u32)) -> PyResult<T>;
+
+/// Each view's optional array (`{what}_left`, `{what}_right`), read by
+/// `read` at its view's image size.
+fn per_view<T>(
+    arrays: [Option<&Bound<'_, PyAny>>; 2],
+    what: &str,
+    sizes: [(u32, u32); 2],
+    read: ArrayReader<T>,
+) -> PyResult<[Option<T>; 2]> {
+    let [left, right] = [
+        (arrays[0], "left", sizes[0]),
+        (arrays[1], "right", sizes[1]),
+    ]
+    .map(|(array, side, size)| {
+        array
+            .map(|a| read(a, &format!("{what}_{side}"), size))
+            .transpose()
+    });
+    Ok([left?, right?])
+}
+
 fn depth_image(obj: &Bound<'_, PyAny>, what: &str, size: (u32, u32)) -> PyResult<DepthImage> {
     let expected = "H×W float32, metres";
     let array = untyped(obj, what, expected)?;
@@ -319,15 +342,13 @@ impl Garment {
     /// Reads a garment file.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Garment> {
-        let spec = drape_io::garment::read_garment(&path)
-            .map_err(|e| drape_err("garment", e))?;
+        let spec = drape_io::garment::read_garment(&path).map_err(|e| drape_err("garment", e))?;
         Ok(Garment { spec })
     }
 
     /// Writes the garment file.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        drape_io::garment::write_garment(&path, &self.spec)
-            .map_err(|e| drape_err("garment", e))
+        drape_io::garment::write_garment(&path, &self.spec).map_err(|e| drape_err("garment", e))
     }
 
     /// The garment file's JSON text.
@@ -633,14 +654,12 @@ impl Rig {
 
     /// Writes the rig as `drape.rig/1` (with its world pose).
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        drape_io::rig::write_rig(&path, &self.rig, true)
-            .map_err(|e| drape_err("rig", e))
+        drape_io::rig::write_rig(&path, &self.rig, true).map_err(|e| drape_err("rig", e))
     }
 
     /// Writes the cloth competition's three calibration files into `dir`.
     fn save_competition(&self, dir: PathBuf) -> PyResult<()> {
-        drape_io::cloth_competition::write_rig_dir(&dir, &self.rig)
-            .map_err(|e| drape_err("rig", e))
+        drape_io::cloth_competition::write_rig_dir(&dir, &self.rig).map_err(|e| drape_err("rig", e))
     }
 
     fn __repr__(&self) -> String {
@@ -705,38 +724,11 @@ impl Look {
             rgb_image(left, "left", bgr)?,
             rgb_image(right, "right", bgr)?,
         ];
-        for (k, name) in ["left", "right"].iter().enumerate() {
-            let camera = if k == 0 {
-                rig.rig.left()
-            } else {
-                rig.rig.right()
-            };
-            if images[k].dimensions() != camera.image_size() {
-                let (w, h) = images[k].dimensions();
-                let (cw, ch) = camera.image_size();
-                return Err(value_err(format!(
-                    "{name}: the image is {w}×{h} pixels, but the rig's {name} camera's are {cw}×{ch}"
-                )));
-            }
-        }
         let world_from_grip = pose(world_from_grip, "world_from_grip")?;
         let sizes = [images[0].dimensions(), images[1].dimensions()];
-        let depth = [
-            depth_left
-                .map(|d| depth_image(d, "depth_left", sizes[0]))
-                .transpose()?,
-            depth_right
-                .map(|d| depth_image(d, "depth_right", sizes[1]))
-                .transpose()?,
-        ];
-        let masks = [
-            mask_left
-                .map(|m| mask(m, "mask_left", sizes[0]))
-                .transpose()?,
-            mask_right
-                .map(|m| mask(m, "mask_right", sizes[1]))
-                .transpose()?,
-        ];
+        let depth = per_view([depth_left, depth_right], "depth", sizes, depth_image)?;
+        let masks = per_view([mask_left, mask_right], "mask", sizes, mask)?;
+        // The look checks each image, mask and depth against its camera.
         let look = Observation::new(images, rig.rig.clone(), world_from_grip)
             .and_then(|look| look.with_depth(depth))
             .and_then(|look| look.with_masks(masks))
@@ -814,16 +806,14 @@ fn read_scene(path: PathBuf) -> PyResult<Look> {
 /// Reads an image file (PNG or JPEG) as H×W×3 uint8 RGB.
 #[pyfunction]
 fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray3<u8>>> {
-    let image = drape_io::image::read_rgb_image(&path)
-        .map_err(|e| drape_err("image", e))?;
+    let image = drape_io::image::read_rgb_image(&path).map_err(|e| drape_err("image", e))?;
     image_array(py, &image)
 }
 
 /// Reads a pose file (`drape.pose/1` or a 4×4) as a 4×4 array.
 #[pyfunction]
 fn read_pose<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let pose =
-        drape_io::pose::read_pose(&path).map_err(|e| drape_err("pose", e))?;
+    let pose = drape_io::pose::read_pose(&path).map_err(|e| drape_err("pose", e))?;
     Ok(pose_array(py, &pose))
 }
 
@@ -1072,11 +1062,8 @@ impl Plan {
 
     /// Writes the competition's `grasp_pose.json`.
     fn write_competition(&self, path: PathBuf) -> PyResult<()> {
-        drape_io::grasp::write_competition_grasp(
-            &path,
-            &self.plan.world_from_grasp,
-        )
-        .map_err(|e| drape_err("grasp", e))
+        drape_io::grasp::write_competition_grasp(&path, &self.plan.world_from_grasp)
+            .map_err(|e| drape_err("grasp", e))
     }
 
     /// The grasp frame drawn on both images (as `grasp_left.png`,

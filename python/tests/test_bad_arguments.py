@@ -25,7 +25,7 @@ def test_an_image_of_the_wrong_shape_or_dtype_is_refused(look, prediction):
         call(look, prediction, right=look.right.astype(np.float32))
     with pytest.raises(ValueError, match=r"left: expected a NumPy array .* got list"):
         call(look, prediction, left=[[0, 0, 0]])
-    with pytest.raises(ValueError, match=r"left: the image is 320×480 pixels, but the rig's left camera's are 640×480"):
+    with pytest.raises(ValueError, match=r"the left image is 320x480 but the rig's left camera is 640x480"):
         call(look, prediction, left=np.ascontiguousarray(look.left[:, :320]))
 
 
