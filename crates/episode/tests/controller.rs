@@ -4,7 +4,8 @@
 //! either as the controller's model expects it or held elsewhere.
 
 use drape_episode::{
-    Action, Budget, EpisodeParams, HiddenTarget, HiddenThen, Outcome, VisionModule, run_episode,
+    Action, Budget, EpisodeParams, HiddenTarget, HiddenThen, Outcome, Step, VisionModule,
+    run_episode,
 };
 use drape_estimate::{EstimateParams, Observation};
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
@@ -235,53 +236,72 @@ impl Robot for ScriptedRobot {
     }
 }
 
-#[test]
-fn a_rejected_verdict_is_undone_and_never_released_on() {
-    // After every grasp the garment shows as held at the right cuff, not the
-    // shoulder the controller aimed at.
+/// The default episode parameters, but for a budget of `max_grasps` grasps.
+fn at_most_grasps(max_grasps: usize) -> EpisodeParams {
+    EpisodeParams {
+        max_grasps,
+        ..EpisodeParams::default()
+    }
+}
+
+/// A scripted episode of two grasps, after each of which the garment shows
+/// as held at the right cuff, not the shoulder the controller aimed at; and
+/// the robot at its end.
+fn cuff_caught_episode() -> (ScriptedRobot, drape_episode::Episode) {
     let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
     let cuff = model.part("right_cuff").unwrap().index();
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(cuff), true);
     let vision = robot.vision();
-    let params = EpisodeParams {
-        max_grasps: 2,
-        ..EpisodeParams::default()
-    };
-    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
-    let verdicts: Vec<_> = episode
-        .steps
-        .iter()
-        .filter_map(|s| s.verdict.as_ref())
-        .collect();
-    assert!(
-        !verdicts.is_empty(),
-        "no grasp was verified: {:#?}",
-        episode.steps
-    );
-    for step in &episode.steps {
-        let released = step
-            .actions
-            .iter()
-            .any(|a| matches!(a.action, Action::Release { .. }));
-        if let Some(verdict) = &step.verdict {
-            assert_eq!(verdict.decision, Decision::Rejected, "{verdict:?}");
-            assert!(!released, "released on a rejected verdict: {step:?}");
-            assert!(
-                matches!(
-                    step.actions.last().map(|a| &a.action),
-                    Some(Action::Undo { .. })
-                ),
-                "{step:?}"
-            );
-        }
-    }
+    let episode = run_episode(&mut robot, &vision, &at_most_grasps(2), |_, _| {}).unwrap();
+    (robot, episode)
+}
+
+/// The steps of `episode` whose grasp was verified.
+fn verified_steps(episode: &drape_episode::Episode) -> Vec<&Step> {
+    (episode.steps.iter())
+        .filter(|s| s.verdict.is_some())
+        .collect()
+}
+
+/// Whether the old holder let go in `step` (a release, done only on a
+/// confirmed verdict).
+fn released(step: &Step) -> bool {
+    (step.actions.iter()).any(|a| matches!(a.action, Action::Release { .. }))
+}
+
+/// Asserts that `episode` ended on its grasp budget, after `max_grasps`.
+fn assert_grasp_budget_spent(episode: &drape_episode::Episode, max_grasps: usize) {
     assert_eq!(
         episode.outcome,
         Outcome::BudgetSpent {
             budget: Budget::Grasps
         }
     );
-    assert_eq!(grasps(&episode), 2);
+    assert_eq!(grasps(episode), max_grasps);
+}
+
+#[test]
+fn a_rejected_verdict_is_undone_and_never_released_on() {
+    let (robot, episode) = cuff_caught_episode();
+    let verified = verified_steps(&episode);
+    assert!(
+        !verified.is_empty(),
+        "no grasp was verified: {:#?}",
+        episode.steps
+    );
+    for step in &verified {
+        let verdict = step.verdict.as_ref().unwrap();
+        assert_eq!(verdict.decision, Decision::Rejected, "{verdict:?}");
+        assert!(!released(step), "released on a rejected verdict: {step:?}");
+        assert!(
+            matches!(
+                step.actions.last().map(|a| &a.action),
+                Some(Action::Undo { .. })
+            ),
+            "{step:?}"
+        );
+    }
+    assert_grasp_budget_spent(&episode, 2);
     assert!(
         robot.holds[0] && !robot.holds[1],
         "the first gripper keeps the garment"
@@ -302,10 +322,7 @@ fn a_rejected_verdict_is_undone_and_never_released_on() {
 /// a dry run whose grasp misses.
 fn first_target(vision: &VisionModule) -> [usize; 2] {
     let mut dry = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
-    let one = EpisodeParams {
-        max_grasps: 1,
-        ..EpisodeParams::default()
-    };
+    let one = at_most_grasps(1);
     let episode = run_episode(&mut dry, vision, &one, |_, _| {}).unwrap();
     let target = episode
         .steps
@@ -361,18 +378,9 @@ fn grasps(episode: &drape_episode::Episode) -> usize {
 fn the_grasp_budget_counts_grasps_and_not_the_turns_between_them() {
     let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(0), false);
     let vision = robot.vision();
-    let params = EpisodeParams {
-        max_grasps: 2,
-        ..EpisodeParams::default()
-    };
+    let params = at_most_grasps(2);
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
-    assert_eq!(
-        episode.outcome,
-        Outcome::BudgetSpent {
-            budget: Budget::Grasps
-        }
-    );
-    assert_eq!(grasps(&episode), 2);
+    assert_grasp_budget_spent(&episode, 2);
     // Every grasp missed, and the holder turned after each for another
     // view: turns are not grasps.
     let actions: Vec<&Action> = (episode.steps.iter().flat_map(|s| &s.actions))
@@ -434,16 +442,9 @@ fn an_unsure_verdict_is_undone_and_never_released_on() {
         },
         ..robot.vision()
     };
-    let params = EpisodeParams {
-        max_grasps: 4,
-        ..EpisodeParams::default()
-    };
+    let params = at_most_grasps(4);
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
-    let unsure: Vec<_> = episode
-        .steps
-        .iter()
-        .filter(|s| s.verdict.is_some())
-        .collect();
+    let unsure = verified_steps(&episode);
     assert!(
         unsure.len() >= 2,
         "fewer than two grasps verified: {:#?}",
@@ -455,13 +456,7 @@ fn an_unsure_verdict_is_undone_and_never_released_on() {
             Decision::Unsure,
             "{step:?}"
         );
-        assert!(
-            !step
-                .actions
-                .iter()
-                .any(|a| matches!(a.action, Action::Release { .. })),
-            "released on an unsure verdict: {step:?}"
-        );
+        assert!(!released(step), "released on an unsure verdict: {step:?}");
         assert!(
             step.actions
                 .iter()
@@ -499,10 +494,7 @@ fn a_hidden_shoulder_is_sought_by_turning_then_given_up() {
     // reach far; so the flap, a disc of readings in the air, is not taken
     // for the shoulders' cloth.
     vision.grasp.register.reach_m = [0.05, 0.05];
-    let params = EpisodeParams {
-        max_grasps: 8,
-        ..EpisodeParams::default()
-    };
+    let params = at_most_grasps(8);
     let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
     let whys: Vec<&str> = episode.steps.iter().map(|s| s.why.as_str()).collect();
     let hidden: Vec<&HiddenTarget> = episode
@@ -548,15 +540,7 @@ fn the_robot_clock_adds_up_each_action_of_a_scripted_episode_exactly() {
     // Grasps that catch the cuff instead of the shoulder: each round grasps
     // (two approach moves, the close, the carry to the goal) and undoes
     // (an open); an unsure estimate turns first.
-    let model = GarmentModel::build(&GarmentSpec::with_defaults(Style::Pullover)).unwrap();
-    let cuff = model.part("right_cuff").unwrap().index();
-    let mut robot = ScriptedRobot::new(AfterGrasp::HeldAt(cuff), true);
-    let vision = robot.vision();
-    let params = EpisodeParams {
-        max_grasps: 2,
-        ..EpisodeParams::default()
-    };
-    let episode = run_episode(&mut robot, &vision, &params, |_, _| {}).unwrap();
+    let (robot, episode) = cuff_caught_episode();
     let actions: Vec<_> = episode.steps.iter().flat_map(|s| &s.actions).collect();
     assert!(
         actions
