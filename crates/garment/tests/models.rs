@@ -34,34 +34,21 @@ fn pullover_rest_layout_has_the_sizes_asked_for() {
     )
     .unwrap();
     assert_eq!(model.nodes.len(), 20);
-    assert_relative_eq!(
-        (node(&model, 3) - node(&model, 1)).norm(),
-        0.47,
-        epsilon = 1e-12
-    );
-    assert_relative_eq!(
-        (node(&model, 6) - node(&model, 4)).norm(),
-        0.47,
-        epsilon = 1e-12
-    );
+    // The trunk's width at two rows of nodes, each sleeve's length and a
+    // cuff's width.
+    for (a, b, size_m) in [
+        (1, 3, 0.47),
+        (4, 6, 0.47),
+        (1, 15, 0.55),
+        (3, 19, 0.55),
+        (15, 16, 0.10),
+    ] {
+        let length_m = (node(&model, b) - node(&model, a)).norm();
+        assert_relative_eq!(length_m, size_m, epsilon = 1e-12);
+    }
     assert_relative_eq!(
         node(&model, 1).y - node(&model, 10).y,
         0.61,
-        epsilon = 1e-12
-    );
-    assert_relative_eq!(
-        (node(&model, 15) - node(&model, 1)).norm(),
-        0.55,
-        epsilon = 1e-12
-    );
-    assert_relative_eq!(
-        (node(&model, 19) - node(&model, 3)).norm(),
-        0.55,
-        epsilon = 1e-12
-    );
-    assert_relative_eq!(
-        (node(&model, 16) - node(&model, 15)).norm(),
-        0.10,
         epsilon = 1e-12
     );
     // The neck opening is the top edge of the outline between the shoulders.
@@ -81,17 +68,11 @@ fn parts_follow_the_paper_numbering() {
     assert_eq!(model.part("right_shoulder"), Some(NodeId(3)));
     assert_eq!(model.part("left_hem_corner"), Some(NodeId(10)));
     assert_eq!(model.part("right_cuff"), Some(NodeId(19)));
-    // The paper's mirrored states: 3, 6, 9, 12, 17, 18, 19, 20 mirror 1, 4, 7, 10, 13..16.
-    for (a, b) in [
-        (1, 3),
-        (4, 6),
-        (7, 9),
-        (10, 12),
-        (13, 17),
-        (14, 18),
-        (15, 19),
-        (16, 20),
-    ] {
+    // The paper's mirrored states: 3, 6, 9, 12, 17, 18, 19, 20 mirror
+    // 1, 4, 7, 10, 13..16.
+    let left = [1, 4, 7, 10, 13, 14, 15, 16];
+    let right = [3, 6, 9, 12, 17, 18, 19, 20];
+    for (a, b) in left.into_iter().zip(right) {
         assert_eq!(model.mirror[NodeId(a).index()], NodeId(b));
         assert_eq!(model.mirror[NodeId(b).index()], NodeId(a));
     }
