@@ -1,7 +1,7 @@
 //! Images and masks, estimate files and the prediction cache: round trips,
 //! and bad files refused with the file named.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use drape_estimate::{
     Adjustment, Candidate, Chosen, Consistency, Decision, Dropped, NextPoint, NextTarget,
@@ -17,8 +17,8 @@ use drape_io::prediction_cache::{
     garment_key, load_prediction,
 };
 use drape_physics::cloth::{ClothShape, ClothShapes, SettleReport};
-use drape_predict::cloth_model::CLOTH_MODEL_VARIANTS;
-use drape_predict::{Mirror, PredictionModel, Predictor, no_cloth_simulation};
+use drape_predict::cloth_model::{CLOTH_MODEL_VARIANTS, ClothSimulation};
+use drape_predict::{Mirror, PredictionModel, PredictionSet, Predictor, no_cloth_simulation};
 use image::{Rgb, RgbImage};
 use serde_json::json;
 
@@ -330,6 +330,49 @@ fn towel(width_m: f64) -> GarmentSpec {
     }
 }
 
+/// The spring model's set of `spec` through the cache folder `dir`, and
+/// where it came from.
+fn spring_set_cached(spec: &GarmentSpec, dir: &Path) -> (PredictionSet, PredictionSource) {
+    load_prediction(
+        spec,
+        Predictor::default(),
+        None,
+        Some(dir),
+        &no_cloth_simulation,
+    )
+    .unwrap()
+}
+
+/// The spring model's set of `spec` read from the prediction file `file`.
+fn spring_set_from_file(
+    spec: &GarmentSpec,
+    file: &Path,
+) -> Result<(PredictionSet, PredictionSource), PredictionCacheError> {
+    load_prediction(
+        spec,
+        Predictor::default(),
+        Some(file),
+        None,
+        &no_cloth_simulation,
+    )
+}
+
+/// The cloth model's set of `spec` through the cache folder `dir`, hung by
+/// `cloth` where the cache does not hold it.
+fn cloth_set_cached(
+    spec: &GarmentSpec,
+    dir: &Path,
+    cloth: &ClothSimulation<'_>,
+) -> Result<(PredictionSet, PredictionSource), PredictionCacheError> {
+    load_prediction(
+        spec,
+        Predictor::from(PredictionModel::Cloth),
+        None,
+        Some(dir),
+        cloth,
+    )
+}
+
 #[test]
 fn the_cache_key_is_the_hash_of_the_canonical_garment() {
     let a = towel(0.5);
@@ -358,14 +401,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     let tmp = temp_dir("estimate-cache");
     let dir = tmp.path();
     let spec = towel(0.5);
-    let (first, source) = load_prediction(
-        &spec,
-        Predictor::default(),
-        None,
-        Some(dir),
-        &no_cloth_simulation,
-    )
-    .unwrap();
+    let (first, source) = spring_set_cached(&spec, dir);
     let file = cache_path(dir, &spec, Predictor::default());
     assert_eq!(
         source,
@@ -376,14 +412,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
     );
     // Nodes and midpoints, for both procedures.
     assert!(first.states.len() > 12);
-    let (second, source) = load_prediction(
-        &spec,
-        Predictor::default(),
-        None,
-        Some(dir),
-        &no_cloth_simulation,
-    )
-    .unwrap();
+    let (second, source) = spring_set_cached(&spec, dir);
     assert_eq!(source, PredictionSource::Cached(file.clone()));
     assert_eq!(second, first, "the cache reloads bit-exactly");
     // No temporary files are left behind.
@@ -391,14 +420,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 
     // A corrupt cache file is replaced, and says so.
     std::fs::write(&file, "{\"format\": \"drape.prediction/1\"").unwrap();
-    let (third, source) = load_prediction(
-        &spec,
-        Predictor::default(),
-        None,
-        Some(dir),
-        &no_cloth_simulation,
-    )
-    .unwrap();
+    let (third, source) = spring_set_cached(&spec, dir);
     assert_eq!(third, first);
     match source {
         PredictionSource::Computed {
@@ -408,15 +430,7 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        load_prediction(
-            &spec,
-            Predictor::default(),
-            None,
-            Some(dir),
-            &no_cloth_simulation
-        )
-        .unwrap()
-        .1,
+        spring_set_cached(&spec, dir).1,
         PredictionSource::Cached(_)
     ));
 }
@@ -425,24 +439,10 @@ fn the_prediction_set_is_computed_once_then_read_from_the_cache() {
 fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     let tmp = temp_dir("estimate-explicit");
     let dir = tmp.path();
-    let (set, _) = load_prediction(
-        &towel(0.5),
-        Predictor::default(),
-        None,
-        Some(dir),
-        &no_cloth_simulation,
-    )
-    .unwrap();
+    let (set, _) = spring_set_cached(&towel(0.5), dir);
     let file = cache_path(dir, &towel(0.5), Predictor::default());
     // Other sizes of the same style: used, and flagged.
-    let (other, source) = load_prediction(
-        &towel(0.6),
-        Predictor::default(),
-        Some(&file),
-        None,
-        &no_cloth_simulation,
-    )
-    .unwrap();
+    let (other, source) = spring_set_from_file(&towel(0.6), &file).unwrap();
     assert_eq!(other, set);
     assert_eq!(
         source,
@@ -453,14 +453,7 @@ fn an_explicit_prediction_file_must_be_of_the_garment_style() {
     );
     // Another style: refused, naming the file.
     let pullover = GarmentSpec::with_defaults(Style::Pullover);
-    let err = load_prediction(
-        &pullover,
-        Predictor::default(),
-        Some(&file),
-        None,
-        &no_cloth_simulation,
-    )
-    .unwrap_err();
+    let err = spring_set_from_file(&pullover, &file).unwrap_err();
     assert!(matches!(err, PredictionCacheError::Style { .. }), "{err:?}");
     let message = err.to_string();
     assert!(
@@ -506,14 +499,7 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
     let tmp = temp_dir("estimate-cloth");
     let dir = tmp.path();
     let spec = towel(0.5);
-    let (set, source) = load_prediction(
-        &spec,
-        Predictor::from(PredictionModel::Cloth),
-        None,
-        Some(dir),
-        &flat_cloth,
-    )
-    .unwrap();
+    let (set, source) = cloth_set_cached(&spec, dir, &flat_cloth).unwrap();
     let file = cache_path(dir, &spec, Predictor::from(PredictionModel::Cloth));
     assert_ne!(file, cache_path(dir, &spec, Predictor::default()));
     assert_eq!(
@@ -540,25 +526,11 @@ fn the_cloth_models_set_is_hung_by_the_simulation_handed_in_and_cached_apart() {
     let failing = |_: &drape_garment::GarmentModel,
                    _: &[HoldSpec]|
      -> Result<ClothShapes, String> { Err("simulated again".into()) };
-    let (again, source) = load_prediction(
-        &spec,
-        Predictor::from(PredictionModel::Cloth),
-        None,
-        Some(dir),
-        &failing,
-    )
-    .unwrap();
+    let (again, source) = cloth_set_cached(&spec, dir, &failing).unwrap();
     assert_eq!(source, PredictionSource::Cached(file));
     assert_eq!(again, set);
     // A simulation that fails says so, in one line.
-    let err = load_prediction(
-        &towel(0.6),
-        Predictor::from(PredictionModel::Cloth),
-        None,
-        Some(dir),
-        &failing,
-    )
-    .unwrap_err();
+    let err = cloth_set_cached(&towel(0.6), dir, &failing).unwrap_err();
     let message = err.to_string();
     assert!(
         matches!(err, PredictionCacheError::Predict(_))
