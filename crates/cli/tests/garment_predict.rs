@@ -4,32 +4,30 @@ mod common;
 
 use common::{drape, temp_dir};
 
+/// The arguments of `drape garment --style STYLE OPTIONS... --out OUT`.
+fn garment_args<'a>(style: &'a str, options: &[&'a str], out: &'a str) -> Vec<&'a str> {
+    [&["garment", "--style", style], options, &["--out", out]].concat()
+}
+
+/// The arguments of `drape predict --garment GARMENT --out OUT OPTIONS...`.
+fn predict_args<'a>(garment: &'a str, out: &'a str, options: &[&'a str]) -> Vec<&'a str> {
+    [&["predict", "--garment", garment, "--out", out], options].concat()
+}
+
 #[test]
 fn garment_then_predict_writes_the_set_and_its_figure() {
     let tmp = temp_dir("predict");
     let dir = tmp.path();
     let garment = dir.join("g.json").display().to_string();
-    let (ok, stdout, stderr) = drape(&[
-        "garment",
-        "--style",
+    let (ok, stdout, stderr) = drape(&garment_args(
         "pullover",
-        "--size",
-        "trunk_width_m=0.5",
-        "--out",
+        &["--size", "trunk_width_m=0.5"],
         &garment,
-    ]);
+    ));
     assert!(ok, "{stderr}");
     assert!(stdout.contains("20 nodes"), "{stdout}");
     let out = dir.join("pred").display().to_string();
-    let (ok, stdout, stderr) = drape(&[
-        "predict",
-        "--garment",
-        &garment,
-        "--out",
-        &out,
-        "--shapes",
-        "1",
-    ]);
+    let (ok, stdout, stderr) = drape(&predict_args(&garment, &out, &["--shapes", "1"]));
     assert!(ok, "{stderr}");
     assert!(stdout.contains("(20 holds)"), "{stdout}");
     let json: serde_json::Value =
@@ -49,7 +47,7 @@ fn garment_then_predict_writes_the_set_and_its_figure() {
     // By default several lifts per hold: more states, each hold's shares
     // summing to 1, and the figure titles a hold's shapes with their shares.
     let out = dir.join("pred3").display().to_string();
-    let (ok, _, stderr) = drape(&["predict", "--garment", &garment, "--out", &out]);
+    let (ok, _, stderr) = drape(&predict_args(&garment, &out, &[]));
     assert!(ok, "{stderr}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pred3/prediction.json")).unwrap())
@@ -76,18 +74,10 @@ fn the_cloth_model_predicts_a_towel_hanging_below_each_held_node() {
     let tmp = temp_dir("predict-cloth");
     let dir = tmp.path();
     let garment = dir.join("g.json").display().to_string();
-    let (ok, _, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
+    let (ok, _, stderr) = drape(&garment_args("towel", &[], &garment));
     assert!(ok, "{stderr}");
     let out = dir.join("pred").display().to_string();
-    let (ok, stdout, stderr) = drape(&[
-        "predict",
-        "--garment",
-        &garment,
-        "--out",
-        &out,
-        "--model",
-        "cloth",
-    ]);
+    let (ok, stdout, stderr) = drape(&predict_args(&garment, &out, &["--model", "cloth"]));
     assert!(ok, "{stderr}");
     // Every hold of the towel as described and as variants of its sizes,
     // those that hang alike one state (a hold on the middle line may hang
@@ -128,93 +118,32 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let tmp = temp_dir("bad");
     let dir = tmp.path();
     let garment = dir.join("g.json").display().to_string();
+    let garment_with = |style, option, value| garment_args(style, &[option, value], &garment);
     let cases: Vec<(Vec<&str>, &str)> = vec![
+        (garment_args("poncho", &[], &garment), "poncho"),
         (
-            vec!["garment", "--style", "poncho", "--out", &garment],
-            "poncho",
-        ),
-        (
-            vec![
-                "garment",
-                "--style",
-                "pullover",
-                "--size",
-                "trunk_width_m=-1",
-                "--out",
-                &garment,
-            ],
+            garment_with("pullover", "--size", "trunk_width_m=-1"),
             "trunk_width_m",
         ),
         (
-            vec![
-                "garment",
-                "--style",
-                "pullover",
-                "--size",
-                "trunk_width_m",
-                "--out",
-                &garment,
-            ],
+            garment_with("pullover", "--size", "trunk_width_m"),
             "NAME=METRES",
         ),
         (
-            vec![
-                "garment",
-                "--style",
-                "pullover",
-                "--size",
-                "sleeve_length_m=long",
-                "--out",
-                &garment,
-            ],
+            garment_with("pullover", "--size", "sleeve_length_m=long"),
             "sleeve_length_m",
         ),
         (
-            vec![
-                "garment",
-                "--style",
-                "towel",
-                "--size",
-                "sleeve_length_m=0.5",
-                "--out",
-                &garment,
-            ],
+            garment_with("towel", "--size", "sleeve_length_m=0.5"),
             "sleeve_length_m",
         ),
+        (garment_with("pullover", "--material", "denim"), "denim"),
         (
-            vec![
-                "garment",
-                "--style",
-                "pullover",
-                "--material",
-                "denim",
-                "--out",
-                &garment,
-            ],
-            "denim",
-        ),
-        (
-            vec![
-                "predict",
-                "--garment",
-                "/nonexistent/g.json",
-                "--out",
-                &garment,
-            ],
+            predict_args("/nonexistent/g.json", &garment, &[]),
             "/nonexistent/g.json",
         ),
     ];
-    let shapes = |n| {
-        vec![
-            "predict",
-            "--garment",
-            &garment,
-            "--out",
-            &garment,
-            "--shapes",
-            n,
-        ]
-    };
+    let shapes = |n| predict_args(&garment, &garment, &["--shapes", n]);
     let cases = cases.into_iter().chain([
         (shapes("0"), "--shapes: 0 shapes per hold: give 1 to 64"),
         (shapes("1000000"), "1000000 shapes per hold"),
@@ -226,13 +155,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
     std::fs::write(&garment, "{\"format\": \"drape.garment/1\", \"style\":").unwrap();
-    let (ok, _, stderr) = drape(&[
-        "predict",
-        "--garment",
-        &garment,
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let (ok, _, stderr) = drape(&predict_args(&garment, dir.to_str().unwrap(), &[]));
     assert!(!ok && stderr.contains("not valid JSON"), "{stderr}");
 }
 
@@ -252,17 +175,11 @@ fn garment_from_a_pattern_takes_its_sizes() {
     let tmp = temp_dir("pattern");
     let garment = tmp.path().join("g.json").display().to_string();
     let pattern = pattern_file("pullover_longsleeve_specification.json");
-    let (ok, stdout, stderr) = drape(&[
-        "garment",
-        "--style",
+    let (ok, stdout, stderr) = drape(&garment_args(
         "pullover",
-        "--pattern",
-        &pattern,
-        "--size",
-        "sleeve_width_m=0.15",
-        "--out",
+        &["--pattern", &pattern, "--size", "sleeve_width_m=0.15"],
         &garment,
-    ]);
+    ));
     assert!(ok, "{stderr}");
     assert!(stdout.contains("8 panels, 16 seams"), "{stdout}");
     let json: serde_json::Value =
@@ -272,15 +189,11 @@ fn garment_from_a_pattern_takes_its_sizes() {
     assert_eq!(sizes["sleeve_width_m"], 0.15);
 
     let trousers = pattern_file("trousers_specification.json");
-    let (ok, _, stderr) = drape(&[
-        "garment",
-        "--style",
+    let (ok, _, stderr) = drape(&garment_args(
         "trousers",
-        "--pattern",
-        &trousers,
-        "--out",
+        &["--pattern", &trousers],
         &garment,
-    ]);
+    ));
     assert!(!ok);
     assert!(stderr.contains("trousers_specification.json") && stderr.contains("leg_width_m"));
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
