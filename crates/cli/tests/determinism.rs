@@ -6,7 +6,7 @@ use std::process::Command;
 
 mod common;
 
-use common::temp_dir;
+use common::{coarse_scene_args, temp_dir};
 
 /// Runs `drape args` on `threads` threads; panics unless it succeeds.
 fn drape(args: &[&str], threads: usize, cache: &Path) {
@@ -69,20 +69,11 @@ fn a_scene_and_its_estimate_are_the_same_bytes_on_one_thread_and_on_two() {
             1,
             &cache,
         );
-        let scene = [
-            "scene",
-            "--garment",
-            &garment,
-            "--hold",
-            "node:1",
-            "--edge",
-            "0.05",
-            "--seed",
-            "3",
-            "--out",
-            &s,
-        ];
-        drape(&scene, threads, &cache);
+        drape(
+            &coarse_scene_args(&garment, &s, &["--seed", "3"]),
+            threads,
+            &cache,
+        );
         drape(&["estimate", "--scene", &s], threads, &cache);
         runs.push(contents(&out));
     }

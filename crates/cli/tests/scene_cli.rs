@@ -5,7 +5,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{drape, temp_dir};
+use common::{coarse_scene_args, drape, temp_dir};
 
 /// A towel garment file in `dir`, and a runner of `drape scene` holding it
 /// at `node:1` on a coarse mesh into `dir/<name>`, with `extra` options;
@@ -17,19 +17,7 @@ fn towel_scenes(dir: &std::path::Path) -> impl Fn(&str, &[&str]) -> String {
     let dir = dir.to_path_buf();
     move |name, extra| {
         let out = dir.join(name).display().to_string();
-        let mut args = vec![
-            "scene",
-            "--garment",
-            &garment,
-            "--hold",
-            "node:1",
-            "--edge",
-            "0.05",
-            "--out",
-            &out,
-        ];
-        args.extend_from_slice(extra);
-        let (ok, stdout, stderr) = drape(&args);
+        let (ok, stdout, stderr) = drape(&coarse_scene_args(&garment, &out, extra));
         assert!(ok, "{stderr}");
         stdout
     }

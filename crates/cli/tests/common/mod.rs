@@ -54,3 +54,21 @@ pub fn scene() -> PathBuf {
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// The arguments of `drape scene` with the garment file `garment` held at
+/// `node:1` on a coarse (5 cm) mesh, into `out`, with `extra` options.
+#[allow(dead_code)]
+pub fn coarse_scene_args<'a>(garment: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let scene = [
+        "scene",
+        "--garment",
+        garment,
+        "--hold",
+        "node:1",
+        "--edge",
+        "0.05",
+        "--out",
+        out,
+    ];
+    [&scene, extra].concat()
+}
