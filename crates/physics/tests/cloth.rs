@@ -212,6 +212,21 @@ fn pendulum() -> ClothSim {
     sim
 }
 
+/// The [`pendulum`]'s rest: settled to tolerances far tighter than the
+/// defaults, the reference a swing is measured from.
+fn pendulum_rest() -> Vec<Point3> {
+    let tight = RelaxParams {
+        speed_tol_m_s: 1e-7,
+        residual_tol: 1e-7,
+        newton_tol: 0.0,
+        max_steps: 4000,
+        ..RelaxParams::default()
+    };
+    let mut reference = pendulum();
+    assert!(reference.settle(&tight).unwrap().settled);
+    reference.x
+}
+
 fn farthest_from(x: &[Point3], rest: &[Point3]) -> Real {
     x.iter()
         .zip(rest)
@@ -222,16 +237,7 @@ fn farthest_from(x: &[Point3], rest: &[Point3]) -> Real {
 #[test]
 fn the_settle_criterion_stops_a_swinging_hang_at_rest_and_not_at_a_turning_point() {
     let params = RelaxParams::default();
-    let tight = RelaxParams {
-        speed_tol_m_s: 1e-7,
-        residual_tol: 1e-7,
-        newton_tol: 0.0,
-        max_steps: 4000,
-        ..params
-    };
-    let mut reference = pendulum();
-    assert!(reference.settle(&tight).unwrap().settled);
-    let rest = reference.x.clone();
+    let rest = pendulum_rest();
     // Its rest: the diagonal from the pinned corner hangs straight down.
     let far = rest[24] - rest[0];
     assert!(far.x.abs() < 1e-4 && far.z < -0.14, "{far:?}");
@@ -343,16 +349,7 @@ fn stillness_is_staying_within_the_tolerance_for_the_window() {
 fn a_wait_for_stillness_stops_a_swing_near_rest_and_not_at_a_turning_point() {
     let params = RelaxParams::default();
     let (window, tol) = (0.5, params.speed_tol_m_s);
-    let mut reference = pendulum();
-    let tight = RelaxParams {
-        speed_tol_m_s: 1e-7,
-        residual_tol: 1e-7,
-        newton_tol: 0.0,
-        max_steps: 4000,
-        ..params
-    };
-    assert!(reference.settle(&tight).unwrap().settled);
-    let rest = reference.x.clone();
+    let rest = pendulum_rest();
     // Short steps follow the swing; the stillness test sees each.
     let mut swinging = pendulum();
     let mut stillness = Stillness::new(&swinging.x);

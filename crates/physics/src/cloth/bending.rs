@@ -128,29 +128,6 @@ pub fn hinges(triangles: &[[usize; 3]], uv: &[Point2]) -> Vec<BendingHinge> {
 mod tests {
     use super::*;
 
-    /// A regular grid on `[0, w] × [0, h]`, triangulated like the peers'.
-    fn grid(nx: usize, ny: usize, w: Real, h: Real) -> (Vec<Point2>, Vec<[usize; 3]>) {
-        let uv = (0..ny)
-            .flat_map(|j| {
-                (0..nx).map(move |i| {
-                    Point2::new(
-                        w * i as Real / (nx - 1) as Real,
-                        h * j as Real / (ny - 1) as Real,
-                    )
-                })
-            })
-            .collect();
-        let mut t = Vec::new();
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                let a = j * nx + i;
-                t.push([a, a + 1, a + nx + 1]);
-                t.push([a, a + nx + 1, a + nx]);
-            }
-        }
-        (uv, t)
-    }
-
     /// A lattice of equilateral triangles of side `a` covering `[0, w] × [0, h]`.
     fn equilateral(w: Real, h: Real, a: Real) -> (Vec<Point2>, Vec<[usize; 3]>) {
         let dy = a * 3f64.sqrt() / 2.0;
@@ -180,7 +157,7 @@ mod tests {
 
     #[test]
     fn flat_and_rigidly_moved_sheet_has_no_bending_energy() {
-        let (uv, tri) = grid(6, 5, 0.3, 0.2);
+        let (uv, tri) = crate::cloth::grid_mesh(6, 5, 0.3, 0.2).unwrap();
         let hs = hinges(&tri, &uv);
         assert_eq!(hs.len(), (5 * 5 + 6 * 4 + 5 * 4) - 2 * 5 - 2 * 4);
         let rot = nalgebra::Rotation3::from_euler_angles(0.4, 1.0, -0.3);
