@@ -7,8 +7,12 @@ use drape_garment::{GarmentSpec, HoldSpec, NodeId, Style};
 use drape_robot::Robot;
 use drape_world::depth::{DepthReading, DepthSensorParams, depth_seed, sensor_depth};
 use drape_world::render::RenderParams;
-use drape_world::scene::{SceneParams, make_scene, render_world};
-use drape_world::{Cell, WorldParams};
+use drape_world::scene::{make_scene, render_world};
+use drape_world::Cell;
+
+mod common;
+
+use common::coarse_towel_params;
 
 /// The default rig's lens (640×480, 60° across: fx = 320 / tan 30° =
 /// 554.26 px) and baseline (0.12 m).
@@ -207,16 +211,6 @@ fn the_background_is_a_wall_at_its_depth_and_readings_out_of_range_are_none() {
     assert!(wall.depth.pixels().all(|p| p.0[0] == 3.5));
     let near = sensor_depth(&vec![0.2; 64], &lens, BASELINE_M, &params, 1);
     assert_eq!(near.count(DepthReading::OutOfRange), 64);
-}
-
-fn coarse_towel_params() -> SceneParams {
-    SceneParams {
-        world: WorldParams {
-            edge_m: 0.05,
-            ..WorldParams::default()
-        },
-        ..SceneParams::default()
-    }
 }
 
 #[test]

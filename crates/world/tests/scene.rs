@@ -12,15 +12,9 @@ use drape_world::scene::{
 };
 use drape_world::{Cell, Hand, World, WorldError, WorldParams};
 
-fn coarse_towel_params() -> SceneParams {
-    SceneParams {
-        world: WorldParams {
-            edge_m: 0.05,
-            ..WorldParams::default()
-        },
-        ..SceneParams::default()
-    }
-}
+mod common;
+
+use common::coarse_towel_params;
 
 fn towel() -> GarmentSpec {
     GarmentSpec::with_defaults(Style::Towel)
