@@ -341,6 +341,17 @@ fn main() {
     let depth: Vec<Real> = seen.iter().filter_map(|r| r.depth.ok()).collect();
     let outline: Vec<Real> = seen.iter().filter_map(|r| r.outline).collect();
     let within = |v: &[Real], m: Real| v.iter().filter(|&&e| e <= m).count();
+    // One row of errors, metres: their median and 90th percentile, and how
+    // many of them are within 3 cm.
+    let print_errors = |name: &str, errors: &[Real]| {
+        println!(
+            "  {name:<26} median {:5.1} cm p90 {:5.1} within 3 cm {}/{}",
+            median(errors.to_vec()) * 100.0,
+            quantile(errors.to_vec(), 0.9) * 100.0,
+            within(errors, 0.03),
+            errors.len()
+        );
+    };
     println!(
         "right states {}; target seen {}: depth planned {} median {:.1} cm p90 {:.1} cm, within 3 cm {}; refused {} (as hidden {})",
         rows.len(),
@@ -373,13 +384,7 @@ fn main() {
                 .collect(),
         ),
     ] {
-        println!(
-            "  {name:<26} median {:5.1} cm p90 {:5.1} within 3 cm {}/{}",
-            median(errors.clone()) * 100.0,
-            quantile(errors.clone(), 0.9) * 100.0,
-            within(&errors, 0.03),
-            errors.len()
-        );
+        print_errors(name, &errors);
     }
     let approach: Vec<[Real; 3]> = seen.iter().filter_map(|r| r.approach).collect();
     println!(
@@ -429,13 +434,7 @@ fn main() {
         ("oracle of 2 mirrors", pick(&|s| s[0].0.min(s[4].0))),
         ("oracle of 8", pick(&|s| best_by(s, &|t| t.0))),
     ] {
-        println!(
-            "  {name:<26} median {:5.1} cm p90 {:5.1} within 3 cm {}/{}",
-            median(errors.clone()) * 100.0,
-            quantile(errors.clone(), 0.9) * 100.0,
-            within(&errors, 0.03),
-            errors.len()
-        );
+        print_errors(name, &errors);
     }
     for (c, name) in [
         "the plan",

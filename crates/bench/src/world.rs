@@ -20,7 +20,7 @@
 
 use drape_garment::{GarmentModel, GarmentSpec, HoldSpec, NodeId, Style};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
-use drape_physics::cloth::RelaxParams;
+use drape_physics::cloth::{RelaxParams, SettleReport};
 use drape_world::scene::{SceneParams, make_scene};
 use drape_world::{Hand, World, WorldError, WorldParams};
 
@@ -119,20 +119,14 @@ pub fn carry_and_hand_over(
     params: &WorldParams,
 ) -> Result<Vec<MotionStage>, WorldError> {
     let mut world = World::new(garment.clone(), params)?;
-    let nodes = |world: &World| {
-        (0..garment.nodes.len())
-            .map(|k| world.node_position(k))
-            .collect()
-    };
-    let factorizations = |world: &World| world.sim.solver_counts().0;
     let start = std::time::Instant::now();
     let held = world.hold(hold)?;
     let mut stages = vec![MotionStage {
         name: "hold",
         wall_s: start.elapsed().as_secs_f64(),
         settled_s: held.settle.simulated_s,
-        factorizations: factorizations(&world),
-        nodes: nodes(&world),
+        factorizations: world.sim.solver_counts().0,
+        nodes: node_positions(&world),
     }];
     let grip = world
         .gripper(Hand::First)
@@ -142,16 +136,9 @@ pub fn carry_and_hand_over(
         (grip.translation.vector + Vector3::new(0.7, 0.0, 0.0)).into(),
         grip.rotation,
     );
-    let start = std::time::Instant::now();
-    let before = factorizations(&world);
-    let carried = world.move_gripper(Hand::First, &to)?;
-    stages.push(MotionStage {
-        name: "carry_0.7m",
-        wall_s: start.elapsed().as_secs_f64(),
-        settled_s: carried.simulated_s,
-        factorizations: factorizations(&world) - before,
-        nodes: nodes(&world),
-    });
+    stages.push(motion_stage(&mut world, "carry_0.7m", |world| {
+        world.move_gripper(Hand::First, &to)
+    })?);
     let at = grasp_at_the_lowest_vertex(&world);
     if !world.grasp_with(Hand::Second, &at)?.succeeded {
         return Err(WorldError::NotHolding("second"));
@@ -161,17 +148,37 @@ pub fn carry_and_hand_over(
         at.rotation,
     );
     world.move_gripper(Hand::Second, &up)?;
-    let start = std::time::Instant::now();
-    let before = factorizations(&world);
-    let released = world.release(Hand::First)?;
-    stages.push(MotionStage {
-        name: "release_settle",
-        wall_s: start.elapsed().as_secs_f64(),
-        settled_s: released.simulated_s,
-        factorizations: factorizations(&world) - before,
-        nodes: nodes(&world),
-    });
+    stages.push(motion_stage(&mut world, "release_settle", |world| {
+        world.release(Hand::First)
+    })?);
     Ok(stages)
+}
+
+/// `motion` of `world` as the stage `name`: its wall seconds, the simulated
+/// seconds it settled for, the factorisations it made and the garment's
+/// nodes after it.
+fn motion_stage(
+    world: &mut World,
+    name: &'static str,
+    motion: impl FnOnce(&mut World) -> Result<SettleReport, WorldError>,
+) -> Result<MotionStage, WorldError> {
+    let start = std::time::Instant::now();
+    let before = world.sim.solver_counts().0;
+    let settle = motion(world)?;
+    Ok(MotionStage {
+        name,
+        wall_s: start.elapsed().as_secs_f64(),
+        settled_s: settle.simulated_s,
+        factorizations: world.sim.solver_counts().0 - before,
+        nodes: node_positions(world),
+    })
+}
+
+/// Where the garment's nodes are in `world` (world frame, metres).
+fn node_positions(world: &World) -> Vec<Point3> {
+    (0..world.garment.nodes.len())
+        .map(|k| world.node_position(k))
+        .collect()
 }
 
 /// A grasp at the garment's lowest vertex, the jaws closing along its

@@ -5,10 +5,10 @@
 use drape_camera::Intrinsics;
 use drape_garment::{GarmentSpec, HoldSpec, NodeId, Style};
 use drape_robot::Robot;
+use drape_world::Cell;
 use drape_world::depth::{DepthReading, DepthSensorParams, depth_seed, sensor_depth};
 use drape_world::render::RenderParams;
 use drape_world::scene::{make_scene, render_world};
-use drape_world::Cell;
 
 mod common;
 
