@@ -227,14 +227,7 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn camera() -> Camera {
-        let k = Intrinsics {
-            fx: 600.0,
-            fy: 605.0,
-            cx: 330.0,
-            cy: 236.0,
-            width_px: 640,
-            height_px: 480,
-        };
+        let k = crate::lens::vga(600.0, 605.0, 330.0, 236.0);
         let d = Distortion {
             k1: -0.25,
             k2: 0.08,

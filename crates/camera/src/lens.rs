@@ -475,6 +475,20 @@ impl Distortion {
     }
 }
 
+/// A 640 × 480 lens with focal lengths `fx`, `fy` and principal point `cx`,
+/// `cy` (pixels): the image size of this crate's tests.
+#[cfg(test)]
+pub(crate) fn vga(fx: Real, fy: Real, cx: Real, cy: Real) -> Intrinsics {
+    Intrinsics {
+        fx,
+        fy,
+        cx,
+        cy,
+        width_px: 640,
+        height_px: 480,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -580,14 +594,7 @@ mod tests {
 
     #[test]
     fn camera_matrix_round_trip_and_refusals() {
-        let k = Intrinsics {
-            fx: 500.0,
-            fy: 501.0,
-            cx: 320.0,
-            cy: 240.0,
-            width_px: 640,
-            height_px: 480,
-        };
+        let k = vga(500.0, 501.0, 320.0, 240.0);
         assert_eq!(Intrinsics::from_matrix(&k.matrix(), 640, 480).unwrap(), k);
         let mut skewed = k.matrix();
         skewed[(0, 1)] = 2.0;

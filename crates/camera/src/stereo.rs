@@ -783,22 +783,8 @@ mod tests {
     }
 
     fn calibrated_rig() -> StereoRig {
-        let kl = Intrinsics {
-            fx: 536.0,
-            fy: 536.5,
-            cx: 342.0,
-            cy: 235.0,
-            width_px: 640,
-            height_px: 480,
-        };
-        let kr = Intrinsics {
-            fx: 538.0,
-            fy: 537.5,
-            cx: 326.0,
-            cy: 250.0,
-            width_px: 640,
-            height_px: 480,
-        };
+        let kl = crate::lens::vga(536.0, 536.5, 342.0, 235.0);
+        let kr = crate::lens::vga(538.0, 537.5, 326.0, 250.0);
         let dl = Distortion {
             k1: -0.26,
             k2: -0.04,
