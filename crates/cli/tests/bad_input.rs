@@ -7,21 +7,10 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-use common::temp_dir;
-
-fn drape(args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{drape_exit, temp_dir};
 
 fn assert_refused(args: &[&str], needle: &str) {
-    let (code, stderr) = drape(args);
+    let (code, _, stderr) = drape_exit(args);
     assert_eq!(code, Some(2), "{args:?}: {stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
     assert!(stderr.contains(needle), "{args:?}: {stderr}");
@@ -86,7 +75,7 @@ fn command_line_mistakes_give_one_line() {
 
 #[test]
 fn a_cause_is_not_repeated() {
-    let (_, stderr) = drape(&["predict", "--garment", "/nonexistent/g.json", "--out", "p"]);
+    let (_, _, stderr) = drape_exit(&["predict", "--garment", "/nonexistent/g.json", "--out", "p"]);
     assert_eq!(stderr.matches("(os error 2)").count(), 1, "{stderr}");
 }
 
@@ -98,7 +87,7 @@ fn an_output_folder_that_is_a_file_is_refused_before_the_run() {
     std::fs::write(&file, "").unwrap();
     let file = file.display().to_string();
     let garment = dir.join("g.json").display().to_string();
-    let (code, stderr) = drape(&["garment", "--style", "towel", "--out", &garment]);
+    let (code, _, stderr) = drape_exit(&["garment", "--style", "towel", "--out", &garment]);
     assert_eq!(code, Some(0), "{stderr}");
     let start = Instant::now();
     for args in [
@@ -318,7 +307,7 @@ fn points_in_a_world_the_rig_has_not_are_refused() {
     let scene = copy_scene(dir);
     let yaml = dir.join("stereo.yml").display().to_string();
     let rig = scene.join("rig.json").display().to_string();
-    let (code, stderr) = drape(&["rig", "convert", &rig, "--to", "opencv", "--out", &yaml]);
+    let (code, _, stderr) = drape_exit(&["rig", "convert", &rig, "--to", "opencv", "--out", &yaml]);
     assert_eq!(code, Some(0), "{stderr}");
     let points = dir.join("points.json");
     std::fs::write(
@@ -336,7 +325,7 @@ fn points_in_a_world_the_rig_has_not_are_refused() {
         "the points are in a world, but this rig has no world pose",
     );
     // With the rig of their world they project.
-    let (code, stderr) = drape(&[
+    let (code, _, stderr) = drape_exit(&[
         "rig", "project", "--rig", &rig, "--points", &points, "--out", &out,
     ]);
     assert_eq!(code, Some(0), "{stderr}");

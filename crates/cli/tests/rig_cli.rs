@@ -2,13 +2,12 @@
 //! sample stereo chessboard (`tests/data/opencv_stereo_chessboard`).
 
 use std::path::Path;
-use std::process::Command;
 
 use serde_json::{Value, json};
 
 mod common;
 
-use common::temp_dir;
+use common::{drape_exit as drape, read_json, temp_dir};
 
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -16,7 +15,7 @@ const REFERENCE: &str = concat!(
 );
 
 fn reference() -> Value {
-    serde_json::from_str(&std::fs::read_to_string(REFERENCE).unwrap()).unwrap()
+    read_json(Path::new(REFERENCE))
 }
 
 fn flat(v: &Value) -> Vec<f64> {
@@ -51,18 +50,6 @@ fn write_opencv_yaml(dir: &Path) -> String {
     path.display().to_string()
 }
 
-fn drape(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn check_reports_the_rig_and_flags_the_unit() {
     let tmp = temp_dir("rig-check");
@@ -70,14 +57,14 @@ fn check_reports_the_rig_and_flags_the_unit() {
     let yml = write_opencv_yaml(dir);
     // No image size in the file and none given: refused, naming the key.
     let (code, _, err) = drape(&["rig", "check", &yml]);
-    assert_eq!(code, 2);
+    assert_eq!(code, Some(2));
     assert!(
         err.contains("imageSize") && err.lines().count() == 1,
         "{err}"
     );
 
     let (code, out, err) = drape(&["rig", "check", &yml, "--image-size", "640x480"]);
-    assert_eq!(code, 0, "{err}");
+    assert_eq!(code, Some(0), "{err}");
     assert!(
         out.contains("baseline 3.3449 m") && out.contains("not rectified"),
         "{out}"
@@ -106,12 +93,12 @@ fn check_reports_the_rig_and_flags_the_unit() {
         "--json",
         report.to_str().unwrap(),
     ]);
-    assert_eq!(code, 0, "{err}");
+    assert_eq!(code, Some(0), "{err}");
     assert!(
         out.contains("baseline 0.0836 m") && !out.contains("millimetres"),
         "{out}"
     );
-    let report: Value = serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    let report = read_json(&report);
     assert_eq!(report["rectified"], json!(false));
 }
 
@@ -130,14 +117,28 @@ fn convert_triangulate_and_project_on_real_corners() {
         "--out",
         rig_json.to_str().unwrap(),
     ]);
-    assert_eq!(code, 0, "{err}");
+    assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("converted"), "{out}");
-    let rig: Value = serde_json::from_str(&std::fs::read_to_string(&rig_json).unwrap()).unwrap();
+    let rig = read_json(&rig_json);
     assert_eq!(rig["format"], json!("drape.rig/1"));
     // A folder holding a rig.json, as a `drape scene` folder does, is that rig.
     let (code, out, err) = drape(&["rig", "check", dir.to_str().unwrap()]);
-    assert_eq!(code, 0, "{err}");
+    assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("drape.rig/1 rig"), "{out}");
+
+    // `drape rig COMMAND --rig rig.json INPUT_OPTION input --out output`.
+    let on_rig = |command, input_option, input: &Path, output: &Path| {
+        drape(&[
+            "rig",
+            command,
+            "--rig",
+            rig_json.to_str().unwrap(),
+            input_option,
+            input.to_str().unwrap(),
+            "--out",
+            output.to_str().unwrap(),
+        ])
+    };
 
     // The corners of the first view as pixel pairs.
     let r = reference();
@@ -149,20 +150,10 @@ fn convert_triangulate_and_project_on_real_corners() {
     let pairs_path = dir.join("pairs.json");
     std::fs::write(&pairs_path, json!({"pairs": pairs}).to_string()).unwrap();
     let points_path = dir.join("points.json");
-    let (code, out, err) = drape(&[
-        "rig",
-        "triangulate",
-        "--rig",
-        rig_json.to_str().unwrap(),
-        "--pairs",
-        pairs_path.to_str().unwrap(),
-        "--out",
-        points_path.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = on_rig("triangulate", "--pairs", &pairs_path, &points_path);
+    assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("triangulated 54 of 54"), "{out}");
-    let points: Value =
-        serde_json::from_str(&std::fs::read_to_string(&points_path).unwrap()).unwrap();
+    let points = read_json(&points_path);
     assert_eq!(points["format"], json!("drape.points/1"));
     assert_eq!(points["frame"], json!("world"));
     assert_eq!(points["world_is_left_camera"], json!(true));
@@ -188,19 +179,10 @@ fn convert_triangulate_and_project_on_real_corners() {
 
     // And back: projecting the points lands within the reprojection error.
     let back_path = dir.join("back.json");
-    let (code, out, err) = drape(&[
-        "rig",
-        "project",
-        "--rig",
-        rig_json.to_str().unwrap(),
-        "--points",
-        points_path.to_str().unwrap(),
-        "--out",
-        back_path.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = on_rig("project", "--points", &points_path, &back_path);
+    assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("54 seen by both"), "{out}");
-    let back: Value = serde_json::from_str(&std::fs::read_to_string(&back_path).unwrap()).unwrap();
+    let back = read_json(&back_path);
     for (i, pair) in back["pairs"].as_array().unwrap().iter().enumerate() {
         let l = flat(&pair["left"]);
         let e = flat(&points["points"][i]["reprojection_error_px"]);
@@ -233,8 +215,8 @@ fn points_nobody_sees_project_to_null() {
         "--out",
         out_path.to_str().unwrap(),
     ]);
-    assert_eq!(code, 0, "{err}");
-    let pairs: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    assert_eq!(code, Some(0), "{err}");
+    let pairs = read_json(&out_path);
     assert_eq!(pairs["pairs"][0]["left"], Value::Null);
     assert_eq!(pairs["pairs"][0]["right"], Value::Null);
     assert!(pairs["pairs"][1]["left"].is_array());
@@ -284,7 +266,7 @@ fn bad_input_exits_2_with_one_line() {
         ],
     ] {
         let (code, out, err) = drape(&args);
-        assert_eq!(code, 2, "{args:?}: {out}");
+        assert_eq!(code, Some(2), "{args:?}: {out}");
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
     }
     let (_, _, err) = drape(&[

@@ -8,12 +8,20 @@ use tempfile::TempDir;
 /// Runs `drape` with `args`: whether it succeeded, its stdout and stderr.
 #[allow(dead_code)]
 pub fn drape(args: &[&str]) -> (bool, String, String) {
+    let (code, stdout, stderr) = drape_exit(args);
+    (code == Some(0), stdout, stderr)
+}
+
+/// Runs `drape` with `args`: its exit code (`None` if a signal ended it),
+/// its stdout and stderr.
+#[allow(dead_code)]
+pub fn drape_exit(args: &[&str]) -> (Option<i32>, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(args)
         .output()
         .unwrap();
     (
-        out.status.success(),
+        out.status.code(),
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
