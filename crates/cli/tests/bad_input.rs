@@ -144,28 +144,23 @@ fn misspelt_keys_and_doubled_poses_are_refused_in_one_line() {
     let scene = copy_scene(dir);
     let read = |name: &str| std::fs::read_to_string(scene.join(name)).unwrap();
     let out = dir.join("out").display().to_string();
+    // The scene's file `source` with its key `key` misspelt `typo`, written
+    // as `file` beside the scene: its path.
+    let misspelt = |source: &str, key: &str, typo: &str, file: &str| {
+        let path = dir.join(file);
+        std::fs::write(&path, rename_key(&read(source), key, typo)).unwrap();
+        path.display().to_string()
+    };
 
     // A garment file with `szies`.
-    let garment = dir.join("g.json");
-    std::fs::write(
-        &garment,
-        rename_key(&read("garment.json"), "sizes", "szies"),
-    )
-    .unwrap();
-    let garment = garment.display().to_string();
+    let garment = misspelt("garment.json", "sizes", "szies", "g.json");
     assert_refused(
         &["predict", "--garment", &garment, "--out", &out],
         r#"g.json: unknown key "szies" (did you mean "sizes"?)"#,
     );
 
     // A rig file with `world_from_lef`.
-    let rig = dir.join("rig.json");
-    std::fs::write(
-        &rig,
-        rename_key(&read("rig.json"), "world_from_left", "world_from_lef"),
-    )
-    .unwrap();
-    let rig = rig.display().to_string();
+    let rig = misspelt("rig.json", "world_from_left", "world_from_lef", "rig.json");
     assert_refused(
         &["rig", "check", &rig],
         r#"rig.json: unknown key "world_from_lef" (did you mean "world_from_left"?)"#,
