@@ -6,7 +6,7 @@ use drape_camera::{StereoRig, StereoRigSpec};
 use drape_garment::{GarmentModel, GarmentSpec, Style};
 use drape_geom::{Point2, Point3, Pose, Real, Vector3};
 use drape_imaging::Mask;
-use drape_register::{Anchor, RegisterParams, Visibility, register};
+use drape_register::{Anchor, RegisterParams, Registration, Visibility, register};
 use drape_robot::{DepthImage, Observation};
 use image::RgbImage;
 
@@ -74,6 +74,25 @@ fn held_at(model: &GarmentModel, shape: &[Point3], node: usize) -> Vec<Anchor> {
         weights: vec![(node, 1.0)],
         at: shape[node],
     }]
+}
+
+/// `start` registered onto `look` and its `regions` with the default
+/// parameters, held at its first node where `start` has it.
+fn register_held_at_node_1(
+    look: &Observation,
+    regions: &[Mask; 2],
+    model: &GarmentModel,
+    start: &[Point3],
+) -> Registration {
+    register(
+        look,
+        [&regions[0], &regions[1]],
+        model,
+        start,
+        &held_at(model, start, 0),
+        &RegisterParams::default(),
+    )
+    .unwrap()
 }
 
 /// The standing garment rolled round a vertical cylinder of 1.5 m radius
@@ -155,15 +174,7 @@ fn a_node_behind_a_fold_is_hidden_and_one_outside_the_image_out_of_view() {
     });
     let top = truth.iter().map(|p| p.z).fold(Real::MIN, Real::max);
     let (look, regions) = look_at(&model, &truth);
-    let fit = register(
-        &look,
-        [&regions[0], &regions[1]],
-        &model,
-        &truth,
-        &held_at(&model, &truth, 0),
-        &RegisterParams::default(),
-    )
-    .unwrap();
+    let fit = register_held_at_node_1(&look, &regions, &model, &truth);
     // The nodes of the upper part behind the flap, clear of its edges.
     let behind: Vec<usize> = (0..truth.len())
         .filter(|&i| {
@@ -192,15 +203,7 @@ fn a_node_behind_a_fold_is_hidden_and_one_outside_the_image_out_of_view() {
         .iter()
         .map(|p| p + Vector3::new(5.0, 0.0, 0.0))
         .collect();
-    let fit = register(
-        &look,
-        [&regions[0], &regions[1]],
-        &model,
-        &away,
-        &held_at(&model, &away, 0),
-        &RegisterParams::default(),
-    )
-    .unwrap();
+    let fit = register_held_at_node_1(&look, &regions, &model, &away);
     assert!(
         fit.visibility
             .iter()
