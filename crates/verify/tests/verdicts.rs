@@ -267,25 +267,22 @@ fn both_shoulders_held_pass_the_goal_check() {
     assert!(judged.rivals.windows(2).all(|w| w[0].r >= w[1].r));
 }
 
+/// The goal check of the spread held at `first` and `second` (in the
+/// order of their names), asserted rejected with that spread believed held.
+fn rejected_and_named(first: &str, second: &str) -> drape_verify::SpreadJudgement {
+    let judged = judge_spread(first, second);
+    assert_eq!(judged.decision, Decision::Rejected, "{}", judged.reason);
+    assert_eq!(unordered(&judged.believed), [first, second], "{judged:#?}");
+    judged
+}
+
 #[test]
 fn an_upside_down_spread_fails_the_goal_check_and_is_named() {
-    let judged = judge_spread("left_hem_corner", "right_hem_corner");
-    assert_eq!(judged.decision, Decision::Rejected, "{}", judged.reason);
-    assert_eq!(
-        unordered(&judged.believed),
-        ["left_hem_corner", "right_hem_corner"],
-        "{judged:#?}"
-    );
+    let judged = rejected_and_named("left_hem_corner", "right_hem_corner");
     assert!(judged.margin < 0.0);
 }
 
 #[test]
 fn a_twisted_spread_fails_the_goal_check_and_is_named() {
-    let judged = judge_spread("left_shoulder", "right_armpit");
-    assert_eq!(judged.decision, Decision::Rejected, "{}", judged.reason);
-    assert_eq!(
-        unordered(&judged.believed),
-        ["left_shoulder", "right_armpit"],
-        "{judged:#?}"
-    );
+    rejected_and_named("left_shoulder", "right_armpit");
 }
