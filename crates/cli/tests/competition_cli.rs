@@ -10,7 +10,9 @@ use drape_io::cloth_competition::{Arm, write_observation_dir};
 
 mod common;
 
-use common::{drape_cached as drape, read_json, scene, temp_dir};
+use common::{
+    assert_grasp_outputs, drape_cached as drape, grasp_the_demo_scene, read_json, scene, temp_dir,
+};
 
 /// The scene's look as an observation folder, the garment held by `holding`
 /// and the other arm parked aside.
@@ -29,18 +31,7 @@ fn a_competition_folder_gives_the_grasp_drape_grasp_gives_on_its_scene() {
     let tmp = temp_dir("competition");
     let dir = tmp.path();
     let grasp_out = dir.join("grasp");
-    let scene_dir = scene().display().to_string();
-    let (code, text) = drape(
-        &[
-            "grasp",
-            "--scene",
-            &scene_dir,
-            "--out",
-            grasp_out.to_str().unwrap(),
-        ],
-        dir,
-    );
-    assert_eq!(code, Some(0), "{text}");
+    grasp_the_demo_scene(&grasp_out, dir);
     let theirs = read_json(&grasp_out.join("grasp_pose.json"));
     let plan = read_json(&grasp_out.join("grasp.json"));
     let garment = scene().join("garment.json").display().to_string();
@@ -75,9 +66,7 @@ fn a_competition_folder_gives_the_grasp_drape_grasp_gives_on_its_scene() {
         let our_plan = read_json(&out.join("grasp.json"));
         assert_eq!(our_plan["target"], plan["target"], "{holding:?}");
         assert_eq!(our_plan["inputs"]["holding"], holding.name());
-        for file in ["estimate.json", "grasp_left.png", "grasp_right.png"] {
-            assert!(out.join(file).exists(), "{file} missing");
-        }
+        assert_grasp_outputs(&out);
     }
 }
 

@@ -3,19 +3,16 @@
 
 mod common;
 
-use common::{drape_cached as drape, read_json, scene, temp_dir};
+use common::{
+    assert_grasp_outputs, drape_cached as drape, grasp_the_demo_scene, read_json, scene, temp_dir,
+};
 
 #[test]
 fn a_grasp_writes_its_plan_the_competitions_pose_and_figures() {
     let tmp = temp_dir("grasp-plan");
     let dir = tmp.path();
     let out = dir.join("grasp");
-    let scene = scene().display().to_string();
-    let (code, text) = drape(
-        &["grasp", "--scene", &scene, "--out", out.to_str().unwrap()],
-        dir,
-    );
-    assert_eq!(code, Some(0), "{text}");
+    let text = grasp_the_demo_scene(&out, dir);
     assert!(text.starts_with("grasp: "), "{text}");
     let plan = read_json(&out.join("grasp.json"));
     assert_eq!(plan["format"], "drape.grasp/1");
@@ -36,9 +33,7 @@ fn a_grasp_writes_its_plan_the_competitions_pose_and_figures() {
     for k in ["x", "y", "z"] {
         assert!(competition["position_in_meters"][k].is_f64());
     }
-    for file in ["estimate.json", "grasp_left.png", "grasp_right.png"] {
-        assert!(out.join(file).exists(), "{file} missing");
-    }
+    assert_grasp_outputs(&out);
 }
 
 #[test]

@@ -80,3 +80,26 @@ pub fn coarse_scene_args<'a>(garment: &'a str, out: &'a str, extra: &[&'a str]) 
     ];
     [&scene, extra].concat()
 }
+
+/// Runs `drape grasp` on the committed demo scene into `out`, with the
+/// prediction cache in `cache`; asserts that it succeeds and returns its
+/// stdout and stderr joined.
+#[allow(dead_code)]
+pub fn grasp_the_demo_scene(out: &Path, cache: &Path) -> String {
+    let scene = scene().display().to_string();
+    let (code, text) = drape_cached(
+        &["grasp", "--scene", &scene, "--out", out.to_str().unwrap()],
+        cache,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    text
+}
+
+/// Asserts that the grasp output folder `out` holds the estimate and the
+/// figure of each view.
+#[allow(dead_code)]
+pub fn assert_grasp_outputs(out: &Path) {
+    for file in ["estimate.json", "grasp_left.png", "grasp_right.png"] {
+        assert!(out.join(file).exists(), "{file} missing");
+    }
+}
