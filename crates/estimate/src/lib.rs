@@ -113,7 +113,7 @@ pub mod synthesis;
 use std::collections::BTreeMap;
 
 use drape_garment::GarmentModel;
-use drape_predict::{PredictionSet, StateKey};
+use drape_predict::{PredictedState, PredictionSet, StateKey};
 
 pub use appearance::{Adjustment, Appearance, CoverageCounter, PackedMask};
 /// The look the estimate reads ([`drape_robot::Observation`]).
@@ -173,17 +173,7 @@ impl Estimator {
             .map_err(|e| EstimateError::Prediction(e.to_string()))?
             .into_iter()
             .collect();
-        let names = (params.targets.clone()).unwrap_or_else(|| default_targets(model.style));
-        let targets = names
-            .into_iter()
-            .map(|name| match model.part(&name) {
-                Some(node) => Ok((name, node.index())),
-                None => Err(EstimateError::UnknownPart {
-                    style: model.style,
-                    part: name,
-                }),
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let targets = resolve_targets(&model, &params)?;
         let triangles = set
             .states
             .iter()
@@ -238,8 +228,63 @@ impl Estimator {
     /// consistency check are the first look's. The paper's procedure reads
     /// the first look only.
     pub fn estimate(&mut self, looks: &[Observation]) -> Result<StateEstimate, EstimateError> {
+        let every = vec![true; self.set.states.len()];
+        let mut counters = self.counters.take();
+        let estimated =
+            self.estimate_with(looks, &every, &self.params, &self.targets, &mut counters);
+        self.counters = counters;
+        self.keep_diagnostics(estimated)
+    }
+
+    /// [`Estimator::estimate`] among the states of the set for which
+    /// `among` is true, with `params` instead of the estimator's own: a
+    /// controller's round, say, that matches only the states it has not
+    /// ruled out, with its own targets and tolerances, on an estimator
+    /// built once for the whole set. A state left out is absent as if the
+    /// set did not hold it (no candidate in any view, no weight in the
+    /// posterior, not a depth mirror contender), so the estimate is that
+    /// of an estimator built on the set of those states alone, except that
+    /// candidates' indices are the whole set's. Fails as [`Estimator::new`]
+    /// does on a target part (`params.targets`) that does not exist.
+    pub fn estimate_among(
+        &mut self,
+        looks: &[Observation],
+        among: impl Fn(&PredictedState) -> bool,
+        params: &EstimateParams,
+    ) -> Result<StateEstimate, EstimateError> {
+        let targets = resolve_targets(&self.model, params)?;
+        let among: Vec<bool> = self.set.states.iter().map(among).collect();
+        let mut counters = self.counters.take();
+        let estimated = self.estimate_with(looks, &among, params, &targets, &mut counters);
+        self.counters = counters;
+        self.keep_diagnostics(estimated)
+    }
+
+    /// The timings and warnings of an estimate made, kept beside it.
+    fn keep_diagnostics(
+        &mut self,
+        estimated: Result<(StateEstimate, Timings), EstimateError>,
+    ) -> Result<StateEstimate, EstimateError> {
+        let (estimate, timings) = estimated?;
+        self.timings = timings;
+        self.warnings = self.set_warnings.clone();
+        Ok(estimate)
+    }
+
+    /// Section IV on `looks` among the states marked in `among` (one flag
+    /// per state of the set), with `params` and the parts to hold next
+    /// `targets`; `counters` are the coverage counters of the last estimate
+    /// and take this one's.
+    fn estimate_with(
+        &self,
+        looks: &[Observation],
+        among: &[bool],
+        params: &EstimateParams,
+        targets: &[(String, usize)],
+        counters: &mut Option<[CoverageCounter; 2]>,
+    ) -> Result<(StateEstimate, Timings), EstimateError> {
         let (first, further) = looks.split_first().ok_or(EstimateError::NoLook)?;
-        let further = match self.params.procedure {
+        let further = match params.procedure {
             Procedure::Paper => &[],
             Procedure::Extended => further,
         };
@@ -256,14 +301,15 @@ impl Estimator {
             })?;
         }
         let mut timings = Timings::default();
-        let mut counters = self.take_counters(first);
+        let mut view_counters = counters_for(counters.take(), first);
         let scoring = Scoring {
             set: &self.set,
             triangles: &self.triangles,
-            params: &self.params,
+            among,
+            params,
         };
         let mut scored =
-            scoring.score_look(first, first_grip_px, None, &mut counters, &mut timings);
+            scoring.score_look(first, first_grip_px, None, &mut view_counters, &mut timings);
         // A further look scores the depth mirrors of the states that are
         // among the best both there and in the first look (where a state and
         // its mirror look alike, so its direct R tells which mirrors can
@@ -285,58 +331,39 @@ impl Estimator {
             &mut timings,
         );
         let posterior = timed(&mut timings.ranking, || {
-            rank_every_view(&mut scored, &mut further_looks, &self.set, &self.params)
+            rank_every_view(&mut scored, &mut further_looks, &self.set, params)
         });
-        let choosing = self.choosing();
+        let choosing = Choosing {
+            set: &self.set,
+            triangles: &self.triangles,
+            model: &self.model,
+            targets,
+            params,
+        };
         for (k, view) in scored.iter_mut().enumerate() {
-            choosing.choose_in_view(view, &mut counters[k], &mut timings);
+            choosing.choose_in_view(view, &mut view_counters[k], &mut timings);
         }
         let [left, right] = scored;
         let regions = [left.observed, right.observed].map(|o| o.map(|(mask, _)| mask));
         let views = [left.view, right.view];
         let mut adjusted = [left.adjusted, right.adjusted];
         let decision = timed(&mut timings.synthesis, || {
-            synthesis::synthesise(&views, &further_looks, &posterior, &self.set, &self.params)
+            synthesis::synthesise(&views, &further_looks, &posterior, &self.set, params)
         });
         let shape = decision
             .chosen
             .as_ref()
             .map(|c| self.chosen_shape(c, first, &mut adjusted));
-        self.counters = Some(counters);
-        self.timings = timings;
-        self.warnings = self.set_warnings.clone();
-        Ok(StateEstimate {
-            procedure: self.params.procedure,
+        *counters = Some(view_counters);
+        let estimate = StateEstimate {
+            procedure: params.procedure,
             views,
             further_looks,
             decision,
             shape,
             regions,
-        })
-    }
-
-    /// Steps 5 and 6 over this estimator's set, model and targets.
-    fn choosing(&self) -> Choosing<'_> {
-        Choosing {
-            set: &self.set,
-            triangles: &self.triangles,
-            model: &self.model,
-            targets: &self.targets,
-            params: &self.params,
-        }
-    }
-
-    /// The coverage counters for `look`'s image size: the last estimate's
-    /// when the size is the same.
-    fn take_counters(&mut self, look: &Observation) -> [CoverageCounter; 2] {
-        let sizes = look
-            .images()
-            .each_ref()
-            .map(|i| (i.width() as usize, i.height() as usize));
-        self.counters
-            .take()
-            .filter(|c| (0..2).all(|k| c[k].size() == sizes[k]))
-            .unwrap_or_else(|| sizes.map(|(w, h)| CoverageCounter::new(w, h)))
+        };
+        Ok((estimate, timings))
     }
 
     /// The decided state placed at the first look's gripper and adjusted in
@@ -354,6 +381,40 @@ impl Estimator {
             adjusted: [0, 1].map(|k| adjusted[k].remove(&key)),
         }
     }
+}
+
+/// The parts to hold next, name and node index: `params.targets`, or the
+/// style's [`default_targets`]; an error names a part `model` has not.
+fn resolve_targets(
+    model: &GarmentModel,
+    params: &EstimateParams,
+) -> Result<Vec<(String, usize)>, EstimateError> {
+    let names = (params.targets.clone()).unwrap_or_else(|| default_targets(model.style));
+    names
+        .into_iter()
+        .map(|name| match model.part(&name) {
+            Some(node) => Ok((name, node.index())),
+            None => Err(EstimateError::UnknownPart {
+                style: model.style,
+                part: name,
+            }),
+        })
+        .collect()
+}
+
+/// Coverage counters for `look`'s image size: `previous` when the size is
+/// the same.
+fn counters_for(
+    previous: Option<[CoverageCounter; 2]>,
+    look: &Observation,
+) -> [CoverageCounter; 2] {
+    let sizes = look
+        .images()
+        .each_ref()
+        .map(|i| (i.width() as usize, i.height() as usize));
+    previous
+        .filter(|c| (0..2).all(|k| c[k].size() == sizes[k]))
+        .unwrap_or_else(|| sizes.map(|(w, h)| CoverageCounter::new(w, h)))
 }
 
 /// Steps 1-4 in each view of each further look, its depth mirrors scored

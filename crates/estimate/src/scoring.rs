@@ -22,10 +22,14 @@ pub(crate) const VIEWS: [&str; 2] = ["left", "right"];
 pub const MIRRORS_SCORED: usize = 10;
 
 /// What scoring needs besides the look: the set, each state's triangles
-/// over its appearance's points, and the parameters.
+/// over its appearance's points, which of the states to consider, and the
+/// parameters.
 pub(crate) struct Scoring<'a> {
     pub set: &'a PredictionSet,
     pub triangles: &'a [Vec<[usize; 3]>],
+    /// Per state of the set, whether it is considered: one that is not is
+    /// never a hypothesis, as if the set did not hold it.
+    pub among: &'a [bool],
     pub params: &'a EstimateParams,
 }
 
@@ -114,15 +118,17 @@ impl Scoring<'_> {
         scored
     }
 
-    /// Which states (index and mirror) the procedure considers.
+    /// Which states (index and mirror) the procedure considers, in the
+    /// set's order.
     fn hypotheses(&self) -> Vec<StateKey> {
         let procedure = self.params.procedure;
         self.set
             .states
             .iter()
             .enumerate()
-            .filter(|(_, s)| {
-                procedure == Procedure::Extended || matches!(s.held, HoldSpec::Node(_))
+            .filter(|&(index, s)| {
+                self.among[index]
+                    && (procedure == Procedure::Extended || matches!(s.held, HoldSpec::Node(_)))
             })
             .flat_map(|(index, _)| {
                 let mirrors: &[Mirror] = match procedure {
