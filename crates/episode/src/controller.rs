@@ -1,10 +1,10 @@
 //! The loop itself (see the crate docs).
 
-use drape_estimate::{Estimator, Observation, PointKind, StateEstimate};
-use drape_garment::{GarmentModel, HoldSpec, NodeId};
+use drape_estimate::{EstimateParams, Estimator, Observation, PointKind, StateEstimate};
+use drape_garment::{HoldSpec, NodeId};
 use drape_geom::{Point3, Pose, Real, Rotation, Vector3};
 use drape_grasp::{GraspError, GraspPlan, plan_grasp};
-use drape_predict::{Mirror, PredictionSet};
+use drape_predict::{Mirror, PredictedState};
 use drape_robot::{Hand, Robot};
 use drape_verify::held::CONFUSIONS;
 use drape_verify::{Decision, Expectation, verify, what_instead, what_spread};
@@ -34,6 +34,13 @@ pub fn run_episode<R: Robot>(
     let [Some(left), Some(right)] = shoulders else {
         return Err(EpisodeError::NoShoulders(vision.model.style));
     };
+    // One estimator for the whole set, asked each round among the round's
+    // states with the round's parameters (which name their own targets).
+    let estimate = EstimateParams {
+        targets: None,
+        ..vision.estimate.clone()
+    };
+    let estimator = Estimator::new(vision.set.clone(), vision.model.clone(), estimate)?;
     let holder = [Hand::First, Hand::Second]
         .into_iter()
         .find(|&h| robot.holds(h))
@@ -43,6 +50,7 @@ pub fn run_episode<R: Robot>(
         presentation: robot.gripper_pose(holder),
         robot,
         vision,
+        estimator,
         params,
         shoulders: [left, right],
         holder,
@@ -99,6 +107,9 @@ pub fn run_episode<R: Robot>(
 struct Controller<'a, R: Robot> {
     robot: &'a mut R,
     vision: &'a VisionModule,
+    /// Section IV on the vision module's whole set; each round estimates
+    /// among its own states, so candidates index into the whole set.
+    estimator: Estimator,
     params: &'a EpisodeParams,
     shoulders: [NodeId; 2],
     /// Where the garment hung when the episode began: the cameras see it
@@ -148,24 +159,20 @@ struct Round {
 enum Stage {
     /// No states to match (every one struck out at this hold).
     Started,
-    /// The round's states (`set`), which the looks could not be matched
+    /// Matching the round's states, which the looks could not be matched
     /// with.
-    Matching { set: PredictionSet },
-    /// The looks matched the round's states.
-    Estimated {
-        set: PredictionSet,
-        estimate: StateEstimate,
-    },
+    Matching,
+    /// The looks matched the round's states (the estimate's indices are
+    /// the vision module's whole set's).
+    Estimated { estimate: StateEstimate },
     /// A grasp planned on the estimate.
     Planned {
-        set: PredictionSet,
         estimate: StateEstimate,
         plan: GraspPlan,
     },
     /// The grasp made, and the look after it compared with what the
     /// estimate expected (`None`: the model could not be held there).
     Verified {
-        set: PredictionSet,
         estimate: StateEstimate,
         plan: GraspPlan,
         look: Observation,
@@ -174,46 +181,36 @@ enum Stage {
 }
 
 impl Stage {
-    /// The round's states and estimate, when it got that far.
-    fn estimated(&self) -> Option<(&PredictionSet, &StateEstimate)> {
+    /// The round's estimate, when it got that far.
+    fn estimated(&self) -> Option<&StateEstimate> {
         match self {
-            Stage::Started | Stage::Matching { .. } => None,
-            Stage::Estimated { set, estimate }
-            | Stage::Planned { set, estimate, .. }
-            | Stage::Verified { set, estimate, .. } => Some((set, estimate)),
+            Stage::Started | Stage::Matching => None,
+            Stage::Estimated { estimate }
+            | Stage::Planned { estimate, .. }
+            | Stage::Verified { estimate, .. } => Some(estimate),
         }
     }
 
-    /// What a recorder sees of the stage reached.
-    fn data<'a>(&'a self, looks: &'a [Observation], model: &'a GarmentModel) -> StepData<'a> {
-        let (set, estimate, plan, verify_look, expected) = match self {
-            Stage::Started => (None, None, None, None, None),
-            Stage::Matching { set } => (Some(set), None, None, None, None),
-            Stage::Estimated { set, estimate } => (Some(set), Some(estimate), None, None, None),
-            Stage::Planned {
-                set,
-                estimate,
-                plan,
-            } => (Some(set), Some(estimate), Some(plan), None, None),
+    /// What a recorder sees of the stage reached, the estimate's states
+    /// those of the vision module's `vision`.
+    fn data<'a>(&'a self, looks: &'a [Observation], vision: &'a VisionModule) -> StepData<'a> {
+        let (estimate, plan, verify_look, expected) = match self {
+            Stage::Started | Stage::Matching => (None, None, None, None),
+            Stage::Estimated { estimate } => (Some(estimate), None, None, None),
+            Stage::Planned { estimate, plan } => (Some(estimate), Some(plan), None, None),
             Stage::Verified {
-                set,
                 estimate,
                 plan,
                 look,
                 expected,
-            } => (
-                Some(set),
-                Some(estimate),
-                Some(plan),
-                Some(look),
-                expected.as_ref(),
-            ),
+            } => (Some(estimate), Some(plan), Some(look), expected.as_ref()),
         };
+        let started = matches!(self, Stage::Started);
         StepData {
             looks,
             estimate,
-            set,
-            model,
+            set: (!started).then_some(&vision.set),
+            model: &vision.model,
             plan,
             verify_look,
             expected,
@@ -223,7 +220,7 @@ impl Stage {
     /// The matching stage, with the estimate it came to.
     fn estimated_as(self, estimate: StateEstimate) -> Stage {
         match self {
-            Stage::Matching { set } => Stage::Estimated { set, estimate },
+            Stage::Matching => Stage::Estimated { estimate },
             _ => unreachable!("an estimate is made on the round's states"),
         }
     }
@@ -231,11 +228,7 @@ impl Stage {
     /// The estimated stage, planned.
     fn planned(self, plan: GraspPlan) -> Stage {
         match self {
-            Stage::Estimated { set, estimate } => Stage::Planned {
-                set,
-                estimate,
-                plan,
-            },
+            Stage::Estimated { estimate } => Stage::Planned { estimate, plan },
             _ => unreachable!("a plan is made on an estimate"),
         }
     }
@@ -243,12 +236,7 @@ impl Stage {
     /// The planned stage, verified on `look`.
     fn verified(self, look: Observation, expected: Option<Expectation>) -> Stage {
         match self {
-            Stage::Planned {
-                set,
-                estimate,
-                plan,
-            } => Stage::Verified {
-                set,
+            Stage::Planned { estimate, plan } => Stage::Verified {
                 estimate,
                 plan,
                 look,
@@ -281,10 +269,7 @@ impl<R: Robot> Controller<'_, R> {
             stage: Stage::Started,
         };
         let outcome = self.play(&mut round)?;
-        on_step(
-            &round.step,
-            &round.stage.data(&round.looks, &self.vision.model),
-        );
+        on_step(&round.step, &round.stage.data(&round.looks, self.vision));
         self.steps.push(round.step);
         Ok(outcome)
     }
@@ -294,11 +279,11 @@ impl<R: Robot> Controller<'_, R> {
         if !self.look_and_estimate(round)? {
             return Ok(None);
         }
-        let Some((set, estimate)) = round.stage.estimated() else {
+        let Some(estimate) = round.stage.estimated() else {
             return Ok(None);
         };
         let v = &self.vision;
-        let plan = match plan_grasp(&round.looks[0], estimate, set, &v.model, &v.grasp) {
+        let plan = match plan_grasp(&round.looks[0], estimate, &v.set, &v.model, &v.grasp) {
             Ok(plan) => plan,
             Err(e) => return self.no_plan(&mut round.step, e),
         };
@@ -395,25 +380,6 @@ impl<R: Robot> Controller<'_, R> {
         self.turn(step).map(|_| None)
     }
 
-    /// The prediction set this round matches: the known hold's states, or
-    /// every state not rejected at this hold.
-    fn set_for_round(&self) -> PredictionSet {
-        let set = &self.vision.set;
-        let keep = |held: &HoldSpec| match self.known {
-            Some(node) => *held == HoldSpec::Node(node),
-            None => !self.rejected.contains(held),
-        };
-        PredictionSet {
-            garment: set.garment.clone(),
-            states: set
-                .states
-                .iter()
-                .filter(|s| keep(&s.held))
-                .cloned()
-                .collect(),
-        }
-    }
-
     /// The shoulders still to take: the other one when one is held, less
     /// those that stayed hidden at this hold (none left: the lowest point).
     fn targets(&self) -> Vec<String> {
@@ -428,7 +394,7 @@ impl<R: Robot> Controller<'_, R> {
     /// Looks, estimates, and looks again after a turn while unsure; whether
     /// the round goes on to plan a grasp on the estimate it kept.
     fn look_and_estimate(&mut self, round: &mut Round) -> Result<bool, EpisodeError> {
-        let mut params = drape_estimate::EstimateParams {
+        let mut params = EstimateParams {
             targets: Some(self.targets()),
             ..self.vision.estimate.clone()
         };
@@ -444,20 +410,20 @@ impl<R: Robot> Controller<'_, R> {
             // hold's question; here a poorer fit is the hold's own.
             params.min_best_r = 0.0;
         }
-        let set = self.set_for_round();
-        if set.states.is_empty() {
+        let among = || in_round(self.known, &self.rejected);
+        if !self.vision.set.states.iter().any(among()) {
             // Every state was rejected here: start afresh.
             self.rejected.clear();
             self.unsure.clear();
             round.step.why = "every state was rejected at this hold; starting afresh".into();
             return Ok(false);
         }
-        round.stage = Stage::Matching { set: set.clone() };
-        let mut estimator = Estimator::new(set, self.vision.model.clone(), params)?;
+        round.stage = Stage::Matching;
         let mut turns = 0;
         loop {
             round.looks.insert(0, self.observe()?);
-            let estimate = match estimator.estimate(&round.looks) {
+            let among = in_round(self.known, &self.rejected);
+            let estimate = match self.estimator.estimate_among(&round.looks, among, &params) {
                 Ok(estimate) => estimate,
                 Err(e) => {
                     round.step.why = format!("no estimate: {e}");
@@ -565,12 +531,7 @@ impl<R: Robot> Controller<'_, R> {
         round: &mut Round,
         shoulder: Option<NodeId>,
     ) -> Result<Option<Outcome>, EpisodeError> {
-        let Stage::Planned {
-            set,
-            estimate,
-            plan,
-        } = &round.stage
-        else {
+        let Stage::Planned { estimate, plan } = &round.stage else {
             return Ok(None);
         };
         let step = &mut round.step;
@@ -599,7 +560,7 @@ impl<R: Robot> Controller<'_, R> {
         };
         let state = estimate.decision.chosen.as_ref().map(|c| c.held);
         let first = round.looks[0].world_from_grip();
-        let checked = self.verify(step, estimate, set, plan, first, node)?;
+        let checked = self.verify(step, estimate, plan, first, node)?;
         let decision = step.verdict.as_ref().map(|v| v.decision);
         if let Some((look, expected)) = checked {
             round.stage =
@@ -740,7 +701,6 @@ impl<R: Robot> Controller<'_, R> {
         &mut self,
         step: &mut Step,
         estimate: &StateEstimate,
-        set: &PredictionSet,
         plan: &GraspPlan,
         first: &Pose,
         node: NodeId,
@@ -750,10 +710,11 @@ impl<R: Robot> Controller<'_, R> {
         else {
             return Ok(None);
         };
-        let state = &set.states[chosen.index];
+        // The vision module outlives this borrow of the controller.
+        let v = self.vision;
+        let state = &v.set.states[chosen.index];
         let look = self.observe()?;
         let second_at = Point3::from(at.translation.vector);
-        let v = &self.vision;
         let expected = Expectation::two_holds(
             &v.model,
             state,
@@ -770,7 +731,7 @@ impl<R: Robot> Controller<'_, R> {
         if let Ok(rejected) = verdict.as_mut()
             && rejected.decision == Decision::Rejected
         {
-            let alternatives = self.alternatives(estimate, set, first, &second_at);
+            let alternatives = self.alternatives(estimate, first, &second_at);
             rejected.instead = what_instead(&look, &alternatives, &self.vision.verify);
         }
         // A verdict that cannot be formed (an image of the wrong size, the
@@ -792,7 +753,6 @@ impl<R: Robot> Controller<'_, R> {
     fn alternatives(
         &self,
         estimate: &StateEstimate,
-        set: &PredictionSet,
         first: &Pose,
         second_at: &Point3,
     ) -> Vec<Expectation> {
@@ -809,7 +769,7 @@ impl<R: Robot> Controller<'_, R> {
         let v = &self.vision;
         candidates
             .filter_map(|c| {
-                let state = &set.states[c.index];
+                let state = &v.set.states[c.index];
                 let placed = state.place(first, c.mirror);
                 let nearest = (0..placed.len()).min_by(|&a, &b| {
                     let d = |i: usize| (placed[i] - second_at).norm();
@@ -898,6 +858,15 @@ impl<R: Robot> Controller<'_, R> {
         }
         self.act(step, Action::Release { hand: old }, started_s);
         Ok(())
+    }
+}
+
+/// Whether a state is among those a round matches: the known hold's, or
+/// every one not `rejected` at this hold.
+fn in_round(known: Option<NodeId>, rejected: &[HoldSpec]) -> impl Fn(&PredictedState) -> bool + '_ {
+    move |state| match known {
+        Some(node) => state.held == HoldSpec::Node(node),
+        None => !rejected.contains(&state.held),
     }
 }
 

@@ -132,16 +132,18 @@ use drape_verify::{SpreadJudgement, Verdict, VerifyParams};
 use serde::Serialize;
 
 /// What the vision module knows of the garment, and how each stage runs:
-/// the controller builds each round's estimator from it, with the round's
-/// states and targets (a program that looks and grasps once has
-/// [`drape_grasp::Vision`]).
+/// the controller builds one estimator from it for the episode, on the
+/// whole set, and each round estimates among the round's states with the
+/// round's targets ([`drape_estimate::Estimator::estimate_among`]; a
+/// program that looks and grasps once has [`drape_grasp::Vision`]).
 #[derive(Clone, Debug)]
 pub struct VisionModule {
     /// The prediction set (Section III).
     pub set: PredictionSet,
     /// The garment model it was made from.
     pub model: GarmentModel,
-    /// The estimate's parameters; its targets are the style's default.
+    /// The estimate's parameters; the controller's rounds name their own
+    /// targets (the shoulders still to take).
     pub estimate: EstimateParams,
     /// The grasp's.
     pub grasp: GraspParams,
@@ -344,8 +346,9 @@ pub struct StepData<'a> {
     pub looks: &'a [Observation],
     /// The estimate.
     pub estimate: Option<&'a StateEstimate>,
-    /// The prediction set the estimate ran on (its candidates index into
-    /// it: the round's states, not the whole set).
+    /// The vision module's whole prediction set, which the estimate's
+    /// candidates index into (the round matched some of its states only);
+    /// none when the round matched no states.
     pub set: Option<&'a PredictionSet>,
     /// The garment model.
     pub model: &'a GarmentModel,
