@@ -94,6 +94,12 @@
 //! # Ok(())
 //! # }
 //! ```
+//!
+//! A caller that rules states out as it goes (the episode's controller,
+//! round by round) builds one estimator on the whole set and asks it
+//! [`Estimator::estimate_among`] the states still allowed, with its own
+//! parameters: the estimate is that of an estimator built on those states
+//! alone, its candidates' indices the whole set's.
 
 pub mod adjustment;
 pub mod appearance;
