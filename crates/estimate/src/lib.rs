@@ -289,23 +289,12 @@ impl Estimator {
         targets: &[(String, usize)],
         counters: &mut Option<[CoverageCounter; 2]>,
     ) -> Result<(StateEstimate, Timings), EstimateError> {
-        let (first, further) = looks.split_first().ok_or(EstimateError::NoLook)?;
-        let further = match params.procedure {
-            Procedure::Paper => &[],
-            Procedure::Extended => further,
-        };
-        let first_grip_px = scoring::grip_pixels(first)?;
-        let further_grip_px = further_grip_pixels(further)?;
-        plausibility::check_distinct_looks(&looks[..1 + further.len()])?;
-        plausibility::check_not_swapped(first.images(), first_grip_px)?;
-        for (k, (look, grip_px)) in further.iter().zip(&further_grip_px).enumerate() {
-            plausibility::check_not_swapped(look.images(), *grip_px).map_err(|e| {
-                EstimateError::InLook {
-                    look: k + 2,
-                    error: Box::new(e),
-                }
-            })?;
-        }
+        let CheckedLooks {
+            first,
+            further,
+            first_grip_px,
+            further_grip_px,
+        } = checked_looks(looks, params)?;
         let mut timings = Timings::default();
         let mut view_counters = counters_for(counters.take(), first);
         let scoring = Scoring {
@@ -445,6 +434,46 @@ fn score_further_looks(
                 .map(|s| s.view)
         })
         .collect()
+}
+
+/// The looks the procedure reads, checked: each sees the grip, none
+/// repeats another, and no pair has its images swapped.
+struct CheckedLooks<'l> {
+    first: &'l Observation,
+    /// In the extended procedure the further looks, in the paper's none.
+    further: &'l [Observation],
+    first_grip_px: [Option<drape_geom::Point2>; 2],
+    further_grip_px: Vec<[Option<drape_geom::Point2>; 2]>,
+}
+
+/// Checks `looks` as the procedure of `params` reads them.
+fn checked_looks<'l>(
+    looks: &'l [Observation],
+    params: &EstimateParams,
+) -> Result<CheckedLooks<'l>, EstimateError> {
+    let (first, further) = looks.split_first().ok_or(EstimateError::NoLook)?;
+    let further = match params.procedure {
+        Procedure::Paper => &[],
+        Procedure::Extended => further,
+    };
+    let first_grip_px = scoring::grip_pixels(first)?;
+    let further_grip_px = further_grip_pixels(further)?;
+    plausibility::check_distinct_looks(&looks[..1 + further.len()])?;
+    plausibility::check_not_swapped(first.images(), first_grip_px)?;
+    for (k, (look, grip_px)) in further.iter().zip(&further_grip_px).enumerate() {
+        plausibility::check_not_swapped(look.images(), *grip_px).map_err(|e| {
+            EstimateError::InLook {
+                look: k + 2,
+                error: Box::new(e),
+            }
+        })?;
+    }
+    Ok(CheckedLooks {
+        first,
+        further,
+        first_grip_px,
+        further_grip_px,
+    })
 }
 
 /// The holding point's pixels in each further look (numbered from 2 in an

@@ -226,27 +226,9 @@ pub fn render_view(
 ) -> View {
     let (w, h) = camera.image_size();
     let (w, h) = (w as usize, h as usize);
-    // One combined mesh: cloth triangles first, then each gripper's.
-    let mut x: Vec<Point3> = cloth.vertices.clone();
-    let mut triangles = cloth.triangles.clone();
-    for g in grippers {
-        let base = x.len();
-        x.extend_from_slice(&g.vertices);
-        triangles.extend(g.triangles.iter().map(|t| t.map(|v| v + base)));
-    }
+    let (x, triangles) = combined_mesh(cloth, grippers);
     let n_cloth = cloth.triangles.len();
-    let camera_from_world = camera.camera_from_world();
-    let mut pixels = Vec::with_capacity(x.len());
-    let mut depth = Vec::with_capacity(x.len());
-    for p in &x {
-        let p_in_camera = camera_from_world * p;
-        depth.push(p_in_camera.z);
-        pixels.push(
-            camera
-                .project_from_camera_frame(&p_in_camera)
-                .unwrap_or(Point2::new(Real::NAN, Real::NAN)),
-        );
-    }
+    let (pixels, depth) = project_vertices(camera, &x);
     let mut raster = Raster::new(w, h);
     rasterize_into(&mut raster, &pixels, &depth, &triangles);
     let normals = vertex_normals(&x, &triangles);
@@ -299,6 +281,37 @@ pub fn render_view(
             .collect(),
         sensor_depth: None,
     }
+}
+
+/// One mesh of the cloth and the grippers: the cloth's triangles first,
+/// then each gripper's.
+fn combined_mesh(cloth: &Surface, grippers: &[Surface]) -> (Vec<Point3>, Vec<[usize; 3]>) {
+    let mut x: Vec<Point3> = cloth.vertices.clone();
+    let mut triangles = cloth.triangles.clone();
+    for g in grippers {
+        let base = x.len();
+        x.extend_from_slice(&g.vertices);
+        triangles.extend(g.triangles.iter().map(|t| t.map(|v| v + base)));
+    }
+    (x, triangles)
+}
+
+/// Each vertex's pixel in `camera` (NaN where it cannot be projected) and
+/// its camera-frame depth.
+fn project_vertices(camera: &Camera, x: &[Point3]) -> (Vec<Point2>, Vec<Real>) {
+    let camera_from_world = camera.camera_from_world();
+    let mut pixels = Vec::with_capacity(x.len());
+    let mut depth = Vec::with_capacity(x.len());
+    for p in x {
+        let p_in_camera = camera_from_world * p;
+        depth.push(p_in_camera.z);
+        pixels.push(
+            camera
+                .project_from_camera_frame(&p_in_camera)
+                .unwrap_or(Point2::new(Real::NAN, Real::NAN)),
+        );
+    }
+    (pixels, depth)
 }
 
 /// The background as linear-in-bytes floats (`3 · w · h`).
