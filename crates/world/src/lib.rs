@@ -37,14 +37,14 @@
 //! let towel = GarmentSpec::with_defaults(Style::Towel);
 //! let mut cell = Cell::hold(&towel, HoldSpec::Node(NodeId(1)), &params, 7)?;
 //! let look = cell.observe()?;
-//! assert_eq!(look.images[0].dimensions(), look.rig.left().image_size());
-//! assert!(look.masks.iter().all(Option::is_none), "a robot has no perfect mask");
-//! assert!(look.depth.iter().all(Option::is_some), "a depth camera's, with its holes");
+//! assert_eq!(look.images()[0].dimensions(), look.rig().left().image_size());
+//! assert!(look.masks().iter().all(Option::is_none), "a robot has no perfect mask");
+//! assert!(look.depth().iter().all(Option::is_some), "a depth camera's, with its holes");
 //! cell.turn_first_gripper(-45_f64.to_radians())?;
 //! let turned = cell.observe()?;
-//! assert_eq!(turned.rig, look.rig, "the rig does not move");
-//! assert_ne!(turned.images, look.images);
-//! assert_eq!(Some(turned.world_from_grip), cell.world_from_grip(Hand::First));
+//! assert_eq!(turned.rig(), look.rig(), "the rig does not move");
+//! assert_ne!(turned.images(), look.images());
+//! assert_eq!(Some(*turned.world_from_grip()), cell.world_from_grip(Hand::First));
 //! let truth = cell.truth();
 //! assert_eq!(truth.held.nearest_node, NodeId(1));
 //! # Ok::<(), drape_world::WorldError>(())
