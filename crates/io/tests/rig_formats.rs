@@ -364,13 +364,7 @@ fn drape_rig_round_trip_with_and_without_world_pose() {
         distortion: dist,
         ..Default::default()
     };
-    let rig = StereoRig::looking_at(
-        &spec,
-        &[0.3, -1.2, 1.1].into(),
-        &[0.0, 0.0, 0.9].into(),
-        &Vector3::z(),
-    )
-    .unwrap();
+    let rig = rig_from_the_side(&spec);
     let path = dir.join("rig.json");
     write_rig(&path, &rig, true).unwrap();
     let back = read_rig_file(&path, &RigReadOptions::default()).unwrap();
@@ -381,6 +375,13 @@ fn drape_rig_round_trip_with_and_without_world_pose() {
     let back = read_rig_file(&path, &RigReadOptions::default()).unwrap();
     assert!(!back.world_pose_given);
     assert_same_rig(&rig.placed_at(Pose::identity()), &back.rig, 1e-12);
+}
+
+/// A rig of `spec` off to one side and looking down a little, so that no
+/// axis of its pose is trivial.
+fn rig_from_the_side(spec: &drape_camera::StereoRigSpec) -> StereoRig {
+    let (centre, target) = ([0.3, -1.2, 1.1].into(), [0.0, 0.0, 0.9].into());
+    StereoRig::looking_at(spec, &centre, &target, &Vector3::z()).unwrap()
 }
 
 #[test]
@@ -411,13 +412,7 @@ fn rig_pose_and_competition_files_end_as_every_json_file() {
     // Pretty JSON and one final newline, as `file_error::write_json` writes.
     let tmp = temp_dir("rig-line-end");
     let dir = tmp.path();
-    let rig = StereoRig::looking_at(
-        &drape_camera::StereoRigSpec::default(),
-        &[0.3, -1.2, 1.1].into(),
-        &[0.0, 0.0, 0.9].into(),
-        &Vector3::z(),
-    )
-    .unwrap();
+    let rig = rig_from_the_side(&drape_camera::StereoRigSpec::default());
     let rig_file = dir.join("rig.json");
     write_rig(&rig_file, &rig, true).unwrap();
     let pose_file = dir.join("grip.json");
