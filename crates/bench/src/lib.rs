@@ -9,9 +9,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use drape_geom::Real;
-use drape_io::file_error::{JsonLayout, write_json_file};
 use serde::Serialize;
-use serde_json::{Map, Value, json};
+use serde_json::Value;
 
 mod camera;
 pub mod episodes;
@@ -219,18 +218,14 @@ pub fn run(protocol: Protocol, out: &Path, options: &Options) -> Result<String, 
         }
     };
     let machine = machine_description();
-    let mut bench = Map::new();
-    bench.insert("format".into(), json!("drape.bench/1"));
-    bench.insert("machine".into(), json!(machine));
-    bench.insert("commit".into(), json!(commit));
-    bench.insert(protocol.name().into(), outcome.figures);
     let bench_file = out.join("bench.json");
-    write_json_file(&bench_file, &Value::Object(bench), JsonLayout::Pretty).map_err(|source| {
-        BenchError::Write {
+    let figures = outcome.figures;
+    drape_io::bench::write_bench(&bench_file, &machine, commit, protocol.name(), figures).map_err(
+        |source| BenchError::Write {
             path: bench_file.display().to_string(),
             source,
-        }
-    })?;
+        },
+    )?;
     let report = format!(
         "# drape bench {}\n\nMachine: {machine}  \nCommit: {commit}\n\n{}",
         protocol.name(),

@@ -12,7 +12,6 @@ use drape_geom::{Point2, Real};
 use drape_io::file_error::write_json;
 use drape_io::rig::{LoadedRig, RigReadOptions, read_rig, write_rig};
 use drape_io::rig_points;
-use serde_json::json;
 
 /// Arguments of `drape rig`.
 #[derive(clap::Args)]
@@ -224,21 +223,10 @@ fn check(spec: &str, source: &SourceArgs, json_out: Option<PathBuf>) -> Result<S
     lines.extend(loaded.notes.iter().map(|n| format!("  note: {n}")));
     lines.extend(report.warnings.iter().map(|w| format!("  warning: {w}")));
     if let Some(path) = json_out {
-        let value = json!({
-            "format": "drape.rig_check/1",
-            "rig": spec,
-            "recognised_as": loaded.format.name(),
-            "baseline_m": report.baseline_m,
-            "focal_lengths_px": {"left": fl, "right": fr},
-            "fields_of_view_deg": {"left": vl, "right": vr},
-            "rotation_between_deg": report.rotation_between_deg,
-            "rectified": report.rectified,
-            "rectification_issues": report.rectification_issues,
-            "world_pose_given": loaded.world_pose_given,
-            "notes": loaded.notes,
-            "warnings": report.warnings,
-        });
-        write_json(&path, &value)?;
+        write_json(
+            &path,
+            &drape_io::rig::rig_check_value(spec, &loaded, &report),
+        )?;
     }
     Ok(lines.join("\n"))
 }

@@ -19,6 +19,7 @@
 //! writer's error to `rig::RigFileError`. The OpenCV and ROS YAML writers
 //! keep their own text, written by the same folder-creating write.
 
+pub mod bench;
 pub mod cloth_competition;
 pub mod depth;
 pub mod estimate;

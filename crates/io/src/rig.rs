@@ -29,7 +29,7 @@
 
 use std::path::Path;
 
-use drape_camera::{Camera, Distortion, Intrinsics, StereoRig};
+use drape_camera::{Camera, Distortion, Intrinsics, RigReport, StereoRig};
 use drape_geom::{Pose, Real};
 use serde_json::{Value, json};
 
@@ -444,5 +444,30 @@ pub(crate) fn write_yaml(path: &Path, text: &str) -> Result<(), RigFileError> {
     crate::file_error::write_text(path, text).map_err(|source| RigFileError::Write {
         path: path.display().to_string(),
         source,
+    })
+}
+
+/// `drape rig check`'s record (`drape.rig_check/1`) of the rig read from
+/// `spec` as `loaded`, checked as `report`: the format recognised, the
+/// baseline, both cameras' focal lengths and fields of view, the rotation
+/// between them, whether they are rectified (and why not), whether the
+/// file placed the rig in a world, and the reader's notes and the check's
+/// warnings.
+pub fn rig_check_value(spec: &str, loaded: &LoadedRig, report: &RigReport) -> Value {
+    let [fl, fr] = report.focal_lengths_px;
+    let [vl, vr] = report.fields_of_view_deg;
+    json!({
+        "format": "drape.rig_check/1",
+        "rig": spec,
+        "recognised_as": loaded.format.name(),
+        "baseline_m": report.baseline_m,
+        "focal_lengths_px": {"left": fl, "right": fr},
+        "fields_of_view_deg": {"left": vl, "right": vr},
+        "rotation_between_deg": report.rotation_between_deg,
+        "rectified": report.rectified,
+        "rectification_issues": report.rectification_issues,
+        "world_pose_given": loaded.world_pose_given,
+        "notes": loaded.notes,
+        "warnings": report.warnings,
     })
 }
